@@ -1,0 +1,125 @@
+"""Command line: ``twodof build | run | check | list``.
+
+Errors print one line, ``twodof: error: ...``, and exit with status 2 for bad input
+(scenario, FMU files) or 1 for a failed run; ``--debug`` shows the traceback instead.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import tomllib
+from collections.abc import Sequence
+from pathlib import Path
+
+from twodof import __version__
+from twodof.errors import ConfigError, FMUCallError, FMULoadError, TwodofError
+
+__all__ = ["main"]
+
+
+def _build(args: argparse.Namespace) -> int:
+    from twodof.fmu.builder import build_all
+
+    for path in build_all(args.dest):
+        print(f"{path}  ({path.stat().st_size / 1024:.0f} KiB)")
+    return 0
+
+
+def _run(args: argparse.Namespace) -> int:
+    from twodof.runner import run_scenario
+    from twodof.scenario import load_scenario
+
+    scenario = load_scenario(args.scenario, args.fmus)
+    out = Path(args.out) if args.out else Path("runs") / scenario.name
+    try:
+        result = run_scenario(scenario, out, args.case)
+    except FMUCallError as exc:
+        print(f"twodof: partial results up to t = {exc.time} s written to {out}",
+              file=sys.stderr)
+        raise
+    for path in result.files:
+        print(path)
+    for key, value in result.metrics.items():
+        shown = "n/a" if value is None else f"{value:.6g}"
+        print(f"  {key:<32} {shown}")
+    return 0
+
+
+def _check(args: argparse.Namespace) -> int:
+    from twodof.runner import _master
+    from twodof.scenario import load_scenario
+
+    scenario = load_scenario(args.scenario, args.fmus)
+    for case in scenario.cases:
+        master = _master(scenario, case)
+        print(f"{scenario.name}.{case.name}: ok ({len(case.loop.components)} FMUs, "
+              f"{master.n_ticks} steps of {master.step:g} s, {case.loop.order})")
+    return 0
+
+
+def _list(args: argparse.Namespace) -> int:
+    directory = Path(args.directory)
+    files = sorted(directory.glob("*.toml"))
+    if not files:
+        raise ConfigError("no scenario files (*.toml) here", file=str(directory))
+    width = max(len(f.stem) for f in files)
+    for f in files:
+        try:
+            data = tomllib.loads(f.read_text(encoding="utf-8"))
+            cases = ", ".join(data.get("cases", {})) or "base"
+            print(f"{f.stem:<{width}}  {data.get('title', '')}  [cases: {cases}]")
+        except (OSError, tomllib.TOMLDecodeError) as exc:
+            print(f"{f.stem:<{width}}  (unreadable: {exc})")
+    return 0
+
+
+def _parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(prog="twodof", description=__doc__.splitlines()[0])
+    parser.add_argument("--version", action="version", version=f"twodof {__version__}")
+    parser.add_argument("--debug", action="store_true", help="show tracebacks on errors")
+    sub = parser.add_subparsers(dest="command", required=True)
+
+    p = sub.add_parser("build", help="build every FMU")
+    p.add_argument("--dest", default="fmus", help="output directory (default: fmus)")
+    p.set_defaults(func=_build)
+
+    for name, func, text in (("run", _run, "run a scenario and write its results"),
+                             ("check", _check, "check a scenario without running it")):
+        p = sub.add_parser(name, help=text)
+        p.add_argument("scenario", help="scenario file (.toml)")
+        p.add_argument("--fmus", default=None,
+                       help="directory of built-in FMUs (default: $TWODOF_FMU_DIR or fmus)")
+        p.set_defaults(func=func)
+        if name == "run":
+            p.add_argument("--out", default=None, help="output directory (default: runs/NAME)")
+            p.add_argument("--case", action="append", help="run only this case (repeatable)")
+
+    p = sub.add_parser("list", help="list the scenarios of a directory")
+    p.add_argument("directory", nargs="?", default="scenarios")
+    p.set_defaults(func=_list)
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Entry point of the ``twodof`` command; returns the exit status."""
+    args = _parser().parse_args(argv)
+    try:
+        return args.func(args)
+    except (ConfigError, FMULoadError) as exc:
+        if args.debug:
+            raise
+        print(f"twodof: error: {exc}", file=sys.stderr)
+        return 2
+    except TwodofError as exc:
+        if args.debug:
+            raise
+        print(f"twodof: error: {exc}", file=sys.stderr)
+        return 1
+    except KeyboardInterrupt:
+        print("twodof: interrupted", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":
+    sys.exit(main())

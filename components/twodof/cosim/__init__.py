@@ -1,0 +1,1 @@
+"""Co-simulation master: stepping FMUs on integer ticks and feeding their inputs."""

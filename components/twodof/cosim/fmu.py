@@ -1,0 +1,223 @@
+"""Loading FMI 2.0 co-simulation FMUs with fmpy, and the raw FMI calls of the hot path.
+
+fmpy reads the model description, extracts the archive, loads the shared library and
+instantiates the slave. For stepping, the master calls the library's ``fmi2SetReal``,
+``fmi2DoStep`` and ``fmi2GetReal`` directly with pre-allocated ctypes arrays: fmpy's
+convenience wrappers (``setReal(list)``, ``doStep``) allocate arrays and check status in
+Python on every call, which costs about as much as the FMI call itself.
+"""
+
+from __future__ import annotations
+
+import ctypes
+import shutil
+import tempfile
+import zipfile
+from collections import deque
+from ctypes import POINTER, c_double, c_int, c_size_t, c_uint, c_void_p
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import fmpy
+from fmpy.fmi2 import (
+    FMU2Slave,
+    fmi2CallbackAllocateMemoryTYPE,
+    fmi2CallbackFreeMemoryTYPE,
+    fmi2CallbackFunctions,
+    fmi2CallbackLoggerTYPE,
+)
+
+from twodof.errors import FMUCallError, FMULoadError
+
+__all__ = ["STATUS_NAMES", "FMUDescription", "FMUInstance", "VariableInfo"]
+
+STATUS_NAMES = ("OK", "Warning", "Discard", "Error", "Fatal", "Pending")
+_LOG_LINES = 50
+
+
+@dataclass(frozen=True)
+class VariableInfo:
+    """What the master needs to know of one FMU variable."""
+
+    name: str
+    vr: int
+    type: str  # Real, Integer, Boolean, String, Enumeration
+    causality: str
+    variability: str
+    unit: str | None
+    start: Any
+
+
+class FMUDescription:
+    """A checked FMI 2.0 co-simulation FMU on disk, with its variables by name.
+
+    Parameters
+    ----------
+    path : Path
+        The ``.fmu`` file.
+
+    Raises
+    ------
+    FMULoadError
+        If the file is missing, not a zip archive, has no ``modelDescription.xml``, is not
+        FMI 2.0, or does not support co-simulation.
+    """
+
+    def __init__(self, path: Path):
+        self.path = Path(path)
+        if not self.path.is_file():
+            raise FMULoadError(f"no such FMU file: {self.path}")
+        if not zipfile.is_zipfile(self.path):
+            raise FMULoadError(f"{self.path} is not an FMU (not a zip archive)")
+        try:
+            md = fmpy.read_model_description(str(self.path), validate=False)
+        except Exception as exc:  # fmpy raises bare Exceptions with useful text
+            raise FMULoadError(f"{self.path}: cannot read modelDescription.xml: {exc}") from exc
+        if md.fmiVersion != "2.0":
+            raise FMULoadError(f"{self.path} is an FMI {md.fmiVersion} FMU; twodof runs FMI 2.0")
+        if md.coSimulation is None:
+            raise FMULoadError(f"{self.path} does not support co-simulation "
+                               f"(Model Exchange only)")
+        self.model_description = md
+        self.model_identifier: str = md.coSimulation.modelIdentifier
+        self.guid: str = md.guid
+        self.variables: dict[str, VariableInfo] = {
+            v.name: VariableInfo(v.name, v.valueReference, v.type, v.causality, v.variability,
+                                 v.unit or (v.declaredType.unit if v.declaredType else None),
+                                 v.start)
+            for v in md.modelVariables
+        }
+        self._unzipdir: Path | None = None
+
+    def extract(self) -> Path:
+        """Extract the FMU once into a temporary directory and return it."""
+        if self._unzipdir is None:
+            target = Path(tempfile.mkdtemp(prefix=f"twodof_{self.model_identifier}_"))
+            try:
+                fmpy.extract(str(self.path), str(target))
+            except Exception as exc:
+                shutil.rmtree(target, ignore_errors=True)
+                raise FMULoadError(f"{self.path}: cannot extract: {exc}") from exc
+            self._unzipdir = target
+        return self._unzipdir
+
+    def cleanup(self) -> None:
+        """Remove the extraction directory."""
+        if self._unzipdir is not None:
+            shutil.rmtree(self._unzipdir, ignore_errors=True)
+            self._unzipdir = None
+
+
+class FMUInstance:
+    """One instantiated co-simulation slave with raw FMI entry points bound.
+
+    Parameters
+    ----------
+    description : FMUDescription
+        The FMU.
+    name : str
+        Instance name (the component name in the loop).
+    """
+
+    def __init__(self, description: FMUDescription, name: str):
+        self.description = description
+        self.name = name
+        self.log: deque[str] = deque(maxlen=_LOG_LINES)
+        self._fmu: FMU2Slave | None = None
+        self.component: int | None = None
+        self.failed = False
+        self.initialized = False
+        unzipdir = description.extract()
+        try:
+            self._fmu = FMU2Slave(guid=description.guid, unzipDirectory=str(unzipdir),
+                                  modelIdentifier=description.model_identifier,
+                                  instanceName=name)
+        except Exception as exc:
+            raise FMULoadError(f"FMU {name!r} ({description.path.name}): cannot load its "
+                               f"binary: {exc}") from exc
+        dll = self._fmu.dll
+        self.do_step = self._bind(dll, "fmi2DoStep", [c_void_p, c_double, c_double, c_int])
+        self.set_real = self._bind(dll, "fmi2SetReal",
+                                   [c_void_p, POINTER(c_uint), c_size_t, POINTER(c_double)])
+        self.get_real = self._bind(dll, "fmi2GetReal",
+                                   [c_void_p, POINTER(c_uint), c_size_t, POINTER(c_double)])
+        self._callbacks = fmi2CallbackFunctions()
+        self._callbacks.logger = fmi2CallbackLoggerTYPE(self._on_log)
+        self._callbacks.allocateMemory = fmi2CallbackAllocateMemoryTYPE(fmpy.calloc)
+        self._callbacks.freeMemory = fmi2CallbackFreeMemoryTYPE(fmpy.free)
+
+    @staticmethod
+    def _bind(dll: ctypes.CDLL, name: str, argtypes: list[Any]) -> Any:
+        function = getattr(dll, name)
+        function.argtypes = argtypes
+        function.restype = c_int
+        return function
+
+    def _on_log(self, env: Any, instance: bytes, status: int, category: bytes,
+                message: bytes) -> None:
+        text = message.decode("utf-8", "replace") if message else ""
+        label = STATUS_NAMES[status] if 0 <= status < len(STATUS_NAMES) else str(status)
+        self.log.append(f"[{label}] {text.strip()}")
+
+    def fail(self, function: str, status: int, time: float | None) -> FMUCallError:
+        """Build the error for a failed call and remember that the instance is unusable."""
+        if status >= 3:
+            self.failed = True
+        name = STATUS_NAMES[status] if 0 <= status < len(STATUS_NAMES) else str(status)
+        return FMUCallError(self.name, function, name, time, list(self.log))
+
+    def _call(self, function: str, call: Any, time: float | None = None) -> None:
+        try:
+            call()
+        except fmpy.fmi1.FMICallException as exc:
+            raise self.fail(function, exc.status, time) from None
+        except Exception as exc:
+            self.failed = True
+            raise FMUCallError(self.name, function, "Error", time,
+                               [*self.log, str(exc)]) from None
+
+    def initialize(self, start_time: float, values: dict[str, Any]) -> None:
+        """Instantiate, set up, apply ``values`` (name → value) and leave initialization."""
+        fmu = self._fmu
+        assert fmu is not None
+        self._call("fmi2Instantiate", lambda: fmu.instantiate(callbacks=self._callbacks,
+                                                               loggingOn=False))
+        self.component = fmu.component
+        self._call("fmi2SetupExperiment", lambda: fmu.setupExperiment(startTime=start_time),
+                   start_time)
+        self._call("fmi2EnterInitializationMode", fmu.enterInitializationMode, start_time)
+        for name, value in values.items():
+            var = self.description.variables[name]
+            setter = {"Real": fmu.setReal, "Integer": fmu.setInteger,
+                      "Boolean": fmu.setBoolean, "String": fmu.setString,
+                      "Enumeration": fmu.setInteger}[var.type]
+            self._call(f"fmi2Set{var.type} ({name})",
+                       lambda s=setter, vr=var.vr, v=value: s([vr], [v]), start_time)
+        self._call("fmi2ExitInitializationMode", fmu.exitInitializationMode, start_time)
+        self.initialized = True
+
+    def read_real(self, names: list[str]) -> list[float]:
+        """Read Real variables by name (outside the hot path)."""
+        assert self._fmu is not None
+        vrs = [self.description.variables[n].vr for n in names]
+        return list(self._fmu.getReal(vrs)) if vrs else []
+
+    def close(self) -> None:
+        """Terminate (when still healthy) and free the instance; never raises."""
+        fmu = self._fmu
+        if fmu is None:
+            return
+        self._fmu = None
+        try:
+            if self.initialized and not self.failed:
+                fmu.terminate()
+        except Exception:
+            self.log.append("[Error] fmi2Terminate failed")
+        try:
+            if self.component is not None:
+                fmu.freeInstance()
+            else:
+                fmu.freeLibrary()
+        except Exception:
+            self.log.append("[Error] fmi2FreeInstance failed")

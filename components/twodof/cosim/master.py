@@ -1,0 +1,472 @@
+"""The co-simulation master: checks a loop, then steps its FMUs on integer ticks.
+
+Timing contract
+---------------
+Time is integer ticks of the base step ``h``: ``t_k = t_0 + k·h``, never an accumulated
+float. Each FMU has a period that is an integer multiple ``n·h`` and is stepped at the ticks
+``k ≡ 0 (mod n)`` with step size ``n·h``. Outputs never feed through (FMI 2.0 forbids
+reading outputs after setting inputs without a step in between), so:
+
+* ``gauss-seidel`` (default): FMUs are stepped in role order — controllers, then plants,
+  then others (sources are evaluated before all of them). A controller samples ``y(t_k)``
+  and returns ``u_k``, which the plant then integrates over ``[t_k, t_{k+n})``: no
+  computation delay, as the papers' discrete designs assume.
+* ``jacobi``: every due FMU gets its inputs from the values of the previous exchange, then
+  all step, then all outputs are read (what parallel masters such as libcosim do). This
+  adds one period of delay on every FMU-to-FMU connection.
+
+Recording: row ``k`` of the result holds every signal as it stands at communication point
+``t_k``: sources evaluated at ``t_k`` and FMU outputs as returned by the step that ended at
+``t_k``. A sampled controller's output in row ``k`` is therefore the value it held over
+``[t_{k−1}, t_k)``.
+"""
+
+from __future__ import annotations
+
+import difflib
+import math
+import sys
+from collections.abc import Mapping, Sequence
+from ctypes import POINTER, addressof, c_double, c_uint, cast
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pandas as pd
+
+from twodof.cosim.fmu import FMUDescription, FMUInstance
+from twodof.cosim.signals import Source
+from twodof.errors import ConfigError, FMUCallError, FMULoadError
+
+__all__ = ["ORDERS", "ROLES", "Component", "Connection", "Loop", "Master", "simulate"]
+
+ROLES = ("controller", "plant", "other")
+ORDERS = ("gauss-seidel", "jacobi")
+_PERIOD_RTOL = 1e-9
+
+
+@dataclass(frozen=True)
+class Component:
+    """One FMU instance in a loop.
+
+    Parameters
+    ----------
+    name : str
+        Instance name, used as the prefix of its signals (``plant.theta``).
+    fmu : Path
+        The ``.fmu`` file.
+    role : str
+        ``controller``, ``plant`` or ``other``; fixes the Gauss–Seidel order.
+    period : float or None
+        Communication period [s], an integer multiple of the base step; ``None`` = base step.
+    parameters : mapping
+        Parameter and start values by variable name, applied in initialization mode.
+    key : str
+        Where the component was declared (e.g. ``fmus.plant``), for error messages.
+    """
+
+    name: str
+    fmu: Path
+    role: str = "plant"
+    period: float | None = None
+    parameters: Mapping[str, Any] = field(default_factory=dict)
+    key: str = ""
+
+
+@dataclass(frozen=True)
+class Connection:
+    """A signal from ``source`` (a source name or ``component.output``) to ``target``.
+
+    ``key`` says where it was declared (e.g. ``connections[2]``), for error messages.
+    """
+
+    source: str
+    target: str
+    key: str = ""
+
+
+@dataclass(frozen=True)
+class Loop:
+    """A complete co-simulation: FMUs, sources, connections and timing.
+
+    Parameters
+    ----------
+    components : sequence of Component
+        The FMU instances.
+    connections : sequence of Connection
+        Signal connections; every FMU input is driven at most once.
+    step : float
+        Base step ``h`` [s].
+    stop_time : float
+        End time [s].
+    sources : mapping of str to Source
+        Time signals by name.
+    start_time : float
+        Start time ``t_0`` [s].
+    order : str
+        ``gauss-seidel`` or ``jacobi``.
+    record : sequence of str
+        Extra variables (``component.variable``) to record besides sources and outputs.
+    """
+
+    components: Sequence[Component]
+    connections: Sequence[Connection]
+    step: float
+    stop_time: float
+    sources: Mapping[str, Source] = field(default_factory=dict)
+    start_time: float = 0.0
+    order: str = "gauss-seidel"
+    record: Sequence[str] = ()
+
+
+def _suggest(name: str, choices: Sequence[str]) -> str:
+    close = difflib.get_close_matches(name, list(choices), n=1)
+    return f"; did you mean {close[0]!r}?" if close else ""
+
+
+def _positive(value: Any, key: str, what: str) -> float:
+    if isinstance(value, bool) or not isinstance(value, int | float) or not math.isfinite(value) \
+            or value <= 0:
+        raise ConfigError(f"{what} must be a finite number > 0", key=key, value=value)
+    return float(value)
+
+
+class _Slot:
+    """Per-component run-time data of the hot loop (value references, buffers, calls)."""
+
+    __slots__ = ("c", "do_step", "get_real", "in_buf", "in_vr", "instance", "links",
+                 "n_in", "n_out", "name", "out_ptr", "out_vr", "period", "set_real", "stride")
+
+    def __init__(self, name: str, stride: int, period: float):
+        self.name = name
+        self.stride = stride
+        self.period = period
+        self.links: list[tuple[int, int]] = []
+
+
+class Master:
+    """Check a :class:`Loop` and run it.
+
+    All checks happen in the constructor, before any FMU is instantiated: FMU files, variable
+    names, causalities, types, periods and parameter values. Errors are :class:`ConfigError`
+    naming the key and value, or :class:`FMULoadError` for an unusable FMU file.
+    """
+
+    def __init__(self, loop: Loop):
+        self.loop = loop
+        self.step = _positive(loop.step, "step", "base step")
+        if not (isinstance(loop.start_time, int | float) and math.isfinite(loop.start_time)):
+            raise ConfigError("start time must be finite", key="start_time",
+                              value=loop.start_time)
+        stop = _positive(loop.stop_time, "stop_time", "stop time") if loop.start_time == 0 \
+            else loop.stop_time
+        duration = _positive(stop - loop.start_time, "stop_time", "stop time - start time")
+        self.n_ticks = round(duration / self.step)
+        if abs(self.n_ticks * self.step - duration) > _PERIOD_RTOL * duration:
+            raise ConfigError(f"stop time is not a whole number of base steps "
+                              f"({self.step:g} s)", key="stop_time", value=loop.stop_time)
+        if loop.order not in ORDERS:
+            raise ConfigError(f"unknown order (allowed: {', '.join(ORDERS)})"
+                              f"{_suggest(str(loop.order), ORDERS)}", key="order",
+                              value=loop.order)
+        self.descriptions: dict[str, FMUDescription] = {}
+        self.strides: dict[str, int] = {}
+        self._check_components()
+        self._inputs_driven: dict[str, str] = {}
+        for i, conn in enumerate(loop.connections):
+            self._check_connection(conn, conn.key or f"connections[{i}]")
+        self.record_columns = self._record_columns()
+
+    # -- checks --------------------------------------------------------------------------
+
+    def _check_components(self) -> None:
+        by_path: dict[Path, FMUDescription] = {}
+        for comp in self.loop.components:
+            key = comp.key or f"components.{comp.name}"
+            if not comp.name or "." in comp.name:
+                raise ConfigError("component names must be non-empty and contain no '.'",
+                                  key=key, value=comp.name)
+            if comp.name in self.descriptions or comp.name in self.loop.sources:
+                raise ConfigError("name is used twice (components and sources share names)",
+                                  key=key, value=comp.name)
+            if comp.role not in ROLES:
+                raise ConfigError(f"unknown role (allowed: {', '.join(ROLES)})"
+                                  f"{_suggest(comp.role, ROLES)}", key=f"{key}.role",
+                                  value=comp.role)
+            path = Path(comp.fmu).resolve()
+            if path not in by_path:
+                try:
+                    by_path[path] = FMUDescription(path)
+                except FMULoadError as exc:
+                    raise ConfigError(str(exc).replace(f"{path}: ", ""), key=f"{key}.fmu",
+                                      value=str(comp.fmu)) from None
+            desc = by_path[path]
+            self.descriptions[comp.name] = desc
+            period = self.step if comp.period is None else _positive(
+                comp.period, f"{key}.period", "period")
+            stride = round(period / self.step)
+            if stride < 1 or abs(stride * self.step - period) > _PERIOD_RTOL * period:
+                raise ConfigError(f"period is not an integer multiple of the base step "
+                                  f"{self.step:g} s", key=f"{key}.period", value=comp.period)
+            self.strides[comp.name] = stride
+            for name, value in comp.parameters.items():
+                self._check_value(comp, desc, name, value, f"{key}.parameters.{name}")
+
+    def _variable(self, comp: str, var: str, key: str, value: Any) -> Any:
+        desc = self.descriptions[comp]
+        if var not in desc.variables:
+            raise ConfigError(f"FMU {comp!r} ({desc.path.name}) has no variable {var!r}"
+                              f"{_suggest(var, list(desc.variables))}", key=key, value=value)
+        return desc.variables[var]
+
+    def _check_value(self, comp: Component, desc: FMUDescription, name: str, value: Any,
+                     key: str) -> None:
+        var = self._variable(comp.name, name, key, value)
+        if var.causality not in ("parameter", "input"):
+            raise ConfigError(f"{name!r} of FMU {comp.name!r} is {var.causality}, not a "
+                              f"parameter or input", key=key, value=value)
+        ok = {
+            "Real": isinstance(value, int | float) and not isinstance(value, bool),
+            "Integer": isinstance(value, int) and not isinstance(value, bool),
+            "Enumeration": isinstance(value, int) and not isinstance(value, bool),
+            "Boolean": isinstance(value, bool),
+            "String": isinstance(value, str),
+        }[var.type]
+        if not ok:
+            raise ConfigError(f"{name!r} of FMU {comp.name!r} is {var.type}; got "
+                              f"{type(value).__name__}", key=key, value=value)
+        if var.type == "Real" and math.isnan(value):
+            raise ConfigError(f"{name!r} of FMU {comp.name!r} must not be NaN", key=key,
+                              value=value)
+
+    def _split(self, ref: str, key: str) -> tuple[str, str]:
+        comp, sep, var = ref.partition(".")
+        if not sep or comp not in self.descriptions:
+            known = [*self.descriptions, *self.loop.sources]
+            raise ConfigError(f"no component or source {comp!r} (known: "
+                              f"{', '.join(known)}){_suggest(comp, known)}", key=key, value=ref)
+        return comp, var
+
+    def _check_connection(self, conn: Connection, key: str) -> None:
+        if conn.source in self.loop.sources:
+            source_type = "Real"
+        else:
+            comp, var = self._split(conn.source, f"{key}.from")
+            info = self._variable(comp, var, f"{key}.from", conn.source)
+            if info.causality != "output":
+                raise ConfigError(f"{conn.source!r} is {info.causality}; a connection must "
+                                  f"start at an output or a source", key=f"{key}.from",
+                                  value=conn.source)
+            source_type = info.type
+        comp, var = self._split(conn.target, f"{key}.to")
+        info = self._variable(comp, var, f"{key}.to", conn.target)
+        if info.causality != "input":
+            inputs = [v.name for v in self.descriptions[comp].variables.values()
+                      if v.causality == "input"]
+            raise ConfigError(f"{conn.target!r} is {info.causality}; a connection must end at "
+                              f"an input (inputs of {comp!r}: {', '.join(inputs) or 'none'})",
+                              key=f"{key}.to", value=conn.target)
+        if info.type != "Real" or source_type != "Real":
+            raise ConfigError(f"type mismatch: {conn.source!r} is {source_type} and "
+                              f"{conn.target!r} is {info.type}; connections carry Real "
+                              f"signals", key=key, value=f"{conn.source} -> {conn.target}")
+        if conn.target in self._inputs_driven:
+            raise ConfigError(f"input is already driven by {self._inputs_driven[conn.target]!r}",
+                              key=f"{key}.to", value=conn.target)
+        self._inputs_driven[conn.target] = conn.source
+
+    def _record_columns(self) -> list[str]:
+        """List the recorded columns: sources, then per component its outputs and extras.
+
+        Each component's columns are contiguous, so one ``fmi2GetReal`` per step reads them
+        straight into the shared value array.
+        """
+        extras: dict[str, list[str]] = {c.name: [] for c in self.loop.components}
+        for i, ref in enumerate(self.loop.record):
+            comp, var = self._split(ref, f"record[{i}]")
+            info = self._variable(comp, var, f"record[{i}]", ref)
+            if info.type != "Real":
+                raise ConfigError("only Real variables can be recorded", key=f"record[{i}]",
+                                  value=ref)
+            if info.causality != "output" and ref not in extras[comp]:
+                extras[comp].append(ref)
+        columns = list(self.loop.sources)
+        for comp in self.loop.components:
+            desc = self.descriptions[comp.name]
+            columns += [f"{comp.name}.{v.name}" for v in desc.variables.values()
+                        if v.causality == "output" and v.type == "Real"]
+            columns += extras[comp.name]
+        return columns
+
+    # -- running -------------------------------------------------------------------------
+
+    def _ordered(self) -> list[Component]:
+        return sorted(self.loop.components, key=lambda c: ROLES.index(c.role))
+
+    def run(self) -> pd.DataFrame:
+        """Run the loop from ``start_time`` to ``stop_time``.
+
+        Returns
+        -------
+        pandas.DataFrame
+            Column ``time`` [s] and one column per recorded signal, ``n_ticks + 1`` rows.
+
+        Raises
+        ------
+        FMUCallError
+            If an FMU returns error or fatal; its ``results`` attribute holds the rows up to
+            the last good communication point.
+        """
+        loop = self.loop
+        h, t0, n = self.step, float(loop.start_time), self.n_ticks
+        names = self.record_columns
+        column = {name: i for i, name in enumerate(names)}
+        n_src = len(loop.sources)
+        times = t0 + h * np.arange(n + 1)
+        source_table = np.column_stack(
+            [np.asarray(s(times), dtype=float) for s in loop.sources.values()]
+        ) if n_src else np.zeros((n + 1, 0))
+        values = (c_double * len(names))()
+        values_np = np.ctypeslib.as_array(values)
+        record = np.full((n + 1, len(names)), np.nan)
+        slots: list[_Slot] = []
+        k = 0
+        try:
+            for comp in self._ordered():
+                slots.append(self._start(comp, t0, values, column))
+            values_np[:n_src] = source_table[0]
+            if loop.order == "jacobi":
+                k = self._run_jacobi(slots, values, values_np, record, source_table, t0, h, n)
+            else:
+                k = self._run_gauss_seidel(slots, values, values_np, record, source_table,
+                                           t0, h, n)
+        except (FMUCallError, KeyboardInterrupt) as exc:
+            k = self._progress
+            frame = self._frame(times[:k + 1], record[:k + 1], names)
+            if isinstance(exc, FMUCallError):
+                exc.results = frame
+            else:
+                self.partial_results = frame
+            raise
+        finally:
+            for slot in slots:
+                slot.instance.close()
+            self._cleanup()
+        return self._frame(times[:k + 1], record[:k + 1], names)
+
+    @staticmethod
+    def _frame(times: np.ndarray, record: np.ndarray, names: list[str]) -> pd.DataFrame:
+        frame = pd.DataFrame(record, columns=names)
+        frame.insert(0, "time", times)
+        return frame
+
+    def _cleanup(self) -> None:
+        dirs = set()
+        for desc in self.descriptions.values():
+            if desc._unzipdir is not None:
+                dirs.add(str(desc._unzipdir))
+            desc.cleanup()
+        # pythonfmu puts each instance's resources directory on sys.path; drop ours
+        sys.path[:] = [p for p in sys.path if not any(p.startswith(d) for d in dirs)]
+
+    def _start(self, comp: Component, t0: float, values: Any, column: dict[str, int]) -> _Slot:
+        desc = self.descriptions[comp.name]
+        stride = self.strides[comp.name]
+        slot = _Slot(comp.name, stride, stride * self.step)
+        slot.instance = FMUInstance(desc, comp.name)
+        slot.instance.initialize(t0, dict(comp.parameters))
+        slot.c = slot.instance.component
+        slot.do_step = slot.instance.do_step
+        slot.set_real = slot.instance.set_real
+        slot.get_real = slot.instance.get_real
+        targets = [(c.source, c.target.partition(".")[2]) for c in self.loop.connections
+                   if c.target.partition(".")[0] == comp.name]
+        slot.n_in = len(targets)
+        slot.in_vr = (c_uint * max(1, slot.n_in))(*[desc.variables[v].vr for _, v in targets])
+        slot.in_buf = (c_double * max(1, slot.n_in))()
+        # Outputs are read into one contiguous block of the shared value array.
+        own = [name for name in column if name.partition(".")[0] == comp.name]
+        first = column[own[0]] if own else 0
+        if own and [column[o] for o in own] != list(range(first, first + len(own))):
+            raise AssertionError("recorded columns of one component must be contiguous")
+        slot.n_out = len(own)
+        slot.out_vr = (c_uint * max(1, slot.n_out))(
+            *[desc.variables[o.partition(".")[2]].vr for o in own])
+        slot.out_ptr = cast(addressof(values) + first * 8, POINTER(c_double))
+        slot.links = [(i, column[source]) for i, (source, _) in enumerate(targets)]
+        if slot.n_out:
+            status = slot.get_real(slot.c, slot.out_vr, slot.n_out, slot.out_ptr)
+            if status > 1:
+                raise slot.instance.fail("fmi2GetReal", status, t0)
+        return slot
+
+    def _run_gauss_seidel(self, slots: list[_Slot], values: Any, values_np: np.ndarray,
+                          record: np.ndarray, source_table: np.ndarray, t0: float, h: float,
+                          n: int) -> int:
+        n_src = source_table.shape[1]
+        for k in range(n):
+            self._progress = k
+            t = t0 + k * h
+            values_np[:n_src] = source_table[k]
+            record[k] = values_np
+            for s in slots:
+                if k % s.stride:
+                    continue
+                buf = s.in_buf
+                for dst, src in s.links:
+                    buf[dst] = values[src]
+                if s.n_in:
+                    status = s.set_real(s.c, s.in_vr, s.n_in, buf)
+                    if status > 1:
+                        raise s.instance.fail("fmi2SetReal", status, t)
+                status = s.do_step(s.c, t, s.period, 1)
+                if status > 1:
+                    raise s.instance.fail("fmi2DoStep", status, t)
+                if s.n_out:
+                    status = s.get_real(s.c, s.out_vr, s.n_out, s.out_ptr)
+                    if status > 1:
+                        raise s.instance.fail("fmi2GetReal", status, t + s.period)
+        self._progress = n
+        values_np[:n_src] = source_table[n]
+        record[n] = values_np
+        return n
+
+    def _run_jacobi(self, slots: list[_Slot], values: Any, values_np: np.ndarray,
+                    record: np.ndarray, source_table: np.ndarray, t0: float, h: float,
+                    n: int) -> int:
+        n_src = source_table.shape[1]
+        for k in range(n):
+            self._progress = k
+            t = t0 + k * h
+            values_np[:n_src] = source_table[k]
+            record[k] = values_np
+            due = [s for s in slots if not k % s.stride]
+            for s in due:
+                buf = s.in_buf
+                for dst, src in s.links:
+                    buf[dst] = values[src]
+                if s.n_in:
+                    status = s.set_real(s.c, s.in_vr, s.n_in, buf)
+                    if status > 1:
+                        raise s.instance.fail("fmi2SetReal", status, t)
+            for s in due:
+                status = s.do_step(s.c, t, s.period, 1)
+                if status > 1:
+                    raise s.instance.fail("fmi2DoStep", status, t)
+            for s in due:
+                if s.n_out:
+                    status = s.get_real(s.c, s.out_vr, s.n_out, s.out_ptr)
+                    if status > 1:
+                        raise s.instance.fail("fmi2GetReal", status, t + s.period)
+        self._progress = n
+        values_np[:n_src] = source_table[n]
+        record[n] = values_np
+        return n
+
+    _progress = 0
+
+
+def simulate(loop: Loop) -> pd.DataFrame:
+    """Check and run ``loop``; shorthand for ``Master(loop).run()``."""
+    return Master(loop).run()

@@ -1,0 +1,165 @@
+"""Build every twodof FMU with pythonfmu, reproducibly.
+
+pythonfmu packs the slave script, a copy of itself and the project files we give it. We give
+it the FMU runtime of twodof (the package ``__init__``, :mod:`twodof.models` and the slave
+base), so an FMU runs with nothing installed but Python and numpy. The archive is then
+re-packed in sorted order with fixed timestamps, and the GUID is a UUID-5 of the whole
+content, so two builds of the same sources give byte-identical FMUs.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import io
+import json
+import re
+import shutil
+import sys
+import tempfile
+import uuid
+import zipfile
+from pathlib import Path
+
+from pythonfmu.builder import FmuBuilder
+
+from twodof import __version__
+
+__all__ = ["BUILTIN_FMUS", "build_all", "build_fmu", "runtime_files"]
+
+PACKAGE_DIR = Path(__file__).resolve().parent.parent
+SLAVES_DIR = Path(__file__).resolve().parent / "slaves"
+
+#: Built-in FMUs: model identifier → slave script (module names unique across FMUs).
+BUILTIN_FMUS: dict[str, str] = {
+    "QubeServo2": "twodof_qube_servo2.py",
+    "PDController": "twodof_pd_controller.py",
+}
+
+_FIXED_DATE = (2020, 1, 1, 0, 0, 0)
+_GUID_RE = re.compile(rb'guid="[^"]*"')
+
+
+def runtime_files() -> list[Path]:
+    """Files of twodof that an FMU needs at run time, relative to the package parent.
+
+    Returns
+    -------
+    list of Path
+        ``twodof/__init__.py``, ``twodof/models/*.py``, ``twodof/fmu/__init__.py``,
+        ``twodof/fmu/slave.py`` and ``twodof/fmu/units.py``.
+    """
+    root = PACKAGE_DIR.parent
+    files = [PACKAGE_DIR / "__init__.py", *sorted((PACKAGE_DIR / "models").glob("*.py"))]
+    files += [PACKAGE_DIR / "fmu" / name for name in ("__init__.py", "slave.py", "units.py")]
+    return [f.relative_to(root) for f in files]
+
+
+def _runtime_hash(script: Path) -> str:
+    digest = hashlib.sha256()
+    root = PACKAGE_DIR.parent
+    for rel in [*runtime_files(), script.relative_to(root)]:
+        digest.update(rel.as_posix().encode() + b"\0" + (root / rel).read_bytes())
+    return digest.hexdigest()[:10]
+
+
+def _stage(script: Path, staging: Path) -> tuple[Path, Path]:
+    """Copy the runtime as package ``twodof_rt_<hash>`` and the script as ``<stem>_<hash>.py``.
+
+    The runtime uses relative imports only, so it works under any package name; the
+    script's ``from twodof.`` imports are pointed at the embedded copy. A name unique to
+    the content keeps FMUs of different builds apart when several run in one process
+    (Python caches modules by name; pythonfmu imports every FMU into one interpreter).
+    """
+    tag = _runtime_hash(script)
+    package = f"twodof_rt_{tag}"
+    root = PACKAGE_DIR.parent
+    for rel in runtime_files():
+        target = staging / package / rel.relative_to("twodof")
+        target.parent.mkdir(parents=True, exist_ok=True)
+        shutil.copyfile(root / rel, target)
+    text = script.read_text()
+    text = re.sub(r"^from twodof\.", f"from {package}.", text, flags=re.MULTILINE)
+    staged_script = staging / f"{script.stem}_{tag}.py"
+    staged_script.write_text(text)
+    return staged_script, staging / package
+
+
+def _repack(raw_fmu: Path, dest: Path, build_info: dict[str, str]) -> str:
+    """Re-pack ``raw_fmu`` into ``dest`` deterministically; return the content GUID."""
+    with zipfile.ZipFile(raw_fmu) as zf:
+        entries = {
+            name: zf.read(name)
+            for name in zf.namelist()
+            if not name.endswith("/") and "__pycache__" not in name
+        }
+    entries["resources/twodof_fmu.json"] = (json.dumps(build_info, indent=2) + "\n").encode()
+    description = _GUID_RE.sub(b'guid=""', entries["modelDescription.xml"], count=1)
+    digest = hashlib.sha256()
+    for name in sorted(entries):
+        content = description if name == "modelDescription.xml" else entries[name]
+        digest.update(name.encode() + b"\0" + hashlib.sha256(content).digest())
+    guid = "{" + str(uuid.uuid5(uuid.NAMESPACE_URL, "twodof:" + digest.hexdigest())) + "}"
+    entries["modelDescription.xml"] = description.replace(
+        b'guid=""', f'guid="{guid}"'.encode(), 1)
+    buffer = io.BytesIO()
+    with zipfile.ZipFile(buffer, "w", zipfile.ZIP_DEFLATED) as zf:
+        for name in sorted(entries):
+            info = zipfile.ZipInfo(name, date_time=_FIXED_DATE)
+            info.compress_type = zipfile.ZIP_DEFLATED
+            info.external_attr = 0o644 << 16
+            zf.writestr(info, entries[name])
+    tmp = dest.with_suffix(".fmu.tmp")
+    tmp.write_bytes(buffer.getvalue())
+    tmp.replace(dest)
+    return guid
+
+
+def build_fmu(name: str, dest_dir: Path | str) -> Path:
+    """Build the built-in FMU ``name`` into ``dest_dir``.
+
+    Parameters
+    ----------
+    name : str
+        A key of :data:`BUILTIN_FMUS` (the FMU's model identifier).
+    dest_dir : Path or str
+        Output directory, created if needed. The FMU is written as ``<name>.fmu``.
+
+    Returns
+    -------
+    Path
+        Path of the written FMU.
+
+    Raises
+    ------
+    KeyError
+        If ``name`` is not a built-in FMU.
+    """
+    if name not in BUILTIN_FMUS:
+        raise KeyError(f"unknown built-in FMU {name!r} (known: {', '.join(BUILTIN_FMUS)})")
+    dest_dir = Path(dest_dir)
+    dest_dir.mkdir(parents=True, exist_ok=True)
+    script = SLAVES_DIR / BUILTIN_FMUS[name]
+    with tempfile.TemporaryDirectory(prefix="twodof_build_") as tmp:
+        tmp_path = Path(tmp)
+        staged_script, runtime = _stage(script, tmp_path / "stage")
+        try:
+            raw = FmuBuilder.build_FMU(staged_script, dest=tmp_path / "raw",
+                                       project_files=[runtime])
+        finally:
+            # pythonfmu imports the staged script to describe it: forget it and its
+            # runtime so that nothing in this process refers to the deleted staging area
+            for module in [m for m in sys.modules
+                           if m.split(".")[0] in (staged_script.stem, runtime.name)]:
+                del sys.modules[module]
+            while str(staged_script.parent) in sys.path:
+                sys.path.remove(str(staged_script.parent))
+        dest = dest_dir / f"{name}.fmu"
+        _repack(Path(raw), dest, {"model": name, "twodof_version": __version__,
+                                  "script": staged_script.name,
+                                  "runtime_package": runtime.name})
+    return dest
+
+
+def build_all(dest_dir: Path | str) -> list[Path]:
+    """Build every built-in FMU into ``dest_dir``; return their paths in catalog order."""
+    return [build_fmu(name, dest_dir) for name in BUILTIN_FMUS]

@@ -1,0 +1,1 @@
+"""Pure-numpy plant and controller models embedded in the FMUs."""

@@ -1,0 +1,120 @@
+"""Run a scenario's cases and write timeseries, metrics and a plot."""
+
+from __future__ import annotations
+
+import json
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
+
+import pandas as pd
+
+from twodof.cosim.master import Master
+from twodof.errors import ConfigError, FMUCallError
+from twodof.metrics import step_metrics
+from twodof.plotting import plot_step_responses
+from twodof.scenario import Case, Scenario
+
+__all__ = ["ScenarioResult", "case_metrics", "run_case", "run_scenario"]
+
+
+@dataclass
+class ScenarioResult:
+    """What a scenario run produced."""
+
+    frames: dict[str, pd.DataFrame]
+    metrics: dict[str, float | None]
+    files: list[Path]
+
+
+def _master(scenario: Scenario, case: Case) -> Master:
+    try:
+        master = Master(case.loop)
+        if case.metrics is not None:
+            for role in ("reference", "output", "effort"):
+                name = getattr(case.metrics, role)
+                if name not in master.record_columns:
+                    raise ConfigError(f"not a recorded signal (recorded: "
+                                      f"{', '.join(master.record_columns)})",
+                                      key=f"metrics.{role}", value=name)
+    except ConfigError as exc:
+        prefix = f"(case {case.name}) " if len(scenario.cases) > 1 else ""
+        raise exc.in_file(str(scenario.path), prefix) from None
+    return master
+
+
+def run_case(scenario: Scenario, case: Case) -> pd.DataFrame:
+    """Check and run one case; returns its time series."""
+    return _master(scenario, case).run()
+
+
+def case_metrics(case: Case, frame: pd.DataFrame) -> dict[str, float]:
+    """Step-response metrics of one case's results (empty without a ``[metrics]`` table)."""
+    if case.metrics is None:
+        return {}
+    spec = case.metrics
+    return step_metrics(frame["time"].to_numpy(), frame[spec.output].to_numpy(),
+                        frame[spec.reference].to_numpy(), frame[spec.effort].to_numpy(),
+                        band=spec.band).as_dict()
+
+
+def _json_value(value: float) -> float | None:
+    return None if isinstance(value, float) and not math.isfinite(value) else value
+
+
+def _write_timeseries(frames: dict[str, pd.DataFrame], path: Path) -> None:
+    long = pd.concat([f.assign(case=name) for name, f in frames.items()], ignore_index=True)
+    columns = ["case", *[c for c in long.columns if c != "case"]]
+    long[columns].to_csv(path, index=False, float_format="%.17g")
+
+
+def run_scenario(scenario: Scenario, out_dir: Path | None = None,
+                 cases: Sequence[str] | None = None) -> ScenarioResult:
+    """Run the selected cases (default all) and, with ``out_dir``, write the results.
+
+    Files written: ``timeseries.csv`` (long format, column ``case``), ``metrics.json`` (flat
+    ``{"<case>.<metric>": value}``, SI units, NaN as null) and ``<scenario name>.png``.
+    If a case fails, the cases before it and the failing case's rows up to its last good
+    communication point are still written before the error propagates.
+    """
+    selected = list(scenario.cases)
+    if cases:
+        known = {c.name: c for c in scenario.cases}
+        for name in cases:
+            if name not in known:
+                raise ConfigError(f"no such case (cases: {', '.join(known)})",
+                                  key="--case", value=name, file=str(scenario.path))
+        selected = [known[name] for name in cases]
+    masters = [_master(scenario, case) for case in selected]  # check all before running
+    frames: dict[str, pd.DataFrame] = {}
+    metrics: dict[str, float | None] = {}
+    files: list[Path] = []
+    try:
+        for case, master in zip(selected, masters, strict=True):
+            try:
+                frames[case.name] = master.run()
+            except FMUCallError as exc:
+                if exc.results is not None:
+                    frames[case.name] = exc.results
+                raise
+            for key, value in case_metrics(case, frames[case.name]).items():
+                metrics[f"{case.name}.{key}"] = _json_value(value)
+    finally:
+        if out_dir is not None and frames:
+            files = _write(scenario, selected, frames, metrics, Path(out_dir))
+    return ScenarioResult(frames, metrics, files)
+
+
+def _write(scenario: Scenario, selected: list[Case], frames: dict[str, pd.DataFrame],
+           metrics: dict[str, float | None], out_dir: Path) -> list[Path]:
+    out_dir.mkdir(parents=True, exist_ok=True)
+    files = [out_dir / "timeseries.csv", out_dir / "metrics.json"]
+    _write_timeseries(frames, files[0])
+    files[1].write_text(json.dumps(metrics, indent=2, sort_keys=True) + "\n")
+    spec = next((c.metrics for c in selected if c.metrics is not None), None)
+    if spec is not None:
+        files.append(plot_step_responses(
+            frames, output=spec.output, reference=spec.reference, effort=spec.effort,
+            title=scenario.title or scenario.name, path=out_dir / f"{scenario.name}.png"))
+    return files

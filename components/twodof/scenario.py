@@ -1,0 +1,296 @@
+"""Scenario files (TOML) → typed loops, with errors that name file, key and value.
+
+A scenario describes one base loop and optional named cases that override parts of it::
+
+    title = "..."                       # one line for `twodof list`
+    record = ["plant.omega"]            # extra variables to record (optional)
+
+    [simulation]                        # base step h [s], stop time [s], order
+    step = 0.002
+    stop_time = 0.5
+    order = "gauss-seidel"              # or "jacobi"
+
+    [fmus.plant]                        # one table per FMU instance
+    fmu = "QubeServo2"                  # built-in name, or a path to any .fmu
+    role = "plant"                      # controller | plant | other
+    period = 0.002                      # [s], integer multiple of step
+    parameters = { encoder_counts = 2048 }
+
+    [sources.r]                         # see twodof.cosim.signals
+    kind = "step"
+    amplitude = 2.0
+
+    [[connections]]
+    from = "r"
+    to = "controller.r"
+
+    [metrics]                           # step-response metrics of one signal
+    reference = "r"
+    output = "plant.theta"
+    effort = "plant.v_applied"
+
+    [cases.pd.fmus.controller.parameters]   # a case: a partial scenario merged in
+    Kp = 6.10
+
+Built-in FMU names resolve to ``<fmu_dir>/<name>.fmu`` (``fmu_dir`` defaults to
+``$TWODOF_FMU_DIR`` or ``./fmus``); paths resolve relative to the scenario file.
+"""
+
+from __future__ import annotations
+
+import copy
+import difflib
+import math
+import os
+import tomllib
+from collections.abc import Mapping
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from twodof.cosim.master import Component, Connection, Loop
+from twodof.cosim.signals import Source, source_from_spec
+from twodof.errors import ConfigError
+from twodof.fmu.builder import BUILTIN_FMUS
+
+__all__ = ["Case", "MetricsSpec", "Scenario", "default_fmu_dir", "load_scenario"]
+
+_TOP_KEYS = ("title", "description", "simulation", "fmus", "sources", "connections",
+             "record", "metrics", "cases")
+_SIMULATION_KEYS = ("step", "stop_time", "start_time", "order")
+_FMU_KEYS = ("fmu", "role", "period", "parameters")
+_CONNECTION_KEYS = ("from", "to")
+_METRICS_KEYS = ("reference", "output", "effort", "band")
+_CASE_KEYS = tuple(k for k in _TOP_KEYS if k != "cases")
+
+
+@dataclass(frozen=True)
+class MetricsSpec:
+    """Which signals the step metrics read, and the settling band [-]."""
+
+    reference: str
+    output: str
+    effort: str
+    band: float = 0.02
+
+
+@dataclass(frozen=True)
+class Case:
+    """One runnable variant of a scenario."""
+
+    name: str
+    description: str
+    loop: Loop
+    metrics: MetricsSpec | None
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """A loaded scenario file: its cases, ready to run."""
+
+    name: str
+    title: str
+    description: str
+    path: Path
+    cases: tuple[Case, ...]
+
+
+def default_fmu_dir() -> Path:
+    """Directory of built-in FMUs: ``$TWODOF_FMU_DIR`` or ``./fmus``."""
+    return Path(os.environ.get("TWODOF_FMU_DIR", "fmus"))
+
+
+def _unknown_keys(table: Mapping[str, Any], allowed: tuple[str, ...], where: str) -> None:
+    for key in table:
+        if key not in allowed:
+            close = difflib.get_close_matches(key, allowed, n=1)
+            hint = f"; did you mean {close[0]!r}?" if close else \
+                f" (allowed: {', '.join(allowed)})"
+            raise ConfigError(f"unknown key{hint}", key=f"{where}{key}")
+
+
+def _table(value: Any, key: str) -> Mapping[str, Any]:
+    if not isinstance(value, Mapping):
+        raise ConfigError("must be a table", key=key, value=value)
+    return value
+
+
+def _merge(base: dict[str, Any], override: Mapping[str, Any]) -> dict[str, Any]:
+    merged = copy.deepcopy(base)
+    for key, value in override.items():
+        if isinstance(value, Mapping) and isinstance(merged.get(key), Mapping):
+            merged[key] = _merge(dict(merged[key]), value)
+        else:
+            merged[key] = copy.deepcopy(value)
+    return merged
+
+
+def _number(table: Mapping[str, Any], name: str, key: str, default: Any = None) -> Any:
+    value = table.get(name, default)
+    if value is None:
+        raise ConfigError("is required", key=f"{key}{name}")
+    if isinstance(value, bool) or not isinstance(value, int | float) or math.isnan(value):
+        raise ConfigError("must be a number", key=f"{key}{name}", value=value)
+    return float(value)
+
+
+def _resolve_fmu(value: Any, key: str, base_dir: Path, fmu_dir: Path) -> Path:
+    if not isinstance(value, str) or not value:
+        raise ConfigError("must be a built-in FMU name or a path to a .fmu file", key=key,
+                          value=value)
+    if value.endswith(".fmu") or "/" in value:
+        path = Path(value)
+        return path if path.is_absolute() else base_dir / path
+    if value not in BUILTIN_FMUS:
+        close = difflib.get_close_matches(value, list(BUILTIN_FMUS), n=1)
+        hint = f"; did you mean {close[0]!r}?" if close else ""
+        raise ConfigError(f"unknown built-in FMU (built-in: {', '.join(BUILTIN_FMUS)}){hint}",
+                          key=key, value=value)
+    path = fmu_dir / f"{value}.fmu"
+    if not path.is_file():
+        raise ConfigError(f"FMU not built: {path} is missing (run `twodof build`)", key=key,
+                          value=value)
+    return path
+
+
+def _components(data: Mapping[str, Any], base_dir: Path, fmu_dir: Path) -> list[Component]:
+    fmus = _table(data.get("fmus", {}), "fmus")
+    if not fmus:
+        raise ConfigError("at least one FMU is required", key="fmus")
+    components = []
+    for name, spec in fmus.items():
+        where = f"fmus.{name}."
+        spec = _table(spec, f"fmus.{name}")
+        _unknown_keys(spec, _FMU_KEYS, where)
+        if "fmu" not in spec:
+            raise ConfigError("is required", key=f"{where}fmu")
+        period = spec.get("period")
+        if period is not None:
+            period = _number(spec, "period", where)
+        parameters = _table(spec.get("parameters", {}), f"{where}parameters")
+        components.append(Component(
+            name=name,
+            fmu=_resolve_fmu(spec["fmu"], f"{where}fmu", base_dir, fmu_dir),
+            role=spec.get("role", "plant"),
+            period=period,
+            parameters=dict(parameters),
+            key=f"fmus.{name}",
+        ))
+    return components
+
+
+def _sources(data: Mapping[str, Any]) -> dict[str, Source]:
+    sources: dict[str, Source] = {}
+    for name, spec in _table(data.get("sources", {}), "sources").items():
+        spec = _table(spec, f"sources.{name}")
+        try:
+            sources[name] = source_from_spec(spec)
+        except ValueError as exc:
+            raise ConfigError(str(exc), key=f"sources.{name}") from None
+    return sources
+
+
+def _connections(data: Mapping[str, Any]) -> list[Connection]:
+    raw = data.get("connections", [])
+    if not isinstance(raw, list):
+        raise ConfigError("must be an array of tables {from, to}", key="connections")
+    connections = []
+    for i, item in enumerate(raw):
+        key = f"connections[{i}]"
+        item = _table(item, key)
+        _unknown_keys(item, _CONNECTION_KEYS, f"{key}.")
+        for end in _CONNECTION_KEYS:
+            if not isinstance(item.get(end), str):
+                raise ConfigError("must be a signal name such as 'plant.theta'",
+                                  key=f"{key}.{end}", value=item.get(end))
+        connections.append(Connection(item["from"], item["to"], key))
+    return connections
+
+
+def _metrics(data: Mapping[str, Any]) -> MetricsSpec | None:
+    if "metrics" not in data:
+        return None
+    spec = _table(data["metrics"], "metrics")
+    _unknown_keys(spec, _METRICS_KEYS, "metrics.")
+    names = {}
+    for role in ("reference", "output", "effort"):
+        if not isinstance(spec.get(role), str):
+            raise ConfigError("must name a recorded signal", key=f"metrics.{role}",
+                              value=spec.get(role))
+        names[role] = spec[role]
+    return MetricsSpec(**names, band=_number(spec, "band", "metrics.", 0.02))
+
+
+def _case(name: str, data: Mapping[str, Any], base_dir: Path, fmu_dir: Path) -> Case:
+    simulation = _table(data.get("simulation", {}), "simulation")
+    _unknown_keys(simulation, _SIMULATION_KEYS, "simulation.")
+    record = data.get("record", [])
+    if not isinstance(record, list) or not all(isinstance(r, str) for r in record):
+        raise ConfigError("must be a list of signal names", key="record", value=record)
+    loop = Loop(
+        components=_components(data, base_dir, fmu_dir),
+        connections=_connections(data),
+        step=_number(simulation, "step", "simulation."),
+        stop_time=_number(simulation, "stop_time", "simulation."),
+        sources=_sources(data),
+        start_time=_number(simulation, "start_time", "simulation.", 0.0),
+        order=simulation.get("order", "gauss-seidel"),
+        record=tuple(record),
+    )
+    return Case(name, str(data.get("description", "")), loop, _metrics(data))
+
+
+def load_scenario(path: Path | str, fmu_dir: Path | str | None = None) -> Scenario:
+    """Read and check a scenario file.
+
+    Parameters
+    ----------
+    path : Path or str
+        The ``.toml`` file.
+    fmu_dir : Path or str, optional
+        Directory of built-in FMUs (default :func:`default_fmu_dir`).
+
+    Returns
+    -------
+    Scenario
+        The scenario with one :class:`Case` per ``[cases.*]`` table (or one case ``base``).
+
+    Raises
+    ------
+    ConfigError
+        One line: ``FILE: KEY = VALUE: reason``.
+    """
+    path = Path(path)
+    fmu_dir = Path(fmu_dir) if fmu_dir is not None else default_fmu_dir()
+    shown = str(path)
+    try:
+        data = tomllib.loads(path.read_text(encoding="utf-8"))
+    except FileNotFoundError:
+        raise ConfigError("no such scenario file", file=shown) from None
+    except (OSError, UnicodeDecodeError) as exc:
+        raise ConfigError(f"cannot read: {exc}", file=shown) from None
+    except tomllib.TOMLDecodeError as exc:
+        raise ConfigError(f"invalid TOML: {exc}", file=shown) from None
+    try:
+        _unknown_keys(data, _TOP_KEYS, "")
+        cases_table = _table(data.get("cases", {}), "cases")
+    except ConfigError as exc:
+        raise exc.in_file(shown) from None
+    base = {k: v for k, v in data.items() if k != "cases"}
+    cases = []
+    for name, override in (cases_table.items() or [("base", {})]):
+        try:
+            override = _table(override, f"cases.{name}")
+            _unknown_keys(override, _CASE_KEYS, f"cases.{name}.")
+            case = _case(name, _merge(base, override), path.parent, fmu_dir)
+        except ConfigError as exc:
+            prefix = f"(case {name}) " if name != "base" else ""
+            raise exc.in_file(shown, prefix) from None
+        cases.append(case)
+    return Scenario(
+        name=path.stem,
+        title=str(data.get("title", "")),
+        description=str(data.get("description", "")),
+        path=path,
+        cases=tuple(cases),
+    )
