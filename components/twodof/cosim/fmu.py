@@ -17,7 +17,7 @@ from collections import deque
 from ctypes import POINTER, c_double, c_int, c_size_t, c_uint, c_void_p
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import Any, ClassVar
 
 import fmpy
 from fmpy.fmi2 import (
@@ -89,6 +89,9 @@ class FMUDescription:
             for v in md.modelVariables
         }
         self._unzipdir: Path | None = None
+        #: set when an instance returned fmi2Fatal: FMI 2.0 then forbids any further call
+        #: to any instance of this FMU
+        self.fatal = False
 
     def extract(self) -> Path:
         """Extract the FMU once into a temporary directory and return it."""
@@ -119,6 +122,8 @@ class FMUInstance:
     name : str
         Instance name (the component name in the loop).
     """
+
+    _leaked: ClassVar[list[Any]] = []
 
     def __init__(self, description: FMUDescription, name: str):
         self.description = description
@@ -164,6 +169,8 @@ class FMUInstance:
         """Build the error for a failed call and remember that the instance is unusable."""
         if status >= 3:
             self.failed = True
+        if status == 4:
+            self.description.fatal = True
         name = STATUS_NAMES[status] if 0 <= status < len(STATUS_NAMES) else str(status)
         return FMUCallError(self.name, function, name, time, list(self.log))
 
@@ -182,7 +189,7 @@ class FMUInstance:
         fmu = self._fmu
         assert fmu is not None
         self._call("fmi2Instantiate", lambda: fmu.instantiate(callbacks=self._callbacks,
-                                                               loggingOn=False))
+                                                               loggingOn=True))
         self.component = fmu.component
         self._call("fmi2SetupExperiment", lambda: fmu.setupExperiment(startTime=start_time),
                    start_time)
@@ -204,11 +211,20 @@ class FMUInstance:
         return list(self._fmu.getReal(vrs)) if vrs else []
 
     def close(self) -> None:
-        """Terminate (when still healthy) and free the instance; never raises."""
+        """Terminate (when still healthy) and free the instance; never raises.
+
+        After ``fmi2Fatal`` the FMI 2.0 standard allows no further call to any instance of
+        the FMU, so the instance is left allocated (pythonfmu 0.7 also crashes the process
+        in ``fmi2FreeInstance`` after a fatal Python exception).
+        """
         fmu = self._fmu
         if fmu is None:
             return
         self._fmu = None
+        if self.description.fatal:
+            self._leaked.append(fmu)  # keep the callbacks alive with the instance
+            self._leaked.append(self._callbacks)
+            return
         try:
             if self.initialized and not self.failed:
                 fmu.terminate()
