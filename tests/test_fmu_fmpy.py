@@ -145,7 +145,7 @@ def test_two_instances_with_different_parameters_stay_independent(
         fmu_dir: Path, tmp_path: Path) -> None:
     light = _Instance(fmu_dir / "QubeServo2.fmu", "light", tmp_path, m_d=0.053 * 0.7)
     heavy = _Instance(fmu_dir / "QubeServo2.fmu", "heavy", tmp_path, m_d=0.053 * 1.3)
-    models = [QubeServo2(QubeParameters(m_d=0.053 * 0.7)), QubeServo2(QubeParameters(m_d=0.053 * 1.3))]
+    models = [QubeServo2(QubeParameters(m_d=0.053 * f)) for f in (0.7, 1.3)]
     for k in range(100):
         u = 10.0 * np.sin(0.05 * k)
         for inst, model in zip((light, heavy), models, strict=True):

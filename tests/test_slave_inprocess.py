@@ -137,7 +137,7 @@ def test_model_description_is_complete() -> None:
     root = QubeServo2(instance_name="x", resources=".").to_xml()
     variables = root.find("ModelVariables")
     by_name = {v.get("name"): (i + 1, v) for i, v in enumerate(variables)}
-    for index, var in by_name.values():
+    for _, var in by_name.values():
         assert var.get("description"), var.get("name")
         real = var.find("Real")
         if real is not None:
