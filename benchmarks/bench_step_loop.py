@@ -342,7 +342,7 @@ def max_abs(a: np.ndarray, b: np.ndarray) -> float:
     return float(np.max(np.abs(a - b))) if a.shape == b.shape else float("inf")
 
 
-def check(trajectories: Mapping[str, Trajectory]) -> bool:
+def check(trajectories: Mapping[str, Trajectory], note: str) -> bool:
     """Print the largest differences from the master's trajectory; True if all agree."""
     reference_run = trajectories["master"]
     ok = True
@@ -357,8 +357,7 @@ def check(trajectories: Mapping[str, Trajectory]) -> bool:
         ok &= agree
         print(f"  {name:<24} max |Δθ| = {d_theta:.3e} rad   max |Δu| = {d_u:.3e} V   "
               f"{'ok' if agree else 'DISAGREE'}")
-    print(f"  final θ(t_N) = {reference_run.theta[-1]:.6f} rad "
-          f"(reference 2 rad, encoder step {counts_resolution(2048):.3e} rad)")
+    print(f"  final θ(t_N) = {reference_run.theta[-1]:.6f} rad ({note})")
     return ok
 
 
@@ -417,7 +416,9 @@ def main(argv: list[str] | None = None) -> int:
             "monolithic simulate_loop": lambda: run_monolithic(
                 loop, plant_values, controller_values, n),
         }
-        ok = check({name: measure()[1] for name, measure in measures.items()})
+        note = (f"r(t_N) = {reference(loop, n)[-1]:g} rad, encoder step "
+                f"{counts_resolution(plant_values['encoder_counts']):.3e} rad")
+        ok = check({name: measure()[1] for name, measure in measures.items()}, note)
         print()
 
         # Round-robin repetitions: slow drift of the machine's speed hits every method alike.

@@ -47,12 +47,11 @@ def _run(args: argparse.Namespace) -> int:
 
 
 def _check(args: argparse.Namespace) -> int:
-    from twodof.runner import _master
+    from twodof.runner import check_scenario
     from twodof.scenario import load_scenario
 
     scenario = load_scenario(args.scenario, args.fmus)
-    for case in scenario.cases:
-        master = _master(scenario, case)
+    for case, master in zip(scenario.cases, check_scenario(scenario), strict=True):
         print(f"{scenario.name}.{case.name}: ok ({len(case.loop.components)} FMUs, "
               f"{master.n_ticks} steps of {master.step:g} s, {case.loop.order})")
     return 0

@@ -16,7 +16,7 @@ from twodof.metrics import step_metrics
 from twodof.plotting import plot_step_responses
 from twodof.scenario import Case, Scenario
 
-__all__ = ["ScenarioResult", "case_metrics", "run_case", "run_scenario"]
+__all__ = ["ScenarioResult", "case_metrics", "check_scenario", "run_case", "run_scenario"]
 
 
 @dataclass
@@ -26,6 +26,17 @@ class ScenarioResult:
     frames: dict[str, pd.DataFrame]
     metrics: dict[str, float | None]
     files: list[Path]
+
+
+def check_scenario(scenario: Scenario, cases: Sequence[Case] | None = None) -> list[Master]:
+    """Check the base loop, then each case, against the FMUs; return one master per case.
+
+    Errors of the base loop are reported without a case name, so a mistake shared by all
+    cases is reported once, where it was written.
+    """
+    if scenario.base not in scenario.cases:
+        _master(scenario, scenario.base)
+    return [_master(scenario, case) for case in (cases or scenario.cases)]
 
 
 def _master(scenario: Scenario, case: Case) -> Master:
@@ -39,7 +50,7 @@ def _master(scenario: Scenario, case: Case) -> Master:
                                       f"{', '.join(master.record_columns)})",
                                       key=f"metrics.{role}", value=name)
     except ConfigError as exc:
-        prefix = f"(case {case.name}) " if len(scenario.cases) > 1 else ""
+        prefix = "" if case is scenario.base else f"(case {case.name}) "
         raise exc.in_file(str(scenario.path), prefix) from None
     return master
 
@@ -86,7 +97,7 @@ def run_scenario(scenario: Scenario, out_dir: Path | None = None,
                 raise ConfigError(f"no such case (cases: {', '.join(known)})",
                                   key="--case", value=name, file=str(scenario.path))
         selected = [known[name] for name in cases]
-    masters = [_master(scenario, case) for case in selected]  # check all before running
+    masters = check_scenario(scenario, selected)  # check everything before running
     frames: dict[str, pd.DataFrame] = {}
     metrics: dict[str, float | None] = {}
     files: list[Path] = []

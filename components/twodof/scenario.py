@@ -93,6 +93,7 @@ class Scenario:
     description: str
     path: Path
     cases: tuple[Case, ...]
+    base: Case
 
 
 def default_fmu_dir() -> Path:
@@ -277,15 +278,21 @@ def load_scenario(path: Path | str, fmu_dir: Path | str | None = None) -> Scenar
     except ConfigError as exc:
         raise exc.in_file(shown) from None
     base = {k: v for k, v in data.items() if k != "cases"}
+    try:  # the base is a complete loop of its own; its errors belong to no case
+        base_case = _case("base", base, path.parent, fmu_dir)
+    except ConfigError as exc:
+        raise exc.in_file(shown) from None
+    if not cases_table:
+        return Scenario(path.stem, str(data.get("title", "")),
+                        str(data.get("description", "")), path, (base_case,), base_case)
     cases = []
-    for name, override in (cases_table.items() or [("base", {})]):
+    for name, override in cases_table.items():
         try:
             override = _table(override, f"cases.{name}")
             _unknown_keys(override, _CASE_KEYS, f"cases.{name}.")
             case = _case(name, _merge(base, override), path.parent, fmu_dir)
         except ConfigError as exc:
-            prefix = f"(case {name}) " if name != "base" else ""
-            raise exc.in_file(shown, prefix) from None
+            raise exc.in_file(shown, f"(case {name}) ") from None
         cases.append(case)
     return Scenario(
         name=path.stem,
@@ -293,4 +300,5 @@ def load_scenario(path: Path | str, fmu_dir: Path | str | None = None) -> Scenar
         description=str(data.get("description", "")),
         path=path,
         cases=tuple(cases),
+        base=base_case,
     )

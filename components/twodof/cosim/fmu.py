@@ -4,7 +4,8 @@ fmpy reads the model description, extracts the archive, loads the shared library
 instantiates the slave. For stepping, the master calls the library's ``fmi2SetReal``,
 ``fmi2DoStep`` and ``fmi2GetReal`` directly with pre-allocated ctypes arrays: fmpy's
 convenience wrappers (``setReal(list)``, ``doStep``) allocate arrays and check status in
-Python on every call, which costs about as much as the FMI call itself.
+Python on every call: about 1 µs per call, 30 % of a closed-loop step with pythonfmu FMUs
+(``benchmarks/bench_step_loop.py``).
 """
 
 from __future__ import annotations

@@ -199,8 +199,7 @@ class Master:
                 try:
                     by_path[path] = FMUDescription(path)
                 except FMULoadError as exc:
-                    raise ConfigError(str(exc).replace(f"{path}: ", ""), key=f"{key}.fmu",
-                                      value=str(comp.fmu)) from None
+                    raise ConfigError(str(exc), key=f"{key}.fmu", value=str(comp.fmu)) from None
             desc = by_path[path]
             self.descriptions[comp.name] = desc
             period = self.step if comp.period is None else _positive(

@@ -1,0 +1,91 @@
+"""The layering of DESIGN.md §2, checked on the source: who may import what.
+
+models imports nothing of ours; design may import models; fmu imports models only (and
+the package root for its version); cosim imports fmpy and never fmu. An FMU's run-time
+files never import python-control, scipy, fmpy, pandas or matplotlib.
+"""
+
+from __future__ import annotations
+
+import ast
+from pathlib import Path
+
+import pytest
+
+from twodof.fmu.builder import runtime_files
+
+PACKAGE = Path(__file__).resolve().parent.parent / "components" / "twodof"
+
+ALLOWED = {
+    "models": {"twodof.models"},
+    "design": {"twodof.models", "twodof.design"},
+    "fmu": {"twodof", "twodof.models", "twodof.fmu"},
+    "cosim": {"twodof.cosim", "twodof.errors"},
+}
+FORBIDDEN_AT_FMU_RUN_TIME = {"control", "scipy", "fmpy", "pandas", "matplotlib", "slycot"}
+
+
+def _imports(path: Path) -> set[str]:
+    """Absolute names imported by a module (relative imports resolved)."""
+    tree = ast.parse(path.read_text())
+    package = ".".join(path.relative_to(PACKAGE.parent).with_suffix("").parts[:-1])
+    names = set()
+    for node in ast.walk(tree):
+        if isinstance(node, ast.Import):
+            names.update(a.name for a in node.names)
+        elif isinstance(node, ast.ImportFrom):
+            if node.level:
+                base = package.split(".")
+                base = base[: len(base) - node.level + 1]
+                module = ".".join([*base, node.module] if node.module else base)
+            else:
+                module = node.module or ""
+            names.add(module)
+    return names
+
+
+def _ours(name: str) -> str | None:
+    if name != "twodof" and not name.startswith("twodof."):
+        return None
+    parts = name.split(".")
+    return ".".join(parts[:2]) if len(parts) > 1 else "twodof"
+
+
+@pytest.mark.parametrize("layer", sorted(ALLOWED))
+def test_layer_imports_only_what_it_may(layer: str) -> None:
+    files = sorted((PACKAGE / layer).rglob("*.py"))
+    if layer == "design" and not files:
+        pytest.skip("design/ has no modules yet")
+    assert files
+    for path in files:
+        for name in _imports(path):
+            ours = _ours(name)
+            if ours is not None:
+                assert ours in ALLOWED[layer], f"{path.relative_to(PACKAGE)} imports {name}"
+
+
+def test_models_import_only_numpy_and_the_standard_library() -> None:
+    for path in sorted((PACKAGE / "models").glob("*.py")):
+        for name in _imports(path):
+            top = name.split(".")[0]
+            assert top in {"numpy", "twodof", "__future__", "math", "dataclasses",
+                           "collections", "typing", "abc"}, f"{path.name} imports {name}"
+
+
+def test_fmu_run_time_files_need_no_heavy_packages() -> None:
+    root = PACKAGE.parent
+    for rel in runtime_files():
+        for name in _imports(root / rel):
+            assert name.split(".")[0] not in FORBIDDEN_AT_FMU_RUN_TIME, f"{rel} imports {name}"
+
+
+def test_cosim_never_imports_fmu() -> None:
+    for path in sorted((PACKAGE / "cosim").glob("*.py")):
+        assert not any(n.startswith("twodof.fmu") for n in _imports(path)), path.name
+
+
+def test_the_checker_sees_relative_imports() -> None:
+    # guard against a checker that silently passes: slave.py imports models relatively
+    names = _imports(PACKAGE / "fmu" / "slave.py")
+    assert "twodof.models.saturation" in names
+    assert "twodof" in names

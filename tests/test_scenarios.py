@@ -1,0 +1,138 @@
+"""Tier 5: every scenario file runs; the CLI writes results and fails in one line."""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from twodof.runner import run_scenario
+from twodof.scenario import load_scenario
+
+pytestmark = pytest.mark.fmu
+
+ROOT = Path(__file__).resolve().parent.parent
+SCENARIO_FILES = sorted((ROOT / "scenarios").glob("*.toml"))
+METRICS = ("settling_time", "rise_time", "overshoot", "peak_error", "rms_error", "iae",
+           "peak_effort")
+
+
+def _cli(*args: str, cwd: Path, fmu_dir: Path) -> subprocess.CompletedProcess:
+    env = {**os.environ, "TWODOF_FMU_DIR": str(fmu_dir)}
+    return subprocess.run([sys.executable, "-m", "twodof.cli", *args], capture_output=True,
+                          text=True, cwd=cwd, env=env, check=False)
+
+
+def test_there_are_scenarios() -> None:
+    assert SCENARIO_FILES
+
+
+@pytest.mark.parametrize("path", SCENARIO_FILES, ids=lambda p: p.stem)
+def test_every_scenario_runs(path: Path, fmu_dir: Path, tmp_path: Path) -> None:
+    scenario = load_scenario(path, fmu_dir)
+    result = run_scenario(scenario, tmp_path)
+    assert {f.name for f in result.files} >= {"timeseries.csv", "metrics.json"}
+    for case in scenario.cases:
+        frame = result.frames[case.name]
+        assert np.isfinite(frame.drop(columns="time").to_numpy()).all()
+        if case.metrics is not None:
+            for metric in METRICS:
+                assert f"{case.name}.{metric}" in result.metrics
+
+
+def test_qube_pd_step_meets_the_issue_settings(fmu_dir: Path, tmp_path: Path) -> None:
+    scenario = load_scenario(ROOT / "scenarios/qube_pd_step.toml", fmu_dir)
+    result = run_scenario(scenario, tmp_path)
+    assert [c.name for c in scenario.cases] == ["pd", "pd_retuned"]
+    q = 2 * np.pi / 2048
+    for name, frame in result.frames.items():
+        assert frame["r"].iloc[-1] == 2.0
+        assert (frame["plant.v_applied"].abs() <= 15.0).all()
+        counts = frame["plant.theta"] / q
+        np.testing.assert_allclose(counts, np.round(counts), atol=1e-9)  # whole counts
+        # both PDs settle on the 2 rad target within the 0.6 s window
+        assert result.metrics[f"{name}.settling_time"] < 0.5
+        assert abs(result.metrics[f"{name}.final_error"]) <= q
+    # the retuned PD (higher Kp) is faster and uses the full +-15 V
+    assert result.metrics["pd_retuned.settling_time"] < result.metrics["pd.settling_time"]
+    assert result.metrics["pd_retuned.peak_effort"] == 15.0
+    assert result.metrics["pd.peak_effort"] == pytest.approx(12.2)  # Kp * 2 rad, unsaturated
+
+
+def test_cli_run_writes_csv_json_and_plot(fmu_dir: Path, tmp_path: Path) -> None:
+    out = tmp_path / "out"
+    proc = _cli("run", str(ROOT / "scenarios/qube_pd_step.toml"), "--out", str(out),
+                cwd=tmp_path, fmu_dir=fmu_dir)
+    assert proc.returncode == 0, proc.stderr
+    metrics = json.loads((out / "metrics.json").read_text())
+    assert set(metrics) >= {f"pd.{m}" for m in METRICS}
+    assert all(isinstance(v, float) for v in metrics.values())
+    series = pd.read_csv(out / "timeseries.csv")
+    assert list(series["case"].unique()) == ["pd", "pd_retuned"]
+    assert {"time", "r", "plant.theta", "controller.u", "plant.v_applied"} <= set(series)
+    png = (out / "qube_pd_step.png").read_bytes()
+    assert png.startswith(b"\x89PNG")
+
+
+def test_cli_list_prints_one_line_per_scenario(fmu_dir: Path) -> None:
+    proc = _cli("list", str(ROOT / "scenarios"), cwd=ROOT, fmu_dir=fmu_dir)
+    assert proc.returncode == 0, proc.stderr
+    lines = proc.stdout.strip().splitlines()
+    assert len(lines) == len(SCENARIO_FILES)
+    assert lines[0].startswith(SCENARIO_FILES[0].stem)
+
+
+def test_cli_check_accepts_the_scenario(fmu_dir: Path) -> None:
+    proc = _cli("check", str(ROOT / "scenarios/qube_pd_step.toml"), cwd=ROOT, fmu_dir=fmu_dir)
+    assert proc.returncode == 0, proc.stderr
+    assert "qube_pd_step.pd: ok" in proc.stdout
+
+
+_BASE = (ROOT / "scenarios/qube_pd_step.toml").read_text()
+
+
+@pytest.mark.parametrize(
+    ("old", "new", "expected"),
+    [
+        ('to = "plant.v_m"', 'to = "plant.vm"',
+         "bad.toml: connections[2].to = 'plant.vm': FMU 'plant' (QubeServo2.fmu) has no "
+         "variable 'vm'; did you mean 'v_m'?"),
+        ('fmu = "QubeServo2"', 'fmu = "QubeServo3"',
+         "bad.toml: fmus.plant.fmu = 'QubeServo3': unknown built-in FMU"),
+        ('fmu = "QubeServo2"', 'fmu = "missing/Plant.fmu"',
+         "bad.toml: fmus.plant.fmu = 'missing/Plant.fmu': no such FMU file"),
+        ("period = 0.002\nparameters = { Kp", "period = 0.003\nparameters = { Kp",
+         "bad.toml: fmus.controller.period = 0.003: period is not an integer multiple of "
+         "the base step 0.002 s"),
+        ("stop_time = 0.6", "stop_tme = 0.6",
+         "bad.toml: simulation.stop_tme: unknown key; did you mean 'stop_time'?"),
+        ("amplitude = 2.0", "amplitude = nan",
+         "bad.toml: sources.r: amplitude must be finite"),
+        ("[simulation]", "[simulation", "bad.toml: invalid TOML"),
+    ],
+)
+def test_bad_scenarios_fail_in_one_line_without_traceback(
+        fmu_dir: Path, tmp_path: Path, old: str, new: str, expected: str) -> None:
+    assert old in _BASE
+    (tmp_path / "bad.toml").write_text(_BASE.replace(old, new, 1))
+    proc = _cli("run", "bad.toml", "--out", "out", cwd=tmp_path, fmu_dir=fmu_dir)
+    assert proc.returncode == 2
+    assert "Traceback" not in proc.stderr
+    lines = proc.stderr.strip().splitlines()
+    assert len(lines) == 1, proc.stderr
+    assert lines[0].startswith("twodof: error: ")
+    assert expected in lines[0], lines[0]
+    assert not (tmp_path / "out").exists()  # nothing ran, nothing half-written
+
+
+def test_debug_flag_shows_the_traceback(fmu_dir: Path, tmp_path: Path) -> None:
+    (tmp_path / "bad.toml").write_text(_BASE.replace('to = "plant.v_m"', 'to = "plant.vm"'))
+    proc = _cli("--debug", "run", "bad.toml", cwd=tmp_path, fmu_dir=fmu_dir)
+    assert proc.returncode != 0
+    assert "Traceback" in proc.stderr
