@@ -335,11 +335,8 @@ class Master:
             for comp in self._ordered():
                 slots.append(self._start(comp, t0, values, column))
             values_np[:n_src] = source_table[0]
-            if loop.order == "jacobi":
-                k = self._run_jacobi(slots, values, values_np, record, source_table, t0, h, n)
-            else:
-                k = self._run_gauss_seidel(slots, values, values_np, record, source_table,
-                                           t0, h, n)
+            k = self._run_ticks(slots, values, values_np, record, source_table, t0, h, n,
+                                jacobi=loop.order == "jacobi")
         except (FMUCallError, KeyboardInterrupt) as exc:
             k = self._progress
             frame = self._frame(times[:k + 1], record[:k + 1], names)
@@ -400,70 +397,61 @@ class Master:
                 raise slot.instance.fail("fmi2GetReal", status, t0)
         return slot
 
-    def _run_gauss_seidel(self, slots: list[_Slot], values: Any, values_np: np.ndarray,
-                          record: np.ndarray, source_table: np.ndarray, t0: float, h: float,
-                          n: int) -> int:
+    def _run_ticks(self, slots: list[_Slot], values: Any, values_np: np.ndarray,
+                   record: np.ndarray, source_table: np.ndarray, t0: float, h: float,
+                   n: int, jacobi: bool) -> int:
+        """Step all ticks (the hot loop): sources, the record row, then the due FMUs."""
         n_src = source_table.shape[1]
+        single_rate = all(s.stride == 1 for s in slots)
         for k in range(n):
             self._progress = k
             t = t0 + k * h
             values_np[:n_src] = source_table[k]
             record[k] = values_np
-            for s in slots:
-                if k % s.stride:
-                    continue
-                buf = s.in_buf
-                for dst, src in s.links:
-                    buf[dst] = values[src]
-                if s.n_in:
-                    status = s.set_real(s.c, s.in_vr, s.n_in, buf)
-                    if status > 1:
-                        raise s.instance.fail("fmi2SetReal", status, t)
-                status = s.do_step(s.c, t, s.period, 1)
-                if status > 1:
-                    raise s.instance.fail("fmi2DoStep", status, t)
-                if s.n_out:
-                    status = s.get_real(s.c, s.out_vr, s.n_out, s.out_ptr)
-                    if status > 1:
-                        raise s.instance.fail("fmi2GetReal", status, t + s.period)
-        self._progress = n
-        values_np[:n_src] = source_table[n]
-        record[n] = values_np
-        return n
-
-    def _run_jacobi(self, slots: list[_Slot], values: Any, values_np: np.ndarray,
-                    record: np.ndarray, source_table: np.ndarray, t0: float, h: float,
-                    n: int) -> int:
-        n_src = source_table.shape[1]
-        for k in range(n):
-            self._progress = k
-            t = t0 + k * h
-            values_np[:n_src] = source_table[k]
-            record[k] = values_np
-            due = [s for s in slots if not k % s.stride]
-            for s in due:
-                buf = s.in_buf
-                for dst, src in s.links:
-                    buf[dst] = values[src]
-                if s.n_in:
-                    status = s.set_real(s.c, s.in_vr, s.n_in, buf)
-                    if status > 1:
-                        raise s.instance.fail("fmi2SetReal", status, t)
-            for s in due:
-                status = s.do_step(s.c, t, s.period, 1)
-                if status > 1:
-                    raise s.instance.fail("fmi2DoStep", status, t)
-            for s in due:
-                if s.n_out:
-                    status = s.get_real(s.c, s.out_vr, s.n_out, s.out_ptr)
-                    if status > 1:
-                        raise s.instance.fail("fmi2GetReal", status, t + s.period)
+            due = slots if single_rate else [s for s in slots if not k % s.stride]
+            if jacobi:  # all inputs from the previous exchange, then all steps, then reads
+                for s in due:
+                    _push_inputs(s, values, t)
+                for s in due:
+                    _do_step(s, t)
+                for s in due:
+                    _pull_outputs(s, t)
+            else:  # in role order, each FMU sees the outputs its predecessors just produced
+                for s in due:
+                    _push_inputs(s, values, t)
+                    _do_step(s, t)
+                    _pull_outputs(s, t)
         self._progress = n
         values_np[:n_src] = source_table[n]
         record[n] = values_np
         return n
 
     _progress = 0
+
+
+def _push_inputs(s: _Slot, values: Any, t: float) -> None:
+    """Copy the slot's connected values into its input buffer and set them."""
+    if s.n_in:
+        buf = s.in_buf
+        for dst, src in s.links:
+            buf[dst] = values[src]
+        status = s.set_real(s.c, s.in_vr, s.n_in, buf)
+        if status > 1:
+            raise s.instance.fail("fmi2SetReal", status, t)
+
+
+def _do_step(s: _Slot, t: float) -> None:
+    status = s.do_step(s.c, t, s.period, 1)
+    if status > 1:
+        raise s.instance.fail("fmi2DoStep", status, t)
+
+
+def _pull_outputs(s: _Slot, t: float) -> None:
+    """Read the slot's outputs straight into its block of the shared value array."""
+    if s.n_out:
+        status = s.get_real(s.c, s.out_vr, s.n_out, s.out_ptr)
+        if status > 1:
+            raise s.instance.fail("fmi2GetReal", status, t + s.period)
 
 
 def simulate(loop: Loop) -> pd.DataFrame:
