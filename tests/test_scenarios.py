@@ -136,3 +136,16 @@ def test_debug_flag_shows_the_traceback(fmu_dir: Path, tmp_path: Path) -> None:
     proc = _cli("--debug", "run", "bad.toml", cwd=tmp_path, fmu_dir=fmu_dir)
     assert proc.returncode != 0
     assert "Traceback" in proc.stderr
+
+
+def test_cli_build_writes_every_fmu(fmu_dir: Path, tmp_path: Path) -> None:
+    from fmpy.validation import validate_fmu
+
+    from twodof.fmu.builder import BUILTIN_FMUS
+
+    proc = _cli("build", "--dest", str(tmp_path / "built"), cwd=tmp_path, fmu_dir=fmu_dir)
+    assert proc.returncode == 0, proc.stderr
+    for name in BUILTIN_FMUS:
+        path = tmp_path / "built" / f"{name}.fmu"
+        assert validate_fmu(str(path)) == []
+        assert path.read_bytes() == (fmu_dir / f"{name}.fmu").read_bytes()
