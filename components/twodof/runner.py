@@ -109,6 +109,11 @@ def run_scenario(scenario: Scenario, out_dir: Path | None = None,
                 if exc.results is not None:
                     frames[case.name] = exc.results
                 raise
+            except KeyboardInterrupt:
+                partial = getattr(master, "partial_results", None)
+                if partial is not None:
+                    frames[case.name] = partial
+                raise
             for key, value in case_metrics(case, frames[case.name]).items():
                 metrics[f"{case.name}.{key}"] = _json_value(value)
     finally:

@@ -316,6 +316,9 @@ class Master:
         FMUCallError
             If an FMU returns error or fatal; its ``results`` attribute holds the rows up to
             the last good communication point.
+        KeyboardInterrupt
+            Re-raised after the FMUs are freed; ``self.partial_results`` then holds the
+            rows up to the last completed communication point.
         """
         loop = self.loop
         h, t0, n = self.step, float(loop.start_time), self.n_ticks
