@@ -1,0 +1,1 @@
+"""Controller synthesis from the papers' specifications (python-control, scipy)."""

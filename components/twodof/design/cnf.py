@@ -1,0 +1,137 @@
+"""Reduced-order 2DOF composite nonlinear feedback design for the QUBE-Servo 2 (seed 002).
+
+Everything is computed from Table I and the stated requirements of Section III.B — nothing
+is typed in from the paper's results; the tests compare with the printed values:
+
+* state feedback ``K`` placing the dominant poles at ``−15 ± 35j`` (eq. 25–26);
+* feedforward gain ``R_s = −[C (A − BK)⁻¹ B]⁻¹`` (eq. 4, 27);
+* the set-point filter ``G_f(s) = (0.011 s + 1)/(0.0091 s + 1)`` (eq. 28, a design choice);
+* ``P`` from ``(A − BK)ᵀP + P(A − BK) + Q = 0`` with ``Q = diag(15, 1)`` (eq. 9, 29) and the
+  nonlinear gain ``K_n = BᵀP`` (eq. 30);
+* the reduced-order observer of eq. (17) for ``L_R = 150``: ``x_v' = F x_v + G sat(u) + H y``
+  with ``F = A22 − L_R A12``, ``G = B21 − L_R B11``, ``H = A21 − L_R A11 + F L_R``, and the
+  speed estimate ``ω̂ = x_v + L_R y`` (the coefficients of eq. 31).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import control
+import numpy as np
+from scipy.linalg import solve_continuous_lyapunov
+
+from twodof.models.qube import QubeParameters
+
+__all__ = ["CNFDesign", "design_cnf"]
+
+
+@dataclass(frozen=True)
+class CNFDesign:
+    """The computed design; units for ``x = [θ, ω]``, ``u`` in V.
+
+    Attributes
+    ----------
+    A, B, C : ndarray, shapes (2, 2), (2, 1), (1, 2)
+        Plant model (eq. 23–24).
+    K : ndarray, shape (2,)
+        State feedback [V/rad, V·s/rad], ``u_x = −K x``.
+    Rs : float
+        Feedforward gain [V/rad].
+    P : ndarray, shape (2, 2)
+        Lyapunov solution.
+    Kn : ndarray, shape (2,)
+        Nonlinear-part gain ``BᵀP``.
+    L_R : float
+        Reduced-order observer gain [1/s].
+    F, G, H : float
+        Observer coefficients: ``x_v' = F x_v + G sat(u) + H y`` ([1/s], [rad/(V·s²)],
+        [rad/s²·1/rad]).
+    filter_num, filter_den : tuple of float
+        ``G_f(s)`` numerator and denominator, highest power first.
+    poles : ndarray, shape (2,)
+        Placed closed-loop poles [rad/s].
+    """
+
+    A: np.ndarray
+    B: np.ndarray
+    C: np.ndarray
+    K: np.ndarray
+    Rs: float
+    P: np.ndarray
+    Kn: np.ndarray
+    L_R: float
+    F: float
+    G: float
+    H: float
+    filter_num: tuple[float, float]
+    filter_den: tuple[float, float]
+    poles: np.ndarray
+
+    @property
+    def damping(self) -> float:
+        """Damping ratio ζ of the placed pair [-]."""
+        p = self.poles[0]
+        return float(-p.real / abs(p))
+
+    @property
+    def natural_frequency(self) -> float:
+        """Natural frequency ω_n of the placed pair [rad/s]."""
+        return float(abs(self.poles[0]))
+
+
+def design_cnf(
+    params: QubeParameters | None = None,
+    poles: tuple[complex, complex] = (-15 + 35j, -15 - 35j),
+    Q: tuple[float, float] = (15.0, 1.0),
+    L_R: float = 150.0,
+    filter_zero_tc: float = 0.011,
+    filter_pole_tc: float = 0.0091,
+) -> CNFDesign:
+    """Compute the reduced-order 2DOF CNF design of seed 002.
+
+    Parameters
+    ----------
+    params : QubeParameters, optional
+        Plant parameters (default Table I).
+    poles : pair of complex
+        Desired closed-loop poles [rad/s] of ``A − BK``.
+    Q : pair of float
+        Diagonal of the Lyapunov weight ``Q``.
+    L_R : float
+        Reduced-order observer gain [1/s]; the observer pole is ``−(a + L_R)``.
+    filter_zero_tc, filter_pole_tc : float
+        Time constants [s] of ``G_f(s) = (T_z s + 1)/(T_p s + 1)``.
+
+    Returns
+    -------
+    CNFDesign
+        The design.
+
+    Raises
+    ------
+    ValueError
+        If the observer pole or a filter time constant is not stable/positive.
+    """
+    params = params or QubeParameters()
+    observer_pole = -params.pole - L_R
+    if not observer_pole < 0:
+        raise ValueError(f"observer gain L_R = {L_R} gives an unstable observer "
+                         f"(pole {observer_pole:.4g} rad/s)")
+    if not (filter_zero_tc > 0 and filter_pole_tc > 0):
+        raise ValueError("set-point filter time constants must be > 0")
+    A, B, C = params.state_space()
+    K = np.asarray(control.place(A, B, list(poles)), dtype=float).ravel()
+    Acl = A - B @ K[None, :]
+    Rs = float(-1.0 / (C @ np.linalg.solve(Acl, B))[0, 0])
+    P = solve_continuous_lyapunov(Acl.T, -np.diag(Q))
+    Kn = (B.T @ P).ravel()
+    A11, A12, A21, A22 = A[0, 0], A[0, 1], A[1, 0], A[1, 1]
+    B11, B21 = B[0, 0], B[1, 0]
+    F = A22 - L_R * A12
+    G = B21 - L_R * B11
+    H = A21 - L_R * A11 + F * L_R
+    return CNFDesign(A=A, B=B, C=C, K=K, Rs=Rs, P=P, Kn=Kn, L_R=float(L_R), F=float(F),
+                     G=float(G), H=float(H), filter_num=(filter_zero_tc, 1.0),
+                     filter_den=(filter_pole_tc, 1.0),
+                     poles=np.linalg.eigvals(Acl))
