@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-import shutil
+import importlib.util
 import subprocess
 import sys
 from pathlib import Path
@@ -13,9 +13,10 @@ ROOT = Path(__file__).resolve().parent.parent
 
 
 def test_ruff_reports_no_problems() -> None:
-    ruff = shutil.which("ruff")
-    if ruff is None:  # installed by the [test] extra; be explicit if it is missing
+    if importlib.util.find_spec("ruff") is None:  # installed by the [test] extra
         pytest.fail(f"ruff is not installed for {sys.executable} (pip install -e '.[test]')")
-    proc = subprocess.run([ruff, "check", "components", "tests", "benchmarks"], cwd=ROOT,
+    # through the interpreter, not PATH: a fresh pyenv may not have rehashed its shims
+    proc = subprocess.run([sys.executable, "-m", "ruff", "check", "components", "tests",
+                           "benchmarks"], cwd=ROOT,
                           capture_output=True, text=True, check=False)
     assert proc.returncode == 0, proc.stdout + proc.stderr
