@@ -16,7 +16,7 @@ from twodof.metrics import step_metrics
 from twodof.plotting import plot_step_responses
 from twodof.scenario import Case, Scenario
 
-__all__ = ["ScenarioResult", "case_metrics", "check_scenario", "run_case", "run_scenario"]
+__all__ = ["ScenarioResult", "case_metrics", "check_scenario", "run_scenario"]
 
 
 @dataclass
@@ -53,11 +53,6 @@ def _master(scenario: Scenario, case: Case) -> Master:
         prefix = "" if case is scenario.base else f"(case {case.name}) "
         raise exc.in_file(str(scenario.path), prefix) from None
     return master
-
-
-def run_case(scenario: Scenario, case: Case) -> pd.DataFrame:
-    """Check and run one case; returns its time series."""
-    return _master(scenario, case).run()
 
 
 def case_metrics(case: Case, frame: pd.DataFrame) -> dict[str, float]:
@@ -110,9 +105,8 @@ def run_scenario(scenario: Scenario, out_dir: Path | None = None,
                     frames[case.name] = exc.results
                 raise
             except KeyboardInterrupt:
-                partial = getattr(master, "partial_results", None)
-                if partial is not None:
-                    frames[case.name] = partial
+                if master.partial_results is not None:
+                    frames[case.name] = master.partial_results
                 raise
             for key, value in case_metrics(case, frames[case.name]).items():
                 metrics[f"{case.name}.{key}"] = _json_value(value)

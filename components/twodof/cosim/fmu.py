@@ -205,12 +205,6 @@ class FMUInstance:
         self._call("fmi2ExitInitializationMode", fmu.exitInitializationMode, start_time)
         self.initialized = True
 
-    def read_real(self, names: list[str]) -> list[float]:
-        """Read Real variables by name (outside the hot path)."""
-        assert self._fmu is not None
-        vrs = [self.description.variables[n].vr for n in names]
-        return list(self._fmu.getReal(vrs)) if vrs else []
-
     def close(self) -> None:
         """Terminate (when still healthy) and free the instance; never raises.
 

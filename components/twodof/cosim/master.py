@@ -170,6 +170,7 @@ class Master:
             raise ConfigError(f"unknown order (allowed: {', '.join(ORDERS)})"
                               f"{_suggest(str(loop.order), ORDERS)}", key="order",
                               value=loop.order)
+        self.partial_results: pd.DataFrame | None = None
         self.descriptions: dict[str, FMUDescription] = {}
         self.strides: dict[str, int] = {}
         self._check_components()
