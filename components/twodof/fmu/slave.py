@@ -157,7 +157,7 @@ def _xml_number(value: Value) -> str:
 class _Var:
     """Book-keeping for one registered variable (value reference = list index)."""
 
-    __slots__ = ("causality", "depends", "discrete", "initial", "spec", "vr")
+    __slots__ = ("causality", "depends", "discrete", "initial", "kind", "spec", "vr")
 
     def __init__(
         self,
@@ -174,12 +174,13 @@ class _Var:
         self.initial = initial
         self.discrete = discrete
         self.depends = depends
+        self.kind = _fmi_type(spec.start)
 
     @property
     def variability(self) -> Fmi2Variability:
         if self.causality in (Fmi2Causality.parameter, Fmi2Causality.calculatedParameter):
             return Fmi2Variability.fixed
-        if self.discrete or _fmi_type(self.spec.start) is not Real:
+        if self.discrete or self.kind is not Real:
             return Fmi2Variability.discrete
         return Fmi2Variability.continuous
 
@@ -219,6 +220,7 @@ class TwodofSlave(Fmi2Slave):
             if o.resolution
         ]
         self._resolutions: dict[str, float] = {}
+        self._limits: dict[str, tuple[float, float]] = {}  # fixed at initialization
         self._input_table = [
             (self._index(i.name), self._index(i.applied) if i.applied else None, i)
             for i in self.inputs
@@ -248,9 +250,8 @@ class TwodofSlave(Fmi2Slave):
             def setter(value: Value) -> None:
                 self._set(index, value)
 
-        fmi_type = _fmi_type(spec.start)
         self.register_variable(
-            fmi_type(
+            var.kind(
                 spec.name,
                 causality=causality,
                 description=spec.description,
@@ -293,7 +294,7 @@ class TwodofSlave(Fmi2Slave):
         var = self._vars[index]
         if var.causality is Fmi2Causality.parameter and self._initialized:
             raise ValueError(f"parameter {var.spec.name} is fixed after initialization")
-        kind = _fmi_type(var.spec.start)
+        kind = var.kind
         self._values[index] = bool(value) if kind is Boolean else (
             int(value) if kind is Integer else float(value))
 
@@ -325,6 +326,7 @@ class TwodofSlave(Fmi2Slave):
         """Check the parameters, build the model and compute derived values."""
         try:
             params = self._checked_parameters()
+            self._resolve_limits()
             self.model = self.create_model(params)
             for d in self.derived:
                 self._values[self._index(d.name)] = getattr(self.model, d.attribute or d.name)
@@ -363,12 +365,17 @@ class TwodofSlave(Fmi2Slave):
                     raise ValueError(f"parameter {o.resolution} = {value} must be >= 0")
         return params
 
+    def _resolve_limits(self) -> None:
+        """Read the limit parameters once: they are fixed after initialization."""
+        self._limits = {
+            i.name: (float(self._values[self._index(i.limits[0])]),
+                     float(self._values[self._index(i.limits[1])]))
+            for i in self.inputs if i.limits
+        }
+
     def _clip(self, spec: Input, value: float) -> float:
-        if not spec.limits:
-            return value
-        lo = float(self._values[self._index(spec.limits[0])])
-        hi = float(self._values[self._index(spec.limits[1])])
-        return saturate(value, lo, hi)
+        limits = self._limits.get(spec.name)
+        return value if limits is None else saturate(value, *limits)
 
     def _store(self, exact: Mapping[str, float]) -> None:
         values = self._values
@@ -418,6 +425,7 @@ class TwodofSlave(Fmi2Slave):
         """Restore a state returned by :meth:`_get_fmu_state` (or its JSON round trip)."""
         self._values[:] = state["values"]
         self._resolutions = dict(state["resolutions"])
+        self._resolve_limits()
         if state["model"] is not None:
             if self.model is None:
                 self.model = self.create_model(
@@ -476,7 +484,7 @@ class TwodofSlave(Fmi2Slave):
         return root
 
     def _write_units(self, root: Element) -> None:
-        used = sorted({v.spec.unit for v in self._vars if _fmi_type(v.spec.start) is Real})
+        used = sorted({v.spec.unit for v in self._vars if v.kind is Real})
         node = SubElement(root, "UnitDefinitions")
         for name in used:
             unit = SubElement(node, "Unit", {"name": name})
@@ -496,7 +504,7 @@ class TwodofSlave(Fmi2Slave):
         if var.initial is not None:
             attrs["initial"] = var.initial.name
         node = Element("ScalarVariable", attrs)
-        fmi_type = _fmi_type(spec.start)
+        fmi_type = var.kind
         type_attrs: dict[str, str] = {}
         if fmi_type is Real:
             type_attrs["unit"] = spec.unit
