@@ -44,23 +44,26 @@ import math
 import os
 import tomllib
 from collections.abc import Mapping
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 from twodof.cosim.master import Component, Connection, Loop
 from twodof.cosim.signals import Source, source_from_spec
+from twodof.design.registry import DESIGNS, apply_design
 from twodof.errors import ConfigError
 from twodof.fmu.builder import BUILTIN_FMUS
 
 __all__ = ["Case", "MetricsSpec", "Scenario", "default_fmu_dir", "load_scenario"]
 
 _TOP_KEYS = ("title", "description", "simulation", "fmus", "sources", "connections",
-             "record", "metrics", "cases")
+             "record", "metrics", "analysis", "paper", "cases")
 _SIMULATION_KEYS = ("step", "stop_time", "start_time", "order")
-_FMU_KEYS = ("fmu", "role", "period", "parameters")
+_FMU_KEYS = ("fmu", "role", "period", "design", "parameters")
 _CONNECTION_KEYS = ("from", "to")
 _METRICS_KEYS = ("reference", "output", "effort", "band")
+_ANALYSIS_KEYS = ("kind",)
+ANALYSES = ("qube_loop",)
 _CASE_KEYS = tuple(k for k in _TOP_KEYS if k != "cases")
 
 
@@ -82,6 +85,8 @@ class Case:
     description: str
     loop: Loop
     metrics: MetricsSpec | None
+    analysis: str | None = None
+    paper: Mapping[str, float] = field(default_factory=dict)
 
 
 @dataclass(frozen=True)
@@ -116,11 +121,22 @@ def _table(value: Any, key: str) -> Mapping[str, Any]:
     return value
 
 
-def _merge(base: dict[str, Any], override: Mapping[str, Any]) -> dict[str, Any]:
+def _merge(base: dict[str, Any], override: Mapping[str, Any], path: str = "") -> dict[str, Any]:
+    """Deep-merge ``override`` into ``base``.
+
+    Tables merge key by key, other values replace, with one exception: a component table
+    (``fmus.NAME``) that names a different ``fmu`` replaces the base table whole, because
+    another FMU has other parameters.
+    """
     merged = copy.deepcopy(base)
     for key, value in override.items():
-        if isinstance(value, Mapping) and isinstance(merged.get(key), Mapping):
-            merged[key] = _merge(dict(merged[key]), value)
+        replaces_fmu = (path == "fmus." and isinstance(value, Mapping) and "fmu" in value
+                        and isinstance(merged.get(key), Mapping)
+                        and value["fmu"] != merged[key].get("fmu"))
+        if replaces_fmu:
+            merged[key] = copy.deepcopy(value)
+        elif isinstance(value, Mapping) and isinstance(merged.get(key), Mapping):
+            merged[key] = _merge(dict(merged[key]), value, f"{path}{key}.")
         else:
             merged[key] = copy.deepcopy(value)
     return merged
@@ -168,7 +184,8 @@ def _components(data: Mapping[str, Any], base_dir: Path, fmu_dir: Path) -> list[
         period = spec.get("period")
         if period is not None:
             period = _number(spec, "period", where)
-        parameters = _table(spec.get("parameters", {}), f"{where}parameters")
+        parameters = {**_design(spec.get("design"), f"{where}design"),
+                      **_table(spec.get("parameters", {}), f"{where}parameters")}
         components.append(Component(
             name=name,
             fmu=_resolve_fmu(spec["fmu"], f"{where}fmu", base_dir, fmu_dir),
@@ -178,6 +195,23 @@ def _components(data: Mapping[str, Any], base_dir: Path, fmu_dir: Path) -> list[
             key=f"fmus.{name}",
         ))
     return components
+
+
+def _design(spec: Any, key: str) -> dict[str, Any]:
+    """Parameter values of a named design: ``"name"`` or ``{ name = "...", option = ... }``."""
+    if spec is None:
+        return {}
+    options = dict(_table(spec, key)) if not isinstance(spec, str) else {"name": spec}
+    name = options.pop("name", None)
+    if name not in DESIGNS:
+        close = difflib.get_close_matches(str(name), list(DESIGNS), n=1)
+        hint = f"; did you mean {close[0]!r}?" if close else ""
+        raise ConfigError(f"unknown design (designs: {', '.join(DESIGNS)}){hint}",
+                          key=f"{key}.name" if not isinstance(spec, str) else key, value=name)
+    try:
+        return apply_design(name, options)
+    except (TypeError, ValueError) as exc:
+        raise ConfigError(f"design {name!r}: {exc}", key=key, value=dict(options)) from None
 
 
 def _sources(data: Mapping[str, Any]) -> dict[str, Source]:
@@ -222,6 +256,24 @@ def _metrics(data: Mapping[str, Any]) -> MetricsSpec | None:
     return MetricsSpec(**names, band=_number(spec, "band", "metrics.", 0.02))
 
 
+def _analysis(data: Mapping[str, Any]) -> str | None:
+    if "analysis" not in data:
+        return None
+    spec = _table(data["analysis"], "analysis")
+    _unknown_keys(spec, _ANALYSIS_KEYS, "analysis.")
+    if spec.get("kind") not in ANALYSES:
+        raise ConfigError(f"unknown analysis (analyses: {', '.join(ANALYSES)})",
+                          key="analysis.kind", value=spec.get("kind"))
+    return str(spec["kind"])
+
+
+def _paper(data: Mapping[str, Any]) -> dict[str, float]:
+    paper = {}
+    for metric, value in _table(data.get("paper", {}), "paper").items():
+        paper[metric] = _number({metric: value}, metric, "paper.")
+    return paper
+
+
 def _case(name: str, data: Mapping[str, Any], base_dir: Path, fmu_dir: Path) -> Case:
     simulation = _table(data.get("simulation", {}), "simulation")
     _unknown_keys(simulation, _SIMULATION_KEYS, "simulation.")
@@ -238,7 +290,8 @@ def _case(name: str, data: Mapping[str, Any], base_dir: Path, fmu_dir: Path) -> 
         order=simulation.get("order", "gauss-seidel"),
         record=tuple(record),
     )
-    return Case(name, str(data.get("description", "")), loop, _metrics(data))
+    return Case(name, str(data.get("description", "")), loop, _metrics(data),
+                _analysis(data), _paper(data))
 
 
 def load_scenario(path: Path | str, fmu_dir: Path | str | None = None) -> Scenario:

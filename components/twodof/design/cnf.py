@@ -21,9 +21,10 @@ import control
 import numpy as np
 from scipy.linalg import solve_continuous_lyapunov
 
+from twodof.models.cnf import CNFGains
 from twodof.models.qube import QubeParameters
 
-__all__ = ["CNFDesign", "design_cnf"]
+__all__ = ["CNFDesign", "cnf_gains", "design_cnf"]
 
 
 @dataclass(frozen=True)
@@ -135,3 +136,27 @@ def design_cnf(
                      G=float(G), H=float(H), filter_num=(filter_zero_tc, 1.0),
                      filter_den=(filter_pole_tc, 1.0),
                      poles=np.linalg.eigvals(Acl))
+
+
+def cnf_gains(design: CNFDesign | None = None, beta: float = 0.16, alpha: float = 8.0,
+              u_limit: float = 15.0) -> CNFGains:
+    """Coefficients of :class:`twodof.models.cnf.DiscreteCNF` for a design.
+
+    Parameters
+    ----------
+    design : CNFDesign, optional
+        Default :func:`design_cnf` ().
+    beta, alpha : float
+        Nonlinear function ρ(e) = −β exp(−α α0 |e|); ``beta = 0`` is the linear 2DOF law.
+    u_limit : float
+        Symmetric actuator limit [V] assumed by the observer.
+    """
+    d = design or design_cnf()
+    Acl = d.A - d.B @ d.K[None, :]
+    Rd = (-np.linalg.solve(Acl, d.B) * d.Rs).ravel()
+    return CNFGains(
+        K1=float(d.K[0]), K2=float(d.K[1]), Rs=d.Rs, Kn1=float(d.Kn[0]), Kn2=float(d.Kn[1]),
+        Rd1=float(Rd[0]), Rd2=float(Rd[1]), beta=float(beta), alpha=float(alpha), L_R=d.L_R,
+        F=d.F, G=d.G, H=d.H, Tz=d.filter_num[0], Tp=d.filter_den[0], u_min=-u_limit,
+        u_max=u_limit,
+    )

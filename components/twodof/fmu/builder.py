@@ -33,6 +33,7 @@ SLAVES_DIR = Path(__file__).resolve().parent / "slaves"
 BUILTIN_FMUS: dict[str, str] = {
     "QubeServo2": "twodof_qube_servo2.py",
     "PDController": "twodof_pd_controller.py",
+    "CNFController": "twodof_cnf_controller.py",
 }
 
 _FIXED_DATE = (2020, 1, 1, 0, 0, 0)

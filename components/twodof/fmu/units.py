@@ -25,6 +25,8 @@ UNITS: dict[str, UnitDef] = {
     "1": UnitDef({}),
     "s": UnitDef({"s": 1}, (("ms", 1e3),)),
     "1/s": UnitDef({"s": -1}),
+    "1/s2": UnitDef({"s": -2}),
+    "1/rad": UnitDef({"rad": -1}),
     "rad": UnitDef({"rad": 1}, (("deg", 180.0 / math.pi),)),
     "rad/s": UnitDef({"rad": 1, "s": -1}, (("rpm", 30.0 / math.pi),)),
     "rad/s2": UnitDef({"rad": 1, "s": -2}),
@@ -38,4 +40,5 @@ UNITS: dict[str, UnitDef] = {
     "N.m/A": UnitDef({"kg": 1, "m": 2, "s": -2, "A": -1}),
     "V.s/rad": UnitDef({"kg": 1, "m": 2, "s": -2, "A": -1, "rad": -1}),
     "V/rad": UnitDef({"kg": 1, "m": 2, "s": -3, "A": -1, "rad": -1}),
+    "rad/(V.s2)": UnitDef({"kg": -1, "m": -2, "s": 1, "A": 1, "rad": 1}),
 }
