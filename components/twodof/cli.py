@@ -41,7 +41,7 @@ def _run(args: argparse.Namespace) -> int:
     for path in result.files:
         print(path)
     for key, value in result.metrics.items():
-        shown = "n/a" if value is None else f"{value:.6g}"
+        shown = "n/a" if value is None else value if isinstance(value, str) else f"{value:.6g}"
         print(f"  {key:<32} {shown}")
     return 0
 

@@ -10,6 +10,7 @@ from pathlib import Path
 
 import pandas as pd
 
+from twodof.analysis import qube_loop_metrics
 from twodof.cosim.master import Master
 from twodof.errors import ConfigError, FMUCallError
 from twodof.metrics import step_metrics
@@ -24,7 +25,7 @@ class ScenarioResult:
     """What a scenario run produced."""
 
     frames: dict[str, pd.DataFrame]
-    metrics: dict[str, float | None]
+    metrics: dict[str, float | str | None]
     files: list[Path]
 
 
@@ -65,8 +66,11 @@ def case_metrics(case: Case, frame: pd.DataFrame) -> dict[str, float]:
                         band=spec.band).as_dict()
 
 
-def _json_value(value: float) -> float | None:
-    return None if isinstance(value, float) and not math.isfinite(value) else value
+def _json_value(value: float) -> float | str | None:
+    """JSON has no infinity: infinite values are written as "inf"/"-inf", NaN as null."""
+    if isinstance(value, float) and math.isinf(value):
+        return "inf" if value > 0 else "-inf"
+    return None if isinstance(value, float) and math.isnan(value) else value
 
 
 def _write_timeseries(frames: dict[str, pd.DataFrame], path: Path) -> None:
@@ -108,12 +112,45 @@ def run_scenario(scenario: Scenario, out_dir: Path | None = None,
                 if master.partial_results is not None:
                     frames[case.name] = master.partial_results
                 raise
-            for key, value in case_metrics(case, frames[case.name]).items():
+            computed = case_metrics(case, frames[case.name])
+            if case.analysis == "qube_loop":
+                computed.update(qube_loop_metrics(master))
+            for key, value in computed.items():
                 metrics[f"{case.name}.{key}"] = _json_value(value)
+            for key, value in case.paper.items():
+                if key not in computed:
+                    raise ConfigError("paper value for a metric this case does not compute "
+                                      f"(computed: {', '.join(computed)})",
+                                      key=f"cases.{case.name}.paper.{key}", value=value,
+                                      file=str(scenario.path))
+                metrics[f"{case.name}.{key}.paper"] = _json_value(value)
     finally:
         if out_dir is not None and frames:
             files = _write(scenario, selected, frames, metrics, Path(out_dir))
     return ScenarioResult(frames, metrics, files)
+
+
+def _format(value: float | str | None) -> str:
+    if value is None:
+        return "n/a"
+    if isinstance(value, str):
+        return "∞" if value == "inf" else value
+    return f"{value:.4g}"
+
+
+def _paper_table(scenario: Scenario, selected: list[Case],
+                 metrics: dict[str, float | str | None]) -> str:
+    """Markdown table: settling time, overshoot and every metric with a printed value."""
+    lines = [f"# {scenario.title or scenario.name}", "",
+             "| case | metric | computed | paper |", "|---|---|---|---|"]
+    for case in selected:
+        keys = ["settling_time", "overshoot", *[k for k in case.paper
+                                                if k not in ("settling_time", "overshoot")]]
+        for key in keys:
+            computed = metrics.get(f"{case.name}.{key}")
+            printed = metrics.get(f"{case.name}.{key}.paper", "—")
+            lines.append(f"| {case.name} | {key} | {_format(computed)} | {_format(printed)} |")
+    return "\n".join(lines) + "\n"
 
 
 def _write(scenario: Scenario, selected: list[Case], frames: dict[str, pd.DataFrame],
@@ -122,6 +159,9 @@ def _write(scenario: Scenario, selected: list[Case], frames: dict[str, pd.DataFr
     files = [out_dir / "timeseries.csv", out_dir / "metrics.json"]
     _write_timeseries(frames, files[0])
     files[1].write_text(json.dumps(metrics, indent=2, sort_keys=True) + "\n")
+    if any(c.paper for c in selected):
+        files.append(out_dir / "table.md")
+        files[-1].write_text(_paper_table(scenario, selected, metrics))
     spec = next((c.metrics for c in selected if c.metrics is not None), None)
     if spec is not None:
         files.append(plot_step_responses(

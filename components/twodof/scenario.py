@@ -125,8 +125,9 @@ def _merge(base: dict[str, Any], override: Mapping[str, Any], path: str = "") ->
     """Deep-merge ``override`` into ``base``.
 
     Tables merge key by key, other values replace, with one exception: a component table
-    (``fmus.NAME``) that names a different ``fmu`` replaces the base table whole, because
-    another FMU has other parameters.
+    (``fmus.NAME``) that names a different ``fmu`` replaces the base's ``fmu``, ``design``
+    and ``parameters`` whole, because another FMU has other parameters; the component's
+    place in the loop (``role``, ``period``) is kept unless the case sets it too.
     """
     merged = copy.deepcopy(base)
     for key, value in override.items():
@@ -134,7 +135,8 @@ def _merge(base: dict[str, Any], override: Mapping[str, Any], path: str = "") ->
                         and isinstance(merged.get(key), Mapping)
                         and value["fmu"] != merged[key].get("fmu"))
         if replaces_fmu:
-            merged[key] = copy.deepcopy(value)
+            slot = {k: merged[key][k] for k in ("role", "period") if k in merged[key]}
+            merged[key] = {**slot, **copy.deepcopy(value)}
         elif isinstance(value, Mapping) and isinstance(merged.get(key), Mapping):
             merged[key] = _merge(dict(merged[key]), value, f"{path}{key}.")
         else:

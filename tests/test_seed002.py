@@ -1,0 +1,96 @@
+"""Seed 002 reproduced: the Fig. 3, Fig. 5 and Table II scenarios and what they must show."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from twodof.runner import ScenarioResult, run_scenario
+from twodof.scenario import load_scenario
+
+pytestmark = pytest.mark.fmu
+
+ROOT = Path(__file__).resolve().parent.parent
+Q = 2 * np.pi / 2048
+SEED002 = ("qube_pd_step", "qube_fig3", "qube_fig5", "qube_table2")
+
+
+@pytest.fixture(scope="module")
+def results(fmu_dir: Path, tmp_path_factory: pytest.TempPathFactory) -> dict[str, tuple]:
+    out = {}
+    for name in SEED002:
+        directory = tmp_path_factory.mktemp(name)
+        scenario = load_scenario(ROOT / "scenarios" / f"{name}.toml", fmu_dir)
+        out[name] = (run_scenario(scenario, directory), directory)
+    return out
+
+
+def _result(results: dict, name: str) -> ScenarioResult:
+    return results[name][0]
+
+
+@pytest.mark.parametrize("name", SEED002)
+def test_outputs_are_whole_encoder_counts_and_voltage_stays_within_15_v(results, name) -> None:
+    for frame in _result(results, name).frames.values():
+        counts = frame["plant.theta"].to_numpy() / Q
+        np.testing.assert_allclose(counts, np.round(counts), rtol=0, atol=1e-9)
+        assert np.max(np.abs(frame["plant.v_applied"])) <= 15.0
+
+
+def test_fig3_cnf_settles_faster_than_both_pds(results) -> None:
+    m = _result(results, "qube_fig3").metrics
+    for rate in ("", "_1khz"):
+        assert m[f"cnf{rate}.settling_time"] < m[f"pd{rate}.settling_time"]
+        assert m[f"cnf{rate}.settling_time"] < m[f"pd_retuned{rate}.settling_time"]
+        # the lightly damped linear law overshoots and settles far later (Sec. III.C)
+        assert m[f"linear{rate}.overshoot"] > 0.2
+        assert m[f"linear{rate}.settling_time"] > 3 * m[f"cnf{rate}.settling_time"]
+
+
+def test_fig3_cnf_and_linear_coincide_until_the_error_gets_small(results) -> None:
+    frames = _result(results, "qube_fig3").frames
+    cnf, linear = frames["cnf"], frames["linear"]
+    error = np.abs(cnf["r"] - cnf["plant.theta"]).to_numpy()
+    gap = np.abs(cnf["plant.theta"] - linear["plant.theta"]).to_numpy()
+    first_half = error > 1.0  # more than half of the 2 rad step still to go
+    # rho = -beta exp(-alpha |e| / |step|) is below beta e^-4 there: at most one count apart
+    assert gap[first_half].max() <= Q * (1 + 1e-9)
+    # near the target the nonlinear part acts: the responses separate by many counts
+    assert gap.max() > 100 * Q
+    u_n = cnf["controller.u_n"].to_numpy()
+    # [V]: a few percent of the 15 V range while |e| > 1 rad (measured 0.55 V at most)
+    assert np.max(np.abs(u_n[1:][first_half[:-1]])) < 1.0
+    assert np.max(np.abs(u_n)) > 3.0  # the notch of Fig. 3
+
+
+def test_fig5_heavier_disc_favours_the_pd(results) -> None:
+    m = _result(results, "qube_fig5").metrics
+    # paper: "the system using PD-controller seems to be better when the load increases"
+    assert m["pd_heavy.settling_time"] < m["cnf_heavy.settling_time"]
+    assert m["cnf_nominal.settling_time"] < m["pd_nominal.settling_time"]
+
+
+def test_table2_reproduces_the_cnf_margins_and_reports_the_paper_beside(results) -> None:
+    result, directory = results["qube_table2"]
+    m = json.loads((directory / "metrics.json").read_text())
+    assert m == pytest.approx(json.loads(json.dumps(result.metrics)))
+    # printed precision of Table II: PM to 0.1 deg, Sm to 0.01, BW to 0.1 rad/s
+    for suffix in ("initial", "final"):
+        assert m[f"cnf.gain_margin_{suffix}"] == "inf" == m[f"cnf.gain_margin_{suffix}.paper"]
+        assert round(m[f"cnf.phase_margin_deg_{suffix}"], 1) == \
+            m[f"cnf.phase_margin_deg_{suffix}.paper"]
+        assert round(m[f"cnf.stability_margin_{suffix}"], 2) == \
+            m[f"cnf.stability_margin_{suffix}.paper"]
+        assert round(m[f"cnf.bandwidth_filtered_{suffix}"], 1) == \
+            m[f"cnf.bandwidth_filtered_{suffix}.paper"]
+    assert round(m["pd.bandwidth_r_to_y"], 1) == m["pd.bandwidth_r_to_y.paper"]
+    # not reproduced (README): PD phase and stability margins, the retuned PD bandwidth,
+    # and the PD settling times; the CNF settling time is within 6 % of the printed 56.8 ms
+    assert abs(m["pd.phase_margin_deg"] - 66.5) > 10
+    assert abs(m["cnf.settling_time"] / 0.0568 - 1) < 0.06
+    table = (directory / "table.md").read_text()
+    assert "| cnf | phase_margin_deg_initial | 38.97 | 39 |" in table
+    assert table.count("\n| ") == 1 + 10 + 6 + 6  # header, then one row per figure
