@@ -166,5 +166,6 @@ def _write(scenario: Scenario, selected: list[Case], frames: dict[str, pd.DataFr
     if spec is not None:
         files.append(plot_step_responses(
             frames, output=spec.output, reference=spec.reference, effort=spec.effort,
-            title=scenario.title or scenario.name, path=out_dir / f"{scenario.name}.png"))
+            title=scenario.title or scenario.name, path=out_dir / f"{scenario.name}.png",
+            time_max=scenario.plot.time_max, components=scenario.plot.components))
     return files

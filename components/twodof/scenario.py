@@ -54,17 +54,18 @@ from twodof.design.registry import DESIGNS, apply_design
 from twodof.errors import ConfigError
 from twodof.fmu.builder import BUILTIN_FMUS
 
-__all__ = ["Case", "MetricsSpec", "Scenario", "default_fmu_dir", "load_scenario"]
+__all__ = ["Case", "MetricsSpec", "PlotSpec", "Scenario", "default_fmu_dir", "load_scenario"]
 
 _TOP_KEYS = ("title", "description", "simulation", "fmus", "sources", "connections",
-             "record", "metrics", "analysis", "paper", "cases")
+             "record", "metrics", "analysis", "paper", "plot", "cases")
 _SIMULATION_KEYS = ("step", "stop_time", "start_time", "order")
 _FMU_KEYS = ("fmu", "role", "period", "design", "parameters")
 _CONNECTION_KEYS = ("from", "to")
 _METRICS_KEYS = ("reference", "output", "effort", "band")
 _ANALYSIS_KEYS = ("kind",)
 ANALYSES = ("qube_loop",)
-_CASE_KEYS = tuple(k for k in _TOP_KEYS if k != "cases")
+_CASE_KEYS = tuple(k for k in _TOP_KEYS if k not in ("cases", "plot"))
+_PLOT_KEYS = ("time_max", "components")
 
 
 @dataclass(frozen=True)
@@ -75,6 +76,14 @@ class MetricsSpec:
     output: str
     effort: str
     band: float = 0.02
+
+
+@dataclass(frozen=True)
+class PlotSpec:
+    """Figure options: right end of the time axis [s], signals of a third panel."""
+
+    time_max: float | None = None
+    components: tuple[str, ...] = ()
 
 
 @dataclass(frozen=True)
@@ -99,6 +108,7 @@ class Scenario:
     path: Path
     cases: tuple[Case, ...]
     base: Case
+    plot: PlotSpec = PlotSpec()
 
 
 def default_fmu_dir() -> Path:
@@ -269,6 +279,17 @@ def _analysis(data: Mapping[str, Any]) -> str | None:
     return str(spec["kind"])
 
 
+def _plot(data: Mapping[str, Any]) -> PlotSpec:
+    spec = _table(data.get("plot", {}), "plot")
+    _unknown_keys(spec, _PLOT_KEYS, "plot.")
+    time_max = _number(spec, "time_max", "plot.", math.inf)
+    components = spec.get("components", [])
+    if not isinstance(components, list) or not all(isinstance(c, str) for c in components):
+        raise ConfigError("must be a list of signal names", key="plot.components",
+                          value=components)
+    return PlotSpec(None if math.isinf(time_max) else time_max, tuple(components))
+
+
 def _paper(data: Mapping[str, Any]) -> dict[str, float]:
     paper = {}
     for metric, value in _table(data.get("paper", {}), "paper").items():
@@ -332,14 +353,18 @@ def load_scenario(path: Path | str, fmu_dir: Path | str | None = None) -> Scenar
         cases_table = _table(data.get("cases", {}), "cases")
     except ConfigError as exc:
         raise exc.in_file(shown) from None
-    base = {k: v for k, v in data.items() if k != "cases"}
+    try:
+        plot = _plot(data)
+    except ConfigError as exc:
+        raise exc.in_file(shown) from None
+    base = {k: v for k, v in data.items() if k not in ("cases", "plot")}
     try:  # the base is a complete loop of its own; its errors belong to no case
         base_case = _case("base", base, path.parent, fmu_dir)
     except ConfigError as exc:
         raise exc.in_file(shown) from None
     if not cases_table:
         return Scenario(path.stem, str(data.get("title", "")),
-                        str(data.get("description", "")), path, (base_case,), base_case)
+                        str(data.get("description", "")), path, (base_case,), base_case, plot)
     cases = []
     for name, override in cases_table.items():
         try:
@@ -356,4 +381,5 @@ def load_scenario(path: Path | str, fmu_dir: Path | str | None = None) -> Scenar
         path=path,
         cases=tuple(cases),
         base=base_case,
+        plot=plot,
     )
