@@ -34,6 +34,8 @@ BUILTIN_FMUS: dict[str, str] = {
     "QubeServo2": "twodof_qube_servo2.py",
     "PDController": "twodof_pd_controller.py",
     "CNFController": "twodof_cnf_controller.py",
+    "BeltServoPlant": "twodof_belt_servo.py",
+    "Switching2DOFController": "twodof_switching_controller.py",
 }
 
 _FIXED_DATE = (2020, 1, 1, 0, 0, 0)

@@ -41,4 +41,8 @@ UNITS: dict[str, UnitDef] = {
     "V.s/rad": UnitDef({"kg": 1, "m": 2, "s": -2, "A": -1, "rad": -1}),
     "V/rad": UnitDef({"kg": 1, "m": 2, "s": -3, "A": -1, "rad": -1}),
     "rad/(V.s2)": UnitDef({"kg": -1, "m": -2, "s": 1, "A": 1, "rad": 1}),
+    "N.m/rad": UnitDef({"kg": 1, "m": 2, "s": -2, "rad": -1}),
+    "N.m.s/rad": UnitDef({"kg": 1, "m": 2, "s": -1, "rad": -1}),
+    "A.s/rad": UnitDef({"A": 1, "s": 1, "rad": -1}),
+    "A/rad": UnitDef({"A": 1, "rad": -1}),
 }

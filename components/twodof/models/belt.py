@@ -1,0 +1,189 @@
+"""Belt-driven servomechanism (seed 000, Chen & Tsai): rigid nominal model and two-mass belts.
+
+The drive is current controlled, so the motor torque is ``K_t i``. The paper's nominal model
+(Section V.A) is the rigid one-mass system from current ``i`` [A] to motor speed ``ω`` [rad/s]::
+
+    P_n(s) = K_t / (J s + B) = 0.53 / (0.0046 s + 0.0012).
+
+The paper only *draws* the tight and loose belts (Fig. 2). They are modelled here as two-mass
+systems, motor inertia ``J_m`` and load inertia ``J_l`` coupled by a belt of stiffness ``k``
+and damping ``c`` (pulley ratio 1, the load referred to the motor side)::
+
+    J_m ω_m' = K_t i − B_m ω_m − k (θ_m − θ_l) − c (ω_m − ω_l)
+    J_l ω_l' =        − B_l ω_l + k (θ_m − θ_l) + c (ω_m − ω_l) − d
+
+with ``d`` [N·m] the load torque, acting on the load. The encoder sits on the motor, so the
+measured outputs are ``θ_m`` and ``ω_m``. With ``J_m = J_l = 0.0023`` kg·m² the total inertia
+is the nominal ``J``; the belt resonance ``sqrt(k J / (J_m J_l))`` is 100 Hz (tight) and 60 Hz
+(loose) with the same belt damping, chosen so that ``|P/P_n − 1| < |W_u|`` (eq. 1) on every
+frequency a 10 kHz loop can see (tests/test_models_belt.py checks it on a dense grid). The
+rigid model is the limit ``k → ∞``: ``J = J_m + J_l``, ``B = B_m + B_l``, ``d`` on the same mass.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, fields, replace
+
+import numpy as np
+
+from .linear import ZOHStepper
+
+__all__ = ["BELT_VARIANTS", "BeltParameters", "BeltServo", "belt_variant"]
+
+#: Integer codes of the belt variants, as the FMU parameter ``belt`` takes them.
+BELT_VARIANTS = {"nominal": 0, "tight": 1, "loose": 2, "custom": 3}
+
+_TIGHT_STIFFNESS = 454.0  # N·m/rad: (2π·100 Hz)² · J_m J_l / (J_m + J_l)
+_LOOSE_STIFFNESS = 163.0  # N·m/rad: (2π·60 Hz)² · J_m J_l / (J_m + J_l)
+_BELT_DAMPING = 0.22  # N·m·s/rad: damping ratio 0.15 (tight) and 0.25 (loose)
+
+
+@dataclass(frozen=True)
+class BeltParameters:
+    """Physical parameters of the belt-driven servo (defaults: the nominal rigid model).
+
+    Attributes
+    ----------
+    K_t : float
+        Torque constant [N·m/A].
+    J_m, J_l : float
+        Motor-side and load-side inertia [kg·m²]; the rigid model uses their sum.
+    B_m, B_l : float
+        Viscous friction on the motor and on the load [N·m·s/rad].
+    k_belt : float
+        Belt stiffness [N·m/rad]; ``math.inf`` is the rigid model.
+    c_belt : float
+        Belt damping [N·m·s/rad] (unused by the rigid model).
+    """
+
+    K_t: float = 0.53
+    J_m: float = 0.0023
+    J_l: float = 0.0023
+    B_m: float = 0.0012
+    B_l: float = 0.0
+    k_belt: float = math.inf
+    c_belt: float = _BELT_DAMPING
+
+    def __post_init__(self) -> None:
+        for f in fields(self):
+            value = getattr(self, f.name)
+            if math.isnan(value) or value < 0.0 or (math.isinf(value) and f.name != "k_belt"):
+                raise ValueError(f"belt parameter {f.name} must be finite and >= 0, got {value}")
+        for name in ("K_t", "J_m", "J_l", "k_belt"):
+            if getattr(self, name) <= 0.0:
+                raise ValueError(f"belt parameter {name} must be > 0, got {getattr(self, name)}")
+
+    @property
+    def rigid(self) -> bool:
+        """True for the one-mass model (infinite belt stiffness)."""
+        return math.isinf(self.k_belt)
+
+    @property
+    def J(self) -> float:
+        """Total inertia ``J_m + J_l`` [kg·m²]."""
+        return self.J_m + self.J_l
+
+    @property
+    def B(self) -> float:
+        """Total viscous friction ``B_m + B_l`` [N·m·s/rad]."""
+        return self.B_m + self.B_l
+
+    @property
+    def resonance(self) -> float:
+        """Belt resonance ``sqrt(k J / (J_m J_l))`` [rad/s] (inf for the rigid model)."""
+        return math.sqrt(self.k_belt * self.J / (self.J_m * self.J_l))
+
+    def state_space(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Matrices of the model.
+
+        Returns
+        -------
+        A : ndarray, shape (n, n)
+            State matrix; ``x = [θ, ω]`` (rigid, n = 2) or ``[θ_m, ω_m, θ_l, ω_l]`` (n = 4).
+        B : ndarray, shape (n, 2)
+            Input matrix for ``[i [A], d [N·m]]``.
+        C : ndarray, shape (2, n)
+            Output matrix for the motor encoder ``[θ_m [rad], ω_m [rad/s]]``.
+        """
+        if self.rigid:
+            A = np.array([[0.0, 1.0], [0.0, -self.B / self.J]])
+            B = np.array([[0.0, 0.0], [self.K_t / self.J, -1.0 / self.J]])
+            return A, B, np.eye(2)
+        k, c, Jm, Jl = self.k_belt, self.c_belt, self.J_m, self.J_l
+        A = np.array([
+            [0.0, 1.0, 0.0, 0.0],
+            [-k / Jm, -(self.B_m + c) / Jm, k / Jm, c / Jm],
+            [0.0, 0.0, 0.0, 1.0],
+            [k / Jl, c / Jl, -k / Jl, -(self.B_l + c) / Jl],
+        ])
+        B = np.array([[0.0, 0.0], [self.K_t / Jm, 0.0], [0.0, 0.0], [0.0, -1.0 / Jl]])
+        C = np.array([[1.0, 0.0, 0.0, 0.0], [0.0, 1.0, 0.0, 0.0]])
+        return A, B, C
+
+
+def belt_variant(name: str, **overrides: float) -> BeltParameters:
+    """Parameters of a named belt: ``nominal`` (rigid, P = P_n), ``tight`` or ``loose``.
+
+    Parameters
+    ----------
+    name : str
+        One of ``nominal``, ``tight``, ``loose``.
+    **overrides : float
+        Fields of :class:`BeltParameters` to change (inertias, friction, ``K_t``).
+
+    Returns
+    -------
+    BeltParameters
+        The variant.
+    """
+    stiffness = {"nominal": math.inf, "tight": _TIGHT_STIFFNESS, "loose": _LOOSE_STIFFNESS}
+    if name not in stiffness:
+        raise ValueError(f"unknown belt variant {name!r} (variants: {', '.join(stiffness)})")
+    return replace(BeltParameters(k_belt=stiffness[name]), **overrides)
+
+
+class BeltServo:
+    """Belt-driven servo integrated exactly over held inputs ``[i, d]``.
+
+    Parameters
+    ----------
+    params : BeltParameters, optional
+        Physical parameters (default: the nominal rigid model).
+    """
+
+    def __init__(self, params: BeltParameters | None = None):
+        self.params = params or BeltParameters()
+        A, B, C = self.params.state_space()
+        self._stepper = ZOHStepper(A, B, C)
+        self._input = np.zeros(2)
+
+    @property
+    def theta(self) -> float:
+        """Motor angle θ_m [rad]."""
+        return float(self._stepper._x[0])
+
+    @property
+    def omega(self) -> float:
+        """Motor speed ω_m [rad/s]."""
+        return float(self._stepper._x[1])
+
+    @property
+    def omega_load(self) -> float:
+        """Load speed ω_l [rad/s] (equal to ω_m for the rigid model)."""
+        x = self._stepper._x
+        return float(x[1] if self.params.rigid else x[3])
+
+    def step(self, current: float, load_torque: float, h: float) -> None:
+        """Advance over ``[t, t + h)`` with current [A] and load torque [N·m] held."""
+        self._input[0] = current
+        self._input[1] = load_torque
+        self._stepper.step(self._input, h)
+
+    def get_state(self) -> list[float]:
+        """Return the state as plain floats."""
+        return [float(x) for x in self._stepper.state]
+
+    def set_state(self, state: list[float]) -> None:
+        """Restore a state from :meth:`get_state`."""
+        self._stepper.set_state(np.asarray(state, dtype=float))
