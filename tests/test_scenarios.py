@@ -19,8 +19,13 @@ pytestmark = pytest.mark.fmu
 
 ROOT = Path(__file__).resolve().parent.parent
 SCENARIO_FILES = sorted((ROOT / "scenarios").glob("*.toml"))
-METRICS = ("settling_time", "rise_time", "overshoot", "peak_error", "rms_error", "iae",
-           "peak_effort")
+METRICS = {
+    "step": ("settling_time", "rise_time", "overshoot", "peak_error", "rms_error", "iae",
+             "peak_effort"),
+    "tracking": ("max_abs_error", "peak_error", "rms_error", "iae", "peak_effort",
+                 "final_error"),
+    "frequency_response": ("frequency[1]", "gain[1]", "phase_deg[1]"),
+}
 
 
 def _cli(*args: str, cwd: Path, fmu_dir: Path) -> subprocess.CompletedProcess:
@@ -42,7 +47,7 @@ def test_every_scenario_runs(path: Path, fmu_dir: Path, tmp_path: Path) -> None:
         frame = result.frames[case.name]
         assert np.isfinite(frame.drop(columns="time").to_numpy()).all()
         if case.metrics is not None:
-            for metric in METRICS:
+            for metric in METRICS[case.metrics.kind]:
                 assert f"{case.name}.{metric}" in result.metrics
 
 
@@ -71,7 +76,7 @@ def test_cli_run_writes_csv_json_and_plot(fmu_dir: Path, tmp_path: Path) -> None
                 cwd=tmp_path, fmu_dir=fmu_dir)
     assert proc.returncode == 0, proc.stderr
     metrics = json.loads((out / "metrics.json").read_text())
-    assert set(metrics) >= {f"pd.{m}" for m in METRICS}
+    assert set(metrics) >= {f"pd.{m}" for m in METRICS["step"]}
     assert all(isinstance(v, float) for v in metrics.values())
     series = pd.read_csv(out / "timeseries.csv")
     assert list(series["case"].unique()) == ["pd", "pd_retuned"]

@@ -20,7 +20,14 @@ from dataclasses import dataclass, fields
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-__all__ = ["StepMetrics", "integral_absolute_error", "rms", "step_metrics"]
+__all__ = [
+    "StepMetrics",
+    "integral_absolute_error",
+    "rms",
+    "sine_gains",
+    "step_metrics",
+    "tracking_metrics",
+]
 
 #: Smallest positive normal double; the band scale used when both the step
 #: size and the target are zero.
@@ -387,3 +394,109 @@ def step_metrics(
         peak_effort=float(np.max(np.abs(uw))),
         final_error=float(r_arr[-1] - y_arr[-1]),
     )
+
+
+def _window(t: ArrayLike, signals: dict[str, ArrayLike], start: float
+            ) -> tuple[NDArray[np.float64], dict[str, NDArray[np.float64]]]:
+    """Validate equal-length finite signals and return the samples with ``t >= start``."""
+    t_arr = _as_1d("t", t)
+    arrays = {name: _as_1d(name, x) for name, x in signals.items()}
+    for name, arr in arrays.items():
+        if arr.size != t_arr.size:
+            raise ValueError(f"t and {name} must have equal lengths, got t: {t_arr.size}, "
+                             f"{name}: {arr.size}")
+    _check_finite("t", t_arr)
+    for name, arr in arrays.items():
+        _check_finite(name, arr)
+    _check_increasing(t_arr)
+    if not (math.isfinite(start) and t_arr.size and start <= t_arr[-1]):
+        raise ValueError(f"start = {start!r} s must be finite and not after the last sample")
+    keep = t_arr >= start - 1e-9 * max(1.0, abs(start))
+    if keep.sum() < 2:
+        raise ValueError(f"fewer than 2 samples at or after start = {start!r} s")
+    return t_arr[keep], {name: arr[keep] for name, arr in arrays.items()}
+
+
+def tracking_metrics(t: ArrayLike, y: ArrayLike, r: ArrayLike, u: ArrayLike, *,
+                     start: float = 0.0) -> dict[str, float]:
+    """Tracking-error figures of the samples at or after ``start``.
+
+    Parameters
+    ----------
+    t : array_like, shape (N,)
+        [s] Sample instants, strictly increasing.
+    y, r : array_like, shape (N,)
+        [unit of y] Output and reference; the error is ``e = r - y``.
+    u : array_like, shape (N,)
+        [unit of u] Actuator command.
+    start : float
+        [s] First instant of the window (for example the instant a disturbance acts, or
+        the end of a transient).
+
+    Returns
+    -------
+    dict
+        ``max_abs_error`` (largest ``|e|``), ``peak_error`` (the signed ``e`` of largest
+        magnitude), ``rms_error``, ``iae`` [unit of y · s], ``peak_effort`` (largest
+        ``|u|``) and ``final_error`` (``e`` at the last sample), all over the window.
+    """
+    tw, w = _window(t, {"y": y, "r": r, "u": u}, float(start))
+    e = w["r"] - w["y"]
+    i = int(np.argmax(np.abs(e)))
+    return {
+        "max_abs_error": float(abs(e[i])),
+        "peak_error": float(e[i]),
+        "rms_error": rms(e),
+        "iae": integral_absolute_error(tw, e),
+        "peak_effort": float(np.max(np.abs(w["u"]))),
+        "final_error": float(e[-1]),
+    }
+
+
+def sine_gains(t: ArrayLike, y: ArrayLike, r: ArrayLike, frequencies: ArrayLike, *,
+               start: float = 0.0) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """Gain and phase from ``r`` to ``y`` at each frequency of a sum-of-sines test signal.
+
+    Both signals are fitted by linear least squares to
+    ``c + sum_i (a_i sin(w_i t) + b_i cos(w_i t))`` over the samples at or after ``start``;
+    the gain at ``w_i`` is ``|Y_i| / |R_i|`` and the phase ``arg(Y_i / R_i)``, with
+    ``X_i = a_i + j b_i``. For a linear time-invariant loop in steady state the fit is
+    exact up to rounding when the window spans whole periods of every ``w_i``; otherwise
+    the residual transient and the window leakage set the error.
+
+    Parameters
+    ----------
+    t : array_like, shape (N,)
+        [s] Sample instants.
+    y, r : array_like, shape (N,)
+        Output and input of the tested transfer.
+    frequencies : array_like, shape (F,)
+        [rad/s] Angular frequencies of the sines in ``r``, distinct and > 0.
+    start : float
+        [s] Start of the fit window (after the transient).
+
+    Returns
+    -------
+    gain : ndarray, shape (F,)
+        [-] ``|Y_i / R_i|``.
+    phase : ndarray, shape (F,)
+        [rad] ``arg(Y_i / R_i)`` in (-π, π].
+    """
+    w = np.asarray(frequencies, dtype=float).ravel()
+    if w.size == 0 or not (np.isfinite(w).all() and (w > 0).all()):
+        raise ValueError(f"frequencies must be finite and > 0, got {w.tolist()}")
+    if np.unique(w).size != w.size:
+        raise ValueError(f"frequencies must be distinct, got {w.tolist()}")
+    tw, s = _window(t, {"y": y, "r": r}, float(start))
+    if tw.size < 2 * w.size + 2:
+        raise ValueError(f"{tw.size} samples cannot resolve {w.size} frequencies")
+    phase_arg = np.outer(tw - tw[0], w)
+    basis = np.column_stack([np.ones_like(tw), np.sin(phase_arg), np.cos(phase_arg)])
+    coef, *_ = np.linalg.lstsq(basis, np.column_stack([s["y"], s["r"]]), rcond=None)
+    n = w.size
+    Y = coef[1:n + 1, 0] + 1j * coef[n + 1:, 0]
+    R = coef[1:n + 1, 1] + 1j * coef[n + 1:, 1]
+    if np.any(np.abs(R) == 0.0):
+        raise ValueError("the input has no component at one of the frequencies")
+    ratio = Y / R
+    return np.abs(ratio), np.angle(ratio)

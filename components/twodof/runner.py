@@ -8,12 +8,13 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
+import numpy as np
 import pandas as pd
 
 from twodof.analysis import qube_loop_metrics
 from twodof.cosim.master import Master
 from twodof.errors import ConfigError, FMUCallError
-from twodof.metrics import step_metrics
+from twodof.metrics import sine_gains, step_metrics, tracking_metrics
 from twodof.plotting import plot_step_responses
 from twodof.scenario import Case, Scenario
 
@@ -46,7 +47,7 @@ def _master(scenario: Scenario, case: Case) -> Master:
         if case.metrics is not None:
             for role in ("reference", "output", "effort"):
                 name = getattr(case.metrics, role)
-                if name not in master.record_columns:
+                if name is not None and name not in master.record_columns:
                     raise ConfigError(f"not a recorded signal (recorded: "
                                       f"{', '.join(master.record_columns)})",
                                       key=f"metrics.{role}", value=name)
@@ -57,13 +58,28 @@ def _master(scenario: Scenario, case: Case) -> Master:
 
 
 def case_metrics(case: Case, frame: pd.DataFrame) -> dict[str, float]:
-    """Step-response metrics of one case's results (empty without a ``[metrics]`` table)."""
+    """Metrics of one case's results as its ``[metrics]`` table asks (empty without one).
+
+    ``frequency_response`` gives ``frequency[i]`` [rad/s], ``gain[i]`` [-] and
+    ``phase_deg[i]`` [deg] for ``i = 1 … F``.
+    """
     if case.metrics is None:
         return {}
     spec = case.metrics
-    return step_metrics(frame["time"].to_numpy(), frame[spec.output].to_numpy(),
-                        frame[spec.reference].to_numpy(), frame[spec.effort].to_numpy(),
-                        band=spec.band).as_dict()
+    t = frame["time"].to_numpy()
+    y = frame[spec.output].to_numpy()
+    r = frame[spec.reference].to_numpy()
+    if spec.kind == "frequency_response":
+        gain, phase = sine_gains(t, y, r, spec.frequencies, start=spec.start)
+        result: dict[str, float] = {}
+        for i, (w, g, p) in enumerate(zip(spec.frequencies, gain, phase, strict=True), 1):
+            result.update({f"frequency[{i}]": w, f"gain[{i}]": float(g),
+                           f"phase_deg[{i}]": float(np.degrees(p))})
+        return result
+    u = frame[str(spec.effort)].to_numpy()
+    if spec.kind == "tracking":
+        return tracking_metrics(t, y, r, u, start=spec.start)
+    return step_metrics(t, y, r, u, band=spec.band).as_dict()
 
 
 def _json_value(value: float) -> float | str | None:
@@ -144,8 +160,9 @@ def _paper_table(scenario: Scenario, selected: list[Case],
     lines = [f"# {scenario.title or scenario.name}", "",
              "| case | metric | computed | paper |", "|---|---|---|---|"]
     for case in selected:
-        keys = ["settling_time", "overshoot", *[k for k in case.paper
-                                                if k not in ("settling_time", "overshoot")]]
+        step = case.metrics is not None and case.metrics.kind == "step"
+        keys = [*(["settling_time", "overshoot"] if step else []),
+                *[k for k in case.paper if not (step and k in ("settling_time", "overshoot"))]]
         for key in keys:
             computed = metrics.get(f"{case.name}.{key}")
             printed = metrics.get(f"{case.name}.{key}.paper", "—")
@@ -167,5 +184,6 @@ def _write(scenario: Scenario, selected: list[Case], frames: dict[str, pd.DataFr
         files.append(plot_step_responses(
             frames, output=spec.output, reference=spec.reference, effort=spec.effort,
             title=scenario.title or scenario.name, path=out_dir / f"{scenario.name}.png",
-            time_max=scenario.plot.time_max, components=scenario.plot.components))
+            time_max=scenario.plot.time_max, time_min=scenario.plot.time_min,
+            components=scenario.plot.components, error=scenario.plot.error))
     return files

@@ -61,29 +61,40 @@ _TOP_KEYS = ("title", "description", "simulation", "fmus", "sources", "connectio
 _SIMULATION_KEYS = ("step", "stop_time", "start_time", "order")
 _FMU_KEYS = ("fmu", "role", "period", "design", "parameters")
 _CONNECTION_KEYS = ("from", "to")
-_METRICS_KEYS = ("reference", "output", "effort", "band")
+_METRICS_KEYS = ("kind", "reference", "output", "effort", "band", "start", "frequencies")
+METRIC_KINDS = ("step", "tracking", "frequency_response")
 _ANALYSIS_KEYS = ("kind",)
 ANALYSES = ("qube_loop",)
 _CASE_KEYS = tuple(k for k in _TOP_KEYS if k not in ("cases", "plot"))
-_PLOT_KEYS = ("time_max", "components")
+_PLOT_KEYS = ("time_min", "time_max", "components", "error")
 
 
 @dataclass(frozen=True)
 class MetricsSpec:
-    """Which signals the step metrics read, and the settling band [-]."""
+    """Which metrics of which signals a case reports.
+
+    ``kind`` is ``step`` (step-response figures, settling band ``band`` [-]), ``tracking``
+    (error figures from ``start`` [s] on) or ``frequency_response`` (gain and phase from
+    ``reference`` to ``output`` at ``frequencies`` [rad/s], fitted from ``start`` on).
+    """
 
     reference: str
     output: str
-    effort: str
+    effort: str | None
     band: float = 0.02
+    kind: str = "step"
+    start: float = 0.0
+    frequencies: tuple[float, ...] = ()
 
 
 @dataclass(frozen=True)
 class PlotSpec:
-    """Figure options: right end of the time axis [s], signals of a third panel."""
+    """Figure options: time axis [s], signals of an extra panel, a tracking-error panel."""
 
     time_max: float | None = None
     components: tuple[str, ...] = ()
+    time_min: float | None = None
+    error: bool = False
 
 
 @dataclass(frozen=True)
@@ -259,13 +270,36 @@ def _metrics(data: Mapping[str, Any]) -> MetricsSpec | None:
         return None
     spec = _table(data["metrics"], "metrics")
     _unknown_keys(spec, _METRICS_KEYS, "metrics.")
-    names = {}
-    for role in ("reference", "output", "effort"):
+    kind = spec.get("kind", "step")
+    if kind not in METRIC_KINDS:
+        raise ConfigError(f"unknown metrics kind (kinds: {', '.join(METRIC_KINDS)})",
+                          key="metrics.kind", value=kind)
+    names: dict[str, str | None] = {"effort": None}
+    roles = ("reference", "output") if kind == "frequency_response" else \
+        ("reference", "output", "effort")
+    for role in roles:
         if not isinstance(spec.get(role), str):
             raise ConfigError("must name a recorded signal", key=f"metrics.{role}",
                               value=spec.get(role))
         names[role] = spec[role]
-    return MetricsSpec(**names, band=_number(spec, "band", "metrics.", 0.02))
+    frequencies: tuple[float, ...] = ()
+    if kind == "frequency_response":
+        raw = spec.get("frequencies")
+        if not isinstance(raw, list) or not raw or not all(
+                isinstance(f, int | float) and not isinstance(f, bool)
+                and math.isfinite(f) and f > 0 for f in raw):
+            raise ConfigError("must be a list of angular frequencies > 0 [rad/s]",
+                              key="metrics.frequencies", value=raw)
+        frequencies = tuple(float(f) for f in raw)
+    start = _number(spec, "start", "metrics.", 0.0)
+    if not math.isfinite(start):
+        raise ConfigError("must be finite", key="metrics.start", value=start)
+    band = _number(spec, "band", "metrics.", 0.02)
+    if not 0.0 < band < 1.0:
+        raise ConfigError("must lie in (0, 1)", key="metrics.band", value=band)
+    return MetricsSpec(reference=str(names["reference"]), output=str(names["output"]),
+                       effort=names["effort"], band=band, kind=kind, start=start,
+                       frequencies=frequencies)
 
 
 def _analysis(data: Mapping[str, Any]) -> str | None:
@@ -283,11 +317,16 @@ def _plot(data: Mapping[str, Any]) -> PlotSpec:
     spec = _table(data.get("plot", {}), "plot")
     _unknown_keys(spec, _PLOT_KEYS, "plot.")
     time_max = _number(spec, "time_max", "plot.", math.inf)
+    time_min = _number(spec, "time_min", "plot.", -math.inf)
     components = spec.get("components", [])
     if not isinstance(components, list) or not all(isinstance(c, str) for c in components):
         raise ConfigError("must be a list of signal names", key="plot.components",
                           value=components)
-    return PlotSpec(None if math.isinf(time_max) else time_max, tuple(components))
+    error = spec.get("error", False)
+    if not isinstance(error, bool):
+        raise ConfigError("must be true or false", key="plot.error", value=error)
+    return PlotSpec(None if math.isinf(time_max) else time_max, tuple(components),
+                    None if math.isinf(time_min) else time_min, error)
 
 
 def _paper(data: Mapping[str, Any]) -> dict[str, float]:
