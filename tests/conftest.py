@@ -1,12 +1,15 @@
-"""Shared fixtures: the FMUs are built once per test session into a temporary directory."""
+"""Shared fixtures: the FMUs are built once per session, each scenario file is run once."""
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from pathlib import Path
 
 import pytest
 
 from twodof.fmu.builder import build_all
+from twodof.runner import ScenarioResult, run_scenario
+from twodof.scenario import load_scenario
 
 ROOT = Path(__file__).resolve().parent.parent
 SCENARIOS = ROOT / "scenarios"
@@ -18,3 +21,23 @@ def fmu_dir(tmp_path_factory: pytest.TempPathFactory) -> Path:
     directory = tmp_path_factory.mktemp("fmus")
     build_all(directory)
     return directory
+
+
+@pytest.fixture(scope="session")
+def scenario_run(fmu_dir: Path, tmp_path_factory: pytest.TempPathFactory
+                 ) -> Callable[[str], tuple[ScenarioResult, Path]]:
+    """Run ``scenarios/<name>.toml`` (all cases) once per session; return result and dir.
+
+    Several test files check the same paper scenario; running each file once keeps the
+    suite fast. Tests must not modify the returned result or files.
+    """
+    cache: dict[str, tuple[ScenarioResult, Path]] = {}
+
+    def run(name: str) -> tuple[ScenarioResult, Path]:
+        if name not in cache:
+            directory = tmp_path_factory.mktemp(f"run_{name}")
+            cache[name] = (run_scenario(load_scenario(SCENARIOS / f"{name}.toml", fmu_dir),
+                                        directory), directory)
+        return cache[name]
+
+    return run

@@ -39,9 +39,9 @@ def test_there_are_scenarios() -> None:
 
 
 @pytest.mark.parametrize("path", SCENARIO_FILES, ids=lambda p: p.stem)
-def test_every_scenario_runs(path: Path, fmu_dir: Path, tmp_path: Path) -> None:
+def test_every_scenario_runs(path: Path, fmu_dir: Path, scenario_run) -> None:
     scenario = load_scenario(path, fmu_dir)
-    result = run_scenario(scenario, tmp_path)
+    result, _ = scenario_run(path.stem)
     assert {f.name for f in result.files} >= {"timeseries.csv", "metrics.json"}
     for case in scenario.cases:
         frame = result.frames[case.name]

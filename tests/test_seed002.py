@@ -8,8 +8,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from twodof.runner import ScenarioResult, run_scenario
-from twodof.scenario import load_scenario
+from twodof.runner import ScenarioResult
 
 pytestmark = pytest.mark.fmu
 
@@ -19,13 +18,8 @@ SEED002 = ("qube_pd_step", "qube_fig3", "qube_fig5", "qube_table2")
 
 
 @pytest.fixture(scope="module")
-def results(fmu_dir: Path, tmp_path_factory: pytest.TempPathFactory) -> dict[str, tuple]:
-    out = {}
-    for name in SEED002:
-        directory = tmp_path_factory.mktemp(name)
-        scenario = load_scenario(ROOT / "scenarios" / f"{name}.toml", fmu_dir)
-        out[name] = (run_scenario(scenario, directory), directory)
-    return out
+def results(scenario_run) -> dict[str, tuple]:
+    return {name: scenario_run(name) for name in SEED002}
 
 
 def _result(results: dict, name: str) -> ScenarioResult:
@@ -92,7 +86,7 @@ def test_table2_reproduces_the_cnf_margins_and_reports_the_paper_beside(results)
     assert abs(m["pd.phase_margin_deg"] - 66.5) > 10
     assert abs(m["cnf.settling_time"] / 0.0568 - 1) < 0.06
     table = (directory / "table.md").read_text()
-    assert "| cnf | phase_margin_deg_initial | 38.97 | 39 |" in table
+    assert "| cnf | phase_margin_deg_initial | 38.9698 | 39 |" in table
     assert table.count("\n| ") == 1 + 10 + 6 + 6  # header, then one row per figure
 
 

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import math
 from collections.abc import Sequence
@@ -11,11 +12,11 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from twodof.analysis import qube_loop_metrics
+from twodof.analysis import BeltAnalysis, belt_loop_analysis, qube_loop_metrics
 from twodof.cosim.master import Master
 from twodof.errors import ConfigError, FMUCallError
 from twodof.metrics import sine_gains, step_metrics, tracking_metrics
-from twodof.plotting import plot_step_responses
+from twodof.plotting import plot_frequency_responses, plot_step_responses
 from twodof.scenario import Case, Scenario
 
 __all__ = ["ScenarioResult", "case_metrics", "check_scenario", "run_scenario"]
@@ -28,6 +29,7 @@ class ScenarioResult:
     frames: dict[str, pd.DataFrame]
     metrics: dict[str, float | str | None]
     files: list[Path]
+    analyses: dict[str, BeltAnalysis] = dataclasses.field(default_factory=dict)
 
 
 def check_scenario(scenario: Scenario, cases: Sequence[Case] | None = None) -> list[Master]:
@@ -115,6 +117,7 @@ def run_scenario(scenario: Scenario, out_dir: Path | None = None,
     masters = check_scenario(scenario, selected)  # check everything before running
     frames: dict[str, pd.DataFrame] = {}
     metrics: dict[str, float | None] = {}
+    analyses: dict[str, BeltAnalysis] = {}
     files: list[Path] = []
     try:
         for case, master in zip(selected, masters, strict=True):
@@ -131,6 +134,10 @@ def run_scenario(scenario: Scenario, out_dir: Path | None = None,
             computed = case_metrics(case, frames[case.name])
             if case.analysis == "qube_loop":
                 computed.update(qube_loop_metrics(master))
+            elif case.analysis == "belt_loop":
+                frequencies = case.metrics.frequencies if case.metrics is not None else ()
+                analyses[case.name] = belt_loop_analysis(master, frequencies)
+                computed.update(analyses[case.name].metrics)
             for key, value in computed.items():
                 metrics[f"{case.name}.{key}"] = _json_value(value)
             for key, value in case.paper.items():
@@ -142,8 +149,8 @@ def run_scenario(scenario: Scenario, out_dir: Path | None = None,
                 metrics[f"{case.name}.{key}.paper"] = _json_value(value)
     finally:
         if out_dir is not None and frames:
-            files = _write(scenario, selected, frames, metrics, Path(out_dir))
-    return ScenarioResult(frames, metrics, files)
+            files = _write(scenario, selected, frames, metrics, Path(out_dir), analyses)
+    return ScenarioResult(frames, metrics, files, analyses)
 
 
 def _format(value: float | str | None) -> str:
@@ -151,7 +158,7 @@ def _format(value: float | str | None) -> str:
         return "n/a"
     if isinstance(value, str):
         return "∞" if value == "inf" else value
-    return f"{value:.4g}"
+    return f"{value:.6g}"
 
 
 def _paper_table(scenario: Scenario, selected: list[Case],
@@ -170,8 +177,40 @@ def _paper_table(scenario: Scenario, selected: list[Case],
     return "\n".join(lines) + "\n"
 
 
+def _write_frequency_responses(scenario: Scenario, analyses: dict[str, BeltAnalysis],
+                               metrics: dict[str, float | None], out_dir: Path) -> list[Path]:
+    """``frequency_response.csv`` (long format) and a Fig. 11-like plot of the analyses."""
+    rows = []
+    for case, a in analyses.items():
+        rows.append(pd.DataFrame({"case": case, "structure": a.structure,
+                                  "frequency": a.frequency, "abs_T": np.abs(a.T),
+                                  "abs_S": np.abs(a.S), "abs_Omega": np.abs(a.Omega),
+                                  "inverse_abs_Wu": a.inverse_Wu}))
+    csv = out_dir / "frequency_response.csv"
+    pd.concat(rows, ignore_index=True).to_csv(csv, index=False, float_format="%.17g")
+    first = next(iter(analyses.values()))
+    markers = {}
+    for case in analyses:
+        w = [metrics.get(f"{case}.frequency[{i}]") for i in range(1, 64)]
+        gains = [metrics.get(f"{case}.gain[{i}]") for i in range(1, 64)]
+        points = [(f, g) for f, g in zip(w, gains, strict=True) if f is not None]
+        if points:
+            markers[f"{case} (co-simulated)"] = (np.array([p[0] for p in points]),
+                                                 np.array([p[1] for p in points]))
+    png = plot_frequency_responses(
+        first.frequency,
+        {"tracking |T|": {c: a.T for c, a in analyses.items()},
+         "disturbance |S|": {c: a.S for c, a in analyses.items()},
+         "robust stability |Omega|": {c: a.Omega for c, a in analyses.items()}},
+        title=scenario.title or scenario.name, path=out_dir / f"{scenario.name}_frequency.png",
+        bounds={"robust stability |Omega|": ("1/|Wu|", first.inverse_Wu)},
+        markers={"tracking |T|": markers})
+    return [csv, png]
+
+
 def _write(scenario: Scenario, selected: list[Case], frames: dict[str, pd.DataFrame],
-           metrics: dict[str, float | None], out_dir: Path) -> list[Path]:
+           metrics: dict[str, float | None], out_dir: Path,
+           analyses: dict[str, BeltAnalysis] | None = None) -> list[Path]:
     out_dir.mkdir(parents=True, exist_ok=True)
     files = [out_dir / "timeseries.csv", out_dir / "metrics.json"]
     _write_timeseries(frames, files[0])
@@ -179,6 +218,8 @@ def _write(scenario: Scenario, selected: list[Case], frames: dict[str, pd.DataFr
     if any(c.paper for c in selected):
         files.append(out_dir / "table.md")
         files[-1].write_text(_paper_table(scenario, selected, metrics))
+    if analyses:
+        files += _write_frequency_responses(scenario, analyses, metrics, out_dir)
     spec = next((c.metrics for c in selected if c.metrics is not None), None)
     if spec is not None:
         files.append(plot_step_responses(

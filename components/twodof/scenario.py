@@ -64,7 +64,7 @@ _CONNECTION_KEYS = ("from", "to")
 _METRICS_KEYS = ("kind", "reference", "output", "effort", "band", "start", "frequencies")
 METRIC_KINDS = ("step", "tracking", "frequency_response")
 _ANALYSIS_KEYS = ("kind",)
-ANALYSES = ("qube_loop",)
+ANALYSES = ("qube_loop", "belt_loop")
 _CASE_KEYS = tuple(k for k in _TOP_KEYS if k not in ("cases", "plot"))
 _PLOT_KEYS = ("time_min", "time_max", "components", "error")
 

@@ -6,16 +6,21 @@ scenario's explicit ``parameters`` then override single values.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable
 from dataclasses import fields
 from typing import Any
 
+from twodof.design.belt import design_belt
 from twodof.design.cnf import cnf_gains, design_cnf
 from twodof.models.cnf import STRUCTURED_NAMES
 from twodof.models.qube import QubeParameters
+from twodof.models.switching import DiscreteSwitching2DOF
 
 __all__ = ["DESIGNS", "apply_design"]
 
+#: Coefficients per K vector of the Switching2DOFController FMU (order 4).
+K_LENGTH = 5
 _PLANT_FIELDS = tuple(f.name for f in fields(QubeParameters))
 
 
@@ -47,7 +52,37 @@ def qube_cnf(beta: float = 0.16, alpha: float = 8.0, L_R: float = 150.0,
     return {STRUCTURED_NAMES[f.name]: float(getattr(gains, f.name)) for f in fields(gains)}
 
 
-DESIGNS: dict[str, Callable[..., dict[str, float]]] = {"qube_cnf": qube_cnf}
+def belt_2dof(parameter_set: str = "corrected", gamma: float = 2.44,
+              omega_c: float = 2 * math.pi * 10.0, xi_c: float = 0.86, J: float = 0.0046,
+              B: float = 0.0012, Kt: float = 0.53) -> dict[str, float]:
+    """Seed 000 K and C for the ``Switching2DOFController`` FMU.
+
+    Parameters
+    ----------
+    parameter_set : {"corrected", "printed", "central"}
+        See :func:`twodof.design.belt.design_belt`.
+    gamma : float
+        Cost of the central K∞ [-] (``central`` only).
+    omega_c, xi_c : float
+        PI pole placement [rad/s], [-].
+    J, B, Kt : float
+        Nominal model [kg·m²], [N·m·s/rad], [N·m/A], also written to the FMU's Pn.
+
+    Returns
+    -------
+    dict
+        FMU parameter name → value.
+    """
+    d = design_belt(parameter_set, gamma=gamma, omega_c=omega_c, xi_c=xi_c, J=J, B=B, Kt=Kt)
+    values = {"C_P": d.C_P, "C_I": d.C_I, "Kt_n": Kt, "J_n": J, "B_n": B}
+    for kind, coefficients in (("num", d.K_num), ("den", d.K_den)):
+        padded = DiscreteSwitching2DOF.pad(coefficients, K_LENGTH)
+        values.update({f"K.{kind}[{i + 1}]": v for i, v in enumerate(padded)})
+    return values
+
+
+DESIGNS: dict[str, Callable[..., dict[str, float]]] = {"qube_cnf": qube_cnf,
+                                                        "belt_2dof": belt_2dof}
 
 
 def apply_design(name: str, options: dict[str, Any]) -> dict[str, float]:

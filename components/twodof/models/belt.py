@@ -29,7 +29,7 @@ import numpy as np
 
 from .linear import ZOHStepper
 
-__all__ = ["BELT_VARIANTS", "BeltParameters", "BeltServo", "belt_variant"]
+__all__ = ["BELT_VARIANTS", "BeltParameters", "BeltServo", "belt_from_code", "belt_variant"]
 
 #: Integer codes of the belt variants, as the FMU parameter ``belt`` takes them.
 BELT_VARIANTS = {"nominal": 0, "tight": 1, "loose": 2, "custom": 3}
@@ -141,6 +141,32 @@ def belt_variant(name: str, **overrides: float) -> BeltParameters:
     if name not in stiffness:
         raise ValueError(f"unknown belt variant {name!r} (variants: {', '.join(stiffness)})")
     return replace(BeltParameters(k_belt=stiffness[name]), **overrides)
+
+
+def belt_from_code(code: int, k_belt: float, c_belt: float, **physical: float
+                   ) -> BeltParameters:
+    """Parameters for the FMU parameter ``belt`` (:data:`BELT_VARIANTS`).
+
+    Parameters
+    ----------
+    code : int
+        0 nominal, 1 tight, 2 loose, 3 custom.
+    k_belt, c_belt : float
+        Belt stiffness [N·m/rad] and damping [N·m·s/rad], used by ``custom`` only.
+    **physical : float
+        ``K_t``, ``J_m``, ``J_l``, ``B_m``, ``B_l``.
+
+    Returns
+    -------
+    BeltParameters
+        The selected model.
+    """
+    names = {c: n for n, c in BELT_VARIANTS.items()}
+    if code not in names:
+        raise ValueError(f"belt must be one of {BELT_VARIANTS}, got {code}")
+    if names[code] == "custom":
+        return BeltParameters(k_belt=k_belt, c_belt=c_belt, **physical)
+    return belt_variant(names[code], **physical)
 
 
 class BeltServo:

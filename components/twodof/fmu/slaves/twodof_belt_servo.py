@@ -5,10 +5,8 @@ from __future__ import annotations
 from collections.abc import Mapping
 
 from twodof.fmu.slave import Input, Local, Output, Parameter, TwodofSlave
-from twodof.models.belt import BELT_VARIANTS, BeltParameters, BeltServo, belt_variant
+from twodof.models.belt import BeltServo, belt_from_code
 from twodof.models.saturation import quantize
-
-_VARIANT_NAMES = {code: name for name, code in BELT_VARIANTS.items()}
 
 
 class BeltServoPlant(TwodofSlave):
@@ -54,13 +52,8 @@ class BeltServoPlant(TwodofSlave):
     def create_model(self, p: Mapping[str, float]) -> BeltServo:
         """Build the plant of the selected belt variant."""
         physical = {n: float(p[n]) for n in ("K_t", "J_m", "J_l", "B_m", "B_l")}
-        code = int(p["belt"])
-        if code == BELT_VARIANTS["custom"]:
-            params = BeltParameters(k_belt=float(p["k_belt"]), c_belt=float(p["c_belt"]),
-                                    **physical)
-        else:
-            params = belt_variant(_VARIANT_NAMES[code], **physical)
-        return BeltServo(params)
+        return BeltServo(belt_from_code(int(p["belt"]), float(p["k_belt"]),
+                                        float(p["c_belt"]), **physical))
 
     def initial_values(self) -> dict[str, float]:
         """At rest."""

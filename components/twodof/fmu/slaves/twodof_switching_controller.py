@@ -12,8 +12,8 @@ K_LENGTH = 5
 
 # Start values: the "corrected" design K = (Ps/Pn) K_inf, C by pole placement, computed by
 # twodof.design.belt.design_belt(); a test keeps them equal.
-_K_NUM = (0.024787924528301884, 71.83369168301887, 14036.977140226412, 132519.23821983396,
-          33616.253778113205)
+_K_NUM = (0.024787924528301888, 71.83320564528303, 14035.665844015091, 132506.26261621134,
+          33612.95806695849)
 _K_DEN = (1.0, 1395.26, 65018.7, 16810.56, 0.0)
 
 
@@ -41,7 +41,7 @@ class Switching2DOFController(TwodofSlave):
         *_k_parameters("num", _K_NUM),
         *_k_parameters("den", _K_DEN),
         Parameter("C_P", "A.s/rad", "proportional gain of the external PI controller",
-                  0.93570871981896),
+                  0.9357087198189601),
         Parameter("C_I", "A/rad", "integral gain of the external PI controller",
                   34.26428697736683),
         Parameter("Kt_n", "N.m/A", "nominal model: torque constant", 0.53),
