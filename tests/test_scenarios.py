@@ -46,7 +46,11 @@ def test_every_scenario_runs(path: Path, fmu_dir: Path, scenario_run) -> None:
     for case in scenario.cases:
         frame = result.frames[case.name]
         assert np.isfinite(frame.drop(columns="time").to_numpy()).all()
-        if case.metrics is not None:
+        status = result.metrics[f"{case.name}.status"]
+        assert status in ("completed", "diverged")
+        if status == "diverged":  # stopped at its bound: only whole-run figures
+            assert result.metrics[f"{case.name}.diverged_at"] == frame["time"].iloc[-1]
+        elif case.metrics is not None:
             for metric in METRICS[case.metrics.kind]:
                 assert f"{case.name}.{metric}" in result.metrics
 
@@ -77,7 +81,8 @@ def test_cli_run_writes_csv_json_and_plot(fmu_dir: Path, tmp_path: Path) -> None
     assert proc.returncode == 0, proc.stderr
     metrics = json.loads((out / "metrics.json").read_text())
     assert set(metrics) >= {f"pd.{m}" for m in METRICS["step"]}
-    assert all(isinstance(v, float) for v in metrics.values())
+    assert all(isinstance(v, float) for k, v in metrics.items() if not k.endswith(".status"))
+    assert metrics["pd.status"] == "completed"
     series = pd.read_csv(out / "timeseries.csv")
     assert list(series["case"].unique()) == ["pd", "pd_retuned"]
     assert {"time", "r", "plant.theta", "controller.u", "plant.v_applied"} <= set(series)

@@ -438,7 +438,8 @@ def tracking_metrics(t: ArrayLike, y: ArrayLike, r: ArrayLike, u: ArrayLike, *,
     dict
         ``max_abs_error`` (largest ``|e|``), ``peak_error`` (the signed ``e`` of largest
         magnitude), ``rms_error``, ``iae`` [unit of y · s], ``peak_effort`` (largest
-        ``|u|``) and ``final_error`` (``e`` at the last sample), all over the window.
+        ``|u|``) and ``final_error`` (``e`` at the last sample), all over the window; and
+        ``overall_max_abs_error``, ``overall_peak_effort`` over the whole run.
     """
     tw, w = _window(t, {"y": y, "r": r, "u": u}, float(start))
     e = w["r"] - w["y"]
@@ -450,6 +451,8 @@ def tracking_metrics(t: ArrayLike, y: ArrayLike, r: ArrayLike, u: ArrayLike, *,
         "iae": integral_absolute_error(tw, e),
         "peak_effort": float(np.max(np.abs(w["u"]))),
         "final_error": float(e[-1]),
+        "overall_max_abs_error": float(np.max(np.abs(np.asarray(r) - np.asarray(y)))),
+        "overall_peak_effort": float(np.max(np.abs(np.asarray(u)))),
     }
 
 

@@ -59,16 +59,23 @@ def _master(scenario: Scenario, case: Case) -> Master:
     return master
 
 
-def case_metrics(case: Case, frame: pd.DataFrame) -> dict[str, float]:
+def case_metrics(case: Case, frame: pd.DataFrame, diverged: bool = False) -> dict[str, float]:
     """Metrics of one case's results as its ``[metrics]`` table asks (empty without one).
 
     ``frequency_response`` gives ``frequency[i]`` [rad/s], ``gain[i]`` [-] and
-    ``phase_deg[i]`` [deg] for ``i = 1 … F``.
+    ``phase_deg[i]`` [deg] for ``i = 1 … F``. A run that ``diverged`` (stopped at a bound)
+    has no steady state to judge: it gets only the whole-run figures ``overall_*`` of the
+    tracking metrics (none for the other kinds).
     """
-    if case.metrics is None:
+    if case.metrics is None or (diverged and case.metrics.kind != "tracking"):
         return {}
     spec = case.metrics
     t = frame["time"].to_numpy()
+    if diverged:
+        whole = tracking_metrics(t, frame[spec.output].to_numpy(),
+                                 frame[spec.reference].to_numpy(),
+                                 frame[str(spec.effort)].to_numpy(), start=float(t[0]))
+        return {k: v for k, v in whole.items() if k.startswith("overall_")}
     y = frame[spec.output].to_numpy()
     r = frame[spec.reference].to_numpy()
     if spec.kind == "frequency_response":
@@ -131,7 +138,14 @@ def run_scenario(scenario: Scenario, out_dir: Path | None = None,
                 if master.partial_results is not None:
                     frames[case.name] = master.partial_results
                 raise
-            computed = case_metrics(case, frames[case.name])
+            if master.divergence is not None:
+                metrics[f"{case.name}.status"] = "diverged"
+                metrics[f"{case.name}.diverged_at"] = master.divergence.time
+                metrics[f"{case.name}.divergence"] = str(master.divergence)
+            else:
+                metrics[f"{case.name}.status"] = "completed"
+            computed = case_metrics(case, frames[case.name], diverged=master.divergence
+                                    is not None)
             if case.analysis == "qube_loop":
                 computed.update(qube_loop_metrics(master))
             elif case.analysis == "belt_loop":

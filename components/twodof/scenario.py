@@ -9,6 +9,7 @@ A scenario describes one base loop and optional named cases that override parts 
     step = 0.002
     stop_time = 0.5
     order = "gauss-seidel"              # or "jacobi"
+    limits = { "controller.u" = 1e3 }   # divergence bounds (optional): stop and report
 
     [fmus.plant]                        # one table per FMU instance
     fmu = "QubeServo2"                  # built-in name, or a path to any .fmu
@@ -58,7 +59,7 @@ __all__ = ["Case", "MetricsSpec", "PlotSpec", "Scenario", "default_fmu_dir", "lo
 
 _TOP_KEYS = ("title", "description", "simulation", "fmus", "sources", "connections",
              "record", "metrics", "analysis", "paper", "plot", "cases")
-_SIMULATION_KEYS = ("step", "stop_time", "start_time", "order")
+_SIMULATION_KEYS = ("step", "stop_time", "start_time", "order", "limits")
 _FMU_KEYS = ("fmu", "role", "period", "design", "parameters")
 _CONNECTION_KEYS = ("from", "to")
 _METRICS_KEYS = ("kind", "reference", "output", "effort", "band", "start", "frequencies")
@@ -336,6 +337,18 @@ def _paper(data: Mapping[str, Any]) -> dict[str, float]:
     return paper
 
 
+def _limits(simulation: Mapping[str, Any]) -> dict[str, float]:
+    raw = _table(simulation.get("limits", {}), "simulation.limits")
+    limits = {}
+    for signal, bound in raw.items():
+        value = _number(raw, signal, "simulation.limits.")
+        if not (math.isfinite(value) and value > 0):
+            raise ConfigError("must be a finite bound > 0", key=f"simulation.limits.{signal}",
+                              value=bound)
+        limits[signal] = value
+    return limits
+
+
 def _case(name: str, data: Mapping[str, Any], base_dir: Path, fmu_dir: Path) -> Case:
     simulation = _table(data.get("simulation", {}), "simulation")
     _unknown_keys(simulation, _SIMULATION_KEYS, "simulation.")
@@ -351,6 +364,7 @@ def _case(name: str, data: Mapping[str, Any], base_dir: Path, fmu_dir: Path) -> 
         start_time=_number(simulation, "start_time", "simulation.", 0.0),
         order=simulation.get("order", "gauss-seidel"),
         record=tuple(record),
+        limits=_limits(simulation),
     )
     return Case(name, str(data.get("description", "")), loop, _metrics(data),
                 _analysis(data), _paper(data))

@@ -39,7 +39,8 @@ from twodof.cosim.fmu import FMUDescription, FMUInstance
 from twodof.cosim.signals import Source
 from twodof.errors import ConfigError, FMUCallError, FMULoadError
 
-__all__ = ["ORDERS", "ROLES", "Component", "Connection", "Loop", "Master", "simulate"]
+__all__ = ["ORDERS", "ROLES", "Component", "Connection", "Divergence", "Loop", "Master",
+           "simulate"]
 
 ROLES = ("controller", "plant", "other")
 ORDERS = ("gauss-seidel", "jacobi")
@@ -108,6 +109,11 @@ class Loop:
         ``gauss-seidel`` or ``jacobi``.
     record : sequence of str
         Extra variables (``component.variable``) to record besides sources and outputs.
+    limits : mapping of str to float
+        Divergence bounds: recorded signal → largest allowed magnitude. The run stops at the
+        first communication point where a bounded signal exceeds its bound or is not
+        finite; :attr:`Master.divergence` then says where (checked every
+        :data:`LIMIT_CHECK_TICKS` ticks and at the end, so at most that many extra ticks run).
     """
 
     components: Sequence[Component]
@@ -118,6 +124,25 @@ class Loop:
     start_time: float = 0.0
     order: str = "gauss-seidel"
     record: Sequence[str] = ()
+    limits: Mapping[str, float] = field(default_factory=dict)
+
+
+#: How often [ticks] the master checks the divergence bounds of :attr:`Loop.limits`.
+LIMIT_CHECK_TICKS = 256
+
+
+@dataclass(frozen=True)
+class Divergence:
+    """Where a run left its bounds: the signal, its bound, the time [s] and the value."""
+
+    signal: str
+    limit: float
+    time: float
+    value: float
+
+    def __str__(self) -> str:
+        return (f"diverged: |{self.signal}| = {self.value:.6g} exceeds {self.limit:g} "
+                f"at t = {self.time:.6g} s")
 
 
 def _suggest(name: str, choices: Sequence[str]) -> str:
@@ -178,6 +203,8 @@ class Master:
         for i, conn in enumerate(loop.connections):
             self._check_connection(conn, conn.key or f"connections[{i}]")
         self.record_columns = self._record_columns()
+        self._limit_columns = self._check_limits()
+        self.divergence: Divergence | None = None
 
     # -- checks --------------------------------------------------------------------------
 
@@ -276,6 +303,19 @@ class Master:
                               key=f"{key}.to", value=conn.target)
         self._inputs_driven[conn.target] = conn.source
 
+    def _check_limits(self) -> list[tuple[int, float]]:
+        """Column index and bound of each divergence limit."""
+        checked = []
+        for name, bound in self.loop.limits.items():
+            key = f"limits.{name}"
+            if name not in self.record_columns:
+                raise ConfigError(f"not a recorded signal (recorded: "
+                                  f"{', '.join(self.record_columns)})"
+                                  f"{_suggest(name, self.record_columns)}", key=key, value=name)
+            checked.append((self.record_columns.index(name),
+                            _positive(bound, key, "divergence bound")))
+        return checked
+
     def _record_columns(self) -> list[str]:
         """List the recorded columns: sources, then per component its outputs and extras.
 
@@ -310,7 +350,9 @@ class Master:
         Returns
         -------
         pandas.DataFrame
-            Column ``time`` [s] and one column per recorded signal, ``n_ticks + 1`` rows.
+            Column ``time`` [s] and one column per recorded signal, ``n_ticks + 1`` rows
+            (fewer if the loop diverged: then the rows up to and including the first one
+            outside :attr:`Loop.limits`, and :attr:`divergence` says where).
 
         Raises
         ------
@@ -324,6 +366,7 @@ class Master:
         loop = self.loop
         h, t0, n = self.step, float(loop.start_time), self.n_ticks
         names = self.record_columns
+        self.divergence = None
         column = {name: i for i, name in enumerate(names)}
         n_src = len(loop.sources)
         times = t0 + h * np.arange(n + 1)
@@ -343,6 +386,12 @@ class Master:
                                 jacobi=loop.order == "jacobi")
         except (FMUCallError, KeyboardInterrupt) as exc:
             k = self._progress
+            if isinstance(exc, FMUCallError) and self._limit_columns:
+                # a loop that left its bounds before an FMU failed (e.g. on an infinite
+                # input) has diverged: report that, with the rows up to the crossing
+                bad = self._first_divergent(record, 0, k + 1, t0, h)
+                if bad is not None:
+                    return self._frame(times[:bad + 1], record[:bad + 1], names)
             frame = self._frame(times[:k + 1], record[:k + 1], names)
             if isinstance(exc, FMUCallError):
                 exc.results = frame
@@ -407,7 +456,13 @@ class Master:
         """Step all ticks (the hot loop): sources, the record row, then the due FMUs."""
         n_src = source_table.shape[1]
         single_rate = all(s.stride == 1 for s in slots)
+        checked = 0  # rows before this one passed the divergence check
         for k in range(n):
+            if self._limit_columns and k - checked >= LIMIT_CHECK_TICKS:
+                bad = self._first_divergent(record, checked, k, t0, h)
+                if bad is not None:
+                    return bad
+                checked = k
             self._progress = k
             t = t0 + k * h
             values_np[:n_src] = source_table[k]
@@ -428,7 +483,27 @@ class Master:
         self._progress = n
         values_np[:n_src] = source_table[n]
         record[n] = values_np
+        if self._limit_columns:
+            bad = self._first_divergent(record, checked, n + 1, t0, h)
+            if bad is not None:
+                return bad
         return n
+
+    def _first_divergent(self, record: np.ndarray, start: int, stop: int, t0: float,
+                         h: float) -> int | None:
+        """Row of the first bound violation in ``record[start:stop]`` (sets divergence)."""
+        first: tuple[int, int, float] | None = None
+        for col, bound in self._limit_columns:
+            block = record[start:stop, col]
+            bad = np.flatnonzero(~(np.abs(block) <= bound))  # NaN counts as a violation
+            if bad.size and (first is None or start + bad[0] < first[0]):
+                first = (start + int(bad[0]), col, bound)
+        if first is None:
+            return None
+        row, col, bound = first
+        self.divergence = Divergence(self.record_columns[col], bound, t0 + row * h,
+                                     float(record[row, col]))
+        return row
 
     _progress = 0
 

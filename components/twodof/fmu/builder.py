@@ -36,6 +36,8 @@ BUILTIN_FMUS: dict[str, str] = {
     "CNFController": "twodof_cnf_controller.py",
     "BeltServoPlant": "twodof_belt_servo.py",
     "Switching2DOFController": "twodof_switching_controller.py",
+    "ArmRobotPlant": "twodof_arm_robot.py",
+    "PreviewController": "twodof_preview_controller.py",
 }
 
 _FIXED_DATE = (2020, 1, 1, 0, 0, 0)

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import math
 
-__all__ = ["check_limits", "counts_resolution", "quantize", "saturate"]
+__all__ = ["check_limits", "counts_resolution", "dead_zone", "quantize", "saturate"]
 
 
 def check_limits(lower: float, upper: float, name: str = "u") -> None:
@@ -112,3 +112,29 @@ def counts_resolution(counts_per_unit: float, span: float = 2.0 * math.pi) -> fl
     if counts_per_unit == 0:
         return 0.0
     return span / counts_per_unit
+
+
+def dead_zone(x: float, width: float) -> float:
+    """Remove a symmetric dead zone of half-width ``width`` from ``x``.
+
+    ``0`` inside ``[-width, width]``, ``x - width·sign(x)`` outside: the input that
+    overcomes static friction (a motor that does not move below ``width`` volts). Continuous,
+    slope 1 outside the zone; ``width = 0`` returns ``x``.
+
+    Parameters
+    ----------
+    x : float
+        Input, e.g. a voltage [V].
+    width : float
+        Half-width of the zone, in the unit of ``x``, >= 0.
+
+    Returns
+    -------
+    float
+        The effective input.
+    """
+    if x > width:
+        return x - width
+    if x < -width:
+        return x + width
+    return 0.0

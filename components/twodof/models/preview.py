@@ -1,0 +1,131 @@
+"""Discrete 2DOF preview tracking controller of seed 001 (She, Xin & Ohyama, Fig. 1).
+
+At each sample ``i`` (period τ) with the measured angle ``y[i]`` and the *previewed*
+reference ``r_q[i] = r[i + q]`` (a source with lead time q·τ)::
+
+    e_R[i]    = r[i] − y[i]                                   (r[i] = r_q[i − q])
+    x_R[i+1]  = A_R x_R[i] + B_R e_R[i]                       internal model (eq. 3)
+    u_fb[i]   = C_K x_K[i] + D_K [y[i]; x_R[i]]               K2 (one state)
+    x_K[i+1]  = A_K x_K[i] + B_K [y[i]; x_R[i]]
+    v[i]      = Σ_j c_j r_q[i − j] − Σ_k d_k v[i − k]         feedforward F(λ) on r_q
+    u[i]      = u_fb[i] + v[i]
+
+``A_R`` is the companion matrix of ``φ_R(λ) = 1 + φ_1 λ + … + φ_L λ^L`` (last row
+``−φ_L … −φ_1``), ``B_R = [0 … 0 1]ᵀ``. The sign convention ``u = +K2 [y; x_R]`` is the one
+under which the printed K2 stabilizes the α/β box (DESIGN.md §6). ``F(λ) = λ^{-q} ·
+(c_0 + c_1 λ + …)/(1 + d_1 λ + …)`` is the improper preview feedforward: with ``r_q`` as its
+input it is causal. Samples of ``r`` before the first call count as zero, so a run that
+should see the whole reference starts ``q`` samples before the reference does.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+__all__ = ["DiscretePreview2DOF", "PreviewGains"]
+
+
+@dataclass(frozen=True)
+class PreviewGains:
+    """Coefficients of the preview 2DOF law.
+
+    Attributes
+    ----------
+    phi : tuple of float, length L
+        ``φ_1 … φ_L`` of the internal model φ_R(λ).
+    K2_A, K2_C : float
+        State and output coefficient of the first-order K2.
+    K2_B, K2_D : tuple of float, length 1 + L
+        Input and feedthrough rows of K2 on ``[y; x_R]`` [V/rad].
+    ff_num : tuple of float
+        ``c_0, c_1, …``: coefficients of λ^j applied to ``r_q`` [V/rad].
+    ff_den : tuple of float
+        ``d_1, d_2, …`` of the feedforward denominator ``1 + d_1 λ + …`` (may be empty).
+    q : int
+        Preview steps (the lead of the reference input), >= 0.
+    """
+
+    phi: tuple[float, ...]
+    K2_A: float
+    K2_B: tuple[float, ...]
+    K2_C: float
+    K2_D: tuple[float, ...]
+    ff_num: tuple[float, ...]
+    ff_den: tuple[float, ...] = ()
+    q: int = 0
+
+    def __post_init__(self) -> None:
+        values = [*self.phi, self.K2_A, *self.K2_B, self.K2_C, *self.K2_D, *self.ff_num,
+                  *self.ff_den]
+        if not all(math.isfinite(v) for v in values):
+            raise ValueError("preview-controller coefficients must be finite")
+        n = 1 + len(self.phi)
+        if len(self.K2_B) != n or len(self.K2_D) != n:
+            raise ValueError(f"K2_B and K2_D need {n} entries (y and the {n - 1} internal-"
+                             f"model states), got {len(self.K2_B)} and {len(self.K2_D)}")
+        if not (isinstance(self.q, int) and self.q >= 0):
+            raise ValueError(f"q must be an integer >= 0, got {self.q}")
+
+
+class DiscretePreview2DOF:
+    """Sampled preview 2DOF law; call :meth:`update` once per sample (period τ)."""
+
+    def __init__(self, gains: PreviewGains):
+        self.gains = gains
+        L = len(gains.phi)
+        self._AR = np.zeros((L, L))
+        if L:
+            self._AR[:-1, 1:] = np.eye(L - 1)
+            self._AR[-1, :] = -np.asarray(gains.phi[::-1], dtype=float)
+        self._BK = np.asarray(gains.K2_B, dtype=float)
+        self._DK = np.asarray(gains.K2_D, dtype=float)
+        self._num = np.asarray(gains.ff_num, dtype=float)
+        self._den = np.asarray(gains.ff_den, dtype=float)
+        self._r_hist = np.zeros(max(len(self._num), gains.q + 1))  # r_q[i], r_q[i-1], …
+        self._v_hist = np.zeros(len(self._den))  # v[i-1], v[i-2], …
+        self.x_R = np.zeros(L)
+        self.x_K = 0.0
+        self.u = self.u_fb = self.v = self.e_R = 0.0
+
+    def update(self, r_preview: float, y: float) -> float:
+        """Compute ``u[i]`` [V] from ``r[i + q]`` and ``y[i]`` [rad] sampled now."""
+        g = self.gains
+        hist = self._r_hist
+        hist[1:] = hist[:-1]
+        hist[0] = r_preview
+        v = float(self._num @ hist[:self._num.size])
+        if self._den.size:
+            v -= float(self._den @ self._v_hist)
+            self._v_hist[1:] = self._v_hist[:-1]
+            self._v_hist[0] = v
+        inputs = np.concatenate(([y], self.x_R))
+        u_fb = g.K2_C * self.x_K + float(self._DK @ inputs)
+        self.x_K = g.K2_A * self.x_K + float(self._BK @ inputs)
+        self.e_R = float(hist[g.q]) - y
+        x_R = self._AR @ self.x_R
+        if x_R.size:
+            x_R[-1] += self.e_R
+        self.x_R = x_R
+        self.u_fb, self.v = u_fb, v
+        self.u = u_fb + v
+        return self.u
+
+    def get_state(self) -> list[float]:
+        """Return every state and history as plain floats."""
+        return [*self._r_hist.tolist(), *self._v_hist.tolist(), *self.x_R.tolist(), self.x_K,
+                self.u, self.u_fb, self.v, self.e_R]
+
+    def set_state(self, state: Sequence[float]) -> None:
+        """Restore a state from :meth:`get_state`."""
+        values = np.asarray(state, dtype=float)
+        i = self._r_hist.size
+        self._r_hist = values[:i].copy()
+        j = i + self._v_hist.size
+        self._v_hist = values[i:j].copy()
+        k = j + self.x_R.size
+        self.x_R = values[j:k].copy()
+        self.x_K, self.u, self.u_fb, self.v, self.e_R = (float(x) for x in values[k:k + 5])
