@@ -81,8 +81,66 @@ def belt_2dof(parameter_set: str = "corrected", gamma: float = 2.44,
     return values
 
 
+#: Sizes of the PreviewController FMU's vectors: taps and denominator coefficients.
+PREVIEW_TAPS, PREVIEW_DEN = 24, 4
+
+
+def arm_preview(p: int = 4, q: int = 4, rho: float = 1.0, alpha: float = 6.25,
+                beta: float = 52.1, injection: str = "DG_K1",
+                parameter_set: str = "computed") -> dict[str, float]:
+    """Seed 001 K2, internal model and preview feedforward for the ``PreviewController`` FMU.
+
+    Parameters
+    ----------
+    p, q : int
+        Settling-time parameter and preview steps of Theorem 2.
+    rho : float
+        Weight of the control input in J (eq. 26).
+    alpha, beta : float
+        Plant (eq. 36) the feedforward is designed for [1/s], [1/s²].
+    injection : {"DG_K1", "K1"}
+        Feedforward added to the plant input: ``D_G K1 r`` (so that y = N_G K1 r, eq. 8) or
+        ``K1 r``.
+    parameter_set : {"computed", "printed"}
+        ``computed``: K1 from Theorem 2 for this plant; ``printed``: the paper's K1 (p = q =
+        4 only) with the printed G's ``D_G``. K2 is the printed one in both.
+
+    Returns
+    -------
+    dict
+        FMU parameter name → value.
+    """
+    from twodof.design import preview as pv
+
+    if parameter_set == "computed":
+        design = pv.design_from_plant(p=p, q=q, rho=rho, alpha=alpha, beta=beta)
+        ff = pv.feedforward_filter(design, injection)
+        phi = design.phi
+    elif parameter_set == "printed":
+        if (p, q) != (4, 4):
+            raise ValueError("the printed K1 is for p = q = 4 only")
+        ff = pv.printed_feedforward_filter(injection)
+        phi = pv.internal_model(pv.OMEGAS, pv.TAU)
+    else:
+        raise ValueError(f"parameter_set must be 'computed' or 'printed', got {parameter_set!r}")
+    if len(ff.taps) > PREVIEW_TAPS or len(ff.den) - 1 > PREVIEW_DEN:
+        raise ValueError(f"the feedforward needs {len(ff.taps)} taps and {len(ff.den) - 1} "
+                         f"denominator coefficients; the FMU holds {PREVIEW_TAPS} and "
+                         f"{PREVIEW_DEN}")
+    K2 = pv.K2_PRINTED
+    values: dict[str, float] = {"tau": pv.TAU, "q": int(ff.q), "K2.A": float(K2.A),
+                                "K2.C": float(K2.C)}
+    for name, vector, size in (("phi", phi[1:], 4), ("K2.B", K2.B, 5), ("K2.D", K2.D, 5),
+                               ("ff.num", ff.taps, PREVIEW_TAPS),
+                               ("ff.den", ff.den[1:], PREVIEW_DEN)):
+        padded = [*map(float, vector), *[0.0] * (size - len(vector))]
+        values.update({f"{name}[{i + 1}]": v for i, v in enumerate(padded)})
+    return values
+
+
 DESIGNS: dict[str, Callable[..., dict[str, float]]] = {"qube_cnf": qube_cnf,
-                                                        "belt_2dof": belt_2dof}
+                                                        "belt_2dof": belt_2dof,
+                                                        "arm_preview": arm_preview}
 
 
 def apply_design(name: str, options: dict[str, Any]) -> dict[str, float]:
