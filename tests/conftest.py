@@ -10,6 +10,7 @@ import pytest
 from twodof.fmu.builder import build_all
 from twodof.runner import ScenarioResult, run_scenario
 from twodof.scenario import load_scenario
+from twodof.thirdparty import fetch_thirdparty, thirdparty_dir
 
 ROOT = Path(__file__).resolve().parent.parent
 SCENARIOS = ROOT / "scenarios"
@@ -24,7 +25,19 @@ def fmu_dir(tmp_path_factory: pytest.TempPathFactory) -> Path:
 
 
 @pytest.fixture(scope="session")
-def scenario_run(fmu_dir: Path, tmp_path_factory: pytest.TempPathFactory
+def thirdparty(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """``fmus/thirdparty`` of the repository, fetched from the registry if missing.
+
+    The scenarios name these FMUs by a path relative to ``scenarios/``, so they are fetched
+    there (pinned version and sha256, never committed: ``*.fmu`` is ignored by git).
+    """
+    directory = thirdparty_dir(ROOT)
+    fetch_thirdparty(directory)
+    return directory
+
+
+@pytest.fixture(scope="session")
+def scenario_run(fmu_dir: Path, thirdparty: Path, tmp_path_factory: pytest.TempPathFactory
                  ) -> Callable[[str], tuple[ScenarioResult, Path]]:
     """Run ``scenarios/<name>.toml`` (all cases) once per session; return result and dir.
 

@@ -16,6 +16,7 @@ A scenario describes one base loop and optional named cases that override parts 
     role = "plant"                      # controller | plant | other
     period = 0.002                      # [s], integer multiple of step
     parameters = { encoder_counts = 2048 }
+    ports = { theta = "y" }             # port name -> the FMU's variable (optional)
 
     [sources.r]                         # see twodof.cosim.signals
     kind = "step"
@@ -24,6 +25,8 @@ A scenario describes one base loop and optional named cases that override parts 
     [[connections]]
     from = "r"
     to = "controller.r"
+    # scale = 1.0, offset = 0.0           # target = scale * source + offset (optional);
+                                          # stating it accepts differing declared units
 
     [metrics]                           # step-response metrics of one signal
     reference = "r"
@@ -60,8 +63,8 @@ __all__ = ["Case", "MetricsSpec", "PlotSpec", "Scenario", "default_fmu_dir", "lo
 _TOP_KEYS = ("title", "description", "simulation", "fmus", "sources", "connections",
              "record", "metrics", "analysis", "paper", "plot", "cases")
 _SIMULATION_KEYS = ("step", "stop_time", "start_time", "order", "limits")
-_FMU_KEYS = ("fmu", "role", "period", "design", "parameters")
-_CONNECTION_KEYS = ("from", "to")
+_FMU_KEYS = ("fmu", "role", "period", "design", "parameters", "ports")
+_CONNECTION_KEYS = ("from", "to", "scale", "offset")
 _METRICS_KEYS = ("kind", "reference", "output", "effort", "band", "start", "frequencies")
 METRIC_KINDS = ("step", "tracking", "frequency_response")
 _ANALYSIS_KEYS = ("kind",)
@@ -210,6 +213,11 @@ def _components(data: Mapping[str, Any], base_dir: Path, fmu_dir: Path) -> list[
             period = _number(spec, "period", where)
         parameters = {**_design(spec.get("design"), f"{where}design"),
                       **_table(spec.get("parameters", {}), f"{where}parameters")}
+        ports = _table(spec.get("ports", {}), f"{where}ports")
+        for port, real in ports.items():
+            if not isinstance(real, str):
+                raise ConfigError("must name a variable of the FMU", key=f"{where}ports.{port}",
+                                  value=real)
         components.append(Component(
             name=name,
             fmu=_resolve_fmu(spec["fmu"], f"{where}fmu", base_dir, fmu_dir),
@@ -217,6 +225,7 @@ def _components(data: Mapping[str, Any], base_dir: Path, fmu_dir: Path) -> list[
             period=period,
             parameters=dict(parameters),
             key=f"fmus.{name}",
+            ports=dict(ports),
         ))
     return components
 
@@ -258,11 +267,16 @@ def _connections(data: Mapping[str, Any]) -> list[Connection]:
         key = f"connections[{i}]"
         item = _table(item, key)
         _unknown_keys(item, _CONNECTION_KEYS, f"{key}.")
-        for end in _CONNECTION_KEYS:
+        for end in ("from", "to"):
             if not isinstance(item.get(end), str):
                 raise ConfigError("must be a signal name such as 'plant.theta'",
                                   key=f"{key}.{end}", value=item.get(end))
-        connections.append(Connection(item["from"], item["to"], key))
+        scale = _number(item, "scale", f"{key}.") if "scale" in item else None
+        offset = _number(item, "offset", f"{key}.", 0.0)
+        for name, value in (("scale", scale), ("offset", offset)):
+            if value is not None and not math.isfinite(value):
+                raise ConfigError("must be finite", key=f"{key}.{name}", value=value)
+        connections.append(Connection(item["from"], item["to"], key, scale, offset))
     return connections
 
 

@@ -62,9 +62,14 @@ class Component:
     period : float or None
         Communication period [s], an integer multiple of the base step; ``None`` = base step.
     parameters : mapping
-        Parameter and start values by variable name, applied in initialization mode.
+        Parameter and start values by variable name (or port name), applied in
+        initialization mode.
     key : str
         Where the component was declared (e.g. ``fmus.plant``), for error messages.
+    ports : mapping of str to str
+        Port name → the FMU's variable name, for FMUs whose names differ from the loop's
+        (``{"theta": "y"}`` lets connections say ``plant.theta`` for the FMU's ``y``; an
+        output's column is named by its port).
     """
 
     name: str
@@ -73,18 +78,29 @@ class Component:
     period: float | None = None
     parameters: Mapping[str, Any] = field(default_factory=dict)
     key: str = ""
+    ports: Mapping[str, str] = field(default_factory=dict)
 
 
 @dataclass(frozen=True)
 class Connection:
     """A signal from ``source`` (a source name or ``component.output``) to ``target``.
 
-    ``key`` says where it was declared (e.g. ``connections[2]``), for error messages.
+    The target receives ``scale · source + offset``. ``scale = None`` means 1 *and* that no
+    conversion was stated: then the two ends' declared units must agree. Giving ``scale``
+    (even 1.0) or ``offset`` states the conversion and accepts differing units. ``key``
+    says where it was declared (e.g. ``connections[2]``), for error messages.
     """
 
     source: str
     target: str
     key: str = ""
+    scale: float | None = None
+    offset: float = 0.0
+
+    @property
+    def factor(self) -> float:
+        """The scale applied (1 when none was given)."""
+        return 1.0 if self.scale is None else float(self.scale)
 
 
 @dataclass(frozen=True)
@@ -161,13 +177,15 @@ class _Slot:
     """Per-component run-time data of the hot loop (value references, buffers, calls)."""
 
     __slots__ = ("c", "do_step", "get_real", "in_buf", "in_vr", "instance", "links",
-                 "n_in", "n_out", "name", "out_ptr", "out_vr", "period", "set_real", "stride")
+                 "n_in", "n_out", "name", "out_ptr", "out_vr", "period", "scaled", "set_real",
+                 "stride")
 
     def __init__(self, name: str, stride: int, period: float):
         self.name = name
         self.stride = stride
         self.period = period
         self.links: list[tuple[int, int]] = []
+        self.scaled: list[tuple[int, int, float, float]] = []
 
 
 class Master:
@@ -196,6 +214,8 @@ class Master:
                               f"{_suggest(str(loop.order), ORDERS)}", key="order",
                               value=loop.order)
         self.partial_results: pd.DataFrame | None = None
+        self._ports: dict[str, dict[str, str]] = {}
+        self._port_of: dict[str, dict[str, str]] = {}
         self.descriptions: dict[str, FMUDescription] = {}
         self.strides: dict[str, int] = {}
         self._check_components()
@@ -237,15 +257,39 @@ class Master:
                 raise ConfigError(f"period is not an integer multiple of the base step "
                                   f"{self.step:g} s", key=f"{key}.period", value=comp.period)
             self.strides[comp.name] = stride
+            self._check_ports(comp, desc, key)
             for name, value in comp.parameters.items():
                 self._check_value(comp, desc, name, value, f"{key}.parameters.{name}")
 
+    def _check_ports(self, comp: Component, desc: FMUDescription, key: str) -> None:
+        ports = dict(comp.ports)
+        for port, real in ports.items():
+            where = f"{key}.ports.{port}"
+            if not isinstance(real, str) or real not in desc.variables:
+                raise ConfigError(f"FMU {comp.name!r} ({desc.path.name}) has no variable "
+                                  f"{real!r}{_suggest(str(real), list(desc.variables))}",
+                                  key=where, value=real)
+            if port in desc.variables and port != real:
+                raise ConfigError(f"port name {port!r} is also a variable of FMU "
+                                  f"{comp.name!r}: ambiguous", key=where, value=real)
+        if len(set(ports.values())) != len(ports):
+            raise ConfigError("two ports name the same variable", key=f"{key}.ports",
+                              value=ports)
+        self._ports[comp.name] = ports
+        self._port_of[comp.name] = {real: port for port, real in ports.items()}
+
+    def _real_name(self, comp: str, var: str) -> str:
+        """Return the FMU's own name of ``var`` (a port or a variable name) in ``comp``."""
+        return self._ports.get(comp, {}).get(var, var)
+
     def _variable(self, comp: str, var: str, key: str, value: Any) -> Any:
         desc = self.descriptions[comp]
-        if var not in desc.variables:
+        real = self._real_name(comp, var)
+        if real not in desc.variables:
+            names = [*desc.variables, *self._ports.get(comp, {})]
             raise ConfigError(f"FMU {comp!r} ({desc.path.name}) has no variable {var!r}"
-                              f"{_suggest(var, list(desc.variables))}", key=key, value=value)
-        return desc.variables[var]
+                              f"{_suggest(var, names)}", key=key, value=value)
+        return desc.variables[real]
 
     def _check_value(self, comp: Component, desc: FMUDescription, name: str, value: Any,
                      key: str) -> None:
@@ -298,6 +342,9 @@ class Master:
             raise ConfigError(f"type mismatch: {conn.source!r} is {source_type} and "
                               f"{conn.target!r} is {info.type}; connections carry Real "
                               f"signals", key=key, value=f"{conn.source} -> {conn.target}")
+        self._check_conversion(conn, key, None if conn.source in self.loop.sources
+                               else self._variable(*self._split(conn.source, key), key,
+                                                   conn.source), info)
         if conn.target in self._inputs_driven:
             raise ConfigError(f"input is already driven by {self._inputs_driven[conn.target]!r}",
                               key=f"{key}.to", value=conn.target)
@@ -315,6 +362,22 @@ class Master:
             checked.append((self.record_columns.index(name),
                             _positive(bound, key, "divergence bound")))
         return checked
+
+    @staticmethod
+    def _check_conversion(conn: Connection, key: str, source: Any, target: Any) -> None:
+        for name in ("scale", "offset"):
+            value = getattr(conn, name)
+            if value is not None and (isinstance(value, bool) or not isinstance(
+                    value, int | float) or not math.isfinite(value)):
+                raise ConfigError("must be a finite number", key=f"{key}.{name}", value=value)
+        stated = conn.scale is not None or conn.offset != 0.0
+        if source is None or stated or not source.unit or not target.unit:
+            return
+        if source.unit != target.unit:
+            raise ConfigError(f"unit mismatch: {conn.source!r} is in {source.unit!r} and "
+                              f"{conn.target!r} in {target.unit!r}; state the conversion "
+                              f"with scale (and offset)", key=key,
+                              value=f"{conn.source} -> {conn.target}")
 
     def _record_columns(self) -> list[str]:
         """List the recorded columns: sources, then per component its outputs and extras.
@@ -334,7 +397,9 @@ class Master:
         columns = list(self.loop.sources)
         for comp in self.loop.components:
             desc = self.descriptions[comp.name]
-            columns += [f"{comp.name}.{v.name}" for v in desc.variables.values()
+            port_of = self._port_of.get(comp.name, {})
+            columns += [f"{comp.name}.{port_of.get(v.name, v.name)}"
+                        for v in desc.variables.values()
                         if v.causality == "output" and v.type == "Real"]
             columns += extras[comp.name]
         return columns
@@ -424,13 +489,15 @@ class Master:
         stride = self.strides[comp.name]
         slot = _Slot(comp.name, stride, stride * self.step)
         slot.instance = FMUInstance(desc, comp.name)
-        slot.instance.initialize(t0, dict(comp.parameters))
+        slot.instance.initialize(t0, {self._real_name(comp.name, n): v
+                                      for n, v in comp.parameters.items()})
         slot.c = slot.instance.component
         slot.do_step = slot.instance.do_step
         slot.set_real = slot.instance.set_real
         slot.get_real = slot.instance.get_real
-        targets = [(c.source, c.target.partition(".")[2]) for c in self.loop.connections
-                   if c.target.partition(".")[0] == comp.name]
+        conns = [c for c in self.loop.connections if c.target.partition(".")[0] == comp.name]
+        targets = [(c.source, self._real_name(comp.name, c.target.partition(".")[2]))
+                   for c in conns]
         slot.n_in = len(targets)
         slot.in_vr = (c_uint * max(1, slot.n_in))(*[desc.variables[v].vr for _, v in targets])
         slot.in_buf = (c_double * max(1, slot.n_in))()
@@ -441,9 +508,13 @@ class Master:
             raise AssertionError("recorded columns of one component must be contiguous")
         slot.n_out = len(own)
         slot.out_vr = (c_uint * max(1, slot.n_out))(
-            *[desc.variables[o.partition(".")[2]].vr for o in own])
+            *[desc.variables[self._real_name(comp.name, o.partition(".")[2])].vr for o in own])
         slot.out_ptr = cast(addressof(values) + first * 8, POINTER(c_double))
-        slot.links = [(i, column[source]) for i, (source, _) in enumerate(targets)]
+        for i, conn in enumerate(conns):
+            if conn.scale is None and conn.offset == 0.0:
+                slot.links.append((i, column[conn.source]))
+            else:
+                slot.scaled.append((i, column[conn.source], conn.factor, float(conn.offset)))
         if slot.n_out:
             status = slot.get_real(slot.c, slot.out_vr, slot.n_out, slot.out_ptr)
             if status > 1:
@@ -514,6 +585,8 @@ def _push_inputs(s: _Slot, values: Any, t: float) -> None:
         buf = s.in_buf
         for dst, src in s.links:
             buf[dst] = values[src]
+        for dst, src, scale, offset in s.scaled:
+            buf[dst] = scale * values[src] + offset
         status = s.set_real(s.c, s.in_vr, s.n_in, buf)
         if status > 1:
             raise s.instance.fail("fmi2SetReal", status, t)

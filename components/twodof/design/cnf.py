@@ -24,7 +24,7 @@ from scipy.linalg import solve_continuous_lyapunov
 from twodof.models.cnf import CNFGains
 from twodof.models.qube import QubeParameters
 
-__all__ = ["CNFDesign", "cnf_gains", "design_cnf"]
+__all__ = ["CNFDesign", "cnf_gains", "design_cnf", "design_cnf_model"]
 
 
 @dataclass(frozen=True)
@@ -115,13 +115,59 @@ def design_cnf(
         If the observer pole or a filter time constant is not stable/positive.
     """
     params = params or QubeParameters()
-    observer_pole = -params.pole - L_R
+    A, B, C = params.state_space()
+    return design_cnf_model(A, B, C, poles=poles, Q=Q, L_R=L_R,
+                            filter_zero_tc=filter_zero_tc, filter_pole_tc=filter_pole_tc)
+
+
+def design_cnf_model(
+    A: np.ndarray,
+    B: np.ndarray,
+    C: np.ndarray,
+    poles: tuple[complex, complex] = (-15 + 35j, -15 - 35j),
+    Q: tuple[float, float] = (15.0, 1.0),
+    L_R: float = 150.0,
+    filter_zero_tc: float = 0.011,
+    filter_pole_tc: float = 0.0091,
+) -> CNFDesign:
+    """Reduced-order 2DOF CNF design for any second-order plant with ``y = x₁``.
+
+    The same chain as :func:`design_cnf`, for a model given by its matrices, for example
+    one identified from another tool's FMU (:mod:`twodof.design.second_order`).
+
+    Parameters
+    ----------
+    A : ndarray, shape (2, 2)
+        State matrix for ``x = [y, y']``.
+    B : ndarray, shape (2, 1)
+        Input matrix.
+    C : ndarray, shape (1, 2)
+        Output matrix, ``[1, 0]``.
+    poles, Q, L_R, filter_zero_tc, filter_pole_tc
+        As in :func:`design_cnf`.
+
+    Returns
+    -------
+    CNFDesign
+        The design.
+
+    Raises
+    ------
+    ValueError
+        If the observer pole ``A22 − L_R A12`` is not stable, a filter time constant is
+        not positive, or the model is not second order with ``y = x₁``.
+    """
+    A = np.asarray(A, dtype=float).reshape(2, 2)
+    B = np.asarray(B, dtype=float).reshape(2, 1)
+    C = np.asarray(C, dtype=float).reshape(1, 2)
+    if not np.array_equal(C, np.array([[1.0, 0.0]])):
+        raise ValueError(f"the reduced-order observer needs y = x1 (C = [1, 0]), got {C}")
+    observer_pole = A[1, 1] - L_R * A[0, 1]
     if not observer_pole < 0:
         raise ValueError(f"observer gain L_R = {L_R} gives an unstable observer "
                          f"(pole {observer_pole:.4g} rad/s)")
     if not (filter_zero_tc > 0 and filter_pole_tc > 0):
         raise ValueError("set-point filter time constants must be > 0")
-    A, B, C = params.state_space()
     K = np.asarray(control.place(A, B, list(poles)), dtype=float).ravel()
     Acl = A - B @ K[None, :]
     Rs = float(-1.0 / (C @ np.linalg.solve(Acl, B))[0, 0])

@@ -12,7 +12,8 @@ from dataclasses import fields
 from typing import Any
 
 from twodof.design.belt import design_belt
-from twodof.design.cnf import cnf_gains, design_cnf
+from twodof.design.cnf import cnf_gains, design_cnf, design_cnf_model
+from twodof.design.second_order import SecondOrderModel, pd_pole_placement
 from twodof.models.cnf import STRUCTURED_NAMES
 from twodof.models.qube import QubeParameters
 from twodof.models.switching import DiscreteSwitching2DOF
@@ -138,9 +139,63 @@ def arm_preview(p: int = 4, q: int = 4, rho: float = 1.0, alpha: float = 6.25,
     return values
 
 
+def _pair(omega_n: float, zeta: float) -> tuple[complex, complex]:
+    if not (omega_n > 0 and 0 < zeta < 1):
+        raise ValueError(f"need omega_n > 0 and 0 < zeta < 1, got {omega_n}, {zeta}")
+    re, im = -zeta * omega_n, omega_n * math.sqrt(1 - zeta**2)
+    return complex(re, im), complex(re, -im)
+
+
+def cnf_model(a0: float, a1: float, b: float, omega_n: float, zeta: float, L_R: float,
+              filter_zero_tc: float = 0.001, filter_pole_tc: float = 0.001,
+              Q: tuple[float, float] = (15.0, 1.0), beta: float = 0.16, alpha: float = 8.0,
+              u_limit: float = 15.0) -> dict[str, float]:
+    """CNF / linear 2DOF design for the ``CNFController`` FMU from a second-order model.
+
+    Parameters
+    ----------
+    a0, a1, b : float
+        The model ``y'' = a1 y' + a0 y + b u`` (deviation coordinates; see
+        :mod:`twodof.design.second_order`, ``twodof identify``).
+    omega_n, zeta : float
+        Placed closed-loop pair [rad/s], [-].
+    L_R : float
+        Reduced-order observer gain [1/s] (observer pole ``a1 − L_R``).
+    filter_zero_tc, filter_pole_tc : float
+        Set-point filter time constants [s] (equal: no filtering).
+    Q : pair of float
+        Lyapunov weight of the nonlinear part.
+    beta, alpha : float
+        ρ(e) of the CNF law; ``beta = 0`` is the linear 2DOF controller.
+    u_limit : float
+        Actuator limit the observer assumes, in the input's unit.
+
+    Returns
+    -------
+    dict
+        FMU parameter name → value.
+    """
+    A, B, C = SecondOrderModel(a0, a1, b).state_space()
+    design = design_cnf_model(A, B, C, poles=_pair(omega_n, zeta), Q=tuple(Q), L_R=L_R,
+                              filter_zero_tc=filter_zero_tc, filter_pole_tc=filter_pole_tc)
+    gains = cnf_gains(design, beta=beta, alpha=alpha, u_limit=u_limit)
+    return {STRUCTURED_NAMES[f.name]: float(getattr(gains, f.name)) for f in fields(gains)}
+
+
+def pd_model(a0: float, a1: float, b: float, omega_n: float, zeta: float,
+             omega_f: float) -> dict[str, float]:
+    """PD with set-point weight for the ``PDController`` FMU from a second-order model.
+
+    See :func:`twodof.design.second_order.pd_pole_placement`.
+    """
+    return pd_pole_placement(SecondOrderModel(a0, a1, b), omega_n, zeta, omega_f)
+
+
 DESIGNS: dict[str, Callable[..., dict[str, float]]] = {"qube_cnf": qube_cnf,
                                                         "belt_2dof": belt_2dof,
-                                                        "arm_preview": arm_preview}
+                                                        "arm_preview": arm_preview,
+                                                        "cnf_model": cnf_model,
+                                                        "pd_model": pd_model}
 
 
 def apply_design(name: str, options: dict[str, Any]) -> dict[str, float]:

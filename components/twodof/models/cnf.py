@@ -105,7 +105,9 @@ class CNFGains:
 class DiscreteCNF:
     """Sampled CNF law; call :meth:`update` once per sample with ``r_k``, ``y_k``.
 
-    The loop is at rest before the first sample (``x_v = 0``, filter state 0, ``u = 0``).
+    The plant is at rest at the first sample, wherever it is: the observer starts from
+    zero speed (``x_v = −L_R y_0``, so ``ω̂_0 = 0``), the set-point filter from 0 and the
+    previous input from 0. (For a plant starting at y = 0 this is ``x_v = 0``.)
     """
 
     def __init__(self, gains: CNFGains):
@@ -155,6 +157,8 @@ class DiscreteCNF:
             self.x_v = (phi * self.x_v + gamma0 * (g.G * self._u_applied + g.H * self._y_prev)
                         + gamma1 * g.H * slope)
             self.x_f = a_f * self.x_f + (1.0 - a_f) * self._r_prev
+        else:  # at rest, wherever it is: zero speed estimate
+            self.x_v = -g.L_R * y
         if not self._started or r != self._r_prev:
             error = abs(r - y)
             self.alpha0 = 1.0 / error if error > 0.0 else 1.0
