@@ -194,3 +194,18 @@ def test_fetch_is_pinned(tmp_path: Path) -> None:
     fetch_thirdparty(tmp_path)
     assert zipfile.is_zipfile(paths[0])
     shutil.rmtree(tmp_path)
+
+
+@pytest.mark.fmu
+def test_cli_identify_prints_the_model_and_rejects_a_wrong_input(thirdparty: Path) -> None:
+    md = str(thirdparty / "Mass_Damper.fmu")
+    args = [sys.executable, "-m", "twodof", "identify", md, "--output", "y",
+            "--amplitude", "100", "--period", "1e-4"]
+    proc = subprocess.run([*args, "--input", "f"], capture_output=True, text=True,
+                          check=False)
+    assert proc.returncode == 0, proc.stderr
+    assert re.search(r"a0\s+-10004\.5", proc.stdout) and "y_eq   -0.5" in proc.stdout
+    proc = subprocess.run([*args, "--input", "force"], capture_output=True, text=True,
+                          check=False)
+    assert proc.returncode == 2 and len(proc.stderr.strip().splitlines()) == 1
+    assert "has no variable 'force'" in proc.stderr

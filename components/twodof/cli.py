@@ -1,4 +1,4 @@
-"""Command line: ``twodof build | run | check | list``.
+"""Command line: ``twodof build | run | check | list | export-ssp | identify | fetch``.
 
 Errors print one line, ``twodof: error: ...``, and exit with status 2 for bad input
 (scenario, FMU files) or 1 for a failed run; ``--debug`` shows the traceback instead.
@@ -57,6 +57,59 @@ def _check(args: argparse.Namespace) -> int:
     return 0
 
 
+def _export_ssp(args: argparse.Namespace) -> int:
+    from twodof.scenario import load_scenario
+    from twodof.ssp import export_ssp
+
+    scenario = load_scenario(args.scenario, args.fmus)
+    done = export_ssp(scenario, args.case, args.out)
+    print(done.path)
+    print(f"  case {done.case}: {len(done.components)} FMUs ({', '.join(done.components)}), "
+          f"{done.connections} connections, step {done.step:g} s, "
+          f"t = {done.start_time:g} .. {done.stop_time:g} s")
+    for target, value in done.constants.items():
+        print(f"  constant source -> start value {target} = {value:g}")
+    if done.order != "jacobi":
+        print(f'  note: SSP tools step all FMUs in parallel, as order = "jacobi" does here '
+              f"(this case runs {done.order})")
+    if done.multirate:
+        print("  note: multi-rate loop: libcosim shows a slow FMU's outputs at the end of its "
+              "step, twodof's master from the next base tick on")
+    return 0
+
+
+def _identify(args: argparse.Namespace) -> int:
+    from twodof.identify import identify_plant
+
+    try:
+        model = identify_plant(args.fmu, args.input, args.output, amplitude=args.amplitude,
+                               step_time=args.step_time, duration=args.duration,
+                               period=args.period)
+    except ValueError as exc:
+        raise ConfigError(f"cannot identify {args.fmu}: {exc}") from None
+    print(f"{args.fmu}: y'' = a1 y' + a0 (y - y_eq) + b u   ({args.output} from {args.input})")
+    for name in ("a0", "a1", "b", "y_eq"):
+        print(f"  {name:<6} {getattr(model, name):.6g}")
+    print(f"  natural frequency {model.natural_frequency:.6g} rad/s, damping ratio "
+          f"{model.damping_ratio:.4g}, static gain {model.static_gain:.6g}, fit residual "
+          f"{model.residual:.3g}")
+    print(f"  design = {{ name = \"cnf_model\", a0 = {model.a0:.6g}, a1 = {model.a1:.6g}, "
+          f"b = {model.b:.6g}, omega_n = ..., zeta = ..., L_R = ... }}")
+    return 0
+
+
+def _fetch(args: argparse.Namespace) -> int:
+    from twodof.thirdparty import fetch_thirdparty
+
+    try:
+        paths = fetch_thirdparty(args.dest)
+    except RuntimeError as exc:
+        raise TwodofError(str(exc)) from None
+    for path in paths:
+        print(path)
+    return 0
+
+
 def _list(args: argparse.Namespace) -> int:
     directory = Path(args.directory)
     files = sorted(directory.glob("*.toml"))
@@ -93,6 +146,29 @@ def _parser() -> argparse.ArgumentParser:
         if name == "run":
             p.add_argument("--out", default=None, help="output directory (default: runs/NAME)")
             p.add_argument("--case", action="append", help="run only this case (repeatable)")
+
+    p = sub.add_parser("export-ssp", help="write one case of a scenario as an SSP 1.0 archive")
+    p.add_argument("scenario", help="scenario file (.toml)")
+    p.add_argument("--case", default=None,
+                   help="the case to export (required when the scenario has several)")
+    p.add_argument("-o", "--out", required=True, help="the archive to write (.ssp)")
+    p.add_argument("--fmus", default=None,
+                   help="directory of built-in FMUs (default: $TWODOF_FMU_DIR or fmus)")
+    p.set_defaults(func=_export_ssp)
+
+    p = sub.add_parser("identify", help="fit a second-order model to a plant FMU's step test")
+    p.add_argument("fmu", help="the plant FMU (any FMI 2.0 co-simulation FMU)")
+    p.add_argument("--input", required=True, help="input variable stepped")
+    p.add_argument("--output", required=True, help="output variable measured")
+    p.add_argument("--amplitude", type=float, required=True, help="input step height")
+    p.add_argument("--step-time", type=float, default=1.0, help="when the step comes [s]")
+    p.add_argument("--duration", type=float, default=2.0, help="test length [s]")
+    p.add_argument("--period", type=float, required=True, help="communication step [s]")
+    p.set_defaults(func=_identify)
+
+    p = sub.add_parser("fetch", help="fetch the pinned third-party FMUs into fmus/thirdparty")
+    p.add_argument("--dest", default=None, help="target directory (default: fmus/thirdparty)")
+    p.set_defaults(func=_fetch)
 
     p = sub.add_parser("list", help="list the scenarios of a directory")
     p.add_argument("directory", nargs="?", default="scenarios")

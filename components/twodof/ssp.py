@@ -1,0 +1,367 @@
+"""Export a scenario case as an SSP 1.0 archive (System Structure and Parameterization).
+
+The archive holds ``SystemStructure.ssd`` and every FMU of the loop under ``resources/``:
+
+* one ``ssd:Component`` per FMU instance, ``source="resources/<FMU file name>"`` (an FMU
+  used by several instances is stored once);
+* its connectors: every input and output of type Real, Integer, Boolean or String, with
+  its unit (the units are defined in ``ssd:Units`` from the FMUs' unit definitions).
+  Enumeration variables get no connector (libcosim aborts on Enumeration connectors, and
+  the master only connects Real signals);
+* its parameter values as an inline SSV parameter set
+  (``ssd:ParameterBindings/ssd:ParameterBinding/ssd:ParameterValues/ssv:ParameterSet``,
+  named after the case) — the form that fmpy's SSP reader, libcosim and ecos all read;
+  the names are the FMU's own variable names (ports resolved), unprefixed;
+* one ``ssd:Connection`` per FMU-to-FMU connection, with an ``ssc:LinearTransformation``
+  when the connection has a ``scale`` other than 1 or an ``offset`` other than 0 (SSP's
+  ``factor · source + offset`` is the master's ``scale · source + offset``);
+* ``ssd:DefaultExperiment`` with the start and stop time, and the base step as the OSP
+  annotation ``osp:FixedStepAlgorithm baseStepSize`` (what libcosim reads; SSP 1.0 itself
+  has no step size). A component whose period is a multiple n > 1 of the base step gets
+  the OSP annotation ``osp:StepSizeHint``.
+
+Sources (our time signals) have no SSP counterpart. A source that is constant at every
+communication point of the run (a ``constant`` source, or e.g. a ``step`` at or before the
+start time) is exported as the start value of the input it drives, in that component's
+parameter set (transformed by the connection's scale and offset); any other source is
+refused with a :class:`~twodof.errors.ConfigError` naming it.
+
+What an SSP cannot say: the master's ``order``. SSP tools such as libcosim and ecos step
+every FMU from the outputs of the previous exchange (Jacobi), so an exported single-rate
+loop runs there exactly as the same loop with ``order = "jacobi"`` runs in the master,
+whatever the scenario's order (``tests/test_other_tools.py``). Multi-rate loops do not:
+libcosim makes a slow FMU's outputs visible at the end of its step, the master from the
+next base tick on.
+
+Tools: fmpy 0.3.32 reads and validates the archive (``fmpy.ssp.ssd.read_ssd``), but its
+``simulate_ssp`` is no runner for it: it ignores the SSD's parameter bindings (it applies
+only a ``parameter_set`` argument) and drives every input connector, unconnected ones
+with 0. libcosim (``CosimExecution.from_ssp_file``) and ecos (``EcosSimulation(ssp_path=…)``,
+``init(parameter_set=<case name>)``) run it.
+"""
+
+from __future__ import annotations
+
+import io
+import math
+import os
+import tempfile
+import zipfile
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+from xml.etree import ElementTree as ET
+
+import numpy as np
+
+from twodof import __version__
+from twodof.cosim.master import Component, Master
+from twodof.errors import ConfigError
+
+__all__ = ["NAMESPACES", "SSD_NAME", "SspExport", "build_ssd", "export_ssp"]
+
+#: Namespaces of the SSD, by the prefixes the tools expect literally: libcosim parses the
+#: SSD with boost property_tree, which matches ``ssd:``, ``ssc:``, ``ssv:`` and ``osp:`` as
+#: written, not by namespace URI.
+NAMESPACES = {
+    "ssd": "http://ssp-standard.org/SSP1/SystemStructureDescription",
+    "ssc": "http://ssp-standard.org/SSP1/SystemStructureCommon",
+    "ssv": "http://ssp-standard.org/SSP1/SystemStructureParameterValues",
+    "osp": "http://opensimulationplatform.com/SSP/OSPAnnotations",
+}
+SSD_NAME = "SystemStructure.ssd"
+_OSP_ANNOTATION = "com.opensimulationplatform"
+_CONNECTOR_TYPES = ("Real", "Integer", "Boolean", "String")
+_BASE_UNITS = ("kg", "m", "s", "A", "K", "mol", "cd", "rad")
+_FIXED_DATE = (2020, 1, 1, 0, 0, 0)
+
+
+@dataclass
+class SspExport:
+    """What :func:`export_ssp` wrote: the archive and a summary for the command line."""
+
+    path: Path
+    case: str
+    components: list[str] = field(default_factory=list)
+    connections: int = 0
+    constants: dict[str, float] = field(default_factory=dict)  # target input -> value
+    step: float = 0.0
+    start_time: float = 0.0
+    stop_time: float = 0.0
+    order: str = "gauss-seidel"
+    multirate: bool = False
+
+
+def _q(prefix: str, tag: str) -> str:
+    return f"{{{NAMESPACES[prefix]}}}{tag}"
+
+
+def _sub(parent: ET.Element, prefix: str, tag: str, **attrib: str) -> ET.Element:
+    return ET.SubElement(parent, _q(prefix, tag), attrib)
+
+
+def _real_text(value: float) -> str:
+    """``xs:double`` text that reads back as the same double."""
+    value = float(value)
+    if math.isnan(value):
+        return "NaN"
+    if math.isinf(value):
+        return "INF" if value > 0 else "-INF"
+    return repr(value)
+
+
+def _value_element(parent: ET.Element, var_type: str, value: Any) -> None:
+    """Write one SSV value (``ssv:Real`` etc.) of an FMU variable of type ``var_type``."""
+    if var_type == "Real":
+        _sub(parent, "ssv", "Real", value=_real_text(value))
+    elif var_type in ("Integer", "Enumeration"):  # FMI 2.0 sets enumerations as integers
+        _sub(parent, "ssv", "Integer", value=str(int(value)))
+    elif var_type == "Boolean":
+        _sub(parent, "ssv", "Boolean", value="true" if value else "false")
+    else:
+        _sub(parent, "ssv", "String", value=str(value))
+
+
+def _pick_case(scenario: Any, case_name: str | None) -> Any:
+    names = [c.name for c in scenario.cases]
+    if case_name is None:
+        if len(scenario.cases) == 1:
+            return scenario.cases[0]
+        raise ConfigError(f"the scenario has {len(names)} cases ({', '.join(names)}); "
+                          f"choose one (--case NAME)", file=str(scenario.path))
+    for case in scenario.cases:
+        if case.name == case_name:
+            return case
+    raise ConfigError(f"no such case (cases: {', '.join(names)})", key="cases",
+                      value=case_name, file=str(scenario.path))
+
+
+def _ports(comp: Component) -> Mapping[str, str]:
+    return dict(getattr(comp, "ports", None) or {})
+
+
+def _split(ref: str) -> tuple[str, str]:
+    comp, _, var = ref.partition(".")
+    return comp, var
+
+
+def _transform(conn: Any) -> tuple[float, float]:
+    """``(factor, offset)`` of a connection (1, 0 for a master without scale/offset)."""
+    scale = getattr(conn, "scale", None)
+    offset = getattr(conn, "offset", 0.0)
+    return (1.0 if scale is None else float(scale)), float(offset or 0.0)
+
+
+def _constant_value(name: str, source: Any, times: np.ndarray, target: str,
+                    shown: str, where: str) -> float:
+    values = np.asarray(source(times), dtype=float)
+    first = float(values[0])
+    if not np.all(values == first):
+        changes = float(times[int(np.flatnonzero(values != first)[0])])
+        kind = getattr(source, "kind", type(source).__name__)
+        raise ConfigError(
+            f"{kind} source {name!r} (driving {target!r}) changes at t = {changes:.6g} s; "
+            f"SSP 1.0 has no time signals, so only sources constant over the run can be "
+            f"exported (as start values)", key=f"{where}sources.{name}", file=shown)
+    return first
+
+
+def build_ssd(scenario: Any, case_name: str | None = None
+              ) -> tuple[bytes, dict[str, Path], SspExport]:
+    """Build ``SystemStructure.ssd`` for one case of a scenario.
+
+    Parameters
+    ----------
+    scenario : twodof.scenario.Scenario
+        A loaded scenario.
+    case_name : str, optional
+        The case; may be omitted when the scenario has one case only.
+
+    Returns
+    -------
+    ssd : bytes
+        The SSD document (UTF-8 XML).
+    resources : dict of str to Path
+        Archive member (``resources/<name>.fmu``) → FMU file to store there.
+    summary : SspExport
+        What the SSD contains (``path`` not yet set).
+
+    Raises
+    ------
+    ConfigError
+        For an unknown case, a loop the master rejects, or a source that is not constant.
+    """
+    case = _pick_case(scenario, case_name)
+    loop = case.loop
+    shown = str(scenario.path)
+    where = "" if case is scenario.base else f"(case {case.name}) "  # as load_scenario says
+    try:
+        master = Master(loop)  # every check of a run, without instantiating anything
+    except ConfigError as exc:
+        raise exc.in_file(shown, where) from None
+    h, t0 = master.step, float(loop.start_time)
+    times = t0 + h * np.arange(master.n_ticks + 1)
+    t1 = t0 + master.n_ticks * h
+
+    # constant sources become start values of the inputs they drive
+    real_name: dict[str, Mapping[str, str]] = {c.name: _ports(c) for c in loop.components}
+    starts: dict[str, dict[str, float]] = {c.name: {} for c in loop.components}
+    summary = SspExport(Path(), case.name, [c.name for c in loop.components],
+                        step=h, start_time=t0, stop_time=t1, order=loop.order)
+    fmu_links = []
+    for conn in loop.connections:
+        comp, port = _split(conn.target)
+        var = real_name[comp].get(port, port)
+        factor, offset = _transform(conn)
+        if conn.source in loop.sources:
+            value = _constant_value(conn.source, loop.sources[conn.source], times,
+                                    conn.target, shown, where)
+            starts[comp][var] = factor * value + offset
+            summary.constants[f"{comp}.{var}"] = starts[comp][var]
+        else:
+            src_comp, src_port = _split(conn.source)
+            fmu_links.append((src_comp, real_name[src_comp].get(src_port, src_port), comp,
+                              var, factor, offset))
+    summary.connections = len(fmu_links)
+
+    for prefix, uri in NAMESPACES.items():
+        ET.register_namespace(prefix, uri)
+    root = ET.Element(_q("ssd", "SystemStructureDescription"), {
+        "version": "1.0", "name": scenario.name,
+        "generationTool": f"twodof {__version__}"})
+    title = case.description.strip() or scenario.title
+    system = _sub(root, "ssd", "System", name=case.name)
+    if title:
+        system.set("description", " ".join(title.split()))
+    elements = _sub(system, "ssd", "Elements")
+
+    resources: dict[str, Path] = {}
+    members: dict[Path, str] = {}
+    units: dict[str, Any] = {}
+    for comp in loop.components:
+        desc = master.descriptions[comp.name]
+        fmu = Path(comp.fmu).resolve()
+        if fmu not in members:
+            member = f"resources/{fmu.name}"
+            if member in resources:  # another FMU file of the same name
+                member = f"resources/{fmu.stem}_{comp.name}.fmu"
+            members[fmu] = member
+            resources[member] = fmu
+        element = _sub(elements, "ssd", "Component", name=comp.name, source=members[fmu],
+                       type="application/x-fmu-sharedlibrary", implementation="CoSimulation")
+        md_units = {u.name: u for u in desc.model_description.unitDefinitions}
+        connectors = [v for v in desc.variables.values()
+                      if v.causality in ("input", "output") and v.type in _CONNECTOR_TYPES]
+        if connectors:
+            box = _sub(element, "ssd", "Connectors")
+            for var in connectors:
+                connector = _sub(box, "ssd", "Connector", name=var.name, kind=var.causality)
+                typed = _sub(connector, "ssc", var.type)
+                if var.type == "Real" and var.unit:
+                    typed.set("unit", var.unit)
+                    if var.unit in md_units:
+                        units.setdefault(var.unit, md_units[var.unit])
+        values: dict[str, Any] = {}
+        for name, value in comp.parameters.items():
+            values[real_name[comp.name].get(name, name)] = value
+        values.update(starts[comp.name])
+        if values:
+            binding = _sub(_sub(element, "ssd", "ParameterBindings"), "ssd",
+                           "ParameterBinding")
+            pset = _sub(_sub(binding, "ssd", "ParameterValues"), "ssv", "ParameterSet",
+                        version="1.0", name=case.name)
+            parameters = _sub(pset, "ssv", "Parameters")
+            for name, value in values.items():
+                _value_element(_sub(parameters, "ssv", "Parameter", name=name),
+                               desc.variables[name].type, value)
+        stride = master.strides[comp.name]
+        if stride != 1:
+            summary.multirate = True
+            note = _sub(_sub(element, "ssd", "Annotations"), "ssc", "Annotation",
+                        type=_OSP_ANNOTATION)
+            _sub(note, "osp", "StepSizeHint", value=_real_text(stride * h))
+
+    if fmu_links:
+        box = _sub(system, "ssd", "Connections")
+        for src_comp, src_var, dst_comp, dst_var, factor, offset in fmu_links:
+            link = _sub(box, "ssd", "Connection", startElement=src_comp,
+                        startConnector=src_var, endElement=dst_comp, endConnector=dst_var)
+            if factor != 1.0 or offset != 0.0:
+                _sub(link, "ssc", "LinearTransformation", factor=_real_text(factor),
+                     offset=_real_text(offset))
+
+    if units:
+        box = _sub(root, "ssd", "Units")
+        for name in sorted(units):
+            base = units[name].baseUnit
+            unit = _sub(box, "ssc", "Unit", name=name)
+            attrib = {k: str(int(getattr(base, k))) for k in _BASE_UNITS if getattr(base, k)}
+            if base.factor != 1.0:
+                attrib["factor"] = _real_text(base.factor)
+            if base.offset != 0.0:
+                attrib["offset"] = _real_text(base.offset)
+            _sub(unit, "ssc", "BaseUnit", **attrib)
+
+    experiment = _sub(root, "ssd", "DefaultExperiment", startTime=_real_text(t0),
+                      stopTime=_real_text(t1))
+    note = _sub(_sub(experiment, "ssd", "Annotations"), "ssc", "Annotation",
+                type=_OSP_ANNOTATION)
+    _sub(_sub(note, "osp", "Algorithm"), "osp", "FixedStepAlgorithm",
+         baseStepSize=_real_text(h))
+
+    ET.indent(root)
+    buffer = io.BytesIO()
+    ET.ElementTree(root).write(buffer, encoding="UTF-8", xml_declaration=True)
+    return buffer.getvalue() + b"\n", resources, summary
+
+
+def export_ssp(scenario: Any, case_name: str | None, path: Path | str) -> SspExport:
+    """Write one case of a scenario as an SSP 1.0 archive.
+
+    Parameters
+    ----------
+    scenario : twodof.scenario.Scenario
+        A loaded scenario.
+    case_name : str or None
+        The case to export; ``None`` when the scenario has a single case.
+    path : Path or str
+        The archive to write; must end in ``.ssp`` (libcosim and ecos tell an archive from
+        an SSP directory by that suffix). Written atomically, reproducibly (sorted members,
+        fixed timestamps).
+
+    Returns
+    -------
+    SspExport
+        The archive's path and a summary of its content.
+
+    Raises
+    ------
+    ConfigError
+        One line naming the file, key and value: an unknown case, a loop the master
+        rejects, a source that is not constant over the run, a bad or unwritable path.
+    """
+    path = Path(path)
+    if path.suffix != ".ssp":
+        raise ConfigError("an SSP archive must end in .ssp", file=str(path))
+    ssd, resources, summary = build_ssd(scenario, case_name)
+    summary.path = path
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        handle, tmp = tempfile.mkstemp(prefix=f".{path.name}.", dir=path.parent)
+        os.close(handle)
+        try:
+            with zipfile.ZipFile(tmp, "w", zipfile.ZIP_DEFLATED) as archive:
+                entries = [(SSD_NAME, ssd)] + [(m, resources[m].read_bytes())
+                                               for m in sorted(resources)]
+                for member, data in entries:
+                    info = zipfile.ZipInfo(member, _FIXED_DATE)
+                    info.compress_type = zipfile.ZIP_DEFLATED
+                    info.external_attr = 0o644 << 16
+                    archive.writestr(info, data)
+            Path(tmp).replace(path)
+        finally:
+            Path(tmp).unlink(missing_ok=True)
+    except OSError as exc:
+        raise ConfigError(f"cannot write: {exc.strerror or exc}", file=str(path)) from None
+    return summary
