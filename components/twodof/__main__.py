@@ -4,4 +4,5 @@ import sys
 
 from twodof.cli import main
 
-sys.exit(main())
+if __name__ == "__main__":  # sweep workers are spawned: they import this module too
+    sys.exit(main())

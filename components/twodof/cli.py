@@ -1,4 +1,4 @@
-"""Command line: ``twodof build | run | check | list | export-ssp | identify | fetch``.
+"""Command line: ``twodof build | run | check | list | sweep | export-ssp | identify | fetch``.
 
 Errors print one line, ``twodof: error: ...``, and exit with status 2 for bad input
 (scenario, FMU files) or 1 for a failed run; ``--debug`` shows the traceback instead.
@@ -78,6 +78,62 @@ def _export_ssp(args: argparse.Namespace) -> int:
     return 0
 
 
+def _nominal(scenario: Path, case: str | None, names: list[str], fmu_dir: str | None
+             ) -> dict[str, float]:
+    """Value of each varied name in the case as written (parameter or FMU start value)."""
+    from twodof.cosim.fmu import FMUDescription
+    from twodof.scenario import load_case
+
+    loaded = load_case(scenario, case, {}, fmu_dir)
+    nominal: dict[str, float] = {}
+    for name in names:
+        comp, _, var = name.partition(".")
+        for c in loaded.loop.components:
+            if c.name == comp and "." not in var:
+                if var in c.parameters:
+                    nominal[name] = float(c.parameters[var])
+                else:
+                    info = FMUDescription(c.fmu).variables.get(c.ports.get(var, var))
+                    if info is not None and info.start is not None:
+                        nominal[name] = float(info.start)
+    return nominal
+
+
+def _sweep(args: argparse.Namespace) -> int:
+    from twodof.sweep import parse_vary, run_sweep
+    from twodof.sweep_plots import plot_sweep
+
+    variations = [parse_vary(v) for v in args.vary]
+    scenario = Path(args.scenario)
+    out = Path(args.out) if args.out else Path("runs") / f"sweep_{scenario.stem}"
+    result = run_sweep(scenario, variations, case=args.case, samples=args.samples,
+                       seed=args.seed, workers=args.workers, scheduler=args.scheduler,
+                       out_dir=out, resume=args.resume, fmu_dir=args.fmus,
+                       progress=not args.quiet)
+    names = [v.name for v in variations]
+    metric = args.metric
+    if metric not in result.table:
+        candidates = [c for c in result.table.columns if c not in (*names, "run", "status",
+                                                                    "error")]
+        metric = candidates[0] if candidates else "status"
+    files = [*result.files]
+    if metric != "status":
+        files.append(plot_sweep(
+            result.table, names, metric, out / f"sweep_{scenario.stem}.png",
+            monte_carlo=variations[0].kind != "grid",
+            nominal=_nominal(scenario, args.case, names, args.fmus),
+            pass_below=args.pass_below, title=f"{scenario.stem} ({args.case or 'base'})"))
+    for path in files:
+        print(path)
+    done = len(result.table)
+    print(f"  {done} runs ({result.skipped} resumed), {result.failed} failed or diverged")
+    if metric in result.table and metric != "status":
+        column = result.table[metric]
+        print(f"  {metric}: min {column.min():.6g}, median {column.median():.6g}, "
+              f"max {column.max():.6g}")
+    return 0
+
+
 def _identify(args: argparse.Namespace) -> int:
     from twodof.identify import identify_plant
 
@@ -146,6 +202,27 @@ def _parser() -> argparse.ArgumentParser:
         if name == "run":
             p.add_argument("--out", default=None, help="output directory (default: runs/NAME)")
             p.add_argument("--case", action="append", help="run only this case (repeatable)")
+
+    p = sub.add_parser("sweep", help="run a case over a grid or Monte Carlo sample")
+    p.add_argument("scenario", help="scenario file (.toml)")
+    p.add_argument("--vary", action="append", required=True, metavar="NAME=SPEC",
+                   help="COMPONENT.PARAMETER (or a dotted key) = lo:hi:n | a,b,c | "
+                        "uniform(lo,hi) | normal(mean,std[,lo,hi]); repeatable")
+    p.add_argument("--case", default=None, help="the case to vary")
+    p.add_argument("--samples", type=int, default=None, help="Monte Carlo draws")
+    p.add_argument("--seed", type=int, default=0, help="seed of the draws (default 0)")
+    p.add_argument("--workers", type=int, default=None,
+                   help="local worker processes (default: cores; 1 = this process)")
+    p.add_argument("--scheduler", default=None, help="dask.distributed scheduler address")
+    p.add_argument("--out", default=None, help="output directory (default: runs/sweep_NAME)")
+    p.add_argument("--resume", action="store_true", help="skip the runs already in --out")
+    p.add_argument("--metric", default="settling_time", help="metric to plot")
+    p.add_argument("--pass-below", type=float, default=None,
+                   help="pass/fail threshold of the metric (two-parameter map)")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.add_argument("--fmus", default=None,
+                   help="directory of built-in FMUs (default: $TWODOF_FMU_DIR or fmus)")
+    p.set_defaults(func=_sweep)
 
     p = sub.add_parser("export-ssp", help="write one case of a scenario as an SSP 1.0 archive")
     p.add_argument("scenario", help="scenario file (.toml)")

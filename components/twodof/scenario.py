@@ -58,7 +58,8 @@ from twodof.design.registry import DESIGNS, apply_design
 from twodof.errors import ConfigError
 from twodof.fmu.builder import BUILTIN_FMUS
 
-__all__ = ["Case", "MetricsSpec", "PlotSpec", "Scenario", "default_fmu_dir", "load_scenario"]
+__all__ = ["Case", "MetricsSpec", "PlotSpec", "Scenario", "default_fmu_dir", "load_case",
+           "load_scenario", "override_path"]
 
 _TOP_KEYS = ("title", "description", "simulation", "fmus", "sources", "connections",
              "record", "metrics", "analysis", "paper", "plot", "cases")
@@ -450,3 +451,89 @@ def load_scenario(path: Path | str, fmu_dir: Path | str | None = None) -> Scenar
         base=base_case,
         plot=plot,
     )
+
+
+def override_path(name: str, data: Mapping[str, Any]) -> list[str]:
+    """Where an override ``name`` goes in a scenario table.
+
+    ``COMPONENT.PARAMETER`` (``plant.m_d``) is ``fmus.COMPONENT.parameters.PARAMETER``;
+    ``COMPONENT.design.OPTION`` is ``fmus.COMPONENT.design.OPTION``; a name that starts with
+    a top-level key (``sources.d.amplitude``, ``simulation.stop_time``) is taken literally.
+    """
+    parts = name.split(".")
+    if len(parts) < 2 or not all(parts):
+        raise ConfigError("must be COMPONENT.PARAMETER or a dotted scenario key", key=name)
+    if parts[0] in _TOP_KEYS:
+        return parts
+    if parts[0] not in _table(data.get("fmus", {}), "fmus"):
+        known = list(_table(data.get("fmus", {}), "fmus"))
+        close = difflib.get_close_matches(parts[0], known + list(_TOP_KEYS), n=1)
+        hint = f"; did you mean {close[0]!r}?" if close else ""
+        raise ConfigError(f"no component {parts[0]!r} (components: {', '.join(known)}){hint}",
+                          key=name)
+    if len(parts) >= 3 and parts[1] == "design":
+        return ["fmus", parts[0], "design", *parts[2:]]
+    if len(parts) != 2:
+        raise ConfigError("a component parameter is COMPONENT.PARAMETER", key=name)
+    return ["fmus", parts[0], "parameters", parts[1]]
+
+
+def _set_path(data: dict[str, Any], path: list[str], value: Any, name: str) -> None:
+    node = data
+    for key in path[:-1]:
+        child = node.get(key)
+        if child is None:
+            child = node[key] = {}
+        if isinstance(child, str) and key == "design":  # design = "name" form
+            child = node[key] = {"name": child}
+        if not isinstance(child, dict):
+            raise ConfigError("cannot set a key inside a value that is not a table", key=name)
+        node = child
+    node[path[-1]] = value
+
+
+def load_case(path: Path | str, case: str | None = None,
+              overrides: Mapping[str, Any] | None = None,
+              fmu_dir: Path | str | None = None) -> Case:
+    """One case of a scenario with ``overrides`` applied (the unit of work of a sweep).
+
+    Parameters
+    ----------
+    path : Path or str
+        The scenario file.
+    case : str, optional
+        A case name; ``None`` takes the only case or the base loop.
+    overrides : mapping, optional
+        ``name → value`` (see :func:`override_path`), applied after the case's own table.
+    fmu_dir : Path or str, optional
+        Directory of built-in FMUs.
+
+    Returns
+    -------
+    Case
+        The case, its loop checked like any scenario's.
+    """
+    path = Path(path)
+    scenario = load_scenario(path, fmu_dir)  # checks the whole file once
+    data = tomllib.loads(path.read_text(encoding="utf-8"))
+    cases = dict(data.get("cases", {}))
+    base = {k: v for k, v in data.items() if k not in ("cases", "plot")}
+    if case is None:
+        if len(scenario.cases) > 1:
+            raise ConfigError(f"choose a case (cases: {', '.join(c.name for c in scenario.cases)})",
+                              key="--case", file=str(path))
+        case = scenario.cases[0].name
+    if case != "base" or cases:
+        if case not in cases:
+            raise ConfigError(f"no such case (cases: {', '.join(cases)})", key="--case",
+                              value=case, file=str(path))
+        merged = _merge(base, cases[case])
+    else:
+        merged = copy.deepcopy(base)
+    try:
+        for name, value in (overrides or {}).items():
+            _set_path(merged, override_path(name, merged), value, name)
+        return _case(case, merged, path.parent,
+                     Path(fmu_dir) if fmu_dir is not None else default_fmu_dir())
+    except ConfigError as exc:
+        raise exc.in_file(str(path), f"(case {case}) ") from None

@@ -195,6 +195,33 @@ class FMUInstance:
         self._call("fmi2SetupExperiment", lambda: fmu.setupExperiment(startTime=start_time),
                    start_time)
         self._call("fmi2EnterInitializationMode", fmu.enterInitializationMode, start_time)
+        self._set_values(values, start_time)
+        self._call("fmi2ExitInitializationMode", fmu.exitInitializationMode, start_time)
+        self.initialized = True
+
+    def reinitialize(self, start_time: float, values: dict[str, Any]) -> None:
+        """Reset a used instance (``fmi2Reset``) and initialize it again with ``values``.
+
+        A new run on the same instance then starts exactly as on a fresh one, without
+        loading the library or the slave again (the FMU's state, parameters included, goes
+        back to its start values).
+        """
+        fmu = self._fmu
+        if fmu is None or self.component is None or self.failed:
+            raise RuntimeError(f"instance {self.name!r} cannot be reused")
+        self.log.clear()
+        self._call("fmi2Reset", fmu.reset, start_time)
+        self.initialized = False
+        self._call("fmi2SetupExperiment", lambda: fmu.setupExperiment(startTime=start_time),
+                   start_time)
+        self._call("fmi2EnterInitializationMode", fmu.enterInitializationMode, start_time)
+        self._set_values(values, start_time)
+        self._call("fmi2ExitInitializationMode", fmu.exitInitializationMode, start_time)
+        self.initialized = True
+
+    def _set_values(self, values: dict[str, Any], start_time: float) -> None:
+        fmu = self._fmu
+        assert fmu is not None
         for name, value in values.items():
             var = self.description.variables[name]
             setter = {"Real": fmu.setReal, "Integer": fmu.setInteger,
@@ -202,8 +229,6 @@ class FMUInstance:
                       "Enumeration": fmu.setInteger}[var.type]
             self._call(f"fmi2Set{var.type} ({name})",
                        lambda s=setter, vr=var.vr, v=value: s([vr], [v]), start_time)
-        self._call("fmi2ExitInitializationMode", fmu.exitInitializationMode, start_time)
-        self.initialized = True
 
     def close(self) -> None:
         """Terminate (when still healthy) and free the instance; never raises.

@@ -36,6 +36,7 @@ import numpy as np
 import pandas as pd
 
 from twodof.cosim.fmu import FMUDescription, FMUInstance
+from twodof.cosim.pool import InstancePool
 from twodof.cosim.signals import Source
 from twodof.errors import ConfigError, FMUCallError, FMULoadError
 
@@ -194,10 +195,15 @@ class Master:
     All checks happen in the constructor, before any FMU is instantiated: FMU files, variable
     names, causalities, types, periods and parameter values. Errors are :class:`ConfigError`
     naming the key and value, or :class:`FMULoadError` for an unusable FMU file.
+
+    With a ``pool`` (:class:`~twodof.cosim.pool.InstancePool`) the FMUs stay extracted and
+    their instances loaded after the run, and the next master on the same pool resets and
+    reuses them (sweeps); without one each run loads and frees its own.
     """
 
-    def __init__(self, loop: Loop):
+    def __init__(self, loop: Loop, pool: InstancePool | None = None):
         self.loop = loop
+        self.pool = pool
         self.step = _positive(loop.step, "step", "base step")
         if not (isinstance(loop.start_time, int | float) and math.isfinite(loop.start_time)):
             raise ConfigError("start time must be finite", key="start_time",
@@ -245,7 +251,8 @@ class Master:
             path = Path(comp.fmu).resolve()
             if path not in by_path:
                 try:
-                    by_path[path] = FMUDescription(path)
+                    by_path[path] = (self.pool.description(path) if self.pool is not None
+                                     else FMUDescription(path))
                 except FMULoadError as exc:
                     raise ConfigError(str(exc), key=f"{key}.fmu", value=str(comp.fmu)) from None
             desc = by_path[path]
@@ -465,8 +472,12 @@ class Master:
             raise
         finally:
             for slot in slots:
-                slot.instance.close()
-            self._cleanup()
+                if self.pool is not None:
+                    self.pool.release(slot.instance)
+                else:
+                    slot.instance.close()
+            if self.pool is None:
+                self._cleanup()
         return self._frame(times[:k + 1], record[:k + 1], names)
 
     @staticmethod
@@ -488,9 +499,20 @@ class Master:
         desc = self.descriptions[comp.name]
         stride = self.strides[comp.name]
         slot = _Slot(comp.name, stride, stride * self.step)
-        slot.instance = FMUInstance(desc, comp.name)
-        slot.instance.initialize(t0, {self._real_name(comp.name, n): v
-                                      for n, v in comp.parameters.items()})
+        start_values = {self._real_name(comp.name, n): v for n, v in comp.parameters.items()}
+        if self.pool is not None:
+            slot.instance, used = self.pool.acquire(desc, comp.name)
+            try:
+                if used:
+                    slot.instance.reinitialize(t0, start_values)
+                else:
+                    slot.instance.initialize(t0, start_values)
+            except FMUCallError:
+                self.pool.release(slot.instance)  # failed: closed, not kept
+                raise
+        else:
+            slot.instance = FMUInstance(desc, comp.name)
+            slot.instance.initialize(t0, start_values)
         slot.c = slot.instance.component
         slot.do_step = slot.instance.do_step
         slot.set_real = slot.instance.set_real

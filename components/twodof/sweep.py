@@ -1,0 +1,391 @@
+"""Parameter sweeps and Monte Carlo runs of a scenario case, on local cores or a Dask cluster.
+
+A sweep is a list of *runs*; each run is one scenario case with overrides applied
+(:func:`twodof.scenario.load_case`) and gives one row: the run index, the overrides, the
+status (``completed``, ``diverged`` or ``failed``), the error text and every metric of the
+case. Runs are planned in the client from the ``--vary`` specifications and the seed, so the
+same seed gives the same runs whatever executes them, and each run is deterministic, so the
+table is the same for one process, a local process pool or a ``dask.distributed`` cluster.
+
+Workers receive the scenario path, the case and the overrides — never FMU instances — and
+keep one :class:`~twodof.cosim.pool.InstancePool` per thread: each FMU file is extracted once
+per worker and its instances are reset and reused between runs.
+
+Results are appended to ``runs.jsonl`` as each run finishes and the table is rewritten as
+``sweep.csv`` and ``sweep.parquet`` (at most once a second, and at the end, also after an
+interruption), so an interrupted sweep keeps what it finished; ``resume`` skips those runs.
+"""
+
+from __future__ import annotations
+
+import itertools
+import json
+import math
+import os
+import re
+import threading
+import time
+from collections.abc import Callable, Iterable, Mapping, Sequence
+from concurrent.futures import ProcessPoolExecutor, as_completed
+from dataclasses import dataclass
+from multiprocessing import get_context
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pandas as pd
+
+from twodof.errors import ConfigError, TwodofError
+
+__all__ = ["SweepResult", "Variation", "parse_vary", "plan_runs", "run_sweep"]
+
+_NUMBER = r"[-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?"
+_GRID = re.compile(rf"^({_NUMBER}):({_NUMBER}):(\d+)$")
+_DIST = re.compile(r"^(uniform|normal)\((.*)\)$")
+
+
+@dataclass(frozen=True)
+class Variation:
+    """One varied name: a grid of values, or a distribution to sample.
+
+    Attributes
+    ----------
+    name : str
+        Override name (``plant.m_d``, ``controller.design.beta``, ``sources.d.amplitude``).
+    values : tuple, optional
+        Grid or list values (for ``kind == "grid"``).
+    kind : str
+        ``grid``, ``uniform`` or ``normal``.
+    params : tuple of float
+        ``(lo, hi)`` for uniform; ``(mean, std, lo, hi)`` for normal (bounds may be ±inf).
+    """
+
+    name: str
+    values: tuple[Any, ...] = ()
+    kind: str = "grid"
+    params: tuple[float, ...] = ()
+
+    def sample(self, rng: np.random.Generator, n: int) -> np.ndarray:
+        """Draw ``n`` values (normal: truncated to its bounds by rejection)."""
+        if self.kind == "uniform":
+            return rng.uniform(self.params[0], self.params[1], n)
+        mean, std, lo, hi = self.params
+        out = np.empty(0)
+        while out.size < n:
+            draw = rng.normal(mean, std, 2 * (n - out.size) + 8)
+            out = np.concatenate([out, draw[(draw >= lo) & (draw <= hi)]])
+        return out[:n]
+
+
+def _number(text: str, spec: str) -> float | int:
+    try:
+        value = float(text)
+    except ValueError:
+        raise ConfigError(f"not a number: {text!r}", key="--vary", value=spec) from None
+    if not math.isfinite(value) and text.strip().lstrip("+-").lower() not in ("inf",):
+        raise ConfigError("must be finite", key="--vary", value=spec)
+    if re.fullmatch(r"[-+]?\d+", text.strip()):
+        return int(text)
+    return value
+
+
+def parse_vary(text: str) -> Variation:
+    """Parse ``NAME=SPEC``.
+
+    SPEC is a grid ``lo:hi:n`` (``n`` points, ends included), a list ``a,b,c`` (integers
+    stay integers, for Integer parameters), ``uniform(lo, hi)`` or ``normal(mean, std)`` /
+    ``normal(mean, std, lo, hi)`` (truncated to ``[lo, hi]``).
+    """
+    name, sep, spec = text.partition("=")
+    name, spec = name.strip(), spec.strip().replace(" ", "")
+    if not sep or not name or not spec:
+        raise ConfigError("must be NAME=SPEC (lo:hi:n, a list a,b,c, uniform(lo,hi) or "
+                          "normal(mean,std[,lo,hi]))", key="--vary", value=text)
+    grid = _GRID.match(spec)
+    if grid:
+        lo, hi, n = float(grid[1]), float(grid[2]), int(grid[3])
+        if n < 1 or (n > 1 and not lo < hi):
+            raise ConfigError("a grid lo:hi:n needs n >= 1 and lo < hi", key="--vary",
+                              value=text)
+        return Variation(name, tuple(float(v) for v in np.linspace(lo, hi, n)))
+    dist = _DIST.match(spec)
+    if dist:
+        args = [float(_number(a, text)) for a in dist[2].split(",") if a]
+        if dist[1] == "uniform":
+            if len(args) != 2 or not args[0] < args[1]:
+                raise ConfigError("uniform(lo, hi) needs lo < hi", key="--vary", value=text)
+            return Variation(name, kind="uniform", params=tuple(args))
+        if len(args) == 2:
+            args += [-math.inf, math.inf]
+        if len(args) != 4 or not args[1] > 0 or not args[2] < args[3]:
+            raise ConfigError("normal(mean, std[, lo, hi]) needs std > 0 and lo < hi",
+                              key="--vary", value=text)
+        return Variation(name, kind="normal", params=tuple(args))
+    return Variation(name, tuple(_number(v, text) for v in spec.split(",") if v))
+
+
+def plan_runs(variations: Sequence[Variation], samples: int | None = None,
+              seed: int = 0) -> list[dict[str, Any]]:
+    """Plan the runs of a sweep: a full grid, or ``samples`` joint draws.
+
+    All grid/list variations form their Cartesian product (first name slowest). With
+    distributions, ``samples`` joint draws are made with ``numpy.random.default_rng(seed)``
+    (the variations in the given order); a grid has no meaning inside a random sample, so
+    mixing the two is refused.
+    """
+    if not variations:
+        raise ConfigError("give at least one --vary NAME=SPEC", key="--vary")
+    names = [v.name for v in variations]
+    if len(set(names)) != len(names):
+        raise ConfigError("a name is varied twice", key="--vary", value=names)
+    random = [v for v in variations if v.kind != "grid"]
+    if not random:
+        if samples is not None:
+            raise ConfigError("--samples is for distributions; a grid runs every point",
+                              key="--samples", value=samples)
+        return [dict(zip(names, combo, strict=True))
+                for combo in itertools.product(*(v.values for v in variations))]
+    if len(random) != len(variations):
+        raise ConfigError("mix of grids and distributions: sample all names or grid all",
+                          key="--vary", value=names)
+    if not samples or samples < 1:
+        raise ConfigError("distributions need --samples N (N >= 1)", key="--samples",
+                          value=samples)
+    rng = np.random.default_rng(seed)
+    columns = [v.sample(rng, samples) for v in variations]
+    return [{n: float(c[i]) for n, c in zip(names, columns, strict=True)}
+            for i in range(samples)]
+
+
+# -- one run, in whatever process executes it ---------------------------------------------
+
+_LOCAL = threading.local()
+
+
+def _pool() -> Any:
+    from twodof.cosim.pool import InstancePool
+
+    if getattr(_LOCAL, "pool", None) is None:
+        _LOCAL.pool = InstancePool()
+    return _LOCAL.pool
+
+
+def run_one(task: Mapping[str, Any]) -> dict[str, Any]:
+    """Run one sweep task and return its row; never raises for a failing run.
+
+    ``task`` holds ``run`` (index), ``scenario`` (path), ``case``, ``overrides`` and
+    ``fmu_dir``. The row has ``run``, the overrides, ``status``, ``error`` and the metrics.
+    """
+    from twodof.cosim.master import Master
+    from twodof.runner import case_metrics
+    from twodof.scenario import load_case
+
+    row: dict[str, Any] = {"run": int(task["run"]), **task["overrides"],
+                           "status": "completed", "error": ""}
+    try:
+        case = load_case(task["scenario"], task["case"], task["overrides"], task["fmu_dir"])
+        master = Master(case.loop, _pool())
+        frame = master.run()
+        diverged = master.divergence is not None
+        if diverged:
+            row["status"], row["error"] = "diverged", str(master.divergence)
+        row.update(case_metrics(case, frame, diverged=diverged))
+    except (TwodofError, ValueError, OSError, RuntimeError) as exc:
+        row["status"], row["error"] = "failed", " ".join(str(exc).split())
+    return row
+
+
+# -- executors -----------------------------------------------------------------------------
+
+def _single(tasks: list[dict[str, Any]], workers: int, scheduler: str | None
+            ) -> Iterable[dict[str, Any]]:
+    for task in tasks:
+        yield run_one(task)
+
+
+def _processes(tasks: list[dict[str, Any]], workers: int, scheduler: str | None
+               ) -> Iterable[dict[str, Any]]:
+    # spawn: a fresh interpreter per worker (pythonfmu embeds Python; forking a process
+    # that already loaded FMUs would share their state)
+    with ProcessPoolExecutor(max_workers=workers, mp_context=get_context("spawn")) as pool:
+        futures = [pool.submit(run_one, task) for task in tasks]
+        try:
+            for future in as_completed(futures):
+                yield future.result()
+        finally:
+            for future in futures:
+                future.cancel()
+
+
+def _dask(tasks: list[dict[str, Any]], workers: int, scheduler: str | None
+          ) -> Iterable[dict[str, Any]]:
+    from distributed import Client
+    from distributed import as_completed as dask_completed
+
+    with Client(scheduler, set_as_default=False) as client:
+        futures = client.map(run_one, tasks, pure=False)
+        try:
+            for future in dask_completed(futures, loop=client.loop):
+                yield future.result()
+        finally:
+            client.cancel(futures)
+
+
+# -- the sweep -------------------------------------------------------------------------------
+
+@dataclass
+class SweepResult:
+    """A finished (or interrupted) sweep: the table and where it was written."""
+
+    table: pd.DataFrame
+    files: list[Path]
+    skipped: int
+    failed: int
+
+
+def _read_done(path: Path) -> dict[int, dict[str, Any]]:
+    done: dict[int, dict[str, Any]] = {}
+    if path.is_file():
+        for line in path.read_text().splitlines():
+            if line.strip():
+                row = json.loads(line)
+                done[int(row["run"])] = row
+    return done
+
+
+def _table(rows: Iterable[dict[str, Any]], names: Sequence[str]) -> pd.DataFrame:
+    table = pd.DataFrame(sorted(rows, key=lambda r: r["run"]))
+    if table.empty:
+        return pd.DataFrame(columns=["run", *names, "status", "error"])
+    first = ["run", *names, "status", "error"]
+    return table[first + sorted(c for c in table.columns if c not in first)]
+
+
+def _write_table(table: pd.DataFrame, out_dir: Path) -> list[Path]:
+    csv, parquet = out_dir / "sweep.csv", out_dir / "sweep.parquet"
+    table.to_csv(csv.with_suffix(".csv.tmp"), index=False, float_format="%.17g")
+    csv.with_suffix(".csv.tmp").replace(csv)
+    table.to_parquet(parquet.with_suffix(".parquet.tmp"), index=False)
+    parquet.with_suffix(".parquet.tmp").replace(parquet)
+    return [csv, parquet]
+
+
+def run_sweep(scenario: Path | str, variations: Sequence[Variation], *,
+              case: str | None = None, samples: int | None = None, seed: int = 0,
+              workers: int | None = None, scheduler: str | None = None,
+              out_dir: Path | str | None = None, resume: bool = False,
+              fmu_dir: Path | str | None = None, progress: bool = True,
+              executor: str | None = None,
+              on_row: Callable[[dict[str, Any]], None] | None = None) -> SweepResult:
+    """Run a sweep and write its table.
+
+    Parameters
+    ----------
+    scenario : Path or str
+        Scenario file.
+    variations : sequence of Variation
+        What to vary (:func:`parse_vary`).
+    case : str, optional
+        The case to vary (required when the scenario has several).
+    samples, seed : int
+        Monte Carlo draws and the seed of their generator.
+    workers : int, optional
+        Local worker processes (default: the machine's cores; 1 runs in this process).
+    scheduler : str, optional
+        Address of a ``dask.distributed`` scheduler; then Dask runs the tasks.
+    out_dir : Path or str, optional
+        Where ``runs.jsonl``, ``sweep.csv`` and ``sweep.parquet`` go (required to resume).
+    resume : bool
+        Skip the runs already in ``out_dir/runs.jsonl`` (their planned overrides must match).
+    fmu_dir : Path or str, optional
+        Directory of built-in FMUs.
+    progress : bool
+        Show a progress bar (runs done, failures, ETA) on stderr.
+    executor : {"single", "processes", "dask"}, optional
+        Force an executor (default: dask with a scheduler, else processes, single for 1).
+    on_row : callable, optional
+        Called with each finished row (in completion order).
+
+    Returns
+    -------
+    SweepResult
+        The table (sorted by run), the files written, how many runs were skipped on resume
+        and how many failed or diverged.
+    """
+    from twodof.scenario import default_fmu_dir, load_case
+
+    scenario = Path(scenario).resolve()
+    fmu = str(Path(fmu_dir if fmu_dir is not None else default_fmu_dir()).resolve())
+    load_case(scenario, case, {}, fmu)  # the base case must be valid before anything runs
+    planned = plan_runs(variations, samples, seed)
+    for overrides in planned[:1]:
+        load_case(scenario, case, overrides, fmu)  # and the overrides must name real things
+    names = [v.name for v in variations]
+    out = Path(out_dir) if out_dir is not None else None
+    if resume and out is None:
+        raise ConfigError("--resume needs --out (the directory of the interrupted sweep)",
+                          key="--resume")
+    log = out / "runs.jsonl" if out is not None else None
+    done: dict[int, dict[str, Any]] = {}
+    if out is not None:
+        out.mkdir(parents=True, exist_ok=True)
+        if resume:
+            done = _read_done(log)
+            for index, row in done.items():
+                if index >= len(planned) or any(
+                        not _same(row.get(n), planned[index][n]) for n in names):
+                    raise ConfigError("the sweep in this directory was planned differently "
+                                      "(other --vary, --samples or --seed)", key="--resume",
+                                      value=str(out))
+        elif log.exists():
+            log.unlink()
+    tasks = [{"run": i, "scenario": str(scenario), "case": case, "overrides": o,
+              "fmu_dir": fmu} for i, o in enumerate(planned) if i not in done]
+    workers = workers or os.cpu_count() or 1
+    kind = executor or ("dask" if scheduler else "single" if workers == 1 else "processes")
+    run = {"single": _single, "processes": _processes, "dask": _dask}[kind]
+    rows = dict(done)
+    failed = sum(r["status"] != "completed" for r in done.values())
+    files: list[Path] = []
+    bar = None
+    if progress:
+        from tqdm import tqdm
+
+        bar = tqdm(total=len(planned), initial=len(done), unit="run", desc=scenario.stem,
+                   dynamic_ncols=True)
+    last_write = time.monotonic()
+    try:
+        for row in run(tasks, workers, scheduler):
+            rows[row["run"]] = row
+            failed += row["status"] != "completed"
+            if log is not None:
+                with log.open("a") as fh:
+                    fh.write(json.dumps(row, default=_json_default) + "\n")
+                if time.monotonic() - last_write > 1.0:
+                    _write_table(_table(rows.values(), names), out)
+                    last_write = time.monotonic()
+            if on_row is not None:
+                on_row(row)
+            if bar is not None:
+                bar.update(1)
+                bar.set_postfix(failed=failed)
+    finally:
+        if bar is not None:
+            bar.close()
+        table = _table(rows.values(), names)
+        if out is not None and rows:
+            files = _write_table(table, out)
+    return SweepResult(table, files, len(done), failed)
+
+
+def _same(a: Any, b: Any) -> bool:
+    if isinstance(a, float) or isinstance(b, float):
+        return a is not None and b is not None and math.isclose(float(a), float(b),
+                                                                rel_tol=1e-12, abs_tol=0)
+    return a == b
+
+
+def _json_default(value: Any) -> Any:
+    if isinstance(value, np.generic):
+        return value.item()
+    raise TypeError(f"not JSON serializable: {value!r}")

@@ -1,0 +1,154 @@
+"""Sweeps: planning, identical tables on every executor, resume, failures, the CLI."""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from twodof.errors import ConfigError
+from twodof.sweep import parse_vary, plan_runs, run_sweep
+
+ROOT = Path(__file__).resolve().parent.parent
+PD_STEP = ROOT / "scenarios" / "qube_pd_step.toml"
+
+
+# -- planning ----------------------------------------------------------------------------
+
+def test_grids_and_lists_form_a_cartesian_product() -> None:
+    runs = plan_runs([parse_vary("plant.m_d=0.04:0.06:3"),
+                      parse_vary("plant.encoder_counts=1024,2048")])
+    assert runs == [{"plant.m_d": m, "plant.encoder_counts": c}
+                    for m in (0.04, 0.05, 0.06) for c in (1024, 2048)]
+    assert isinstance(runs[0]["plant.encoder_counts"], int)  # Integer parameters stay int
+
+
+def test_monte_carlo_draws_are_reproducible_and_respect_bounds() -> None:
+    vary = [parse_vary("plant.m_d=uniform(0.04, 0.06)"),
+            parse_vary("plant.r_d=normal(0.0248, 0.005, 0.02, 0.03)")]
+    a, b = plan_runs(vary, samples=200, seed=7), plan_runs(vary, samples=200, seed=7)
+    assert a == b and a != plan_runs(vary, samples=200, seed=8)
+    m = np.array([r["plant.m_d"] for r in a])
+    r = np.array([r["plant.r_d"] for r in a])
+    assert ((m >= 0.04) & (m <= 0.06)).all() and ((r >= 0.02) & (r <= 0.03)).all()
+    # 200 uniform draws: the mean is within 4 standard errors (0.02/sqrt(12*200)) of 0.05
+    assert abs(m.mean() - 0.05) < 4 * 0.02 / math.sqrt(12 * 200)
+
+
+@pytest.mark.parametrize("text, message", [
+    ("plant.m_d", "NAME=SPEC"),
+    ("plant.m_d=0.06:0.04:3", "lo < hi"),
+    ("plant.m_d=uniform(1)", "uniform"),
+    ("plant.m_d=normal(1, 0)", "std > 0"),
+    ("plant.m_d=1,x", "not a number"),
+])
+def test_bad_specs_are_refused_in_one_line(text: str, message: str) -> None:
+    with pytest.raises(ConfigError, match=message) as info:
+        parse_vary(text)
+    assert "\n" not in str(info.value)
+
+
+def test_mixing_grids_and_distributions_or_missing_samples_is_refused() -> None:
+    with pytest.raises(ConfigError, match="mix of grids"):
+        plan_runs([parse_vary("a.b=1,2"), parse_vary("a.c=uniform(0,1)")], samples=3)
+    with pytest.raises(ConfigError, match="--samples"):
+        plan_runs([parse_vary("a.c=uniform(0,1)")])
+
+
+# -- execution ---------------------------------------------------------------------------
+
+VARY = [parse_vary("plant.m_d=0.04:0.07:4")]
+
+
+def _sweep(out: Path, fmu_dir: Path, **kw) -> pd.DataFrame:
+    return run_sweep(PD_STEP, kw.pop("vary", VARY), case="pd", out_dir=out, fmu_dir=fmu_dir,
+                     progress=False, **kw)
+
+
+@pytest.mark.fmu
+def test_single_process_pool_and_dask_give_identical_tables(fmu_dir: Path,
+                                                            tmp_path: Path) -> None:
+    from distributed import LocalCluster
+
+    single = _sweep(tmp_path / "single", fmu_dir, workers=1)
+    pool = _sweep(tmp_path / "pool", fmu_dir, workers=2)
+    with LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
+                      dashboard_address=None) as cluster:
+        dask = _sweep(tmp_path / "dask", fmu_dir, scheduler=cluster.scheduler_address)
+    assert (single.table["status"] == "completed").all()
+    # every run is deterministic and planned in the client: the tables are equal exactly
+    pd.testing.assert_frame_equal(single.table, pool.table)
+    pd.testing.assert_frame_equal(single.table, dask.table)
+    # the override reached the plant: every disc mass settles differently
+    assert single.table["settling_time"].nunique() == len(single.table)
+    on_disk = pd.read_parquet(tmp_path / "pool" / "sweep.parquet")
+    pd.testing.assert_frame_equal(on_disk, pool.table)
+    csv = pd.read_csv(tmp_path / "pool" / "sweep.csv")
+    csv["error"] = csv["error"].astype(object).fillna("")  # CSV: empty string reads as NaN
+    pd.testing.assert_frame_equal(csv, pool.table, check_dtype=False)
+
+
+@pytest.mark.fmu
+def test_an_interrupted_sweep_resumes_without_repeating_runs(fmu_dir: Path,
+                                                             tmp_path: Path) -> None:
+    seen: list[int] = []
+
+    def stop_after_two(row: dict) -> None:
+        seen.append(row["run"])
+        if len(seen) == 2:
+            raise KeyboardInterrupt
+
+    out = tmp_path / "sweep"
+    with pytest.raises(KeyboardInterrupt):
+        _sweep(out, fmu_dir, workers=1, on_row=stop_after_two)
+    # what finished is on disk: the log and the table
+    assert len((out / "runs.jsonl").read_text().splitlines()) == 2
+    assert len(pd.read_csv(out / "sweep.csv")) == 2
+    later: list[int] = []
+    resumed = _sweep(out, fmu_dir, workers=1, resume=True,
+                     on_row=lambda row: later.append(row["run"]))
+    assert resumed.skipped == 2 and sorted(later) == [2, 3]  # only the missing runs ran
+    fresh = _sweep(tmp_path / "fresh", fmu_dir, workers=1)
+    pd.testing.assert_frame_equal(resumed.table, fresh.table)
+    # resuming with another plan is refused
+    with pytest.raises(ConfigError, match="planned differently"):
+        _sweep(out, fmu_dir, workers=1, resume=True, vary=[parse_vary("plant.m_d=0.1,0.2")])
+
+
+@pytest.mark.fmu
+def test_a_failing_run_is_recorded_and_the_rest_complete(fmu_dir: Path,
+                                                         tmp_path: Path) -> None:
+    result = _sweep(tmp_path, fmu_dir, workers=1,
+                    vary=[parse_vary("plant.encoder_counts=2048,-1,1024")])
+    status = result.table.set_index("plant.encoder_counts")["status"]
+    assert status.to_dict() == {2048: "completed", -1: "failed", 1024: "completed"}
+    error = result.table.set_index("plant.encoder_counts").loc[-1, "error"]
+    assert "encoder_counts = -1" in error and "\n" not in error
+    assert result.failed == 1
+    rows = [json.loads(line) for line in (tmp_path / "runs.jsonl").read_text().splitlines()]
+    assert [r["status"] for r in rows] == ["completed", "failed", "completed"]
+
+
+@pytest.mark.fmu
+def test_cli_sweep_writes_table_and_plot_and_fails_in_one_line(fmu_dir: Path,
+                                                               tmp_path: Path) -> None:
+    env = {**os.environ, "TWODOF_FMU_DIR": str(fmu_dir)}
+    base = [sys.executable, "-m", "twodof", "sweep", str(PD_STEP), "--case", "pd",
+            "--quiet", "--workers", "1", "--out", str(tmp_path)]
+    proc = subprocess.run([*base, "--vary", "plant.m_d=uniform(0.04,0.06)", "--samples", "3"],
+                          capture_output=True, text=True, env=env, check=False)
+    assert proc.returncode == 0, proc.stderr
+    assert {p.name for p in tmp_path.iterdir()} >= {"sweep.csv", "sweep.parquet",
+                                                    "runs.jsonl", "sweep_qube_pd_step.png"}
+    assert "3 runs (0 resumed), 0 failed or diverged" in proc.stdout
+    proc = subprocess.run([*base, "--vary", "plnt.m_d=1,2"], capture_output=True, text=True,
+                          env=env, check=False)
+    assert proc.returncode == 2 and len(proc.stderr.strip().splitlines()) == 1
+    assert "did you mean 'plant'" in proc.stderr
