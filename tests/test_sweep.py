@@ -152,3 +152,22 @@ def test_cli_sweep_writes_table_and_plot_and_fails_in_one_line(fmu_dir: Path,
                           env=env, check=False)
     assert proc.returncode == 2 and len(proc.stderr.strip().splitlines()) == 1
     assert "did you mean 'plant'" in proc.stderr
+
+
+def test_sweep_plots_for_one_parameter_two_parameters_and_monte_carlo(tmp_path: Path) -> None:
+    from twodof.sweep_plots import plot_sweep
+
+    grid = pd.DataFrame({"run": range(6), "a.x": [1.0, 1.0, 1.0, 2.0, 2.0, 2.0],
+                         "a.y": [1.0, 2.0, 3.0] * 2,
+                         "status": ["completed"] * 5 + ["failed"],
+                         "error": [""] * 5 + ["boom"],
+                         "metric": [0.1, 0.2, np.nan, 0.4, 0.5, np.nan]})
+    paths = [
+        plot_sweep(grid, ["a.x", "a.y"], "metric", tmp_path / "map.png", monte_carlo=False,
+                   nominal={"a.x": 1.5}, pass_below=0.3),
+        plot_sweep(grid.iloc[:3], ["a.y"], "metric", tmp_path / "line.png",
+                   monte_carlo=False, nominal={"a.y": 2.0}),
+        plot_sweep(grid, ["a.x"], "metric", tmp_path / "hist.png", monte_carlo=True),
+    ]
+    for path in paths:
+        assert path.stat().st_size > 10_000  # a real PNG, not an empty figure

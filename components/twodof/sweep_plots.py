@@ -17,7 +17,7 @@ __all__ = ["plot_sweep"]
 
 
 def _passed(table: pd.DataFrame, metric: str, pass_below: float | None) -> np.ndarray:
-    ok = (table["status"] == "completed").to_numpy()
+    ok = (table["status"] == "completed").to_numpy().copy()
     if metric in table:
         values = pd.to_numeric(table[metric], errors="coerce").to_numpy(dtype=float)
         ok &= np.isfinite(values)
