@@ -13,7 +13,7 @@ from collections.abc import Sequence
 from pathlib import Path
 
 from twodof import __version__
-from twodof.errors import ConfigError, FMUCallError, FMULoadError, TwodofError
+from twodof.errors import ConfigError, FMUCallError, FMULoadError, RunTimeoutError, TwodofError
 
 __all__ = ["main"]
 
@@ -33,11 +33,15 @@ def _run(args: argparse.Namespace) -> int:
     scenario = load_scenario(args.scenario, args.fmus)
     out = Path(args.out) if args.out else Path("runs") / scenario.name
     try:
-        result = run_scenario(scenario, out, args.case)
-    except FMUCallError as exc:
-        print(f"twodof: partial results up to t = {exc.time} s written to {out}",
-              file=sys.stderr)
-        raise
+        result = run_scenario(scenario, out, args.case, timeout=args.timeout)
+    except (FMUCallError, RunTimeoutError) as exc:
+        if args.debug:
+            raise
+        # one line: what failed, where and why, and what was kept
+        kept = "" if exc.results is None else \
+            f" [results up to t = {exc.results['time'].iloc[-1]:.9g} s written to {out}]"
+        print(f"twodof: error: {exc}{kept}", file=sys.stderr)
+        return 1
     for path in result.files:
         print(path)
     for key, value in result.metrics.items():
@@ -109,7 +113,7 @@ def _sweep(args: argparse.Namespace) -> int:
     result = run_sweep(scenario, variations, case=args.case, samples=args.samples,
                        seed=args.seed, workers=args.workers, scheduler=args.scheduler,
                        out_dir=out, resume=args.resume, fmu_dir=args.fmus,
-                       progress=not args.quiet)
+                       progress=not args.quiet, timeout=args.timeout)
     names = [v.name for v in variations]
     metric = args.metric
     if metric not in result.table:
@@ -202,6 +206,9 @@ def _parser() -> argparse.ArgumentParser:
         if name == "run":
             p.add_argument("--out", default=None, help="output directory (default: runs/NAME)")
             p.add_argument("--case", action="append", help="run only this case (repeatable)")
+            p.add_argument("--timeout", type=float, default=None,
+                           help="wall-clock limit per case [s]; a case over it is stopped "
+                                "and recorded as timeout")
 
     p = sub.add_parser("sweep", help="run a case over a grid or Monte Carlo sample")
     p.add_argument("scenario", help="scenario file (.toml)")
@@ -220,6 +227,8 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--pass-below", type=float, default=None,
                    help="pass/fail threshold of the metric (two-parameter map)")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.add_argument("--timeout", type=float, default=None,
+                   help="wall-clock limit per run [s]; a run over it is recorded as timeout")
     p.add_argument("--fmus", default=None,
                    help="directory of built-in FMUs (default: $TWODOF_FMU_DIR or fmus)")
     p.set_defaults(func=_sweep)

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from typing import Any
 
-__all__ = ["ConfigError", "FMUCallError", "FMULoadError", "TwodofError"]
+__all__ = ["ConfigError", "FMUCallError", "FMULoadError", "RunTimeoutError", "TwodofError"]
 
 _UNSET: Any = object()
 
@@ -87,3 +87,24 @@ class FMUCallError(TwodofError, RuntimeError):
         last = (errors or log)[-1:] if log else []
         last = ": " + " ".join(last[0].split()) if last else ""
         super().__init__(f"FMU {component!r}: {function} returned {status}{at}{last}")
+
+
+class RunTimeoutError(TwodofError, TimeoutError):
+    """A run took longer than its wall-clock limit and was stopped.
+
+    Attributes
+    ----------
+    limit : float
+        The limit [s of wall-clock time].
+    time : float
+        Simulation time [s] of the last completed communication point.
+    results : object
+        Results recorded up to that point (set by the master).
+    """
+
+    def __init__(self, limit: float, time: float):
+        self.limit = limit
+        self.time = time
+        self.results: Any = None
+        super().__init__(f"timed out: still running after {limit:g} s of wall-clock time, "
+                         f"at t = {time:.9g} s")

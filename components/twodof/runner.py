@@ -8,13 +8,14 @@ import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pandas as pd
 
 from twodof.analysis import BeltAnalysis, belt_loop_analysis, qube_loop_metrics
 from twodof.cosim.master import Master
-from twodof.errors import ConfigError, FMUCallError
+from twodof.errors import ConfigError, FMUCallError, RunTimeoutError
 from twodof.metrics import sine_gains, step_metrics, tracking_metrics
 from twodof.plotting import plot_frequency_responses, plot_step_responses
 from twodof.scenario import Case, Scenario
@@ -98,20 +99,45 @@ def _json_value(value: float) -> float | str | None:
     return None if isinstance(value, float) and math.isnan(value) else value
 
 
-def _write_timeseries(frames: dict[str, pd.DataFrame], path: Path) -> None:
-    long = pd.concat([f.assign(case=name) for name, f in frames.items()], ignore_index=True)
-    columns = ["case", *[c for c in long.columns if c != "case"]]
-    long[columns].to_csv(path, index=False, float_format="%.17g")
+class _TimeseriesWriter:
+    """``timeseries.csv`` in long format, appended block by block while the cases run.
+
+    The header is the union of every selected case's columns, so a run that fails or is
+    stopped late keeps every row written before (a long run is not lost to a late
+    failure, nor to a crash of the process).
+    """
+
+    def __init__(self, path: Path, masters: Sequence[Master]):
+        self.path = path
+        self.columns = ["time"]
+        for master in masters:
+            self.columns += [c for c in master.record_columns if c not in self.columns]
+        path.parent.mkdir(parents=True, exist_ok=True)
+        pd.DataFrame(columns=["case", *self.columns]).to_csv(path, index=False)
+
+    def sink(self, case: str, names: Sequence[str]) -> Any:
+        """Return a master sink that writes ``case``'s rows (columns ``names``)."""
+        def write(times: np.ndarray, rows: np.ndarray) -> None:
+            block = pd.DataFrame(rows, columns=list(names))
+            block.insert(0, "time", times)
+            block = block.reindex(columns=self.columns)
+            block.insert(0, "case", case)
+            block.to_csv(self.path, mode="a", header=False, index=False,
+                         float_format="%.17g")
+        return write
 
 
 def run_scenario(scenario: Scenario, out_dir: Path | None = None,
-                 cases: Sequence[str] | None = None) -> ScenarioResult:
+                 cases: Sequence[str] | None = None,
+                 timeout: float | None = None) -> ScenarioResult:
     """Run the selected cases (default all) and, with ``out_dir``, write the results.
 
-    Files written: ``timeseries.csv`` (long format, column ``case``), ``metrics.json`` (flat
-    ``{"<case>.<metric>": value}``, SI units, NaN as null) and ``<scenario name>.png``.
-    If a case fails, the cases before it and the failing case's rows up to its last good
-    communication point are still written before the error propagates.
+    Files written: ``timeseries.csv`` (long format, column ``case``; appended as the runs
+    go), ``metrics.json`` (flat ``{"<case>.<metric>": value}``, SI units, NaN as null, with
+    ``<case>.status`` = completed, diverged, failed or timeout) and ``<scenario name>.png``.
+    If a case fails or exceeds ``timeout`` [s of wall-clock time per case], the cases
+    before it and its rows up to its last good communication point are written, its
+    status and error recorded, and the error propagates.
     """
     selected = list(scenario.cases)
     if cases:
@@ -122,17 +148,23 @@ def run_scenario(scenario: Scenario, out_dir: Path | None = None,
                                   key="--case", value=name, file=str(scenario.path))
         selected = [known[name] for name in cases]
     masters = check_scenario(scenario, selected)  # check everything before running
+    writer = (_TimeseriesWriter(Path(out_dir) / "timeseries.csv", masters)
+              if out_dir is not None else None)
     frames: dict[str, pd.DataFrame] = {}
     metrics: dict[str, float | None] = {}
     analyses: dict[str, BeltAnalysis] = {}
     files: list[Path] = []
     try:
         for case, master in zip(selected, masters, strict=True):
+            sink = writer.sink(case.name, master.record_columns) if writer else None
             try:
-                frames[case.name] = master.run()
-            except FMUCallError as exc:
+                frames[case.name] = master.run(timeout=timeout, sink=sink)
+            except (FMUCallError, RunTimeoutError) as exc:
                 if exc.results is not None:
                     frames[case.name] = exc.results
+                metrics[f"{case.name}.status"] = ("timeout" if isinstance(exc, RunTimeoutError)
+                                                  else "failed")
+                metrics[f"{case.name}.error"] = str(exc)
                 raise
             except KeyboardInterrupt:
                 if master.partial_results is not None:
@@ -227,7 +259,6 @@ def _write(scenario: Scenario, selected: list[Case], frames: dict[str, pd.DataFr
            analyses: dict[str, BeltAnalysis] | None = None) -> list[Path]:
     out_dir.mkdir(parents=True, exist_ok=True)
     files = [out_dir / "timeseries.csv", out_dir / "metrics.json"]
-    _write_timeseries(frames, files[0])
     files[1].write_text(json.dumps(metrics, indent=2, sort_keys=True) + "\n")
     if any(c.paper for c in selected):
         files.append(out_dir / "table.md")

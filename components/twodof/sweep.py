@@ -35,7 +35,7 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from twodof.errors import ConfigError, TwodofError
+from twodof.errors import ConfigError, RunTimeoutError, TwodofError
 
 __all__ = ["SweepResult", "Variation", "parse_vary", "plan_runs", "run_sweep"]
 
@@ -174,7 +174,8 @@ def run_one(task: Mapping[str, Any]) -> dict[str, Any]:
     """Run one sweep task and return its row; never raises for a failing run.
 
     ``task`` holds ``run`` (index), ``scenario`` (path), ``case``, ``overrides`` and
-    ``fmu_dir``. The row has ``run``, the overrides, ``status``, ``error`` and the metrics.
+    ``fmu_dir`` (and optionally ``timeout`` [s]). The row has ``run``, the overrides,
+    ``status`` (completed, diverged, failed or timeout), ``error`` and the metrics.
     """
     from twodof.cosim.master import Master
     from twodof.runner import case_metrics
@@ -185,11 +186,13 @@ def run_one(task: Mapping[str, Any]) -> dict[str, Any]:
     try:
         case = load_case(task["scenario"], task["case"], task["overrides"], task["fmu_dir"])
         master = Master(case.loop, _pool())
-        frame = master.run()
+        frame = master.run(timeout=task.get("timeout"))
         diverged = master.divergence is not None
         if diverged:
             row["status"], row["error"] = "diverged", str(master.divergence)
         row.update(case_metrics(case, frame, diverged=diverged))
+    except RunTimeoutError as exc:
+        row["status"], row["error"] = "timeout", str(exc)
     except (TwodofError, ValueError, OSError, RuntimeError) as exc:
         row["status"], row["error"] = "failed", " ".join(str(exc).split())
     return row
@@ -275,7 +278,7 @@ def run_sweep(scenario: Path | str, variations: Sequence[Variation], *,
               workers: int | None = None, scheduler: str | None = None,
               out_dir: Path | str | None = None, resume: bool = False,
               fmu_dir: Path | str | None = None, progress: bool = True,
-              executor: str | None = None,
+              executor: str | None = None, timeout: float | None = None,
               on_row: Callable[[dict[str, Any]], None] | None = None) -> SweepResult:
     """Run a sweep and write its table.
 
@@ -303,6 +306,9 @@ def run_sweep(scenario: Path | str, variations: Sequence[Variation], *,
         Show a progress bar (runs done, failures, ETA) on stderr.
     executor : {"single", "processes", "dask"}, optional
         Force an executor (default: dask with a scheduler, else processes, single for 1).
+    timeout : float, optional
+        Wall-clock limit per run [s]; a run over it is stopped and recorded as
+        ``timeout`` (checked between communication points).
     on_row : callable, optional
         Called with each finished row (in completion order).
 
@@ -340,7 +346,8 @@ def run_sweep(scenario: Path | str, variations: Sequence[Variation], *,
         elif log.exists():
             log.unlink()
     tasks = [{"run": i, "scenario": str(scenario), "case": case, "overrides": o,
-              "fmu_dir": fmu} for i, o in enumerate(planned) if i not in done]
+              "fmu_dir": fmu, "timeout": timeout} for i, o in enumerate(planned)
+             if i not in done]
     workers = workers or os.cpu_count() or 1
     kind = executor or ("dask" if scheduler else "single" if workers == 1 else "processes")
     run = {"single": _single, "processes": _processes, "dask": _dask}[kind]

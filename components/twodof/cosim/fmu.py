@@ -71,6 +71,15 @@ class FMUDescription:
             raise FMULoadError(f"no such FMU file: {self.path}")
         if not zipfile.is_zipfile(self.path):
             raise FMULoadError(f"{self.path} is not an FMU (not a zip archive)")
+        with zipfile.ZipFile(self.path) as archive:
+            for name in archive.namelist():
+                parts = Path(name.replace("\\", "/")).parts
+                if name.startswith(("/", "\\")) or ".." in parts or name[1:2] == ":":
+                    raise FMULoadError(f"{self.path}: archive entry {name!r} would escape the "
+                                       f"extraction directory; refusing the FMU")
+            if "modelDescription.xml" not in archive.namelist():
+                raise FMULoadError(f"{self.path} is not an FMU (no modelDescription.xml in "
+                                   f"the archive)")
         try:
             md = fmpy.read_model_description(str(self.path), validate=False)
         except Exception as exc:  # fmpy raises bare Exceptions with useful text

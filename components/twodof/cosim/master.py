@@ -26,7 +26,8 @@ from __future__ import annotations
 import difflib
 import math
 import sys
-from collections.abc import Mapping, Sequence
+import time
+from collections.abc import Callable, Mapping, Sequence
 from ctypes import POINTER, addressof, c_double, c_uint, cast
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -38,7 +39,7 @@ import pandas as pd
 from twodof.cosim.fmu import FMUDescription, FMUInstance
 from twodof.cosim.pool import InstancePool
 from twodof.cosim.signals import Source
-from twodof.errors import ConfigError, FMUCallError, FMULoadError
+from twodof.errors import ConfigError, FMUCallError, FMULoadError, RunTimeoutError
 
 __all__ = ["ORDERS", "ROLES", "Component", "Connection", "Divergence", "Loop", "Master",
            "simulate"]
@@ -416,8 +417,23 @@ class Master:
     def _ordered(self) -> list[Component]:
         return sorted(self.loop.components, key=lambda c: ROLES.index(c.role))
 
-    def run(self) -> pd.DataFrame:
+    def run(self, timeout: float | None = None,
+            sink: Callable[[np.ndarray, np.ndarray], None] | None = None,
+            sink_every: int = 16384) -> pd.DataFrame:
         """Run the loop from ``start_time`` to ``stop_time``.
+
+        Parameters
+        ----------
+        timeout : float, optional
+            Wall-clock limit [s]. Checked between communication points (every
+            :data:`LIMIT_CHECK_TICKS` ticks and after any step that took long), so a single
+            FMU call that never returns cannot be cut short in-process.
+        sink : callable, optional
+            ``sink(times, rows)`` receives the recorded rows as the run goes, in blocks of
+            ``sink_every`` rows and then the rest (also the rows before a failure), so a
+            caller can write results incrementally; shapes ``(m,)`` and ``(m, columns)``.
+        sink_every : int
+            Rows per block handed to ``sink``.
 
         Returns
         -------
@@ -431,6 +447,8 @@ class Master:
         FMUCallError
             If an FMU returns error or fatal; its ``results`` attribute holds the rows up to
             the last good communication point.
+        RunTimeoutError
+            If the run exceeds ``timeout``; ``results`` as for FMUCallError.
         KeyboardInterrupt
             Re-raised after the FMUs are freed; ``self.partial_results`` then holds the
             rows up to the last completed communication point.
@@ -439,9 +457,14 @@ class Master:
         h, t0, n = self.step, float(loop.start_time), self.n_ticks
         names = self.record_columns
         self.divergence = None
+        self._deadline = None if timeout is None else time.monotonic() + float(timeout)
+        self._timeout = timeout
+        self._sink, self._sink_every, self._sunk = sink, max(1, int(sink_every)), 0
+        self._times = None
         column = {name: i for i, name in enumerate(names)}
         n_src = len(loop.sources)
         times = t0 + h * np.arange(n + 1)
+        self._times = times
         source_table = np.column_stack(
             [np.asarray(s(times), dtype=float) for s in loop.sources.values()]
         ) if n_src else np.zeros((n + 1, 0))
@@ -456,16 +479,18 @@ class Master:
             values_np[:n_src] = source_table[0]
             k = self._run_ticks(slots, values, values_np, record, source_table, t0, h, n,
                                 jacobi=loop.order == "jacobi")
-        except (FMUCallError, KeyboardInterrupt) as exc:
+        except (FMUCallError, KeyboardInterrupt, RunTimeoutError) as exc:
             k = self._progress
             if isinstance(exc, FMUCallError) and self._limit_columns:
                 # a loop that left its bounds before an FMU failed (e.g. on an infinite
                 # input) has diverged: report that, with the rows up to the crossing
                 bad = self._first_divergent(record, 0, k + 1, t0, h)
                 if bad is not None:
+                    self._flush(record, bad + 1)
                     return self._frame(times[:bad + 1], record[:bad + 1], names)
+            self._flush(record, k + 1)
             frame = self._frame(times[:k + 1], record[:k + 1], names)
-            if isinstance(exc, FMUCallError):
+            if isinstance(exc, FMUCallError | RunTimeoutError):
                 exc.results = frame
             else:
                 self.partial_results = frame
@@ -478,7 +503,14 @@ class Master:
                     slot.instance.close()
             if self.pool is None:
                 self._cleanup()
+        self._flush(record, k + 1)
         return self._frame(times[:k + 1], record[:k + 1], names)
+
+    def _flush(self, record: np.ndarray, stop: int) -> None:
+        """Hand the rows ``[sunk, stop)`` to the sink (once each)."""
+        if self._sink is not None and stop > self._sunk:
+            self._sink(self._times[self._sunk:stop], record[self._sunk:stop])
+            self._sunk = stop
 
     @staticmethod
     def _frame(times: np.ndarray, record: np.ndarray, names: list[str]) -> pd.DataFrame:
@@ -550,12 +582,22 @@ class Master:
         n_src = source_table.shape[1]
         single_rate = all(s.stride == 1 for s in slots)
         checked = 0  # rows before this one passed the divergence check
+        deadline = self._deadline
+        sink_every = self._sink_every if self._sink is not None else 0
+        last_check = time.monotonic()
         for k in range(n):
             if self._limit_columns and k - checked >= LIMIT_CHECK_TICKS:
                 bad = self._first_divergent(record, checked, k, t0, h)
                 if bad is not None:
                     return bad
                 checked = k
+            if deadline is not None and (not k % LIMIT_CHECK_TICKS
+                                         or time.monotonic() - last_check > 0.05):
+                last_check = time.monotonic()
+                if last_check > deadline:
+                    raise RunTimeoutError(float(self._timeout), t0 + (k - 1) * h if k else t0)
+            if sink_every and k - self._sunk >= sink_every:
+                self._flush(record, k)
             self._progress = k
             t = t0 + k * h
             values_np[:n_src] = source_table[k]

@@ -38,6 +38,7 @@ BUILTIN_FMUS: dict[str, str] = {
     "Switching2DOFController": "twodof_switching_controller.py",
     "ArmRobotPlant": "twodof_arm_robot.py",
     "PreviewController": "twodof_preview_controller.py",
+    "FaultInjector": "twodof_fault_injector.py",
 }
 
 _FIXED_DATE = (2020, 1, 1, 0, 0, 0)

@@ -66,7 +66,8 @@ class VariableSpec:
     name : str
         FMI variable name (structured names such as ``K.num[1]`` are allowed).
     unit : str
-        Unit name from :data:`twodof.fmu.units.UNITS`; ``"1"`` for dimensionless.
+        Unit name from :data:`twodof.fmu.units.UNITS`; ``"1"`` for dimensionless, ``""``
+        for a signal of any unit (no unit declared: a pass-through block).
     description : str
         One line shown by FMI tools.
     start : float, int or bool
@@ -231,7 +232,7 @@ class TwodofSlave(Fmi2Slave):
     def _add(self, spec: VariableSpec, causality: Fmi2Causality, **kw: Any) -> None:
         if spec.name in self._by_name:
             raise ValueError(f"{type(self).__name__}: variable {spec.name!r} declared twice")
-        if spec.unit not in UNITS:
+        if spec.unit and spec.unit not in UNITS:
             raise ValueError(f"{type(self).__name__}: unit {spec.unit!r} of {spec.name!r} "
                              f"is not in twodof.fmu.units.UNITS")
         initial = kw.pop("initial", None)
@@ -484,7 +485,7 @@ class TwodofSlave(Fmi2Slave):
         return root
 
     def _write_units(self, root: Element) -> None:
-        used = sorted({v.spec.unit for v in self._vars if v.kind is Real})
+        used = sorted({v.spec.unit for v in self._vars if v.kind is Real and v.spec.unit})
         node = SubElement(root, "UnitDefinitions")
         for name in used:
             unit = SubElement(node, "Unit", {"name": name})
@@ -506,7 +507,7 @@ class TwodofSlave(Fmi2Slave):
         node = Element("ScalarVariable", attrs)
         fmi_type = var.kind
         type_attrs: dict[str, str] = {}
-        if fmi_type is Real:
+        if fmi_type is Real and spec.unit:
             type_attrs["unit"] = spec.unit
         if isinstance(spec, Parameter):
             if spec.minimum is not None:

@@ -1,0 +1,60 @@
+"""A signal pass-through that fails on purpose: the model of the fault-injection test FMU.
+
+``y`` after step k is the input sampled at step k, except at the chosen steps: step
+``fail_at`` raises, step ``nan_at`` outputs NaN, step ``sleep_at`` sleeps ``sleep_seconds``
+first (a hanging model). Steps count from 0; ``-1`` disables a fault.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass
+
+__all__ = ["FaultPlan", "FaultyPassThrough", "InjectedFaultError"]
+
+
+class InjectedFaultError(RuntimeError):
+    """The failure a :class:`FaultyPassThrough` raises on purpose."""
+
+
+@dataclass(frozen=True)
+class FaultPlan:
+    """Which step does what (``-1``: never)."""
+
+    fail_at: int = -1
+    nan_at: int = -1
+    sleep_at: int = -1
+    sleep_seconds: float = 0.0
+
+    def __post_init__(self) -> None:
+        if not (math.isfinite(self.sleep_seconds) and self.sleep_seconds >= 0):
+            raise ValueError(f"sleep_seconds must be finite and >= 0, got {self.sleep_seconds}")
+
+
+class FaultyPassThrough:
+    """``y[k+1] = u[k]`` with the faults of a :class:`FaultPlan`."""
+
+    def __init__(self, plan: FaultPlan):
+        self.plan = plan
+        self.step_index = 0
+        self.y = 0.0
+
+    def step(self, u: float) -> float:
+        """Advance one step; return the output at its end."""
+        k, plan = self.step_index, self.plan
+        if k == plan.sleep_at:
+            time.sleep(plan.sleep_seconds)
+        if k == plan.fail_at:
+            raise InjectedFaultError(f"injected failure at step {k}")
+        self.y = math.nan if k == plan.nan_at else u
+        self.step_index += 1
+        return self.y
+
+    def get_state(self) -> list[float]:
+        """Return ``[step_index, y]``."""
+        return [float(self.step_index), self.y]
+
+    def set_state(self, state: list[float]) -> None:
+        """Restore a state from :meth:`get_state`."""
+        self.step_index, self.y = int(state[0]), float(state[1])

@@ -1,0 +1,255 @@
+"""Reliability: the bad-input corpus, fault injection, timeouts, reset, incremental results."""
+
+from __future__ import annotations
+
+import json
+import os
+import re
+import shutil
+import subprocess
+import sys
+import zipfile
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from twodof.cosim.master import Component, Connection, Loop, Master
+from twodof.cosim.pool import InstancePool
+from twodof.cosim.signals import Step
+from twodof.errors import FMUCallError, RunTimeoutError
+
+pytestmark = pytest.mark.fmu
+
+CORPUS = sorted((Path(__file__).parent / "corpus").glob("*.toml"))
+H = 0.002
+
+
+@pytest.fixture(scope="module")
+def bad_dir(fmu_dir: Path, thirdparty: Path, tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """Broken FMU files, one per way an FMU file can be unusable."""
+    bad = tmp_path_factory.mktemp("bad_fmus")
+    (bad / "not_a_zip.fmu").write_text("this is not an FMU\n")
+    with zipfile.ZipFile(bad / "no_model_description.fmu", "w") as zf:
+        zf.writestr("binaries/linux64/x.so", b"")
+    shutil.copy(fmu_dir / "QubeServo2.fmu", bad / "zip_slip.fmu")
+    with zipfile.ZipFile(bad / "zip_slip.fmu", "a") as zf:
+        zf.writestr("../escaped.txt", b"outside")
+    with zipfile.ZipFile(bad / "fmi1.fmu", "w") as zf:
+        zf.writestr("modelDescription.xml",
+                    '<?xml version="1.0"?><fmiModelDescription fmiVersion="1.0" '
+                    'modelName="m" modelIdentifier="m" guid="{00000000-0000-0000-0000-'
+                    '000000000000}" numberOfContinuousStates="0" '
+                    'numberOfEventIndicators="0"><ModelVariables/></fmiModelDescription>')
+    shutil.copy(thirdparty / "FMU3Model.fmu", bad / "fmi3.fmu")
+    with zipfile.ZipFile(thirdparty / "Mass_Damper.fmu") as src, \
+            zipfile.ZipFile(bad / "me_only.fmu", "w") as dst:
+        for item in src.infolist():
+            data = src.read(item)
+            if item.filename == "modelDescription.xml":
+                data = re.sub(rb"<CoSimulation[^>]*?(/>|>.*?</CoSimulation>)", b"", data,
+                              flags=re.DOTALL)
+            dst.writestr(item, data)
+    return bad
+
+
+def _cli(*args: str, fmu_dir: Path) -> subprocess.CompletedProcess:
+    env = {**os.environ, "TWODOF_FMU_DIR": str(fmu_dir)}
+    return subprocess.run([sys.executable, "-m", "twodof", *args], capture_output=True,
+                          text=True, env=env, check=False)
+
+
+def _expectation(path: Path) -> tuple[int, str]:
+    lines = path.read_text().splitlines()
+    code = int(lines[0].removeprefix("# expect-exit:").strip())
+    return code, lines[1].removeprefix("# expect-message:").strip()
+
+
+def test_the_corpus_covers_every_kind_of_bad_input() -> None:
+    names = {p.stem for p in CORPUS}
+    assert names >= {
+        "malformed_toml", "unknown_key", "unknown_top_key", "missing_fmu", "not_a_zip",
+        "no_model_description", "zip_slip", "fmi1", "fmi3", "model_exchange_only",
+        "unknown_variable", "wrong_causality", "type_mismatch", "period_not_multiple",
+        "zero_step", "negative_step", "nan_step", "infinite_stop_time", "negative_stop_time",
+        "nan_limit", "infinite_limit", "inverted_limits", "negative_resolution", "nan_gain",
+        "infinite_gain"}
+
+
+@pytest.mark.parametrize("path", CORPUS, ids=lambda p: p.stem)
+def test_corpus_case_gives_its_one_line_message(path: Path, fmu_dir: Path, bad_dir: Path,
+                                               tmp_path: Path) -> None:
+    code, message = _expectation(path)
+    scenario = tmp_path / path.name
+    scenario.write_text(path.read_text().replace("{FMUS}", str(fmu_dir))
+                        .replace("{BAD}", str(bad_dir)))
+    proc = _cli("run", str(scenario), "--out", str(tmp_path / "out"), fmu_dir=fmu_dir)
+    assert proc.returncode == code, proc.stderr
+    lines = proc.stderr.strip().splitlines()
+    assert len(lines) == 1, proc.stderr
+    assert "Traceback" not in proc.stderr
+    assert lines[0].startswith("twodof: error: ")
+    assert re.search(message, lines[0]), lines[0]
+    # the zip-slip FMU was refused before anything was extracted
+    assert not (tmp_path / "escaped.txt").exists()
+
+
+def test_debug_shows_the_traceback(fmu_dir: Path, bad_dir: Path, tmp_path: Path) -> None:
+    path = next(p for p in CORPUS if p.stem == "unknown_variable")
+    scenario = tmp_path / path.name
+    scenario.write_text(path.read_text().replace("{FMUS}", str(fmu_dir)))
+    proc = _cli("--debug", "check", str(scenario), fmu_dir=fmu_dir)
+    assert proc.returncode != 0 and "Traceback" in proc.stderr
+
+
+# -- fault injection ---------------------------------------------------------------------
+
+def _faulty_loop(fmu_dir: Path, **faults) -> Loop:
+    """QUBE + PD with the fault injector as the sensor between plant and controller."""
+    return Loop(
+        components=[
+            Component("controller", fmu_dir / "PDController.fmu", "controller", H),
+            Component("plant", fmu_dir / "QubeServo2.fmu", "plant", H),
+            Component("sensor", fmu_dir / "FaultInjector.fmu", "other", H, dict(faults)),
+        ],
+        connections=[Connection("r", "controller.r"), Connection("plant.theta", "sensor.u"),
+                     Connection("sensor.y", "controller.y"),
+                     Connection("controller.u", "plant.v_m")],
+        step=H, stop_time=0.2, sources={"r": Step(2.0)},
+    )
+
+
+def _scenario_file(tmp_path: Path, fmu_dir: Path, faults: str, stop: float = 0.2) -> Path:
+    text = f"""
+[simulation]
+step = {H}
+stop_time = {stop}
+
+[fmus.controller]
+fmu = "{fmu_dir / 'PDController.fmu'}"
+role = "controller"
+
+[fmus.plant]
+fmu = "{fmu_dir / 'QubeServo2.fmu'}"
+role = "plant"
+
+[fmus.sensor]
+fmu = "{fmu_dir / 'FaultInjector.fmu'}"
+role = "other"
+parameters = {{ {faults} }}
+
+[sources.r]
+kind = "step"
+amplitude = 2.0
+
+[[connections]]
+from = "r"
+to = "controller.r"
+
+[[connections]]
+from = "plant.theta"
+to = "sensor.u"
+
+[[connections]]
+from = "sensor.y"
+to = "controller.y"
+
+[[connections]]
+from = "controller.u"
+to = "plant.v_m"
+"""
+    path = tmp_path / "faulty.toml"
+    path.write_text(text)
+    return path
+
+
+@pytest.mark.parametrize("n", [0, 1, 37])
+def test_an_fmu_failing_at_step_n_leaves_exactly_the_steps_before_it(
+        n: int, fmu_dir: Path, tmp_path: Path) -> None:
+    path = _scenario_file(tmp_path, fmu_dir, f"fail_at_step = {n}")
+    out = tmp_path / "out"
+    proc = _cli("run", str(path), "--out", str(out), fmu_dir=fmu_dir)
+    assert proc.returncode == 1
+    line = proc.stderr.strip()
+    assert "\n" not in line and "Traceback" not in line
+    assert f"FMU 'sensor': fmi2DoStep returned Fatal at t = {n * H:.9g} s" in line
+    assert f"injected failure at step {n}" in line  # the FMU's own last log line
+    frame = pd.read_csv(out / "timeseries.csv")
+    # rows t_0 … t_n: the initial point and the n steps before the failing one
+    assert len(frame) == n + 1
+    np.testing.assert_allclose(frame["time"], H * np.arange(n + 1), rtol=0, atol=1e-12)
+    metrics = json.loads((out / "metrics.json").read_text())
+    assert metrics["base.status"] == "failed"
+
+
+def test_a_nan_output_is_an_error_naming_the_input_that_received_it(fmu_dir: Path) -> None:
+    with pytest.raises(FMUCallError) as info:
+        Master(_faulty_loop(fmu_dir, nan_at_step=10)).run()
+    exc = info.value
+    # pythonfmu 0.7 turns every Python exception into fmi2Fatal (it cannot return
+    # fmi2Error); the slave base logs the reason first, and the message quotes it
+    assert exc.component == "controller" and exc.status == "Fatal"
+    assert "input y = nan" in str(exc) and "is not finite" in str(exc)
+    assert exc.time == pytest.approx(11 * H)  # the NaN left the sensor after step 10
+    assert len(exc.results) == 12
+
+
+def test_a_run_that_hangs_is_stopped_at_its_timeout(fmu_dir: Path, tmp_path: Path) -> None:
+    path = _scenario_file(tmp_path, fmu_dir, "sleep_at_step = 20, sleep_seconds = 1.5")
+    out = tmp_path / "out"
+    proc = _cli("run", str(path), "--out", str(out), "--timeout", "0.5", fmu_dir=fmu_dir)
+    assert proc.returncode == 1
+    assert "timed out: still running after 0.5 s" in proc.stderr
+    assert len(proc.stderr.strip().splitlines()) == 1
+    metrics = json.loads((out / "metrics.json").read_text())
+    assert metrics["base.status"] == "timeout"
+    frame = pd.read_csv(out / "timeseries.csv")
+    assert 20 <= len(frame) < 100  # the rows before the hang are kept
+    # and in-process: the same stop, with the results attached to the error
+    with pytest.raises(RunTimeoutError) as info:
+        Master(_faulty_loop(fmu_dir, sleep_at_step=5, sleep_seconds=0.3)).run(timeout=0.1)
+    assert info.value.results is not None and len(info.value.results) >= 6
+
+
+def test_a_sweep_records_a_timeout_and_goes_on(fmu_dir: Path, tmp_path: Path) -> None:
+    from twodof.sweep import parse_vary, run_sweep
+
+    path = _scenario_file(tmp_path, fmu_dir, "sleep_seconds = 0.6")
+    result = run_sweep(path, [parse_vary("sensor.sleep_at_step=-1,3")], workers=1,
+                       out_dir=tmp_path / "sweep", fmu_dir=fmu_dir, progress=False,
+                       timeout=0.3)
+    assert result.table["status"].tolist() == ["completed", "timeout"]
+    assert "timed out" in result.table["error"].iloc[1]
+
+
+def test_reset_and_a_new_initialization_reproduce_a_fresh_run(fmu_dir: Path) -> None:
+    loop = _faulty_loop(fmu_dir)
+    fresh = Master(loop).run()
+    pool = InstancePool()
+    try:
+        first = Master(loop, pool).run()
+        other = Loop(**{**loop.__dict__, "components": [
+            *loop.components[:2],
+            Component("sensor", fmu_dir / "FaultInjector.fmu", "other", H,
+                      {"nan_at_step": 5})]})
+        with pytest.raises(FMUCallError):  # a failing run in between, on the same pool
+            Master(other, pool).run()
+        again = Master(loop, pool).run()
+        assert pool.reused >= 4  # the plant and controller were reset, not rebuilt
+    finally:
+        pool.close()
+    pd.testing.assert_frame_equal(first, fresh)
+    pd.testing.assert_frame_equal(again, fresh)
+
+
+def test_results_are_written_while_the_run_goes(fmu_dir: Path) -> None:
+    blocks: list[int] = []
+    frame = Master(_faulty_loop(fmu_dir)).run(sink=lambda t, rows: blocks.append(len(t)),
+                                             sink_every=25)
+    assert sum(blocks) == len(frame) and blocks[:-1] == [25] * (len(blocks) - 1)
+    blocks.clear()
+    with pytest.raises(FMUCallError) as info:
+        Master(_faulty_loop(fmu_dir, fail_at_step=60)).run(
+            sink=lambda t, rows: blocks.append(len(t)), sink_every=25)
+    assert sum(blocks) == len(info.value.results) == 61  # every good row reached the sink
