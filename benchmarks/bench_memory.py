@@ -22,7 +22,7 @@ SCENARIOS = ("qube_fig3", "qube_fig5", "belt_fig12", "belt_fig14", "arm_fig5", "
 
 def rss_mib() -> float:
     """Resident set size of this process [MiB] (Linux /proc)."""
-    with open("/proc/self/statm") as fh:
+    with Path("/proc/self/statm").open() as fh:
         pages = int(fh.read().split()[1])
     return pages * os.sysconf("SC_PAGE_SIZE") / 2**20
 
@@ -32,7 +32,7 @@ def main() -> None:
     from twodof.scenario import load_case
 
     fmus = str(ROOT / "fmus")
-    print(f"{'scenario/case':<28} {'steps':>8} {'results MiB':>11}  RSS after runs 1, 2, 3 [MiB]")
+    print(f"{'scenario/case':<28} {'steps':>8} {'results MiB':>11}  RSS after runs 1-3 [MiB]")
     for name in SCENARIOS:
         path = ROOT / "scenarios" / f"{name}.toml"
         data = tomllib.loads(path.read_text())
