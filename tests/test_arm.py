@@ -8,6 +8,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from slave_helpers import get_reals, make_slave, set_reals
 from twodof.cosim.master import Component, Connection, Loop, Master
 from twodof.cosim.signals import Sines
 from twodof.errors import ConfigError
@@ -105,47 +106,28 @@ def test_preview_state_round_trip_reproduces_the_run() -> None:
 
 # -- tier 2: slaves in-process -----------------------------------------------------------
 
-def _make(cls: type, **values: float) -> object:
-    slave = cls(instance_name="test", resources=".")
-    for name, value in values.items():
-        var = slave._by_name[name]
-        setter = slave.set_integer if isinstance(value, int) else slave.set_real
-        setter([var.vr], [value])
-    slave.enter_initialization_mode()
-    slave.exit_initialization_mode()
-    return slave
-
-
-def _get(slave: object, *names: str) -> list[float]:
-    return slave.get_real([slave._by_name[n].vr for n in names])
-
-
-def _set(slave: object, **values: float) -> None:
-    slave.set_real([slave._by_name[n].vr for n in values], list(values.values()))
-
-
 def test_arm_slave_saturates_applies_the_dead_zone_and_quantizes() -> None:
-    slave = _make(ArmRobotPlant, dead_zone=0.5, decoding=1)
+    slave = make_slave(ArmRobotPlant, dead_zone=0.5, decoding=1)
     model = ArmRobot(ArmParameters(dead_zone=0.5))
     q = encoder_resolution(16, 64.8, 1)
-    _set(slave, u=12.0)
+    set_reals(slave, u=12.0)
     for k in range(40):
         slave.do_step(k * TAU, TAU)
         model.step(5.0, TAU)
-        applied, eff, y, y_exact = _get(slave, "u_applied", "u_effective", "y", "y_exact")
+        applied, eff, y, y_exact = get_reals(slave, "u_applied", "u_effective", "y", "y_exact")
         assert (applied, eff) == (5.0, 4.5)
         assert y_exact == model.y
         assert y == quantize(model.y, q)
 
 
 def test_preview_slave_runs_the_model_law_and_refuses_another_step_size() -> None:
-    slave = _make(PreviewController)
+    slave = make_slave(PreviewController)
     law = DiscretePreview2DOF(_gains())
     for i in range(20):
-        _set(slave, r=math.sin(W * TAU * i), y=0.01 * i)
+        set_reals(slave, r=math.sin(W * TAU * i), y=0.01 * i)
         slave.do_step(i * TAU, TAU)
         u = law.update(math.sin(W * TAU * i), 0.01 * i)
-        assert _get(slave, "u", "u_fb", "u_ff", "e_R") == [u, law.u_fb, law.v, law.e_R]
+        assert get_reals(slave, "u", "u_fb", "u_ff", "e_R") == [u, law.u_fb, law.v, law.e_R]
     with pytest.raises(ValueError, match=r"designed for tau = 0\.01 s"):
         slave.do_step(20 * TAU, 0.002)
 

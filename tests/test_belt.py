@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 from scipy.signal import cont2discrete, dlsim, tf2ss
 
+from slave_helpers import get_reals, make_slave, set_reals
 from twodof.cosim.master import Component, Connection, Loop, Master
 from twodof.cosim.signals import SCurve, Step
 from twodof.fmu.slaves.twodof_belt_servo import BeltServoPlant
@@ -143,35 +144,16 @@ def test_switching_gains_reject_bad_values() -> None:
 
 # -- tier 2: slaves in-process -----------------------------------------------------------
 
-def _make(cls: type, **values: float) -> object:
-    slave = cls(instance_name="test", resources=".")
-    for name, value in values.items():
-        var = slave._by_name[name]
-        setter = slave.set_integer if isinstance(value, int) else slave.set_real
-        setter([var.vr], [value])
-    slave.enter_initialization_mode()
-    slave.exit_initialization_mode()
-    return slave
-
-
-def _get(slave: object, *names: str) -> list[float]:
-    return slave.get_real([slave._by_name[n].vr for n in names])
-
-
-def _set(slave: object, **values: float) -> None:
-    slave.set_real([slave._by_name[n].vr for n in values], list(values.values()))
-
-
 def test_belt_plant_slave_saturates_current_and_derives_speed_from_the_encoder() -> None:
-    slave = _make(BeltServoPlant, belt=1)
+    slave = make_slave(BeltServoPlant, belt=1)
     q = 2 * math.pi / COUNTS
-    _set(slave, i=100.0, tau_load=0.0)
+    set_reals(slave, i=100.0, tau_load=0.0)
     model = BeltServo(belt_variant("tight"))
     previous = 0.0
     for k in range(50):
         slave.do_step(k * H, H)
         model.step(37.94, 0.0, H)
-        i_applied, theta, omega, exact = _get(slave, "i_applied", "theta", "omega",
+        i_applied, theta, omega, exact = get_reals(slave, "i_applied", "theta", "omega",
                                               "omega_exact")
         assert i_applied == 37.94
         assert exact == model.omega  # same model code: identical
@@ -181,25 +163,25 @@ def test_belt_plant_slave_saturates_current_and_derives_speed_from_the_encoder()
 
 
 def test_belt_plant_slave_custom_belt_and_exact_encoder() -> None:
-    slave = _make(BeltServoPlant, belt=3, k_belt=300.0, c_belt=0.1, encoder_counts=0)
+    slave = make_slave(BeltServoPlant, belt=3, k_belt=300.0, c_belt=0.1, encoder_counts=0)
     model = BeltServo(BeltParameters(k_belt=300.0, c_belt=0.1))
-    _set(slave, i=1.0, tau_load=0.2)
+    set_reals(slave, i=1.0, tau_load=0.2)
     for k in range(20):
         slave.do_step(k * H, H)
         model.step(1.0, 0.2, H)
-    assert _get(slave, "omega", "theta", "omega_load") == [model.omega, model.theta,
+    assert get_reals(slave, "omega", "theta", "omega_load") == [model.omega, model.theta,
                                                           model.omega_load]
 
 
 def test_controller_slave_runs_the_model_law() -> None:
-    slave = _make(Switching2DOFController, structure=1)
+    slave = make_slave(Switching2DOFController, structure=1)
     model = DiscreteSwitching2DOF(SwitchingGains(**{**DEFAULT_GAINS.__dict__,
                                                     "structure": 1}))
     for k in range(30):
-        _set(slave, r=10.0, y=0.2 * k)
+        set_reals(slave, r=10.0, y=0.2 * k)
         slave.do_step(k * H, H)
         u = model.update(10.0, 0.2 * k, H)
-        assert _get(slave, "u", "u_ref", "y_ref", "u_fb") == [u, model.u_ref, model.y_ref,
+        assert get_reals(slave, "u", "u_ref", "y_ref", "u_fb") == [u, model.u_ref, model.y_ref,
                                                              model.u_fb]
 
 

@@ -9,59 +9,41 @@ import xml.etree.ElementTree as ET
 import numpy as np
 import pytest
 
+from slave_helpers import get_reals, make_slave, set_reals
 from twodof.fmu.slaves.twodof_pd_controller import PDController
 from twodof.fmu.slaves.twodof_qube_servo2 import QubeServo2
 from twodof.models.qube import QubeServo2 as QubeModel
 
 
-def _make(cls: type, **values: float) -> object:
-    slave = cls(instance_name="test", resources=".")
-    for name, value in values.items():
-        var = slave._by_name[name]
-        setter = slave.set_integer if isinstance(value, int) else slave.set_real
-        setter([var.vr], [value])
-    slave.enter_initialization_mode()
-    slave.exit_initialization_mode()
-    return slave
-
-
-def _get(slave: object, *names: str) -> list[float]:
-    return slave.get_real([slave._by_name[n].vr for n in names])
-
-
-def _set(slave: object, **values: float) -> None:
-    slave.set_real([slave._by_name[n].vr for n in values], list(values.values()))
-
-
 def test_plant_clips_the_input_and_reports_the_applied_value() -> None:
-    slave = _make(QubeServo2)
-    _set(slave, v_m=40.0)
+    slave = make_slave(QubeServo2)
+    set_reals(slave, v_m=40.0)
     slave.do_step(0.0, 0.002)
-    assert _get(slave, "v_applied") == [15.0]
+    assert get_reals(slave, "v_applied") == [15.0]
     reference = QubeModel()
     reference.step(15.0, 0.002)
     # the slave runs the same model code: identical to the last bit
-    assert _get(slave, "theta_exact") == [reference.theta]
+    assert get_reals(slave, "theta_exact") == [reference.theta]
 
 
 def test_plant_quantizes_theta_to_encoder_counts() -> None:
-    slave = _make(QubeServo2)
+    slave = make_slave(QubeServo2)
     q = 2 * math.pi / 2048
-    _set(slave, v_m=6.0)
+    set_reals(slave, v_m=6.0)
     for k in range(100):
         slave.do_step(k * 0.002, 0.002)
-        theta, exact = _get(slave, "theta", "theta_exact")
+        theta, exact = get_reals(slave, "theta", "theta_exact")
         assert theta / q == pytest.approx(round(theta / q), abs=1e-9)
         assert abs(theta - exact) <= q / 2 + 1e-15
-    ideal = _make(QubeServo2, encoder_counts=0)
-    _set(ideal, v_m=6.0)
+    ideal = make_slave(QubeServo2, encoder_counts=0)
+    set_reals(ideal, v_m=6.0)
     ideal.do_step(0.0, 0.002)
-    assert _get(ideal, "theta") == _get(ideal, "theta_exact")
+    assert get_reals(ideal, "theta") == get_reals(ideal, "theta_exact")
 
 
 def test_derived_parameter_is_computed_at_initialization() -> None:
-    slave = _make(QubeServo2, m_d=0.053 * 1.3)
-    (j_eq,) = _get(slave, "J_eq")
+    slave = make_slave(QubeServo2, m_d=0.053 * 1.3)
+    (j_eq,) = get_reals(slave, "J_eq")
     assert j_eq == pytest.approx(4.6e-6 + 0.5 * 0.053 * 1.3 * 0.0248**2, rel=1e-14)
 
 
@@ -76,59 +58,59 @@ def test_derived_parameter_is_computed_at_initialization() -> None:
 )
 def test_bad_parameters_are_rejected_at_initialization(values: dict, message: str) -> None:
     with pytest.raises(ValueError, match=message):
-        _make(QubeServo2, **values)
+        make_slave(QubeServo2, **values)
 
 
 def test_parameters_are_fixed_after_initialization() -> None:
-    slave = _make(QubeServo2)
+    slave = make_slave(QubeServo2)
     with pytest.raises(ValueError, match="fixed"):
-        _set(slave, R_m=1.0)
+        set_reals(slave, R_m=1.0)
 
 
 def test_non_finite_input_is_an_error_naming_the_input() -> None:
-    slave = _make(QubeServo2)
-    _set(slave, v_m=float("nan"))
+    slave = make_slave(QubeServo2)
+    set_reals(slave, v_m=float("nan"))
     with pytest.raises(ValueError, match="input v_m = nan"):
         slave.do_step(0.0, 0.002)
     assert any("v_m" in m.msg for m in slave.log_queue)
 
 
 def test_pd_controller_holds_u_k_computed_from_inputs_at_t() -> None:
-    slave = _make(PDController)
-    _set(slave, r=2.0, y=0.0)
+    slave = make_slave(PDController)
+    set_reals(slave, r=2.0, y=0.0)
     slave.do_step(0.0, 0.002)
-    assert _get(slave, "u") == [pytest.approx(12.2, rel=1e-15)]
+    assert get_reals(slave, "u") == [pytest.approx(12.2, rel=1e-15)]
 
 
 def test_state_save_restore_reproduces_the_trajectory() -> None:
-    slave = _make(QubeServo2)
-    _set(slave, v_m=5.0)
+    slave = make_slave(QubeServo2)
+    set_reals(slave, v_m=5.0)
     for k in range(10):
         slave.do_step(k * 0.002, 0.002)
     state = slave._get_fmu_state()
     serialized = slave._fmu_state_to_bytes(state)
     first = []
     for k in range(10, 30):
-        _set(slave, v_m=5.0 - k * 0.1)
+        set_reals(slave, v_m=5.0 - k * 0.1)
         slave.do_step(k * 0.002, 0.002)
-        first.append(_get(slave, "theta_exact", "omega"))
+        first.append(get_reals(slave, "theta_exact", "omega"))
     for restored in (state, slave._fmu_state_from_bytes(serialized)):
         slave._set_fmu_state(restored)
         again = []
         for k in range(10, 30):
-            _set(slave, v_m=5.0 - k * 0.1)
+            set_reals(slave, v_m=5.0 - k * 0.1)
             slave.do_step(k * 0.002, 0.002)
-            again.append(_get(slave, "theta_exact", "omega"))
+            again.append(get_reals(slave, "theta_exact", "omega"))
         assert again == first  # bit-exact: the whole state is restored
 
 
 def test_state_is_json_and_a_copy() -> None:
-    slave = _make(PDController)
-    _set(slave, r=1.0, y=0.1)
+    slave = make_slave(PDController)
+    set_reals(slave, r=1.0, y=0.1)
     slave.do_step(0.0, 0.002)
     state = slave._get_fmu_state()
     json.dumps(state)
-    _set(slave, y=0.3)
+    set_reals(slave, y=0.3)
     slave.do_step(0.002, 0.002)
     assert state["model"] != slave._get_fmu_state()["model"]
 
@@ -165,10 +147,10 @@ def test_model_description_is_complete() -> None:
 
 
 def test_two_slaves_are_independent() -> None:
-    light = _make(QubeServo2, m_d=0.01)
-    heavy = _make(QubeServo2, m_d=0.2)
+    light = make_slave(QubeServo2, m_d=0.01)
+    heavy = make_slave(QubeServo2, m_d=0.2)
     for slave in (light, heavy):
-        _set(slave, v_m=5.0)
+        set_reals(slave, v_m=5.0)
     for k in range(50):
         light.do_step(k * 0.002, 0.002)
         heavy.do_step(k * 0.002, 0.002)
@@ -176,6 +158,6 @@ def test_two_slaves_are_independent() -> None:
     for _ in range(50):
         a.step(5.0, 0.002)
         b.step(5.0, 0.002)
-    assert _get(light, "theta_exact") == [a.theta]
-    assert _get(heavy, "theta_exact") == [b.theta]
+    assert get_reals(light, "theta_exact") == [a.theta]
+    assert get_reals(heavy, "theta_exact") == [b.theta]
     assert not np.isclose(a.theta, b.theta)

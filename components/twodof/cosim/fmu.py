@@ -201,12 +201,7 @@ class FMUInstance:
         self._call("fmi2Instantiate", lambda: fmu.instantiate(callbacks=self._callbacks,
                                                                loggingOn=True))
         self.component = fmu.component
-        self._call("fmi2SetupExperiment", lambda: fmu.setupExperiment(startTime=start_time),
-                   start_time)
-        self._call("fmi2EnterInitializationMode", fmu.enterInitializationMode, start_time)
-        self._set_values(values, start_time)
-        self._call("fmi2ExitInitializationMode", fmu.exitInitializationMode, start_time)
-        self.initialized = True
+        self._setup(start_time, values)
 
     def reinitialize(self, start_time: float, values: dict[str, Any]) -> None:
         """Reset a used instance (``fmi2Reset``) and initialize it again with ``values``.
@@ -221,16 +216,15 @@ class FMUInstance:
         self.log.clear()
         self._call("fmi2Reset", fmu.reset, start_time)
         self.initialized = False
+        self._setup(start_time, values)
+
+    def _setup(self, start_time: float, values: dict[str, Any]) -> None:
+        """Set up the experiment, apply ``values`` in initialization mode, and leave it."""
+        fmu = self._fmu
+        assert fmu is not None
         self._call("fmi2SetupExperiment", lambda: fmu.setupExperiment(startTime=start_time),
                    start_time)
         self._call("fmi2EnterInitializationMode", fmu.enterInitializationMode, start_time)
-        self._set_values(values, start_time)
-        self._call("fmi2ExitInitializationMode", fmu.exitInitializationMode, start_time)
-        self.initialized = True
-
-    def _set_values(self, values: dict[str, Any], start_time: float) -> None:
-        fmu = self._fmu
-        assert fmu is not None
         for name, value in values.items():
             var = self.description.variables[name]
             setter = {"Real": fmu.setReal, "Integer": fmu.setInteger,
@@ -238,6 +232,8 @@ class FMUInstance:
                       "Enumeration": fmu.setInteger}[var.type]
             self._call(f"fmi2Set{var.type} ({name})",
                        lambda s=setter, vr=var.vr, v=value: s([vr], [v]), start_time)
+        self._call("fmi2ExitInitializationMode", fmu.exitInitializationMode, start_time)
+        self.initialized = True
 
     def close(self) -> None:
         """Terminate (when still healthy) and free the instance; never raises.
