@@ -1,6 +1,10 @@
-"""Stepping slave classes in-process, without building an FMU (shared by the test files)."""
+"""Helpers shared by the test files: slaves stepped in-process, doctored FMU files."""
 
 from __future__ import annotations
+
+import re
+import zipfile
+from pathlib import Path
 
 
 def make_slave(cls: type, **values: float) -> object:
@@ -23,3 +27,15 @@ def get_reals(slave: object, *names: str) -> list[float]:
 def set_reals(slave: object, **values: float) -> None:
     """Set Real variables by name."""
     slave.set_real([slave._by_name[n].vr for n in values], list(values.values()))
+
+
+def write_model_exchange_only(source: Path, target: Path) -> Path:
+    """Copy the FMU ``source`` to ``target`` without its ``CoSimulation`` element."""
+    with zipfile.ZipFile(source) as src, zipfile.ZipFile(target, "w") as dst:
+        for item in src.infolist():
+            data = src.read(item)
+            if item.filename == "modelDescription.xml":
+                data = re.sub(rb"<CoSimulation[^>]*?(/>|>.*?</CoSimulation>)", b"", data,
+                              flags=re.DOTALL)
+            dst.writestr(item, data)
+    return target

@@ -15,6 +15,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
+from slave_helpers import write_model_exchange_only
 from twodof.cosim.master import Component, Connection, Loop, Master
 from twodof.cosim.pool import InstancePool
 from twodof.cosim.signals import Step
@@ -43,14 +44,7 @@ def bad_dir(fmu_dir: Path, thirdparty: Path, tmp_path_factory: pytest.TempPathFa
                     '000000000000}" numberOfContinuousStates="0" '
                     'numberOfEventIndicators="0"><ModelVariables/></fmiModelDescription>')
     shutil.copy(thirdparty / "FMU3Model.fmu", bad / "fmi3.fmu")
-    with zipfile.ZipFile(thirdparty / "Mass_Damper.fmu") as src, \
-            zipfile.ZipFile(bad / "me_only.fmu", "w") as dst:
-        for item in src.infolist():
-            data = src.read(item)
-            if item.filename == "modelDescription.xml":
-                data = re.sub(rb"<CoSimulation[^>]*?(/>|>.*?</CoSimulation>)", b"", data,
-                              flags=re.DOTALL)
-            dst.writestr(item, data)
+    write_model_exchange_only(thirdparty / "Mass_Damper.fmu", bad / "me_only.fmu")
     return bad
 
 

@@ -15,6 +15,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from slave_helpers import write_model_exchange_only
 from twodof.cosim.master import Component, Connection, Loop, Master
 from twodof.cosim.signals import Constant
 from twodof.design.second_order import SecondOrderModel, fit_second_order, pd_pole_placement
@@ -142,14 +143,7 @@ def test_mapping_errors_are_one_line_config_errors(thirdparty: Path, fmu_dir: Pa
     Master(_loop(md, fmu_dir, ports={"force": "f", "position": "y"}, input="plant.force",
                  output="plant.position"))
     # a Model-Exchange-only FMU (the same FMU without its CoSimulation element)
-    me_only = tmp_path / "Mass_Damper_ME.fmu"
-    with zipfile.ZipFile(md) as src, zipfile.ZipFile(me_only, "w") as dst:
-        for item in src.infolist():
-            data = src.read(item)
-            if item.filename == "modelDescription.xml":
-                data = re.sub(rb"<CoSimulation[^>]*?(/>|>.*?</CoSimulation>)", b"", data,
-                              flags=re.DOTALL)
-            dst.writestr(item, data)
+    me_only = write_model_exchange_only(md, tmp_path / "Mass_Damper_ME.fmu")
     with pytest.raises(ConfigError, match=r"does not support co-simulation \(Model Exchange "
                                           r"only\)"):
         Master(_loop(me_only, fmu_dir))
