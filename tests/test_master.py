@@ -156,3 +156,19 @@ def test_bad_loops_give_one_line_errors(fmu_dir: Path, change, key: str, message
     text = str(info.value)
     assert "\n" not in text
     assert key in text and message in text
+
+
+def test_a_slow_plant_publishes_its_outputs_when_its_step_ends(fmu_dir: Path) -> None:
+    loop = _loop(fmu_dir, GAINS["pd"])
+    plant = dataclasses.replace(loop.components[0], period=2 * H)
+    frame = Master(dataclasses.replace(loop, components=[plant, *loop.components[1:]])).run()
+    theta = frame["plant.theta_exact"].to_numpy()
+    # the plant steps at even ticks over 2h: its output changes only at even rows, where
+    # its step ends, and stays for the odd row in between
+    odd, before = theta[1::2], theta[0::2][: len(theta[1::2])]
+    np.testing.assert_array_equal(odd, before)
+    assert theta[1] == 0.0 and theta[2] != 0.0
+    # and equals a model stepped 2h with the controller's first command (the PD sees y = 0)
+    model = QubeServo2()
+    model.step(float(frame["controller.u"].iloc[1]), 2 * H)
+    assert theta[2] == model.theta

@@ -115,6 +115,14 @@ connections = [
     { from = "controller.u", to = "plant.v_m", scale = 0.8, offset = 0.3 },
 ]
 sources.r = { value = 4.0 }
+
+[cases.slow_controller]
+description = "multi-rate: the controller every 4 ms, the plant every 2 ms"
+fmus.controller = { period = 0.004 }
+
+[cases.slow_plant]
+description = "multi-rate: the plant every 4 ms, the controller every 2 ms"
+fmus.plant = { period = 0.004 }
 """
 
 SOURCES = """
@@ -523,3 +531,48 @@ def test_export_ssp_command(scenario, tmp_path: Path, fmu_dir: Path,
         err = capsys.readouterr().err
         assert err.startswith("twodof: error: ") and err.count("\n") == 1, err
         assert words in err, err
+
+
+@pytest.mark.parametrize("case", ["slow_controller", "slow_plant"])
+def test_multi_rate_ssp_runs_in_libcosim_like_our_jacobi_run(
+        exported: dict[str, Path], ours: dict[str, pd.DataFrame], case: str) -> None:
+    """A slow FMU's outputs are its values at the end of its step, in libcosim and here.
+
+    libcosim reads the period from the OSP ``StepSizeHint`` and makes the outputs of a step
+    visible when that step ends; the master does the same in Jacobi order (and for every
+    FMU but a sampled controller in Gauss-Seidel order).
+    """
+    from libcosimpy.CosimEnums import CosimVariableType
+    from libcosimpy.CosimExecution import CosimExecution
+    from libcosimpy.CosimLogging import CosimLogLevel, log_output_level
+    from libcosimpy.CosimObserver import CosimObserver
+
+    log_output_level(CosimLogLevel.WARNING)
+    execution = CosimExecution.from_ssp_file(str(exported[case]))
+    observer = CosimObserver.create_time_series()
+    execution.add_observer(observer)
+    observed = {}
+    for signal in SIGNALS:
+        comp, _, var = signal.partition(".")
+        slave = execution.slave_index_from_instance_name(comp)
+        refs = {v.name.decode(): v.reference for v in execution.slave_variables(slave)}
+        assert observer.start_time_series(slave, refs[var], CosimVariableType.REAL)
+        observed[signal] = (slave, refs[var])
+    assert execution.simulate_until(round(STOP * 1e9))
+    frame = ours[case]
+    compared = 0
+    for signal, (slave, vr) in observed.items():
+        # a slow slave is sampled at its own steps only (step numbers 0, 2, 4, …); two
+        # overlapping reads, keyed by step number, as in _libcosim_samples
+        samples: dict[int, float] = {}
+        for first, count in ((0, N + 2), (1, N + 1)):
+            _, steps, values = observer.time_series_real_samples(slave, vr, first, count)
+            samples.update({int(k): float(v) for k, v in zip(steps, values, strict=True)})
+        steps = sorted(k for k in samples if k <= N)
+        assert len(steps) >= N // 2
+        theirs = np.array([samples[k] for k in steps])
+        mine = frame[signal].to_numpy()[steps]
+        assert np.max(np.abs(theirs - mine)) <= TOL, signal
+        compared += len(steps)
+    del execution
+    assert compared >= N

@@ -79,8 +79,15 @@ def test_fig12_tdof_tracks_the_s_curve_far_better_than_sdof(scenario_run) -> Non
         # the s-curve never saturates the drive (Section V.C)
         np.testing.assert_array_equal(frame["plant.i_applied"], frame["controller.u"])
         assert abs(frame["plant.omega"].iloc[-1] - 1000 * math.pi / 30) < 3 * SPEED_QUANTUM
-    # the 1 kHz variant still tracks, with a larger peak error than at 5 kHz
-    assert m["dynamic_switching_1khz.peak_error"] > m["dynamic_switching_5khz.peak_error"]
+    # the 1 kHz variant still tracks, but worse: Tustin at 1 kHz moves K's pole and zero.
+    # Compared on the exact speed: the measured one carries the encoder's speed quantum,
+    # 2 pi / 2^20 / h, ten times coarser at 10 kHz than at 1 kHz
+    def exact_peak(case: str) -> float:
+        frame = result.frames[case]
+        return float((frame["r"] - frame["plant.omega_exact"]).abs().max())
+
+    assert exact_peak("dynamic_switching_1khz") > 1.1 * exact_peak("dynamic_switching")
+    assert exact_peak("dynamic_switching_5khz") < 1.01 * exact_peak("dynamic_switching")
 
 
 @pytest.mark.fmu

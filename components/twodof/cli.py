@@ -76,9 +76,9 @@ def _export_ssp(args: argparse.Namespace) -> int:
     if done.order != "jacobi":
         print(f'  note: SSP tools step all FMUs in parallel, as order = "jacobi" does here '
               f"(this case runs {done.order})")
-    if done.multirate:
-        print("  note: multi-rate loop: libcosim shows a slow FMU's outputs at the end of its "
-              "step, twodof's master from the next base tick on")
+    if done.multirate and done.order != "jacobi":
+        print("  note: multi-rate loop: SSP tools publish a slow controller's output when its "
+              "step ends, this case's Gauss-Seidel order at once")
     return 0
 
 

@@ -29,9 +29,10 @@ refused with a :class:`~twodof.errors.ConfigError` naming it.
 What an SSP cannot say: the master's ``order``. SSP tools such as libcosim and ecos step
 every FMU from the outputs of the previous exchange (Jacobi), so an exported single-rate
 loop runs there exactly as the same loop with ``order = "jacobi"`` runs in the master,
-whatever the scenario's order (``tests/test_other_tools.py``). Multi-rate loops do not:
-libcosim makes a slow FMU's outputs visible at the end of its step, the master from the
-next base tick on.
+whatever the scenario's order (``tests/test_other_tools.py``). Multi-rate loops too: both
+libcosim and the master make a slow FMU's outputs visible when its step ends (in
+Gauss-Seidel order the master publishes a sampled controller's output at once instead, as
+its timing contract says, so there an exported multi-rate loop differs from the scenario).
 
 Tools: fmpy 0.3.32 reads and validates the archive (``fmpy.ssp.ssd.read_ssd``), but its
 ``simulate_ssp`` is no runner for it: it ignores the SSD's parameter bindings (it applies

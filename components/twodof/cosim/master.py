@@ -178,9 +178,9 @@ def _positive(value: Any, key: str, what: str) -> float:
 class _Slot:
     """Per-component run-time data of the hot loop (value references, buffers, calls)."""
 
-    __slots__ = ("c", "do_step", "get_real", "in_buf", "in_vr", "instance", "links",
-                 "n_in", "n_out", "name", "out_ptr", "out_vr", "period", "scaled", "set_real",
-                 "stride")
+    __slots__ = ("c", "deferred", "do_step", "first", "get_real", "in_buf", "in_vr",
+                 "instance", "links", "n_in", "n_out", "name", "out_ptr", "out_vr", "pending",
+                 "period", "read_ptr", "scaled", "set_real", "stride")
 
     def __init__(self, name: str, stride: int, period: float):
         self.name = name
@@ -188,6 +188,8 @@ class _Slot:
         self.period = period
         self.links: list[tuple[int, int]] = []
         self.scaled: list[tuple[int, int, float, float]] = []
+        self.deferred = False  # outputs published when the step ends, not when it starts
+        self.pending: Any = None
 
 
 class Master:
@@ -564,6 +566,17 @@ class Master:
         slot.out_vr = (c_uint * max(1, slot.n_out))(
             *[desc.variables[self._real_name(comp.name, o.partition(".")[2])].vr for o in own])
         slot.out_ptr = cast(addressof(values) + first * 8, POINTER(c_double))
+        slot.first = first
+        # A slow FMU's outputs after doStep(t_k, T) are its values at t_k + T: others see
+        # them from t_k + T on. A sampled controller in Gauss-Seidel order is the exception
+        # of the timing contract: it computes u_k at t_k and holds it over [t_k, t_k + T).
+        slot.deferred = stride > 1 and (comp.role != "controller"
+                                        or self.loop.order == "jacobi")
+        if slot.deferred and slot.n_out:
+            slot.pending = (c_double * slot.n_out)()
+            slot.read_ptr = cast(slot.pending, POINTER(c_double))
+        else:
+            slot.read_ptr = slot.out_ptr
         for i, conn in enumerate(conns):
             if conn.scale is None and conn.offset == 0.0:
                 slot.links.append((i, column[conn.source]))
@@ -581,6 +594,7 @@ class Master:
         """Step all ticks (the hot loop): sources, the record row, then the due FMUs."""
         n_src = source_table.shape[1]
         single_rate = all(s.stride == 1 for s in slots)
+        deferred = [s for s in slots if s.deferred and s.n_out]
         checked = 0  # rows before this one passed the divergence check
         deadline = self._deadline
         sink_every = self._sink_every if self._sink is not None else 0
@@ -601,6 +615,9 @@ class Master:
             self._progress = k
             t = t0 + k * h
             values_np[:n_src] = source_table[k]
+            for s in deferred:  # steps that end at t_k make their outputs visible now
+                if k and not k % s.stride:
+                    values_np[s.first:s.first + s.n_out] = s.pending
             record[k] = values_np
             due = slots if single_rate else [s for s in slots if not k % s.stride]
             if jacobi:  # all inputs from the previous exchange, then all steps, then reads
@@ -617,6 +634,9 @@ class Master:
                     _pull_outputs(s, t)
         self._progress = n
         values_np[:n_src] = source_table[n]
+        for s in deferred:
+            if n and not n % s.stride:
+                values_np[s.first:s.first + s.n_out] = s.pending
         record[n] = values_np
         if self._limit_columns:
             bad = self._first_divergent(record, checked, n + 1, t0, h)
@@ -665,7 +685,7 @@ def _do_step(s: _Slot, t: float) -> None:
 def _pull_outputs(s: _Slot, t: float) -> None:
     """Read the slot's outputs straight into its block of the shared value array."""
     if s.n_out:
-        status = s.get_real(s.c, s.out_vr, s.n_out, s.out_ptr)
+        status = s.get_real(s.c, s.out_vr, s.n_out, s.read_ptr)
         if status > 1:
             raise s.instance.fail("fmi2GetReal", status, t + s.period)
 
