@@ -56,8 +56,14 @@ def _master(scenario: Scenario, case: Case) -> Master:
                                       key=f"metrics.{role}", value=name)
     except ConfigError as exc:
         prefix = "" if case is scenario.base else f"(case {case.name}) "
+        if exc.key in _SIMULATION_KEYS or (exc.key or "").startswith("limits."):
+            exc = ConfigError(exc.reason, key=f"simulation.{exc.key}", value=exc.value)
         raise exc.in_file(str(scenario.path), prefix) from None
     return master
+
+
+#: Loop keys that a scenario writes under ``[simulation]``.
+_SIMULATION_KEYS = ("step", "stop_time", "start_time", "order")
 
 
 def case_metrics(case: Case, frame: pd.DataFrame, diverged: bool = False) -> dict[str, float]:
