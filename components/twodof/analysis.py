@@ -50,18 +50,6 @@ _METRICS = ("gain_margin", "phase_margin_deg", "stability_margin", "crossover_fr
             "bandwidth_T", "bandwidth_filtered", "bandwidth_r_to_y")
 
 
-def _values(master: Master, name: str) -> dict[str, Any]:
-    desc = master.descriptions[name]
-    values: dict[str, Any] = {}
-    for var in desc.variables.values():
-        if var.causality == "parameter" and var.start is not None:
-            values[var.name] = (float(var.start) if var.type == "Real" else
-                                int(var.start) if var.type == "Integer" else var.start)
-    component = next(c for c in master.loop.components if c.name == name)
-    values.update(component.parameters)
-    return values
-
-
 def _component(master: Master, role: str, identifiers: tuple[str, ...]) -> str:
     for comp in master.loop.components:
         if comp.role == role and master.descriptions[comp.name].model_identifier in identifiers:
@@ -95,11 +83,11 @@ def qube_loop_metrics(master: Master) -> dict[str, float]:
         ``_initial`` / ``_final``.
     """
     plant_name = _component(master, "plant", ("QubeServo2",))
-    plant_values = _values(master, plant_name)
+    plant_values = master.parameter_values(plant_name)
     plant = QubeParameters(**{f.name: float(plant_values[f.name])
                               for f in fields(QubeParameters)})
     ctrl = _component(master, "controller", ("CNFController", "PDController"))
-    p = _values(master, ctrl)
+    p = master.parameter_values(ctrl)
     results: dict[str, float] = {}
     if master.descriptions[ctrl].model_identifier == "PDController":
         L = pd_loop(p["Kp"], p["Kd"], p["omega_f"], plant)
@@ -181,8 +169,8 @@ def belt_loop_analysis(master: Master, frequencies: Sequence[float] = ()) -> Bel
     """
     plant_name = _component(master, "plant", ("BeltServoPlant",))
     ctrl_name = _component(master, "controller", ("Switching2DOFController",))
-    pv = _values(master, plant_name)
-    cv = _values(master, ctrl_name)
+    pv = master.parameter_values(plant_name)
+    cv = master.parameter_values(ctrl_name)
     plant = belt_from_code(int(pv["belt"]), float(pv["k_belt"]), float(pv["c_belt"]),
                            **{n: float(pv[n]) for n in ("K_t", "J_m", "J_l", "B_m", "B_l")})
     P = plant_tf(plant)

@@ -84,22 +84,18 @@ def _export_ssp(args: argparse.Namespace) -> int:
 
 def _nominal(scenario: Path, case: str | None, names: list[str], fmu_dir: str | None
              ) -> dict[str, float]:
-    """Value of each varied name in the case as written (parameter or FMU start value)."""
-    from twodof.cosim.fmu import FMUDescription
+    """Value of each varied parameter in the case as written (or the FMU's start value)."""
+    from twodof.cosim.master import Master
     from twodof.scenario import load_case
 
-    loaded = load_case(scenario, case, {}, fmu_dir)
+    master = Master(load_case(scenario, case, {}, fmu_dir).loop)  # checks only, runs nothing
     nominal: dict[str, float] = {}
     for name in names:
         comp, _, var = name.partition(".")
-        for c in loaded.loop.components:
-            if c.name == comp and "." not in var:
-                if var in c.parameters:
-                    nominal[name] = float(c.parameters[var])
-                else:
-                    info = FMUDescription(c.fmu).variables.get(c.ports.get(var, var))
-                    if info is not None and info.start is not None:
-                        nominal[name] = float(info.start)
+        if comp in master.descriptions and "." not in var:
+            value = master.parameter_values(comp).get(master.real_name(comp, var))
+            if isinstance(value, int | float):
+                nominal[name] = float(value)
     return nominal
 
 

@@ -288,13 +288,28 @@ class Master:
         self._ports[comp.name] = ports
         self._port_of[comp.name] = {real: port for port, real in ports.items()}
 
-    def _real_name(self, comp: str, var: str) -> str:
+    def parameter_values(self, name: str) -> dict[str, Any]:
+        """Return the values component ``name`` runs with, by the FMU's variable names.
+
+        The FMU's parameter start values, with the loop's parameters and start values over
+        them (port names resolved).
+        """
+        values: dict[str, Any] = {}
+        for var in self.descriptions[name].variables.values():
+            if var.causality == "parameter" and var.start is not None:
+                values[var.name] = (float(var.start) if var.type == "Real" else
+                                    int(var.start) if var.type == "Integer" else var.start)
+        component = next(c for c in self.loop.components if c.name == name)
+        values.update({self.real_name(name, k): v for k, v in component.parameters.items()})
+        return values
+
+    def real_name(self, comp: str, var: str) -> str:
         """Return the FMU's own name of ``var`` (a port or a variable name) in ``comp``."""
         return self._ports.get(comp, {}).get(var, var)
 
     def _variable(self, comp: str, var: str, key: str, value: Any) -> Any:
         desc = self.descriptions[comp]
-        real = self._real_name(comp, var)
+        real = self.real_name(comp, var)
         if real not in desc.variables:
             names = [*desc.variables, *self._ports.get(comp, {})]
             raise ConfigError(f"FMU {comp!r} ({desc.path.name}) has no variable {var!r}"
@@ -533,7 +548,7 @@ class Master:
         desc = self.descriptions[comp.name]
         stride = self.strides[comp.name]
         slot = _Slot(comp.name, stride, stride * self.step)
-        start_values = {self._real_name(comp.name, n): v for n, v in comp.parameters.items()}
+        start_values = {self.real_name(comp.name, n): v for n, v in comp.parameters.items()}
         if self.pool is not None:
             slot.instance, used = self.pool.acquire(desc, comp.name)
             try:
@@ -552,7 +567,7 @@ class Master:
         slot.set_real = slot.instance.set_real
         slot.get_real = slot.instance.get_real
         conns = [c for c in self.loop.connections if c.target.partition(".")[0] == comp.name]
-        targets = [(c.source, self._real_name(comp.name, c.target.partition(".")[2]))
+        targets = [(c.source, self.real_name(comp.name, c.target.partition(".")[2]))
                    for c in conns]
         slot.n_in = len(targets)
         slot.in_vr = (c_uint * max(1, slot.n_in))(*[desc.variables[v].vr for _, v in targets])
@@ -564,7 +579,7 @@ class Master:
             raise AssertionError("recorded columns of one component must be contiguous")
         slot.n_out = len(own)
         slot.out_vr = (c_uint * max(1, slot.n_out))(
-            *[desc.variables[self._real_name(comp.name, o.partition(".")[2])].vr for o in own])
+            *[desc.variables[self.real_name(comp.name, o.partition(".")[2])].vr for o in own])
         slot.out_ptr = cast(addressof(values) + first * 8, POINTER(c_double))
         slot.first = first
         # A slow FMU's outputs after doStep(t_k, T) are its values at t_k + T: others see
