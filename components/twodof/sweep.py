@@ -82,8 +82,8 @@ def _number(text: str, spec: str) -> float | int:
         value = float(text)
     except ValueError:
         raise ConfigError(f"not a number: {text!r}", key="--vary", value=spec) from None
-    if not math.isfinite(value) and text.strip().lstrip("+-").lower() not in ("inf",):
-        raise ConfigError("must be finite", key="--vary", value=spec)
+    if math.isnan(value):  # ±inf stays allowed: the bounds of a truncated normal
+        raise ConfigError("must not be NaN", key="--vary", value=spec)
     if re.fullmatch(r"[-+]?\d+", text.strip()):
         return int(text)
     return value

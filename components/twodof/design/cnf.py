@@ -16,6 +16,7 @@ is typed in from the paper's results; the tests compare with the printed values:
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 import control
 import numpy as np
@@ -81,43 +82,24 @@ class CNFDesign:
         return float(abs(self.poles[0]))
 
 
-def design_cnf(
-    params: QubeParameters | None = None,
-    poles: tuple[complex, complex] = (-15 + 35j, -15 - 35j),
-    Q: tuple[float, float] = (15.0, 1.0),
-    L_R: float = 150.0,
-    filter_zero_tc: float = 0.011,
-    filter_pole_tc: float = 0.0091,
-) -> CNFDesign:
+def design_cnf(params: QubeParameters | None = None, **options: Any) -> CNFDesign:
     """Compute the reduced-order 2DOF CNF design of seed 002.
 
     Parameters
     ----------
     params : QubeParameters, optional
         Plant parameters (default Table I).
-    poles : pair of complex
-        Desired closed-loop poles [rad/s] of ``A − BK``.
-    Q : pair of float
-        Diagonal of the Lyapunov weight ``Q``.
-    L_R : float
-        Reduced-order observer gain [1/s]; the observer pole is ``−(a + L_R)``.
-    filter_zero_tc, filter_pole_tc : float
-        Time constants [s] of ``G_f(s) = (T_z s + 1)/(T_p s + 1)``.
+    **options
+        ``poles``, ``Q``, ``L_R``, ``filter_zero_tc``, ``filter_pole_tc`` of
+        :func:`design_cnf_model` (defaults: the paper's requirements).
 
     Returns
     -------
     CNFDesign
         The design.
-
-    Raises
-    ------
-    ValueError
-        If the observer pole or a filter time constant is not stable/positive.
     """
-    params = params or QubeParameters()
-    A, B, C = params.state_space()
-    return design_cnf_model(A, B, C, poles=poles, Q=Q, L_R=L_R,
-                            filter_zero_tc=filter_zero_tc, filter_pole_tc=filter_pole_tc)
+    A, B, C = (params or QubeParameters()).state_space()
+    return design_cnf_model(A, B, C, **options)
 
 
 def design_cnf_model(
@@ -143,8 +125,14 @@ def design_cnf_model(
         Input matrix.
     C : ndarray, shape (1, 2)
         Output matrix, ``[1, 0]``.
-    poles, Q, L_R, filter_zero_tc, filter_pole_tc
-        As in :func:`design_cnf`.
+    poles : pair of complex
+        Desired closed-loop poles [rad/s] of ``A − BK`` (seed 002: −15 ± 35j).
+    Q : pair of float
+        Diagonal of the Lyapunov weight ``Q``.
+    L_R : float
+        Reduced-order observer gain [1/s]; the observer pole is ``A22 − L_R A12``.
+    filter_zero_tc, filter_pole_tc : float
+        Time constants [s] of ``G_f(s) = (T_z s + 1)/(T_p s + 1)``.
 
     Returns
     -------
