@@ -30,6 +30,11 @@ path). Preloading the interpreter's ``libpython3.X.so`` (``LD_PRELOAD``) makes i
 (:func:`test_ecos_command_line_runs_the_ssp_with_libpython_preloaded`). ecospy's wheel also
 installs its ``ecos`` and ``proxyfmu`` binaries without execute permission (pip does not
 keep file modes of package data), so the test runs a copy.
+
+ecospy's library and ``ecos`` executable link oneTBB (``libtbb.so.12``), which ecospy does not
+ship: the ``tbb`` wheel of the test extra does, in a directory the dynamic loader does not
+search. The ``tbb`` fixture loads it (:func:`native_libs.preload_tbb`) before ecospy is
+imported, and the command-line test preloads the same file in the ``ecos`` process.
 """
 
 from __future__ import annotations
@@ -48,6 +53,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
+from native_libs import preload_tbb
 from twodof.cli import main
 from twodof.cosim.master import Component, Connection, Loop, Master
 from twodof.cosim.signals import Constant
@@ -313,6 +319,15 @@ def test_libcosim_loop_equals_our_jacobi_run(fmu_dir: Path, reference: pd.DataFr
 # -- ecos -------------------------------------------------------------------------------
 
 
+@pytest.fixture(scope="session")
+def tbb() -> Path:
+    """``libtbb.so.12``, loaded into this process; request it before importing ecospy."""
+    path = preload_tbb()
+    if path is None:
+        pytest.skip("ecospy needs libtbb.so.12: pip install 'tbb>=2021.1,<2024' (test extra)")
+    return path
+
+
 def _run_ecos(sim, n: int) -> pd.DataFrame:
     from ecospy.EcosSimulation import SimulationListener
 
@@ -333,7 +348,8 @@ def _run_ecos(sim, n: int) -> pd.DataFrame:
     return pd.DataFrame(rows, columns=["time", *SIGNALS])
 
 
-def test_ecos_loop_equals_our_jacobi_run(fmu_dir: Path, reference: pd.DataFrame) -> None:
+def test_ecos_loop_equals_our_jacobi_run(fmu_dir: Path, reference: pd.DataFrame,
+                                         tbb: Path) -> None:
     from ecospy import EcosLib, EcosSimulation, EcosSimulationStructure
 
     EcosLib.set_log_level("warn")
@@ -449,7 +465,7 @@ def test_ssp_runs_in_libcosim_like_our_jacobi_run(exported: dict[str, Path],
 @pytest.mark.parametrize("case", ["pd", "retuned", "scaled"])
 def test_ssp_runs_in_ecos_like_our_jacobi_run(exported: dict[str, Path],
                                               ours: dict[str, pd.DataFrame],
-                                              case: str) -> None:
+                                              case: str, tbb: Path) -> None:
     """The archive in ecos, which applies a parameter set by its name: the case name."""
     from ecospy import EcosLib, EcosSimulation
 
@@ -468,8 +484,12 @@ def _libpython() -> Path | None:
 
 
 def test_ecos_command_line_runs_the_ssp_with_libpython_preloaded(
-        exported: dict[str, Path], ours: dict[str, pd.DataFrame], tmp_path: Path) -> None:
+        exported: dict[str, Path], ours: dict[str, pd.DataFrame], tmp_path: Path,
+        tbb: Path) -> None:
     """A non-Python host: the ``ecos`` executable of ecospy, with ``LD_PRELOAD`` of libpython.
+
+    ``LD_PRELOAD`` also names the ``tbb`` wheel's ``libtbb.so.12``, which ``ecos`` links
+    (only for this process and its children: the environment is passed to it alone).
 
     Its CSV prints six decimals, hence the tolerance of half a unit of the last one. The
     command line accumulates time in floating point and stops before a step that would pass
@@ -484,7 +504,7 @@ def test_ecos_command_line_runs_the_ssp_with_libpython_preloaded(
     ecos = tmp_path / "ecos"
     shutil.copyfile(Path(ecospy.__file__).parent / "binaries" / "ecos", ecos)
     ecos.chmod(ecos.stat().st_mode | stat.S_IXUSR)
-    env = {**os.environ, "LD_PRELOAD": str(libpython)}
+    env = {**os.environ, "LD_PRELOAD": os.pathsep.join([str(libpython), str(tbb)])}
     done = subprocess.run(
         [str(ecos), "simulate", "--path", str(exported["retuned"]), "--stepSize", str(STEP),
          "--stopTime", str(STOP + STEP / 2), "--parameterSet", "retuned", "--logLevel", "warn"],
