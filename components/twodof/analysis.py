@@ -199,8 +199,8 @@ def belt_loop_analysis(master: Master, frequencies: Sequence[float] = ()) -> Bel
                               "dynamic_switching": "hinf_Wu_Omega_DS"}[structure]],
     }
     w = BELT_GRID
-    responses = loop_responses(*(frequency_response(x, w) for x in (P, design.Pn, K,
-                                                                    design.C)),
+    p_w, pn_w, k_w, c_w = (frequency_response(x, w) for x in (P, design.Pn, K, design.C))
+    responses = loop_responses(p_w, pn_w, k_w, c_w,
                                _psi(w, omega_psi, lambda sys: frequency_response(sys, w)))
     own = responses[structure]
     magnitude = np.abs(own["T"])
@@ -209,7 +209,8 @@ def belt_loop_analysis(master: Master, frequencies: Sequence[float] = ()) -> Bel
     metrics["bandwidth_T"] = float(w[below[0]]) if below.size else math.nan
     if frequencies:
         wf = np.asarray(frequencies, dtype=float)
-        T_c = loop_responses(*(frequency_response(x, wf) for x in (P, design.Pn, K, design.C)),
+        p_f, pn_f, k_f, c_f = (frequency_response(x, wf) for x in (P, design.Pn, K, design.C))
+        T_c = loop_responses(p_f, pn_f, k_f, c_f,
                              _psi(wf, omega_psi, lambda sys: frequency_response(sys, wf)))
         h = master.strides[ctrl_name] * master.step
         T_d = loop_responses(

@@ -84,8 +84,8 @@ class FMUCallError(TwodofError, RuntimeError):
         at = "" if time is None else f" at t = {time:.9g} s"
         # the FMU's own error message says why; wrappers often add a generic fatal line
         errors = [line for line in log if line.startswith("[Error]")]
-        last = (errors or log)[-1:] if log else []
-        last = ": " + " ".join(last[0].split()) if last else ""
+        lines = (errors or log)[-1:] if log else []
+        last = ": " + " ".join(lines[0].split()) if lines else ""
         super().__init__(f"FMU {component!r}: {function} returned {status}{at}{last}")
 
 

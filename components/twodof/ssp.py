@@ -256,13 +256,13 @@ def build_ssd(scenario: Any, case_name: str | None = None
                       if v.causality in ("input", "output") and v.type in _CONNECTOR_TYPES]
         if connectors:
             box = _sub(element, "ssd", "Connectors")
-            for var in connectors:
-                connector = _sub(box, "ssd", "Connector", name=var.name, kind=var.causality)
-                typed = _sub(connector, "ssc", var.type)
-                if var.type == "Real" and var.unit:
-                    typed.set("unit", var.unit)
-                    if var.unit in md_units:
-                        units.setdefault(var.unit, md_units[var.unit])
+            for info in connectors:
+                connector = _sub(box, "ssd", "Connector", name=info.name, kind=info.causality)
+                typed = _sub(connector, "ssc", info.type)
+                if info.type == "Real" and info.unit:
+                    typed.set("unit", info.unit)
+                    if info.unit in md_units:
+                        units.setdefault(info.unit, md_units[info.unit])
         values: dict[str, Any] = {}
         for name, value in comp.parameters.items():
             values[real_name[comp.name].get(name, name)] = value

@@ -28,7 +28,7 @@ import math
 import sys
 import time
 from collections.abc import Callable, Mapping, Sequence
-from ctypes import POINTER, addressof, c_double, c_uint, cast
+from ctypes import POINTER, Array, _Pointer, addressof, c_double, c_uint, cast
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -181,6 +181,21 @@ class _Slot:
     __slots__ = ("c", "deferred", "do_step", "first", "get_real", "in_buf", "in_vr",
                  "instance", "links", "n_in", "n_out", "name", "out_ptr", "out_vr", "pending",
                  "period", "read_ptr", "scaled", "set_real", "stride")
+
+    # set by Master._start (declared here for the type checker; __slots__ holds the storage)
+    instance: FMUInstance
+    c: int | None  # the fmi2Component handle
+    do_step: Any  # the library's raw fmi2DoStep, fmi2SetReal and fmi2GetReal (ctypes)
+    set_real: Any
+    get_real: Any
+    n_in: int
+    in_vr: Array[c_uint]
+    in_buf: Array[c_double]
+    n_out: int
+    out_vr: Array[c_uint]
+    out_ptr: _Pointer[c_double]
+    read_ptr: _Pointer[c_double]
+    first: int
 
     def __init__(self, name: str, stride: int, period: float):
         self.name = name
@@ -420,13 +435,13 @@ class Master:
             if info.causality != "output" and ref not in extras[comp]:
                 extras[comp].append(ref)
         columns = list(self.loop.sources)
-        for comp in self.loop.components:
-            desc = self.descriptions[comp.name]
-            port_of = self._port_of.get(comp.name, {})
-            columns += [f"{comp.name}.{port_of.get(v.name, v.name)}"
+        for component in self.loop.components:
+            desc = self.descriptions[component.name]
+            port_of = self._port_of.get(component.name, {})
+            columns += [f"{component.name}.{port_of.get(v.name, v.name)}"
                         for v in desc.variables.values()
                         if v.causality == "output" and v.type == "Real"]
-            columns += extras[comp.name]
+            columns += extras[component.name]
         return columns
 
     # -- running -------------------------------------------------------------------------
@@ -526,6 +541,7 @@ class Master:
     def _flush(self, record: np.ndarray, stop: int) -> None:
         """Hand the rows ``[sunk, stop)`` to the sink (once each)."""
         if self._sink is not None and stop > self._sunk:
+            assert self._times is not None  # set by run() before any row is recorded
             self._sink(self._times[self._sunk:stop], record[self._sunk:stop])
             self._sunk = stop
 
@@ -624,6 +640,7 @@ class Master:
                                          or time.monotonic() - last_check > 0.05):
                 last_check = time.monotonic()
                 if last_check > deadline:
+                    assert self._timeout is not None  # a deadline comes from a timeout
                     raise RunTimeoutError(float(self._timeout), t0 + (k - 1) * h if k else t0)
             if sink_every and k - self._sunk >= sink_every:
                 self._flush(record, k)

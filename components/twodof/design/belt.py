@@ -32,7 +32,9 @@ Sign convention throughout: negative feedback, ``u = K (r − y)``, loops ``1 + 
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
+from typing import cast
 
 import control
 import numpy as np
@@ -193,7 +195,7 @@ def plant_tf(params: BeltParameters) -> control.TransferFunction:
     a = np.array([params.J_m, params.B_m + c, k])
     b = np.array([params.J_l, params.B_l + c, k])
     q = np.array([c, k])
-    den = np.polysub(np.polymul(a, b), np.polymul(q, q))
+    den: np.ndarray = np.polysub(np.polymul(a, b), np.polymul(q, q))
     return control.tf(params.K_t * b, den[:-1])  # den[-1] is k² − k² = 0
 
 
@@ -577,7 +579,9 @@ def belt_metrics(design: BeltDesign, plants: dict[str, object] | None = None,
     for label, structure in (("K", "sdof"), ("CK", "double_loop"),
                              ("DS", "dynamic_switching")):
         omega = nominal(structure, "Omega")
-        value, w_peak = hinf_norm(lambda wv, om=omega: wu(wv) * om(wv), w)
+        # the default argument binds this loop's omega; mypy cannot infer such a lambda
+        value, w_peak = hinf_norm(cast(Callable[[np.ndarray], np.ndarray],
+                                       lambda wv, om=omega: wu(wv) * om(wv)), w)
         out[f"hinf_Wu_Omega_{label}"] = value
         out[f"w_peak_Wu_Omega_{label}"] = w_peak
 

@@ -852,9 +852,9 @@ def transient_sequences(design: PreviewDesign, r_samples: np.ndarray,
     u_W = np.convolve(r, h)[:n]
     # periodic part β/φ_R of eq. (24) (t ≥ 0): the FIR h applied to the reference continued
     # backwards by φ_R r = 0 (a short, well-conditioned recursion, unlike summing β/φ_R)
-    k = len(h)
-    r_back = _extend_backwards(r, d.phi, k)  # times −k … n−1
-    steady = np.convolve(r_back, h)[k + q:k + n]  # times 0 … n−1−q
+    n_h = len(h)
+    r_back = _extend_backwards(r, d.phi, n_h)  # times −n_h … n−1
+    steady = np.convolve(r_back, h)[n_h + q:n_h + n]  # times 0 … n−1−q
     return e, u_W - np.concatenate([np.zeros(q), steady])
 
 

@@ -19,6 +19,7 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 __all__ = ["SecondOrderModel", "fit_second_order", "pd_pole_placement"]
 
@@ -68,14 +69,14 @@ class SecondOrderModel:
         return -self.b / self.a0
 
 
-def fit_second_order(t: np.ndarray, u: np.ndarray, y: np.ndarray) -> SecondOrderModel:
+def fit_second_order(t: np.ndarray, u: ArrayLike, y: np.ndarray) -> SecondOrderModel:
     """Least-squares fit of :class:`SecondOrderModel` to one sampled response.
 
     Parameters
     ----------
     t : ndarray, shape (N,)
         [s] Uniform sample times.
-    u : ndarray, shape (N,)
+    u : array_like, shape (N,)
         Input held over ``[t_k, t_{k+1})`` (the value recorded at ``t_k`` is the one applied
         over the step that *ended* there, as the master records it).
     y : ndarray, shape (N,)

@@ -199,7 +199,7 @@ class TwodofSlave(Fmi2Slave):
     inputs: ClassVar[tuple[Input, ...]] = ()
     outputs: ClassVar[tuple[Output, ...]] = ()
     local_variables: ClassVar[tuple[Local, ...]] = ()
-    description: ClassVar[str] = ""
+    description: str = ""  # not a ClassVar: __init__ copies it onto the instance
     default_step: ClassVar[float | None] = None
 
     def __init__(self, **kwargs: Any):
@@ -277,8 +277,9 @@ class TwodofSlave(Fmi2Slave):
             self._add(o, Fmi2Causality.output, initial=exact, discrete=o.discrete)
         for i in self.inputs:
             if i.applied:
-                spec = Output(i.applied, i.unit, i.applied_description
-                              or f"{i.name} as applied after saturation", i.start)
+                spec: VariableSpec = Output(i.applied, i.unit, i.applied_description
+                                            or f"{i.name} as applied after saturation",
+                                            i.start)
                 self._add(spec, Fmi2Causality.output, initial=exact)
         for o in self.outputs:
             if o.resolution:
