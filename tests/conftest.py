@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import shutil
 from collections.abc import Callable
 from pathlib import Path
 
@@ -25,14 +26,17 @@ def fmu_dir(tmp_path_factory: pytest.TempPathFactory) -> Path:
 
 
 @pytest.fixture(scope="session")
-def thirdparty(tmp_path_factory: pytest.TempPathFactory) -> Path:
-    """``fmus/thirdparty`` of the repository, fetched from the registry if missing.
+def thirdparty(fmu_dir: Path) -> Path:
+    """``thirdparty/`` of the session's FMU directory, holding the pinned third-party FMUs.
 
-    The scenarios name these FMUs by a path relative to ``scenarios/``, so they are fetched
-    there (pinned version and sha256, never committed: ``*.fmu`` is ignored by git).
+    They are fetched once into the repository's ``fmus/thirdparty`` (pinned version and
+    sha256, never committed: ``*.fmu`` is ignored by git) and copied next to the built
+    FMUs, where scenarios naming ``thirdparty:NAME`` find them.
     """
-    directory = thirdparty_dir(ROOT)
-    fetch_thirdparty(directory)
+    cached = thirdparty_dir(ROOT / "fmus")
+    fetch_thirdparty(cached)
+    directory = thirdparty_dir(fmu_dir)
+    shutil.copytree(cached, directory, dirs_exist_ok=True)
     return directory
 
 

@@ -99,7 +99,7 @@ def test_identification_reproduces_the_numbers_in_the_scenario(thirdparty: Path)
 @pytest.mark.fmu
 def test_mass_damper_loops_settle_on_the_commanded_position(scenario_run) -> None:
     result, _ = scenario_run("thirdparty_mass_damper")
-    m = result.metrics
+    m = result.metric_values
     for case, frame in result.frames.items():
         # the mass starts at y = 0, 0.5 m from its rest position; the command is -0.4 m
         assert frame["plant.position"].iloc[0] == 0.0
@@ -154,7 +154,7 @@ def test_mapping_errors_are_one_line_config_errors(thirdparty: Path, fmu_dir: Pa
 @pytest.mark.fmu
 def test_cli_reports_mapping_errors_in_one_line(thirdparty: Path, fmu_dir: Path,
                                                 tmp_path: Path) -> None:
-    text = SCENARIO.read_text().replace('fmu = "../fmus/thirdparty/Mass_Damper.fmu"',
+    text = SCENARIO.read_text().replace('fmu = "thirdparty:Mass_Damper"',
                                         f'fmu = "{thirdparty / "FMU3Model.fmu"}"')
     bad = tmp_path / "bad.toml"
     bad.write_text(text)

@@ -36,8 +36,10 @@ A scenario describes one base loop and optional named cases that override parts 
     [cases.pd.fmus.controller.parameters]   # a case: a partial scenario merged in
     Kp = 6.10
 
-Built-in FMU names resolve to ``<fmu_dir>/<name>.fmu`` (``fmu_dir`` defaults to
-``$TWODOF_FMU_DIR`` or ``./fmus``); paths resolve relative to the scenario file.
+Built-in FMU names resolve to ``<fmu_dir>/<name>.fmu``, built there when missing or stale
+(``fmu_dir``: see :func:`twodof.locations.default_fmu_dir`); ``thirdparty:NAME`` names a
+pinned third-party FMU, fetched into ``<fmu_dir>/thirdparty`` when missing (see
+:mod:`twodof.thirdparty`); any other path resolves relative to the scenario file.
 """
 
 from __future__ import annotations
@@ -45,7 +47,6 @@ from __future__ import annotations
 import copy
 import difflib
 import math
-import os
 import tomllib
 from collections.abc import Mapping
 from dataclasses import dataclass, field
@@ -56,7 +57,9 @@ from twodof.cosim.master import Component, Connection, Loop
 from twodof.cosim.signals import Source, source_from_spec
 from twodof.design.registry import DESIGNS, apply_design
 from twodof.errors import ConfigError
-from twodof.fmu.builder import BUILTIN_FMUS
+from twodof.fmu.builder import BUILTIN_FMUS, ensure_fmu
+from twodof.locations import default_fmu_dir
+from twodof.thirdparty import THIRDPARTY_PREFIX, thirdparty_fmu
 
 __all__ = ["Case", "MetricsSpec", "PlotSpec", "Scenario", "default_fmu_dir", "load_case",
            "load_scenario", "override_path"]
@@ -125,11 +128,39 @@ class Scenario:
     cases: tuple[Case, ...]
     base: Case
     plot: PlotSpec = PlotSpec()
+    fmu_dir: Path | None = None
+    overrides: Mapping[str, Any] = field(default_factory=dict)
 
+    @property
+    def case_names(self) -> list[str]:
+        """Names of the cases, in file order."""
+        return [c.name for c in self.cases]
 
-def default_fmu_dir() -> Path:
-    """Directory of built-in FMUs: ``$TWODOF_FMU_DIR`` or ``./fmus``."""
-    return Path(os.environ.get("TWODOF_FMU_DIR", "fmus"))
+    def case(self, name: str) -> Case:
+        """Return the case ``name`` (ConfigError naming the cases if there is none)."""
+        for case in self.cases:
+            if case.name == name:
+                return case
+        raise ConfigError(f"no such case (cases: {', '.join(self.case_names)})",
+                          key="case", value=name, file=str(self.path))
+
+    def with_overrides(self, overrides: Mapping[str, Any]) -> Scenario:
+        """Reload the scenario with ``overrides`` applied to the base loop and every case.
+
+        Parameters
+        ----------
+        overrides : mapping
+            ``name → value`` as in a sweep's ``--vary``: ``COMPONENT.PARAMETER``
+            (``controller.Kp``), ``COMPONENT.design.OPTION`` or a dotted scenario key
+            (``simulation.stop_time``); applied after each case's own table, on top of
+            the overrides this scenario already has.
+
+        Returns
+        -------
+        Scenario
+            A new scenario, checked like the file.
+        """
+        return load_scenario(self.path, self.fmu_dir, {**self.overrides, **overrides})
 
 
 def _unknown_keys(table: Mapping[str, Any], allowed: tuple[str, ...], where: str) -> None:
@@ -181,9 +212,15 @@ def _number(table: Mapping[str, Any], name: str, key: str, default: Any = None) 
 
 def _resolve_fmu(value: Any, key: str, base_dir: Path, fmu_dir: Path) -> Path:
     if not isinstance(value, str) or not value:
-        raise ConfigError("must be a built-in FMU name or a path to a .fmu file", key=key,
-                          value=value)
-    if value.endswith(".fmu") or "/" in value:
+        raise ConfigError("must be a built-in FMU name, thirdparty:NAME or a path to a .fmu "
+                          "file", key=key, value=value)
+    if value.startswith(THIRDPARTY_PREFIX):
+        try:
+            return thirdparty_fmu(value.removeprefix(THIRDPARTY_PREFIX), fmu_dir)
+        except (KeyError, RuntimeError, OSError) as exc:
+            reason = exc.args[0] if isinstance(exc, KeyError) else str(exc)
+            raise ConfigError(reason, key=key, value=value) from None
+    if value.endswith(".fmu") or "/" in value or "\\" in value:
         path = Path(value)
         return path if path.is_absolute() else base_dir / path
     if value not in BUILTIN_FMUS:
@@ -191,11 +228,11 @@ def _resolve_fmu(value: Any, key: str, base_dir: Path, fmu_dir: Path) -> Path:
         hint = f"; did you mean {close[0]!r}?" if close else ""
         raise ConfigError(f"unknown built-in FMU (built-in: {', '.join(BUILTIN_FMUS)}){hint}",
                           key=key, value=value)
-    path = fmu_dir / f"{value}.fmu"
-    if not path.is_file():
-        raise ConfigError(f"FMU not built: {path} is missing (run `twodof build`)", key=key,
-                          value=value)
-    return path
+    try:
+        return ensure_fmu(value, fmu_dir)
+    except OSError as exc:
+        raise ConfigError(f"cannot build {value}.fmu into {fmu_dir}: "
+                          f"{exc.strerror or exc}", key=key, value=value) from None
 
 
 def _components(data: Mapping[str, Any], base_dir: Path, fmu_dir: Path) -> list[Component]:
@@ -385,7 +422,8 @@ def _case(name: str, data: Mapping[str, Any], base_dir: Path, fmu_dir: Path) -> 
                 _analysis(data), _paper(data))
 
 
-def load_scenario(path: Path | str, fmu_dir: Path | str | None = None) -> Scenario:
+def load_scenario(path: Path | str, fmu_dir: Path | str | None = None,
+                  overrides: Mapping[str, Any] | None = None) -> Scenario:
     """Read and check a scenario file.
 
     Parameters
@@ -394,6 +432,9 @@ def load_scenario(path: Path | str, fmu_dir: Path | str | None = None) -> Scenar
         The ``.toml`` file.
     fmu_dir : Path or str, optional
         Directory of built-in FMUs (default :func:`default_fmu_dir`).
+    overrides : mapping, optional
+        ``name → value`` (see :func:`override_path`), applied to the base loop and, after
+        its own table, to every case.
 
     Returns
     -------
@@ -406,7 +447,9 @@ def load_scenario(path: Path | str, fmu_dir: Path | str | None = None) -> Scenar
         One line: ``FILE: KEY = VALUE: reason``.
     """
     path = Path(path)
-    fmu_dir = Path(fmu_dir) if fmu_dir is not None else default_fmu_dir()
+    given_fmu_dir = Path(fmu_dir) if fmu_dir is not None else None
+    fmu_dir = given_fmu_dir if given_fmu_dir is not None else default_fmu_dir()
+    overrides = dict(overrides or {})
     shown = str(path)
     try:
         data = tomllib.loads(path.read_text(encoding="utf-8"))
@@ -427,18 +470,16 @@ def load_scenario(path: Path | str, fmu_dir: Path | str | None = None) -> Scenar
         raise exc.in_file(shown) from None
     base = {k: v for k, v in data.items() if k not in ("cases", "plot")}
     try:  # the base is a complete loop of its own; its errors belong to no case
-        base_case = _case("base", base, path.parent, fmu_dir)
+        base_case = _case("base", _overridden(base, overrides), path.parent, fmu_dir)
     except ConfigError as exc:
         raise exc.in_file(shown) from None
-    if not cases_table:
-        return Scenario(path.stem, str(data.get("title", "")),
-                        str(data.get("description", "")), path, (base_case,), base_case, plot)
     cases = []
     for name, override in cases_table.items():
         try:
             override = _table(override, f"cases.{name}")
             _unknown_keys(override, _CASE_KEYS, f"cases.{name}.")
-            case = _case(name, _merge(base, override), path.parent, fmu_dir)
+            case = _case(name, _overridden(_merge(base, override), overrides), path.parent,
+                         fmu_dir)
         except ConfigError as exc:
             raise exc.in_file(shown, f"(case {name}) ") from None
         cases.append(case)
@@ -447,10 +488,22 @@ def load_scenario(path: Path | str, fmu_dir: Path | str | None = None) -> Scenar
         title=str(data.get("title", "")),
         description=str(data.get("description", "")),
         path=path,
-        cases=tuple(cases),
+        cases=tuple(cases) or (base_case,),
         base=base_case,
         plot=plot,
+        fmu_dir=given_fmu_dir,
+        overrides=overrides,
     )
+
+
+def _overridden(data: dict[str, Any], overrides: Mapping[str, Any]) -> dict[str, Any]:
+    """Return a copy of a case's table with ``overrides`` set (:func:`override_path`)."""
+    if not overrides:
+        return data
+    data = copy.deepcopy(data)
+    for name, value in overrides.items():
+        _set_path(data, override_path(name, data), value, name)
+    return data
 
 
 def override_path(name: str, data: Mapping[str, Any]) -> list[str]:
@@ -531,9 +584,7 @@ def load_case(path: Path | str, case: str | None = None,
     else:
         merged = copy.deepcopy(base)
     try:
-        for name, value in (overrides or {}).items():
-            _set_path(merged, override_path(name, merged), value, name)
-        return _case(case, merged, path.parent,
+        return _case(case, _overridden(merged, overrides or {}), path.parent,
                      Path(fmu_dir) if fmu_dir is not None else default_fmu_dir())
     except ConfigError as exc:
         raise exc.in_file(str(path), f"(case {case}) ") from None

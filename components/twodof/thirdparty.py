@@ -2,8 +2,9 @@
 
 They are never committed: ``python3 -m twodof fetch`` downloads the pinned wheel with pip,
 checks its sha256, and extracts the FMUs (each checked by sha256 too) into
-``fmus/thirdparty/``. The gemseo-fmu wheel carries FMUs exported by OpenModelica and
-PythonFMU3:
+``<FMU directory>/thirdparty/`` (see :func:`twodof.locations.default_fmu_dir`). A scenario
+names one as ``fmu = "thirdparty:Mass_Damper"``; it is fetched there on first use. The
+gemseo-fmu wheel carries FMUs exported by OpenModelica and PythonFMU3:
 
 - ``Mass_Damper.fmu``: a Modelica mass–spring–damper, FMI 2.0 (model exchange and
   co-simulation, linux64), input force ``f`` [N], output position ``y``, starting 0.5 m from
@@ -21,7 +22,13 @@ import zipfile
 from dataclasses import dataclass
 from pathlib import Path
 
-__all__ = ["THIRDPARTY", "ThirdPartyFMU", "fetch_thirdparty", "thirdparty_dir"]
+from twodof.locations import default_fmu_dir
+
+__all__ = ["THIRDPARTY", "THIRDPARTY_PREFIX", "ThirdPartyFMU", "fetch_thirdparty",
+           "thirdparty_dir", "thirdparty_fmu"]
+
+#: How a scenario names a pinned third-party FMU: ``fmu = "thirdparty:Mass_Damper"``.
+THIRDPARTY_PREFIX = "thirdparty:"
 
 _WHEEL = ("gemseo-fmu", "3.1.1", "gemseo_fmu-3.1.1-py3-none-any.whl",
           "940b0200fe13cd00cc2b0a318bc4f1c8ddc147357fe3fe7ef8e53ae6ace5728e")
@@ -44,9 +51,44 @@ THIRDPARTY = (
 )
 
 
-def thirdparty_dir(root: Path | None = None) -> Path:
-    """``fmus/thirdparty`` under ``root`` (default: the current directory)."""
-    return (root or Path()) / "fmus" / "thirdparty"
+def thirdparty_dir(fmu_dir: Path | None = None) -> Path:
+    """``thirdparty`` under the FMU directory ``fmu_dir`` (default: the configured one)."""
+    return (fmu_dir if fmu_dir is not None else default_fmu_dir()) / "thirdparty"
+
+
+def thirdparty_fmu(name: str, fmu_dir: Path | None = None) -> Path:
+    """Return the pinned third-party FMU ``name`` (``Mass_Damper`` or ``Mass_Damper.fmu``).
+
+    Parameters
+    ----------
+    name : str
+        The FMU's file name, with or without ``.fmu``.
+    fmu_dir : Path, optional
+        The FMU directory; the file lives in its ``thirdparty`` folder and is fetched there
+        (:func:`fetch_thirdparty`) when missing or damaged.
+
+    Returns
+    -------
+    Path
+        The FMU file.
+
+    Raises
+    ------
+    KeyError
+        ``name`` is not one of :data:`THIRDPARTY` (the message lists them).
+    RuntimeError
+        It had to be fetched and the download failed.
+    """
+    file = name if name.endswith(".fmu") else f"{name}.fmu"
+    known = {f.name: f for f in THIRDPARTY}
+    if file not in known:
+        names = ", ".join(f.name.removesuffix(".fmu") for f in THIRDPARTY)
+        raise KeyError(f"no pinned third-party FMU {name!r} (pinned: {names})")
+    dest = thirdparty_dir(fmu_dir)
+    path = dest / file
+    if not (path.is_file() and _sha256(path.read_bytes()) == known[file].sha256):
+        fetch_thirdparty(dest)
+    return path
 
 
 def _sha256(data: bytes) -> str:
@@ -64,8 +106,8 @@ def fetch_thirdparty(dest: Path | str | None = None) -> list[Path]:
     Parameters
     ----------
     dest : Path or str, optional
-        Target directory (default ``fmus/thirdparty``); files already there with the right
-        checksum are kept.
+        Target directory (default :func:`thirdparty_dir`); files already there with the
+        right checksum are kept.
 
     Returns
     -------

@@ -269,7 +269,7 @@ def ncf_generalized_plant(A, B, C, D=None) -> control.StateSpace:
     return control.ss(A, Bg, Cg, Dg)
 
 
-def ncf_cost(A, B, C, D, K, method: str = "slycot") -> float:
+def ncf_cost(A, B, C, D, K, method: str = "grid") -> float:
     """``‖[I; K] (I + P K)⁻¹ M̃⁻¹‖∞`` of a negative-feedback controller ``u = K (r − y)``.
 
     Parameters
@@ -278,8 +278,10 @@ def ncf_cost(A, B, C, D, K, method: str = "slycot") -> float:
         Plant realization (``D`` may be None).
     K : control LTI
         Controller for ``u = −K y``.
-    method : {"slycot", "grid"}
-        ``control.norm`` (slycot ``ab13dd``) or :func:`hinf_norm` on a refined grid.
+    method : {"grid", "slycot"}
+        :func:`hinf_norm` on a refined grid (default: our own numerics, so the designs
+        need no slycot at run time), or ``control.norm`` (slycot's ``ab13dd``, which the
+        tests use as the independent cross-check; they agree to 1e-6).
 
     Returns
     -------

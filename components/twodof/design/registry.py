@@ -1,7 +1,9 @@
 """Named designs a scenario can apply to an FMU: ``design = { name = "qube_cnf", ... }``.
 
 Each design is a function of keyword options that returns FMU parameter values by name; the
-scenario's explicit ``parameters`` then override single values.
+scenario's explicit ``parameters`` then override single values. The synthesis modules (and
+with them python-control and scipy) are imported by the design that needs them, so a
+scenario without designs starts without them.
 """
 
 from __future__ import annotations
@@ -9,10 +11,8 @@ from __future__ import annotations
 import math
 from collections.abc import Callable
 from dataclasses import fields
-from typing import Any
+from typing import Any, cast
 
-from twodof.design.belt import design_belt
-from twodof.design.cnf import cnf_gains, design_cnf, design_cnf_model
 from twodof.design.second_order import SecondOrderModel, pd_pole_placement
 from twodof.models.cnf import STRUCTURED_NAMES
 from twodof.models.qube import QubeParameters
@@ -45,6 +45,8 @@ def qube_cnf(beta: float = 0.16, alpha: float = 8.0, L_R: float = 150.0,
     dict
         FMU parameter name → value.
     """
+    from twodof.design.cnf import cnf_gains, design_cnf
+
     unknown = sorted(set(plant) - set(_PLANT_FIELDS))
     if unknown:
         raise TypeError(f"unexpected option {unknown[0]!r}")
@@ -74,6 +76,8 @@ def belt_2dof(parameter_set: str = "corrected", gamma: float = 2.44,
     dict
         FMU parameter name → value.
     """
+    from twodof.design.belt import design_belt
+
     d = design_belt(parameter_set, gamma=gamma, omega_c=omega_c, xi_c=xi_c, J=J, B=B, Kt=Kt)
     values = {"C_P": d.C_P, "C_I": d.C_I, "Kt_n": Kt, "J_n": J, "B_n": B}
     for kind, coefficients in (("num", d.K_num), ("den", d.K_den)):
@@ -175,8 +179,11 @@ def cnf_model(a0: float, a1: float, b: float, omega_n: float, zeta: float, L_R: 
     dict
         FMU parameter name → value.
     """
+    from twodof.design.cnf import cnf_gains, design_cnf_model
+
     A, B, C = SecondOrderModel(a0, a1, b).state_space()
-    design = design_cnf_model(A, B, C, poles=_pair(omega_n, zeta), Q=tuple(Q), L_R=L_R,
+    design = design_cnf_model(A, B, C, poles=_pair(omega_n, zeta),
+                              Q=cast(tuple[float, float], tuple(Q)), L_R=L_R,
                               filter_zero_tc=filter_zero_tc, filter_pole_tc=filter_pole_tc)
     gains = cnf_gains(design, beta=beta, alpha=alpha, u_limit=u_limit)
     return {STRUCTURED_NAMES[f.name]: float(getattr(gains, f.name)) for f in fields(gains)}

@@ -12,6 +12,8 @@ from __future__ import annotations
 import hashlib
 import io
 import json
+import logging
+import os
 import re
 import shutil
 import sys
@@ -20,11 +22,12 @@ import uuid
 import zipfile
 from pathlib import Path
 
-from pythonfmu.builder import FmuBuilder
-
 from twodof import __version__
 
-__all__ = ["BUILTIN_FMUS", "build_all", "build_fmu", "runtime_files"]
+__all__ = ["BUILTIN_FMUS", "build_all", "build_fmu", "ensure_fmu", "is_current",
+           "runtime_files"]
+
+_log = logging.getLogger("twodof")
 
 PACKAGE_DIR = Path(__file__).resolve().parent.parent
 SLAVES_DIR = Path(__file__).resolve().parent / "slaves"
@@ -114,9 +117,16 @@ def _repack(raw_fmu: Path, dest: Path, build_info: dict[str, str]) -> str:
             info.compress_type = zipfile.ZIP_DEFLATED
             info.external_attr = 0o644 << 16
             zf.writestr(info, entries[name])
-    tmp = dest.with_suffix(".fmu.tmp")
-    tmp.write_bytes(buffer.getvalue())
-    tmp.replace(dest)
+    # a unique temporary name, then an atomic rename: processes building the same FMU at
+    # once (sweep workers) write identical bytes and never see a half-written file
+    fd, tmp = tempfile.mkstemp(prefix=f".{dest.stem}.", suffix=".fmu.tmp", dir=dest.parent)
+    try:
+        with os.fdopen(fd, "wb") as f:
+            f.write(buffer.getvalue())
+        Path(tmp).replace(dest)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
     return guid
 
 
@@ -140,6 +150,8 @@ def build_fmu(name: str, dest_dir: Path | str) -> Path:
     KeyError
         If ``name`` is not a built-in FMU.
     """
+    from pythonfmu.builder import FmuBuilder  # only building needs pythonfmu's builder
+
     if name not in BUILTIN_FMUS:
         raise KeyError(f"unknown built-in FMU {name!r} (known: {', '.join(BUILTIN_FMUS)})")
     dest_dir = Path(dest_dir)
@@ -164,6 +176,67 @@ def build_fmu(name: str, dest_dir: Path | str) -> Path:
                                   "script": staged_script.name,
                                   "runtime_package": runtime.name})
     return dest
+
+
+def _build_info(path: Path) -> dict[str, str] | None:
+    """Read the build record ``resources/twodof_fmu.json`` of an FMU (None if unreadable)."""
+    try:
+        with zipfile.ZipFile(path) as zf:
+            info = json.loads(zf.read("resources/twodof_fmu.json"))
+    except (OSError, KeyError, ValueError, zipfile.BadZipFile):
+        return None
+    return info if isinstance(info, dict) else None
+
+
+def is_current(path: Path | str, name: str) -> bool:
+    """Whether ``path`` is the built-in FMU ``name`` built from the sources installed now.
+
+    Parameters
+    ----------
+    path : Path or str
+        An FMU file (it may be missing).
+    name : str
+        A key of :data:`BUILTIN_FMUS`.
+
+    Returns
+    -------
+    bool
+        True if the file's build record names this model, this twodof version and the
+        hash of the run-time code and slave script it would be built from today.
+    """
+    info = _build_info(Path(path))
+    if info is None:
+        return False
+    tag = _runtime_hash(SLAVES_DIR / BUILTIN_FMUS[name])
+    return (info.get("model") == name and info.get("twodof_version") == __version__
+            and info.get("runtime_package") == f"twodof_rt_{tag}")
+
+
+def ensure_fmu(name: str, dest_dir: Path | str) -> Path:
+    """Return the built-in FMU ``name`` in ``dest_dir``, building it if missing or stale.
+
+    Parameters
+    ----------
+    name : str
+        A key of :data:`BUILTIN_FMUS`.
+    dest_dir : Path or str
+        The FMU directory (see :func:`twodof.locations.default_fmu_dir`).
+
+    Returns
+    -------
+    Path
+        ``dest_dir/<name>.fmu``, current with the installed sources.
+
+    Raises
+    ------
+    OSError
+        The directory cannot be created or written.
+    """
+    dest = Path(dest_dir) / f"{name}.fmu"
+    if is_current(dest, name):
+        return dest
+    _log.info("building %s (%s)", dest, "stale" if dest.exists() else "missing")
+    return build_fmu(name, dest_dir)
 
 
 def build_all(dest_dir: Path | str) -> list[Path]:

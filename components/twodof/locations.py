@@ -1,0 +1,124 @@
+r"""Where twodof finds and keeps things: shipped scenarios, built FMUs, third-party FMUs.
+
+* **Shipped scenarios** are package data (``twodof/scenarios/*.toml`` in a wheel; the
+  repository's ``scenarios/`` in a source checkout or an editable install). A scenario
+  can be named by its stem: ``twodof run qube_pd_step``.
+* **Built-in FMUs** are built on demand, when missing or stale, into one directory:
+  ``--fmus DIR`` if given, else ``$TWODOF_FMU_DIR``, else the user cache directory
+  (``$XDG_CACHE_HOME/twodof/<version>/fmus``, by default ``~/.cache/...`` on Linux,
+  ``~/Library/Caches/...`` on macOS, ``%LOCALAPPDATA%\twodof\...`` on Windows).
+* **Third-party FMUs** (pinned, see :mod:`twodof.thirdparty`) are fetched into
+  ``<FMU directory>/thirdparty``; a scenario names them ``thirdparty:Mass_Damper``.
+"""
+
+from __future__ import annotations
+
+import difflib
+import os
+import sys
+from pathlib import Path
+
+from twodof import __version__
+from twodof.errors import ConfigError
+
+__all__ = ["SCENARIO_SUFFIX", "default_fmu_dir", "find_scenario", "shipped_scenarios",
+           "shipped_scenarios_dir", "user_cache_dir"]
+
+SCENARIO_SUFFIX = ".toml"
+_PACKAGE_DIR = Path(__file__).resolve().parent
+
+#: File types users give by mistake where a scenario is expected, and what they are.
+_NOT_SCENARIOS = {".ssp": "an SSP archive", ".fmu": "an FMU", ".ssd": "an SSP system file",
+                  ".csv": "a results table", ".json": "a JSON file"}
+
+
+def user_cache_dir() -> Path:
+    """Return the user's cache directory for twodof (callers create it on first use).
+
+    Returns
+    -------
+    Path
+        ``$XDG_CACHE_HOME/twodof`` (Linux default ``~/.cache/twodof``),
+        ``~/Library/Caches/twodof`` (macOS) or ``%LOCALAPPDATA%/twodof`` (Windows).
+    """
+    if sys.platform == "win32":
+        base = os.environ.get("LOCALAPPDATA") or str(Path.home() / "AppData" / "Local")
+    elif sys.platform == "darwin":
+        base = str(Path.home() / "Library" / "Caches")
+    else:
+        base = os.environ.get("XDG_CACHE_HOME") or str(Path.home() / ".cache")
+    return Path(base) / "twodof"
+
+
+def default_fmu_dir() -> Path:
+    """Directory of built-in FMUs: ``$TWODOF_FMU_DIR``, else the versioned user cache.
+
+    The version in the path keeps two installed versions of twodof from rebuilding each
+    other's FMUs; within a version, a stale FMU (built from other sources) is rebuilt.
+    """
+    configured = os.environ.get("TWODOF_FMU_DIR")
+    if configured:
+        return Path(configured)
+    return user_cache_dir() / __version__ / "fmus"
+
+
+def shipped_scenarios_dir() -> Path:
+    """Directory of the scenarios shipped with twodof.
+
+    Returns
+    -------
+    Path
+        ``twodof/scenarios`` of an installed wheel, or ``scenarios/`` of the source
+        checkout this package is imported from (editable install, tests).
+    """
+    installed = _PACKAGE_DIR / "scenarios"
+    if installed.is_dir():
+        return installed
+    return _PACKAGE_DIR.parent.parent / "scenarios"
+
+
+def shipped_scenarios() -> list[Path]:
+    """List the shipped scenario files, sorted by name."""
+    return sorted(shipped_scenarios_dir().glob(f"*{SCENARIO_SUFFIX}"))
+
+
+def find_scenario(name: str | Path) -> Path:
+    """Resolve a scenario argument: an existing file, else a shipped scenario's name.
+
+    Parameters
+    ----------
+    name : str or Path
+        A path to a ``.toml`` file, or the stem of a shipped scenario (``qube_pd_step``).
+
+    Returns
+    -------
+    Path
+        The scenario file.
+
+    Raises
+    ------
+    ConfigError
+        One line: the argument is an SSP, FMU or other non-scenario file, or neither a file
+        nor a shipped scenario (with the closest shipped names).
+    """
+    path = Path(name)
+    kind = _NOT_SCENARIOS.get(path.suffix.lower())
+    if kind is not None:
+        hint = {".ssp": "; SSP archives run in libcosim/ecos/OMSimulator, and "
+                        "`twodof export-ssp` writes them from a scenario",
+                ".fmu": "; name it in a scenario's [fmus.NAME] table, or inspect it with "
+                        "`twodof info`"}.get(path.suffix.lower(), "")
+        raise ConfigError(f"is {kind}, not a scenario file (.toml){hint}", file=str(path))
+    if path.is_file():
+        return path
+    if path.suffix == "" and path.parent == Path():
+        shipped = shipped_scenarios_dir() / f"{path.name}{SCENARIO_SUFFIX}"
+        if shipped.is_file():
+            return shipped
+    if path.exists():
+        raise ConfigError("is not a file (a scenario is a .toml file)", file=str(path))
+    names = [p.stem for p in shipped_scenarios()]
+    close = difflib.get_close_matches(path.stem, names, n=1)
+    hint = f"; did you mean {close[0]!r}?" if close else \
+        f" (shipped: {', '.join(names)})"
+    raise ConfigError(f"no such scenario file or shipped scenario{hint}", file=str(path))
