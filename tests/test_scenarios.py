@@ -46,13 +46,13 @@ def test_every_scenario_runs(path: Path, fmu_dir: Path, scenario_run) -> None:
     for case in scenario.cases:
         frame = result.frames[case.name]
         assert np.isfinite(frame.drop(columns="time").to_numpy()).all()
-        status = result.metrics[f"{case.name}.status"]
+        status = result.metric_values[f"{case.name}.status"]
         assert status in ("completed", "diverged")
         if status == "diverged":  # stopped at its bound: only whole-run figures
-            assert result.metrics[f"{case.name}.diverged_at"] == frame["time"].iloc[-1]
+            assert result.metric_values[f"{case.name}.diverged_at"] == frame["time"].iloc[-1]
         elif case.metrics is not None:
             for metric in METRICS[case.metrics.kind]:
-                assert f"{case.name}.{metric}" in result.metrics
+                assert f"{case.name}.{metric}" in result.metric_values
 
 
 def test_qube_pd_step_meets_the_issue_settings(fmu_dir: Path, tmp_path: Path) -> None:
@@ -60,18 +60,19 @@ def test_qube_pd_step_meets_the_issue_settings(fmu_dir: Path, tmp_path: Path) ->
     result = run_scenario(scenario, tmp_path)
     assert [c.name for c in scenario.cases] == ["pd", "pd_retuned"]
     q = 2 * np.pi / 2048
+    m = result.metric_values
     for name, frame in result.frames.items():
         assert frame["r"].iloc[-1] == 2.0
         assert (frame["plant.v_applied"].abs() <= 15.0).all()
         counts = frame["plant.theta"] / q
         np.testing.assert_allclose(counts, np.round(counts), atol=1e-9)  # whole counts
         # both PDs settle on the 2 rad target within the 0.6 s window
-        assert result.metrics[f"{name}.settling_time"] < 0.5
-        assert abs(result.metrics[f"{name}.final_error"]) <= q
+        assert m[f"{name}.settling_time"] < 0.5
+        assert abs(m[f"{name}.final_error"]) <= q
     # the retuned PD (higher Kp) is faster and uses the full +-15 V
-    assert result.metrics["pd_retuned.settling_time"] < result.metrics["pd.settling_time"]
-    assert result.metrics["pd_retuned.peak_effort"] == 15.0
-    assert result.metrics["pd.peak_effort"] == pytest.approx(12.2)  # Kp * 2 rad, unsaturated
+    assert m["pd_retuned.settling_time"] < m["pd.settling_time"]
+    assert m["pd_retuned.peak_effort"] == 15.0
+    assert m["pd.peak_effort"] == pytest.approx(12.2)  # Kp * 2 rad, unsaturated
 
 
 def test_cli_run_writes_csv_json_and_plot(fmu_dir: Path, tmp_path: Path) -> None:
@@ -80,9 +81,17 @@ def test_cli_run_writes_csv_json_and_plot(fmu_dir: Path, tmp_path: Path) -> None
                 cwd=tmp_path, fmu_dir=fmu_dir)
     assert proc.returncode == 0, proc.stderr
     metrics = json.loads((out / "metrics.json").read_text())
+    units = metrics.pop("units")
     assert set(metrics) >= {f"pd.{m}" for m in METRICS["step"]}
     assert all(isinstance(v, float) for k, v in metrics.items() if not k.endswith(".status"))
     assert metrics["pd.status"] == "completed"
+    # every signal and every metric has its unit; metrics in the units of their signals
+    assert units["signals"] == {"time": "s", "r": "rad", "controller.u": "V",
+                                "plant.theta": "rad", "plant.v_applied": "V"}
+    assert set(units["metrics"]) == {k for k in metrics if not k.endswith(".status")}
+    assert [units["metrics"][f"pd.{m}"] for m in ("settling_time", "overshoot", "peak_error",
+                                                  "iae", "peak_effort")] == \
+        ["s", "1", "rad", "rad.s", "V"]
     series = pd.read_csv(out / "timeseries.csv")
     assert list(series["case"].unique()) == ["pd", "pd_retuned"]
     assert {"time", "r", "plant.theta", "controller.u", "plant.v_applied"} <= set(series)
@@ -91,11 +100,13 @@ def test_cli_run_writes_csv_json_and_plot(fmu_dir: Path, tmp_path: Path) -> None
 
 
 def test_cli_list_prints_one_line_per_scenario(fmu_dir: Path) -> None:
+    # the shipped scenarios are this directory's: listed once, under a heading
     proc = _cli("list", str(ROOT / "scenarios"), cwd=ROOT, fmu_dir=fmu_dir)
     assert proc.returncode == 0, proc.stderr
-    lines = proc.stdout.strip().splitlines()
+    heading, *lines = proc.stdout.strip().splitlines()
+    assert heading.startswith("shipped (")
     assert len(lines) == len(SCENARIO_FILES)
-    assert lines[0].startswith(SCENARIO_FILES[0].stem)
+    assert lines[0].split()[0] == SCENARIO_FILES[0].stem
 
 
 def test_cli_check_accepts_the_scenario(fmu_dir: Path) -> None:

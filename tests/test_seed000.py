@@ -27,7 +27,7 @@ def test_controller_fmu_defaults_are_the_corrected_design() -> None:
 @pytest.mark.fmu
 def test_fig11_cosimulated_gains_agree_with_the_computed_T(scenario_run) -> None:
     result, _ = scenario_run("belt_fig11")
-    m = result.metrics
+    m = result.metric_values
     for case in result.frames:
         for i in range(1, 6):
             gain = m[f"{case}.gain[{i}]"]
@@ -44,7 +44,7 @@ def test_fig11_cosimulated_gains_agree_with_the_computed_T(scenario_run) -> None
 
 @pytest.mark.fmu
 def test_fig11_design_figures_beside_the_paper(scenario_run) -> None:
-    m = scenario_run("belt_fig11")[0].metrics
+    m = scenario_run("belt_fig11")[0].metric_values
     ds = "dynamic_switching"
     assert m[f"{ds}.gamma_opt"] <= 2.44
     # reproduced at the printed precision by the corrected design
@@ -69,7 +69,7 @@ def test_fig11_design_figures_beside_the_paper(scenario_run) -> None:
 @pytest.mark.fmu
 def test_fig12_tdof_tracks_the_s_curve_far_better_than_sdof(scenario_run) -> None:
     result, _ = scenario_run("belt_fig12")
-    m = result.metrics
+    m = result.metric_values
     for case in TDOF:
         # the paper: TDOF tracking error within 0.2 % of 1000 rpm (0.21 rad/s); ours
         # stays within 0.25 rad/s including the encoder's 0.06 rad/s speed quantum
@@ -93,7 +93,7 @@ def test_fig12_tdof_tracks_the_s_curve_far_better_than_sdof(scenario_run) -> Non
 @pytest.mark.fmu
 def test_fig14_switching_peak_lies_between_double_loop_and_feedforward(scenario_run) -> None:
     result, _ = scenario_run("belt_fig14")
-    peak = {c: result.metrics[f"{c}.max_abs_error"] for c in result.frames}
+    peak = {c: result.metric_values[f"{c}.max_abs_error"] for c in result.frames}
     assert peak["double_loop"] < peak["dynamic_switching"] < peak["reference_feedforward"]
     # SDOF and reference feedforward share S = 1/(1 + PK): the same disturbance response.
     # The s-curve transients have died out by t = 5 s, so after it the two runs differ only
@@ -108,7 +108,7 @@ def test_fig14_switching_peak_lies_between_double_loop_and_feedforward(scenario_
 
 @pytest.mark.fmu
 def test_fig15_higher_switching_frequency_rejects_the_load_better(scenario_run) -> None:
-    m = scenario_run("belt_fig15")[0].metrics
+    m = scenario_run("belt_fig15")[0].metric_values
     peaks = [m[f"psi_{w}.max_abs_error"] for w in (10, 32, 100, 300)]
     assert peaks == sorted(peaks, reverse=True)
     assert peaks[0] > 2 * peaks[-1]

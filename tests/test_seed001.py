@@ -20,7 +20,7 @@ def test_controller_fmu_defaults_are_the_computed_design() -> None:
 @pytest.mark.fmu
 def test_fig5_linear_loop_tracks_and_the_5v_cold_start_diverges(scenario_run) -> None:
     result, _ = scenario_run("arm_fig5")
-    m = result.metrics
+    m = result.metric_values
     for case in ("nominal", "heaviest"):
         frame = result.frames[case]
         late = frame["time"] >= 5.0
@@ -42,7 +42,7 @@ def test_fig5_linear_loop_tracks_and_the_5v_cold_start_diverges(scenario_run) ->
 @pytest.mark.fmu
 def test_fadein_stays_inside_5v_and_tracks_with_the_x4_encoder(scenario_run) -> None:
     result, _ = scenario_run("arm_fadein")
-    m = result.metrics
+    m = result.metric_values
     for case, frame in result.frames.items():
         assert m[f"{case}.status"] == "completed"
         assert frame["controller.u"].abs().max() <= 5.0  # the amplifier never saturates
@@ -60,7 +60,7 @@ def test_fadein_stays_inside_5v_and_tracks_with_the_x4_encoder(scenario_run) -> 
 
 @pytest.mark.fmu
 def test_preview_buys_a_smaller_transient_error_and_voltage(scenario_run) -> None:
-    m = scenario_run("arm_no_preview")[0].metrics
+    m = scenario_run("arm_no_preview")[0].metric_values
     for suffix in ("", "_heaviest"):
         q4, q0 = f"preview_q4{suffix}", f"no_preview_q0{suffix}"
         assert m[f"{q4}.overall_max_abs_error"] < m[f"{q0}.overall_max_abs_error"] / 2.5

@@ -35,7 +35,7 @@ def test_outputs_are_whole_encoder_counts_and_voltage_stays_within_15_v(results,
 
 
 def test_fig3_cnf_settles_faster_than_both_pds(results) -> None:
-    m = _result(results, "qube_fig3").metrics
+    m = _result(results, "qube_fig3").metric_values
     for rate in ("", "_1khz"):
         assert m[f"cnf{rate}.settling_time"] < m[f"pd{rate}.settling_time"]
         assert m[f"cnf{rate}.settling_time"] < m[f"pd_retuned{rate}.settling_time"]
@@ -61,7 +61,7 @@ def test_fig3_cnf_and_linear_coincide_until_the_error_gets_small(results) -> Non
 
 
 def test_fig5_heavier_disc_favours_the_pd(results) -> None:
-    m = _result(results, "qube_fig5").metrics
+    m = _result(results, "qube_fig5").metric_values
     # paper: "the system using PD-controller seems to be better when the load increases"
     assert m["pd_heavy.settling_time"] < m["cnf_heavy.settling_time"]
     assert m["cnf_nominal.settling_time"] < m["pd_nominal.settling_time"]
@@ -70,7 +70,9 @@ def test_fig5_heavier_disc_favours_the_pd(results) -> None:
 def test_table2_reproduces_the_cnf_margins_and_reports_the_paper_beside(results) -> None:
     result, directory = results["qube_table2"]
     m = json.loads((directory / "metrics.json").read_text())
-    assert m == pytest.approx(json.loads(json.dumps(result.metrics)))
+    units = m.pop("units")
+    assert m == pytest.approx(json.loads(json.dumps(result.metric_values)))
+    assert units["metrics"]["cnf.phase_margin_deg_initial"] == "deg"
     # printed precision of Table II: PM to 0.1 deg, Sm to 0.01, BW to 0.1 rad/s
     for suffix in ("initial", "final"):
         assert m[f"cnf.gain_margin_{suffix}"] == "inf" == m[f"cnf.gain_margin_{suffix}.paper"]

@@ -1,7 +1,27 @@
 """twodof: FMI co-simulation components for two-degree-of-freedom servo control.
 
+``twodof.load(scenario)`` and ``twodof.run(scenario, ...)`` are the Python API (see
+:mod:`twodof.api`); they are imported on first use.
+
 This module is embedded in every FMU that twodof builds, so it must stay free of
 imports: an FMU at run time needs only numpy and the Python standard library.
 """
 
 __version__ = "0.1.0"
+
+__all__ = ["__version__", "load", "run"]
+
+_API = ("load", "run")
+
+TYPE_CHECKING = False  # typing is not imported here; type checkers take it as true
+if TYPE_CHECKING:
+    from .api import load, run
+
+
+def __getattr__(name: str) -> object:
+    """Import the API on first use (PEP 562), so FMUs and the CLI do not pay for it."""
+    if name in _API:
+        from . import api
+
+        return getattr(api, name)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

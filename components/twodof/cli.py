@@ -1,39 +1,74 @@
-"""Command line: ``twodof build | run | check | list | sweep | export-ssp | identify | fetch``.
+"""Command line: ``twodof build | run | check | list | info | sweep | export-ssp | identify``.
 
 Errors print one line, ``twodof: error: ...``, and exit with status 2 for bad input
-(scenario, FMU files) or 1 for a failed run; ``--debug`` shows the traceback instead.
+(scenario, FMU files) or 1 for a failed run; ``--debug`` (anywhere on the line) shows the
+traceback instead.
 """
 
 from __future__ import annotations
 
 import argparse
+import logging
+import os
 import sys
 import tomllib
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from twodof import __version__
 from twodof.errors import ConfigError, FMUCallError, FMULoadError, RunTimeoutError, TwodofError
+from twodof.locations import default_fmu_dir, find_scenario, shipped_scenarios_dir
+
+if TYPE_CHECKING:
+    from twodof.scenario import Scenario
 
 __all__ = ["main"]
+
+_EXAMPLES = """\
+examples:
+  twodof list                                   the shipped scenarios
+  twodof run qube_pd_step                       run one (FMUs are built on first use)
+  twodof run scenarios/belt_fig12.toml --case sdof --out runs/sdof --format svg
+  twodof check my_loop.toml                     check a scenario against its FMUs
+  twodof info ~/.cache/twodof/0.1.0/fmus/QubeServo2.fmu
+  twodof sweep qube_fig5 --case cnf_nominal --vary "plant.m_d=0.0265:0.0795:11"
+  twodof export-ssp qube_pd_step --case pd -o loop.ssp
+
+Built-in FMUs live in --fmus DIR, else $TWODOF_FMU_DIR, else the user cache
+directory; `twodof build` writes them there (or to --dest).
+"""
+
+
+def _scenario(args: argparse.Namespace) -> Scenario:
+    from twodof.scenario import load_scenario
+
+    return load_scenario(find_scenario(args.scenario), args.fmus)
 
 
 def _build(args: argparse.Namespace) -> int:
     from twodof.fmu.builder import build_all
 
-    for path in build_all(args.dest):
+    dest = Path(args.dest) if args.dest else default_fmu_dir()
+    try:
+        paths = build_all(dest)
+    except OSError as exc:
+        raise ConfigError(f"cannot build into this directory: {exc.strerror or exc}",
+                          key="--dest", value=str(dest)) from None
+    for path in paths:
         print(f"{path}  ({path.stat().st_size / 1024:.0f} KiB)")
     return 0
 
 
 def _run(args: argparse.Namespace) -> int:
     from twodof.runner import run_scenario
-    from twodof.scenario import load_scenario
 
-    scenario = load_scenario(args.scenario, args.fmus)
+    scenario = _scenario(args)
     out = Path(args.out) if args.out else Path("runs") / scenario.name
     try:
-        result = run_scenario(scenario, out, args.case, timeout=args.timeout)
+        result = run_scenario(scenario, out, args.case, timeout=args.timeout,
+                              progress=None if not args.quiet else False,
+                              formats=args.format or ["png"])
     except (FMUCallError, RunTimeoutError) as exc:
         if args.debug:
             raise
@@ -44,17 +79,18 @@ def _run(args: argparse.Namespace) -> int:
         return 1
     for path in result.files:
         print(path)
-    for key, value in result.metrics.items():
+    units = result.metric_units
+    for key, value in result.metric_values.items():
         shown = "n/a" if value is None else value if isinstance(value, str) else f"{value:.6g}"
-        print(f"  {key:<32} {shown}")
+        unit = units.get(key.removesuffix(".paper")) or ""
+        print(f"  {key:<32} {shown} {'' if unit == '1' else unit}".rstrip())
     return 0
 
 
 def _check(args: argparse.Namespace) -> int:
     from twodof.runner import check_scenario
-    from twodof.scenario import load_scenario
 
-    scenario = load_scenario(args.scenario, args.fmus)
+    scenario = _scenario(args)
     for case, master in zip(scenario.cases, check_scenario(scenario), strict=True):
         print(f"{scenario.name}.{case.name}: ok ({len(case.loop.components)} FMUs, "
               f"{master.n_ticks} steps of {master.step:g} s, {case.loop.order})")
@@ -62,10 +98,9 @@ def _check(args: argparse.Namespace) -> int:
 
 
 def _export_ssp(args: argparse.Namespace) -> int:
-    from twodof.scenario import load_scenario
     from twodof.ssp import export_ssp
 
-    scenario = load_scenario(args.scenario, args.fmus)
+    scenario = _scenario(args)
     done = export_ssp(scenario, args.case, args.out)
     print(done.path)
     print(f"  case {done.case}: {len(done.components)} FMUs ({', '.join(done.components)}), "
@@ -104,7 +139,7 @@ def _sweep(args: argparse.Namespace) -> int:
     from twodof.sweep_plots import plot_sweep
 
     variations = [parse_vary(v) for v in args.vary]
-    scenario = Path(args.scenario)
+    scenario = find_scenario(args.scenario)
     out = Path(args.out) if args.out else Path("runs") / f"sweep_{scenario.stem}"
     result = run_sweep(scenario, variations, case=args.case, samples=args.samples,
                        seed=args.seed, workers=args.workers, scheduler=args.scheduler,
@@ -138,9 +173,9 @@ def _identify(args: argparse.Namespace) -> int:
     from twodof.identify import identify_plant
 
     try:
-        model = identify_plant(args.fmu, args.input, args.output, amplitude=args.amplitude,
-                               step_time=args.step_time, duration=args.duration,
-                               period=args.period)
+        model = identify_plant(_fmu_argument(args.fmu, None), args.input, args.output,
+                               amplitude=args.amplitude, step_time=args.step_time,
+                               duration=args.duration, period=args.period)
     except ValueError as exc:
         raise ConfigError(f"cannot identify {args.fmu}: {exc}") from None
     print(f"{args.fmu}: y'' = a1 y' + a0 (y - y_eq) + b u   ({args.output} from {args.input})")
@@ -166,48 +201,108 @@ def _fetch(args: argparse.Namespace) -> int:
     return 0
 
 
-def _list(args: argparse.Namespace) -> int:
-    directory = Path(args.directory)
+def _list_directory(directory: Path, heading: str) -> None:
     files = sorted(directory.glob("*.toml"))
     if not files:
         raise ConfigError("no scenario files (*.toml) here", file=str(directory))
+    print(heading)
     width = max(len(f.stem) for f in files)
     for f in files:
         try:
             data = tomllib.loads(f.read_text(encoding="utf-8"))
             cases = ", ".join(data.get("cases", {})) or "base"
-            print(f"{f.stem:<{width}}  {data.get('title', '')}  [cases: {cases}]")
-        except (OSError, tomllib.TOMLDecodeError) as exc:
-            print(f"{f.stem:<{width}}  (unreadable: {exc})")
+            print(f"  {f.stem:<{width}}  {data.get('title', '')}  [cases: {cases}]")
+        except (OSError, UnicodeDecodeError, tomllib.TOMLDecodeError) as exc:
+            print(f"  {f.stem:<{width}}  (unreadable: {exc})")
+
+
+def _list(args: argparse.Namespace) -> int:
+    shipped = shipped_scenarios_dir()
+    _list_directory(shipped, f"shipped ({shipped}; run one by name: twodof run NAME):")
+    if args.directory is not None:
+        directory = Path(args.directory)
+        if not directory.is_dir():
+            raise ConfigError("no such directory", file=str(directory))
+        if directory.resolve() != shipped.resolve():
+            _list_directory(directory, f"in {directory}:")
     return 0
 
 
+def _info(args: argparse.Namespace) -> int:
+    from twodof.info import describe_fmu, format_report
+
+    print(format_report(describe_fmu(_fmu_argument(args.fmu, args.fmus))))
+    return 0
+
+
+def _fmu_argument(value: str, fmu_dir: str | None) -> Path:
+    """Resolve an FMU path, a built-in name (built on demand) or ``thirdparty:NAME``."""
+    from twodof.fmu.builder import BUILTIN_FMUS, ensure_fmu
+    from twodof.thirdparty import THIRDPARTY_PREFIX, thirdparty_fmu
+
+    directory = Path(fmu_dir) if fmu_dir else default_fmu_dir()
+    if value in BUILTIN_FMUS:
+        return ensure_fmu(value, directory)
+    if value.startswith(THIRDPARTY_PREFIX):
+        try:
+            return thirdparty_fmu(value.removeprefix(THIRDPARTY_PREFIX), directory)
+        except KeyError as exc:
+            raise ConfigError(str(exc.args[0]), file=value) from None
+        except RuntimeError as exc:
+            raise TwodofError(str(exc)) from None
+    return Path(value)
+
+
 def _parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog="twodof", description=__doc__.splitlines()[0])
+    # --debug is accepted before and after the subcommand: every subparser inherits it
+    # with SUPPRESS, so a value given at the top is not reset by the subcommand's default
+    common = argparse.ArgumentParser(add_help=False)
+    common.add_argument("--debug", action="store_true", default=argparse.SUPPRESS,
+                        help="show tracebacks on errors")
+    parser = argparse.ArgumentParser(
+        prog="twodof", description=__doc__.splitlines()[0], epilog=_EXAMPLES,
+        formatter_class=argparse.RawDescriptionHelpFormatter, parents=[common])
     parser.add_argument("--version", action="version", version=f"twodof {__version__}")
-    parser.add_argument("--debug", action="store_true", help="show tracebacks on errors")
-    sub = parser.add_subparsers(dest="command", required=True)
+    sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
 
-    p = sub.add_parser("build", help="build every FMU")
-    p.add_argument("--dest", default="fmus", help="output directory (default: fmus)")
-    p.set_defaults(func=_build)
-
-    for name, func, text in (("run", _run, "run a scenario and write its results"),
-                             ("check", _check, "check a scenario without running it")):
-        p = sub.add_parser(name, help=text)
-        p.add_argument("scenario", help="scenario file (.toml)")
-        p.add_argument("--fmus", default=None,
-                       help="directory of built-in FMUs (default: $TWODOF_FMU_DIR or fmus)")
+    def command(name: str, func: Callable[[argparse.Namespace], int], text: str,
+                example: str) -> argparse.ArgumentParser:
+        p = sub.add_parser(name, help=text, description=text, parents=[common],
+                           epilog=f"example:\n  {example}",
+                           formatter_class=argparse.RawDescriptionHelpFormatter)
         p.set_defaults(func=func)
-        if name == "run":
-            p.add_argument("--out", default=None, help="output directory (default: runs/NAME)")
-            p.add_argument("--case", action="append", help="run only this case (repeatable)")
-            p.add_argument("--timeout", type=float, default=None,
-                           help="wall-clock limit per case [s]; a case over it is stopped "
-                                "and recorded as timeout")
+        return p
 
-    p = sub.add_parser("sweep", help="run a case over a grid or Monte Carlo sample")
-    p.add_argument("scenario", help="scenario file (.toml)")
+    def scenario_argument(p: argparse.ArgumentParser) -> None:
+        p.add_argument("scenario", help="scenario file (.toml) or a shipped scenario's name")
+        p.add_argument("--fmus", default=None, help="directory of built-in FMUs (default: "
+                       "$TWODOF_FMU_DIR or the user cache; built there when missing)")
+
+    p = command("build", _build, "build every FMU", "twodof build --dest fmus")
+    p.add_argument("--dest", default=None,
+                   help="output directory (default: $TWODOF_FMU_DIR or the user cache)")
+
+    p = command("run", _run, "run a scenario and write its results",
+                "twodof run qube_pd_step --case pd --out runs/pd")
+    scenario_argument(p)
+    p.add_argument("--out", default=None, help="output directory (default: runs/NAME); a "
+                   "previous run there is replaced whole")
+    p.add_argument("--case", action="append", help="run only this case (repeatable)")
+    p.add_argument("--timeout", type=float, default=None,
+                   help="wall-clock limit per case [s]; a case over it is stopped "
+                        "and recorded as timeout")
+    p.add_argument("--format", action="append", choices=("png", "svg", "pdf"),
+                   help="figure format (repeatable; default png)")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+
+    p = command("check", _check, "check a scenario without running it",
+                "twodof check scenarios/qube_fig3.toml")
+    scenario_argument(p)
+
+    p = command("sweep", _sweep, "run a case over a grid or Monte Carlo sample",
+                "twodof sweep qube_fig5 --case cnf_nominal "
+                '--vary "plant.m_d=0.0265:0.0795:11"')
+    p.add_argument("scenario", help="scenario file (.toml) or a shipped scenario's name")
     p.add_argument("--vary", action="append", required=True, metavar="NAME=SPEC",
                    help="COMPONENT.PARAMETER (or a dotted key) = lo:hi:n | a,b,c | "
                         "uniform(lo,hi) | normal(mean,std[,lo,hi]); repeatable")
@@ -216,7 +311,8 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--seed", type=int, default=0, help="seed of the draws (default 0)")
     p.add_argument("--workers", type=int, default=None,
                    help="local worker processes (default: cores; 1 = this process)")
-    p.add_argument("--scheduler", default=None, help="dask.distributed scheduler address")
+    p.add_argument("--scheduler", default=None, help="dask.distributed scheduler address "
+                   "(needs the cluster extra: pip install 'twodof[cluster]')")
     p.add_argument("--out", default=None, help="output directory (default: runs/sweep_NAME)")
     p.add_argument("--resume", action="store_true", help="skip the runs already in --out")
     p.add_argument("--metric", default="settling_time", help="metric to plot")
@@ -226,41 +322,62 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--timeout", type=float, default=None,
                    help="wall-clock limit per run [s]; a run over it is recorded as timeout")
     p.add_argument("--fmus", default=None,
-                   help="directory of built-in FMUs (default: $TWODOF_FMU_DIR or fmus)")
-    p.set_defaults(func=_sweep)
+                   help="directory of built-in FMUs (default: $TWODOF_FMU_DIR or the user "
+                        "cache)")
 
-    p = sub.add_parser("export-ssp", help="write one case of a scenario as an SSP 1.0 archive")
-    p.add_argument("scenario", help="scenario file (.toml)")
+    p = command("export-ssp", _export_ssp, "write one case of a scenario as an SSP 1.0 "
+                "archive", "twodof export-ssp qube_pd_step --case pd -o loop.ssp")
+    scenario_argument(p)
     p.add_argument("--case", default=None,
                    help="the case to export (required when the scenario has several)")
     p.add_argument("-o", "--out", required=True, help="the archive to write (.ssp)")
-    p.add_argument("--fmus", default=None,
-                   help="directory of built-in FMUs (default: $TWODOF_FMU_DIR or fmus)")
-    p.set_defaults(func=_export_ssp)
 
-    p = sub.add_parser("identify", help="fit a second-order model to a plant FMU's step test")
-    p.add_argument("fmu", help="the plant FMU (any FMI 2.0 co-simulation FMU)")
+    p = command("info", _info, "describe an FMU: variables, units, ranges, platforms, "
+                "capabilities, and our contract checks", "twodof info QubeServo2")
+    p.add_argument("fmu", help="an .fmu file, a built-in FMU name or thirdparty:NAME")
+    p.add_argument("--fmus", default=None, help="directory of built-in FMUs")
+
+    p = command("identify", _identify, "fit a second-order model to a plant FMU's step test",
+                "twodof identify thirdparty:Mass_Damper --input f --output y "
+                "--amplitude 100 --period 1e-4")
+    p.add_argument("fmu", help="the plant FMU (any FMI 2.0 co-simulation FMU, or "
+                               "thirdparty:NAME)")
     p.add_argument("--input", required=True, help="input variable stepped")
     p.add_argument("--output", required=True, help="output variable measured")
     p.add_argument("--amplitude", type=float, required=True, help="input step height")
     p.add_argument("--step-time", type=float, default=1.0, help="when the step comes [s]")
     p.add_argument("--duration", type=float, default=2.0, help="test length [s]")
     p.add_argument("--period", type=float, required=True, help="communication step [s]")
-    p.set_defaults(func=_identify)
 
-    p = sub.add_parser("fetch", help="fetch the pinned third-party FMUs into fmus/thirdparty")
-    p.add_argument("--dest", default=None, help="target directory (default: fmus/thirdparty)")
-    p.set_defaults(func=_fetch)
+    p = command("fetch", _fetch, "fetch the pinned third-party FMUs",
+                "twodof fetch --dest fmus/thirdparty")
+    p.add_argument("--dest", default=None,
+                   help="target directory (default: thirdparty/ in the FMU directory)")
 
-    p = sub.add_parser("list", help="list the scenarios of a directory")
-    p.add_argument("directory", nargs="?", default="scenarios")
-    p.set_defaults(func=_list)
+    p = command("list", _list, "list the shipped scenarios (and those of a directory)",
+                "twodof list scenarios")
+    p.add_argument("directory", nargs="?", default=None)
     return parser
+
+
+def _log_to_stderr() -> None:
+    """Show twodof's notes (e.g. an FMU being built) on stderr, once per process."""
+    log = logging.getLogger("twodof")
+    if not log.handlers:
+        handler = logging.StreamHandler(sys.stderr)
+        handler.setFormatter(logging.Formatter("twodof: %(message)s"))
+        log.addHandler(handler)
+        log.setLevel(logging.INFO)
+        log.propagate = False
 
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``twodof`` command; returns the exit status."""
     args = _parser().parse_args(argv)
+    args.debug = getattr(args, "debug", False)
+    # figures are written to files here; a GUI backend would only cost time and windows
+    os.environ.setdefault("MPLBACKEND", "Agg")
+    _log_to_stderr()
     try:
         return args.func(args)
     except (ConfigError, FMULoadError) as exc:
@@ -276,6 +393,10 @@ def main(argv: Sequence[str] | None = None) -> int:
     except KeyboardInterrupt:
         print("twodof: interrupted", file=sys.stderr)
         return 130
+    except BrokenPipeError:  # `twodof list | head`: the reader left; say nothing more
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+        return 141
 
 
 if __name__ == "__main__":

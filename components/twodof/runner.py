@@ -1,36 +1,24 @@
-"""Run a scenario's cases and write timeseries, metrics and a plot."""
+"""Run a scenario's cases: check them, step them, compute their metrics, write results."""
 
 from __future__ import annotations
 
-import dataclasses
-import json
-import math
-from collections.abc import Sequence
-from dataclasses import dataclass
+import sys
+from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 import pandas as pd
 
-from twodof.analysis import BeltAnalysis, belt_loop_analysis, qube_loop_metrics
 from twodof.cosim.master import Master
 from twodof.errors import ConfigError, FMUCallError, RunTimeoutError
 from twodof.metrics import sine_gains, step_metrics, tracking_metrics
-from twodof.plotting import plot_frequency_responses, plot_step_responses
+from twodof.output import OutputDirectory, TimeseriesWriter, json_value, write_results
+from twodof.quantities import Quantity, metric_unit, signal_quantities
+from twodof.result import Result, ScenarioResult
 from twodof.scenario import Case, Scenario
 
-__all__ = ["ScenarioResult", "case_metrics", "check_scenario", "run_scenario"]
-
-
-@dataclass
-class ScenarioResult:
-    """What a scenario run produced."""
-
-    frames: dict[str, pd.DataFrame]
-    metrics: dict[str, float | str | None]
-    files: list[Path]
-    analyses: dict[str, BeltAnalysis] = dataclasses.field(default_factory=dict)
+__all__ = ["Result", "ScenarioResult", "case_metrics", "check_scenario", "run_scenario"]
 
 
 def check_scenario(scenario: Scenario, cases: Sequence[Case] | None = None) -> list[Master]:
@@ -98,184 +86,173 @@ def case_metrics(case: Case, frame: pd.DataFrame, diverged: bool = False) -> dic
     return step_metrics(t, y, r, u, band=spec.band).as_dict()
 
 
-def _json_value(value: float) -> float | str | None:
-    """JSON has no infinity: infinite values are written as "inf"/"-inf", NaN as null."""
-    if isinstance(value, float) and math.isinf(value):
-        return "inf" if value > 0 else "-inf"
-    return None if isinstance(value, float) and math.isnan(value) else value
+def select_cases(scenario: Scenario, cases: Sequence[str] | None = None) -> list[Case]:
+    """Return the cases named (default all) in that order; ConfigError for an unknown one."""
+    if not cases:
+        return list(scenario.cases)
+    known = {c.name: c for c in scenario.cases}
+    for name in cases:
+        if name not in known:
+            raise ConfigError(f"no such case (cases: {', '.join(known)})",
+                              key="--case", value=name, file=str(scenario.path))
+    return [known[name] for name in cases]
 
 
-class _TimeseriesWriter:
-    """``timeseries.csv`` in long format, appended block by block while the cases run.
+class _Progress:
+    """A progress bar over the steps of all selected cases (stderr), or nothing."""
 
-    The header is the union of every selected case's columns, so a run that fails or is
-    stopped late keeps every row written before (a long run is not lost to a late
-    failure, nor to a crash of the process).
-    """
+    def __init__(self, masters: Sequence[Master], enabled: bool | None, title: str):
+        if enabled is None:  # default: only where a person watches a terminal
+            enabled = sys.stderr.isatty()
+        self.bar: Any = None
+        if enabled:
+            from tqdm import tqdm
 
-    def __init__(self, path: Path, masters: Sequence[Master]):
-        self.path = path
-        self.columns = ["time"]
-        for master in masters:
-            self.columns += [c for c in master.record_columns if c not in self.columns]
-        path.parent.mkdir(parents=True, exist_ok=True)
-        pd.DataFrame(columns=["case", *self.columns]).to_csv(path, index=False)
+            self.bar = tqdm(total=sum(m.n_ticks + 1 for m in masters), unit="step",
+                            unit_scale=True, desc=title, file=sys.stderr, leave=False,
+                            dynamic_ncols=True)
 
-    def sink(self, case: str, names: Sequence[str]) -> Any:
-        """Return a master sink that writes ``case``'s rows (columns ``names``)."""
-        def write(times: np.ndarray, rows: np.ndarray) -> None:
-            block = pd.DataFrame(rows, columns=list(names))
-            block.insert(0, "time", times)
-            block = block.reindex(columns=self.columns)
-            block.insert(0, "case", case)
-            block.to_csv(self.path, mode="a", header=False, index=False,
-                         float_format="%.17g")
-        return write
+    def sink(self, inner: Callable[[np.ndarray, np.ndarray], None] | None, case: str
+             ) -> Callable[[np.ndarray, np.ndarray], None] | None:
+        """``inner`` (may be None), also advancing the bar by each block's rows."""
+        if self.bar is None:
+            return inner
+        bar = self.bar
+
+        def sink(times: np.ndarray, rows: np.ndarray) -> None:
+            if inner is not None:
+                inner(times, rows)
+            bar.set_postfix_str(case, refresh=False)
+            bar.update(len(times))
+        return sink
+
+    def close(self) -> None:
+        if self.bar is not None:
+            self.bar.close()
 
 
-def run_scenario(scenario: Scenario, out_dir: Path | None = None,
+def _case_metrics_with_analysis(case: Case, frame: pd.DataFrame, master: Master,
+                                analyses: dict[str, Any]) -> dict[str, float]:
+    computed = case_metrics(case, frame, diverged=master.divergence is not None)
+    if case.analysis is not None:  # the synthesis stack (python-control) only when asked
+        from twodof.analysis import belt_loop_analysis, qube_loop_metrics
+
+        if case.analysis == "qube_loop":
+            computed.update(qube_loop_metrics(master))
+        elif case.analysis == "belt_loop":
+            frequencies = case.metrics.frequencies if case.metrics is not None else ()
+            analyses[case.name] = belt_loop_analysis(master, frequencies)
+            computed.update(analyses[case.name].metrics)
+    return computed
+
+
+def _metric_units(case: Case, computed: dict[str, Any], quantities: dict[str, Quantity],
+                  diverged: bool) -> dict[str, str | None]:
+    """``"<case>.<metric>" → unit`` of a case's metrics."""
+    roles: dict[str, str | None] = {}
+    if case.metrics is not None:
+        for role in ("output", "reference", "effort"):
+            name = getattr(case.metrics, role)
+            roles[role] = quantities[name].unit if name in quantities else None
+    units = {f"{case.name}.{key}": metric_unit(key, roles) for key in computed}
+    if diverged:
+        units[f"{case.name}.diverged_at"] = "s"
+    return units
+
+
+def run_scenario(scenario: Scenario, out_dir: Path | str | None = None,
                  cases: Sequence[str] | None = None,
-                 timeout: float | None = None) -> ScenarioResult:
+                 timeout: float | None = None, progress: bool | None = False,
+                 formats: Sequence[str] = ("png",)) -> Result:
     """Run the selected cases (default all) and, with ``out_dir``, write the results.
 
-    Files written: ``timeseries.csv`` (long format, column ``case``; appended as the runs
-    go), ``metrics.json`` (flat ``{"<case>.<metric>": value}``, SI units, NaN as null, with
-    ``<case>.status`` = completed, diverged, failed or timeout) and ``<scenario name>.png``.
-    If a case fails or exceeds ``timeout`` [s of wall-clock time per case], the cases
-    before it and its rows up to its last good communication point are written, its
-    status and error recorded, and the error propagates.
+    Parameters
+    ----------
+    scenario : Scenario
+        A loaded scenario (:func:`twodof.scenario.load_scenario`).
+    out_dir : Path or str, optional
+        Output directory (see :mod:`twodof.output` for the files); a previous run there is
+        replaced whole, a non-empty directory of other files is refused.
+    cases : sequence of str, optional
+        Case names (default all).
+    timeout : float, optional
+        Wall-clock limit per case [s].
+    progress : bool or None
+        Progress bar on stderr; None: only when stderr is a terminal.
+    formats : sequence of {"png", "svg", "pdf"}
+        Figure formats.
+
+    Returns
+    -------
+    Result
+        Frames, metrics with units, analyses, and the files written.
+
+    Raises
+    ------
+    FMUCallError, RunTimeoutError
+        A case failed or exceeded ``timeout``: the cases before it and its rows up to its
+        last good communication point are kept (and written), its status and error
+        recorded, and the error propagates with ``results`` set.
     """
-    selected = list(scenario.cases)
-    if cases:
-        known = {c.name: c for c in scenario.cases}
-        for name in cases:
-            if name not in known:
-                raise ConfigError(f"no such case (cases: {', '.join(known)})",
-                                  key="--case", value=name, file=str(scenario.path))
-        selected = [known[name] for name in cases]
+    selected = select_cases(scenario, cases)
     masters = check_scenario(scenario, selected)  # check everything before running
-    writer = (_TimeseriesWriter(Path(out_dir) / "timeseries.csv", masters)
-              if out_dir is not None else None)
-    frames: dict[str, pd.DataFrame] = {}
-    metrics: dict[str, float | None] = {}
-    analyses: dict[str, BeltAnalysis] = {}
-    files: list[Path] = []
+    result = Result(scenario, selected, {}, {})
+    for case, master in zip(selected, masters, strict=True):
+        result.quantities[case.name] = signal_quantities(master)
+    target = OutputDirectory(Path(out_dir)) if out_dir is not None else None
+    staging = target.__enter__() if target is not None else None
+    bar = _Progress(masters, progress, scenario.name)
     try:
+        writer = TimeseriesWriter(staging / "timeseries.csv", masters) if staging else None
         for case, master in zip(selected, masters, strict=True):
-            sink = writer.sink(case.name, master.record_columns) if writer else None
-            try:
-                frames[case.name] = master.run(timeout=timeout, sink=sink)
-            except (FMUCallError, RunTimeoutError) as exc:
-                if exc.results is not None:
-                    frames[case.name] = exc.results
-                metrics[f"{case.name}.status"] = ("timeout" if isinstance(exc, RunTimeoutError)
-                                                  else "failed")
-                metrics[f"{case.name}.error"] = str(exc)
-                raise
-            except KeyboardInterrupt:
-                if master.partial_results is not None:
-                    frames[case.name] = master.partial_results
-                raise
-            if master.divergence is not None:
-                metrics[f"{case.name}.status"] = "diverged"
-                metrics[f"{case.name}.diverged_at"] = master.divergence.time
-                metrics[f"{case.name}.divergence"] = str(master.divergence)
-            else:
-                metrics[f"{case.name}.status"] = "completed"
-            computed = case_metrics(case, frames[case.name], diverged=master.divergence
-                                    is not None)
-            if case.analysis == "qube_loop":
-                computed.update(qube_loop_metrics(master))
-            elif case.analysis == "belt_loop":
-                frequencies = case.metrics.frequencies if case.metrics is not None else ()
-                analyses[case.name] = belt_loop_analysis(master, frequencies)
-                computed.update(analyses[case.name].metrics)
-            for key, value in computed.items():
-                metrics[f"{case.name}.{key}"] = _json_value(value)
-            for key, value in case.paper.items():
-                if key not in computed:
-                    raise ConfigError("paper value for a metric this case does not compute "
-                                      f"(computed: {', '.join(computed)})",
-                                      key=f"cases.{case.name}.paper.{key}", value=value,
-                                      file=str(scenario.path))
-                metrics[f"{case.name}.{key}.paper"] = _json_value(value)
+            _run_case(result, case, master, timeout, bar.sink(
+                writer.sink(case.name, master.record_columns) if writer else None,
+                case.name))
     finally:
-        if out_dir is not None and frames:
-            files = _write(scenario, selected, frames, metrics, Path(out_dir), analyses)
-    return ScenarioResult(frames, metrics, files, analyses)
+        bar.close()
+        if target is not None and staging is not None:
+            try:
+                if result.frames:
+                    written = write_results(result, staging, formats, timeseries_written=True)
+                    result.files = [target.path / f.relative_to(staging) for f in written]
+            finally:
+                target.commit()
+    return result
 
 
-def _format(value: float | str | None) -> str:
-    if value is None:
-        return "n/a"
-    if isinstance(value, str):
-        return "∞" if value == "inf" else value
-    return f"{value:.6g}"
-
-
-def _paper_table(scenario: Scenario, selected: list[Case],
-                 metrics: dict[str, float | str | None]) -> str:
-    """Markdown table: settling time, overshoot and every metric with a printed value."""
-    lines = [f"# {scenario.title or scenario.name}", "",
-             "| case | metric | computed | paper |", "|---|---|---|---|"]
-    for case in selected:
-        step = case.metrics is not None and case.metrics.kind == "step"
-        keys = [*(["settling_time", "overshoot"] if step else []),
-                *[k for k in case.paper if not (step and k in ("settling_time", "overshoot"))]]
-        for key in keys:
-            computed = metrics.get(f"{case.name}.{key}")
-            printed = metrics.get(f"{case.name}.{key}.paper", "—")
-            lines.append(f"| {case.name} | {key} | {_format(computed)} | {_format(printed)} |")
-    return "\n".join(lines) + "\n"
-
-
-def _write_frequency_responses(scenario: Scenario, analyses: dict[str, BeltAnalysis],
-                               metrics: dict[str, float | None], out_dir: Path) -> list[Path]:
-    """``frequency_response.csv`` (long format) and a Fig. 11-like plot of the analyses."""
-    rows = []
-    for case, a in analyses.items():
-        rows.append(pd.DataFrame({"case": case, "structure": a.structure,
-                                  "frequency": a.frequency, "abs_T": np.abs(a.T),
-                                  "abs_S": np.abs(a.S), "abs_Omega": np.abs(a.Omega),
-                                  "inverse_abs_Wu": a.inverse_Wu}))
-    csv = out_dir / "frequency_response.csv"
-    pd.concat(rows, ignore_index=True).to_csv(csv, index=False, float_format="%.17g")
-    first = next(iter(analyses.values()))
-    markers = {}
-    for case in analyses:
-        w = [metrics.get(f"{case}.frequency[{i}]") for i in range(1, 64)]
-        gains = [metrics.get(f"{case}.gain[{i}]") for i in range(1, 64)]
-        points = [(f, g) for f, g in zip(w, gains, strict=True) if f is not None]
-        if points:
-            markers[f"{case} (co-simulated)"] = (np.array([p[0] for p in points]),
-                                                 np.array([p[1] for p in points]))
-    png = plot_frequency_responses(
-        first.frequency,
-        {"tracking |T|": {c: a.T for c, a in analyses.items()},
-         "disturbance |S|": {c: a.S for c, a in analyses.items()},
-         "robust stability |Omega|": {c: a.Omega for c, a in analyses.items()}},
-        title=scenario.title or scenario.name, path=out_dir / f"{scenario.name}_frequency.png",
-        bounds={"robust stability |Omega|": ("1/|Wu|", first.inverse_Wu)},
-        markers={"tracking |T|": markers})
-    return [csv, png]
-
-
-def _write(scenario: Scenario, selected: list[Case], frames: dict[str, pd.DataFrame],
-           metrics: dict[str, float | None], out_dir: Path,
-           analyses: dict[str, BeltAnalysis] | None = None) -> list[Path]:
-    out_dir.mkdir(parents=True, exist_ok=True)
-    files = [out_dir / "timeseries.csv", out_dir / "metrics.json"]
-    files[1].write_text(json.dumps(metrics, indent=2, sort_keys=True) + "\n")
-    if any(c.paper for c in selected):
-        files.append(out_dir / "table.md")
-        files[-1].write_text(_paper_table(scenario, selected, metrics))
-    if analyses:
-        files += _write_frequency_responses(scenario, analyses, metrics, out_dir)
-    spec = next((c.metrics for c in selected if c.metrics is not None), None)
-    if spec is not None:
-        files.append(plot_step_responses(
-            frames, output=spec.output, reference=spec.reference, effort=spec.effort,
-            title=scenario.title or scenario.name, path=out_dir / f"{scenario.name}.png",
-            time_max=scenario.plot.time_max, time_min=scenario.plot.time_min,
-            components=scenario.plot.components, error=scenario.plot.error))
-    return files
+def _run_case(result: Result, case: Case, master: Master, timeout: float | None,
+              sink: Callable[[np.ndarray, np.ndarray], None] | None) -> None:
+    """Run one case into ``result``: its frame, status, metrics and their units."""
+    metrics = result.metric_values
+    try:
+        result.frames[case.name] = master.run(timeout=timeout, sink=sink)
+    except (FMUCallError, RunTimeoutError) as exc:
+        if exc.results is not None:
+            result.frames[case.name] = exc.results
+        metrics[f"{case.name}.status"] = ("timeout" if isinstance(exc, RunTimeoutError)
+                                          else "failed")
+        metrics[f"{case.name}.error"] = str(exc)
+        raise
+    except KeyboardInterrupt:
+        if master.partial_results is not None:
+            result.frames[case.name] = master.partial_results
+        raise
+    if master.divergence is not None:
+        metrics[f"{case.name}.status"] = "diverged"
+        metrics[f"{case.name}.diverged_at"] = master.divergence.time
+        metrics[f"{case.name}.divergence"] = str(master.divergence)
+    else:
+        metrics[f"{case.name}.status"] = "completed"
+    computed = _case_metrics_with_analysis(case, result.frames[case.name], master,
+                                           result.analyses)
+    for key, value in computed.items():
+        metrics[f"{case.name}.{key}"] = json_value(value)
+    result.metric_units.update(_metric_units(case, computed, result.quantities[case.name],
+                                             master.divergence is not None))
+    for key, value in case.paper.items():
+        if key not in computed:
+            raise ConfigError("paper value for a metric this case does not compute "
+                              f"(computed: {', '.join(computed)})",
+                              key=f"cases.{case.name}.paper.{key}", value=value,
+                              file=str(result.scenario.path))
+        metrics[f"{case.name}.{key}.paper"] = json_value(value)

@@ -18,6 +18,7 @@ interruption), so an interrupted sweep keeps what it finished; ``resume`` skips 
 
 from __future__ import annotations
 
+import importlib.util
 import itertools
 import json
 import math
@@ -264,13 +265,60 @@ def _table(rows: Iterable[dict[str, Any]], names: Sequence[str]) -> pd.DataFrame
     return table[first + sorted(c for c in table.columns if c not in first)]
 
 
-def _write_table(table: pd.DataFrame, out_dir: Path) -> list[Path]:
+def _write_table(table: pd.DataFrame, out_dir: Path,
+                 units: Callable[[str], str | None]) -> list[Path]:
+    """``sweep.csv`` and ``units.json`` (column → unit), and ``sweep.parquet`` with pyarrow.
+
+    Each file is written under a temporary name and renamed, so a reader never sees half
+    a table. The parquet fields carry their unit in their metadata.
+    """
     csv, parquet = out_dir / "sweep.csv", out_dir / "sweep.parquet"
+    column_units = {c: units(c) for c in table.columns}
     table.to_csv(csv.with_suffix(".csv.tmp"), index=False, float_format="%.17g")
     csv.with_suffix(".csv.tmp").replace(csv)
-    table.to_parquet(parquet.with_suffix(".parquet.tmp"), index=False)
+    units_file = out_dir / "units.json"
+    units_file.with_suffix(".json.tmp").write_text(json.dumps(column_units, indent=2) + "\n")
+    units_file.with_suffix(".json.tmp").replace(units_file)
+    files = [csv, units_file]
+    try:
+        import pyarrow as pa
+        import pyarrow.parquet as pq
+    except ImportError:  # the parquet extra is not installed: CSV only
+        return files
+    arrow = pa.Table.from_pandas(table, preserve_index=False)
+    fields = [f.with_metadata({"unit": column_units.get(f.name) or ""}) for f in arrow.schema]
+    arrow = arrow.cast(pa.schema(fields, metadata=arrow.schema.metadata))
+    pq.write_table(arrow, parquet.with_suffix(".parquet.tmp"))
     parquet.with_suffix(".parquet.tmp").replace(parquet)
-    return [csv, parquet]
+    return [*files, parquet]
+
+
+def _column_units(case: Any, names: Sequence[str]) -> Callable[[str], str | None]:
+    """Map each sweep-table column to its unit: parameters from the FMUs, metrics declared."""
+    from twodof.cosim.master import Master
+    from twodof.quantities import metric_unit, signal_quantities
+
+    master = Master(case.loop)  # checks only: reads the model descriptions
+    quantities = signal_quantities(master)
+    roles: dict[str, str | None] = {}
+    if case.metrics is not None:
+        for role in ("output", "reference", "effort"):
+            name = getattr(case.metrics, role)
+            roles[role] = quantities[name].unit if name in quantities else None
+    varied: dict[str, str | None] = {}
+    for name in names:
+        comp, _, var = name.partition(".")
+        desc = master.descriptions.get(comp)
+        info = desc.variables.get(master.real_name(comp, var)) if desc is not None else None
+        varied[name] = info.unit if info is not None else None
+
+    def unit(column: str) -> str | None:
+        if column in varied:
+            return varied[column]
+        if column in ("run", "status", "error"):
+            return None
+        return metric_unit(column, roles)
+    return unit
 
 
 def run_sweep(scenario: Path | str, variations: Sequence[Variation], *,
@@ -322,7 +370,7 @@ def run_sweep(scenario: Path | str, variations: Sequence[Variation], *,
 
     scenario = Path(scenario).resolve()
     fmu = str(Path(fmu_dir if fmu_dir is not None else default_fmu_dir()).resolve())
-    load_case(scenario, case, {}, fmu)  # the base case must be valid before anything runs
+    base = load_case(scenario, case, {}, fmu)  # the base case must be valid before running
     planned = plan_runs(variations, samples, seed)
     for overrides in planned[:1]:
         load_case(scenario, case, overrides, fmu)  # and the overrides must name real things
@@ -331,9 +379,10 @@ def run_sweep(scenario: Path | str, variations: Sequence[Variation], *,
     if resume and out is None:
         raise ConfigError("--resume needs --out (the directory of the interrupted sweep)",
                           key="--resume")
-    log = out / "runs.jsonl" if out is not None else None
+    log: Path | None = None
     done: dict[int, dict[str, Any]] = {}
     if out is not None:
+        log = out / "runs.jsonl"
         out.mkdir(parents=True, exist_ok=True)
         if resume:
             done = _read_done(log)
@@ -350,6 +399,10 @@ def run_sweep(scenario: Path | str, variations: Sequence[Variation], *,
              if i not in done]
     workers = workers or os.cpu_count() or 1
     kind = executor or ("dask" if scheduler else "single" if workers == 1 else "processes")
+    if kind == "dask" and importlib.util.find_spec("distributed") is None:
+        raise ConfigError("needs dask.distributed: pip install 'twodof[cluster]'",
+                          key="--scheduler", value=scheduler)
+    units = _column_units(base, names)
     run = {"single": _single, "processes": _processes, "dask": _dask}[kind]
     rows = dict(done)
     failed = sum(r["status"] != "completed" for r in done.values())
@@ -365,11 +418,11 @@ def run_sweep(scenario: Path | str, variations: Sequence[Variation], *,
         for row in run(tasks, workers, scheduler):
             rows[row["run"]] = row
             failed += row["status"] != "completed"
-            if log is not None:
+            if log is not None and out is not None:
                 with log.open("a") as fh:
                     fh.write(json.dumps(row, default=_json_default) + "\n")
                 if time.monotonic() - last_write > 1.0:
-                    _write_table(_table(rows.values(), names), out)
+                    _write_table(_table(rows.values(), names), out, units)
                     last_write = time.monotonic()
             if on_row is not None:
                 on_row(row)
@@ -381,7 +434,7 @@ def run_sweep(scenario: Path | str, variations: Sequence[Variation], *,
             bar.close()
         table = _table(rows.values(), names)
         if out is not None and rows:
-            files = _write_table(table, out)
+            files = _write_table(table, out, units)
     return SweepResult(table, files, len(done), failed)
 
 

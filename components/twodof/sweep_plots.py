@@ -6,12 +6,10 @@ import math
 from collections.abc import Sequence
 from pathlib import Path
 
-import matplotlib
-
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt
 import numpy as np
 import pandas as pd
+
+from twodof.plotting import new_figure, save_figure
 
 __all__ = ["plot_sweep"]
 
@@ -60,12 +58,13 @@ def plot_sweep(table: pd.DataFrame, names: Sequence[str], metric: str, path: Pat
     Path
         ``path``.
     """
-    fig, ax = plt.subplots(figsize=(7, 4.5))
-    values = pd.to_numeric(table.get(metric), errors="coerce") if metric in table else None
+    fig, ax = new_figure(figsize=(7, 4.5))
+    values = (pd.to_numeric(table[metric], errors="coerce") if metric in table
+              else pd.Series(np.nan, index=table.index, dtype=float))
     completed = table["status"] == "completed"
     nominal = nominal or {}
     if monte_carlo:
-        data = values[completed].dropna() if values is not None else pd.Series(dtype=float)
+        data = values[completed].dropna()
         ax.hist(data, bins=max(5, int(math.sqrt(max(len(data), 1)))), color="C0", alpha=0.8)
         ax.set_xlabel(metric)
         ax.set_ylabel("runs")
@@ -76,7 +75,7 @@ def plot_sweep(table: pd.DataFrame, names: Sequence[str], metric: str, path: Pat
         x = table[names[0]].astype(float)
         ax.plot(x[completed], values[completed], "o-", ms=4, label=metric)
         if (~completed).any():
-            low = np.nanmin(values) if values is not None and values.notna().any() else 0.0
+            low = np.nanmin(values) if values.notna().any() else 0.0
             ax.plot(x[~completed], np.full(int((~completed).sum()), low), "rx",
                     label="failed / diverged")
         if names[0] in nominal:
@@ -100,7 +99,4 @@ def plot_sweep(table: pd.DataFrame, names: Sequence[str], metric: str, path: Pat
         ax.legend(fontsize=8)
     ax.grid(True, alpha=0.3)
     fig.tight_layout()
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
-    return path
+    return save_figure(fig, path)

@@ -1,0 +1,103 @@
+"""The Python API for scripts and notebooks: ``twodof.load`` and ``twodof.run``.
+
+>>> import twodof
+>>> scenario = twodof.load("qube_pd_step")          # a shipped scenario, or a .toml path
+>>> scenario.case_names
+['pd', 'pd_retuned']
+>>> result = twodof.run(scenario, cases=["pd"], overrides={"controller.Kp": 7.0})
+>>> result.metrics.set_index("metric").loc["settling_time", ["value", "unit"]].tolist()
+... # doctest: +SKIP
+>>> fig = result.plot()                             # axes with quantities and units
+
+Built-in FMUs are built on first use into the FMU directory (see
+:mod:`twodof.locations`).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+from typing import Any
+
+from twodof.locations import find_scenario
+from twodof.result import Result
+from twodof.scenario import Scenario, load_scenario
+
+__all__ = ["load", "run"]
+
+
+def load(scenario: str | Path, fmus: str | Path | None = None,
+         overrides: Mapping[str, Any] | None = None) -> Scenario:
+    """Load and check a scenario, to inspect or modify its cases before running.
+
+    Parameters
+    ----------
+    scenario : str or Path
+        A ``.toml`` file, or the name of a shipped scenario (``"qube_pd_step"``).
+    fmus : str or Path, optional
+        Directory of built-in FMUs (default ``$TWODOF_FMU_DIR`` or the user cache).
+    overrides : mapping, optional
+        ``name → value`` applied to every case: ``COMPONENT.PARAMETER``
+        (``"controller.Kp"``), ``COMPONENT.design.OPTION`` (``"controller.design.beta"``) or
+        a dotted scenario key (``"simulation.stop_time"``).
+
+    Returns
+    -------
+    Scenario
+        Its ``cases`` (each with its ``loop``: components, parameters, connections,
+        sources), ``case_names``, and ``with_overrides(...)`` for a modified copy.
+
+    Raises
+    ------
+    ConfigError
+        One line naming the file, the key and the value.
+    """
+    return load_scenario(find_scenario(scenario), fmus, overrides)
+
+
+def run(scenario: str | Path | Scenario, cases: Sequence[str] | None = None,
+        overrides: Mapping[str, Any] | None = None, out: str | Path | None = None,
+        progress: bool | None = None, *, fmus: str | Path | None = None,
+        timeout: float | None = None, formats: Sequence[str] = ("png",)) -> Result:
+    """Run a scenario's cases and return their results.
+
+    Parameters
+    ----------
+    scenario : str, Path or Scenario
+        A ``.toml`` file, a shipped scenario's name, or a loaded :class:`Scenario`.
+    cases : sequence of str, optional
+        The cases to run (default all).
+    overrides : mapping, optional
+        ``name → value`` applied to every case (see :func:`load`).
+    out : str or Path, optional
+        Also write the result files there (a previous run there is replaced whole).
+    progress : bool, optional
+        Progress bar on stderr; default: only when stderr is a terminal.
+    fmus : str or Path, optional
+        Directory of built-in FMUs (when ``scenario`` is not loaded yet).
+    timeout : float, optional
+        Wall-clock limit per case [s].
+    formats : sequence of {"png", "svg", "pdf"}
+        Figure formats written to ``out``.
+
+    Returns
+    -------
+    Result
+        ``timeseries`` and ``metrics`` (DataFrames with units), ``plot()``, ``save(dir)``.
+
+    Raises
+    ------
+    ConfigError
+        Bad scenario input, before anything runs.
+    FMUCallError, RunTimeoutError
+        A case failed; ``exc.results`` holds the rows up to the failure (and ``out``
+        holds everything computed so far).
+    """
+    from twodof.runner import run_scenario
+
+    if not isinstance(scenario, Scenario):
+        scenario = load(scenario, fmus, overrides)
+    elif overrides:
+        scenario = scenario.with_overrides(overrides)
+    return run_scenario(scenario, Path(out) if out is not None else None, cases,
+                        timeout=timeout, progress=progress, formats=formats)

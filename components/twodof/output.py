@@ -1,0 +1,247 @@
+"""Result files of a scenario run, and the output directory they are written to.
+
+An output directory is never a mix of two runs: a run writes into a fresh staging
+directory beside it (``.NAME.partial-PID``) and, when it ends — completed, failed or
+interrupted —, the staging directory replaces the old one whole. A directory that is not
+empty and holds no twodof results is refused, so ``--out ~`` cannot delete anything.
+
+Files: ``timeseries.csv`` (long format: a ``case`` column, ``time`` [s] and one column per
+recorded signal, plain names in the header; the units stand in ``metrics.json``),
+``metrics.json`` (flat ``"<case>.<metric>": value``, plus one entry ``"units"`` holding
+``{"signals": {name: unit}, "metrics": {"<case>.<metric>": unit}}``), ``timeseries.parquet``
+when pyarrow is installed (each field's metadata carries ``unit`` and ``description``),
+``table.md`` for cases with paper values, and the figures.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import shutil
+from collections.abc import Callable, Sequence
+from pathlib import Path
+from types import TracebackType
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+import pandas as pd
+
+from twodof.errors import ConfigError
+
+if TYPE_CHECKING:
+    from twodof.cosim.master import Master
+    from twodof.result import Result
+
+__all__ = ["MARKER", "OutputDirectory", "TimeseriesWriter", "json_value", "write_results"]
+
+#: Written into every output directory; a directory holding it may be replaced whole.
+MARKER = ".twodof-run"
+
+
+class OutputDirectory:
+    """Context manager: a staging directory that replaces ``path`` whole on exit.
+
+    Parameters
+    ----------
+    path : Path
+        The output directory the user asked for.
+
+    Raises
+    ------
+    ConfigError
+        ``path`` is a file, or a non-empty directory without twodof results.
+    """
+
+    def __init__(self, path: Path):
+        self.path = Path(path)
+        if self.path.is_file():
+            raise ConfigError("is a file, not an output directory", key="--out",
+                              value=str(self.path))
+        if self.path.is_dir() and any(self.path.iterdir()) and not (
+                (self.path / MARKER).exists() or (self.path / "metrics.json").exists()):
+            raise ConfigError("is not empty and holds no twodof results; choose another "
+                              "directory (a previous run's directory is replaced whole)",
+                              key="--out", value=str(self.path))
+        self.staging = self.path.parent / f".{self.path.name}.partial-{os.getpid()}"
+
+    def __enter__(self) -> Path:
+        shutil.rmtree(self.staging, ignore_errors=True)
+        try:
+            self.staging.mkdir(parents=True)
+            (self.staging / MARKER).write_text("results of `twodof run`; this directory is "
+                                               "replaced whole by the next run into it\n")
+        except OSError as exc:
+            raise ConfigError(f"cannot create the output directory: {exc.strerror or exc}",
+                              key="--out", value=str(self.path)) from None
+        return self.staging
+
+    def __exit__(self, kind: type[BaseException] | None, exc: BaseException | None,
+                 tb: TracebackType | None) -> None:
+        self.commit()
+
+    def commit(self) -> None:
+        """Replace ``path`` by the staging directory (the old one is removed)."""
+        if not self.staging.is_dir():
+            return
+        old = self.path.parent / f".{self.path.name}.old-{os.getpid()}"
+        if self.path.exists():
+            self.path.rename(old)
+        self.staging.rename(self.path)
+        shutil.rmtree(old, ignore_errors=True)
+
+
+def json_value(value: Any) -> Any:
+    """JSON has no infinity: infinite values are written as "inf"/"-inf", NaN as null."""
+    if isinstance(value, float) and math.isinf(value):
+        return "inf" if value > 0 else "-inf"
+    return None if isinstance(value, float) and math.isnan(value) else value
+
+
+class TimeseriesWriter:
+    """``timeseries.csv`` in long format, appended block by block while the cases run.
+
+    The header is the union of every selected case's columns, so a run that fails or is
+    stopped late keeps every row written before (a long run is not lost to a late
+    failure, nor to a crash of the process).
+    """
+
+    def __init__(self, path: Path, masters: Sequence[Master]):
+        self.path = path
+        self.columns = ["time"]
+        for master in masters:
+            self.columns += [c for c in master.record_columns if c not in self.columns]
+        path.parent.mkdir(parents=True, exist_ok=True)
+        pd.DataFrame(columns=["case", *self.columns]).to_csv(path, index=False)
+
+    def sink(self, case: str, names: Sequence[str]
+             ) -> Callable[[np.ndarray, np.ndarray], None]:
+        """Return a master sink that writes ``case``'s rows (columns ``names``)."""
+        def write(times: np.ndarray, rows: np.ndarray) -> None:
+            block = pd.DataFrame(rows, columns=list(names))
+            block.insert(0, "time", times)
+            block = block.reindex(columns=self.columns)
+            block.insert(0, "case", case)
+            block.to_csv(self.path, mode="a", header=False, index=False,
+                         float_format="%.17g")
+        return write
+
+
+def _format(value: float | str | None) -> str:
+    if value is None:
+        return "n/a"
+    if isinstance(value, str):
+        return "∞" if value == "inf" else value
+    return f"{value:.6g}"
+
+
+def _paper_table(result: Result) -> str:
+    """Markdown table: settling time, overshoot and every metric with a printed value."""
+    scenario, metrics = result.scenario, result.metric_values
+    lines = [f"# {scenario.title or scenario.name}", "",
+             "| case | metric | computed | paper | unit |", "|---|---|---|---|---|"]
+    for case in result.cases:
+        step = case.metrics is not None and case.metrics.kind == "step"
+        keys = [*(["settling_time", "overshoot"] if step else []),
+                *[k for k in case.paper if not (step and k in ("settling_time", "overshoot"))]]
+        for key in keys:
+            computed = json_value(metrics.get(f"{case.name}.{key}"))
+            printed = json_value(metrics.get(f"{case.name}.{key}.paper", "—"))
+            unit = result.metric_units.get(f"{case.name}.{key}") or ""
+            lines.append(f"| {case.name} | {key} | {_format(computed)} | {_format(printed)} "
+                         f"| {unit} |")
+    return "\n".join(lines) + "\n"
+
+
+def _write_frequency_responses(result: Result, out_dir: Path, formats: Sequence[str]
+                               ) -> list[Path]:
+    """``frequency_response.csv`` (long format) and a Fig. 11-like figure of the analyses."""
+    from twodof.plotting import frequency_response_figure, save_figure
+
+    analyses, metrics = result.analyses, result.metric_values
+    rows = []
+    for case, a in analyses.items():
+        rows.append(pd.DataFrame({"case": case, "structure": a.structure,
+                                  "frequency": a.frequency, "abs_T": np.abs(a.T),
+                                  "abs_S": np.abs(a.S), "abs_Omega": np.abs(a.Omega),
+                                  "inverse_abs_Wu": a.inverse_Wu}))
+    csv = out_dir / "frequency_response.csv"
+    pd.concat(rows, ignore_index=True).to_csv(csv, index=False, float_format="%.17g")
+    first = next(iter(analyses.values()))
+    markers = {}
+    for case in analyses:
+        w = [metrics.get(f"{case}.frequency[{i}]") for i in range(1, 64)]
+        gains = [metrics.get(f"{case}.gain[{i}]") for i in range(1, 64)]
+        points = [(f, g) for f, g in zip(w, gains, strict=True) if f is not None]
+        if points:
+            markers[f"{case} (co-simulated)"] = (np.array([p[0] for p in points]),
+                                                 np.array([p[1] for p in points]))
+    fig = frequency_response_figure(
+        first.frequency,
+        {"tracking |T|": {c: a.T for c, a in analyses.items()},
+         "disturbance |S|": {c: a.S for c, a in analyses.items()},
+         "robust stability |Omega|": {c: a.Omega for c, a in analyses.items()}},
+        title=result.scenario.title or result.scenario.name,
+        bounds={"robust stability |Omega|": ("1/|Wu|", first.inverse_Wu)},
+        markers={"tracking |T|": markers})
+    name = f"{result.scenario.name}_frequency"
+    return [csv, *(save_figure(fig, out_dir / f"{name}.{fmt}") for fmt in formats)]
+
+
+def _write_parquet(result: Result, path: Path) -> Path | None:
+    """``timeseries.parquet`` with unit and description in each field's metadata."""
+    try:
+        import pyarrow as pa
+        import pyarrow.parquet as pq
+    except ImportError:
+        return None
+    frame = result.timeseries
+    table = pa.Table.from_pandas(frame, preserve_index=False)
+    quantities = result.signal_quantities
+    fields = []
+    for field in table.schema:
+        q = quantities.get(field.name)
+        meta = {} if q is None else {"unit": q.unit or "", "description": q.description}
+        fields.append(field.with_metadata(meta) if meta else field)
+    table = table.cast(pa.schema(fields, metadata=table.schema.metadata))
+    pq.write_table(table, path)
+    return path
+
+
+def write_results(result: Result, out_dir: Path, formats: Sequence[str] = ("png",),
+                  timeseries_written: bool = False) -> list[Path]:
+    """Write a result's files into ``out_dir`` (which must exist); return their paths.
+
+    Parameters
+    ----------
+    result : Result
+        What the run produced.
+    out_dir : Path
+        Target directory.
+    formats : sequence of {"png", "svg", "pdf"}
+        Formats of the figures.
+    timeseries_written : bool
+        ``timeseries.csv`` was already written incrementally during the run.
+    """
+    from twodof.plotting import save_figure
+
+    files = [out_dir / "timeseries.csv", out_dir / "metrics.json"]
+    if not timeseries_written:
+        result.timeseries.to_csv(files[0], index=False, float_format="%.17g")
+    content: dict[str, Any] = {k: json_value(v) for k, v in result.metric_values.items()}
+    content["units"] = {"signals": result.units, "metrics": result.metric_units}
+    files[1].write_text(json.dumps(content, indent=2, sort_keys=True) + "\n")
+    parquet = _write_parquet(result, out_dir / "timeseries.parquet") if result.frames else None
+    if parquet is not None:
+        files.append(parquet)
+    if any(c.paper for c in result.cases):
+        files.append(out_dir / "table.md")
+        files[-1].write_text(_paper_table(result))
+    if result.analyses:
+        files += _write_frequency_responses(result, out_dir, formats)
+    if result.frames and any(c.metrics is not None for c in result.cases):
+        fig = result.plot()
+        files += [save_figure(fig, out_dir / f"{result.scenario.name}.{fmt}")
+                  for fmt in formats]
+    return files
+
