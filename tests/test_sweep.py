@@ -96,6 +96,40 @@ def test_single_process_pool_and_dask_give_identical_tables(fmu_dir: Path,
 
 
 @pytest.mark.fmu
+def test_sweep_tables_carry_units_and_need_no_pyarrow(fmu_dir: Path, tmp_path: Path,
+                                                      monkeypatch: pytest.MonkeyPatch) -> None:
+    pq = pytest.importorskip("pyarrow.parquet")
+    with_parquet = _sweep(tmp_path / "parquet", fmu_dir, workers=1,
+                          vary=[parse_vary("plant.m_d=0.04,0.06")])
+    units = json.loads((tmp_path / "parquet" / "units.json").read_text())
+    assert units["plant.m_d"] == "kg" and units["settling_time"] == "s"
+    assert units["iae"] == "rad.s" and units["peak_effort"] == "V" and units["run"] is None
+    schema = pq.read_schema(tmp_path / "parquet" / "sweep.parquet")
+    assert schema.field("plant.m_d").metadata[b"unit"] == b"kg"
+    # without the parquet extra: CSV and units only, no traceback
+    monkeypatch.setitem(sys.modules, "pyarrow", None)
+    without = _sweep(tmp_path / "csv", fmu_dir, workers=1,
+                     vary=[parse_vary("plant.m_d=0.04,0.06")])
+    assert {p.name for p in without.files} == {"sweep.csv", "units.json"}
+    assert not (tmp_path / "csv" / "sweep.parquet").exists()
+    pd.testing.assert_frame_equal(without.table, with_parquet.table)
+
+
+@pytest.mark.fmu
+def test_a_scheduler_without_dask_says_which_extra_to_install(fmu_dir: Path, tmp_path: Path,
+                                                              monkeypatch: pytest.MonkeyPatch
+                                                              ) -> None:
+    monkeypatch.setitem(sys.modules, "distributed", None)
+    import importlib.util
+
+    real = importlib.util.find_spec
+    monkeypatch.setattr(importlib.util, "find_spec",
+                        lambda name, *a: None if name == "distributed" else real(name, *a))
+    with pytest.raises(ConfigError, match=r"pip install 'twodof\[cluster\]'"):
+        _sweep(tmp_path / "dask", fmu_dir, scheduler="tcp://127.0.0.1:1")
+
+
+@pytest.mark.fmu
 def test_an_interrupted_sweep_resumes_without_repeating_runs(fmu_dir: Path,
                                                              tmp_path: Path) -> None:
     seen: list[int] = []

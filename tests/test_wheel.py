@@ -26,7 +26,7 @@ def _run(*args: str | Path, cwd: Path, env: dict[str, str] | None = None
 
 @pytest.fixture(scope="module")
 def installed(tmp_path_factory: pytest.TempPathFactory) -> Path:
-    """A fresh venv (no system packages) with the wheel built from this tree installed."""
+    """Build the wheel of this tree and install it in a fresh venv (no system packages)."""
     base = tmp_path_factory.mktemp("wheel")
     _run(sys.executable, "-m", "pip", "wheel", "--quiet", "--no-deps", "-w", base / "dist",
          ROOT, cwd=base)

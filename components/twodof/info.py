@@ -21,19 +21,18 @@ import textwrap
 import zipfile
 from collections.abc import Iterable, Mapping
 from dataclasses import dataclass
-from pathlib import Path, PurePosixPath
+from pathlib import Path
 from types import MappingProxyType
 from typing import Any
 
 import fmpy
 
+from twodof.cosim.fmu import escapes_extraction
 from twodof.errors import FMULoadError
+from twodof.fmu.builder import BUILD_INFO_ENTRY
 
-__all__ = ["BUILD_INFO_ENTRY", "Experiment", "FMUReport", "VariableRow", "describe_fmu",
+__all__ = ["Experiment", "FMUReport", "VariableRow", "describe_fmu",
            "format_report"]
-
-#: Archive entry in which the twodof builder records the build (model, version, script).
-BUILD_INFO_ENTRY = "resources/twodof_fmu.json"
 
 #: Co-simulation capability flags reported, in display order (FMI 2.0 attribute names).
 _CAPABILITIES = (
@@ -420,9 +419,7 @@ def _variable_row(v: Any, units: Mapping[str, str]) -> VariableRow:
 def _archive_findings(names: Iterable[str]) -> list[str]:
     """Entries that would escape the extraction directory (``twodof run`` refuses them)."""
     return [f"archive entry {name!r} would escape the extraction directory"
-            for name in names
-            if name.startswith(("/", "\\")) or ".." in PurePosixPath(name.replace("\\", "/")).parts
-            or name[1:2] == ":"]
+            for name in names if escapes_extraction(name)]
 
 
 def _contract_findings(md: Any, variables: tuple[VariableRow, ...]) -> list[str]:

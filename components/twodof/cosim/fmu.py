@@ -31,10 +31,20 @@ from fmpy.fmi2 import (
 
 from twodof.errors import FMUCallError, FMULoadError
 
-__all__ = ["STATUS_NAMES", "FMUDescription", "FMUInstance", "VariableInfo"]
+__all__ = ["STATUS_NAMES", "FMUDescription", "FMUInstance", "VariableInfo",
+           "escapes_extraction"]
 
 STATUS_NAMES = ("OK", "Warning", "Discard", "Error", "Fatal", "Pending")
 _LOG_LINES = 50
+
+
+def escapes_extraction(name: str) -> bool:
+    """Whether a zip entry would land outside the directory it is extracted into.
+
+    Absolute paths, ``..`` components and drive letters, with either slash.
+    """
+    parts = Path(name.replace("\\", "/")).parts
+    return name.startswith(("/", "\\")) or ".." in parts or name[1:2] == ":"
 
 
 @dataclass(frozen=True)
@@ -73,8 +83,7 @@ class FMUDescription:
             raise FMULoadError(f"{self.path} is not an FMU (not a zip archive)")
         with zipfile.ZipFile(self.path) as archive:
             for name in archive.namelist():
-                parts = Path(name.replace("\\", "/")).parts
-                if name.startswith(("/", "\\")) or ".." in parts or name[1:2] == ":":
+                if escapes_extraction(name):
                     raise FMULoadError(f"{self.path}: archive entry {name!r} would escape the "
                                        f"extraction directory; refusing the FMU")
             if "modelDescription.xml" not in archive.namelist():

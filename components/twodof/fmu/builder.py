@@ -24,7 +24,7 @@ from pathlib import Path
 
 from twodof import __version__
 
-__all__ = ["BUILTIN_FMUS", "build_all", "build_fmu", "ensure_fmu", "is_current",
+__all__ = ["BUILD_INFO_ENTRY", "BUILTIN_FMUS", "build_all", "build_fmu", "ensure_fmu", "is_current",
            "runtime_files"]
 
 _log = logging.getLogger("twodof")
@@ -43,6 +43,9 @@ BUILTIN_FMUS: dict[str, str] = {
     "PreviewController": "twodof_preview_controller.py",
     "FaultInjector": "twodof_fault_injector.py",
 }
+
+#: Where every built FMU records what it was built from (model, version, runtime hash).
+BUILD_INFO_ENTRY = "resources/twodof_fmu.json"
 
 _FIXED_DATE = (2020, 1, 1, 0, 0, 0)
 _GUID_RE = re.compile(rb'guid="[^"]*"')
@@ -101,7 +104,7 @@ def _repack(raw_fmu: Path, dest: Path, build_info: dict[str, str]) -> str:
             for name in zf.namelist()
             if not name.endswith("/") and "__pycache__" not in name
         }
-    entries["resources/twodof_fmu.json"] = (json.dumps(build_info, indent=2) + "\n").encode()
+    entries[BUILD_INFO_ENTRY] = (json.dumps(build_info, indent=2) + "\n").encode()
     description = _GUID_RE.sub(b'guid=""', entries["modelDescription.xml"], count=1)
     digest = hashlib.sha256()
     for name in sorted(entries):
@@ -179,10 +182,10 @@ def build_fmu(name: str, dest_dir: Path | str) -> Path:
 
 
 def _build_info(path: Path) -> dict[str, str] | None:
-    """Read the build record ``resources/twodof_fmu.json`` of an FMU (None if unreadable)."""
+    """Read the build record (:data:`BUILD_INFO_ENTRY`) of an FMU (None if unreadable)."""
     try:
         with zipfile.ZipFile(path) as zf:
-            info = json.loads(zf.read("resources/twodof_fmu.json"))
+            info = json.loads(zf.read(BUILD_INFO_ENTRY))
     except (OSError, KeyError, ValueError, zipfile.BadZipFile):
         return None
     return info if isinstance(info, dict) else None
