@@ -157,15 +157,17 @@ def _sweep(args: argparse.Namespace) -> int:
             result.table, names, metric, out / f"sweep_{scenario.stem}.png",
             monte_carlo=variations[0].kind != "grid",
             nominal=_nominal(scenario, args.case, names, args.fmus),
-            pass_below=args.pass_below, title=f"{scenario.stem} ({args.case or 'base'})"))
+            pass_below=args.pass_below, title=f"{scenario.stem} ({args.case or 'base'})",
+            units=result.units))
     for path in files:
         print(path)
     done = len(result.table)
     print(f"  {done} runs ({result.skipped} resumed), {result.failed} failed or diverged")
     if metric in result.table and metric != "status":
         column = result.table[metric]
+        unit = result.units.get(metric) or ""
         print(f"  {metric}: min {column.min():.6g}, median {column.median():.6g}, "
-              f"max {column.max():.6g}")
+              f"max {column.max():.6g} {'' if unit == '1' else unit}".rstrip())
     return 0
 
 

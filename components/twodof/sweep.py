@@ -28,7 +28,7 @@ import threading
 import time
 from collections.abc import Callable, Iterable, Mapping, Sequence
 from concurrent.futures import ProcessPoolExecutor, as_completed
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from multiprocessing import get_context
 from pathlib import Path
 from typing import Any
@@ -245,6 +245,7 @@ class SweepResult:
     files: list[Path]
     skipped: int
     failed: int
+    units: dict[str, str | None] = field(default_factory=dict)
 
 
 def _read_done(path: Path) -> dict[int, dict[str, Any]]:
@@ -435,7 +436,7 @@ def run_sweep(scenario: Path | str, variations: Sequence[Variation], *,
         table = _table(rows.values(), names)
         if out is not None and rows:
             files = _write_table(table, out, units)
-    return SweepResult(table, files, len(done), failed)
+    return SweepResult(table, files, len(done), failed, {c: units(c) for c in table.columns})
 
 
 def _same(a: Any, b: Any) -> bool:

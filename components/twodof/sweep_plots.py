@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from pathlib import Path
 
 import numpy as np
@@ -26,7 +26,8 @@ def _passed(table: pd.DataFrame, metric: str, pass_below: float | None) -> np.nd
 
 def plot_sweep(table: pd.DataFrame, names: Sequence[str], metric: str, path: Path, *,
                monte_carlo: bool, nominal: dict[str, float] | None = None,
-               pass_below: float | None = None, title: str = "") -> Path:
+               pass_below: float | None = None, title: str = "",
+               units: Mapping[str, str | None] | None = None) -> Path:
     """Draw the figure that fits the sweep and save it as a PNG.
 
     One grid parameter: ``metric`` against it, failed runs marked, the nominal value as a
@@ -52,12 +53,18 @@ def plot_sweep(table: pd.DataFrame, names: Sequence[str], metric: str, path: Pat
         Threshold of the pass/fail map.
     title : str
         Figure title.
+    units : mapping, optional
+        Column → unit, for the axis labels (``settling_time [s]``).
 
     Returns
     -------
     Path
         ``path``.
     """
+    def label(column: str) -> str:
+        unit = (units or {}).get(column)
+        return column if not unit else f"{column} [{'-' if unit == '1' else unit}]"
+
     fig, ax = new_figure(figsize=(7, 4.5))
     values = (pd.to_numeric(table[metric], errors="coerce") if metric in table
               else pd.Series(np.nan, index=table.index, dtype=float))
@@ -66,7 +73,7 @@ def plot_sweep(table: pd.DataFrame, names: Sequence[str], metric: str, path: Pat
     if monte_carlo:
         data = values[completed].dropna()
         ax.hist(data, bins=max(5, int(math.sqrt(max(len(data), 1)))), color="C0", alpha=0.8)
-        ax.set_xlabel(metric)
+        ax.set_xlabel(label(metric))
         ax.set_ylabel("runs")
         failed = int((~completed).sum())
         ax.set_title(f"{title}\n{len(data)} completed, {failed} failed or diverged",
@@ -80,8 +87,8 @@ def plot_sweep(table: pd.DataFrame, names: Sequence[str], metric: str, path: Pat
                     label="failed / diverged")
         if names[0] in nominal:
             ax.axvline(nominal[names[0]], color="k", ls="--", lw=1, label="nominal")
-        ax.set_xlabel(names[0])
-        ax.set_ylabel(metric)
+        ax.set_xlabel(label(names[0]))
+        ax.set_ylabel(label(metric))
         ax.legend(fontsize=8)
         ax.set_title(title, fontsize=9)
     else:
@@ -92,8 +99,8 @@ def plot_sweep(table: pd.DataFrame, names: Sequence[str], metric: str, path: Pat
         for name, axis in ((names[0], ax.axvline), (names[1], ax.axhline)):
             if name in nominal:
                 axis(nominal[name], color="k", ls="--", lw=1)
-        ax.set_xlabel(names[0])
-        ax.set_ylabel(names[1])
+        ax.set_xlabel(label(names[0]))
+        ax.set_ylabel(label(names[1]))
         rule = f"{metric} <= {pass_below:g}" if pass_below is not None else f"{metric} finite"
         ax.set_title(f"{title}\npass: completed and {rule}", fontsize=9)
         ax.legend(fontsize=8)
