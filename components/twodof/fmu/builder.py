@@ -9,6 +9,7 @@ content, so two builds of the same sources give byte-identical FMUs.
 
 from __future__ import annotations
 
+import functools
 import hashlib
 import io
 import json
@@ -66,7 +67,9 @@ def runtime_files() -> list[Path]:
     return [f.relative_to(root) for f in files]
 
 
+@functools.cache
 def _runtime_hash(script: Path) -> str:
+    """Hash of the run-time code and ``script`` (cached: sources do not change in a run)."""
     digest = hashlib.sha256()
     root = PACKAGE_DIR.parent
     for rel in [*runtime_files(), script.relative_to(root)]:
@@ -207,6 +210,16 @@ def is_current(path: Path | str, name: str) -> bool:
         True if the file's build record names this model, this twodof version and the
         hash of the run-time code and slave script it would be built from today.
     """
+    try:
+        stat = Path(path).stat()
+    except OSError:
+        return False
+    # a sweep resolves its FMUs for every run: judge each file version once
+    return _is_current(str(path), name, stat.st_ino, stat.st_size, stat.st_mtime_ns)
+
+
+@functools.lru_cache(maxsize=256)
+def _is_current(path: str, name: str, inode: int, size: int, mtime_ns: int) -> bool:
     info = _build_info(Path(path))
     if info is None:
         return False
