@@ -29,11 +29,9 @@ from __future__ import annotations
 
 import json
 import math
-import uuid
 from collections.abc import Mapping
-from dataclasses import dataclass
 from typing import Any, ClassVar
-from xml.etree.ElementTree import Element, SubElement, tostring
+from xml.etree.ElementTree import Element
 
 from pythonfmu import Boolean, Fmi2Slave, Integer, Real
 from pythonfmu import __version__ as pythonfmu_version
@@ -41,7 +39,18 @@ from pythonfmu.enums import Fmi2Causality, Fmi2Initial, Fmi2Status, Fmi2Variabil
 
 # Relative imports only: the builder embeds this package in each FMU under a unique name.
 from .. import __version__ as twodof_version
+from ..models.interface import (
+    Derived,
+    Input,
+    Interface,
+    InterfaceVariable,
+    Local,
+    Output,
+    Parameter,
+    VariableSpec,
+)
 from ..models.saturation import check_limits, counts_resolution, quantize, saturate
+from .model_description import model_description
 from .units import UNITS
 
 __all__ = [
@@ -56,134 +65,27 @@ __all__ = [
 
 Value = float | int | bool
 
-
-@dataclass(frozen=True)
-class VariableSpec:
-    """Common fields of a declared variable.
-
-    Parameters
-    ----------
-    name : str
-        FMI variable name (structured names such as ``K.num[1]`` are allowed).
-    unit : str
-        Unit name from :data:`twodof.fmu.units.UNITS`; ``"1"`` for dimensionless, ``""``
-        for a signal of any unit (no unit declared: a pass-through block).
-    description : str
-        One line shown by FMI tools.
-    start : float, int or bool
-        Start value; its Python type fixes the FMI type (bool → Boolean, int → Integer,
-        float → Real).
-    """
-
-    name: str
-    unit: str = "1"
-    description: str = ""
-    start: Value = 0.0
-
-
-@dataclass(frozen=True)
-class Parameter(VariableSpec):
-    """A fixed parameter, settable until ``fmi2ExitInitializationMode``.
-
-    ``minimum`` / ``maximum`` are the declared range, written as ``min``/``max`` and
-    enforced at initialization. Real parameters must be finite unless ``allow_infinite``.
-    """
-
-    minimum: float | None = None
-    maximum: float | None = None
-    allow_infinite: bool = False
-
-
-@dataclass(frozen=True)
-class Derived(VariableSpec):
-    """A calculated parameter, computed from ``depends_on`` parameters at initialization.
-
-    Its value is read from the model object attribute ``attribute`` (default: ``name``).
-    """
-
-    depends_on: tuple[str, ...] = ()
-    attribute: str | None = None
-
-
-@dataclass(frozen=True)
-class Input(VariableSpec):
-    """An input. With ``limits = (lower_param, upper_param)`` it is an actuating input.
-
-    An actuating input is clipped to the two parameters before it reaches the model, and
-    the value actually applied over the last step is reported by the output ``applied``.
-    """
-
-    limits: tuple[str, str] | None = None
-    applied: str | None = None
-    applied_description: str = ""
-
-
-@dataclass(frozen=True)
-class Output(VariableSpec):
-    """An output, held between communication points.
-
-    With ``resolution`` naming a parameter, the output is quantized by it (``0`` switches
-    quantization off) and the exact value is the local ``exact`` (default ``<name>_exact``).
-    With ``per_revolution`` the parameter holds counts per revolution rather than a step.
-    ``discrete`` marks outputs that change only at sample instants (controller outputs).
-    """
-
-    resolution: str | None = None
-    per_revolution: bool = False
-    exact: str | None = None
-    discrete: bool = False
-
-
-@dataclass(frozen=True)
-class Local(VariableSpec):
-    """An internal quantity that tools may read (never set)."""
-
-
-def _fmi_type(value: Value) -> type:
-    if isinstance(value, bool):
-        return Boolean
-    if isinstance(value, int):
-        return Integer
-    return Real
-
-
-def _xml_number(value: Value) -> str:
-    if isinstance(value, bool):
-        return "true" if value else "false"
-    if isinstance(value, int):
-        return str(value)
-    return repr(float(value)) if math.isfinite(value) else ("INF" if value > 0 else "-INF")
+_KINDS = {"Real": Real, "Integer": Integer, "Boolean": Boolean}
+_CAUSALITY = {"parameter": Fmi2Causality.parameter,
+              "calculatedParameter": Fmi2Causality.calculatedParameter,
+              "input": Fmi2Causality.input, "output": Fmi2Causality.output,
+              "local": Fmi2Causality.local}
+_INITIAL = {"exact": Fmi2Initial.exact, "calculated": Fmi2Initial.calculated, None: None}
+_VARIABILITY = {"fixed": Fmi2Variability.fixed, "discrete": Fmi2Variability.discrete,
+                "continuous": Fmi2Variability.continuous}
 
 
 class _Var:
     """Book-keeping for one registered variable (value reference = list index)."""
 
-    __slots__ = ("causality", "depends", "discrete", "initial", "kind", "spec", "vr")
+    __slots__ = ("causality", "kind", "spec", "variable", "vr")
 
-    def __init__(
-        self,
-        spec: VariableSpec,
-        vr: int,
-        causality: Fmi2Causality,
-        initial: Fmi2Initial | None,
-        discrete: bool = False,
-        depends: tuple[str, ...] = (),
-    ):
-        self.spec = spec
-        self.vr = vr
-        self.causality = causality
-        self.initial = initial
-        self.discrete = discrete
-        self.depends = depends
-        self.kind = _fmi_type(spec.start)
-
-    @property
-    def variability(self) -> Fmi2Variability:
-        if self.causality in (Fmi2Causality.parameter, Fmi2Causality.calculatedParameter):
-            return Fmi2Variability.fixed
-        if self.discrete or self.kind is not Real:
-            return Fmi2Variability.discrete
-        return Fmi2Variability.continuous
+    def __init__(self, variable: InterfaceVariable):
+        self.variable = variable
+        self.spec = variable.spec
+        self.vr = variable.vr
+        self.causality = _CAUSALITY[variable.causality]
+        self.kind = _KINDS[variable.type]
 
 
 class TwodofSlave(Fmi2Slave):
@@ -201,6 +103,12 @@ class TwodofSlave(Fmi2Slave):
     local_variables: ClassVar[tuple[Local, ...]] = ()
     description: str = ""  # not a ClassVar: __init__ copies it onto the instance
     default_step: ClassVar[float | None] = None
+
+    @classmethod
+    def interface(cls) -> Interface:
+        """Return the component's interface table, as this slave declares it."""
+        return Interface(cls.__name__, cls.description, cls.parameters, cls.derived,
+                         cls.inputs, cls.outputs, cls.local_variables, cls.default_step)
 
     def __init__(self, **kwargs: Any):
         super().__init__(**kwargs)
@@ -229,14 +137,12 @@ class TwodofSlave(Fmi2Slave):
 
     # -- declaration ---------------------------------------------------------------------
 
-    def _add(self, spec: VariableSpec, causality: Fmi2Causality, **kw: Any) -> None:
-        if spec.name in self._by_name:
-            raise ValueError(f"{type(self).__name__}: variable {spec.name!r} declared twice")
+    def _add(self, variable: InterfaceVariable) -> None:
+        spec = variable.spec
         if spec.unit and spec.unit not in UNITS:
             raise ValueError(f"{type(self).__name__}: unit {spec.unit!r} of {spec.name!r} "
                              f"is not in twodof.fmu.units.UNITS")
-        initial = kw.pop("initial", None)
-        var = _Var(spec, len(self._vars), causality, initial, **kw)
+        var = _Var(variable)
         self._vars.append(var)
         self._by_name[spec.name] = var
         self._values.append(spec.start)
@@ -247,17 +153,17 @@ class TwodofSlave(Fmi2Slave):
             return values[index]
 
         setter = None
-        if causality in (Fmi2Causality.parameter, Fmi2Causality.input):
+        if var.causality in (Fmi2Causality.parameter, Fmi2Causality.input):
             def setter(value: Value) -> None:
                 self._set(index, value)
 
         self.register_variable(
             var.kind(
                 spec.name,
-                causality=causality,
+                causality=var.causality,
                 description=spec.description,
-                variability=var.variability,
-                initial=initial,
+                variability=_VARIABILITY[variable.variability],
+                initial=_INITIAL[variable.initial],
                 getter=getter,
                 setter=setter,
             ),
@@ -265,29 +171,8 @@ class TwodofSlave(Fmi2Slave):
         )
 
     def _declare(self) -> None:
-        exact = Fmi2Initial.exact
-        for p in self.parameters:
-            self._add(p, Fmi2Causality.parameter, initial=exact)
-        for d in self.derived:
-            self._add(d, Fmi2Causality.calculatedParameter,
-                      initial=Fmi2Initial.calculated, depends=d.depends_on)
-        for i in self.inputs:
-            self._add(i, Fmi2Causality.input)
-        for o in self.outputs:
-            self._add(o, Fmi2Causality.output, initial=exact, discrete=o.discrete)
-        for i in self.inputs:
-            if i.applied:
-                spec: VariableSpec = Output(i.applied, i.unit, i.applied_description
-                                            or f"{i.name} as applied after saturation",
-                                            i.start)
-                self._add(spec, Fmi2Causality.output, initial=exact)
-        for o in self.outputs:
-            if o.resolution:
-                spec = Local(o.exact or f"{o.name}_exact", o.unit,
-                             f"{o.name} before quantization", o.start)
-                self._add(spec, Fmi2Causality.local, initial=exact)
-        for loc in self.local_variables:
-            self._add(loc, Fmi2Causality.local, initial=exact)
+        for variable in self.interface().variables():
+            self._add(variable)
 
     def _index(self, name: str) -> int:
         return self._by_name[name].vr
@@ -441,100 +326,11 @@ class TwodofSlave(Fmi2Slave):
     # -- model description ---------------------------------------------------------------
 
     def to_xml(self, model_options: Mapping[str, Any] | None = None) -> Element:
-        """Write the complete ``modelDescription.xml`` tree.
-
-        The GUID is a UUID-5 of the description itself; :mod:`twodof.fmu.builder` replaces
-        it by one over the whole FMU content. No generation date is written, so the same
-        sources give the same file.
-        """
-        root = Element("fmiModelDescription", {
-            "fmiVersion": "2.0",
-            "modelName": self.modelName,
-            "guid": "",
-            "description": self.description,
-            "author": self.author,
-            "version": self.version,
-            "license": self.license,
-            "generationTool": f"twodof {twodof_version} (pythonfmu {pythonfmu_version})",
-            "variableNamingConvention": "structured",
-            "numberOfEventIndicators": "0",
-        })
-        options = {
-            "modelIdentifier": self.modelName,
-            "needsExecutionTool": "false",
-            "canHandleVariableCommunicationStepSize": "true",
-            "canInterpolateInputs": "false",
-            "canBeInstantiatedOnlyOncePerProcess": "false",
-            "canNotUseMemoryManagementFunctions": "true",
-            "canGetAndSetFMUstate": "true",
-            "canSerializeFMUstate": "true",
-        }
-        SubElement(root, "CoSimulation", options)
-        self._write_units(root)
-        categories = SubElement(root, "LogCategories")
-        for name, text in self.log_categories.items():
-            SubElement(categories, "Category", {"name": name, "description": text})
-        if self.default_step is not None:
-            SubElement(root, "DefaultExperiment",
-                       {"startTime": "0.0", "stepSize": repr(self.default_step)})
-        variables = SubElement(root, "ModelVariables")
-        for var in self._vars:
-            variables.append(self._variable_xml(var))
-        self._write_structure(root)
-        root.set("guid", "{" + str(uuid.uuid5(uuid.NAMESPACE_URL,
-                                              tostring(root, "unicode"))) + "}")
-        return root
-
-    def _write_units(self, root: Element) -> None:
-        used = sorted({v.spec.unit for v in self._vars if v.kind is Real and v.spec.unit})
-        node = SubElement(root, "UnitDefinitions")
-        for name in used:
-            unit = SubElement(node, "Unit", {"name": name})
-            SubElement(unit, "BaseUnit", {k: str(e) for k, e in UNITS[name].base.items()})
-            for display, factor in UNITS[name].display:
-                SubElement(unit, "DisplayUnit", {"name": display, "factor": repr(factor)})
-
-    def _variable_xml(self, var: _Var) -> Element:
-        spec = var.spec
-        attrs = {
-            "name": spec.name,
-            "valueReference": str(var.vr),
-            "description": spec.description,
-            "causality": var.causality.name,
-            "variability": var.variability.name,
-        }
-        if var.initial is not None:
-            attrs["initial"] = var.initial.name
-        node = Element("ScalarVariable", attrs)
-        fmi_type = var.kind
-        type_attrs: dict[str, str] = {}
-        if fmi_type is Real and spec.unit:
-            type_attrs["unit"] = spec.unit
-        if isinstance(spec, Parameter):
-            if spec.minimum is not None:
-                type_attrs["min"] = _xml_number(spec.minimum)
-            if spec.maximum is not None:
-                type_attrs["max"] = _xml_number(spec.maximum)
-        if var.initial is not Fmi2Initial.calculated:
-            type_attrs["start"] = _xml_number(spec.start)
-        SubElement(node, fmi_type.__name__, type_attrs)
-        return node
-
-    def _write_structure(self, root: Element) -> None:
-        structure = SubElement(root, "ModelStructure")
-        outputs = [v for v in self._vars if v.causality is Fmi2Causality.output]
-        if outputs:
-            node = SubElement(structure, "Outputs")
-            for v in outputs:
-                SubElement(node, "Unknown", {"index": str(v.vr + 1), "dependencies": ""})
-        initial = [v for v in self._vars if v.initial is Fmi2Initial.calculated]
-        # The schema wants at least one Unknown in InitialUnknowns: omit it when empty
-        # (all outputs are initial="exact", so only calculated parameters belong here).
-        if initial:
-            node = SubElement(structure, "InitialUnknowns")
-            for v in initial:
-                deps = " ".join(str(self._by_name[d].vr + 1) for d in v.depends)
-                SubElement(node, "Unknown", {"index": str(v.vr + 1), "dependencies": deps})
+        """Write the complete ``modelDescription.xml`` tree from the interface table."""
+        return model_description(
+            self.interface(),
+            generation_tool=f"twodof {twodof_version} (pythonfmu {pythonfmu_version})",
+            log_categories=self.log_categories)
 
     @staticmethod
     def _fmu_state_to_bytes(state: Mapping[str, Any]) -> bytes:

@@ -1,0 +1,248 @@
+"""Interface tables: every variable of a component, as plain data.
+
+A component (a plant or a controller) declares its parameters, calculated parameters,
+inputs, outputs and locals once, as an :class:`Interface`. Everything else reads it: the
+pythonfmu slave, the native FMU (its C header and ``modelDescription.xml`` are generated
+from it), the designs and the analyses. The order of :meth:`Interface.variables` fixes
+the value references, identically for both backends.
+
+This module is pure data (standard library only): it is embedded in every FMU.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+__all__ = ["Derived", "Input", "Interface", "InterfaceVariable", "Local", "Output",
+           "Parameter", "VariableSpec", "fmi_type", "xml_number"]
+
+Value = float | int | bool
+
+
+@dataclass(frozen=True)
+class VariableSpec:
+    """Common fields of a declared variable.
+
+    Parameters
+    ----------
+    name : str
+        FMI variable name (structured names such as ``K.num[1]`` are allowed).
+    unit : str
+        Unit name from :data:`twodof.fmu.units.UNITS`; ``"1"`` for dimensionless, ``""``
+        for a signal of any unit (no unit declared: a pass-through block).
+    description : str
+        One line shown by FMI tools.
+    start : float, int or bool
+        Start value; its Python type fixes the FMI type (bool → Boolean, int → Integer,
+        float → Real).
+    equation : str
+        Where it comes from in the paper (e.g. ``"seed 002, Table I"``), empty if nowhere.
+    """
+
+    name: str
+    unit: str = "1"
+    description: str = ""
+    start: Value = 0.0
+    equation: str = ""
+
+
+@dataclass(frozen=True)
+class Parameter(VariableSpec):
+    """A fixed parameter, settable until ``fmi2ExitInitializationMode``.
+
+    ``minimum`` / ``maximum`` are the declared range, written as ``min``/``max`` and
+    enforced at initialization. Real parameters must be finite unless ``allow_infinite``.
+    """
+
+    minimum: float | None = None
+    maximum: float | None = None
+    allow_infinite: bool = False
+
+
+@dataclass(frozen=True)
+class Derived(VariableSpec):
+    """A calculated parameter, computed from ``depends_on`` parameters at initialization.
+
+    Its value is read from the model object attribute ``attribute`` (default: ``name``).
+    """
+
+    depends_on: tuple[str, ...] = ()
+    attribute: str | None = None
+
+
+@dataclass(frozen=True)
+class Input(VariableSpec):
+    """An input. With ``limits = (lower_param, upper_param)`` it is an actuating input.
+
+    An actuating input is clipped to the two parameters before it reaches the model, and
+    the value actually applied over the last step is reported by the output ``applied``.
+    """
+
+    limits: tuple[str, str] | None = None
+    applied: str | None = None
+    applied_description: str = ""
+
+
+@dataclass(frozen=True)
+class Output(VariableSpec):
+    """An output, held between communication points.
+
+    With ``resolution`` naming a parameter, the output is quantized by it (``0`` switches
+    quantization off) and the exact value is the local ``exact`` (default ``<name>_exact``).
+    With ``per_revolution`` the parameter holds counts per revolution rather than a step.
+    ``discrete`` marks outputs that change only at sample instants (controller outputs).
+    """
+
+    resolution: str | None = None
+    per_revolution: bool = False
+    exact: str | None = None
+    discrete: bool = False
+
+
+@dataclass(frozen=True)
+class Local(VariableSpec):
+    """An internal quantity that tools may read (never set)."""
+
+
+def fmi_type(value: Value) -> str:
+    """Return the FMI 2.0 type of a start value: ``Boolean``, ``Integer`` or ``Real``."""
+    if isinstance(value, bool):
+        return "Boolean"
+    if isinstance(value, int):
+        return "Integer"
+    return "Real"
+
+
+@dataclass(frozen=True)
+class InterfaceVariable:
+    """One variable as an FMU declares it.
+
+    Attributes
+    ----------
+    vr : int
+        Value reference (position in :meth:`Interface.variables`).
+    spec : VariableSpec
+        The declaration (for generated variables: the applied value of an actuating
+        input, the exact value of a quantized output, a synthesized spec).
+    causality : str
+        ``parameter``, ``calculatedParameter``, ``input``, ``output`` or ``local``.
+    initial : str or None
+        ``exact``, ``calculated`` or None (inputs).
+    discrete : bool
+        Changes only at communication points (controller outputs).
+    depends : tuple of str
+        Names a calculated parameter depends on.
+    """
+
+    vr: int
+    spec: VariableSpec
+    causality: str
+    initial: str | None
+    discrete: bool = False
+    depends: tuple[str, ...] = ()
+
+    @property
+    def name(self) -> str:
+        """The variable's FMI name."""
+        return self.spec.name
+
+    @property
+    def type(self) -> str:
+        """``Real``, ``Integer`` or ``Boolean``."""
+        return fmi_type(self.spec.start)
+
+    @property
+    def variability(self) -> str:
+        """``fixed`` (parameters), ``discrete`` or ``continuous``."""
+        if self.causality in ("parameter", "calculatedParameter"):
+            return "fixed"
+        if self.discrete or self.type != "Real":
+            return "discrete"
+        return "continuous"
+
+
+@dataclass(frozen=True)
+class Interface:
+    """Everything a component exposes: its FMU's variables and identity.
+
+    Attributes
+    ----------
+    name : str
+        Model identifier of the FMU (``QubeServo2``).
+    description : str
+        One line for the model description.
+    parameters, derived, inputs, outputs, local_variables : tuples of specs
+        The declarations, in the order their value references take.
+    default_step : float or None
+        Default communication step [s] (the paper's sample rate), if any.
+    """
+
+    name: str
+    description: str = ""
+    parameters: tuple[Parameter, ...] = ()
+    derived: tuple[Derived, ...] = ()
+    inputs: tuple[Input, ...] = ()
+    outputs: tuple[Output, ...] = ()
+    local_variables: tuple[Local, ...] = ()
+    default_step: float | None = None
+
+    def variables(self) -> tuple[InterfaceVariable, ...]:
+        """All variables in value-reference order.
+
+        Parameters, calculated parameters, inputs, outputs, the applied value of each
+        actuating input (an output), the exact value of each quantized output (a local),
+        then the locals. Names are unique (ValueError otherwise).
+        """
+        specs: list[tuple[VariableSpec, str, str | None, bool, tuple[str, ...]]] = []
+        specs += [(p, "parameter", "exact", False, ()) for p in self.parameters]
+        specs += [(d, "calculatedParameter", "calculated", False, d.depends_on)
+                  for d in self.derived]
+        specs += [(i, "input", None, False, ()) for i in self.inputs]
+        specs += [(o, "output", "exact", o.discrete, ()) for o in self.outputs]
+        specs += [(Output(i.applied, i.unit, i.applied_description
+                          or f"{i.name} as applied after saturation", i.start),
+                   "output", "exact", False, ()) for i in self.inputs if i.applied]
+        specs += [(Local(o.exact or f"{o.name}_exact", o.unit,
+                         f"{o.name} before quantization", o.start),
+                   "local", "exact", False, ()) for o in self.outputs if o.resolution]
+        specs += [(loc, "local", "exact", False, ()) for loc in self.local_variables]
+        seen: set[str] = set()
+        result = []
+        for vr, (spec, causality, initial, discrete, depends) in enumerate(specs):
+            if spec.name in seen:
+                raise ValueError(f"{self.name}: variable {spec.name!r} declared twice")
+            seen.add(spec.name)
+            result.append(InterfaceVariable(vr, spec, causality, initial, discrete, depends))
+        return tuple(result)
+
+    def variable(self, name: str) -> InterfaceVariable:
+        """Return the variable ``name`` (KeyError naming the component if there is none)."""
+        for var in self.variables():
+            if var.name == name:
+                return var
+        raise KeyError(f"{self.name} has no variable {name!r}")
+
+    def start(self, name: str) -> Value:
+        """Return the start (default) value of the variable ``name``."""
+        return self.variable(name).spec.start
+
+    def vector(self, prefix: str) -> tuple[VariableSpec, ...]:
+        """Return the elements ``prefix[1]``, ``prefix[2]``, … of a vector, in index order."""
+        found = {}
+        for var in self.variables():
+            head, bracket, rest = var.name.partition("[")
+            if head == prefix and bracket and rest.endswith("]"):
+                found[int(rest[:-1])] = var.spec
+        if sorted(found) != list(range(1, len(found) + 1)):
+            raise KeyError(f"{self.name}: {prefix}[i] is not a vector 1..n")
+        return tuple(found[i] for i in sorted(found))
+
+
+def xml_number(value: Value) -> str:
+    """Format a value as ``modelDescription.xml`` writes it (``INF`` for infinities)."""
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, int):
+        return str(value)
+    return repr(float(value)) if math.isfinite(value) else ("INF" if value > 0 else "-INF")
