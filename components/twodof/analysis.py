@@ -43,6 +43,7 @@ from twodof.errors import ConfigError
 from twodof.models.belt import belt_from_code
 from twodof.models.cnf import STRUCTURED_NAMES
 from twodof.models.qube import QubeParameters
+from twodof.models.switching import K_LENGTH
 
 __all__ = ["BeltAnalysis", "belt_loop_analysis", "qube_loop_metrics"]
 
@@ -107,7 +108,6 @@ def qube_loop_metrics(master: Master) -> dict[str, float]:
 
 #: Grid of the belt responses [rad/s]: 0.1 … 1e5, 100 points per decade.
 BELT_GRID = np.logspace(-1, 5, 601)
-_K_LENGTH = 5
 
 
 @dataclasses.dataclass(frozen=True)
@@ -174,8 +174,8 @@ def belt_loop_analysis(master: Master, frequencies: Sequence[float] = ()) -> Bel
     plant = belt_from_code(int(pv["belt"]), float(pv["k_belt"]), float(pv["c_belt"]),
                            **{n: float(pv[n]) for n in ("K_t", "J_m", "J_l", "B_m", "B_l")})
     P = plant_tf(plant)
-    K = control.tf([float(cv[f"K.num[{i + 1}]"]) for i in range(_K_LENGTH)],
-                   [float(cv[f"K.den[{i + 1}]"]) for i in range(_K_LENGTH)])
+    K = control.tf([float(cv[f"K.num[{i + 1}]"]) for i in range(K_LENGTH)],
+                   [float(cv[f"K.den[{i + 1}]"]) for i in range(K_LENGTH)])
     design = dataclasses.replace(
         design_belt("corrected"), K=K, C_P=float(cv["C_P"]), C_I=float(cv["C_I"]),
         Pn=nominal_plant(float(cv["J_n"]), float(cv["B_n"]), float(cv["Kt_n"])))

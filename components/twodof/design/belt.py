@@ -47,7 +47,7 @@ from twodof.design.loop_shaping import (
     hinf_norm,
     ncf_cost,
 )
-from twodof.models.belt import BeltParameters
+from twodof.models.belt import B_NOMINAL, J_NOMINAL, KT_NOMINAL, BeltParameters
 
 __all__ = [
     "ALPHA_E",
@@ -75,8 +75,6 @@ __all__ = [
 
 _s = control.tf("s")
 
-#: Nominal parameters of Section V.A: J [kg·m²], B [N·m·s/rad], K_t [N·m/A].
-J_NOMINAL, B_NOMINAL, KT_NOMINAL = 0.0046, 0.0012, 0.53
 #: Constant weights [rad/s] and [N·m] (rated speed and torque of Table 1).
 ALPHA_E = 100.0 * math.pi
 ALPHA_U = 6.18

@@ -14,14 +14,14 @@ from dataclasses import fields
 from typing import Any, cast
 
 from twodof.design.second_order import SecondOrderModel, pd_pole_placement
+from twodof.models.belt import B_NOMINAL, J_NOMINAL, KT_NOMINAL
 from twodof.models.cnf import STRUCTURED_NAMES
+from twodof.models.preview import N_DEN, N_TAPS
 from twodof.models.qube import QubeParameters
-from twodof.models.switching import DiscreteSwitching2DOF
+from twodof.models.switching import K_LENGTH, DiscreteSwitching2DOF
 
 __all__ = ["DESIGNS", "apply_design"]
 
-#: Coefficients per K vector of the Switching2DOFController FMU (order 4).
-K_LENGTH = 5
 _PLANT_FIELDS = tuple(f.name for f in fields(QubeParameters))
 
 
@@ -56,8 +56,9 @@ def qube_cnf(beta: float = 0.16, alpha: float = 8.0, L_R: float = 150.0,
 
 
 def belt_2dof(parameter_set: str = "corrected", gamma: float = 2.44,
-              omega_c: float = 2 * math.pi * 10.0, xi_c: float = 0.86, J: float = 0.0046,
-              B: float = 0.0012, Kt: float = 0.53) -> dict[str, float]:
+              omega_c: float = 2 * math.pi * 10.0, xi_c: float = 0.86,
+              J: float = J_NOMINAL, B: float = B_NOMINAL, Kt: float = KT_NOMINAL
+              ) -> dict[str, float]:
     """Seed 000 K and C for the ``Switching2DOFController`` FMU.
 
     Parameters
@@ -86,8 +87,6 @@ def belt_2dof(parameter_set: str = "corrected", gamma: float = 2.44,
     return values
 
 
-#: Sizes of the PreviewController FMU's vectors: taps and denominator coefficients.
-PREVIEW_TAPS, PREVIEW_DEN = 24, 4
 
 
 def arm_preview(p: int = 4, q: int = 4, rho: float = 1.0, alpha: float = 6.25,
@@ -128,16 +127,16 @@ def arm_preview(p: int = 4, q: int = 4, rho: float = 1.0, alpha: float = 6.25,
         phi = pv.internal_model(pv.OMEGAS, pv.TAU)
     else:
         raise ValueError(f"parameter_set must be 'computed' or 'printed', got {parameter_set!r}")
-    if len(ff.taps) > PREVIEW_TAPS or len(ff.den) - 1 > PREVIEW_DEN:
+    if len(ff.taps) > N_TAPS or len(ff.den) - 1 > N_DEN:
         raise ValueError(f"the feedforward needs {len(ff.taps)} taps and {len(ff.den) - 1} "
-                         f"denominator coefficients; the FMU holds {PREVIEW_TAPS} and "
-                         f"{PREVIEW_DEN}")
+                         f"denominator coefficients; the FMU holds {N_TAPS} and "
+                         f"{N_DEN}")
     K2 = pv.K2_PRINTED
     values: dict[str, float] = {"tau": pv.TAU, "q": int(ff.q), "K2.A": float(K2.A),
                                 "K2.C": float(K2.C)}
     for name, vector, size in (("phi", phi[1:], 4), ("K2.B", K2.B, 5), ("K2.D", K2.D, 5),
-                               ("ff.num", ff.taps, PREVIEW_TAPS),
-                               ("ff.den", ff.den[1:], PREVIEW_DEN)):
+                               ("ff.num", ff.taps, N_TAPS),
+                               ("ff.den", ff.den[1:], N_DEN)):
         padded = [*map(float, vector), *[0.0] * (size - len(vector))]
         values.update({f"{name}[{i + 1}]": v for i, v in enumerate(padded)})
     return values

@@ -104,9 +104,26 @@ class TwodofSlave(Fmi2Slave):
     description: str = ""  # not a ClassVar: __init__ copies it onto the instance
     default_step: ClassVar[float | None] = None
 
+    #: The component's interface table (beside its model in :mod:`twodof.models`); a slave
+    #: that sets it takes its variables, description and default step from it.
+    table: ClassVar[Interface | None] = None
+
+    def __init_subclass__(cls, **kwargs: Any):
+        super().__init_subclass__(**kwargs)
+        table = cls.__dict__.get("table")
+        if table is not None:
+            if table.name != cls.__name__:
+                raise TypeError(f"slave {cls.__name__} is given the table of {table.name}")
+            cls.parameters, cls.derived, cls.inputs = table.parameters, table.derived, \
+                table.inputs
+            cls.outputs, cls.local_variables = table.outputs, table.local_variables
+            cls.description, cls.default_step = table.description, table.default_step
+
     @classmethod
     def interface(cls) -> Interface:
         """Return the component's interface table, as this slave declares it."""
+        if cls.table is not None and cls.table.name == cls.__name__:
+            return cls.table
         return Interface(cls.__name__, cls.description, cls.parameters, cls.derived,
                          cls.inputs, cls.outputs, cls.local_variables, cls.default_step)
 

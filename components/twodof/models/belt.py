@@ -27,9 +27,12 @@ from dataclasses import dataclass, fields, replace
 
 import numpy as np
 
+from .interface import Input, Interface, Local, Output, Parameter
 from .linear import ZOHStepper
 
-__all__ = ["BELT_VARIANTS", "BeltParameters", "BeltServo", "belt_from_code", "belt_variant"]
+__all__ = ["BELT_VARIANTS", "B_NOMINAL", "CURRENT_LIMIT", "INTERFACE", "J_NOMINAL", "KT_NOMINAL",
+           "TORQUE_LIMIT", "BeltParameters", "BeltServo", "belt_from_code",
+           "belt_variant"]
 
 #: Integer codes of the belt variants, as the FMU parameter ``belt`` takes them.
 BELT_VARIANTS = {"nominal": 0, "tight": 1, "loose": 2, "custom": 3}
@@ -37,6 +40,14 @@ BELT_VARIANTS = {"nominal": 0, "tight": 1, "loose": 2, "custom": 3}
 _TIGHT_STIFFNESS = 454.0  # N·m/rad: (2π·100 Hz)² · J_m J_l / (J_m + J_l)
 _LOOSE_STIFFNESS = 163.0  # N·m/rad: (2π·60 Hz)² · J_m J_l / (J_m + J_l)
 _BELT_DAMPING = 0.22  # N·m·s/rad: damping ratio 0.15 (tight) and 0.25 (loose)
+
+#: The nominal model P_n of seed 000 (Section V): torque constant [N·m/A], inertia [kg·m²]
+#: and viscous friction [N·m·s/rad] — the one place these numbers are written; the plant,
+#: the controller's nominal model and the design read them from here.
+KT_NOMINAL, J_NOMINAL, B_NOMINAL = 0.53, 0.0046, 0.0012
+#: Peak motor torque [N·m] (seed 000) and the current limit it sets [A], rounded as printed.
+TORQUE_LIMIT = 20.11
+CURRENT_LIMIT = 37.94  # 20.11 N·m / 0.53 N·m/A = 37.943 A
 
 
 @dataclass(frozen=True)
@@ -57,10 +68,10 @@ class BeltParameters:
         Belt damping [N·m·s/rad] (unused by the rigid model).
     """
 
-    K_t: float = 0.53
-    J_m: float = 0.0023
-    J_l: float = 0.0023
-    B_m: float = 0.0012
+    K_t: float = KT_NOMINAL
+    J_m: float = J_NOMINAL / 2
+    J_l: float = J_NOMINAL / 2
+    B_m: float = B_NOMINAL
     B_l: float = 0.0
     k_belt: float = math.inf
     c_belt: float = _BELT_DAMPING
@@ -213,3 +224,49 @@ class BeltServo:
     def set_state(self, state: list[float]) -> None:
         """Restore a state from :meth:`get_state`."""
         self._stepper.set_state(np.asarray(state, dtype=float))
+
+
+# -- interface table of the FMU ----------------------------------------------------------
+
+INTERFACE = Interface(
+    name="BeltServoPlant",
+    description="Belt-driven servomechanism (Chen & Tsai 2018): saturated motor current "
+                "and load torque in; motor angle and speed from a quantized encoder out; "
+                "belt 0 = nominal rigid model Pn, 1 = tight, 2 = loose, 3 = custom",
+    default_step=1e-4,
+    parameters=(
+        Parameter("belt", "1", "0 nominal (rigid, P = Pn), 1 tight (100 Hz), 2 loose (60 Hz), "
+                  "3 custom (k_belt, c_belt)", 0, minimum=0, maximum=3),
+        Parameter("K_t", "N.m/A", "torque constant", BeltParameters.K_t, minimum=1e-300),
+        Parameter("J_m", "kg.m2", "motor-side inertia", BeltParameters.J_m, minimum=1e-300),
+        Parameter("J_l", "kg.m2", "load-side inertia", BeltParameters.J_l, minimum=1e-300),
+        Parameter("B_m", "N.m.s/rad", "viscous friction on the motor", BeltParameters.B_m,
+                  minimum=0.0),
+        Parameter("B_l", "N.m.s/rad", "viscous friction on the load", 0.0, minimum=0.0),
+        Parameter("k_belt", "N.m/rad", "belt stiffness (belt = 3 only)", 454.0,
+                  minimum=1e-300),
+        Parameter("c_belt", "N.m.s/rad", "belt damping (belt = 3 only)", 0.22, minimum=0.0),
+        Parameter("i_min", "A", f"lower current limit (-{TORQUE_LIMIT} N.m / K_t)",
+                  -CURRENT_LIMIT, equation="seed 000, Section V"),
+        Parameter("i_max", "A", f"upper current limit ({TORQUE_LIMIT} N.m / K_t)",
+                  CURRENT_LIMIT, equation="seed 000, Section V"),
+        Parameter("encoder_counts", "1", "encoder counts per revolution (0: exact angle "
+                  "and speed)", 1048576, minimum=0),
+    ),
+    inputs=(
+        Input("i", "A", "motor current command", 0.0, limits=("i_min", "i_max"),
+              applied="i_applied", applied_description="motor current applied after "
+              "saturation"),
+        Input("tau_load", "N.m", "load torque on the load side (opposes positive motion)", 0.0),
+    ),
+    outputs=(
+        Output("omega", "rad/s", "motor speed: encoder angle difference over the step "
+               "(exact speed when encoder_counts = 0)", 0.0),
+        Output("theta", "rad", "motor angle measured by the encoder", 0.0,
+               resolution="encoder_counts", per_revolution=True),
+    ),
+    local_variables=(
+        Local("omega_exact", "rad/s", "motor speed at the end of the step", 0.0),
+        Local("omega_load", "rad/s", "load speed at the end of the step", 0.0),
+    ),
+)

@@ -11,7 +11,9 @@ import math
 import time
 from dataclasses import dataclass
 
-__all__ = ["FaultPlan", "FaultyPassThrough", "InjectedFaultError"]
+from .interface import Input, Interface, Output, Parameter
+
+__all__ = ["INTERFACE", "FaultPlan", "FaultyPassThrough", "InjectedFaultError"]
 
 
 class InjectedFaultError(RuntimeError):
@@ -58,3 +60,22 @@ class FaultyPassThrough:
     def set_state(self, state: list[float]) -> None:
         """Restore a state from :meth:`get_state`."""
         self.step_index, self.y = int(state[0]), float(state[1])
+
+
+# -- interface table of the FMU ----------------------------------------------------------
+
+INTERFACE = Interface(
+    name="FaultInjector",
+    description="Fault injection for tests: y follows u one step later; at fail_at_step "
+                "doStep fails, at nan_at_step y is NaN, at sleep_at_step doStep first "
+                "sleeps sleep_seconds (-1: never; steps count from 0)",
+    default_step=0.002,
+    parameters=(
+        Parameter("fail_at_step", "1", "doStep that fails (-1: none)", -1, minimum=-1),
+        Parameter("nan_at_step", "1", "doStep after which y is NaN (-1: none)", -1, minimum=-1),
+        Parameter("sleep_at_step", "1", "doStep that sleeps first (-1: none)", -1, minimum=-1),
+        Parameter("sleep_seconds", "s", "how long that doStep sleeps", 0.0, minimum=0.0),
+    ),
+    inputs=(Input("u", "", "signal in (any unit)", 0.0),),
+    outputs=(Output("y", "", "signal out: u of the previous step", 0.0),),
+)

@@ -24,7 +24,9 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, fields
 
-__all__ = ["DiscretePD", "PDGains"]
+from .interface import Input, Interface, Local, Output, Parameter
+
+__all__ = ["INTERFACE", "DiscretePD", "PDGains"]
 
 
 @dataclass(frozen=True)
@@ -121,3 +123,27 @@ class DiscretePD:
         """Restore a state from :meth:`get_state`."""
         self._e_prev, self._v_prev = float(state[0]), float(state[1])
         self._started = bool(state[2])
+
+
+# -- interface table of the FMU ----------------------------------------------------------
+
+INTERFACE = Interface(
+    name="PDController",
+    description="PD controller with set-point weighting and filtered derivative "
+                "s*omega_f/(s+omega_f), Tustin-discretized at the communication step",
+    default_step=0.002,
+    parameters=(
+        Parameter("Kp", "V/rad", "proportional gain", 6.10),
+        Parameter("Kd", "V.s/rad", "derivative gain", 0.25),
+        Parameter("omega_f", "rad/s", "derivative filter cut-off", 100.0, minimum=1e-12),
+        Parameter("b", "1", "set-point weight of the proportional channel", 1.0),
+        Parameter("c", "1", "set-point weight of the derivative channel", 0.0),
+    ),
+    inputs=(
+        Input("r", "rad", "reference angle", 0.0),
+        Input("y", "rad", "measured angle", 0.0),
+    ),
+    outputs=(Output("u", "V", "control voltage, held until the next sample", 0.0,
+                      discrete=True),),
+    local_variables=(Local("ydot_f", "rad/s", "filtered derivative of c r - y", 0.0),),
+)

@@ -26,7 +26,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["DiscretePreview2DOF", "PreviewGains"]
+from .interface import Input, Interface, Local, Output, Parameter
+
+__all__ = ["INTERFACE", "DiscretePreview2DOF", "PreviewGains"]
 
 
 @dataclass(frozen=True)
@@ -129,3 +131,65 @@ class DiscretePreview2DOF:
         k = j + self.x_R.size
         self.x_R = values[j:k].copy()
         self.x_K, self.u, self.u_fb, self.v, self.e_R = (float(x) for x in values[k:k + 5])
+
+
+# -- interface table of the FMU ----------------------------------------------------------
+
+#: Sizes of the coefficient vectors: internal-model order L, feedforward taps, denominator.
+L = 4
+N_TAPS = 24
+N_DEN = 4
+
+# Start values: twodof.design.registry.arm_preview() - K1 from Theorem 2 (p = q = 4, rho = 1)
+# for the nominal plant of eq. (36), injected as D_G K1, the printed K2 and phi_R at full
+# precision; a test keeps them equal.
+_PHI = (-3.9966020888675486, 5.993206025251462, -3.9966020888675486, 1.0)
+_K2_B = (9.065, 0.3251, -1.064, 1.171, -0.4335)
+_K2_D = (-613.5, -84.33, 275.7, -302.8, 112.0)
+_FF_NUM = (10.114877806364623, -11.097209104018015, 0.006928899427908419, 296.6627240419181,
+           42.95075129480918, 0.04347292556639104, -0.11079653948358725, -0.006680410026637773,
+           0.41042027422467875, -0.4126324192454458, -0.9773072502132876, 2.5594903387006016,
+           -0.025871032346961753, -0.02077075459178353, -0.36254216796415123,
+           -0.02629606923274682, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
+_FF_DEN = (0.7548000000000007, 0.0, 0.0, 0.0)
+_Q = 4
+_K2_A, _K2_C = -0.7548, 81.48
+
+
+def _vector(name: str, unit: str, what: str, values: tuple[float, ...]) -> tuple:
+    return tuple(Parameter(f"{name}[{i + 1}]", unit, f"{what} {i + 1}", v)
+                 for i, v in enumerate(values))
+
+
+INTERFACE = Interface(
+    name="PreviewController",
+    description="2DOF optimal preview tracking controller (She, Xin & Ohyama): reduced-"
+                "order K2 on [y; x_R] with the internal model of the reference, and the "
+                "preview feedforward F fed by r(t + q tau)",
+    default_step=0.01,
+    parameters=(
+        Parameter("tau", "s", "sample period the coefficients are designed for", 0.01,
+                  minimum=1e-300),
+        Parameter("q", "1", "preview steps: the input r must be r(t + q tau)", _Q, minimum=0,
+                  maximum=N_TAPS - 1),
+        *_vector("phi", "1", "internal model phi_R coefficient of lambda^", _PHI),
+        Parameter("K2.A", "1", "K2 state coefficient", _K2_A),
+        *_vector("K2.B", "1/rad", "K2 input row, on [y, x_R] entry", _K2_B),
+        Parameter("K2.C", "V", "K2 output coefficient", _K2_C),
+        *_vector("K2.D", "V/rad", "K2 feedthrough, on [y, x_R] entry", _K2_D),
+        *_vector("ff.num", "V/rad", "feedforward numerator on r(t + q tau), lambda^(i-1), i =",
+                 _FF_NUM),
+        *_vector("ff.den", "1", "feedforward denominator 1 + d1 lambda + ..., d", _FF_DEN),
+    ),
+    inputs=(
+        Input("r", "rad", "previewed reference r(t + q tau)", 0.0),
+        Input("y", "rad", "measured arm angle", 0.0),
+    ),
+    outputs=(Output("u", "V", "voltage command, held until the next sample", 0.0,
+                      discrete=True),),
+    local_variables=(
+        Local("u_fb", "V", "feedback part K2 [y; x_R]", 0.0),
+        Local("u_ff", "V", "feedforward part F r", 0.0),
+        Local("e_R", "rad", "tracking error r - y driving the internal model", 0.0),
+    ),
+)

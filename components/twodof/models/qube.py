@@ -17,9 +17,10 @@ from dataclasses import dataclass, fields
 
 import numpy as np
 
+from .interface import Derived, Input, Interface, Local, Output, Parameter
 from .linear import ZOHStepper
 
-__all__ = ["QubeParameters", "QubeServo2"]
+__all__ = ["INTERFACE", "QubeParameters", "QubeServo2"]
 
 
 @dataclass(frozen=True)
@@ -140,3 +141,42 @@ class QubeServo2:
     def set_state(self, state: list[float]) -> None:
         """Restore a state from :meth:`get_state`."""
         self._stepper.set_state(np.asarray(state, dtype=float))
+
+
+# -- interface table of the FMU ----------------------------------------------------------
+
+_POSITIVE = 1e-300  # physical parameters must be > 0
+
+
+INTERFACE = Interface(
+    name="QubeServo2",
+    description="Quanser QUBE-Servo 2 with disc (Pyrhonen et al., Table I, eqs. 18-24): "
+                "saturated motor voltage in, encoder-quantized disc angle out",
+    default_step=0.002,
+    parameters=(  # Table I of seed 002: the defaults of QubeParameters
+        Parameter("R_m", "Ohm", "terminal resistance", QubeParameters.R_m, minimum=_POSITIVE),
+        Parameter("k_t", "N.m/A", "torque constant", QubeParameters.k_t, minimum=_POSITIVE),
+        Parameter("k_m", "V.s/rad", "back-emf constant", QubeParameters.k_m, minimum=_POSITIVE),
+        Parameter("J_m", "kg.m2", "rotor inertia", QubeParameters.J_m, minimum=_POSITIVE),
+        Parameter("J_h", "kg.m2", "hub inertia", QubeParameters.J_h, minimum=_POSITIVE),
+        Parameter("m_d", "kg", "disc mass", QubeParameters.m_d, minimum=_POSITIVE),
+        Parameter("r_d", "m", "disc radius", QubeParameters.r_d, minimum=_POSITIVE),
+        Parameter("v_min", "V", "lower voltage limit of the amplifier", -15.0),
+        Parameter("v_max", "V", "upper voltage limit of the amplifier", 15.0),
+        Parameter("encoder_counts", "1", "encoder counts per revolution (0: exact angle)",
+                  2048, minimum=0),
+    ),
+    derived=(
+        Derived("J_eq", "kg.m2", "total inertia J_m + J_h + m_d r_d^2 / 2",
+                depends_on=("J_m", "J_h", "m_d", "r_d")),
+    ),
+    inputs=(
+        Input("v_m", "V", "motor voltage command", 0.0, limits=("v_min", "v_max"),
+              applied="v_applied", applied_description="motor voltage applied after saturation"),
+    ),
+    outputs=(
+        Output("theta", "rad", "disc angle measured by the encoder", 0.0,
+               resolution="encoder_counts", per_revolution=True),
+    ),
+    local_variables=(Local("omega", "rad/s", "disc speed", 0.0),),
+)

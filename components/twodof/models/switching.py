@@ -27,9 +27,11 @@ from dataclasses import dataclass, fields
 
 import numpy as np
 
+from .belt import B_NOMINAL, J_NOMINAL, KT_NOMINAL
 from .filters import TustinFilter
+from .interface import Input, Interface, Local, Output, Parameter
 
-__all__ = ["STRUCTURES", "DiscreteSwitching2DOF", "SwitchingGains"]
+__all__ = ["INTERFACE", "STRUCTURES", "DiscreteSwitching2DOF", "SwitchingGains"]
 
 #: Integer codes of the structures, as the FMU parameter ``structure`` takes them.
 STRUCTURES = {"sdof": 0, "double_loop": 1, "reference_feedforward": 2, "dynamic_switching": 3}
@@ -59,9 +61,9 @@ class SwitchingGains:
     K_den: tuple[float, ...]
     C_P: float
     C_I: float
-    Kt_n: float = 0.53
-    J_n: float = 0.0046
-    B_n: float = 0.0012
+    Kt_n: float = KT_NOMINAL
+    J_n: float = J_NOMINAL
+    B_n: float = B_NOMINAL
     omega_psi: float = 32.0
     structure: int = STRUCTURES["dynamic_switching"]
 
@@ -182,3 +184,63 @@ class DiscreteSwitching2DOF:
         if c.size > length:
             raise ValueError(f"{c.size} coefficients do not fit in {length}")
         return tuple(float(v) for v in np.concatenate([np.zeros(length - c.size), c]))
+
+
+# -- interface table of the FMU ----------------------------------------------------------
+
+#: Order of K that the parameter vectors hold (5 coefficients each, descending powers).
+K_LENGTH = 5
+
+# Start values: the "corrected" design K = (Ps/Pn) K_inf, C by pole placement, computed by
+# twodof.design.belt.design_belt(); a test keeps them equal.
+_K_NUM = (0.024787924528301888, 71.83320564528303, 14035.665844015091, 132506.26261621134,
+          33612.95806695849)
+_K_DEN = (1.0, 1395.26, 65018.7, 16810.56, 0.0)
+
+
+def _k_parameters(kind: str, values: tuple[float, ...]) -> tuple[Parameter, ...]:
+    n = len(values)
+    part = "numerator" if kind == "num" else "denominator"
+    return tuple(
+        Parameter(f"K.{kind}[{i + 1}]", "1", f"K(s) {part} coefficient of s^{n - 1 - i} "
+                  "(SI units)", values[i])
+        for i in range(n)
+    )
+
+
+INTERFACE = Interface(
+    name="Switching2DOFController",
+    description="Switching 2DOF speed controller (Chen & Tsai 2018): internal K(s), "
+                "external PI C(s), nominal model Pn and psi(s) = w/(s + w); structure "
+                "0 sdof, 1 double loop, 2 reference feedforward, 3 dynamic switching",
+    default_step=1e-4,
+    parameters=(
+        Parameter("structure", "1", "0 sdof, 1 double_loop, 2 reference_feedforward, "
+                  "3 dynamic_switching", STRUCTURES["dynamic_switching"], minimum=0, maximum=3),
+        Parameter("omega_psi", "rad/s", "break frequency of psi(s)", 32.0, minimum=1e-300),
+        *_k_parameters("num", _K_NUM),
+        *_k_parameters("den", _K_DEN),
+        Parameter("C_P", "A.s/rad", "proportional gain of the external PI controller",
+                  0.9357087198189601),
+        Parameter("C_I", "A/rad", "integral gain of the external PI controller",
+                  34.26428697736683),
+        Parameter("Kt_n", "N.m/A", "nominal model: torque constant", KT_NOMINAL,
+                  equation="seed 000, P_n"),
+        Parameter("J_n", "kg.m2", "nominal model: inertia", J_NOMINAL, minimum=1e-300,
+                  equation="seed 000, P_n"),
+        Parameter("B_n", "N.m.s/rad", "nominal model: viscous friction", B_NOMINAL,
+                  minimum=0.0, equation="seed 000, P_n"),
+    ),
+    inputs=(
+        Input("r", "rad/s", "speed command", 0.0),
+        Input("y", "rad/s", "measured motor speed", 0.0),
+    ),
+    outputs=(Output("u", "A", "current command, held until the next sample", 0.0,
+                      discrete=True),),
+    local_variables=(
+        Local("u_ref", "A", "feedforward reference input u_ref", 0.0),
+        Local("y_ref", "rad/s", "feedforward reference output y_ref = Pn u_ref", 0.0),
+        Local("u_fb", "A", "internal-loop feedback K (y_ref - y)", 0.0),
+        Local("e", "rad/s", "error seen by the external controller C", 0.0),
+    ),
+)

@@ -4,50 +4,15 @@ from __future__ import annotations
 
 from collections.abc import Mapping
 
-from twodof.fmu.slave import Input, Local, Output, Parameter, TwodofSlave
-from twodof.models.belt import BeltServo, belt_from_code
+from twodof.fmu.slave import TwodofSlave
+from twodof.models.belt import INTERFACE, BeltServo, belt_from_code
 from twodof.models.saturation import quantize
 
 
 class BeltServoPlant(TwodofSlave):
     """Belt servo: ``i`` [A] saturated to ±37.94 A, motor encoder with 2^20 counts/rev."""
 
-    description = ("Belt-driven servomechanism (Chen & Tsai 2018): saturated motor current "
-                   "and load torque in; motor angle and speed from a quantized encoder out; "
-                   "belt 0 = nominal rigid model Pn, 1 = tight, 2 = loose, 3 = custom")
-    default_step = 1e-4
-    parameters = (
-        Parameter("belt", "1", "0 nominal (rigid, P = Pn), 1 tight (100 Hz), 2 loose (60 Hz), "
-                  "3 custom (k_belt, c_belt)", 0, minimum=0, maximum=3),
-        Parameter("K_t", "N.m/A", "torque constant", 0.53, minimum=1e-300),
-        Parameter("J_m", "kg.m2", "motor-side inertia", 0.0023, minimum=1e-300),
-        Parameter("J_l", "kg.m2", "load-side inertia", 0.0023, minimum=1e-300),
-        Parameter("B_m", "N.m.s/rad", "viscous friction on the motor", 0.0012, minimum=0.0),
-        Parameter("B_l", "N.m.s/rad", "viscous friction on the load", 0.0, minimum=0.0),
-        Parameter("k_belt", "N.m/rad", "belt stiffness (belt = 3 only)", 454.0,
-                  minimum=1e-300),
-        Parameter("c_belt", "N.m.s/rad", "belt damping (belt = 3 only)", 0.22, minimum=0.0),
-        Parameter("i_min", "A", "lower current limit (-20.11 N.m / K_t)", -37.94),
-        Parameter("i_max", "A", "upper current limit (20.11 N.m / K_t)", 37.94),
-        Parameter("encoder_counts", "1", "encoder counts per revolution (0: exact angle "
-                  "and speed)", 1048576, minimum=0),
-    )
-    inputs = (
-        Input("i", "A", "motor current command", 0.0, limits=("i_min", "i_max"),
-              applied="i_applied", applied_description="motor current applied after "
-              "saturation"),
-        Input("tau_load", "N.m", "load torque on the load side (opposes positive motion)", 0.0),
-    )
-    outputs = (
-        Output("omega", "rad/s", "motor speed: encoder angle difference over the step "
-               "(exact speed when encoder_counts = 0)", 0.0),
-        Output("theta", "rad", "motor angle measured by the encoder", 0.0,
-               resolution="encoder_counts", per_revolution=True),
-    )
-    local_variables = (
-        Local("omega_exact", "rad/s", "motor speed at the end of the step", 0.0),
-        Local("omega_load", "rad/s", "load speed at the end of the step", 0.0),
-    )
+    table = INTERFACE
 
     def create_model(self, p: Mapping[str, float]) -> BeltServo:
         """Build the plant of the selected belt variant."""

@@ -1,0 +1,108 @@
+"""Interface tables: one declaration per component, read by slaves, designs and FMUs."""
+
+from __future__ import annotations
+
+import importlib
+import re
+import xml.etree.ElementTree as ET
+import zipfile
+from dataclasses import fields
+from pathlib import Path
+
+import pytest
+
+from twodof.design.belt import design_belt
+from twodof.design.registry import apply_design
+from twodof.fmu.builder import BUILTIN_FMUS
+from twodof.models import belt, preview, qube, switching
+from twodof.models.interface import Interface, Local, Output, Parameter
+
+ROOT = Path(__file__).resolve().parent.parent
+COMPONENTS = ROOT / "components" / "twodof"
+
+
+def _slave(name: str) -> type:
+    module = importlib.import_module(f"twodof.fmu.slaves.{BUILTIN_FMUS[name][:-3]}")
+    return getattr(module, name)
+
+
+MODEL_MODULES = [p.stem for p in (COMPONENTS / "models").glob("*.py")]
+
+
+@pytest.mark.parametrize("name", list(BUILTIN_FMUS))
+def test_every_slave_takes_its_table_from_its_model(name: str) -> None:
+    cls = _slave(name)
+    table = cls.interface()
+    assert table is cls.table and table.name == name
+    owners = [m for m in MODEL_MODULES
+              if getattr(importlib.import_module(f"twodof.models.{m}"), "INTERFACE", None)
+              is table]
+    assert len(owners) == 1, owners
+
+
+def test_value_references_follow_the_declaration_order() -> None:
+    table = Interface("X", parameters=(Parameter("p", start=1.0, minimum=0.0),),
+                      outputs=(Output("y", resolution="p"),),
+                      local_variables=(Local("z"),))
+    assert [(v.vr, v.name, v.causality) for v in table.variables()] == [
+        (0, "p", "parameter"), (1, "y", "output"), (2, "y_exact", "local"),
+        (3, "z", "local")]
+    with pytest.raises(ValueError, match="declared twice"):
+        Interface("X", parameters=(Parameter("a"),), local_variables=(Local("a"),)
+                  ).variables()
+
+
+@pytest.mark.fmu
+@pytest.mark.parametrize("name", list(BUILTIN_FMUS))
+def test_built_fmu_declares_exactly_the_table(name: str, fmu_dir: Path) -> None:
+    with zipfile.ZipFile(fmu_dir / f"{name}.fmu") as zf:
+        root = ET.fromstring(zf.read("modelDescription.xml"))
+    declared = [(int(v.get("valueReference")), v.get("name"), v.get("causality"))
+                for v in root.iter("ScalarVariable")]
+    table = _slave(name).interface()
+    assert declared == [(v.vr, v.name, v.causality) for v in table.variables()]
+
+
+def test_the_belt_nominal_model_is_one_fact() -> None:
+    # the plant's rigid limit, the controller's P_n and the design all use the same numbers
+    gains = switching.SwitchingGains.__dataclass_fields__
+    assert (gains["Kt_n"].default, gains["J_n"].default, gains["B_n"].default) == \
+        (belt.KT_NOMINAL, belt.J_NOMINAL, belt.B_NOMINAL)
+    table = switching.INTERFACE
+    assert (table.start("Kt_n"), table.start("J_n"), table.start("B_n")) == \
+        (belt.KT_NOMINAL, belt.J_NOMINAL, belt.B_NOMINAL)
+    plant = belt.INTERFACE
+    assert plant.start("J_m") + plant.start("J_l") == belt.J_NOMINAL
+    assert plant.start("i_max") == -plant.start("i_min") == belt.CURRENT_LIMIT
+    assert pytest.approx(belt.TORQUE_LIMIT / belt.KT_NOMINAL, abs=5e-3) == belt.CURRENT_LIMIT
+    assert apply_design("belt_2dof", {})["J_n"] == belt.J_NOMINAL
+    assert design_belt().Pn is not None
+
+
+def test_vector_sizes_come_from_the_tables() -> None:
+    assert len(switching.INTERFACE.vector("K.num")) == switching.K_LENGTH
+    assert len(switching.INTERFACE.vector("K.den")) == switching.K_LENGTH
+    assert len(preview.INTERFACE.vector("ff.num")) == preview.N_TAPS
+    assert len(preview.INTERFACE.vector("ff.den")) == preview.N_DEN
+    assert len(preview.INTERFACE.vector("phi")) == preview.L
+
+
+def test_qube_table_i_is_written_once() -> None:
+    for f in fields(qube.QubeParameters):
+        assert qube.INTERFACE.start(f.name) == f.default
+
+
+@pytest.mark.parametrize(("pattern", "home"), [
+    (r"\b0\.0046\b", "models/belt.py"),   # J of P_n (seed 000)
+    (r"\b37\.94\b", "models/belt.py"),    # current limit (seed 000)
+    (r"\b0\.0248\b", "models/qube.py"),  # r_d (seed 002, Table I)
+    (r"\b8\.4\b", "models/qube.py"),      # R_m (seed 002, Table I)
+])
+def test_paper_numbers_stand_in_one_source_file(pattern: str, home: str) -> None:
+    places = []
+    for path in COMPONENTS.rglob("*.py"):
+        for line in path.read_text().splitlines():
+            code = line.split("#")[0]
+            if re.search(pattern, code) and '"""' not in code and "``" not in code:
+                places.append(str(path.relative_to(COMPONENTS)))
+    assert set(places) <= {home}, places
