@@ -259,7 +259,13 @@ def test_stepper_step_matches_discretization() -> None:
     x0, u = s.state, np.array([0.3, 2.0])
     Phi, Gamma = zoh_discretize(s._A, s._B, 0.01)
     x1 = s.step(u, 0.01)
-    np.testing.assert_array_equal(x1, Phi @ x0 + Gamma @ u)  # same ops, bit-identical
+    # the update runs in index order (machine-independent, and what numerics.c does):
+    # bit-identical to these sums, and within rounding of numpy's BLAS products
+    by_hand = [sum((p * x for p, x in zip(row[1:], x0[1:], strict=True)), row[0] * x0[0])
+               + sum((g * v for g, v in zip(grow[1:], u[1:], strict=True)), grow[0] * u[0])
+               for row, grow in zip(Phi.tolist(), Gamma.tolist(), strict=True)]
+    np.testing.assert_array_equal(x1, by_hand)
+    np.testing.assert_allclose(x1, Phi @ x0 + Gamma @ u, rtol=1e-15, atol=1e-15)
     np.testing.assert_array_equal(s.state, x1)
 
 

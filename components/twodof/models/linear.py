@@ -14,6 +14,12 @@ with :math:`\Phi(h) = e^{A h}` and :math:`\Gamma(h) = \int_0^h e^{A \tau} d\tau 
 This module imports only numpy and the standard library, because it runs inside
 FMUs whose only third-party dependency is numpy. It therefore carries its own
 matrix exponential (:func:`expm`) instead of using :func:`scipy.linalg.expm`.
+
+Its matrix products, the LU solve and the state update are written out as loops in
+index order (each sum from the first term on, no fused multiply-add), not left to
+numpy's BLAS and LAPACK: those sum in an order that depends on the CPU kernel they
+pick. So the results are the same on every machine, and the native FMUs'
+``numerics.c``, which runs the same loops, reproduces them bit for bit.
 """
 
 from __future__ import annotations
@@ -51,23 +57,84 @@ def _pade_coefficients(m: int) -> tuple[float, ...]:
 _PADE_B = {m: _pade_coefficients(m) for m in (*_PADE_DEGREES, 13)}
 
 
+def _multiply(A: np.ndarray, B: np.ndarray) -> np.ndarray:
+    """Return ``A @ B`` for square matrices, each entry summed over k in increasing order."""
+    n = A.shape[0]
+    a, b = A.tolist(), B.tolist()
+    C = [[0.0] * n for _ in range(n)]
+    for i in range(n):
+        row = a[i]
+        for j in range(n):
+            s = row[0] * b[0][j]
+            for k in range(1, n):
+                s += row[k] * b[k][j]
+            C[i][j] = s
+    return np.array(C, dtype=np.float64).reshape(n, n)
+
+
+def _solve(P: np.ndarray, Q: np.ndarray) -> np.ndarray:
+    """Return ``P⁻¹ Q`` for square P and Q by LU with partial pivoting.
+
+    The pivot is the first row of largest ``|P[i, k]|``; multipliers are scaled by the
+    reciprocal pivot, and the triangular solves use reciprocal diagonals (the operations
+    of LAPACK's getf2 + getrs, in plain index order).
+
+    Raises
+    ------
+    numpy.linalg.LinAlgError
+        ``Singular matrix``, if a pivot is zero.
+    """
+    n = P.shape[0]
+    lu, x = P.tolist(), Q.tolist()
+    pivot, inverse = [0] * n, [0.0] * n
+    for k in range(n):
+        p, best = k, abs(lu[k][k])
+        for i in range(k + 1, n):
+            if abs(lu[i][k]) > best:
+                p, best = i, abs(lu[i][k])
+        pivot[k] = p
+        if lu[p][k] == 0.0:
+            raise np.linalg.LinAlgError("Singular matrix")
+        lu[k], lu[p] = lu[p], lu[k]
+        inverse[k] = 1.0 / lu[k][k]
+        pivot_row = lu[k]
+        for i in range(k + 1, n):
+            row = lu[i]
+            factor = row[k] * inverse[k]
+            row[k] = factor
+            for j in range(k + 1, n):
+                row[j] -= factor * pivot_row[j]
+    for k in range(n):  # row interchanges of the right-hand side, in order
+        x[k], x[pivot[k]] = x[pivot[k]], x[k]
+    for c in range(n):
+        for i in range(n):  # L y = b, unit diagonal
+            for k in range(i + 1, n):
+                x[k][c] -= lu[k][i] * x[i][c]
+        for i in range(n - 1, -1, -1):  # U x = y
+            x[i][c] *= inverse[i]
+            for k in range(i):
+                x[k][c] -= lu[k][i] * x[i][c]
+    return np.array(x, dtype=np.float64).reshape(n, n)
+
+
 def _pade_uv(M: np.ndarray, m: int) -> tuple[np.ndarray, np.ndarray]:
     """Return the odd part U and even part V of the [m/m] Padé numerator at M.
 
-    The approximant is r_m(M) = (V - U)^{-1} (V + U).
+    The approximant is r_m(M) = (V - U)^{-1} (V + U). Element-wise sums run left to
+    right, as the expressions read.
     """
     b = _PADE_B[m]
     ident = np.eye(M.shape[0])
-    M2 = M @ M
+    M2 = _multiply(M, M)
     if m == 13:
-        M4 = M2 @ M2
-        M6 = M4 @ M2
-        U = M @ (
-            M6 @ (b[13] * M6 + b[11] * M4 + b[9] * M2)
+        M4 = _multiply(M2, M2)
+        M6 = _multiply(M4, M2)
+        U = _multiply(M, (
+            _multiply(M6, b[13] * M6 + b[11] * M4 + b[9] * M2)
             + b[7] * M6 + b[5] * M4 + b[3] * M2 + b[1] * ident
-        )
+        ))
         V = (
-            M6 @ (b[12] * M6 + b[10] * M4 + b[8] * M2)
+            _multiply(M6, b[12] * M6 + b[10] * M4 + b[8] * M2)
             + b[6] * M6 + b[4] * M4 + b[2] * M2 + b[0] * ident
         )
         return U, V
@@ -76,10 +143,19 @@ def _pade_uv(M: np.ndarray, m: int) -> tuple[np.ndarray, np.ndarray]:
     odd = b[1] * ident
     V = b[0] * ident
     for k in range(1, (m - 1) // 2 + 1):
-        power = power @ M2
+        power = _multiply(power, M2)
         odd = odd + b[2 * k + 1] * power
         V = V + b[2 * k] * power
-    return M @ odd, V
+    return _multiply(M, odd), V
+
+
+def _scaling_power(x: float) -> int:
+    """Smallest s ≥ 0 with x ≤ 2^s, exactly (``ceil(log2(x))`` can round near 2^s)."""
+    power, s = 1.0, 0
+    while power < x:
+        power *= 2.0
+        s += 1
+    return s
 
 
 def expm(M: np.ndarray) -> np.ndarray:
@@ -87,8 +163,9 @@ def expm(M: np.ndarray) -> np.ndarray:
 
     Implements Higham's (2005) algorithm: the lowest Padé degree m in
     (3, 5, 7, 9) whose 1-norm bound θ_m admits ``M`` is used directly;
-    otherwise ``M`` is scaled by 2^-s with s = max(0, ceil(log2(‖M‖₁ / θ₁₃))),
-    the [13/13] approximant is evaluated and the result squared s times.
+    otherwise ``M`` is scaled by 2^-s with s = max(0, ceil(log2(‖M‖₁ / θ₁₃)))
+    (computed exactly), the [13/13] approximant is evaluated and the result
+    squared s times. Products and the solve run in index order (module docstring).
 
     Parameters
     ----------
@@ -122,17 +199,17 @@ def expm(M: np.ndarray) -> np.ndarray:
     if M.shape[0] == 0:
         return np.empty((0, 0))
 
-    norm = float(np.abs(M).sum(axis=0).max())  # induced 1-norm
+    norm = float(np.abs(M).sum(axis=0).max())  # induced 1-norm (rows summed in order)
     for m in _PADE_DEGREES:
         if norm <= _THETA[m]:
             U, V = _pade_uv(M, m)
-            return np.linalg.solve(V - U, V + U)
+            return _solve(V - U, V + U)
 
-    s = max(0, math.ceil(math.log2(norm / _THETA[13])))
+    s = _scaling_power(norm / _THETA[13])
     U, V = _pade_uv(M * math.ldexp(1.0, -s), 13)
-    E = np.linalg.solve(V - U, V + U)
+    E = _solve(V - U, V + U)
     for _ in range(s):
-        E = E @ E
+        E = _multiply(E, E)
     return E
 
 
@@ -265,6 +342,8 @@ class ZOHStepper:
             X.flags.writeable = False  # cached (Φ, Γ) must not go stale
         self._A, self._B, self._C, self._D = A, B, C, D
         self._cache: dict[float, tuple[np.ndarray, np.ndarray]] = {}
+        #: (Φ, Γ) of each cached step as nested lists, for the index-order update
+        self._rows: dict[float, tuple[list[list[float]], list[list[float]]]] = {}
         self._x0 = np.zeros(n) if x0 is None else self._check_state(x0)
         self._x = self._x0.copy()
 
@@ -318,8 +397,10 @@ class ZOHStepper:
             Phi.flags.writeable = False
             Gamma.flags.writeable = False
             if len(self._cache) >= self.max_cached_steps:
-                del self._cache[next(iter(self._cache))]  # evict the oldest
+                oldest = next(iter(self._cache))  # evict the oldest
+                del self._cache[oldest], self._rows[oldest]
             pair = self._cache[h] = (Phi, Gamma)
+            self._rows[h] = (Phi.tolist(), Gamma.tolist())
         return pair
 
     def step(self, u: np.ndarray | float, h: float) -> np.ndarray:
@@ -343,12 +424,25 @@ class ZOHStepper:
         ValueError
             If ``u`` has the wrong shape or ``h`` is not finite and positive.
         """
-        Phi, Gamma = self._discrete(float(h))
-        u = self._check_input(u)
-        x = Phi @ self._x
-        x += Gamma @ u
-        self._x = x
-        return x.copy()
+        h = float(h)
+        self._discrete(h)
+        phi, gamma = self._rows[h]
+        inputs = self._check_input(u).tolist()
+        state = self._x.tolist()
+        # x = Φ x + Γ u in index order: each product summed on its own, then added
+        new = []
+        for phi_row, gamma_row in zip(phi, gamma, strict=True):
+            s = phi_row[0] * state[0]
+            for j in range(1, len(state)):
+                s += phi_row[j] * state[j]
+            if inputs:
+                g = gamma_row[0] * inputs[0]
+                for j in range(1, len(inputs)):
+                    g += gamma_row[j] * inputs[j]
+                s += g
+            new.append(s)
+        self._x = np.array(new)
+        return self._x.copy()
 
     def output(self, u: np.ndarray | float | None = None) -> np.ndarray:
         """Return the output ``y = C x + D u`` at the current state.
