@@ -25,8 +25,9 @@ from pathlib import Path
 
 from twodof import __version__
 
-__all__ = ["BUILD_INFO_ENTRY", "BUILTIN_FMUS", "build_all", "build_fmu", "ensure_fmu", "is_current",
-           "runtime_files"]
+__all__ = ["BACKENDS", "BUILD_INFO_ENTRY", "BUILTIN_FMUS", "DEFAULT_BACKEND", "build_all",
+           "build_fmu", "ensure_fmu", "fmu_file", "is_current", "runtime_files",
+           "write_fmu_archive"]
 
 _log = logging.getLogger("twodof")
 
@@ -118,6 +119,23 @@ def _repack(raw_fmu: Path, dest: Path, build_info: dict[str, str]) -> str:
     guid = "{" + str(uuid.uuid5(uuid.NAMESPACE_URL, "twodof:" + digest.hexdigest())) + "}"
     entries["modelDescription.xml"] = description.replace(
         b'guid=""', f'guid="{guid}"'.encode(), 1)
+    write_fmu_archive(entries, dest)
+    return guid
+
+
+def write_fmu_archive(entries: dict[str, bytes], dest: Path) -> None:
+    """Write ``entries`` (archive name → content) as the FMU ``dest``, reproducibly.
+
+    Entries are written in sorted order, deflated, with a fixed timestamp and mode 0644, so
+    the same entries always give the same bytes. The file appears atomically.
+
+    Parameters
+    ----------
+    entries : dict of str to bytes
+        The archive's files, by path inside the archive.
+    dest : Path
+        The ``.fmu`` file to write (its directory must exist).
+    """
     buffer = io.BytesIO()
     with zipfile.ZipFile(buffer, "w", zipfile.ZIP_DEFLATED) as zf:
         for name in sorted(entries):
@@ -135,7 +153,6 @@ def _repack(raw_fmu: Path, dest: Path, build_info: dict[str, str]) -> str:
     except BaseException:
         Path(tmp).unlink(missing_ok=True)
         raise
-    return guid
 
 
 def build_fmu(name: str, dest_dir: Path | str) -> Path:
@@ -196,7 +213,26 @@ def _build_info(path: Path) -> dict[str, str] | None:
     return info if isinstance(info, dict) else None
 
 
-def is_current(path: Path | str, name: str) -> bool:
+#: The two implementations of every built-in FMU: native C99 (what non-Python hosts use)
+#: and pythonfmu (the readable reference). They share one interface table.
+BACKENDS = ("native", "python")
+#: The backend scenarios use unless they say otherwise.
+DEFAULT_BACKEND = "native"
+
+
+def fmu_file(name: str, fmu_dir: Path | str, backend: str = DEFAULT_BACKEND) -> Path:
+    """Where the built-in FMU ``name`` of ``backend`` lives in an FMU directory.
+
+    The pythonfmu FMUs are ``<fmu_dir>/<name>.fmu``, the native ones
+    ``<fmu_dir>/native/<name>.fmu`` (same model identifier, so they cannot share a folder).
+    """
+    if backend not in BACKENDS:
+        raise ValueError(f"backend must be one of {', '.join(BACKENDS)}, got {backend!r}")
+    base = Path(fmu_dir)
+    return (base / "native" if backend == "native" else base) / f"{name}.fmu"
+
+
+def is_current(path: Path | str, name: str, backend: str = DEFAULT_BACKEND) -> bool:
     """Whether ``path`` is the built-in FMU ``name`` built from the sources installed now.
 
     Parameters
@@ -205,32 +241,46 @@ def is_current(path: Path | str, name: str) -> bool:
         An FMU file (it may be missing).
     name : str
         A key of :data:`BUILTIN_FMUS`.
+    backend : {"python", "native"}
+        Which implementation the file must be.
 
     Returns
     -------
     bool
-        True if the file's build record names this model, this twodof version and the
-        hash of the run-time code and slave script it would be built from today.
+        True if the file's build record names this model, this twodof version, this
+        backend, and the hash of the code it would be built from today (the run-time code
+        and slave script, or the C sources with the generated header).
     """
     try:
         stat = Path(path).stat()
     except OSError:
         return False
     # a sweep resolves its FMUs for every run: judge each file version once
-    return _is_current(str(path), name, stat.st_ino, stat.st_size, stat.st_mtime_ns)
+    return _is_current(str(path), name, backend, stat.st_ino, stat.st_size, stat.st_mtime_ns)
 
 
 @functools.lru_cache(maxsize=256)
-def _is_current(path: str, name: str, inode: int, size: int, mtime_ns: int) -> bool:
+def _is_current(path: str, name: str, backend: str, inode: int, size: int,
+                mtime_ns: int) -> bool:
     info = _build_info(Path(path))
-    if info is None:
+    if info is None or info.get("model") != name or info.get("twodof_version") != __version__:
         return False
+    if backend == "native":
+        return (info.get("backend") == "native"
+                and info.get("sources_sha256") == _native_digest(name))
     tag = _runtime_hash(SLAVES_DIR / BUILTIN_FMUS[name])
-    return (info.get("model") == name and info.get("twodof_version") == __version__
-            and info.get("runtime_package") == f"twodof_rt_{tag}")
+    return info.get("backend", "python") == "python" and \
+        info.get("runtime_package") == f"twodof_rt_{tag}"
 
 
-def ensure_fmu(name: str, dest_dir: Path | str) -> Path:
+@functools.cache
+def _native_digest(name: str) -> str:
+    from twodof.fmu.native_builder import sources_digest
+
+    return sources_digest(name)
+
+
+def ensure_fmu(name: str, dest_dir: Path | str, backend: str = DEFAULT_BACKEND) -> Path:
     """Return the built-in FMU ``name`` in ``dest_dir``, building it if missing or stale.
 
     Parameters
@@ -239,24 +289,45 @@ def ensure_fmu(name: str, dest_dir: Path | str) -> Path:
         A key of :data:`BUILTIN_FMUS`.
     dest_dir : Path or str
         The FMU directory (see :func:`twodof.locations.default_fmu_dir`).
+    backend : {"python", "native"}
+        Which implementation (see :func:`fmu_file` for where each lives).
 
     Returns
     -------
     Path
-        ``dest_dir/<name>.fmu``, current with the installed sources.
+        The FMU file, current with the installed sources.
 
     Raises
     ------
     OSError
         The directory cannot be created or written.
     """
-    dest = Path(dest_dir) / f"{name}.fmu"
-    if is_current(dest, name):
+    dest = fmu_file(name, dest_dir, backend)
+    if is_current(dest, name, backend):
         return dest
     _log.info("building %s (%s)", dest, "stale" if dest.exists() else "missing")
-    return build_fmu(name, dest_dir)
+    return _build(name, dest_dir, backend)
 
 
-def build_all(dest_dir: Path | str) -> list[Path]:
-    """Build every built-in FMU into ``dest_dir``; return their paths in catalog order."""
-    return [build_fmu(name, dest_dir) for name in BUILTIN_FMUS]
+def _build(name: str, fmu_dir: Path | str, backend: str) -> Path:
+    if backend == "native":
+        from twodof.fmu.native_builder import build_native_fmu
+
+        return build_native_fmu(name, fmu_file(name, fmu_dir, backend).parent)
+    return build_fmu(name, fmu_dir)
+
+
+def build_all(dest_dir: Path | str, backend: str = "all") -> list[Path]:
+    """Build every built-in FMU into ``dest_dir``; return their paths in catalog order.
+
+    Parameters
+    ----------
+    dest_dir : Path or str
+        The FMU directory; native FMUs go to its ``native/`` folder (:func:`fmu_file`).
+    backend : {"all", "native", "python"}
+        Which implementations to build.
+    """
+    chosen = BACKENDS if backend == "all" else (backend,)
+    if any(b not in BACKENDS for b in chosen):
+        raise ValueError(f"backend must be all, native or python, got {backend!r}")
+    return [_build(name, dest_dir, b) for b in chosen for name in BUILTIN_FMUS]

@@ -1,0 +1,470 @@
+"""Build the native (C99) FMU of a component: the same FMU as the pythonfmu one, no Python.
+
+A native FMU is the shared FMI 2.0 layer ``twodof/native/fmi2/``, the numerics
+``twodof/native/numerics.c`` and one component file (``qube_servo2.c``), plus a C header
+generated here from the component's interface table (:class:`twodof.models.interface.Interface`,
+the same table the pythonfmu slave reads): value references, types, start values, ranges and
+the limit/quantization wiring. The header is generated at build time and never committed, so
+C and Python cannot drift.
+
+The build is reproducible: the GUID is a UUID-5 over the sources, the generated header and
+the model description (computed before compiling, since the binaries embed it and check it in
+``fmi2Instantiate``), the compilers run on relative paths without debug information, and the
+archive is written with sorted entries and fixed timestamps
+(:func:`twodof.fmu.builder.write_fmu_archive`).
+
+Binaries are compiled with ``zig cc`` from the ``ziglang`` package (``python -m ziglang cc``)
+for Linux (glibc 2.17 and later), Windows (x86_64, UCRT) and macOS (x86_64). The C sources go
+into ``sources/`` with ``<SourceFiles>``, so ``fmpy compile`` can rebuild the FMU elsewhere.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import importlib
+import importlib.util
+import json
+import re
+import subprocess
+import sys
+import tempfile
+import uuid
+from collections.abc import Sequence
+from pathlib import Path
+from xml.dom.minidom import parseString
+from xml.etree.ElementTree import tostring
+
+from .. import __version__
+from ..models.interface import Interface, InterfaceVariable, Parameter
+from .builder import BUILD_INFO_ENTRY, BUILTIN_FMUS, write_fmu_archive
+from .model_description import model_description
+
+__all__ = ["DEFAULT_TARGETS", "FMI2_CS_FUNCTIONS", "NATIVE_COMPONENTS", "NATIVE_DIR", "TARGETS",
+           "NativeBuildError", "build_native_fmu", "interface_header", "native_interface",
+           "native_sources", "sources_digest", "zig_version"]
+
+#: The C sources of every native FMU, under the package (package data).
+NATIVE_DIR = Path(__file__).resolve().parent.parent / "native"
+
+#: Native components: model identifier → its C file under :data:`NATIVE_DIR`.
+NATIVE_COMPONENTS: dict[str, str] = {
+    "QubeServo2": "qube_servo2.c",
+    "PDController": "pd_controller.c",
+    "BeltServoPlant": "belt_servo.c",
+    "Switching2DOFController": "switching_controller.c",
+    "CNFController": "cnf_controller.c",
+    "FaultInjector": "fault_injector.c",
+    "ArmRobotPlant": "arm_robot.c",
+    "PreviewController": "preview_controller.c",
+}
+
+#: The shared part of every native FMU, relative to :data:`NATIVE_DIR`.
+_LAYER_FILES = (
+    "twodof_component.h",
+    "numerics.h",
+    "numerics.c",
+    "filters.h",
+    "filters.c",
+    "fmi2/twodof_instance.h",
+    "fmi2/twodof_instance.c",
+    "fmi2/twodof_format.c",
+    "fmi2/twodof_model.c",
+    "fmi2/twodof_fmi2.c",
+)
+
+#: The FMI 2.0 headers, copied from fmpy's ``c-code`` folder at build time (BSD-2-Clause,
+#: license text inside each file).
+_FMI2_HEADERS = ("fmi2Functions.h", "fmi2FunctionTypes.h", "fmi2TypesPlatform.h")
+
+#: zig target → (FMI 2.0 ``binaries/`` folder, file suffix). FMI 2.0 names no folder for
+#: arm64 macOS (only darwin32/darwin64; FMI 3 adds aarch64-darwin), so ``aarch64-macos``
+#: is not built: an FMI 2.0 importer would not look for it.
+TARGETS: dict[str, tuple[str, str]] = {
+    "x86_64-linux-gnu.2.17": ("linux64", ".so"),
+    "x86_64-windows-gnu": ("win64", ".dll"),
+    "x86_64-macos": ("darwin64", ".dylib"),
+}
+DEFAULT_TARGETS: tuple[str, ...] = tuple(TARGETS)
+
+#: Flags of every compile. No FMA contraction: the results must not depend on the compiler.
+#: ``-s`` (no symbols, no debug information) keeps paths out of the binaries.
+_CFLAGS = ("-std=c99", "-O2", "-fvisibility=hidden", "-ffp-contract=off", "-Wall", "-Wextra",
+           "-DNDEBUG", "-shared", "-s")
+
+#: Every function of the FMI 2.0 Co-Simulation API, all exported by a native FMU.
+FMI2_CS_FUNCTIONS: tuple[str, ...] = (
+    "fmi2GetTypesPlatform", "fmi2GetVersion", "fmi2SetDebugLogging", "fmi2Instantiate",
+    "fmi2FreeInstance", "fmi2SetupExperiment", "fmi2EnterInitializationMode",
+    "fmi2ExitInitializationMode", "fmi2Terminate", "fmi2Reset", "fmi2GetReal",
+    "fmi2GetInteger", "fmi2GetBoolean", "fmi2GetString", "fmi2SetReal", "fmi2SetInteger",
+    "fmi2SetBoolean", "fmi2SetString", "fmi2GetFMUstate", "fmi2SetFMUstate",
+    "fmi2FreeFMUstate", "fmi2SerializedFMUstateSize", "fmi2SerializeFMUstate",
+    "fmi2DeSerializeFMUstate", "fmi2GetDirectionalDerivative", "fmi2SetRealInputDerivatives",
+    "fmi2GetRealOutputDerivatives", "fmi2DoStep", "fmi2CancelStep", "fmi2GetStatus",
+    "fmi2GetRealStatus", "fmi2GetIntegerStatus", "fmi2GetBooleanStatus", "fmi2GetStringStatus",
+)
+
+_GUID_PLACEHOLDER = ""
+_GUID_RE = re.compile(rb'guid="[^"]*"')
+_C_TYPES = {"Real": "TWODOF_REAL", "Integer": "TWODOF_INTEGER", "Boolean": "TWODOF_BOOLEAN"}
+_C_CAUSALITIES = {"parameter": "TWODOF_PARAMETER",
+                  "calculatedParameter": "TWODOF_CALCULATED_PARAMETER",
+                  "input": "TWODOF_INPUT", "output": "TWODOF_OUTPUT", "local": "TWODOF_LOCAL"}
+
+
+class NativeBuildError(RuntimeError):
+    """Building a native FMU failed; one line naming the component, target and cause."""
+
+
+# -- the interface as C ------------------------------------------------------------------------
+
+
+def native_interface(name: str) -> Interface:
+    """Return the interface table of the built-in component ``name``.
+
+    Parameters
+    ----------
+    name : str
+        A key of :data:`NATIVE_COMPONENTS` (the model identifier).
+
+    Returns
+    -------
+    Interface
+        ``SlaveClass.interface()`` of its pythonfmu slave script.
+
+    Raises
+    ------
+    KeyError
+        If ``name`` has no native component.
+    """
+    if name not in NATIVE_COMPONENTS:
+        raise KeyError(f"no native component {name!r} (native: {', '.join(NATIVE_COMPONENTS)})")
+    module = importlib.import_module(f"twodof.fmu.slaves.{Path(BUILTIN_FMUS[name]).stem}")
+    interface = getattr(module, name).interface()
+    assert isinstance(interface, Interface)
+    return interface
+
+
+def _identifier(name: str) -> str:
+    """Return a C identifier for an FMI name: ``K.num[1]`` → ``K_num_1_``."""
+    return re.sub(r"\W", "_", name)
+
+
+def _c_string(text: str) -> str:
+    return '"' + text.replace("\\", "\\\\").replace('"', '\\"') + '"'
+
+
+def _c_double(value: float | int | bool) -> str:
+    """Return a C literal of the double ``float(value)`` that reads back exactly."""
+    x = float(value)
+    if x != x:
+        raise ValueError("NaN has no place in an interface table")
+    if x in (float("inf"), float("-inf")):
+        return "INFINITY" if x > 0 else "-INFINITY"
+    return repr(x)
+
+
+def _comment(text: str) -> str:
+    return text.replace("*/", "* /")
+
+
+def _range_text(spec: Parameter) -> str:
+    """Print the range as slave.py does: ``f"[{lo}, {hi}]"``, ±inf for a missing bound."""
+    lo = -float("inf") if spec.minimum is None else spec.minimum
+    hi = float("inf") if spec.maximum is None else spec.maximum
+    return f"[{lo}, {hi}]"
+
+
+def _variable_row(var: InterfaceVariable) -> str:
+    spec = var.spec
+    if isinstance(spec, Parameter):
+        lo = "-INFINITY" if spec.minimum is None else _c_double(spec.minimum)
+        hi = "INFINITY" if spec.maximum is None else _c_double(spec.maximum)
+        infinite, text = int(spec.allow_infinite), _c_string(_range_text(spec))
+    else:
+        lo, hi, infinite, text = "-INFINITY", "INFINITY", 0, '""'
+    return (f"    {{{_c_string(spec.name)}, {_C_TYPES[var.type]}, "
+            f"{_C_CAUSALITIES[var.causality]}, {_c_double(spec.start)}, {lo}, {hi}, {infinite}, "
+            f"{text}}},")
+
+
+def interface_header(interface: Interface, header: str, guid: str) -> str:
+    """Write the C header of a component from its interface table.
+
+    Parameters
+    ----------
+    interface : Interface
+        The component's table.
+    header : str
+        File name of the header (``qube_servo2_interface.h``), for the include guard.
+    guid : str
+        The FMU's GUID, embedded as ``TWODOF_GUID`` and checked by ``fmi2Instantiate``.
+
+    Returns
+    -------
+    str
+        ``VR_<name>`` value references, ``IN_<input>`` indices and the static
+        ``twodof_interface`` table that ``twodof_component.h`` describes.
+
+    Raises
+    ------
+    ValueError
+        If two names map to the same C identifier.
+    """
+    if len(guid) >= 48:  # TwodofSnapshot.guid holds 47 characters
+        raise ValueError(f"{interface.name}: GUID {guid!r} is too long")
+    variables = interface.variables()
+    macros = [_identifier(v.name) for v in variables]
+    if len(set(macros)) != len(macros):
+        raise ValueError(f"{interface.name}: variable names collide as C identifiers: {macros}")
+    guard = _identifier(header).upper()
+    lines = [
+        f"/* {header}: the interface table of {interface.name}, generated by",
+        "   twodof.fmu.native_builder from the component's twodof.models.interface.Interface.",
+        "   Do not edit and do not commit: it is written anew by every build. */",
+        f"#ifndef {guard}",
+        f"#define {guard}",
+        "",
+        "#include <math.h> /* INFINITY (a constant: nothing of libm is linked) */",
+        "#include <stddef.h>",
+        "",
+        '#include "twodof_component.h"',
+        "",
+        f"#define TWODOF_MODEL_IDENTIFIER {_c_string(interface.name)}",
+        f"#define TWODOF_GUID {_c_string(guid)}",
+        "",
+        "/* value references: the positions in Interface.variables() */",
+    ]
+    for var, macro in zip(variables, macros, strict=True):
+        unit = f" [{var.spec.unit}]" if var.spec.unit else ""
+        lines.append(f"#define VR_{macro} {var.vr} /* {var.causality} {var.type}{unit}: "
+                     f"{_comment(var.spec.description)} */")
+    lines += [f"#define TWODOF_N_VARIABLES {len(variables)}", "",
+              "/* inputs: index into the applied-input array u of step() */"]
+    for i, spec in enumerate(interface.inputs):
+        lines.append(f"#define IN_{_identifier(spec.name)} {i}")
+    lines += [f"#define TWODOF_N_INPUTS {len(interface.inputs)}", "",
+              "static const TwodofVariable twodof_variables[TWODOF_N_VARIABLES] = {",
+              "    /* name, type, causality, start, minimum, maximum, allow_infinite, range */"]
+    lines += [_variable_row(v) for v in variables]
+    lines.append("};")
+    def ref(name: str | None) -> str:
+        return f"VR_{_identifier(name)}" if name else "-1"
+
+    inputs = [
+        f"    {{{_c_string(i.name)}, {ref(i.name)}, {ref(i.limits[0] if i.limits else None)}, "
+        f"{ref(i.limits[1] if i.limits else None)}, {ref(i.applied)}}},"
+        for i in interface.inputs
+    ]
+    quantizers = [
+        f"    {{{_c_string(o.name)}, {ref(o.name)}, {ref(o.exact or o.name + '_exact')}, "
+        f"{ref(o.resolution)}, {int(o.per_revolution)}}},"
+        for o in interface.outputs if o.resolution
+    ]
+    lines += _table("TwodofInput", "twodof_inputs",
+                    "name, vr, lower limit vr, upper limit vr, applied vr (-1: none)", inputs)
+    lines += _table("TwodofQuantizer", "twodof_quantizers",
+                    "name, output vr, exact vr, resolution vr, per revolution", quantizers)
+    lines += [
+        "",
+        "static const TwodofInterface twodof_interface = {",
+        "    TWODOF_MODEL_IDENTIFIER, TWODOF_GUID,",
+        "    TWODOF_N_VARIABLES, twodof_variables,",
+        f"    TWODOF_N_INPUTS, {'twodof_inputs' if inputs else 'NULL'},",
+        f"    {len(quantizers)}, {'twodof_quantizers' if quantizers else 'NULL'}",
+        "};",
+        "",
+        f"#endif /* {guard} */",
+        "",
+    ]
+    return "\n".join(lines)
+
+
+def _table(ctype: str, name: str, columns: str, rows: list[str]) -> list[str]:
+    """Write a static C array, or nothing when empty (C99 has no empty arrays)."""
+    if not rows:
+        return []
+    return ["", f"static const {ctype} {name}[{len(rows)}] = {{", f"    /* {columns} */", *rows,
+            "};"]
+
+
+# -- sources and identity ----------------------------------------------------------------------
+
+
+def _header_name(name: str) -> str:
+    return Path(NATIVE_COMPONENTS[name]).stem + "_interface.h"
+
+
+def _fmi2_headers() -> dict[str, bytes]:
+    """Read the FMI 2.0 headers that fmpy ships in its ``c-code`` folder."""
+    spec = importlib.util.find_spec("fmpy")
+    if spec is None or not spec.submodule_search_locations:
+        raise NativeBuildError("fmpy is not installed: its c-code/ holds the FMI 2.0 headers")
+    code = Path(next(iter(spec.submodule_search_locations))) / "c-code"
+    try:
+        return {header: (code / header).read_bytes() for header in _FMI2_HEADERS}
+    except OSError as exc:
+        raise NativeBuildError(f"FMI 2.0 headers not found in {code}: {exc}") from None
+
+
+def native_sources(name: str, guid: str = _GUID_PLACEHOLDER) -> dict[str, bytes]:
+    """Return the files of ``sources/`` of the native FMU ``name``, by file name.
+
+    Parameters
+    ----------
+    name : str
+        A key of :data:`NATIVE_COMPONENTS`.
+    guid : str
+        GUID written into the generated header (empty: the placeholder hashed for the GUID).
+
+    Returns
+    -------
+    dict of str to bytes
+        One flat folder: the FMI layer, the numerics, the component file, its generated
+        header and the FMI 2.0 headers (every include resolves in that one folder).
+    """
+    files = {Path(rel).name: (NATIVE_DIR / rel).read_bytes()
+             for rel in (*_LAYER_FILES, NATIVE_COMPONENTS[name])}
+    files.update(_fmi2_headers())
+    files[_header_name(name)] = interface_header(native_interface(name), _header_name(name),
+                                                 guid).encode()
+    return files
+
+
+def _description_xml(name: str, sources: Sequence[str], guid: str) -> bytes:
+    """``modelDescription.xml`` of the native FMU, formatted as pythonfmu formats it."""
+    root = model_description(native_interface(name),
+                             generation_tool=f"twodof {__version__} (native C99)",
+                             source_files=sorted(s for s in sources if s.endswith(".c")))
+    text = parseString(tostring(root, "UTF-8")).toprettyxml(encoding="UTF-8")
+    return _GUID_RE.sub(f'guid="{guid}"'.encode(), text, count=1)
+
+
+def sources_digest(name: str) -> str:
+    """SHA-256 over everything the native FMU ``name`` is built from (not the binaries).
+
+    The sources with the GUID placeholder in the generated header, and the model description
+    without GUID: the interface, the C code and the twodof version. The GUID is a UUID-5 of
+    it; the build record keeps it, so a staleness check needs no compiler.
+    """
+    sources = native_sources(name)
+    entries = {f"sources/{n}": data for n, data in sources.items()}
+    entries["modelDescription.xml"] = _description_xml(name, list(sources), _GUID_PLACEHOLDER)
+    digest = hashlib.sha256()
+    for entry in sorted(entries):
+        digest.update(entry.encode() + b"\0" + hashlib.sha256(entries[entry]).digest())
+    return digest.hexdigest()
+
+
+def _guid(digest: str) -> str:
+    return "{" + str(uuid.uuid5(uuid.NAMESPACE_URL, "twodof-native:" + digest)) + "}"
+
+
+# -- compiling ---------------------------------------------------------------------------------
+
+
+def _first_error_line(text: str) -> str:
+    """Return the compiler's first error line (``error:``), else its first line of output."""
+    lines = [line.strip() for line in text.splitlines() if line.strip()]
+    for marker in ("error:", "error"):
+        for line in lines:
+            if marker in line.lower():
+                return line
+    return lines[0] if lines else "no output"
+
+
+def zig_version() -> str:
+    """Return the version of the ``ziglang`` toolchain (``python -m ziglang version``)."""
+    if importlib.util.find_spec("ziglang") is None:
+        raise NativeBuildError("the ziglang package is not installed (pip install ziglang): "
+                               "native FMUs are compiled with its zig cc")
+    proc = subprocess.run([sys.executable, "-m", "ziglang", "version"], capture_output=True,
+                          text=True, check=False)
+    if proc.returncode != 0:
+        raise NativeBuildError(f"python -m ziglang version failed: "
+                               f"{_first_error_line(proc.stderr + proc.stdout)}")
+    return proc.stdout.strip()
+
+
+def _target_flags(target: str, library: str) -> list[str]:
+    if "windows" in target:
+        return []  # a PE DLL is position independent; zig writes no timestamp into it
+    flags = ["-fPIC"]
+    if "macos" in target:
+        flags.append(f"-Wl,-install_name,@rpath/{library}")  # not the build path
+    return flags
+
+
+def _compile(name: str, target: str, src: Path, work: Path) -> bytes:
+    """Compile the sources in ``src`` for one zig target; return the library's bytes."""
+    folder, suffix = TARGETS[target]
+    out = work / folder
+    out.mkdir()
+    library = name + suffix
+    # relative paths only, and no debug information: nothing of this machine in the binary
+    rel = Path("..") / src.name
+    c_files = sorted(p.name for p in src.iterdir() if p.suffix == ".c")
+    command = [sys.executable, "-m", "ziglang", "cc", "-target", target, *_CFLAGS,
+               *_target_flags(target, library), "-I", str(rel),
+               *[str(rel / f) for f in c_files], "-o", library]
+    proc = subprocess.run(command, cwd=out, capture_output=True, text=True, check=False)
+    if proc.returncode != 0 or not (out / library).is_file():
+        raise NativeBuildError(f"{name}: zig cc for {target} failed: "
+                               f"{_first_error_line(proc.stderr + proc.stdout)}")
+    return (out / library).read_bytes()
+
+
+def build_native_fmu(name: str, dest_dir: Path | str,
+                     targets: Sequence[str] = DEFAULT_TARGETS) -> Path:
+    """Build the native FMU of the built-in component ``name`` into ``dest_dir``.
+
+    Parameters
+    ----------
+    name : str
+        A key of :data:`NATIVE_COMPONENTS` (the model identifier).
+    dest_dir : Path or str
+        Output directory, created if needed; the FMU is written as ``<name>.fmu``.
+    targets : sequence of str
+        zig targets to compile, keys of :data:`TARGETS` (default: all three).
+
+    Returns
+    -------
+    Path
+        The written FMU: ``modelDescription.xml``, ``binaries/<platform>/<name>.<ext>``,
+        ``sources/`` and the build record ``resources/twodof_fmu.json``.
+
+    Raises
+    ------
+    KeyError
+        If ``name`` has no native component or a target is unknown.
+    NativeBuildError
+        If the toolchain is missing or a compile fails (names the target and the first
+        error line of the compiler).
+    """
+    unknown = [t for t in targets if t not in TARGETS]
+    if unknown:
+        raise KeyError(f"unknown targets {unknown} (known: {', '.join(TARGETS)})")
+    dest_dir = Path(dest_dir)
+    dest_dir.mkdir(parents=True, exist_ok=True)
+    digest = sources_digest(name)
+    guid = _guid(digest)
+    sources = native_sources(name, guid)
+    compiler = zig_version()
+    entries = {f"sources/{n}": data for n, data in sources.items()}
+    entries["modelDescription.xml"] = _description_xml(name, list(sources), guid)
+    with tempfile.TemporaryDirectory(prefix="twodof_native_") as tmp:
+        src = Path(tmp) / "src"
+        src.mkdir()
+        for file, data in sources.items():
+            (src / file).write_bytes(data)
+        for target in targets:
+            folder, suffix = TARGETS[target]
+            entries[f"binaries/{folder}/{name}{suffix}"] = _compile(name, target, src,
+                                                                    Path(tmp))
+    record = {"model": name, "twodof_version": __version__, "backend": "native",
+              "sources_sha256": digest, "guid": guid, "compiler": f"zig {compiler}",
+              "targets": {TARGETS[t][0]: t for t in targets}}
+    entries[BUILD_INFO_ENTRY] = (json.dumps(record, indent=2, sort_keys=True) + "\n").encode()
+    dest = dest_dir / f"{name}.fmu"
+    write_fmu_archive(entries, dest)
+    return dest

@@ -1,0 +1,126 @@
+/*
+ * twodof_instance.h -- the FMI layer's own data: one instance, its snapshot layout, logging and
+ * the call-sequence state machine. Internal to fmi2/; components never include it.
+ */
+#ifndef TWODOF_INSTANCE_H
+#define TWODOF_INSTANCE_H
+
+#include <stddef.h>
+#include <stdint.h>
+
+#include "fmi2Functions.h"
+#include "twodof_component.h"
+
+/* -- the FMI 2.0 Co-Simulation states this FMU can be in (bit masks) ----------------------- */
+/* instantiated -> initialization mode -> step complete -> terminated; any call that returns
+ * fmi2Error leaves the instance in the error state (FMI 2.0, 2.1.3), from which only getters,
+ * fmi2SetFMUstate, fmi2Reset and fmi2FreeInstance lead on. The FMU never steps
+ * asynchronously (no pending/failed/canceled states) and never returns fmi2Fatal. */
+#define TWODOF_INSTANTIATED 0x01u
+#define TWODOF_INITIALIZATION_MODE 0x02u
+#define TWODOF_STEP_COMPLETE 0x04u
+#define TWODOF_TERMINATED 0x08u
+#define TWODOF_ERROR 0x10u
+#define TWODOF_ANY_STATE 0x1Fu
+
+/* -- log categories, as declared in modelDescription.xml (one bit each) --------------------- */
+#define TWODOF_LOG_WARNING 0x01u
+#define TWODOF_LOG_DISCARD 0x02u
+#define TWODOF_LOG_ERROR 0x04u
+#define TWODOF_LOG_FATAL 0x08u
+#define TWODOF_LOG_ALL 0x10u
+#define TWODOF_LOG_EVERYTHING 0x1Fu
+
+/* -- a snapshot: everything an instance computes with, as one flat block of bytes ---------- */
+/* The live state of an instance has exactly this layout, so fmi2GetFMUstate, fmi2SetFMUstate
+ * and (de)serialization are plain copies: header, values[n_values] (every variable as a
+ * double, value reference = index), resolutions[n_quantizers], then the component's model
+ * state (model_size bytes, at a 16-byte boundary). Byte order and sizes are those of the
+ * platform: a serialized state is read back on the same platform only (magic and size say). */
+#define TWODOF_STATE_MAGIC 0x46444F54u /* "TODF" in little-endian byte order */
+#define TWODOF_STATE_VERSION 1u
+
+typedef struct {
+    uint32_t magic;
+    uint32_t version;
+    uint64_t size;          /* bytes of the whole snapshot, this header included */
+    char guid[48];          /* the FMU's GUID: a snapshot of another FMU is refused */
+    uint64_t n_values;
+    uint64_t n_quantizers;
+    uint64_t model_size;
+    uint32_t phase;         /* one of the TWODOF_* states above */
+    uint32_t reserved;
+    double time;            /* start time, then the end of the last step [s] */
+} TwodofSnapshot;
+
+/** One FMU instance (allocated in one block by fmi2Instantiate). */
+typedef struct {
+    const TwodofComponent *component;
+    fmi2CallbackLogger logger;
+    fmi2ComponentEnvironment environment;
+    fmi2CallbackAllocateMemory allocate;  /* the host's, or calloc */
+    fmi2CallbackFreeMemory release;       /* the host's, or free */
+    unsigned log_enabled;                 /* TWODOF_LOG_* bits */
+    const char *name;
+    TwodofSnapshot *live;                 /* the instance's state */
+    double *values;                       /* into live */
+    double *resolutions;                  /* into live: step of each quantizer, 0 = off */
+    void *model;                          /* into live: the component's model state */
+    double *applied;                      /* inputs as applied in the current step */
+} TwodofInstance;
+
+/** Bytes of a snapshot of this component (a multiple of 16). */
+size_t twodof_snapshot_size(const TwodofComponent *component);
+
+/** Create an instance (NULL on failure, logged); values at their start values. */
+TwodofInstance *twodof_instance_new(const TwodofComponent *component, const char *name,
+                                    const fmi2CallbackFunctions *functions, int logging_on);
+
+/** Free an instance with the allocator it was created with. */
+void twodof_instance_free(TwodofInstance *inst);
+
+/** Back to the state right after fmi2Instantiate (start values, model state zero). */
+void twodof_instance_reset(TwodofInstance *inst);
+
+/** Whether snap is a complete snapshot of this FMU (same GUID, sizes and version). */
+int twodof_snapshot_matches(const TwodofInstance *inst, const TwodofSnapshot *snap,
+                            size_t size);
+
+/** Point values/resolutions/model of a snapshot block (used for the live state). */
+void twodof_snapshot_parts(TwodofSnapshot *snap, double **values, double **resolutions,
+                           void **model);
+
+/* -- logging ------------------------------------------------------------------------------ */
+
+/** Log a message (printf format) with the category of its status, if that is enabled. */
+void twodof_log(const TwodofInstance *inst, fmi2Status status, const char *format, ...)
+#if defined(__GNUC__)
+    __attribute__((format(printf, 3, 4)))
+#endif
+    ;
+
+/** Log an error, put the instance into the error state and return fmi2Error. */
+fmi2Status twodof_error(TwodofInstance *inst, const char *format, ...)
+#if defined(__GNUC__)
+    __attribute__((format(printf, 2, 3)))
+#endif
+    ;
+
+/** Enable or disable the log category named name; 0 if there is no such category. */
+int twodof_set_category(TwodofInstance *inst, const char *name, int on);
+
+/** 1 if the instance is in one of the states of mask, else log the wrong call and return 0. */
+int twodof_allowed(TwodofInstance *inst, const char *function, unsigned mask);
+
+/* -- the behaviour of twodof/fmu/slave.py (twodof_model.c) --------------------------------- */
+
+/** fmi2ExitInitializationMode: check parameters, limits, resolutions; set up the model. */
+fmi2Status twodof_exit_initialization(TwodofInstance *inst);
+
+/** fmi2DoStep: check and clip the inputs, step the model, quantize the outputs. */
+fmi2Status twodof_do_step(TwodofInstance *inst, double t, double h);
+
+/** Print the value of variable vr as the Python slave does (repr, int, True/False). */
+char *twodof_format_value(const TwodofInstance *inst, size_t vr, char *buf, size_t size);
+
+#endif /* TWODOF_INSTANCE_H */

@@ -1,0 +1,163 @@
+/*
+ * twodof_component.h -- the API between the shared FMI 2.0 layer (fmi2/) and one component.
+ *
+ * A native twodof FMU is three parts:
+ *
+ *   fmi2/                 the FMI 2.0 Co-Simulation layer, written once: instance data, the
+ *                         call-sequence state machine, logging, parameter and limit checks,
+ *                         clipping of actuating inputs, quantization of measured outputs,
+ *                         NaN/inf input checks, FMU state get/set/serialize;
+ *   <component>_interface.h
+ *                         GENERATED at build time by twodof.fmu.native_builder from the
+ *                         component's Python interface table (twodof.models.interface): value
+ *                         references VR_<name>, input indices IN_<name>, and the tables below
+ *                         (never edit or commit it: C and Python cannot drift);
+ *   <component>.c         the model equations only, through the API of this header.
+ *
+ * Writing a component
+ * -------------------
+ * 1. Include the generated header (it includes this one) and, if needed, numerics.h:
+ *        #include "qube_servo2_interface.h"
+ *        #include "numerics.h"
+ * 2. Declare the model state as ONE plain struct: no pointers, fixed sizes (the layer copies
+ *    it with memcpy for fmi2GetFMUstate and serializes its bytes). It starts all zero after
+ *    fmi2Instantiate and fmi2Reset.
+ * 3. Write two functions (return TWODOF_OK, or twodof_fail(error, "...") on failure):
+ *
+ *    setup(state, values, error)
+ *        Called by fmi2ExitInitializationMode once the layer has checked every parameter
+ *        (range, finiteness), the limits of the actuating inputs and the resolutions. Read
+ *        parameters from values[VR_<name>]; build the model in *state; write the calculated
+ *        parameters (values[VR_<derived>]) and the EXACT initial values of outputs and locals
+ *        whose start value does not hold (the Python slave's create_model + initial_values).
+ *
+ *    step(state, values, u, t, h, error)
+ *        Advance the model over [t, t + h) with the inputs as applied: u[IN_<input>] is the
+ *        input sampled at t, already checked finite and clipped to its limits (never read
+ *        values[VR_<input>], which holds the unclipped value). Write the EXACT (unquantized)
+ *        values at t + h of every output and local into values[VR_<name>] (the Python
+ *        slave's advance). h > 0 and finite is guaranteed.
+ *
+ *    After setup and after every step the layer quantizes each quantized output: it moves the
+ *    exact value you wrote to its "<name>_exact" local and replaces the output by
+ *    resolution * round_half_even(exact / resolution). So write every quantized output in
+ *    every step (and in setup), always the exact value.
+ * 4. Define the one descriptor the layer links against:
+ *        const TwodofComponent twodof_component = {
+ *            &twodof_interface, sizeof(QubeState), qube_setup, qube_step
+ *        };
+ * 5. Add the model identifier and file to NATIVE_COMPONENTS in twodof/fmu/native_builder.py.
+ *
+ * Rules: C99, no dynamic allocation, no global mutable data (several instances run in one
+ * process), no I/O. Error texts should be the ones the Python model raises, so both
+ * backends log the same messages; twodof_format_real() prints a double as Python's repr().
+ */
+#ifndef TWODOF_COMPONENT_H
+#define TWODOF_COMPONENT_H
+
+#include <stddef.h>
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+/* -- the interface table (filled in by the generated header) -------------------------------- */
+
+/** FMI base type of a variable; every value is stored as a double in the values array. */
+typedef enum { TWODOF_REAL = 0, TWODOF_INTEGER = 1, TWODOF_BOOLEAN = 2 } TwodofType;
+
+/** FMI causality of a variable (the order of Interface.variables()). */
+typedef enum {
+    TWODOF_PARAMETER = 0,
+    TWODOF_CALCULATED_PARAMETER = 1,
+    TWODOF_INPUT = 2,
+    TWODOF_OUTPUT = 3,
+    TWODOF_LOCAL = 4
+} TwodofCausality;
+
+/** One variable; its value reference is its index in TwodofInterface.variables. */
+typedef struct {
+    const char *name;        /* FMI name, e.g. "R_m" or "K.num[1]" */
+    TwodofType type;
+    TwodofCausality causality;
+    double start;            /* start value (Boolean: 0 or 1) */
+    double minimum;          /* declared range of a parameter; -INFINITY / INFINITY if none */
+    double maximum;
+    int allow_infinite;      /* a Real parameter may be +-inf (NaN never) */
+    const char *range_text;  /* "[lo, hi]" exactly as the Python slave prints the range */
+} TwodofVariable;
+
+/** One input, in declaration order (its index is IN_<name>). */
+typedef struct {
+    const char *name;
+    int vr;                  /* the input variable */
+    int lower_vr;            /* limit parameters of an actuating input, -1 if none */
+    int upper_vr;
+    int applied_vr;          /* output holding the applied (clipped) value, -1 if none */
+} TwodofInput;
+
+/** One quantized output: output = resolution * round(exact / resolution). */
+typedef struct {
+    const char *name;
+    int output_vr;
+    int exact_vr;            /* the local "<name>_exact" */
+    int resolution_vr;       /* the resolution parameter */
+    int per_revolution;      /* the parameter holds counts per revolution, not a step */
+} TwodofQuantizer;
+
+/** Everything the generated header says about a component. */
+typedef struct {
+    const char *model_identifier;
+    const char *guid;
+    size_t n_variables;
+    const TwodofVariable *variables;
+    size_t n_inputs;
+    const TwodofInput *inputs;
+    size_t n_quantizers;
+    const TwodofQuantizer *quantizers;
+} TwodofInterface;
+
+/* -- the component ------------------------------------------------------------------------- */
+
+#define TWODOF_OK 0
+#define TWODOF_FAILED 1
+#define TWODOF_MESSAGE_SIZE 512
+
+/** Error text of a failed setup or step (logged by the layer after its own prefix). */
+typedef struct {
+    char text[TWODOF_MESSAGE_SIZE];
+} TwodofMessage;
+
+/** Build the model from checked parameters; write derived values and initial outputs. */
+typedef int (*TwodofSetupFunction)(void *state, double *values, TwodofMessage *error);
+
+/** Advance over [t, t + h) with applied inputs u; write exact outputs and locals at t + h. */
+typedef int (*TwodofStepFunction)(void *state, double *values, const double *u, double t,
+                                  double h, TwodofMessage *error);
+
+typedef struct {
+    const TwodofInterface *interface;
+    size_t state_size;       /* sizeof the component's model-state struct */
+    TwodofSetupFunction setup;
+    TwodofStepFunction step;
+} TwodofComponent;
+
+/** The one component of this FMU, defined in <component>.c. */
+extern const TwodofComponent twodof_component;
+
+/* -- helpers for components (implemented in fmi2/twodof_format.c) ------------------------- */
+
+/** Copy text into *error and return TWODOF_FAILED. */
+int twodof_fail(TwodofMessage *error, const char *text);
+
+/**
+ * Write x as Python's repr(float) does ("0.002", "1e-05", "inf", "nan", "-0.0", "2048.0"),
+ * so that messages match the Python backend. Returns buf. size >= 32 always suffices.
+ */
+char *twodof_format_real(char *buf, size_t size, double x);
+
+#ifdef __cplusplus
+}
+#endif
+
+#endif /* TWODOF_COMPONENT_H */
