@@ -2,13 +2,15 @@
 
 from __future__ import annotations
 
+import os
 import shutil
+import sys
 from collections.abc import Callable
 from pathlib import Path
 
 import pytest
 
-from twodof.fmu.builder import build_all
+from twodof.fmu.builder import BACKENDS, build_all, fmu_file
 from twodof.runner import ScenarioResult, run_scenario
 from twodof.scenario import load_scenario
 from twodof.thirdparty import fetch_thirdparty, thirdparty_dir
@@ -19,10 +21,20 @@ SCENARIOS = ROOT / "scenarios"
 
 @pytest.fixture(scope="session")
 def fmu_dir(tmp_path_factory: pytest.TempPathFactory) -> Path:
-    """Directory holding every FMU that `twodof build` writes."""
+    """Directory holding every FMU that `twodof build` writes (both backends).
+
+    The pythonfmu FMUs are ``<dir>/<name>.fmu``, the native ones ``<dir>/native/<name>.fmu``
+    (:func:`twodof.fmu.builder.fmu_file`); scenarios load the native ones by default.
+    """
     directory = tmp_path_factory.mktemp("fmus")
-    build_all(directory)
+    build_all(directory, "all")
     return directory
+
+
+@pytest.fixture(params=BACKENDS)
+def backend_dir(request: pytest.FixtureRequest, fmu_dir: Path) -> Path:
+    """Give the directory of one backend's built-in FMUs: a test using it runs on both."""
+    return fmu_file("QubeServo2", fmu_dir, request.param).parent
 
 
 @pytest.fixture(scope="session")
@@ -58,3 +70,29 @@ def scenario_run(fmu_dir: Path, thirdparty: Path, tmp_path_factory: pytest.TempP
         return cache[name]
 
     return run
+
+
+# -- process exit ------------------------------------------------------------------------------
+
+_EXIT_STATUS: list[int] = []
+
+
+def pytest_sessionfinish(session: pytest.Session, exitstatus: int) -> None:
+    """Remember the session's exit status for :func:`pytest_unconfigure`."""
+    _EXIT_STATUS.append(int(exitstatus))
+
+
+def pytest_unconfigure(config: pytest.Config) -> None:
+    """Leave without the interpreter's finalization once pytest has reported everything.
+
+    pythonfmu 0.7's binary finalizes its embedded interpreter state when the process tears
+    down, and after a session that loaded hundreds of pythonfmu instances that sometimes
+    aborts (``corrupted double-linked list``, the same fault issue 13 saw in a C host) —
+    after every test has passed and the summary is printed, but with a non-zero status.
+    The results are final at this point; skipping the teardown keeps the status pytest
+    computed.
+    """
+    if _EXIT_STATUS and os.environ.get("TWODOF_TEST_CLEAN_EXIT", "1") == "1":
+        sys.stdout.flush()
+        sys.stderr.flush()
+        os._exit(_EXIT_STATUS[-1])

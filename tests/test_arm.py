@@ -178,23 +178,36 @@ def _monolithic(n: int, *, u_limit: float = 1e6, decoding: int = 4, delay: int =
     return out
 
 
+def _atol(fmu_dir: Path, expected: np.ndarray) -> float:
+    """Bound: 1e-9, and for the native FMUs at least 1e-12 of the signal's range.
+
+    The pythonfmu FMUs run models/ itself. The native controller differs from numpy by a
+    few ulps per step in its dot products (tests/test_backends.py, the same bound); this
+    loop grows to ~4e4 V when it leaves
+    ±5 V, where an ulp is ~1e-11.
+    """
+    return max(1e-9, 1e-12 * float(np.ptp(expected))) if fmu_dir.name == "native" else 1e-9
+
+
 @pytest.mark.fmu
 @pytest.mark.parametrize("u_limit", [1e6, 5.0])
-def test_cosimulation_equals_monolithic_simulation(fmu_dir: Path, u_limit: float) -> None:
-    frame = Master(_arm_loop(fmu_dir, u_limit=u_limit)).run()
+def test_cosimulation_equals_monolithic_simulation(backend_dir: Path, u_limit: float) -> None:
+    frame = Master(_arm_loop(backend_dir, u_limit=u_limit)).run()
     mono = _monolithic(len(frame) - 1, u_limit=u_limit)
     # same models/ code in the same order: 1e-9 required, exact in practice (the x4
-    # encoder would turn any difference into a whole count)
+    # encoder would turn any difference into a whole count); see _rtol for the native FMUs
     for column, key in (("plant.y", "y"), ("plant.y_exact", "y_exact"),
                         ("controller.u", "u"), ("plant.u_applied", "applied")):
-        np.testing.assert_allclose(frame[column], mono[key], rtol=0, atol=1e-9)
+        np.testing.assert_allclose(frame[column], mono[key], rtol=0,
+                                   atol=_atol(backend_dir, mono[key]))
 
 
 @pytest.mark.fmu
-def test_jacobi_order_adds_one_sample_of_delay(fmu_dir: Path) -> None:
-    frame = Master(_arm_loop(fmu_dir, order="jacobi", decoding=0, stop=1.0)).run()
+def test_jacobi_order_adds_one_sample_of_delay(backend_dir: Path) -> None:
+    frame = Master(_arm_loop(backend_dir, order="jacobi", decoding=0, stop=1.0)).run()
     mono = _monolithic(len(frame) - 1, decoding=0, delay=1)
-    np.testing.assert_allclose(frame["plant.y"], mono["y"], rtol=0, atol=1e-9)
+    np.testing.assert_allclose(frame["plant.y"], mono["y"], rtol=0,
+                               atol=_atol(backend_dir, mono["y"]))
 
 
 @pytest.mark.fmu

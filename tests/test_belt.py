@@ -247,8 +247,8 @@ def _monolithic(structure: int, n: int, belt: str = "tight", counts: int = COUNT
 
 @pytest.mark.fmu
 @pytest.mark.parametrize("structure", list(STRUCTURES))
-def test_cosimulation_equals_monolithic_simulation(fmu_dir: Path, structure: str) -> None:
-    frame = Master(_belt_loop(fmu_dir, STRUCTURES[structure])).run()
+def test_cosimulation_equals_monolithic_simulation(backend_dir: Path, structure: str) -> None:
+    frame = Master(_belt_loop(backend_dir, STRUCTURES[structure])).run()
     mono = _monolithic(STRUCTURES[structure], len(frame) - 1)
     # the FMUs run the same models/ code in the same order: 1e-9 is required, and the
     # agreement is exact in practice (quantization would amplify any difference to a count)
@@ -258,8 +258,8 @@ def test_cosimulation_equals_monolithic_simulation(fmu_dir: Path, structure: str
 
 
 @pytest.mark.fmu
-def test_jacobi_order_adds_one_sample_of_delay(fmu_dir: Path) -> None:
-    frame = Master(_belt_loop(fmu_dir, 3, order="jacobi", counts=0)).run()
+def test_jacobi_order_adds_one_sample_of_delay(backend_dir: Path) -> None:
+    frame = Master(_belt_loop(backend_dir, 3, order="jacobi", counts=0)).run()
     mono = _monolithic(3, len(frame) - 1, counts=0, delay=1)
     np.testing.assert_allclose(frame["plant.omega"], mono["omega"], rtol=0, atol=1e-9)
 

@@ -110,8 +110,8 @@ def _cnf_loop(fmu_dir: Path, h: float, beta: float) -> Loop:
 
 @pytest.mark.fmu
 @pytest.mark.parametrize(("h", "beta"), [(0.002, 0.16), (0.001, 0.16), (0.002, 0.0)])
-def test_cosimulation_equals_monolithic_cnf_loop(fmu_dir: Path, h: float, beta: float) -> None:
-    frame = Master(_cnf_loop(fmu_dir, h, beta)).run()
+def test_cosimulation_equals_monolithic_cnf_loop(backend_dir: Path, h: float, beta: float) -> None:
+    frame = Master(_cnf_loop(backend_dir, h, beta)).run()
     law = DiscreteCNF(dataclasses.replace(cnf_gains(), beta=beta))
     mono = simulate_loop(QubeServo2(), law.update, 2.0 * np.ones(len(frame)), h,
                          u_min=-15.0, u_max=15.0, resolution=Q)

@@ -66,7 +66,8 @@ def test_cli_fmpy_validate_says_no_problems(fmu_dir: Path) -> None:
 
 
 def test_builds_are_byte_identical(fmu_dir: Path, tmp_path: Path) -> None:
-    for path in build_all(tmp_path):
+    # the pythonfmu FMUs (tests/test_native.py rebuilds the native ones)
+    for path in build_all(tmp_path, "python"):
         assert path.read_bytes() == (fmu_dir / path.name).read_bytes()
 
 

@@ -49,8 +49,8 @@ def _monolithic(gains: tuple[float, float, float], n: int, delay: int = 0,
 
 
 @pytest.mark.parametrize("case", list(GAINS))
-def test_cosimulation_equals_monolithic_simulation(fmu_dir: Path, case: str) -> None:
-    frame = Master(_loop(fmu_dir, GAINS[case])).run()
+def test_cosimulation_equals_monolithic_simulation(backend_dir: Path, case: str) -> None:
+    frame = Master(_loop(backend_dir, GAINS[case])).run()
     mono = _monolithic(GAINS[case], len(frame) - 1)
     # the FMUs run the same models/ code in the same order: agreement to 1e-9 is required,
     # and in practice it is exact
@@ -62,9 +62,9 @@ def test_cosimulation_equals_monolithic_simulation(fmu_dir: Path, case: str) -> 
     assert len(frame) == 201
 
 
-def test_jacobi_adds_exactly_one_sample_of_delay(fmu_dir: Path) -> None:
-    gs = Master(_loop(fmu_dir, GAINS["pd"])).run()
-    jacobi = Master(_loop(fmu_dir, GAINS["pd"], order="jacobi")).run()
+def test_jacobi_adds_exactly_one_sample_of_delay(backend_dir: Path) -> None:
+    gs = Master(_loop(backend_dir, GAINS["pd"])).run()
+    jacobi = Master(_loop(backend_dir, GAINS["pd"], order="jacobi")).run()
     n = len(gs) - 1
     # Jacobi equals the monolithic loop with one sample of delay on the actuator path ...
     delayed = _monolithic(GAINS["pd"], n, delay=1)

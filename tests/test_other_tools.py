@@ -22,19 +22,22 @@ differs is only the communication point and step size each host passes to ``fmi2
 (libcosim converts integer nanoseconds, ecos accumulates ``t += h``), which moves results
 by a few ulps (measured: ≤ 1e-14).
 
-pythonfmu FMUs need a Python interpreter with numpy in the process. The in-process hosts
-(fmpy, libcosimpy, ecospy) have it. A non-Python host cannot load the FMU's binary at all:
-``binaries/linux64/*.so`` leaves the Python C API (``_Py_NoneStruct``, …) undefined, so
-``dlopen`` fails — and the ecos 0.7.2 command line then crashes (SIGSEGV in its error
-path). Preloading the interpreter's ``libpython3.X.so`` (``LD_PRELOAD``) makes it work
-(:func:`test_ecos_command_line_runs_the_ssp_with_libpython_preloaded`). ecospy's wheel also
-installs its ``ecos`` and ``proxyfmu`` binaries without execute permission (pip does not
-keep file modes of package data), so the test runs a copy.
+Every test here runs twice: on the native FMUs and on the pythonfmu ones. The native FMUs
+need nothing from their host. pythonfmu FMUs need a Python interpreter with numpy in the
+process. The in-process hosts (fmpy, libcosimpy, ecospy) have it. A non-Python host cannot
+load a pythonfmu binary at all: ``binaries/linux64/*.so`` leaves the Python C API
+(``_Py_NoneStruct``, …) undefined, so ``dlopen`` fails — and the ecos 0.7.2 command line then
+crashes (SIGSEGV in its error path). Preloading the interpreter's ``libpython3.X.so``
+(``LD_PRELOAD``) makes it work; the native archive runs with no preload at all
+(:func:`test_ecos_command_line_runs_the_ssp`). ecospy's wheel also installs its ``ecos`` and
+``proxyfmu`` binaries without execute permission (pip does not keep file modes of package
+data), so the test runs a copy.
 
 ecospy's library and ``ecos`` executable link oneTBB (``libtbb.so.12``), which ecospy does not
 ship: the ``tbb`` wheel of the test extra does, in a directory the dynamic loader does not
 search. The ``tbb`` fixture loads it (:func:`native_libs.preload_tbb`) before ecospy is
-imported, and the command-line test preloads the same file in the ``ecos`` process.
+imported, and the command-line test puts its directory on ``LD_LIBRARY_PATH`` of the ``ecos``
+process.
 """
 
 from __future__ import annotations
@@ -58,7 +61,7 @@ from twodof.cli import main
 from twodof.cosim.master import Component, Connection, Loop, Master
 from twodof.cosim.signals import Constant
 from twodof.errors import ConfigError
-from twodof.fmu.builder import BUILTIN_FMUS
+from twodof.fmu.builder import BACKENDS, BUILTIN_FMUS, fmu_file
 from twodof.scenario import load_scenario
 from twodof.ssp import NAMESPACES, SSD_NAME, export_ssp
 
@@ -171,13 +174,20 @@ def _max_diff(a: np.ndarray, b: np.ndarray) -> float:
     return float(np.max(np.abs(a - b)))
 
 
+@pytest.fixture(scope="module", params=BACKENDS)
+def loop_fmus(request: pytest.FixtureRequest, fmu_dir: Path) -> dict[str, Path]:
+    """Give the loop's two FMUs, native and pythonfmu (each test runs on both)."""
+    return {name: fmu_file(name, fmu_dir, request.param)
+            for name in ("PDController", "QubeServo2")}
+
+
 @pytest.fixture(scope="module")
-def reference(fmu_dir: Path) -> pd.DataFrame:
+def reference(loop_fmus: dict[str, Path]) -> pd.DataFrame:
     """Our master, Jacobi order, constant reference: rows 0..N."""
     loop = Loop(
         components=[
-            Component("controller", fmu_dir / "PDController.fmu", "controller", STEP, PD),
-            Component("plant", fmu_dir / "QubeServo2.fmu", "plant", STEP, PLANT),
+            Component("controller", loop_fmus["PDController"], "controller", STEP, PD),
+            Component("plant", loop_fmus["QubeServo2"], "plant", STEP, PLANT),
         ],
         connections=[Connection("r", "controller.r"),
                      Connection("plant.theta", "controller.y"),
@@ -200,8 +210,9 @@ class _Records(logging.Handler):
         self.records.append(record)
 
 
+@pytest.mark.parametrize("backend", BACKENDS)
 @pytest.mark.parametrize("name", sorted(BUILTIN_FMUS))
-def test_fmutool_check_api_finds_no_error(fmu_dir: Path, name: str) -> None:
+def test_fmutool_check_api_finds_no_error(fmu_dir: Path, name: str, backend: str) -> None:
     """Its checkers: the FMI 2.0 XSD and the semantic rules the XSD cannot express.
 
     They report through the ``fmu_manipulation_toolbox`` logger; pass = no record at
@@ -216,7 +227,7 @@ def test_fmutool_check_api_finds_no_error(fmu_dir: Path, name: str) -> None:
     logger.addHandler(handler)
     checkers = [checker() for checker in get_checkers()]
     try:
-        with FMU(str(fmu_dir / f"{name}.fmu")) as fmu:
+        with FMU(str(fmu_file(name, fmu_dir, backend))) as fmu:
             for checker in checkers:
                 fmu.apply_operation(checker)
     finally:
@@ -233,10 +244,10 @@ def test_fmutool_check_command_passes_every_fmu(fmu_dir: Path) -> None:
     It logs to stdout, one ``LEVEL | message`` line each; any ERROR line makes it exit
     non-zero (``-check: N error(s) found``).
     """
-    for name in sorted(BUILTIN_FMUS):
+    for name, backend in [(n, b) for n in sorted(BUILTIN_FMUS) for b in BACKENDS]:
         done = subprocess.run(
             [sys.executable, "-m", "fmu_manipulation_toolbox", "-input",
-             str(fmu_dir / f"{name}.fmu"), "-check"],
+             str(fmu_file(name, fmu_dir, backend)), "-check"],
             capture_output=True, text=True, timeout=120, check=False)
         out = done.stdout + done.stderr
         assert done.returncode == 0, out
@@ -289,7 +300,8 @@ def _run_libcosim(execution, stop: float) -> np.ndarray:
     return np.column_stack(columns)
 
 
-def test_libcosim_loop_equals_our_jacobi_run(fmu_dir: Path, reference: pd.DataFrame) -> None:
+def test_libcosim_loop_equals_our_jacobi_run(loop_fmus: dict[str, Path],
+                                            reference: pd.DataFrame) -> None:
     from libcosimpy.CosimExecution import CosimExecution
     from libcosimpy.CosimLogging import CosimLogLevel, log_output_level
     from libcosimpy.CosimSlave import CosimLocalSlave
@@ -297,9 +309,9 @@ def test_libcosim_loop_equals_our_jacobi_run(fmu_dir: Path, reference: pd.DataFr
     log_output_level(CosimLogLevel.WARNING)
     execution = CosimExecution.from_step_size(round(STEP * 1e9))
     plant = execution.add_local_slave(CosimLocalSlave(
-        fmu_path=str(fmu_dir / "QubeServo2.fmu"), instance_name="plant"))
+        fmu_path=str(loop_fmus["QubeServo2"]), instance_name="plant"))
     controller = execution.add_local_slave(CosimLocalSlave(
-        fmu_path=str(fmu_dir / "PDController.fmu"), instance_name="controller"))
+        fmu_path=str(loop_fmus["PDController"]), instance_name="controller"))
     pv = {v.name.decode(): v.reference for v in execution.slave_variables(plant)}
     cv = {v.name.decode(): v.reference for v in execution.slave_variables(controller)}
     # connect_* return libcosim's raw status (0 = success); the *_initial_value calls a bool
@@ -348,14 +360,14 @@ def _run_ecos(sim, n: int) -> pd.DataFrame:
     return pd.DataFrame(rows, columns=["time", *SIGNALS])
 
 
-def test_ecos_loop_equals_our_jacobi_run(fmu_dir: Path, reference: pd.DataFrame,
+def test_ecos_loop_equals_our_jacobi_run(loop_fmus: dict[str, Path], reference: pd.DataFrame,
                                          tbb: Path) -> None:
     from ecospy import EcosLib, EcosSimulation, EcosSimulationStructure
 
     EcosLib.set_log_level("warn")
     structure = EcosSimulationStructure()
-    structure.add_model("plant", str(fmu_dir / "QubeServo2.fmu"))
-    structure.add_model("controller", str(fmu_dir / "PDController.fmu"))
+    structure.add_model("plant", str(loop_fmus["QubeServo2"]))
+    structure.add_model("controller", str(loop_fmus["PDController"]))
     structure.make_real_connection("plant::theta", "controller::y")
     structure.make_real_connection("controller::u", "plant::v_m")
     values = {**{f"controller::{k}": float(v) for k, v in PD.items()},
@@ -374,11 +386,13 @@ def test_ecos_loop_equals_our_jacobi_run(fmu_dir: Path, reference: pd.DataFrame,
 # -- SSP export -------------------------------------------------------------------------
 
 
-@pytest.fixture(scope="module")
-def scenario(fmu_dir: Path, tmp_path_factory: pytest.TempPathFactory):
+@pytest.fixture(scope="module", params=BACKENDS)
+def scenario(request: pytest.FixtureRequest, fmu_dir: Path,
+             tmp_path_factory: pytest.TempPathFactory):
+    """Load the SSP test loop on the native FMUs and on the pythonfmu ones."""
     path = tmp_path_factory.mktemp("ssp_scenario") / "qube_pd_const.toml"
     path.write_text(SCENARIO, encoding="utf-8")
-    return load_scenario(path, fmu_dir)
+    return load_scenario(path, fmu_dir, backend=request.param)
 
 
 @pytest.fixture(scope="module")
@@ -393,12 +407,12 @@ def ours(scenario) -> dict[str, pd.DataFrame]:
     return {case.name: Master(case.loop).run() for case in scenario.cases}
 
 
-def test_ssp_archive_layout(exported: dict[str, Path], fmu_dir: Path) -> None:
+def test_ssp_archive_layout(exported: dict[str, Path], scenario) -> None:
     with zipfile.ZipFile(exported["pd"]) as archive:
         assert archive.namelist() == [SSD_NAME, "resources/PDController.fmu",
                                       "resources/QubeServo2.fmu"]
-        assert archive.read("resources/QubeServo2.fmu") == \
-            (fmu_dir / "QubeServo2.fmu").read_bytes()
+        (plant,) = [c for c in scenario.cases[0].loop.components if c.name == "plant"]
+        assert archive.read("resources/QubeServo2.fmu") == plant.fmu.read_bytes()
 
 
 def test_ssp_is_accepted_by_fmpy(exported: dict[str, Path]) -> None:
@@ -483,28 +497,34 @@ def _libpython() -> Path | None:
     return path if path.is_file() else None
 
 
-def test_ecos_command_line_runs_the_ssp_with_libpython_preloaded(
-        exported: dict[str, Path], ours: dict[str, pd.DataFrame], tmp_path: Path,
-        tbb: Path) -> None:
-    """A non-Python host: the ``ecos`` executable of ecospy, with ``LD_PRELOAD`` of libpython.
+def test_ecos_command_line_runs_the_ssp(exported: dict[str, Path], scenario,
+                                        ours: dict[str, pd.DataFrame], tmp_path: Path,
+                                        tbb: Path) -> None:
+    """A non-Python host: the ``ecos`` executable of ecospy runs the exported archive.
 
-    ``LD_PRELOAD`` also names the ``tbb`` wheel's ``libtbb.so.12``, which ``ecos`` links
-    (only for this process and its children: the environment is passed to it alone).
+    The native FMUs need nothing: no ``LD_PRELOAD`` at all. pythonfmu FMUs need the
+    interpreter's libpython preloaded (``LD_PRELOAD``), else ``dlopen`` fails. ``ecos``
+    itself links ``libtbb.so.12``, found through ``LD_LIBRARY_PATH`` at the ``tbb`` wheel's
+    directory (for this process alone).
 
     Its CSV prints six decimals, hence the tolerance of half a unit of the last one. The
     command line accumulates time in floating point and stops before a step that would pass
     ``--stopTime``: after 249 steps t = 0.498000…03, so 0.5 would give one step less;
     half a step more gives all 250.
     """
-    libpython = _libpython()
-    if libpython is None:
-        pytest.skip("this Python has no shared libpython to preload")
     import ecospy
 
+    env = {k: v for k, v in os.environ.items() if k != "LD_PRELOAD"}
+    env["LD_LIBRARY_PATH"] = os.pathsep.join(
+        [str(tbb.parent), *filter(None, [os.environ.get("LD_LIBRARY_PATH")])])
+    if scenario.backend == "python":
+        libpython = _libpython()
+        if libpython is None:
+            pytest.skip("this Python has no shared libpython to preload")
+        env["LD_PRELOAD"] = str(libpython)
     ecos = tmp_path / "ecos"
     shutil.copyfile(Path(ecospy.__file__).parent / "binaries" / "ecos", ecos)
     ecos.chmod(ecos.stat().st_mode | stat.S_IXUSR)
-    env = {**os.environ, "LD_PRELOAD": os.pathsep.join([str(libpython), str(tbb)])}
     done = subprocess.run(
         [str(ecos), "simulate", "--path", str(exported["retuned"]), "--stepSize", str(STEP),
          "--stopTime", str(STOP + STEP / 2), "--parameterSet", "retuned", "--logLevel", "warn"],

@@ -55,8 +55,9 @@ def test_the_wheel_runs_a_shipped_scenario_from_an_empty_directory(installed: Pa
     assert metrics["pd.status"] == metrics["pd_retuned.status"] == "completed"
     assert metrics["units"]["metrics"]["pd.settling_time"] == "s"
     assert (out / "qube_pd_step.png").read_bytes().startswith(b"\x89PNG")
-    assert {p.name for p in (tmp_path / "fmus").glob("*.fmu")} == {"PDController.fmu",
-                                                                  "QubeServo2.fmu"}
+    # the native FMUs (the default backend), built with the wheel's own zig
+    assert {p.name for p in (tmp_path / "fmus" / "native").glob("*.fmu")} == {
+        "PDController.fmu", "QubeServo2.fmu"}
     assert "building" in proc.stderr  # built on demand, and said so
     # the core install has no cluster or parquet stack
     missing = _run(installed / "python", "-c",

@@ -27,7 +27,7 @@ __all__ = ["load", "run"]
 
 
 def load(scenario: str | Path, fmus: str | Path | None = None,
-         overrides: Mapping[str, Any] | None = None) -> Scenario:
+         overrides: Mapping[str, Any] | None = None, backend: str | None = None) -> Scenario:
     """Load and check a scenario, to inspect or modify its cases before running.
 
     Parameters
@@ -40,6 +40,9 @@ def load(scenario: str | Path, fmus: str | Path | None = None,
         ``name → value`` applied to every case: ``COMPONENT.PARAMETER``
         (``"controller.Kp"``), ``COMPONENT.design.OPTION`` (``"controller.design.beta"``) or
         a dotted scenario key (``"simulation.stop_time"``).
+    backend : {"native", "python"}, optional
+        Implementation of the built-in FMUs: the C99 FMUs (the default) or the pythonfmu
+        reference; default: each case's ``simulation.backend``.
 
     Returns
     -------
@@ -52,13 +55,14 @@ def load(scenario: str | Path, fmus: str | Path | None = None,
     ConfigError
         One line naming the file, the key and the value.
     """
-    return load_scenario(find_scenario(scenario), fmus, overrides)
+    return load_scenario(find_scenario(scenario), fmus, overrides, backend)
 
 
 def run(scenario: str | Path | Scenario, cases: Sequence[str] | None = None,
         overrides: Mapping[str, Any] | None = None, out: str | Path | None = None,
         progress: bool | None = None, *, fmus: str | Path | None = None,
-        timeout: float | None = None, formats: Sequence[str] = ("png",)) -> Result:
+        timeout: float | None = None, formats: Sequence[str] = ("png",),
+        backend: str | None = None) -> Result:
     """Run a scenario's cases and return their results.
 
     Parameters
@@ -79,6 +83,8 @@ def run(scenario: str | Path | Scenario, cases: Sequence[str] | None = None,
         Wall-clock limit per case [s].
     formats : sequence of {"png", "svg", "pdf"}
         Figure formats written to ``out``.
+    backend : {"native", "python"}, optional
+        Implementation of the built-in FMUs (see :func:`load`).
 
     Returns
     -------
@@ -96,7 +102,10 @@ def run(scenario: str | Path | Scenario, cases: Sequence[str] | None = None,
     from twodof.runner import run_scenario
 
     if not isinstance(scenario, Scenario):
-        scenario = load(scenario, fmus, overrides)
+        scenario = load(scenario, fmus, overrides, backend)
+    elif backend is not None and backend != scenario.backend:
+        scenario = load_scenario(scenario.path, scenario.fmu_dir,
+                                 {**scenario.overrides, **(overrides or {})}, backend)
     elif overrides:
         scenario = scenario.with_overrides(overrides)
     return run_scenario(scenario, Path(out) if out is not None else None, cases,

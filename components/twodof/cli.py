@@ -43,7 +43,7 @@ directory; `twodof build` writes them there (or to --dest).
 def _scenario(args: argparse.Namespace) -> Scenario:
     from twodof.scenario import load_scenario
 
-    return load_scenario(find_scenario(args.scenario), args.fmus)
+    return load_scenario(find_scenario(args.scenario), args.fmus, backend=args.backend)
 
 
 def _build(args: argparse.Namespace) -> int:
@@ -51,7 +51,7 @@ def _build(args: argparse.Namespace) -> int:
 
     dest = Path(args.dest) if args.dest else default_fmu_dir()
     try:
-        paths = build_all(dest)
+        paths = build_all(dest, args.backend)
     except OSError as exc:
         raise ConfigError(f"cannot build into this directory: {exc.strerror or exc}",
                           key="--dest", value=str(dest)) from None
@@ -144,6 +144,7 @@ def _sweep(args: argparse.Namespace) -> int:
     result = run_sweep(scenario, variations, case=args.case, samples=args.samples,
                        seed=args.seed, workers=args.workers, scheduler=args.scheduler,
                        out_dir=out, resume=args.resume, fmu_dir=args.fmus,
+                       backend=args.backend,
                        progress=not args.quiet, timeout=args.timeout)
     names = [v.name for v in variations]
     metric = args.metric
@@ -233,18 +234,18 @@ def _list(args: argparse.Namespace) -> int:
 def _info(args: argparse.Namespace) -> int:
     from twodof.info import describe_fmu, format_report
 
-    print(format_report(describe_fmu(_fmu_argument(args.fmu, args.fmus))))
+    print(format_report(describe_fmu(_fmu_argument(args.fmu, args.fmus, args.backend))))
     return 0
 
 
-def _fmu_argument(value: str, fmu_dir: str | None) -> Path:
+def _fmu_argument(value: str, fmu_dir: str | None, backend: str | None = None) -> Path:
     """Resolve an FMU path, a built-in name (built on demand) or ``thirdparty:NAME``."""
-    from twodof.fmu.builder import BUILTIN_FMUS, ensure_fmu
+    from twodof.fmu.builder import BUILTIN_FMUS, DEFAULT_BACKEND, ensure_fmu
     from twodof.thirdparty import THIRDPARTY_PREFIX, thirdparty_fmu
 
     directory = Path(fmu_dir) if fmu_dir else default_fmu_dir()
     if value in BUILTIN_FMUS:
-        return ensure_fmu(value, directory)
+        return ensure_fmu(value, directory, backend or DEFAULT_BACKEND)
     if value.startswith(THIRDPARTY_PREFIX):
         try:
             return thirdparty_fmu(value.removeprefix(THIRDPARTY_PREFIX), directory)
@@ -275,14 +276,24 @@ def _parser() -> argparse.ArgumentParser:
         p.set_defaults(func=func)
         return p
 
+    def backend_argument(p: argparse.ArgumentParser) -> None:
+        p.add_argument("--backend", choices=("native", "python"), default=None,
+                       help="implementation of the built-in FMUs: native (C99, the default) "
+                            "or python (the pythonfmu reference); overrides the scenario's "
+                            "simulation.backend")
+
     def scenario_argument(p: argparse.ArgumentParser) -> None:
         p.add_argument("scenario", help="scenario file (.toml) or a shipped scenario's name")
         p.add_argument("--fmus", default=None, help="directory of built-in FMUs (default: "
                        "$TWODOF_FMU_DIR or the user cache; built there when missing)")
+        backend_argument(p)
 
     p = command("build", _build, "build every FMU", "twodof build --dest fmus")
     p.add_argument("--dest", default=None,
-                   help="output directory (default: $TWODOF_FMU_DIR or the user cache)")
+                   help="output directory (default: $TWODOF_FMU_DIR or the user cache); "
+                        "native FMUs go to its native/ folder")
+    p.add_argument("--backend", choices=("all", "native", "python"), default="all",
+                   help="which implementations to build (default: all)")
 
     p = command("run", _run, "run a scenario and write its results",
                 "twodof run qube_pd_step --case pd --out runs/pd")
@@ -326,6 +337,7 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--fmus", default=None,
                    help="directory of built-in FMUs (default: $TWODOF_FMU_DIR or the user "
                         "cache)")
+    backend_argument(p)
 
     p = command("export-ssp", _export_ssp, "write one case of a scenario as an SSP 1.0 "
                 "archive", "twodof export-ssp qube_pd_step --case pd -o loop.ssp")
@@ -338,6 +350,7 @@ def _parser() -> argparse.ArgumentParser:
                 "capabilities, and our contract checks", "twodof info QubeServo2")
     p.add_argument("fmu", help="an .fmu file, a built-in FMU name or thirdparty:NAME")
     p.add_argument("--fmus", default=None, help="directory of built-in FMUs")
+    backend_argument(p)
 
     p = command("identify", _identify, "fit a second-order model to a plant FMU's step test",
                 "twodof identify thirdparty:Mass_Damper --input f --output y "

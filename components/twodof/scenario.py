@@ -57,7 +57,7 @@ from twodof.cosim.master import Component, Connection, Loop
 from twodof.cosim.signals import Source, source_from_spec
 from twodof.design.registry import DESIGNS, apply_design
 from twodof.errors import ConfigError
-from twodof.fmu.builder import BUILTIN_FMUS, ensure_fmu
+from twodof.fmu.builder import BACKENDS, BUILTIN_FMUS, DEFAULT_BACKEND, ensure_fmu
 from twodof.locations import default_fmu_dir
 from twodof.thirdparty import THIRDPARTY_PREFIX, thirdparty_fmu
 
@@ -66,7 +66,7 @@ __all__ = ["Case", "MetricsSpec", "PlotSpec", "Scenario", "default_fmu_dir", "lo
 
 _TOP_KEYS = ("title", "description", "simulation", "fmus", "sources", "connections",
              "record", "metrics", "analysis", "paper", "plot", "cases")
-_SIMULATION_KEYS = ("step", "stop_time", "start_time", "order", "limits")
+_SIMULATION_KEYS = ("step", "stop_time", "start_time", "order", "limits", "backend")
 _FMU_KEYS = ("fmu", "role", "period", "design", "parameters", "ports")
 _CONNECTION_KEYS = ("from", "to", "scale", "offset")
 _METRICS_KEYS = ("kind", "reference", "output", "effort", "band", "start", "frequencies")
@@ -130,6 +130,7 @@ class Scenario:
     plot: PlotSpec = PlotSpec()
     fmu_dir: Path | None = None
     overrides: Mapping[str, Any] = field(default_factory=dict)
+    backend: str | None = None
 
     @property
     def case_names(self) -> list[str]:
@@ -160,7 +161,8 @@ class Scenario:
         Scenario
             A new scenario, checked like the file.
         """
-        return load_scenario(self.path, self.fmu_dir, {**self.overrides, **overrides})
+        return load_scenario(self.path, self.fmu_dir, {**self.overrides, **overrides},
+                             backend=self.backend)
 
 
 def _unknown_keys(table: Mapping[str, Any], allowed: tuple[str, ...], where: str) -> None:
@@ -210,7 +212,8 @@ def _number(table: Mapping[str, Any], name: str, key: str, default: Any = None) 
     return float(value)
 
 
-def _resolve_fmu(value: Any, key: str, base_dir: Path, fmu_dir: Path) -> Path:
+def _resolve_fmu(value: Any, key: str, base_dir: Path, fmu_dir: Path,
+                 backend: str = DEFAULT_BACKEND) -> Path:
     if not isinstance(value, str) or not value:
         raise ConfigError("must be a built-in FMU name, thirdparty:NAME or a path to a .fmu "
                           "file", key=key, value=value)
@@ -229,13 +232,14 @@ def _resolve_fmu(value: Any, key: str, base_dir: Path, fmu_dir: Path) -> Path:
         raise ConfigError(f"unknown built-in FMU (built-in: {', '.join(BUILTIN_FMUS)}){hint}",
                           key=key, value=value)
     try:
-        return ensure_fmu(value, fmu_dir)
+        return ensure_fmu(value, fmu_dir, backend)
     except OSError as exc:
         raise ConfigError(f"cannot build {value}.fmu into {fmu_dir}: "
                           f"{exc.strerror or exc}", key=key, value=value) from None
 
 
-def _components(data: Mapping[str, Any], base_dir: Path, fmu_dir: Path) -> list[Component]:
+def _components(data: Mapping[str, Any], base_dir: Path, fmu_dir: Path,
+                backend: str = DEFAULT_BACKEND) -> list[Component]:
     fmus = _table(data.get("fmus", {}), "fmus")
     if not fmus:
         raise ConfigError("at least one FMU is required", key="fmus")
@@ -258,7 +262,7 @@ def _components(data: Mapping[str, Any], base_dir: Path, fmu_dir: Path) -> list[
                                   value=real)
         components.append(Component(
             name=name,
-            fmu=_resolve_fmu(spec["fmu"], f"{where}fmu", base_dir, fmu_dir),
+            fmu=_resolve_fmu(spec["fmu"], f"{where}fmu", base_dir, fmu_dir, backend),
             role=spec.get("role", "plant"),
             period=period,
             parameters=dict(parameters),
@@ -401,14 +405,31 @@ def _limits(simulation: Mapping[str, Any]) -> dict[str, float]:
     return limits
 
 
-def _case(name: str, data: Mapping[str, Any], base_dir: Path, fmu_dir: Path) -> Case:
+def _backend(simulation: Mapping[str, Any], override: str | None) -> str:
+    """Choose a case's backend: the caller's choice, else ``simulation.backend``."""
+    if override is not None:
+        if override not in BACKENDS:
+            raise ConfigError(f"must be one of {', '.join(BACKENDS)}", key="--backend",
+                              value=override)
+        return override
+    chosen = simulation.get("backend", DEFAULT_BACKEND)
+    if chosen not in BACKENDS:
+        raise ConfigError(f"must be one of {', '.join(BACKENDS)} (native: the C99 FMUs; "
+                          f"python: the pythonfmu reference)", key="simulation.backend",
+                          value=chosen)
+    return str(chosen)
+
+
+def _case(name: str, data: Mapping[str, Any], base_dir: Path, fmu_dir: Path,
+          backend: str | None = None) -> Case:
     simulation = _table(data.get("simulation", {}), "simulation")
     _unknown_keys(simulation, _SIMULATION_KEYS, "simulation.")
+    chosen = _backend(simulation, backend)
     record = data.get("record", [])
     if not isinstance(record, list) or not all(isinstance(r, str) for r in record):
         raise ConfigError("must be a list of signal names", key="record", value=record)
     loop = Loop(
-        components=_components(data, base_dir, fmu_dir),
+        components=_components(data, base_dir, fmu_dir, chosen),
         connections=_connections(data),
         step=_number(simulation, "step", "simulation."),
         stop_time=_number(simulation, "stop_time", "simulation."),
@@ -423,7 +444,8 @@ def _case(name: str, data: Mapping[str, Any], base_dir: Path, fmu_dir: Path) -> 
 
 
 def load_scenario(path: Path | str, fmu_dir: Path | str | None = None,
-                  overrides: Mapping[str, Any] | None = None) -> Scenario:
+                  overrides: Mapping[str, Any] | None = None,
+                  backend: str | None = None) -> Scenario:
     """Read and check a scenario file.
 
     Parameters
@@ -435,6 +457,9 @@ def load_scenario(path: Path | str, fmu_dir: Path | str | None = None,
     overrides : mapping, optional
         ``name → value`` (see :func:`override_path`), applied to the base loop and, after
         its own table, to every case.
+    backend : {"native", "python"}, optional
+        Implementation of the built-in FMUs for every case (default: each case's
+        ``simulation.backend``, else :data:`twodof.fmu.builder.DEFAULT_BACKEND`).
 
     Returns
     -------
@@ -470,7 +495,8 @@ def load_scenario(path: Path | str, fmu_dir: Path | str | None = None,
         raise exc.in_file(shown) from None
     base = {k: v for k, v in data.items() if k not in ("cases", "plot")}
     try:  # the base is a complete loop of its own; its errors belong to no case
-        base_case = _case("base", _overridden(base, overrides), path.parent, fmu_dir)
+        base_case = _case("base", _overridden(base, overrides), path.parent, fmu_dir,
+                          backend)
     except ConfigError as exc:
         raise exc.in_file(shown) from None
     cases = []
@@ -479,7 +505,7 @@ def load_scenario(path: Path | str, fmu_dir: Path | str | None = None,
             override = _table(override, f"cases.{name}")
             _unknown_keys(override, _CASE_KEYS, f"cases.{name}.")
             case = _case(name, _overridden(_merge(base, override), overrides), path.parent,
-                         fmu_dir)
+                         fmu_dir, backend)
         except ConfigError as exc:
             raise exc.in_file(shown, f"(case {name}) ") from None
         cases.append(case)
@@ -493,6 +519,7 @@ def load_scenario(path: Path | str, fmu_dir: Path | str | None = None,
         plot=plot,
         fmu_dir=given_fmu_dir,
         overrides=overrides,
+        backend=backend,
     )
 
 
@@ -547,7 +574,7 @@ def _set_path(data: dict[str, Any], path: list[str], value: Any, name: str) -> N
 
 def load_case(path: Path | str, case: str | None = None,
               overrides: Mapping[str, Any] | None = None,
-              fmu_dir: Path | str | None = None) -> Case:
+              fmu_dir: Path | str | None = None, backend: str | None = None) -> Case:
     """One case of a scenario with ``overrides`` applied (the unit of work of a sweep).
 
     Parameters
@@ -560,6 +587,8 @@ def load_case(path: Path | str, case: str | None = None,
         ``name → value`` (see :func:`override_path`), applied after the case's own table.
     fmu_dir : Path or str, optional
         Directory of built-in FMUs.
+    backend : {"native", "python"}, optional
+        Implementation of the built-in FMUs (see :func:`load_scenario`).
 
     Returns
     -------
@@ -567,7 +596,7 @@ def load_case(path: Path | str, case: str | None = None,
         The case, its loop checked like any scenario's.
     """
     path = Path(path)
-    scenario = load_scenario(path, fmu_dir)  # checks the whole file once
+    scenario = load_scenario(path, fmu_dir, backend=backend)  # checks the whole file once
     data = tomllib.loads(path.read_text(encoding="utf-8"))
     cases = dict(data.get("cases", {}))
     base = {k: v for k, v in data.items() if k not in ("cases", "plot")}
@@ -585,6 +614,6 @@ def load_case(path: Path | str, case: str | None = None,
         merged = copy.deepcopy(base)
     try:
         return _case(case, _overridden(merged, overrides or {}), path.parent,
-                     Path(fmu_dir) if fmu_dir is not None else default_fmu_dir())
+                     Path(fmu_dir) if fmu_dir is not None else default_fmu_dir(), backend)
     except ConfigError as exc:
         raise exc.in_file(str(path), f"(case {case}) ") from None

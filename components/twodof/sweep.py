@@ -185,7 +185,8 @@ def run_one(task: Mapping[str, Any]) -> dict[str, Any]:
     row: dict[str, Any] = {"run": int(task["run"]), **task["overrides"],
                            "status": "completed", "error": ""}
     try:
-        case = load_case(task["scenario"], task["case"], task["overrides"], task["fmu_dir"])
+        case = load_case(task["scenario"], task["case"], task["overrides"], task["fmu_dir"],
+                         task.get("backend"))
         master = Master(case.loop, _pool())
         frame = master.run(timeout=task.get("timeout"))
         diverged = master.divergence is not None
@@ -327,6 +328,7 @@ def run_sweep(scenario: Path | str, variations: Sequence[Variation], *,
               workers: int | None = None, scheduler: str | None = None,
               out_dir: Path | str | None = None, resume: bool = False,
               fmu_dir: Path | str | None = None, progress: bool = True,
+              backend: str | None = None,
               executor: str | None = None, timeout: float | None = None,
               on_row: Callable[[dict[str, Any]], None] | None = None) -> SweepResult:
     """Run a sweep and write its table.
@@ -353,6 +355,8 @@ def run_sweep(scenario: Path | str, variations: Sequence[Variation], *,
         Directory of built-in FMUs.
     progress : bool
         Show a progress bar (runs done, failures, ETA) on stderr.
+    backend : {"native", "python"}, optional
+        Implementation of the built-in FMUs (default: the scenario's).
     executor : {"single", "processes", "dask"}, optional
         Force an executor (default: dask with a scheduler, else processes, single for 1).
     timeout : float, optional
@@ -371,10 +375,10 @@ def run_sweep(scenario: Path | str, variations: Sequence[Variation], *,
 
     scenario = Path(scenario).resolve()
     fmu = str(Path(fmu_dir if fmu_dir is not None else default_fmu_dir()).resolve())
-    base = load_case(scenario, case, {}, fmu)  # the base case must be valid before running
+    base = load_case(scenario, case, {}, fmu, backend)  # the base case must be valid first
     planned = plan_runs(variations, samples, seed)
     for overrides in planned[:1]:
-        load_case(scenario, case, overrides, fmu)  # and the overrides must name real things
+        load_case(scenario, case, overrides, fmu, backend)  # and the overrides name real things
     names = [v.name for v in variations]
     out = Path(out_dir) if out_dir is not None else None
     if resume and out is None:
@@ -396,7 +400,8 @@ def run_sweep(scenario: Path | str, variations: Sequence[Variation], *,
         elif log.exists():
             log.unlink()
     tasks = [{"run": i, "scenario": str(scenario), "case": case, "overrides": o,
-              "fmu_dir": fmu, "timeout": timeout} for i, o in enumerate(planned)
+              "fmu_dir": fmu, "timeout": timeout, "backend": backend}
+             for i, o in enumerate(planned)
              if i not in done]
     workers = workers or os.cpu_count() or 1
     kind = executor or ("dask" if scheduler else "single" if workers == 1 else "processes")
