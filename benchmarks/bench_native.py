@@ -68,7 +68,7 @@ def build_loops(tmp: Path) -> dict[str, Loop]:
     for name in ("PDController", "QubeServo2"):
         build_fmu(name, python_dir)
         build_native_fmu(name, native_dir, targets=["x86_64-linux-gnu.2.17"])
-    scenario = load_scenario(SCENARIO, fmu_dir=python_dir)
+    scenario = load_scenario(SCENARIO, fmu_dir=python_dir, backend="python")
     loop = {case.name: case for case in scenario.cases}[CASE].loop
     native = dataclasses.replace(loop, components=[
         dataclasses.replace(c, fmu=native_dir / Path(c.fmu).name) for c in loop.components])

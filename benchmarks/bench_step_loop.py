@@ -104,10 +104,14 @@ class Timing:
 # -- the loop under test --------------------------------------------------------------------
 
 
-def load_loop() -> Loop:
-    """Return the ``pd`` case of the step scenario, FMUs from ``$TWODOF_FMU_DIR`` or ``fmus/``."""
+def load_loop(backend: str = "python") -> Loop:
+    """Return the ``pd`` case of the step scenario, FMUs from ``$TWODOF_FMU_DIR`` or ``fmus/``.
+
+    ``backend`` picks the pythonfmu FMUs (the default here: this script's figures are of
+    them; ``benchmarks/bench_native.py`` compares the native ones) or the native ones.
+    """
     fmu_dir = Path(os.environ.get("TWODOF_FMU_DIR", ROOT / "fmus"))
-    scenario = load_scenario(SCENARIO, fmu_dir=fmu_dir)
+    scenario = load_scenario(SCENARIO, fmu_dir=fmu_dir, backend=backend)
     cases = {case.name: case for case in scenario.cases}
     return cases[CASE].loop
 
