@@ -26,20 +26,12 @@ from importlib import import_module
 from pathlib import Path
 from typing import Any
 
-import fmpy
 import numpy as np
 import pandas as pd
 import pytest
-from fmpy.fmi1 import FMICallException
-from fmpy.fmi2 import (
-    FMU2Slave,
-    fmi2CallbackAllocateMemoryTYPE,
-    fmi2CallbackFreeMemoryTYPE,
-    fmi2CallbackFunctions,
-    fmi2CallbackLoggerTYPE,
-)
 from fmpy.validation import validate_fmu
 
+from native_harness import Slave, fmi_status
 from twodof.cosim.master import Loop, Master
 from twodof.fmu.builder import BUILTIN_FMUS
 from twodof.fmu.native_builder import build_native_fmu
@@ -75,65 +67,6 @@ def native_dir(tmp_path_factory: pytest.TempPathFactory) -> Path:
 
 
 # -- harnesses --------------------------------------------------------------------------------
-
-
-class Slave:
-    """One instance of a native FMU through fmpy's ``FMU2Slave``, logging into a list."""
-
-    def __init__(self, path: Path, tmp: Path, name: str = "inst", initialize: bool = True,
-                 **parameters: float):
-        self.md = fmpy.read_model_description(str(path))
-        self.vr = {v.name: v.valueReference for v in self.md.modelVariables}
-        self.types = {v.name: v.type for v in self.md.modelVariables}
-        unzip = tmp / f"{path.stem}_{name}"
-        if not unzip.exists():
-            fmpy.extract(str(path), str(unzip))
-        self.messages: list[tuple[int, str]] = []
-        self.fmu = FMU2Slave(guid=self.md.guid, unzipDirectory=str(unzip),
-                             modelIdentifier=self.md.coSimulation.modelIdentifier,
-                             instanceName=name)
-        self.callbacks = fmi2CallbackFunctions()
-        self.callbacks.logger = fmi2CallbackLoggerTYPE(self._log)
-        self.callbacks.allocateMemory = fmi2CallbackAllocateMemoryTYPE(fmpy.calloc)
-        self.callbacks.freeMemory = fmi2CallbackFreeMemoryTYPE(fmpy.free)
-        self.fmu.instantiate(callbacks=self.callbacks, loggingOn=True)
-        self.fmu.setupExperiment(startTime=0.0)
-        self.fmu.enterInitializationMode()
-        self.set(**parameters)
-        if initialize:
-            self.fmu.exitInitializationMode()
-
-    def _log(self, env: Any, instance: bytes, status: int, category: bytes,
-             message: bytes) -> None:
-        self.messages.append((status, message.decode()))
-
-    def set(self, **values: float) -> None:
-        for key, value in values.items():
-            if self.types[key] == "Integer":
-                self.fmu.setInteger([self.vr[key]], [int(value)])
-            else:
-                self.fmu.setReal([self.vr[key]], [float(value)])
-
-    def get(self, *names: str) -> list[float]:
-        return self.fmu.getReal([self.vr[n] for n in names])
-
-    def error(self) -> str:
-        """Return the one error message in the log."""
-        errors = [text for status, text in self.messages if status == 3]
-        assert len(errors) == 1, self.messages
-        return errors[0]
-
-    def close(self) -> None:
-        self.fmu.freeInstance()
-
-
-def _status(call: Callable[[], Any]) -> int:
-    """Return the FMI status of a call through fmpy (which raises on error)."""
-    try:
-        call()
-    except FMICallException as exc:
-        return int(exc.status)
-    return 0
 
 
 def _python_slave(name: str, **parameters: float) -> Any:
@@ -336,7 +269,7 @@ def test_parameter_outside_its_range_fails_initialization_with_the_range(
         native_dir: Path, tmp_path: Path, name: str, parameters: dict[str, float],
         expected: str) -> None:
     slave = Slave(native_dir / f"{name}.fmu", tmp_path, initialize=False, **parameters)
-    assert _status(slave.fmu.exitInitializationMode) == 3  # fmi2Error, never fatal
+    assert fmi_status(slave.fmu.exitInitializationMode) == 3  # fmi2Error, never fatal
     assert slave.error() == f"inst: initialization failed: {expected}"
     assert slave.error() == _python_error(name, **parameters)
     slave.close()
@@ -358,7 +291,7 @@ def test_arm_encoder_failures_are_the_python_errors(native_dir: Path, tmp_path: 
                                                     parameters: dict[str, float],
                                                     expected: str) -> None:
     slave = Slave(native_dir / "ArmRobotPlant.fmu", tmp_path, initialize=False, **parameters)
-    assert _status(slave.fmu.exitInitializationMode) == 3
+    assert fmi_status(slave.fmu.exitInitializationMode) == 3
     assert slave.error() == f"inst: initialization failed: {expected}"
     assert slave.error() == _python_error("ArmRobotPlant", **parameters)
     slave.close()
@@ -369,7 +302,7 @@ def test_arm_encoder_failures_are_the_python_errors(native_dir: Path, tmp_path: 
 def test_preview_step_other_than_tau_is_the_python_error(native_dir: Path, tmp_path: Path,
                                                          tau: float, h: float) -> None:
     slave = Slave(native_dir / "PreviewController.fmu", tmp_path, tau=tau)
-    assert _status(lambda: slave.fmu.doStep(0.0, h)) == 3
+    assert fmi_status(lambda: slave.fmu.doStep(0.0, h)) == 3
     expected = (f"inst: doStep at t = 0.0 s failed: designed for tau = {tau} s but stepped "
                 f"with {h} s")
     assert slave.error() == expected
@@ -383,7 +316,7 @@ def test_preview_step_within_1e_9_of_tau_is_accepted(native_dir: Path, tmp_path:
     assert math.isclose(h, 0.01, rel_tol=1e-9)
     slave = Slave(native_dir / "PreviewController.fmu", tmp_path)
     slave.set(r=1.0, y=0.25)
-    assert _status(lambda: slave.fmu.doStep(0.0, h)) == 0
+    assert fmi_status(lambda: slave.fmu.doStep(0.0, h)) == 0
     python = _python_slave("PreviewController")
     python.exit_initialization_mode()
     python.set_real([python._by_name["r"].vr, python._by_name["y"].vr], [1.0, 0.25])

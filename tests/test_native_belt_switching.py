@@ -15,7 +15,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
-from collections.abc import Callable, Iterator
+from collections.abc import Iterator
 from importlib import import_module
 from pathlib import Path
 from typing import Any
@@ -24,16 +24,10 @@ import fmpy
 import numpy as np
 import pandas as pd
 import pytest
-from fmpy.fmi1 import FMICallException
-from fmpy.fmi2 import (
-    FMU2Slave,
-    fmi2CallbackAllocateMemoryTYPE,
-    fmi2CallbackFreeMemoryTYPE,
-    fmi2CallbackFunctions,
-    fmi2CallbackLoggerTYPE,
-)
 from fmpy.validation import validate_fmu
 
+from native_harness import Slave, fmi_status
+from slave_helpers import make_slave
 from twodof.cosim.master import Loop, Master
 from twodof.fmu.builder import BUILTIN_FMUS
 from twodof.fmu.native_builder import build_native_fmu
@@ -229,62 +223,6 @@ def test_fmpy_validate_reports_no_problems(native_dir: Path, name: str) -> None:
 # -- a small fmpy harness with a logger -------------------------------------------------------
 
 
-class Slave:
-    """One instance of an FMU through fmpy's ``FMU2Slave``, logging into a list."""
-
-    def __init__(self, path: Path, tmp: Path, name: str = "inst", **parameters: float):
-        self.md = fmpy.read_model_description(str(path))
-        self.vr = {v.name: v.valueReference for v in self.md.modelVariables}
-        self.types = {v.name: v.type for v in self.md.modelVariables}
-        unzip = tmp / f"{path.stem}_{name}"
-        if not unzip.exists():
-            fmpy.extract(str(path), str(unzip))
-        self.messages: list[tuple[int, str]] = []
-        self.fmu = FMU2Slave(guid=self.md.guid, unzipDirectory=str(unzip),
-                             modelIdentifier=self.md.coSimulation.modelIdentifier,
-                             instanceName=name)
-        self.callbacks = fmi2CallbackFunctions()
-        self.callbacks.logger = fmi2CallbackLoggerTYPE(self._log)
-        self.callbacks.allocateMemory = fmi2CallbackAllocateMemoryTYPE(fmpy.calloc)
-        self.callbacks.freeMemory = fmi2CallbackFreeMemoryTYPE(fmpy.free)
-        self.fmu.instantiate(callbacks=self.callbacks, loggingOn=True)
-        self.fmu.setupExperiment(startTime=0.0)
-        self.fmu.enterInitializationMode()
-        self.set(**parameters)
-
-    def _log(self, env: Any, instance: bytes, status: int, category: bytes,
-             message: bytes) -> None:
-        self.messages.append((status, message.decode()))
-
-    def set(self, **values: float) -> None:
-        for key, value in values.items():
-            if self.types[key] == "Integer":
-                self.fmu.setInteger([self.vr[key]], [int(value)])
-            else:
-                self.fmu.setReal([self.vr[key]], [float(value)])
-
-    def get(self, *names: str) -> list[float]:
-        return self.fmu.getReal([self.vr[n] for n in names])
-
-    def error(self) -> str:
-        """Return the one error message the failed call logged."""
-        errors = [text for status, text in self.messages if status == 3]
-        assert len(errors) == 1, self.messages
-        return errors[0]
-
-    def close(self) -> None:
-        self.fmu.freeInstance()
-
-
-def _status(call: Callable[[], Any]) -> int:
-    """Return the FMI status of a call through fmpy (which raises on error)."""
-    try:
-        call()
-    except FMICallException as exc:
-        return int(exc.status)
-    return 0
-
-
 def _python_message(name: str, step: float | None = None, **parameters: float) -> str:
     """Return the message the pythonfmu slave logs for the same failure (in-process)."""
     module = import_module(f"twodof.fmu.slaves.{Path(BUILTIN_FMUS[name]).stem}")
@@ -309,8 +247,8 @@ def _python_message(name: str, step: float | None = None, **parameters: float) -
 
 def test_out_of_range_parameter_fails_initialization_with_its_range(native_dir: Path,
                                                                     tmp_path: Path) -> None:
-    plant = Slave(native_dir / "BeltServoPlant.fmu", tmp_path, belt=4)
-    assert _status(plant.fmu.exitInitializationMode) == 3  # fmi2Error
+    plant = Slave(native_dir / "BeltServoPlant.fmu", tmp_path, initialize=False, belt=4)
+    assert fmi_status(plant.fmu.exitInitializationMode) == 3  # fmi2Error
     assert plant.error() == ("inst: initialization failed: parameter belt = 4 is outside its "
                              "range [0, 3]")
     assert plant.error() == _python_message("BeltServoPlant", belt=4)
@@ -340,20 +278,22 @@ CONTROLLER_FAILURES = [
 def test_controller_failures_are_errors_with_the_python_text(
         native_dir: Path, tmp_path: Path, parameters: dict[str, float], step: float | None,
         message: str) -> None:
-    ctrl = Slave(native_dir / "Switching2DOFController.fmu", tmp_path, **parameters)
+    ctrl = Slave(native_dir / "Switching2DOFController.fmu", tmp_path, initialize=False,
+                 **parameters)
     if step is None:
-        assert _status(ctrl.fmu.exitInitializationMode) == 3
+        assert fmi_status(ctrl.fmu.exitInitializationMode) == 3
     else:
         ctrl.fmu.exitInitializationMode()
         ctrl.set(r=1.0, y=0.0)
-        assert _status(lambda: ctrl.fmu.doStep(0.0, step)) == 3
+        assert fmi_status(lambda: ctrl.fmu.doStep(0.0, step)) == 3
     assert ctrl.error() == message
     assert message == _python_message("Switching2DOFController", step, **parameters)
     ctrl.close()
 
 
 def test_singular_design_runs_at_another_step(native_dir: Path, tmp_path: Path) -> None:
-    ctrl = Slave(native_dir / "Switching2DOFController.fmu", tmp_path, **SINGULAR_K)
+    ctrl = Slave(native_dir / "Switching2DOFController.fmu", tmp_path, initialize=False,
+                 **SINGULAR_K)
     ctrl.fmu.exitInitializationMode()
     ctrl.set(r=1.0, y=0.0)
     ctrl.fmu.doStep(0.0, 1e-4)
@@ -392,16 +332,9 @@ def test_controller_equals_the_python_model_to_the_bit(native_dir: Path, tmp_pat
     names = ("u", "u_ref", "y_ref", "u_fb", "e")
     rng = np.random.default_rng(order + 7 * structure)
     for h in (1e-4, 2e-4, 1e-3):
-        native = Slave(native_dir / "Switching2DOFController.fmu", tmp_path,
-                       f"c{h}", **parameters)
-        native.fmu.exitInitializationMode()
-        python = Switching2DOFController(instance_name="python", resources=".")
-        for key, value in parameters.items():
-            var = python._by_name[key]
-            setter = python.set_integer if isinstance(value, int) else python.set_real
-            setter([var.vr], [value])
-        python.enter_initialization_mode()
-        python.exit_initialization_mode()
+        native = Slave(native_dir / "Switching2DOFController.fmu", tmp_path, f"c{h}",
+                       **parameters)
+        python = make_slave(Switching2DOFController, **parameters)
         vrs = [python._by_name[n].vr for n in names]
         got, expected = [], []
         for k, (r, y) in enumerate(rng.normal(size=(200, 2)) * 10.0):
@@ -424,8 +357,9 @@ def test_controller_equals_the_python_model_to_the_bit(native_dir: Path, tmp_pat
 
 
 def _loop_slaves(native_dir: Path, tmp: Path) -> tuple[Slave, Slave]:
-    plant = Slave(native_dir / "BeltServoPlant.fmu", tmp, "plant", belt=1)
-    ctrl = Slave(native_dir / "Switching2DOFController.fmu", tmp, "ctrl", structure=3)
+    plant = Slave(native_dir / "BeltServoPlant.fmu", tmp, "plant", initialize=False, belt=1)
+    ctrl = Slave(native_dir / "Switching2DOFController.fmu", tmp, "ctrl", initialize=False,
+                 structure=3)
     plant.fmu.exitInitializationMode()
     ctrl.fmu.exitInitializationMode()
     return plant, ctrl
