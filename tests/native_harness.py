@@ -31,7 +31,7 @@ class Slave:
         self.md = fmpy.read_model_description(str(path))
         self.vr = {v.name: v.valueReference for v in self.md.modelVariables}
         self.types = {v.name: v.type for v in self.md.modelVariables}
-        unzip = tmp / f"{path.stem}_{name}"
+        unzip = tmp / f"{path.parent.name}_{path.stem}_{name}"  # native and python apart
         if not unzip.exists():
             fmpy.extract(str(path), str(unzip))
         self.messages: list[tuple[int, str]] = []

@@ -29,15 +29,9 @@ import numpy as np
 import pandas as pd
 import pytest
 from fmpy.fmi1 import FMICallException
-from fmpy.fmi2 import (
-    FMU2Slave,
-    fmi2CallbackAllocateMemoryTYPE,
-    fmi2CallbackFreeMemoryTYPE,
-    fmi2CallbackFunctions,
-    fmi2CallbackLoggerTYPE,
-)
 from fmpy.validation import validate_fmu
 
+import native_harness as harness
 from twodof.cosim.master import Component, Connection, Loop, Master
 from twodof.cosim.pool import InstancePool
 from twodof.cosim.signals import Step
@@ -75,45 +69,8 @@ def native_dir(tmp_path_factory: pytest.TempPathFactory) -> Path:
 # -- a small fmpy harness with a logger -------------------------------------------------------
 
 
-class Slave:
-    """One instance of an FMU through fmpy's low-level ``FMU2Slave``, logging into a list."""
-
-    def __init__(self, path: Path, tmp: Path, name: str = "inst", initialize: bool = True,
-                 **parameters: float):
-        self.md = fmpy.read_model_description(str(path))
-        self.vr = {v.name: v.valueReference for v in self.md.modelVariables}
-        self.types = {v.name: v.type for v in self.md.modelVariables}
-        unzip = tmp / f"{path.parent.name}_{path.stem}_{name}"
-        if not unzip.exists():
-            fmpy.extract(str(path), str(unzip))
-        self.messages: list[tuple[int, str]] = []
-        self.fmu = FMU2Slave(guid=self.md.guid, unzipDirectory=str(unzip),
-                             modelIdentifier=self.md.coSimulation.modelIdentifier,
-                             instanceName=name)
-        self.callbacks = fmi2CallbackFunctions()
-        self.callbacks.logger = fmi2CallbackLoggerTYPE(self._log)
-        self.callbacks.allocateMemory = fmi2CallbackAllocateMemoryTYPE(fmpy.calloc)
-        self.callbacks.freeMemory = fmi2CallbackFreeMemoryTYPE(fmpy.free)
-        self.fmu.instantiate(callbacks=self.callbacks, loggingOn=True)
-        self.fmu.setupExperiment(startTime=0.0)
-        self.fmu.enterInitializationMode()
-        self.set(**parameters)
-        if initialize:
-            self.fmu.exitInitializationMode()
-
-    def _log(self, env: Any, instance: bytes, status: int, category: bytes,
-             message: bytes) -> None:
-        self.messages.append((status, message.decode()))
-
-    def set(self, **values: float) -> None:
-        for key, value in values.items():
-            if self.types[key] == "Integer":
-                self.fmu.setInteger([self.vr[key]], [int(value)])
-            else:
-                self.fmu.setReal([self.vr[key]], [float(value)])
-
-    def get(self, *names: str) -> list[float]:
-        return self.fmu.getReal([self.vr[n] for n in names])
+class Slave(harness.Slave):
+    """The shared harness, with FMI statuses per call and the last error as the reason."""
 
     def status(self, function: str, *args: Any) -> int:
         """Call ``fmu.<function>(*args)``; return its FMI status (fmpy raises on error)."""
