@@ -8,19 +8,20 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from model_calls import sample
 from slave_helpers import get_reals, make_slave, set_reals
 from twodof.cosim.master import Component, Connection, Loop, Master
 from twodof.cosim.signals import Sines
 from twodof.errors import ConfigError
-from twodof.fmu.slaves.twodof_arm_robot import ArmRobotPlant
-from twodof.fmu.slaves.twodof_preview_controller import N_DEN, N_TAPS, PreviewController
-from twodof.models.arm import ArmParameters, ArmRobot, encoder_resolution
-from twodof.models.preview import DiscretePreview2DOF, PreviewGains
+from twodof.fmu.slaves import twodof_arm_robot_plant as arm_slave
+from twodof.fmu.slaves import twodof_preview_controller as preview_slave
+from twodof.models.arm import ArmParameters, ArmRobotPlant, encoder_resolution
+from twodof.models.preview import N_DEN, N_TAPS, PreviewController, PreviewGains
 from twodof.models.saturation import dead_zone, quantize, saturate
 
 TAU = 0.01
 W = 2 * math.pi / 2.41
-START = {p.name: p.start for p in PreviewController.parameters}
+START = {p.name: p.start for p in preview_slave.PreviewController.parameters}
 
 
 def _gains(**changes) -> PreviewGains:
@@ -37,7 +38,7 @@ def _gains(**changes) -> PreviewGains:
 
 def test_arm_step_response_matches_the_closed_form_second_order_system() -> None:
     a, b = 6.25, 52.1
-    arm = ArmRobot(ArmParameters(a, b))
+    arm = ArmRobotPlant(ArmParameters(a, b))
     t_end, n = 1.0, 100
     for _ in range(n):
         arm.step(1.0, t_end / n)
@@ -55,7 +56,7 @@ def test_dead_zone_and_encoder_resolution() -> None:
     assert encoder_resolution(16, 64.8, 0) == 0.0
     with pytest.raises(ValueError, match="decoding"):
         encoder_resolution(16, 64.8, 3)
-    arm = ArmRobot(ArmParameters(dead_zone=0.5))
+    arm = ArmRobotPlant(ArmParameters(dead_zone=0.5))
     arm.step(0.4, TAU)
     assert arm.y == 0.0 and arm.u_effective == 0.0  # below the dead zone nothing moves
 
@@ -64,12 +65,12 @@ def test_preview_feedforward_is_a_causal_filter_on_the_previewed_reference() -> 
     # K2 = 0 and no internal model: u = F(lambda) r_q, an IIR filter checked by hand
     g = PreviewGains(phi=(), K2_A=0.0, K2_B=(0.0,), K2_C=0.0, K2_D=(0.0,),
                      ff_num=(2.0, -1.0, 0.5), ff_den=(0.5,), q=2)
-    law = DiscretePreview2DOF(g)
+    law = PreviewController(g)
     r = [1.0, 2.0, 3.0, 4.0]
     v, expected = [], []
     prev = 0.0
     for i, ri in enumerate(r):
-        v.append(law.update(ri, 0.0))
+        v.append(sample(law, ri, 0.0, TAU))
         num = 2.0 * ri - (r[i - 1] if i >= 1 else 0.0) + 0.5 * (r[i - 2] if i >= 2 else 0.0)
         prev = num - 0.5 * prev
         expected.append(prev)
@@ -79,14 +80,14 @@ def test_preview_feedforward_is_a_causal_filter_on_the_previewed_reference() -> 
 
 
 def test_internal_model_is_the_companion_form_of_phi() -> None:
-    law = DiscretePreview2DOF(_gains())
+    law = PreviewController(_gains())
     phi = np.array(_gains().phi)
     # drive e_R with an impulse: x_R then follows the recursion of 1/phi_R(lambda)
-    law.update(0.0, -1.0)  # e_R = r - y = 1
+    sample(law, 0.0, -1.0, TAU)  # e_R = r - y = 1
     seq = []
     for _ in range(8):
         seq.append(law.x_R[-1])
-        law.update(0.0, 0.0)
+        sample(law, 0.0, 0.0, TAU)
     h = [1.0]
     for k in range(1, 8):
         h.append(-sum(phi[j - 1] * h[k - j] for j in range(1, min(k, 4) + 1)))
@@ -94,21 +95,21 @@ def test_internal_model_is_the_companion_form_of_phi() -> None:
 
 
 def test_preview_state_round_trip_reproduces_the_run() -> None:
-    law = DiscretePreview2DOF(_gains())
+    law = PreviewController(_gains())
     for i in range(30):
-        law.update(math.sin(0.1 * i), 0.01 * i)
+        sample(law, math.sin(0.1 * i), 0.01 * i, TAU)
     saved = law.get_state()
-    tail = [law.update(0.3, 0.2) for _ in range(10)]
-    other = DiscretePreview2DOF(_gains())
+    tail = [sample(law, 0.3, 0.2, TAU) for _ in range(10)]
+    other = PreviewController(_gains())
     other.set_state(saved)
-    assert [other.update(0.3, 0.2) for _ in range(10)] == tail
+    assert [sample(other, 0.3, 0.2, TAU) for _ in range(10)] == tail
 
 
 # -- tier 2: slaves in-process -----------------------------------------------------------
 
 def test_arm_slave_saturates_applies_the_dead_zone_and_quantizes() -> None:
-    slave = make_slave(ArmRobotPlant, dead_zone=0.5, decoding=1)
-    model = ArmRobot(ArmParameters(dead_zone=0.5))
+    slave = make_slave(arm_slave.ArmRobotPlant, dead_zone=0.5, decoding=1)
+    model = ArmRobotPlant(ArmParameters(dead_zone=0.5))
     q = encoder_resolution(16, 64.8, 1)
     set_reals(slave, u=12.0)
     for k in range(40):
@@ -121,12 +122,12 @@ def test_arm_slave_saturates_applies_the_dead_zone_and_quantizes() -> None:
 
 
 def test_preview_slave_runs_the_model_law_and_refuses_another_step_size() -> None:
-    slave = make_slave(PreviewController)
-    law = DiscretePreview2DOF(_gains())
+    slave = make_slave(preview_slave.PreviewController)
+    law = PreviewController(_gains())
     for i in range(20):
         set_reals(slave, r=math.sin(W * TAU * i), y=0.01 * i)
         slave.do_step(i * TAU, TAU)
-        u = law.update(math.sin(W * TAU * i), 0.01 * i)
+        u = sample(law, math.sin(W * TAU * i), 0.01 * i, TAU)
         assert get_reals(slave, "u", "u_fb", "u_ff", "e_R") == [u, law.u_fb, law.v, law.e_R]
     with pytest.raises(ValueError, match=r"designed for tau = 0\.01 s"):
         slave.do_step(20 * TAU, 0.002)
@@ -158,8 +159,8 @@ def _monolithic(n: int, *, u_limit: float = 1e6, decoding: int = 4, delay: int =
                 ) -> dict[str, np.ndarray]:
     """Run the same laws without FMI, in the master's order and recording convention."""
     q = START["q"]
-    law = DiscretePreview2DOF(_gains())
-    arm = ArmRobot(ArmParameters(4.17, 34.7))
+    law = PreviewController(_gains())
+    arm = ArmRobotPlant(ArmParameters(4.17, 34.7))
     res = encoder_resolution(16, 64.8, decoding)
     t = -q * TAU + TAU * np.arange(n + 1)
     r_q = Sines((1.0, 1.0), (1 / 2.41, 2 / 2.41), lead=q * TAU)(t)
@@ -170,7 +171,7 @@ def _monolithic(n: int, *, u_limit: float = 1e6, decoding: int = 4, delay: int =
         out["y"][k] = quantize(arm.y, res)
         if k == n:
             break
-        u = law.update(float(r_q[k]), out["y"][k])
+        u = sample(law, float(r_q[k]), out["y"][k], TAU)
         pending.append(u)
         applied = saturate(pending.pop(0), -u_limit, u_limit)
         arm.step(applied, TAU)

@@ -1,11 +1,12 @@
 """Every shipped scenario gives the same time series on the native and on the pythonfmu FMUs.
 
-The native FMUs are C translations of the Python models (same algorithms, same order of
-the operations that matter). They are not bit-identical everywhere: numpy's matrix products
-sum in another order and fuse multiply-adds where the C code (``-ffp-contract=off``) does
-not, so exact values differ by a few ulps per step, which the stable loops damp. The bound
-is 1e-12 of each signal's range (at least 1): a quantized output that flipped a count would
-differ by a whole count (≥ 1e-6 of any range here), so equal counts are implied.
+The native FMUs are C translations of the Python models: the same algorithms with the same
+operations in the same order. The Python models never hand a sum to the BLAS (whose order
+and fused multiply-adds depend on the CPU): matrix exponential, solve, products and dot
+products are index-order loops (``twodof.models.linear``), which the C code repeats without
+fused multiply-adds (``-ffp-contract=off``). So the runs are equal to the bit, NaNs in the
+same places; that is stricter than the issue's bound of 1e-12 of each signal's range, and a
+difference of any size here is a bug.
 """
 
 from __future__ import annotations
@@ -21,7 +22,6 @@ from twodof.scenario import load_scenario
 
 ROOT = Path(__file__).resolve().parent.parent
 SCENARIOS = sorted((ROOT / "scenarios").glob("*.toml"))
-RELATIVE = 1e-12  # see the module docstring
 
 pytestmark = pytest.mark.fmu
 
@@ -35,21 +35,18 @@ def _run(path: Path, fmu_dir: Path, backend: str) -> dict[str, pd.DataFrame]:
     return frames
 
 
-def _worst(native: pd.DataFrame, python: pd.DataFrame) -> tuple[float, str]:
+def _differing(native: pd.DataFrame, python: pd.DataFrame) -> list[str]:
+    """Columns that are not equal to the bit (NaN equal to NaN), each with its largest gap."""
     assert list(native.columns) == list(python.columns)
     assert len(native) == len(python)  # same length: a diverging case stops at the same row
-    worst, where = 0.0, ""
+    differing = []
     for column in native.columns:
         a, b = native[column].to_numpy(), python[column].to_numpy()
-        finite = np.isfinite(b)
-        assert (np.isfinite(a) == finite).all(), column
-        if not finite.any():
-            continue
-        span = max(1.0, float(np.ptp(b[finite])))
-        diff = float(np.max(np.abs(a[finite] - b[finite]))) / span
-        if diff > worst:
-            worst, where = diff, column
-    return worst, where
+        if not np.array_equal(a, b, equal_nan=True):
+            finite = np.isfinite(a) & np.isfinite(b)
+            gap = float(np.max(np.abs(a[finite] - b[finite]))) if finite.any() else np.nan
+            differing.append(f"{column} (by up to {gap:.3g})")
+    return differing
 
 
 @pytest.mark.parametrize("path", SCENARIOS, ids=lambda p: p.stem)
@@ -59,5 +56,4 @@ def test_native_and_pythonfmu_runs_are_equal(path: Path, fmu_dir: Path, thirdpar
     python = _run(path, fmu_dir, "python")
     assert list(native) == list(python)
     for case in native:
-        worst, where = _worst(native[case], python[case])
-        assert worst <= RELATIVE, f"{path.stem}.{case}: {where} differs by {worst:.3g} of its range"
+        assert not _differing(native[case], python[case]), f"{path.stem}.{case}"

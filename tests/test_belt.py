@@ -9,19 +9,20 @@ import numpy as np
 import pytest
 from scipy.signal import cont2discrete, dlsim, tf2ss
 
+from model_calls import sample
 from slave_helpers import get_reals, make_slave, set_reals
 from twodof.cosim.master import Component, Connection, Loop, Master
 from twodof.cosim.signals import SCurve, Step
-from twodof.fmu.slaves.twodof_belt_servo import BeltServoPlant
-from twodof.fmu.slaves.twodof_switching_controller import Switching2DOFController
-from twodof.models.belt import BeltParameters, BeltServo, belt_variant
+from twodof.fmu.slaves import twodof_belt_servo_plant as belt_slave
+from twodof.fmu.slaves import twodof_switching2dof_controller as switching_slave
+from twodof.models.belt import BeltParameters, BeltServoPlant, belt_variant
 from twodof.models.filters import TustinFilter, proper_coefficients
 from twodof.models.saturation import quantize, saturate
-from twodof.models.switching import STRUCTURES, DiscreteSwitching2DOF, SwitchingGains
+from twodof.models.switching import STRUCTURES, Switching2DOFController, SwitchingGains
 
 H = 1e-4  # the 10 kHz default rate
 COUNTS = 2**20
-CTRL = Switching2DOFController.parameters
+CTRL = switching_slave.Switching2DOFController.parameters
 DEFAULT_GAINS = SwitchingGains(
     K_num=tuple(p.start for p in CTRL if p.name.startswith("K.num")),
     K_den=tuple(p.start for p in CTRL if p.name.startswith("K.den")),
@@ -66,7 +67,7 @@ def test_proper_coefficients_strip_padding_and_reject_bad_input() -> None:
 
 def test_rigid_belt_matches_the_closed_form_first_order_response() -> None:
     p = BeltParameters()
-    plant = BeltServo(p)
+    plant = BeltServoPlant(p)
     i, d, t_end = 2.0, 0.3, 0.5
     n = 500
     for _ in range(n):
@@ -90,7 +91,7 @@ def test_two_mass_belt_resonates_where_documented(name: str, hz: float) -> None:
     assert p.resonance / (2 * math.pi) == pytest.approx(hz, rel=5e-3)
     assert np.abs(oscillatory[0]) == pytest.approx(p.resonance, rel=0.02)
     # constant current: both masses end at the same speed K_t i / (B_m + B_l)
-    plant = BeltServo(p)
+    plant = BeltServoPlant(p)
     for _ in range(200):
         plant.step(1.0, 0.0, 0.5)  # 100 s = 26 time constants J/B
     # 1e-7: the 0.5 s steps need ~17 squarings of exp(A h) with |A h| ~ 1e5 (stiff belt),
@@ -101,14 +102,14 @@ def test_two_mass_belt_resonates_where_documented(name: str, hz: float) -> None:
 
 def _nominal_loop(structure: int, n: int = 3000) -> np.ndarray:
     """Discrete loop with P = Pn, no quantization: motor speed samples."""
-    ctrl = DiscreteSwitching2DOF(SwitchingGains(**{**DEFAULT_GAINS.__dict__,
+    ctrl = Switching2DOFController(SwitchingGains(**{**DEFAULT_GAINS.__dict__,
                                                    "structure": structure}))
-    plant = BeltServo(BeltParameters())
+    plant = BeltServoPlant(BeltParameters())
     r = SCurve(100.0, 0.2)(H * np.arange(n))
     y = np.empty(n)
     for k in range(n):
         y[k] = plant.omega
-        plant.step(ctrl.update(float(r[k]), y[k], H), 0.0, H)
+        plant.step(sample(ctrl, float(r[k]), y[k], H), 0.0, H)
     return y
 
 
@@ -122,14 +123,14 @@ def test_tdof_structures_coincide_when_the_plant_equals_the_nominal_model() -> N
 
 
 def test_switching_state_round_trip_reproduces_the_run() -> None:
-    ctrl = DiscreteSwitching2DOF(DEFAULT_GAINS)
+    ctrl = Switching2DOFController(DEFAULT_GAINS)
     for k in range(50):
-        ctrl.update(1.0, 0.1 * k, H)
+        sample(ctrl, 1.0, 0.1 * k, H)
     saved = ctrl.get_state()
-    tail = [ctrl.update(1.0, 0.3, H) for _ in range(20)]
-    other = DiscreteSwitching2DOF(DEFAULT_GAINS)
+    tail = [sample(ctrl, 1.0, 0.3, H) for _ in range(20)]
+    other = Switching2DOFController(DEFAULT_GAINS)
     other.set_state(saved)
-    assert [other.update(1.0, 0.3, H) for _ in range(20)] == tail
+    assert [sample(other, 1.0, 0.3, H) for _ in range(20)] == tail
 
 
 def test_switching_gains_reject_bad_values() -> None:
@@ -145,10 +146,10 @@ def test_switching_gains_reject_bad_values() -> None:
 # -- tier 2: slaves in-process -----------------------------------------------------------
 
 def test_belt_plant_slave_saturates_current_and_derives_speed_from_the_encoder() -> None:
-    slave = make_slave(BeltServoPlant, belt=1)
+    slave = make_slave(belt_slave.BeltServoPlant, belt=1)
     q = 2 * math.pi / COUNTS
     set_reals(slave, i=100.0, tau_load=0.0)
-    model = BeltServo(belt_variant("tight"))
+    model = BeltServoPlant(belt_variant("tight"))
     previous = 0.0
     for k in range(50):
         slave.do_step(k * H, H)
@@ -163,8 +164,9 @@ def test_belt_plant_slave_saturates_current_and_derives_speed_from_the_encoder()
 
 
 def test_belt_plant_slave_custom_belt_and_exact_encoder() -> None:
-    slave = make_slave(BeltServoPlant, belt=3, k_belt=300.0, c_belt=0.1, encoder_counts=0)
-    model = BeltServo(BeltParameters(k_belt=300.0, c_belt=0.1))
+    slave = make_slave(belt_slave.BeltServoPlant, belt=3, k_belt=300.0, c_belt=0.1,
+                       encoder_counts=0)
+    model = BeltServoPlant(BeltParameters(k_belt=300.0, c_belt=0.1))
     set_reals(slave, i=1.0, tau_load=0.2)
     for k in range(20):
         slave.do_step(k * H, H)
@@ -174,24 +176,24 @@ def test_belt_plant_slave_custom_belt_and_exact_encoder() -> None:
 
 
 def test_controller_slave_runs_the_model_law() -> None:
-    slave = make_slave(Switching2DOFController, structure=1)
-    model = DiscreteSwitching2DOF(SwitchingGains(**{**DEFAULT_GAINS.__dict__,
+    slave = make_slave(switching_slave.Switching2DOFController, structure=1)
+    model = Switching2DOFController(SwitchingGains(**{**DEFAULT_GAINS.__dict__,
                                                     "structure": 1}))
     for k in range(30):
         set_reals(slave, r=10.0, y=0.2 * k)
         slave.do_step(k * H, H)
-        u = model.update(10.0, 0.2 * k, H)
+        u = sample(model, 10.0, 0.2 * k, H)
         assert get_reals(slave, "u", "u_ref", "y_ref", "u_fb") == [u, model.u_ref, model.y_ref,
                                                              model.u_fb]
 
 
 def test_controller_slave_rejects_an_improper_k_at_initialization() -> None:
-    slave = BeltServoPlant(instance_name="bad", resources=".")
+    slave = belt_slave.BeltServoPlant(instance_name="bad", resources=".")
     slave.set_integer([slave._by_name["belt"].vr], [4])
     slave.enter_initialization_mode()
     with pytest.raises(ValueError, match=r"belt = 4 is outside its range \[0, 3\]"):
         slave.exit_initialization_mode()
-    ctrl = Switching2DOFController(instance_name="bad", resources=".")
+    ctrl = switching_slave.Switching2DOFController(instance_name="bad", resources=".")
     ctrl.set_real([ctrl._by_name["K.den[1]"].vr, ctrl._by_name["K.den[2]"].vr], [0.0, 0.0])
     ctrl.enter_initialization_mode()
     with pytest.raises(ValueError, match="improper"):
@@ -221,9 +223,9 @@ def _belt_loop(fmu_dir: Path, structure: int, *, stop: float = 0.25, belt: int =
 def _monolithic(structure: int, n: int, belt: str = "tight", counts: int = COUNTS,
                 delay: int = 0) -> dict[str, np.ndarray]:
     """Run the same laws without FMI, in the master's order and recording convention."""
-    ctrl = DiscreteSwitching2DOF(SwitchingGains(**{**DEFAULT_GAINS.__dict__,
+    ctrl = Switching2DOFController(SwitchingGains(**{**DEFAULT_GAINS.__dict__,
                                                    "structure": structure}))
-    plant = BeltServo(belt_variant(belt))
+    plant = BeltServoPlant(belt_variant(belt))
     t = H * np.arange(n + 1)
     r = SCurve(104.71975511965977, 0.1)(t)
     d = Step(1.6, time=0.15)(t)
@@ -235,7 +237,7 @@ def _monolithic(structure: int, n: int, belt: str = "tight", counts: int = COUNT
         out["omega"][k], out["omega_exact"][k] = omega, plant.omega
         if k == n:
             break
-        u = ctrl.update(float(r[k]), omega, H)
+        u = sample(ctrl, float(r[k]), omega, H)
         pending.append(u)
         applied = saturate(pending.pop(0), -37.94, 37.94)
         before = plant.theta

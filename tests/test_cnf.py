@@ -10,12 +10,13 @@ import numpy as np
 import pytest
 from scipy.integrate import quad
 
+from model_calls import sample
 from twodof.cosim.master import Component, Connection, Loop, Master
 from twodof.cosim.signals import Step
 from twodof.design.cnf import cnf_gains
 from twodof.design.registry import qube_cnf
-from twodof.fmu.slaves.twodof_cnf_controller import CNFController
-from twodof.models.cnf import STRUCTURED_NAMES, CNFGains, DiscreteCNF
+from twodof.fmu.slaves import twodof_cnf_controller as cnf_slave
+from twodof.models.cnf import STRUCTURED_NAMES, CNFController, CNFGains
 from twodof.models.loop import simulate_loop
 from twodof.models.qube import QubeServo2
 
@@ -23,7 +24,7 @@ Q = 2 * np.pi / 2048
 
 
 def test_fmu_start_values_are_the_computed_design() -> None:
-    starts = {p.name: p.start for p in CNFController.parameters}
+    starts = {p.name: p.start for p in cnf_slave.CNFController.parameters}
     design = qube_cnf()
     assert set(starts) == set(design) == set(STRUCTURED_NAMES.values())
     for name, value in design.items():
@@ -33,7 +34,7 @@ def test_fmu_start_values_are_the_computed_design() -> None:
 
 def test_observer_coefficients_are_the_exact_zoh_foh_integrals() -> None:
     g = cnf_gains()
-    law = DiscreteCNF(g)
+    law = CNFController(g)
     for T in (0.002, 0.001, 1e-7):
         phi, gamma0, gamma1, a_f = law.coefficients(T)
         F = g.F
@@ -53,9 +54,9 @@ def test_observer_tracks_a_ramp_exactly() -> None:
     a, b = QubeServo2().params.pole, QubeServo2().params.gain
     w, T = 3.0, 0.002
     g = dataclasses.replace(cnf_gains(), K1=0.0, K2=0.0, beta=0.0, Rs=1.0, Tz=0.01, Tp=0.01)
-    law = DiscreteCNF(g)
+    law = CNFController(g)
     for k in range(400):
-        u = law.update(a * w / b, w * k * T, T)
+        u = sample(law, a * w / b, w * k * T, T)
     assert u == pytest.approx(a * w / b, rel=1e-15)
     # the observer error decays as exp(F t): after 0.8 s it is ~1e-56, rounding only remains
     assert law.omega_hat == pytest.approx(w, rel=1e-9)
@@ -74,25 +75,25 @@ def test_gains_are_validated() -> None:
 
 
 def test_alpha0_is_re_evaluated_at_each_new_step_command() -> None:
-    law = DiscreteCNF(cnf_gains())
-    law.update(2.0, 0.0, 0.002)
+    law = CNFController(cnf_gains())
+    sample(law, 2.0, 0.0, 0.002)
     assert law.alpha0 == pytest.approx(0.5)  # 1/|r - y(0)|
-    law.update(2.0, 0.3, 0.002)
+    sample(law, 2.0, 0.3, 0.002)
     assert law.alpha0 == pytest.approx(0.5)  # same command: kept
-    law.update(3.0, 1.0, 0.002)
+    sample(law, 3.0, 1.0, 0.002)
     assert law.alpha0 == pytest.approx(0.5)  # new command 3 from y = 1
-    law.update(1.0, 1.0, 0.002)
+    sample(law, 1.0, 1.0, 0.002)
     assert law.alpha0 == 1.0  # new command equal to y: alpha0 = 1 (eq. 11)
 
 
 def test_state_round_trip() -> None:
-    law = DiscreteCNF(cnf_gains())
+    law = CNFController(cnf_gains())
     for k in range(5):
-        law.update(2.0, 0.01 * k, 0.002)
+        sample(law, 2.0, 0.01 * k, 0.002)
     saved = law.get_state()
-    first = [law.update(2.0, 0.1 + 0.01 * k, 0.002) for k in range(10)]
+    first = [sample(law, 2.0, 0.1 + 0.01 * k, 0.002) for k in range(10)]
     law.set_state(saved)
-    assert [law.update(2.0, 0.1 + 0.01 * k, 0.002) for k in range(10)] == first
+    assert [sample(law, 2.0, 0.1 + 0.01 * k, 0.002) for k in range(10)] == first
 
 
 def _cnf_loop(fmu_dir: Path, h: float, beta: float) -> Loop:
@@ -112,8 +113,8 @@ def _cnf_loop(fmu_dir: Path, h: float, beta: float) -> Loop:
 @pytest.mark.parametrize(("h", "beta"), [(0.002, 0.16), (0.001, 0.16), (0.002, 0.0)])
 def test_cosimulation_equals_monolithic_cnf_loop(backend_dir: Path, h: float, beta: float) -> None:
     frame = Master(_cnf_loop(backend_dir, h, beta)).run()
-    law = DiscreteCNF(dataclasses.replace(cnf_gains(), beta=beta))
-    mono = simulate_loop(QubeServo2(), law.update, 2.0 * np.ones(len(frame)), h,
+    law = CNFController(dataclasses.replace(cnf_gains(), beta=beta))
+    mono = simulate_loop(QubeServo2(), law, 2.0 * np.ones(len(frame)), h,
                          u_min=-15.0, u_max=15.0, resolution=Q)
     # same models/ code on both sides: 1e-9 is the bound, in practice it is exact
     np.testing.assert_allclose(frame["plant.theta_exact"], mono.y_exact, rtol=0, atol=1e-9)
@@ -121,7 +122,7 @@ def test_cosimulation_equals_monolithic_cnf_loop(backend_dir: Path, h: float, be
 
 
 def test_cnf_law_validates_through_the_slave() -> None:
-    slave = CNFController(instance_name="x", resources=".")
+    slave = cnf_slave.CNFController(instance_name="x", resources=".")
     slave.set_real([slave._by_name["observer.F"].vr], [5.0])
     with pytest.raises(ValueError, match="outside its range"):
         slave.exit_initialization_mode()

@@ -68,9 +68,11 @@ def test_models_import_only_numpy_and_the_standard_library() -> None:
     for path in sorted((PACKAGE / "models").glob("*.py")):
         for name in _imports(path):
             top = name.split(".")[0]
-            # numpy and light standard-library modules (time: the fault injector's sleep)
+            # numpy and light standard-library modules (time: the fault injector's sleep;
+            # importlib and re: the component registry's lookup and naming rule)
             assert top in {"numpy", "twodof", "__future__", "math", "dataclasses",
-                           "collections", "typing", "abc", "time"}, f"{path.name} imports {name}"
+                           "collections", "typing", "abc", "time", "importlib", "re"}, \
+                f"{path.name} imports {name}"
 
 
 def test_fmu_run_time_files_need_no_heavy_packages() -> None:

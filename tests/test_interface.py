@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import importlib
+import inspect
 import re
 import xml.etree.ElementTree as ET
 import zipfile
@@ -14,7 +15,7 @@ import pytest
 from twodof.design.belt import design_belt
 from twodof.design.registry import apply_design
 from twodof.fmu.builder import BUILTIN_FMUS
-from twodof.models import belt, preview, qube, switching
+from twodof.models import belt, components, preview, qube, switching
 from twodof.models.interface import Interface, Local, Output, Parameter
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -38,6 +39,37 @@ def test_every_slave_takes_its_table_from_its_model(name: str) -> None:
               if getattr(importlib.import_module(f"twodof.models.{m}"), "INTERFACE", None)
               is table]
     assert len(owners) == 1, owners
+
+
+@pytest.mark.parametrize("name", list(components.COMPONENTS))
+def test_one_name_per_component_model_slave_c_file_and_fmu(name: str) -> None:
+    # the model class, the slave class, the table and the FMU share the name; the slave
+    # script and the C file are named from it by one rule
+    module = importlib.import_module(f"twodof.models.{components.COMPONENTS[name]}")
+    model = getattr(module, name)
+    assert inspect.isclass(model) and module.INTERFACE.name == name
+    assert _slave(name).__name__ == name and _slave(name).table is module.INTERFACE
+    assert BUILTIN_FMUS[name] == components.slave_script(name)
+    assert (COMPONENTS / "fmu" / "slaves" / components.slave_script(name)).is_file()
+    assert (COMPONENTS / "native" / components.native_source(name)).is_file()
+
+
+@pytest.mark.parametrize("name", list(components.COMPONENTS))
+def test_every_model_steps_by_its_inputs_then_h(name: str) -> None:
+    # one calling convention for plants and controllers: step(<inputs in table order>, h)
+    module = importlib.import_module(f"twodof.models.{components.COMPONENTS[name]}")
+    step = getattr(module, name).step
+    names = list(inspect.signature(step).parameters)
+    assert names == ["self", *(i.name for i in module.INTERFACE.inputs), "h"]
+    assert inspect.signature(step).return_annotation in (None, "None")
+
+
+def test_file_stems_follow_the_naming_rule() -> None:
+    assert [components.snake_name(n) for n in components.COMPONENTS] == [
+        "qube_servo2", "pd_controller", "cnf_controller", "belt_servo_plant",
+        "switching2dof_controller", "arm_robot_plant", "preview_controller", "fault_injector"]
+    slaves = {p.name for p in (COMPONENTS / "fmu" / "slaves").glob("twodof_*.py")}
+    assert slaves == {components.slave_script(n) for n in components.COMPONENTS}
 
 
 def test_value_references_follow_the_declaration_order() -> None:

@@ -13,7 +13,7 @@ from twodof.cosim.master import Component, Connection, Loop, Master
 from twodof.cosim.signals import Source, Step
 from twodof.errors import ConfigError, FMUCallError
 from twodof.models.loop import simulate_loop
-from twodof.models.pd import DiscretePD, PDGains
+from twodof.models.pd import PDController, PDGains
 from twodof.models.qube import QubeParameters, QubeServo2
 
 pytestmark = pytest.mark.fmu
@@ -42,9 +42,9 @@ def _loop(fmu_dir: Path, gains: tuple[float, float, float], *, order: str = "gau
 
 def _monolithic(gains: tuple[float, float, float], n: int, delay: int = 0,
                 params: QubeParameters | None = None):
-    pd = DiscretePD(PDGains(*gains))
+    pd = PDController(PDGains(*gains))
     r = Step(2.0)(H * np.arange(n + 1))
-    return simulate_loop(QubeServo2(params), pd.update, r, H, u_min=-15.0, u_max=15.0,
+    return simulate_loop(QubeServo2(params), pd, r, H, u_min=-15.0, u_max=15.0,
                          resolution=2 * np.pi / 2048, delay=delay)
 
 

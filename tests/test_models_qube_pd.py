@@ -7,7 +7,8 @@ import math
 import numpy as np
 import pytest
 
-from twodof.models.pd import DiscretePD, PDGains
+from model_calls import sample
+from twodof.models.pd import PDController, PDGains
 from twodof.models.qube import QubeParameters, QubeServo2
 from twodof.models.saturation import check_limits, counts_resolution, quantize, saturate
 
@@ -62,32 +63,32 @@ def test_qube_rejects_bad_parameters() -> None:
 def test_pd_tustin_derivative_filter_closed_form() -> None:
     # e = -m with m a unit step at k = 1: v_k = beta alpha^(k-1) * (-1) for k >= 1
     g = PDGains(Kp=0.0, Kd=1.0, omega_f=100.0)
-    pd = DiscretePD(g)
+    pd = PDController(g)
     T = 0.002
     alpha, beta = (2 - 100 * T) / (2 + 100 * T), 2 * 100 / (2 + 100 * T)
-    assert pd.update(0.0, 0.0, T) == 0.0
-    out = [pd.update(0.0, 1.0, T) for _ in range(20)]
+    assert sample(pd, 0.0, 0.0, T) == 0.0
+    out = [sample(pd, 0.0, 1.0, T) for _ in range(20)]
     expected = [-beta * alpha**k for k in range(20)]
     np.testing.assert_allclose(out, expected, rtol=1e-14)  # same recursion, rounding only
 
 
 def test_pd_tustin_matches_continuous_filter_at_low_frequency() -> None:
     # a slow ramp m = w t: the filtered derivative settles to w exactly (DC zero of D(s))
-    pd = DiscretePD(PDGains(Kp=0.0, Kd=1.0, omega_f=100.0))
+    pd = PDController(PDGains(Kp=0.0, Kd=1.0, omega_f=100.0))
     T, w = 0.002, 0.7
-    v = [pd.update(0.0, w * k * T, T) for k in range(2000)]
+    v = [sample(pd, 0.0, w * k * T, T) for k in range(2000)]
     assert -v[-1] == pytest.approx(w, rel=1e-12)  # a ramp is reproduced exactly by Tustin
 
 
 def test_pd_proportional_part_and_set_point_weights() -> None:
-    pd = DiscretePD(PDGains(Kp=6.1, Kd=0.25, omega_f=100.0))
+    pd = PDController(PDGains(Kp=6.1, Kd=0.25, omega_f=100.0))
     # first sample after a 2 rad step with c = 0: no derivative kick, u = Kp r
-    assert pd.update(2.0, 0.0, 0.002) == pytest.approx(12.2, rel=1e-15)
-    kick = DiscretePD(PDGains(Kp=6.1, Kd=0.25, omega_f=100.0, c=1.0))
-    kick.update(0.0, 0.0, 0.002)
+    assert sample(pd, 2.0, 0.0, 0.002) == pytest.approx(12.2, rel=1e-15)
+    kick = PDController(PDGains(Kp=6.1, Kd=0.25, omega_f=100.0, c=1.0))
+    sample(kick, 0.0, 0.0, 0.002)
     # with c = 1 a step in r does kick: Kd * beta * 2
     beta = 200 / (2 + 0.2)
-    assert kick.update(2.0, 0.0, 0.002) == pytest.approx(12.2 + 0.25 * beta * 2, rel=1e-14)
+    assert sample(kick, 2.0, 0.0, 0.002) == pytest.approx(12.2 + 0.25 * beta * 2, rel=1e-14)
 
 
 def test_pd_rejects_bad_gains() -> None:

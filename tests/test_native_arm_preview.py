@@ -2,19 +2,16 @@
 
 Both native FMUs are built once per module (zig cc, all targets); the pythonfmu FMUs come from
 the session's ``fmu_dir``. Equality under our master on every case of the three arm scenarios
-is the proof that the C code is right: every recorded signal agrees to 1e-12 of its range
-(at least 1e-12 absolute), the encoder angle count for count, and a diverging case stops at
-the same row. The open-loop tests cover what the scenarios do not (x1/x2 decoding, other
-encoders, asymmetric limits, changing step sizes, long preview, a dense denominator).
+is the proof that the C code is right: every recorded signal is equal to the bit, and a
+diverging case stops at the same row. The open-loop tests cover what the scenarios do not
+(x1/x2 decoding, other encoders, asymmetric limits, changing step sizes, long preview, a
+dense denominator).
 
-Why not bit for bit: numpy evaluates the model's inner products in OpenBLAS, whose kernels
-(chosen at run time for the CPU) block the sums and fuse multiply-adds, while the C code sums
-in index order without fusing (-ffp-contract=off), and the ZOH matrices come from numerics.c
-(LU and matrix products in its own order). The differences are a few ulps of the largest
-term of a sum and stay there: both loops are stable, and the one marginally stable part, the
-controller's internal model (poles on the unit circle), is summed in numpy's order on x86-64
-(see ``test_numpy_sums_a_4x4_matvec_as_the_controller_does``), so x_R is the same to the bit
-when y is.
+Bit for bit: the Python models sum in index order without the BLAS
+(``twodof.models.linear.ordered_dot``, ``multiply``, ``solve``, the ZOH step) and the C code
+does the same sums in the same order without fused multiply-adds (-ffp-contract=off), so
+every recorded signal is equal, not merely close. That matters for the controller's internal
+model (poles on the unit circle): a rounding difference there would never be damped out.
 """
 
 from __future__ import annotations
@@ -54,7 +51,6 @@ CASES = {
 #: The locals that the scenarios do not record (outputs are recorded anyway).
 EXTRA_RECORD = ("plant.y_exact", "plant.speed", "plant.u_effective", "controller.u_fb",
                 "controller.u_ff", "controller.e_R")
-RTOL = 1e-12
 
 
 @pytest.fixture(scope="module")
@@ -145,8 +141,7 @@ def test_native_loop_equals_the_pythonfmu_loop(fmu_dir: Path, native_dir: Path, 
         assert (native.divergence.signal, native.divergence.time) == \
             (reference.divergence.signal, reference.divergence.time)
     for col, delta, span in _differences(python, ours):
-        assert delta <= RTOL * max(1.0, span), \
-            f"{scenario}/{case}: {col} differs by {delta:.3g} (range {span:.3g})"
+        assert delta == 0.0, f"{scenario}/{case}: {col} differs by {delta:.3g} (range {span:.3g})"
 
     plant = reference.parameter_values("plant")
     resolution = encoder_resolution(plant["encoder_cycles"], plant["gear_ratio"],
@@ -216,7 +211,7 @@ def test_arm_open_loop_equals_the_python_slave(native_dir: Path, tmp_path: Path,
         steps, ARM_OUTPUTS)
     for i, name in enumerate(ARM_OUTPUTS):
         span = float(np.ptp(python[:, i]))
-        assert np.max(np.abs(python[:, i] - native[:, i])) <= RTOL * max(1.0, span), name
+        assert span > 0 and np.array_equal(python[:, i], native[:, i]), name
     decoding = int(parameters["decoding"])
     if decoding:
         step = encoder_resolution(parameters.get("encoder_cycles", 16.0),
@@ -242,20 +237,7 @@ def test_preview_open_loop_equals_the_python_slave(native_dir: Path, tmp_path: P
         [h] * 800, PREVIEW_OUTPUTS)
     for i, name in enumerate(PREVIEW_OUTPUTS):
         span = float(np.ptp(python[:, i]))
-        assert span > 0 and np.max(np.abs(python[:, i] - native[:, i])) <= RTOL * max(1.0, span), \
-            name
-
-
-def test_numpy_sums_a_4x4_matvec_as_the_controller_does() -> None:
-    # preview_controller.c sums A_R x_R as (p0 + p2) + (p1 + p3), the order of numpy's
-    # OpenBLAS on x86-64 (AVX2/AVX-512 dgemv). If this fails, numpy here uses another BLAS
-    # kernel: the quantized-loop cases then differ by more than rounding (see the header).
-    rng = np.random.default_rng(0)
-    for _ in range(500):
-        a = rng.normal(size=(4, 4)) * 10.0 ** rng.uniform(-3, 3, size=(4, 4))
-        x = rng.normal(size=4)
-        p = a * x
-        assert list(a @ x) == [(r[0] + r[2]) + (r[1] + r[3]) for r in p]
+        assert span > 0 and np.array_equal(python[:, i], native[:, i]), name
 
 
 # -- 4. errors --------------------------------------------------------------------------------

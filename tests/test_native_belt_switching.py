@@ -321,9 +321,9 @@ def test_controller_equals_the_python_model_to_the_bit(native_dir: Path, tmp_pat
     """Random K of every order, every structure, at 10, 5 and 1 kHz: the same bits.
 
     Only P_n's phi and gamma may differ (by an ulp or two at 5 kHz, see
-    switching_controller.c), so y_ref and what depends on it get 1e-12 there.
+    switching2dof_controller.c), so y_ref and what depends on it get 1e-12 there.
     """
-    from twodof.fmu.slaves.twodof_switching_controller import Switching2DOFController
+    from twodof.fmu.slaves.twodof_switching2dof_controller import Switching2DOFController
 
     num, den = _random_k(order, 10 * order + structure)
     parameters: dict[str, float] = {"structure": structure, "omega_psi": 50.0 + order}

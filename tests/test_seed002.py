@@ -101,23 +101,23 @@ def _step_response(law, T: float = 0.002, stop: float = 1.0, amplitude: float = 
     from twodof.models.qube import QubeServo2
 
     n = round(stop / T)
-    trace = simulate_loop(QubeServo2(), law.update, amplitude * np.ones(n + 1), T,
+    trace = simulate_loop(QubeServo2(), law, amplitude * np.ones(n + 1), T,
                           u_min=-15.0, u_max=15.0, resolution=resolution)
     return trace, step_metrics(T * np.arange(n + 1), trace.y, trace.r, trace.applied)
 
 
 def test_a_zoh_observer_more_than_doubles_the_settling_time_at_500_hz() -> None:
     from twodof.design.cnf import cnf_gains
-    from twodof.models.cnf import DiscreteCNF
+    from twodof.models.cnf import CNFController
 
-    class HeldThetaObserver(DiscreteCNF):
+    class HeldThetaObserver(CNFController):
         """theta treated as held between samples (plain ZOH on y): no ramp term."""
 
         def coefficients(self, T: float) -> tuple[float, float, float, float]:
             phi, gamma0, _, a_f = super().coefficients(T)
             return phi, gamma0, 0.0, a_f
 
-    _, ours = _step_response(DiscreteCNF(cnf_gains()))
+    _, ours = _step_response(CNFController(cnf_gains()))
     _, held = _step_response(HeldThetaObserver(cnf_gains()))
     assert held.settling_time > 2 * ours.settling_time  # measured 145.7 ms vs 59.9 ms
 
@@ -126,13 +126,13 @@ def test_eq31_as_printed_applies_the_feedforward_twice() -> None:
     import dataclasses
 
     from twodof.design.cnf import cnf_gains
-    from twodof.models.cnf import DiscreteCNF
+    from twodof.models.cnf import CNFController
 
     g = cnf_gains()
     # printed: -K[(x_hat) - x_d] + Gf Rs r = -K x_hat + (K Rd + Rs) r_f, and K Rd = Rs here
     assert g.K1 * g.Rd1 + g.K2 * g.Rd2 == pytest.approx(g.Rs, rel=1e-12)
     printed = dataclasses.replace(g, Rs=g.K1 * g.Rd1 + g.K2 * g.Rd2 + g.Rs)
-    trace, _ = _step_response(DiscreteCNF(printed), stop=3.0, amplitude=1.0, resolution=0.0)
+    trace, _ = _step_response(CNFController(printed), stop=3.0, amplitude=1.0, resolution=0.0)
     assert trace.y[-1] == pytest.approx(2.0, abs=1e-3)  # y -> 2 a_r (slow final mode)
 
 
@@ -140,12 +140,12 @@ def test_recalibrated_rs_with_x_d_leaves_an_offset() -> None:
     import dataclasses
 
     from twodof.design.cnf import cnf_gains, design_cnf
-    from twodof.models.cnf import DiscreteCNF
+    from twodof.models.cnf import CNFController
 
     d, beta = design_cnf(), 0.16
     closed = d.A - d.B @ d.K[None, :] - beta * d.B @ d.Kn[None, :]
     rs_recalibrated = -1.0 / (d.C @ np.linalg.solve(closed, d.B))[0, 0]
-    law = DiscreteCNF(dataclasses.replace(cnf_gains(), Rs=rs_recalibrated))
+    law = CNFController(dataclasses.replace(cnf_gains(), Rs=rs_recalibrated))
     trace, _ = _step_response(law, stop=3.0, resolution=0.0)
     expected = (rs_recalibrated + beta * d.Kn[0]) / (d.K[0] + beta * d.Kn[0])  # 1.0316
     assert trace.y[-1] / 2.0 == pytest.approx(expected, rel=1e-3)

@@ -174,7 +174,7 @@ def design_cnf_model(
 
 def cnf_gains(design: CNFDesign | None = None, beta: float = 0.16, alpha: float = 8.0,
               u_limit: float = 15.0) -> CNFGains:
-    """Coefficients of :class:`twodof.models.cnf.DiscreteCNF` for a design.
+    """Coefficients of :class:`twodof.models.cnf.CNFController` for a design.
 
     Parameters
     ----------

@@ -18,7 +18,7 @@ from twodof.models.belt import B_NOMINAL, J_NOMINAL, KT_NOMINAL
 from twodof.models.cnf import STRUCTURED_NAMES
 from twodof.models.preview import N_DEN, N_TAPS
 from twodof.models.qube import QubeParameters
-from twodof.models.switching import K_LENGTH, DiscreteSwitching2DOF
+from twodof.models.switching import K_LENGTH, Switching2DOFController
 
 __all__ = ["DESIGNS", "apply_design"]
 
@@ -82,7 +82,7 @@ def belt_2dof(parameter_set: str = "corrected", gamma: float = 2.44,
     d = design_belt(parameter_set, gamma=gamma, omega_c=omega_c, xi_c=xi_c, J=J, B=B, Kt=Kt)
     values = {"C_P": d.C_P, "C_I": d.C_I, "Kt_n": Kt, "J_n": J, "B_n": B}
     for kind, coefficients in (("num", d.K_num), ("den", d.K_den)):
-        padded = DiscreteSwitching2DOF.pad(coefficients, K_LENGTH)
+        padded = Switching2DOFController.pad(coefficients, K_LENGTH)
         values.update({f"K.{kind}[{i + 1}]": v for i, v in enumerate(padded)})
     return values
 

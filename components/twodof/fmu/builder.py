@@ -24,6 +24,7 @@ import zipfile
 from pathlib import Path
 
 from twodof import __version__
+from twodof.models.components import COMPONENTS, slave_script
 
 __all__ = ["BACKENDS", "BUILD_INFO_ENTRY", "BUILTIN_FMUS", "DEFAULT_BACKEND", "build_all",
            "build_fmu", "ensure_fmu", "fmu_file", "is_current", "runtime_files",
@@ -34,17 +35,8 @@ _log = logging.getLogger("twodof")
 PACKAGE_DIR = Path(__file__).resolve().parent.parent
 SLAVES_DIR = Path(__file__).resolve().parent / "slaves"
 
-#: Built-in FMUs: model identifier → slave script (module names unique across FMUs).
-BUILTIN_FMUS: dict[str, str] = {
-    "QubeServo2": "twodof_qube_servo2.py",
-    "PDController": "twodof_pd_controller.py",
-    "CNFController": "twodof_cnf_controller.py",
-    "BeltServoPlant": "twodof_belt_servo.py",
-    "Switching2DOFController": "twodof_switching_controller.py",
-    "ArmRobotPlant": "twodof_arm_robot.py",
-    "PreviewController": "twodof_preview_controller.py",
-    "FaultInjector": "twodof_fault_injector.py",
-}
+#: Built-in FMUs: model identifier → slave script (named by :mod:`twodof.models.components`).
+BUILTIN_FMUS: dict[str, str] = {name: slave_script(name) for name in COMPONENTS}
 
 #: Where every built FMU records what it was built from (model, version, runtime hash).
 BUILD_INFO_ENTRY = "resources/twodof_fmu.json"

@@ -35,8 +35,10 @@ from xml.dom.minidom import parseString
 from xml.etree.ElementTree import tostring
 
 from .. import __version__
+from ..models.components import COMPONENTS, native_source, snake_name
+from ..models.components import interface as component_interface
 from ..models.interface import Interface, InterfaceVariable, Parameter
-from .builder import BUILD_INFO_ENTRY, BUILTIN_FMUS, write_fmu_archive
+from .builder import BUILD_INFO_ENTRY, write_fmu_archive
 from .model_description import model_description
 
 __all__ = ["DEFAULT_TARGETS", "FMI2_CS_FUNCTIONS", "NATIVE_COMPONENTS", "NATIVE_DIR", "TARGETS",
@@ -46,17 +48,9 @@ __all__ = ["DEFAULT_TARGETS", "FMI2_CS_FUNCTIONS", "NATIVE_COMPONENTS", "NATIVE_
 #: The C sources of every native FMU, under the package (package data).
 NATIVE_DIR = Path(__file__).resolve().parent.parent / "native"
 
-#: Native components: model identifier → its C file under :data:`NATIVE_DIR`.
-NATIVE_COMPONENTS: dict[str, str] = {
-    "QubeServo2": "qube_servo2.c",
-    "PDController": "pd_controller.c",
-    "BeltServoPlant": "belt_servo.c",
-    "Switching2DOFController": "switching_controller.c",
-    "CNFController": "cnf_controller.c",
-    "FaultInjector": "fault_injector.c",
-    "ArmRobotPlant": "arm_robot.c",
-    "PreviewController": "preview_controller.c",
-}
+#: Native components: model identifier → its C file under :data:`NATIVE_DIR` (every built-in
+#: component has one; named by :mod:`twodof.models.components`).
+NATIVE_COMPONENTS: dict[str, str] = {name: native_source(name) for name in COMPONENTS}
 
 #: The shared part of every native FMU, relative to :data:`NATIVE_DIR`.
 _LAYER_FILES = (
@@ -130,7 +124,8 @@ def native_interface(name: str) -> Interface:
     Returns
     -------
     Interface
-        ``SlaveClass.interface()`` of its pythonfmu slave script.
+        The table beside its model (:func:`twodof.models.components.interface`), the one
+        its pythonfmu slave declares too.
 
     Raises
     ------
@@ -139,10 +134,7 @@ def native_interface(name: str) -> Interface:
     """
     if name not in NATIVE_COMPONENTS:
         raise KeyError(f"no native component {name!r} (native: {', '.join(NATIVE_COMPONENTS)})")
-    module = importlib.import_module(f"twodof.fmu.slaves.{Path(BUILTIN_FMUS[name]).stem}")
-    interface = getattr(module, name).interface()
-    assert isinstance(interface, Interface)
-    return interface
+    return component_interface(name)
 
 
 def _identifier(name: str) -> str:
@@ -292,7 +284,7 @@ def _table(ctype: str, name: str, columns: str, rows: list[str]) -> list[str]:
 
 
 def _header_name(name: str) -> str:
-    return Path(NATIVE_COMPONENTS[name]).stem + "_interface.h"
+    return snake_name(name) + "_interface.h"
 
 
 def _fmi2_headers() -> dict[str, bytes]:

@@ -23,7 +23,7 @@ from .interface import Input, Interface, Local, Output, Parameter
 from .linear import ZOHStepper
 from .saturation import dead_zone
 
-__all__ = ["INTERFACE", "ArmParameters", "ArmRobot", "encoder_resolution"]
+__all__ = ["INTERFACE", "ArmParameters", "ArmRobotPlant", "encoder_resolution"]
 
 
 @dataclass(frozen=True)
@@ -83,7 +83,7 @@ def encoder_resolution(cycles: float, gear_ratio: float, decoding: int) -> float
     return 0.0 if decoding == 0 else 2.0 * math.pi / (cycles * decoding * gear_ratio)
 
 
-class ArmRobot:
+class ArmRobotPlant:
     """Eq. (36) integrated exactly over held inputs, dead zone on the held command."""
 
     def __init__(self, params: ArmParameters | None = None):

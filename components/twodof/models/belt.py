@@ -31,7 +31,7 @@ from .interface import Input, Interface, Local, Output, Parameter
 from .linear import ZOHStepper
 
 __all__ = ["BELT_VARIANTS", "B_NOMINAL", "CURRENT_LIMIT", "INTERFACE", "J_NOMINAL", "KT_NOMINAL",
-           "TORQUE_LIMIT", "BeltParameters", "BeltServo", "belt_from_code",
+           "TORQUE_LIMIT", "BeltParameters", "BeltServoPlant", "belt_from_code",
            "belt_variant"]
 
 #: Integer codes of the belt variants, as the FMU parameter ``belt`` takes them.
@@ -180,7 +180,7 @@ def belt_from_code(code: int, k_belt: float, c_belt: float, **physical: float
     return belt_variant(names[code], **physical)
 
 
-class BeltServo:
+class BeltServoPlant:
     """Belt-driven servo integrated exactly over held inputs ``[i, d]``.
 
     Parameters
@@ -211,10 +211,10 @@ class BeltServo:
         x = self._stepper._x
         return float(x[1] if self.params.rigid else x[3])
 
-    def step(self, current: float, load_torque: float, h: float) -> None:
-        """Advance over ``[t, t + h)`` with current [A] and load torque [N·m] held."""
-        self._input[0] = current
-        self._input[1] = load_torque
+    def step(self, i: float, tau_load: float, h: float) -> None:
+        """Advance over ``[t, t + h)`` with current ``i`` [A] and load torque ``tau_load`` held."""
+        self._input[0] = i
+        self._input[1] = tau_load
         self._stepper.step(self._input, h)
 
     def get_state(self) -> list[float]:

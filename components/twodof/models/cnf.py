@@ -30,7 +30,7 @@ from dataclasses import dataclass, fields
 from .interface import Input, Interface, Local, Output, Parameter
 from .saturation import check_limits, saturate
 
-__all__ = ["INTERFACE", "STRUCTURED_NAMES", "CNFGains", "DiscreteCNF"]
+__all__ = ["INTERFACE", "STRUCTURED_NAMES", "CNFController", "CNFGains"]
 
 #: Structured (vector-index) name of each :class:`CNFGains` field, as parameter sets and the
 #: controller FMU spell them.
@@ -103,8 +103,8 @@ class CNFGains:
         check_limits(self.u_min, self.u_max, "u")
 
 
-class DiscreteCNF:
-    """Sampled CNF law; call :meth:`update` once per sample with ``r_k``, ``y_k``.
+class CNFController:
+    """Sampled CNF law; call :meth:`step` once per sample, then read :attr:`u`.
 
     The plant is at rest at the first sample, wherever it is: the observer starts from
     zero speed (``x_v = −L_R y_0``, so ``ω̂_0 = 0``), the set-point filter from 0 and the
@@ -126,6 +126,7 @@ class DiscreteCNF:
         self.rho = 0.0
         self.omega_hat = 0.0
         self.u_x = self.u_ff = self.u_n = 0.0
+        self.u = 0.0
 
     def coefficients(self, T: float) -> tuple[float, float, float, float]:
         """``(φ, γ0, γ1, a_f)`` for period ``T`` [s]: observer ZOH/FOH terms, filter pole."""
@@ -143,15 +144,14 @@ class DiscreteCNF:
             self._coefficients[T] = cached
         return cached
 
-    def update(self, r: float, y: float, T: float) -> float:
-        """Compute ``u_k`` [V] from ``r_k``, ``y_k`` [rad]; it is held for ``T`` [s].
+    def step(self, r: float, y: float, h: float) -> None:
+        """Compute ``u_k`` [V] from ``r_k``, ``y_k`` [rad]; it is held for ``h`` [s].
 
-        Returns
-        -------
-        float
-            Unsaturated control voltage; the observer assumes ``sat(u_k)`` is applied.
+        Afterwards :attr:`u` is the unsaturated control voltage (the observer assumes
+        ``sat(u_k)`` is applied) and ``omega_hat``, ``r_f``, ``rho``, ``alpha0``, ``u_x``,
+        ``u_ff``, ``u_n`` its parts.
         """
-        g = self.gains
+        g, T = self.gains, h
         if self._started:
             phi, gamma0, gamma1, a_f = self.coefficients(self._T_prev)
             slope = (y - self._y_prev) / self._T_prev
@@ -176,7 +176,7 @@ class DiscreteCNF:
         self._u_applied = saturate(u, g.u_min, g.u_max)
         self._y_prev, self._r_prev, self._T_prev = y, r, T
         self._started = True
-        return u
+        self.u = u
 
     def get_state(self) -> list[float]:
         """All internal state as plain floats."""

@@ -13,11 +13,11 @@ from dataclasses import dataclass
 
 from .interface import Input, Interface, Output, Parameter
 
-__all__ = ["INTERFACE", "FaultPlan", "FaultyPassThrough", "InjectedFaultError"]
+__all__ = ["INTERFACE", "FaultInjector", "FaultPlan", "InjectedFaultError"]
 
 
 class InjectedFaultError(RuntimeError):
-    """The failure a :class:`FaultyPassThrough` raises on purpose."""
+    """The failure a :class:`FaultInjector` raises on purpose."""
 
 
 @dataclass(frozen=True)
@@ -34,7 +34,7 @@ class FaultPlan:
             raise ValueError(f"sleep_seconds must be finite and >= 0, got {self.sleep_seconds}")
 
 
-class FaultyPassThrough:
+class FaultInjector:
     """``y[k+1] = u[k]`` with the faults of a :class:`FaultPlan`."""
 
     def __init__(self, plan: FaultPlan):
@@ -42,8 +42,8 @@ class FaultyPassThrough:
         self.step_index = 0
         self.y = 0.0
 
-    def step(self, u: float) -> float:
-        """Advance one step; return the output at its end."""
+    def step(self, u: float, h: float) -> None:
+        """Advance one step of ``h`` [s] (any length); :attr:`y` is the output at its end."""
         k, plan = self.step_index, self.plan
         if k == plan.sleep_at:
             time.sleep(plan.sleep_seconds)
@@ -51,7 +51,6 @@ class FaultyPassThrough:
             raise InjectedFaultError(f"injected failure at step {k}")
         self.y = math.nan if k == plan.nan_at else u
         self.step_index += 1
-        return self.y
 
     def get_state(self) -> list[float]:
         """Return ``[step_index, y]``."""

@@ -13,7 +13,7 @@ is realized in controllable canonical form (A, B, C, D) and discretized by the b
 Tustin maps the left half plane onto the unit disc, keeps integrators as integrators, and
 matches the frequency response to within ``(ω T / 2)²`` at low frequency; it is the usual
 rule for running analogue controller designs digitally. Only numpy is used: this module is
-embedded in the FMUs.
+embedded in the FMUs. Sums run in index order (no BLAS), as in the C filters.
 """
 
 from __future__ import annotations
@@ -22,6 +22,8 @@ import math
 from collections.abc import Sequence
 
 import numpy as np
+
+from .linear import multiply, ordered_dot, solve
 
 __all__ = ["TustinFilter", "proper_coefficients"]
 
@@ -96,41 +98,57 @@ class TustinFilter:
             self._B[0] = 1.0
         self._C = b[1:] - b[0] * a[1:]
         self._cache: dict[float, tuple[np.ndarray, np.ndarray, np.ndarray, float]] = {}
-        self._x = np.zeros(n)
+        self._rows: dict[float, tuple[list[list[float]], list[float], list[float], float]] = {}
+        self._x: list[float] = [0.0] * n
         self.output = 0.0
 
     def discrete(self, T: float) -> tuple[np.ndarray, np.ndarray, np.ndarray, float]:
-        """Tustin matrices ``(A_d, B_d, C_d, D_d)`` for sample period ``T`` [s] (cached)."""
+        """Tustin matrices ``(A_d, B_d, C_d, D_d)`` for sample period ``T`` [s] (cached).
+
+        Every product is summed in index order (:func:`~twodof.models.linear.multiply`,
+        :func:`~twodof.models.linear.ordered_dot`) and the inverse is
+        :func:`~twodof.models.linear.solve` of ``M X = I``: no BLAS, so the result is the
+        same on every machine and in the C filters to the bit (a filter with an integrator
+        never damps a rounding difference out).
+        """
         cached = self._cache.get(T)
         if cached is None:
             if not (math.isfinite(T) and T > 0.0):
                 raise ValueError(f"{self.name}: sample period must be > 0, got {T}")
             n = self.order
-            ident = np.eye(n)
-            M = ident - self._A * (T / 2.0)
-            Minv = np.linalg.inv(M) if n else np.zeros((0, 0))
-            Ad = Minv @ (ident + self._A * (T / 2.0))
-            Bd = Minv @ self._B * T
-            Cd = self._C @ Minv
-            Dd = self._D + float(self._C @ Minv @ self._B) * T / 2.0 if n else self._D
-            cached = (Ad, Bd, Cd, Dd)
+            if n == 0:
+                cached = (np.zeros((0, 0)), np.zeros(0), np.zeros(0), self._D)
+            else:
+                ident = np.eye(n)
+                M = ident - self._A * (T / 2.0)
+                Minv = solve(M, ident)
+                Ad = multiply(Minv, ident + self._A * (T / 2.0))
+                rows, B = Minv.tolist(), self._B.tolist()
+                Bd = np.array([ordered_dot(row, B) * T for row in rows])
+                C = self._C.tolist()
+                Cd = np.array([ordered_dot(C, [row[j] for row in rows]) for j in range(n)])
+                Dd = self._D + ordered_dot(Cd.tolist(), B) * T / 2.0
+                cached = (Ad, Bd, Cd, Dd)
             self._cache[T] = cached
+            self._rows[T] = (cached[0].tolist(), cached[1].tolist(), cached[2].tolist(),
+                             cached[3])
         return cached
 
     def update(self, u: float, T: float) -> float:
         """Output at this sample for input ``u``; then advance the state by one period ``T``."""
-        Ad, Bd, Cd, Dd = self.discrete(T)
+        self.discrete(T)
+        Ad, Bd, Cd, Dd = self._rows[T]
         x = self._x
-        y = float(Cd @ x) + Dd * u
-        self._x = Ad @ x + Bd * u
+        y = ordered_dot(Cd, x) + Dd * u
+        self._x = [ordered_dot(row, x) + b * u for row, b in zip(Ad, Bd, strict=True)]
         self.output = y
         return y
 
     def get_state(self) -> list[float]:
         """Return the state and last output as plain floats."""
-        return [*(float(v) for v in self._x), self.output]
+        return [*self._x, self.output]
 
     def set_state(self, state: Sequence[float]) -> None:
         """Restore a state from :meth:`get_state`."""
-        self._x = np.asarray(state[:-1], dtype=float).copy()
+        self._x = [float(v) for v in state[:-1]]
         self.output = float(state[-1])

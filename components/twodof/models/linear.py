@@ -25,10 +25,11 @@ pick. So the results are the same on every machine, and the native FMUs'
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 
 import numpy as np
 
-__all__ = ["ZOHStepper", "expm", "zoh_discretize"]
+__all__ = ["ZOHStepper", "expm", "multiply", "ordered_dot", "solve", "zoh_discretize"]
 
 # Padé degrees and the 1-norm bounds θ_m up to which the degree-m approximant
 # r_m(M) meets double-precision backward error (Higham 2005, Table 2.3).
@@ -57,7 +58,30 @@ def _pade_coefficients(m: int) -> tuple[float, ...]:
 _PADE_B = {m: _pade_coefficients(m) for m in (*_PADE_DEGREES, 13)}
 
 
-def _multiply(A: np.ndarray, B: np.ndarray) -> np.ndarray:
+def ordered_dot(a: Sequence[float], b: Sequence[float]) -> float:
+    """Return ``a · b`` summed in index order, starting from ``a[0] b[0]``.
+
+    Parameters
+    ----------
+    a, b : sequence of float
+        Equal lengths, or ``b`` longer (its extra entries are ignored).
+
+    Returns
+    -------
+    float
+        ``((a[0] b[0] + a[1] b[1]) + …)``, each product rounded, then added; 0.0 if ``a`` is
+        empty. The C numerics sum the same way, so both give the same bits on any machine
+        (numpy's ``@`` hands sums to the BLAS, whose order depends on the CPU).
+    """
+    if not a:
+        return 0.0
+    total = a[0] * b[0]
+    for i in range(1, len(a)):
+        total += a[i] * b[i]
+    return total
+
+
+def multiply(A: np.ndarray, B: np.ndarray) -> np.ndarray:
     """Return ``A @ B`` for square matrices, each entry summed over k in increasing order."""
     n = A.shape[0]
     a, b = A.tolist(), B.tolist()
@@ -72,7 +96,7 @@ def _multiply(A: np.ndarray, B: np.ndarray) -> np.ndarray:
     return np.array(C, dtype=np.float64).reshape(n, n)
 
 
-def _solve(P: np.ndarray, Q: np.ndarray) -> np.ndarray:
+def solve(P: np.ndarray, Q: np.ndarray) -> np.ndarray:
     """Return ``P⁻¹ Q`` for square P and Q by LU with partial pivoting.
 
     The pivot is the first row of largest ``|P[i, k]|``; multipliers are scaled by the
@@ -125,16 +149,16 @@ def _pade_uv(M: np.ndarray, m: int) -> tuple[np.ndarray, np.ndarray]:
     """
     b = _PADE_B[m]
     ident = np.eye(M.shape[0])
-    M2 = _multiply(M, M)
+    M2 = multiply(M, M)
     if m == 13:
-        M4 = _multiply(M2, M2)
-        M6 = _multiply(M4, M2)
-        U = _multiply(M, (
-            _multiply(M6, b[13] * M6 + b[11] * M4 + b[9] * M2)
+        M4 = multiply(M2, M2)
+        M6 = multiply(M4, M2)
+        U = multiply(M, (
+            multiply(M6, b[13] * M6 + b[11] * M4 + b[9] * M2)
             + b[7] * M6 + b[5] * M4 + b[3] * M2 + b[1] * ident
         ))
         V = (
-            _multiply(M6, b[12] * M6 + b[10] * M4 + b[8] * M2)
+            multiply(M6, b[12] * M6 + b[10] * M4 + b[8] * M2)
             + b[6] * M6 + b[4] * M4 + b[2] * M2 + b[0] * ident
         )
         return U, V
@@ -143,10 +167,10 @@ def _pade_uv(M: np.ndarray, m: int) -> tuple[np.ndarray, np.ndarray]:
     odd = b[1] * ident
     V = b[0] * ident
     for k in range(1, (m - 1) // 2 + 1):
-        power = _multiply(power, M2)
+        power = multiply(power, M2)
         odd = odd + b[2 * k + 1] * power
         V = V + b[2 * k] * power
-    return _multiply(M, odd), V
+    return multiply(M, odd), V
 
 
 def _scaling_power(x: float) -> int:
@@ -203,13 +227,13 @@ def expm(M: np.ndarray) -> np.ndarray:
     for m in _PADE_DEGREES:
         if norm <= _THETA[m]:
             U, V = _pade_uv(M, m)
-            return _solve(V - U, V + U)
+            return solve(V - U, V + U)
 
     s = _scaling_power(norm / _THETA[13])
     U, V = _pade_uv(M * math.ldexp(1.0, -s), 13)
-    E = _solve(V - U, V + U)
+    E = solve(V - U, V + U)
     for _ in range(s):
-        E = _multiply(E, E)
+        E = multiply(E, E)
     return E
 
 

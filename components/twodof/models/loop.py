@@ -10,7 +10,6 @@ delay between controller and plant (``delay = 1`` reproduces Jacobi ordering).
 from __future__ import annotations
 
 from collections import deque
-from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Protocol
 
@@ -18,11 +17,16 @@ import numpy as np
 
 from .saturation import quantize, saturate
 
-__all__ = ["LoopTrace", "Plant", "simulate_loop"]
+__all__ = ["Controller", "LoopTrace", "Plant", "simulate_loop"]
 
 
 class Plant(Protocol):
-    """What :func:`simulate_loop` needs from a plant model."""
+    """What :func:`simulate_loop` needs from a plant model (any of ``twodof.models``).
+
+    Every model follows one calling convention: ``step(<inputs in its interface order>, h)``
+    advances it by ``h`` [s] and returns nothing; its outputs are attributes named as in
+    its interface table, for a plant the state at the end of the step.
+    """
 
     def step(self, u: float, h: float) -> None:
         """Advance over one period ``h`` [s] with input ``u`` held."""
@@ -30,6 +34,19 @@ class Plant(Protocol):
     @property
     def theta(self) -> float:
         """Measured quantity before quantization."""
+
+
+class Controller(Protocol):
+    """What :func:`simulate_loop` needs from a controller model (same convention as plants).
+
+    ``step(r, y, h)`` samples the reference and the measurement; afterwards ``u`` is the
+    command held over the next ``h`` [s].
+    """
+
+    u: float
+
+    def step(self, r: float, y: float, h: float) -> None:
+        """Sample ``r``, ``y`` now and compute the command held over ``h`` [s]."""
 
 
 @dataclass(frozen=True)
@@ -50,7 +67,7 @@ class LoopTrace:
 
 def simulate_loop(
     plant: Plant,
-    controller: Callable[[float, float, float], float],
+    controller: Controller,
     r: np.ndarray,
     h: float,
     *,
@@ -65,8 +82,8 @@ def simulate_loop(
     ----------
     plant : Plant
         Plant model, stepped with the saturated input.
-    controller : callable
-        ``controller(r_k, y_k, h) -> u_k``: one sample of the discrete law.
+    controller : Controller
+        Discrete law, stepped once per sample with ``r_k``, ``y_k``; its ``u`` is ``u_k``.
     r : ndarray, shape (N + 1,)
         Reference at ``t_0 … t_N``.
     h : float
@@ -94,7 +111,8 @@ def simulate_loop(
         y[k] = quantize(y_exact[k], resolution)
         if k == n:
             break
-        u_k = controller(float(r[k]), float(y[k]), h)
+        controller.step(float(r[k]), float(y[k]), h)
+        u_k = controller.u
         pipeline.append(u_k)
         a_k = saturate(pipeline.popleft(), u_min, u_max)
         plant.step(a_k, h)

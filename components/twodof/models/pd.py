@@ -1,6 +1,6 @@
 """Discrete PD controller with set-point weighting (seed 002, eqs. 33–34).
 
-The continuous law is ::
+The continuous law, for the measured angle ``m`` (the input ``y``), is ::
 
     u = K_p (b·r − m) + K_d · D(s)[c·r − m],    D(s) = s ω_f / (s + ω_f),
 
@@ -26,7 +26,7 @@ from dataclasses import dataclass, fields
 
 from .interface import Input, Interface, Local, Output, Parameter
 
-__all__ = ["INTERFACE", "DiscretePD", "PDGains"]
+__all__ = ["INTERFACE", "PDController", "PDGains"]
 
 
 @dataclass(frozen=True)
@@ -61,8 +61,8 @@ class PDGains:
             raise ValueError(f"PD filter cut-off omega_f must be > 0, got {self.omega_f}")
 
 
-class DiscretePD:
-    """Sampled PD law; call :meth:`update` once per sample.
+class PDController:
+    """Sampled PD law; call :meth:`step` once per sample, then read :attr:`u`.
 
     The loop is assumed at rest before the first sample: the first call initializes the
     previous derivative-channel error to the current one, so it produces no kick.
@@ -74,6 +74,7 @@ class DiscretePD:
         self._e_prev = 0.0
         self._v_prev = 0.0
         self._started = False
+        self.u = 0.0
 
     def coefficients(self, T: float) -> tuple[float, float]:
         """Tustin coefficients ``(α, β)`` of the derivative filter for sample period ``T`` [s]."""
@@ -84,22 +85,23 @@ class DiscretePD:
             self._coefficients[T] = cached
         return cached
 
-    def update(self, r: float, m: float, T: float) -> float:
-        """Compute ``u_k`` [V] from reference ``r`` and measurement ``m`` [rad] sampled now.
+    def step(self, r: float, y: float, h: float) -> None:
+        """Compute ``u_k`` [V] from reference ``r`` and measurement ``y`` [rad] sampled now.
 
         Parameters
         ----------
-        r, m : float
+        r, y : float
             Reference and measured angle at this sample [rad].
-        T : float
+        h : float
             Sample period [s] (the interval over which ``u_k`` is held).
 
-        Returns
-        -------
-        float
-            Control voltage ``u_k`` [V], unsaturated.
+        Notes
+        -----
+        Afterwards :attr:`u` is the unsaturated control voltage ``u_k`` [V] and
+        :attr:`derivative` the filtered derivative.
         """
         g = self.gains
+        m, T = y, h
         e = g.c * r - m
         if not self._started:
             self._e_prev = e
@@ -108,7 +110,7 @@ class DiscretePD:
         v = alpha * self._v_prev + beta * (e - self._e_prev)
         self._e_prev = e
         self._v_prev = v
-        return g.Kp * (g.b * r - m) + g.Kd * v
+        self.u = g.Kp * (g.b * r - m) + g.Kd * v
 
     @property
     def derivative(self) -> float:

@@ -24,11 +24,10 @@ import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 
-import numpy as np
-
 from .interface import Input, Interface, Local, Output, Parameter
+from .linear import ordered_dot
 
-__all__ = ["INTERFACE", "DiscretePreview2DOF", "PreviewGains"]
+__all__ = ["INTERFACE", "PreviewController", "PreviewGains"]
 
 
 @dataclass(frozen=True)
@@ -49,6 +48,8 @@ class PreviewGains:
         ``d_1, d_2, …`` of the feedforward denominator ``1 + d_1 λ + …`` (may be empty).
     q : int
         Preview steps (the lead of the reference input), >= 0.
+    tau : float or None
+        Sample period the coefficients are designed for [s]; ``None``: not checked.
     """
 
     phi: tuple[float, ...]
@@ -59,6 +60,7 @@ class PreviewGains:
     ff_num: tuple[float, ...]
     ff_den: tuple[float, ...] = ()
     q: int = 0
+    tau: float | None = None
 
     def __post_init__(self) -> None:
         values = [*self.phi, self.K2_A, *self.K2_B, self.K2_C, *self.K2_D, *self.ff_num,
@@ -71,66 +73,93 @@ class PreviewGains:
                              f"model states), got {len(self.K2_B)} and {len(self.K2_D)}")
         if not (isinstance(self.q, int) and self.q >= 0):
             raise ValueError(f"q must be an integer >= 0, got {self.q}")
+        if self.tau is not None and not (math.isfinite(self.tau) and self.tau > 0):
+            raise ValueError(f"tau must be > 0, got {self.tau}")
 
 
-class DiscretePreview2DOF:
-    """Sampled preview 2DOF law; call :meth:`update` once per sample (period τ)."""
+class PreviewController:
+    """Sampled preview 2DOF law; call :meth:`step` once per sample τ, then read :attr:`u`.
+
+    Every sum is a plain loop in index order (no BLAS call), so the floating-point result
+    does not depend on the machine's BLAS kernel and the native FMU repeats it to the bit.
+    That matters here: ``A_R`` has its poles on the unit circle, so a rounding difference
+    in ``x_R`` is never damped out.
+    """
 
     def __init__(self, gains: PreviewGains):
         self.gains = gains
         L = len(gains.phi)
-        self._AR = np.zeros((L, L))
+        #: the companion matrix A_R, row by row
+        self._AR = [[1.0 if k == j + 1 else 0.0 for k in range(L)] for j in range(L - 1)]
         if L:
-            self._AR[:-1, 1:] = np.eye(L - 1)
-            self._AR[-1, :] = -np.asarray(gains.phi[::-1], dtype=float)
-        self._BK = np.asarray(gains.K2_B, dtype=float)
-        self._DK = np.asarray(gains.K2_D, dtype=float)
-        self._num = np.asarray(gains.ff_num, dtype=float)
-        self._den = np.asarray(gains.ff_den, dtype=float)
-        self._r_hist = np.zeros(max(len(self._num), gains.q + 1))  # r_q[i], r_q[i-1], …
-        self._v_hist = np.zeros(len(self._den))  # v[i-1], v[i-2], …
-        self.x_R = np.zeros(L)
+            self._AR.append([-c for c in gains.phi[::-1]])
+        self._BK = tuple(float(c) for c in gains.K2_B)
+        self._DK = tuple(float(c) for c in gains.K2_D)
+        self._num = tuple(float(c) for c in gains.ff_num)
+        self._den = tuple(float(c) for c in gains.ff_den)
+        self._r_hist = [0.0] * max(len(self._num), gains.q + 1)  # r_q[i], r_q[i-1], …
+        self._v_hist = [0.0] * len(self._den)  # v[i-1], v[i-2], …
+        self.x_R = [0.0] * L
         self.x_K = 0.0
         self.u = self.u_fb = self.v = self.e_R = 0.0
 
-    def update(self, r_preview: float, y: float) -> float:
-        """Compute ``u[i]`` [V] from ``r[i + q]`` and ``y[i]`` [rad] sampled now."""
+    def step(self, r: float, y: float, h: float) -> None:
+        """Compute ``u[i]`` [V] from the previewed ``r = r[i + q]`` and ``y[i]`` [rad].
+
+        Parameters
+        ----------
+        r, y : float
+            Previewed reference ``r(t + qτ)`` and measured angle ``y(t)`` [rad].
+        h : float
+            Sample period [s]; must be the design's ``tau`` when the gains give one.
+
+        Raises
+        ------
+        ValueError
+            If ``h`` is not the period the coefficients are designed for.
+
+        Notes
+        -----
+        Afterwards :attr:`u` is the command held over ``[t, t + h)`` and ``u_fb``, ``v``
+        (the feedforward part) and ``e_R`` its parts.
+        """
         g = self.gains
+        if g.tau is not None and not math.isclose(h, g.tau, rel_tol=1e-9):
+            raise ValueError(f"designed for tau = {g.tau} s but stepped with {h} s")
         hist = self._r_hist
-        hist[1:] = hist[:-1]
-        hist[0] = r_preview
-        v = float(self._num @ hist[:self._num.size])
-        if self._den.size:
-            v -= float(self._den @ self._v_hist)
-            self._v_hist[1:] = self._v_hist[:-1]
-            self._v_hist[0] = v
-        inputs = np.concatenate(([y], self.x_R))
-        u_fb = g.K2_C * self.x_K + float(self._DK @ inputs)
-        self.x_K = g.K2_A * self.x_K + float(self._BK @ inputs)
-        self.e_R = float(hist[g.q]) - y
-        x_R = self._AR @ self.x_R
-        if x_R.size:
+        hist.insert(0, float(r))
+        hist.pop()
+        v = ordered_dot(self._num, hist)
+        if self._den:
+            v -= ordered_dot(self._den, self._v_hist)
+            self._v_hist.insert(0, v)
+            self._v_hist.pop()
+        inputs = [float(y), *self.x_R]
+        u_fb = g.K2_C * self.x_K + ordered_dot(self._DK, inputs)
+        self.x_K = g.K2_A * self.x_K + ordered_dot(self._BK, inputs)
+        self.e_R = hist[g.q] - y
+        x_R = [ordered_dot(row, self.x_R) for row in self._AR]
+        if x_R:
             x_R[-1] += self.e_R
         self.x_R = x_R
         self.u_fb, self.v = u_fb, v
         self.u = u_fb + v
-        return self.u
 
     def get_state(self) -> list[float]:
         """Return every state and history as plain floats."""
-        return [*self._r_hist.tolist(), *self._v_hist.tolist(), *self.x_R.tolist(), self.x_K,
-                self.u, self.u_fb, self.v, self.e_R]
+        return [*self._r_hist, *self._v_hist, *self.x_R, self.x_K, self.u, self.u_fb, self.v,
+                self.e_R]
 
     def set_state(self, state: Sequence[float]) -> None:
         """Restore a state from :meth:`get_state`."""
-        values = np.asarray(state, dtype=float)
-        i = self._r_hist.size
-        self._r_hist = values[:i].copy()
-        j = i + self._v_hist.size
-        self._v_hist = values[i:j].copy()
-        k = j + self.x_R.size
-        self.x_R = values[j:k].copy()
-        self.x_K, self.u, self.u_fb, self.v, self.e_R = (float(x) for x in values[k:k + 5])
+        values = [float(x) for x in state]
+        i = len(self._r_hist)
+        self._r_hist = values[:i]
+        j = i + len(self._v_hist)
+        self._v_hist = values[i:j]
+        k = j + len(self.x_R)
+        self.x_R = values[j:k]
+        self.x_K, self.u, self.u_fb, self.v, self.e_R = values[k:k + 5]
 
 
 # -- interface table of the FMU ----------------------------------------------------------

@@ -9,7 +9,7 @@ nominal plant model inside the controller and ``ψ(s) = ω_ψ/(s + ω_ψ)`` (Fig
     dynamic_switching       u_ref = C (r − ψ y − (1 − ψ) y_ref) = C (r − y_ref − ψ (y − y_ref))
     (all three TDOF)        y_ref = P_n u_ref,   u = u_ref + K (y_ref − y)
 
-Sampled-data realization at period ``T`` (one call of :meth:`DiscreteSwitching2DOF.update`
+Sampled-data realization at period ``T`` (one call of :meth:`Switching2DOFController.update`
 per sample, inputs sampled at ``t_k``, ``u_k`` held over ``[t_k, t_k + T)``):
 
 - ``K``, ``C`` and ``ψ`` are discretized by Tustin (:class:`twodof.models.filters.TustinFilter`);
@@ -31,7 +31,7 @@ from .belt import B_NOMINAL, J_NOMINAL, KT_NOMINAL
 from .filters import TustinFilter
 from .interface import Input, Interface, Local, Output, Parameter
 
-__all__ = ["INTERFACE", "STRUCTURES", "DiscreteSwitching2DOF", "SwitchingGains"]
+__all__ = ["INTERFACE", "STRUCTURES", "Switching2DOFController", "SwitchingGains"]
 
 #: Integer codes of the structures, as the FMU parameter ``structure`` takes them.
 STRUCTURES = {"sdof": 0, "double_loop": 1, "reference_feedforward": 2, "dynamic_switching": 3}
@@ -103,8 +103,8 @@ class _NominalModel:
         self.y = phi * self.y + gamma * u
 
 
-class DiscreteSwitching2DOF:
-    """Sampled switching 2DOF law; call :meth:`update` once per sample.
+class Switching2DOFController:
+    """Sampled switching 2DOF law; call :meth:`step` once per sample, then read :attr:`u`.
 
     Parameters
     ----------
@@ -125,27 +125,27 @@ class DiscreteSwitching2DOF:
         self.u_fb = 0.0
         self.e = 0.0
 
-    def update(self, r: float, y: float, T: float) -> float:
+    def step(self, r: float, y: float, h: float) -> None:
         """Compute ``u_k`` [A] from the speed command ``r`` and measured speed ``y`` [rad/s].
 
         Parameters
         ----------
         r, y : float
             Command and measured speed at this sample [rad/s].
-        T : float
+        h : float
             Sample period [s] (the interval over which ``u_k`` is held).
 
-        Returns
-        -------
-        float
-            Current command ``u_k`` [A], unsaturated.
+        Notes
+        -----
+        Afterwards :attr:`u` is the unsaturated current command ``u_k`` [A], and ``u_ref``,
+        ``y_ref``, ``u_fb``, ``e`` its parts.
         """
-        s = self.structure
+        s, T = self.structure, h
         if s == 0:
             self.e = r - y
             self.u_fb = self._K.update(self.e, T)
             self.u = self.u_fb
-            return self.u
+            return
         y_ref = self._Pn.y
         if s == 1:
             e = r - y
@@ -158,7 +158,6 @@ class DiscreteSwitching2DOF:
         self._Pn.step(u_ref, T)
         self.e, self.u_ref, self.y_ref = e, u_ref, y_ref
         self.u = u_ref + self.u_fb
-        return self.u
 
     def get_state(self) -> list[float]:
         """Return every filter state and the last values as plain floats."""

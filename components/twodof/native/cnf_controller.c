@@ -1,7 +1,7 @@
 /*
  * cnf_controller.c -- discrete reduced-order 2DOF composite nonlinear feedback law (seed 002,
  * eqs. 10-17, 31, the feedforward applied once): the equations of twodof/models/cnf.py
- * (CNFGains, DiscreteCNF) and of the slave twodof/fmu/slaves/twodof_cnf_controller.py.
+ * (CNFGains, CNFController) and of the slave twodof/fmu/slaves/twodof_cnf_controller.py.
  *
  *     x_hat = [y, x_v + L_R y]                            estimate of [theta, omega]
  *     r_f   = G_f(s) r,  G_f(s) = (T_z s + 1)/(T_p s + 1)  filtered reference
@@ -20,7 +20,7 @@
  * Every expression is evaluated in the order Python evaluates it (left to right, the same
  * parenthesization), with exp/expm1 of the same C library Python's math module calls, so on
  * one platform both backends give the same bits. The model state starts all zero; alpha0 = 1
- * is set by setup (DiscreteCNF.__init__).
+ * is set by setup (CNFController.__init__).
  */
 #include "cnf_controller_interface.h"
 
@@ -121,7 +121,7 @@ static int cnf_setup(void *state, double *v, TwodofMessage *error)
     double g[N_GAINS];
     read_gains(v, g);
     if (check_gains(g, error) != TWODOF_OK) return TWODOF_FAILED;
-    /* DiscreteCNF.__init__; the outputs and locals keep their start values (the slave has
+    /* CNFController.__init__; the outputs and locals keep their start values (the slave has
      * no initial_values), which the layer has put into v */
     s->x_v = 0.0;
     s->x_f = 0.0;
@@ -135,7 +135,7 @@ static int cnf_setup(void *state, double *v, TwodofMessage *error)
 }
 
 /*
- * DiscreteCNF.coefficients(T): phi, gamma0, gamma1 of the observer and the filter pole a_f.
+ * CNFController.coefficients(T): phi, gamma0, gamma1 of the observer and the filter pole a_f.
  * gamma1 = (e^x - 1 - x)/F^2 with x = F T cancels for small |x|: expm1(x) - x ~ x^2/2 keeps
  * a relative error of about 2 eps/|x|, so below |x| = 1e-5 the series T^2 (1/2 + x/6) is used,
  * whose truncation error (about x^2/12 relative) is below 1e-11 there. The branch and both

@@ -1,6 +1,6 @@
 /*
  * fault_injector.c -- the fault-injection test FMU: the equations of twodof/models/fault.py
- * (FaultPlan, FaultyPassThrough) and of the slave twodof/fmu/slaves/twodof_fault_injector.py.
+ * (FaultPlan, FaultInjector) and of the slave twodof/fmu/slaves/twodof_fault_injector.py.
  *
  * y after step k is the input u sampled at step k, except at the planned steps (counted from
  * 0, -1 = never): step sleep_at_step first sleeps sleep_seconds (a hanging model), step

@@ -125,8 +125,18 @@ static void identity(int n, double *I)
     for (i = 0; i < n; i++) I[i * n + i] = 1.0;
 }
 
+double twodof_dot(int n, const double *a, const double *b)
+{
+    double s;
+    int i;
+    if (n <= 0) return 0.0;
+    s = a[0] * b[0];
+    for (i = 1; i < n; i++) s += a[i] * b[i];
+    return s;
+}
+
 /* C = A B, summing over k in increasing order; C must not alias A or B. */
-static void multiply(int n, const double *A, const double *B, double *C)
+void twodof_multiply(int n, const double *A, const double *B, double *C)
 {
     int i, j, k;
     for (i = 0; i < n; i++) {
@@ -159,7 +169,7 @@ static void pade_low(int n, const double *M, int m, const double *b, double *U, 
 {
     double M2[NN], power[NN], next[NN], odd[NN], I[NN];
     int k, i, nn = n * n;
-    multiply(n, M, M, M2);
+    twodof_multiply(n, M, M, M2);
     identity(n, I);
     memcpy(power, I, sizeof(double) * (size_t)nn);
     for (i = 0; i < nn; i++) {
@@ -167,14 +177,14 @@ static void pade_low(int n, const double *M, int m, const double *b, double *U, 
         V[i] = b[0] * I[i];
     }
     for (k = 1; k <= (m - 1) / 2; k++) {
-        multiply(n, power, M2, next);
+        twodof_multiply(n, power, M2, next);
         memcpy(power, next, sizeof(double) * (size_t)nn);
         for (i = 0; i < nn; i++) {
             odd[i] = odd[i] + b[2 * k + 1] * power[i];
             V[i] = V[i] + b[2 * k] * power[i];
         }
     }
-    multiply(n, M, odd, U);
+    twodof_multiply(n, M, odd, U);
 }
 
 /*
@@ -188,17 +198,17 @@ static void pade_13(int n, const double *M, double *U, double *V)
     const double *b = PADE_13;
     double M2[NN], M4[NN], M6[NN], I[NN], inner[NN], product[NN], sum[NN];
     int i, nn = n * n;
-    multiply(n, M, M, M2);
-    multiply(n, M2, M2, M4);
-    multiply(n, M4, M2, M6);
+    twodof_multiply(n, M, M, M2);
+    twodof_multiply(n, M2, M2, M4);
+    twodof_multiply(n, M4, M2, M6);
     identity(n, I);
     for (i = 0; i < nn; i++) inner[i] = b[13] * M6[i] + b[11] * M4[i] + b[9] * M2[i];
-    multiply(n, M6, inner, product);
+    twodof_multiply(n, M6, inner, product);
     for (i = 0; i < nn; i++)
         sum[i] = product[i] + b[7] * M6[i] + b[5] * M4[i] + b[3] * M2[i] + b[1] * I[i];
-    multiply(n, M, sum, U);
+    twodof_multiply(n, M, sum, U);
     for (i = 0; i < nn; i++) inner[i] = b[12] * M6[i] + b[10] * M4[i] + b[8] * M2[i];
-    multiply(n, M6, inner, product);
+    twodof_multiply(n, M6, inner, product);
     for (i = 0; i < nn; i++)
         V[i] = product[i] + b[6] * M6[i] + b[4] * M4[i] + b[2] * M2[i] + b[0] * I[i];
 }
@@ -209,7 +219,7 @@ static void pade_13(int n, const double *M, double *U, double *V)
  * the reciprocal pivot and triangular solves with reciprocal diagonals, as OpenBLAS's
  * dgesv (getf2 + getrs) behind numpy.linalg.solve.
  */
-static int solve(int n, double *P, const double *Q, double *X)
+int twodof_solve(int n, double *P, const double *Q, double *X)
 {
     int i, j, k, c;
     int pivot[TWODOF_MAX_ORDER];
@@ -269,7 +279,7 @@ static int pade_quotient(int n, const double *U, const double *V, double *E)
         P[i] = V[i] - U[i];
         Q[i] = V[i] + U[i];
     }
-    return solve(n, P, Q, E);
+    return twodof_solve(n, P, Q, E);
 }
 
 /*
@@ -311,7 +321,7 @@ int twodof_expm(int n, const double *M, double *E)
     pade_13(n, scaled, U, V);
     if ((i = pade_quotient(n, U, V, E)) != TWODOF_NUM_OK) return i;
     for (i = 0; i < s; i++) {
-        multiply(n, E, E, square);
+        twodof_multiply(n, E, E, square);
         memcpy(E, square, sizeof(double) * (size_t)(n * n));
     }
     return TWODOF_NUM_OK;

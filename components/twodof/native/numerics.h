@@ -75,6 +75,23 @@ int twodof_counts_resolution(double counts, double span, double *out);
 /* -- matrices ---------------------------------------------------------------------------- */
 
 /**
+ * a . b over n entries, summed in index order from a[0] b[0] (0 for n <= 0), each product
+ * rounded, then added (twodof.models.linear.ordered_dot): the same bits on every machine.
+ */
+double twodof_dot(int n, const double *a, const double *b);
+
+/** C = A B for n x n row-major matrices, each entry summed over k in index order
+ * (twodof.models.linear.multiply); C must not alias A or B. */
+void twodof_multiply(int n, const double *A, const double *B, double *C);
+
+/**
+ * X = P^-1 Q for n x n row-major P and Q (twodof.models.linear.solve: LU with partial
+ * pivoting, reciprocal pivots and diagonals, index order). P is overwritten by its LU
+ * factors. Returns TWODOF_NUM_OK, or TWODOF_NUM_SINGULAR for a zero pivot.
+ */
+int twodof_solve(int n, double *P, const double *Q, double *X);
+
+/**
  * E = e^M for the n x n row-major matrix M (n <= TWODOF_MAX_ORDER); E may not alias M.
  * Higham (2005) scaling and squaring, as twodof.models.linear.expm.
  */

@@ -1,6 +1,6 @@
 /*
  * pd_controller.c -- discrete set-point-weighted PD controller (seed 002, eqs. 33-34): the
- * equations of twodof/models/pd.py (DiscretePD) and of the slave
+ * equations of twodof/models/pd.py (PDController) and of the slave
  * twodof/fmu/slaves/twodof_pd_controller.py.
  *
  *     u_k = Kp (b r_k - y_k) + Kd v_k,

@@ -1,7 +1,7 @@
 /*
  * preview_controller.c -- discrete 2DOF optimal preview tracking controller (seed 001, She,
  * Xin & Ohyama, Fig. 1): the equations of twodof/models/preview.py (PreviewGains,
- * DiscretePreview2DOF) and of the slave twodof/fmu/slaves/twodof_preview_controller.py.
+ * PreviewController) and of the slave twodof/fmu/slaves/twodof_preview_controller.py.
  *
  * At each sample i (period tau) with the measured angle y[i] and the previewed reference
  * r_q[i] = r[i + q]:
@@ -13,21 +13,20 @@
  *     u[i]     = u_fb[i] + v[i]
  * Samples of r before the first call count as zero. The output u[i] is held over [t, t + h).
  *
- * Floating point: the scalar expressions are evaluated in the order of the Python code, and
- * without fused multiply-adds (-ffp-contract=off). numpy evaluates the inner products
- * (vector @ vector, matrix @ vector) in OpenBLAS, whose kernels, chosen at run time for the
- * CPU, block the sums and may fuse multiply-adds. The dot products here (feedforward taps and
- * denominator, the two rows of K2) are summed in index order: per sample they differ from
- * numpy's by a few ulps of their largest product, and nothing accumulates that difference
- * (in the shipped design the feedforward denominator and K2's state are stable). The
- * internal model is the exception: A_R x_R is summed in numpy's own order, see matvec_row().
+ * Floating point: the same operations as the Python model in the same order, without fused
+ * multiply-adds (-ffp-contract=off). The Python model sums every inner product (feedforward
+ * taps and denominator, the two rows of K2, the rows of A_R x_R) in a plain loop in index
+ * order from the first product, as twodof_dot() does here, so both give the same bits on any
+ * machine. That matters: A_R has its poles on the unit circle, so with y quantized (the
+ * encoder makes both backends see the same counts) a rounding difference in x_R is never
+ * damped out (tests/test_native_arm_preview.py compares the two to the bit).
  */
 #include "preview_controller_interface.h"
 #include "numerics.h"
 
 #include <stdio.h>
 
-#define L 4          /* internal-model order (preview.L); matvec_row() is written for 4 */
+#define L 4          /* internal-model order (preview.L) */
 #define N_K (L + 1)  /* K2 acts on [y; x_R] */
 #define N_TAPS 24    /* feedforward numerator taps (preview.N_TAPS) */
 #define N_DEN 4      /* feedforward denominator coefficients (preview.N_DEN) */
@@ -37,7 +36,7 @@
 #define N_HIST N_TAPS
 
 typedef struct {
-    /* the design, fixed at initialization (DiscretePreview2DOF.__init__) */
+    /* the design, fixed at initialization (PreviewController.__init__) */
     double AR[L * L];        /* companion matrix of phi_R, row-major */
     double K2_A, K2_C;
     double BK[N_K], DK[N_K];
@@ -45,38 +44,12 @@ typedef struct {
     double den[N_DEN];       /* d_1 ... d_N_DEN */
     int q;
     double tau;              /* sample period the design is for [s] */
-    /* the state (DiscretePreview2DOF.get_state) */
+    /* the state (PreviewController.get_state) */
     double r_hist[N_HIST];   /* r_q[i], r_q[i-1], ... */
     double v_hist[N_DEN];    /* v[i-1], v[i-2], ... */
     double x_R[L];
     double x_K;
 } PreviewState;
-
-/* a . b over n entries, summed in index order (see the header comment). */
-static double dot(int n, const double *a, const double *b)
-{
-    double s = a[0] * b[0];
-    int i;
-    for (i = 1; i < n; i++) s += a[i] * b[i];
-    return s;
-}
-
-/*
- * One entry of A_R x_R, summed as numpy's matrix @ vector sums it on x86-64: numpy hands a
- * (4, 4) @ (4,) product to OpenBLAS's dgemv, whose AVX2/AVX-512 kernel (dgemv_t_4.c with the
- * Haswell micro-kernel, also used by the SkylakeX and Zen builds) keeps four partial sums
- * over the lanes i mod 4 and adds them as (p0 + p2) + (p1 + p3), each product rounded. This
- * order is not a detail: A_R has its poles on the unit circle, so with y quantized (the
- * encoder makes both backends see the same counts) any rounding difference in x_R is never
- * damped out and grows over a run (to ~1e-11 of u's range in 10 s otherwise); summed in the
- * same order, x_R is the same to the bit. Checked against numpy 2.4 with OpenBLAS 0.3.31
- * (SkylakeX kernels) by tests/test_native_arm_preview.py; a BLAS with another order (a
- * generic or non-x86 kernel) would bring those ulps back.
- */
-static double matvec_row(const double *a, const double *x)
-{
-    return (a[0] * x[0] + a[2] * x[2]) + (a[1] * x[1] + a[3] * x[3]);
-}
 
 /* Shift a history one place back (x[1:] = x[:-1]) and put the newest value in front. */
 static void push(int n, double *x, double value)
@@ -168,17 +141,17 @@ static int preview_step(void *state, double *v, const double *u, double t, doubl
         return TWODOF_FAILED;
     }
 
-    /* DiscretePreview2DOF.update */
+    /* PreviewController.step */
     push(N_HIST, s->r_hist, r);
-    ff = dot(N_TAPS, s->num, s->r_hist);
-    ff -= dot(N_DEN, s->den, s->v_hist);
+    ff = twodof_dot(N_TAPS, s->num, s->r_hist);
+    ff -= twodof_dot(N_DEN, s->den, s->v_hist);
     push(N_DEN, s->v_hist, ff);
     inputs[0] = y;
     for (i = 0; i < L; i++) inputs[i + 1] = s->x_R[i];
-    u_fb = s->K2_C * s->x_K + dot(N_K, s->DK, inputs);
-    s->x_K = s->K2_A * s->x_K + dot(N_K, s->BK, inputs);
+    u_fb = s->K2_C * s->x_K + twodof_dot(N_K, s->DK, inputs);
+    s->x_K = s->K2_A * s->x_K + twodof_dot(N_K, s->BK, inputs);
     e_R = s->r_hist[s->q] - y;
-    for (i = 0; i < L; i++) x_R[i] = matvec_row(&s->AR[i * L], s->x_R);
+    for (i = 0; i < L; i++) x_R[i] = twodof_dot(L, &s->AR[i * L], s->x_R);
     x_R[L - 1] += e_R;
     for (i = 0; i < L; i++) s->x_R[i] = x_R[i];
 

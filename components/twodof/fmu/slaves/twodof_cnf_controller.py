@@ -5,22 +5,22 @@ from __future__ import annotations
 from collections.abc import Mapping
 
 from twodof.fmu.slave import TwodofSlave
-from twodof.models.cnf import INTERFACE, STRUCTURED_NAMES, CNFGains, DiscreteCNF
+from twodof.models import cnf
 
 
 class CNFController(TwodofSlave):
     """Observer-based 2DOF CNF law; ``beta = 0`` gives the strictly linear 2DOF controller."""
 
-    table = INTERFACE
+    table = cnf.INTERFACE
 
-    def create_model(self, p: Mapping[str, float]) -> DiscreteCNF:
+    def create_model(self, p: Mapping[str, float]) -> cnf.CNFController:
         """Build the discrete law from the coefficients."""
-        return DiscreteCNF(CNFGains(**{field: float(p[name])
-                                       for field, name in STRUCTURED_NAMES.items()}))
+        return cnf.CNFController(cnf.CNFGains(**{field: float(p[name])
+                                                 for field, name in cnf.STRUCTURED_NAMES.items()}))
 
     def advance(self, t: float, h: float, u: Mapping[str, float]) -> dict[str, float]:
         """Sample ``r`` and ``y`` at ``t`` and hold ``u_k`` over ``[t, t + h)``."""
         m = self.model
-        value = m.update(u["r"], u["y"], h)
-        return {"u": value, "omega_hat": m.omega_hat, "r_f": m.r_f, "rho": m.rho,
+        m.step(u["r"], u["y"], h)
+        return {"u": m.u, "omega_hat": m.omega_hat, "r_f": m.r_f, "rho": m.rho,
                 "alpha0": m.alpha0, "u_x": m.u_x, "u_ff": m.u_ff, "u_n": m.u_n}

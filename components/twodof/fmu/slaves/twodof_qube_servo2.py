@@ -5,19 +5,18 @@ from __future__ import annotations
 from collections.abc import Mapping
 
 from twodof.fmu.slave import TwodofSlave
-from twodof.models.qube import INTERFACE, QubeParameters
-from twodof.models.qube import QubeServo2 as QubeModel
+from twodof.models import qube
 
 
 class QubeServo2(TwodofSlave):
     """QUBE-Servo 2: ``v_m`` [V] saturated to ±15 V, ``theta`` [rad] from a 2048-count encoder."""
 
-    table = INTERFACE
+    table = qube.INTERFACE
 
-    def create_model(self, p: Mapping[str, float]) -> QubeModel:
+    def create_model(self, p: Mapping[str, float]) -> qube.QubeServo2:
         """Build the linear plant from the physical parameters."""
         names = ("R_m", "k_t", "k_m", "J_m", "J_h", "m_d", "r_d")
-        return QubeModel(QubeParameters(**{n: float(p[n]) for n in names}))
+        return qube.QubeServo2(qube.QubeParameters(**{n: float(p[n]) for n in names}))
 
     def initial_values(self) -> dict[str, float]:
         """Angle and speed at rest."""

@@ -5,21 +5,21 @@ from __future__ import annotations
 from collections.abc import Mapping
 
 from twodof.fmu.slave import TwodofSlave
-from twodof.models.arm import INTERFACE, ArmParameters, ArmRobot, encoder_resolution
+from twodof.models import arm
 from twodof.models.saturation import quantize
 
 
 class ArmRobotPlant(TwodofSlave):
     """Arm robot: ``u`` [V] saturated to ±5 V (optional dead zone), encoder angle ``y``."""
 
-    table = INTERFACE
+    table = arm.INTERFACE
 
-    def create_model(self, p: Mapping[str, float]) -> ArmRobot:
+    def create_model(self, p: Mapping[str, float]) -> arm.ArmRobotPlant:
         """Build the plant; fix the encoder resolution."""
-        self._resolution = encoder_resolution(float(p["encoder_cycles"]),
-                                              float(p["gear_ratio"]), int(p["decoding"]))
-        return ArmRobot(ArmParameters(float(p["alpha"]), float(p["beta"]),
-                                      float(p["dead_zone"])))
+        self._resolution = arm.encoder_resolution(float(p["encoder_cycles"]),
+                                                  float(p["gear_ratio"]), int(p["decoding"]))
+        return arm.ArmRobotPlant(arm.ArmParameters(float(p["alpha"]), float(p["beta"]),
+                                                   float(p["dead_zone"])))
 
     def initial_values(self) -> dict[str, float]:
         """At rest."""

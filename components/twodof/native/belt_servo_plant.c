@@ -1,7 +1,7 @@
 /*
- * belt_servo.c -- belt-driven servomechanism (seed 000, Chen & Tsai): the model equations of
- * twodof/models/belt.py (BeltParameters, BeltServo, belt_from_code) and of the slave
- * twodof/fmu/slaves/twodof_belt_servo.py.
+ * belt_servo_plant.c -- belt-driven servomechanism (seed 000, Chen & Tsai): the model equations of
+ * twodof/models/belt.py (BeltParameters, BeltServoPlant, belt_from_code) and of the slave
+ * twodof/fmu/slaves/twodof_belt_servo_plant.py.
  *
  * The drive is current controlled (torque K_t i); the load torque d acts on the load:
  *   rigid (belt 0), x = [theta, omega]:
@@ -14,16 +14,13 @@
  * difference of the quantized angles over the step (the exact speed when encoder_counts = 0).
  *
  * Floating point: A and B are formed with the operations of BeltParameters.state_space(), in
- * its order. Phi and Gamma come from numerics.c (the exponential of the augmented matrix),
- * which sums its matrix products and solves in index order without fused multiply-adds;
- * numpy's OpenBLAS kernels fuse and block them. For the rigid model (a 4 x 4 augmented
- * matrix) the results agree to the bit; for the two-mass belts (6 x 6, squared up to three
- * times) Phi differs by up to ~65 ulps, and as the rigid-body mode integrates the angle, the
- * exact motor angle drifts apart in proportion to the angle travelled (1e-11 rad in 0.3 s at
- * 10 kHz; the encoder counts part after seconds). That is numerics.c's to fix, not this
- * file's: see tests/test_native_belt_switching.py.
+ * its order. Phi and Gamma come from numerics.c (the exponential of the augmented matrix)
+ * and the step Phi x + Gamma u is summed in index order: the twins of
+ * twodof/models/linear.py, which uses no BLAS either. That matters here, because the
+ * rigid-body mode integrates the angle and would carry any rounding difference along; both
+ * backends give the same bits (tests/test_native_belt_switching.py, tests/test_backends.py).
  */
-#include "belt_servo_interface.h"
+#include "belt_servo_plant_interface.h"
 
 #include <stdio.h>
 

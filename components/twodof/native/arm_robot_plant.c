@@ -1,7 +1,7 @@
 /*
- * arm_robot.c -- arm robot with a proportional position minor loop (seed 001, She, Xin &
- * Ohyama, eq. 36): the model equations of twodof/models/arm.py (ArmParameters, ArmRobot,
- * encoder_resolution) and of the slave twodof/fmu/slaves/twodof_arm_robot.py.
+ * arm_robot_plant.c -- arm robot with a proportional position minor loop (seed 001, She, Xin &
+ * Ohyama, eq. 36): the model equations of twodof/models/arm.py (ArmParameters, ArmRobotPlant,
+ * encoder_resolution) and of the slave twodof/fmu/slaves/twodof_arm_robot_plant.py.
  *
  * From the voltage command u [V] to the arm angle y [rad], x = [y, y']:
  *     x' = [[0, 1], [-beta, -alpha]] x + [0, beta]^T u_eff,   u_eff = dead_zone(u_applied),
@@ -13,12 +13,10 @@
  *
  * Floating point: the quantizer is saturation.quantize to the bit (resolution times y /
  * resolution rounded half to even). The ZOH matrices and the product Phi x + Gamma u come
- * from numerics.c; numpy's expm, solve and matrix @ vector (OpenBLAS, fused multiply-adds on
- * FMA-capable CPUs) round differently by a few ulps. The plant is stable (alpha, beta > 0),
- * so those differences are damped, not accumulated, and the encoder counts agree except for
- * an angle within a few ulps of a count boundary.
+ * from numerics.c, the twins of twodof/models/linear.py's index-order expm, solve and step,
+ * so the angle is the same to the bit as in the Python model on every machine.
  */
-#include "arm_robot_interface.h"
+#include "arm_robot_plant_interface.h"
 #include "numerics.h"
 
 #include <stdio.h>

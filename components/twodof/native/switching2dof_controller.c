@@ -1,7 +1,7 @@
 /*
- * switching_controller.c -- the sampled switching 2DOF speed controller of seed 000
+ * switching2dof_controller.c -- the sampled switching 2DOF speed controller of seed 000
  * (Figs. 5-7): the equations of twodof/models/switching.py (SwitchingGains,
- * DiscreteSwitching2DOF) and of the slave twodof/fmu/slaves/twodof_switching_controller.py.
+ * Switching2DOFController) and of the slave twodof/fmu/slaves/twodof_switching2dof_controller.py.
  *
  * K the internal controller, C = C_P + C_I / s the external PI controller,
  * psi = omega_psi / (s + omega_psi), P_n = Kt_n / (J_n s + B_n) the nominal model:
@@ -15,11 +15,11 @@
  * up to t_k and C and P_n form no algebraic loop. One sample per fmi2DoStep: the inputs are
  * sampled at t and u_k is held over [t, t + h).
  *
- * Floating point: the law is evaluated in the order of DiscreteSwitching2DOF.update; the
+ * Floating point: the law is evaluated in the order of Switching2DOFController.update; the
  * Tustin filters reproduce numpy's products to the bit (filters.c); P_n's scalar ZOH is the
  * closed form of _NominalModel with libm's exp and expm1, as Python's math module uses them.
  */
-#include "switching_controller_interface.h"
+#include "switching2dof_controller_interface.h"
 
 #include <math.h>
 #include <stdio.h>
@@ -36,7 +36,7 @@ typedef struct {
      * coefficients and the step they were computed for */
     double pn_Kt, pn_J, pn_B, pn_y, pn_T, pn_phi, pn_gamma;
     int pn_have;
-    double u, u_ref, y_ref, u_fb, e;  /* the last values (DiscreteSwitching2DOF attributes) */
+    double u, u_ref, y_ref, u_fb, e;  /* the last values (Switching2DOFController attributes) */
 } SwitchingState;
 
 /* "(a, b, c)": a tuple of floats as Python prints it (for the finiteness message). */
@@ -128,7 +128,7 @@ static int switching_setup(void *state, double *v, TwodofMessage *error)
     if (check_gains(num, den, scalars, structure, error) != TWODOF_OK) return TWODOF_FAILED;
     s->structure = structure;
 
-    /* DiscreteSwitching2DOF.__init__, in its order: K, C, psi, then P_n */
+    /* Switching2DOFController.__init__, in its order: K, C, psi, then P_n */
     if (twodof_tustin_init(&s->K, "K", K_LENGTH, num, K_LENGTH, den, error) != TWODOF_OK)
         return TWODOF_FAILED;
     c_num[0] = v[VR_C_P];

@@ -5,20 +5,20 @@ from __future__ import annotations
 from collections.abc import Mapping
 
 from twodof.fmu.slave import TwodofSlave
-from twodof.models.belt import INTERFACE, BeltServo, belt_from_code
+from twodof.models import belt
 from twodof.models.saturation import quantize
 
 
 class BeltServoPlant(TwodofSlave):
     """Belt servo: ``i`` [A] saturated to ±37.94 A, motor encoder with 2^20 counts/rev."""
 
-    table = INTERFACE
+    table = belt.INTERFACE
 
-    def create_model(self, p: Mapping[str, float]) -> BeltServo:
+    def create_model(self, p: Mapping[str, float]) -> belt.BeltServoPlant:
         """Build the plant of the selected belt variant."""
         physical = {n: float(p[n]) for n in ("K_t", "J_m", "J_l", "B_m", "B_l")}
-        return BeltServo(belt_from_code(int(p["belt"]), float(p["k_belt"]),
-                                        float(p["c_belt"]), **physical))
+        return belt.BeltServoPlant(belt.belt_from_code(int(p["belt"]), float(p["k_belt"]),
+                                                       float(p["c_belt"]), **physical))
 
     def initial_values(self) -> dict[str, float]:
         """At rest."""
