@@ -5,8 +5,10 @@ The loop is ``scenarios/qube_pd_step.toml``, case ``pd`` (PD controller + QUBE-S
 measurements this script reuses (imported from the file, not copied):
 
 ``master``
-    ``Master(loop).run()`` timed as a whole and divided by ``N``; and the marginal cost per
-    step ``(T(N) − T(N0)) / (N − N0)`` from a second series of short runs.
+    ``Master(loop, engine=E).run()`` timed as a whole and divided by ``N``; and the marginal
+    cost per step ``(T(N) − T(N0)) / (N − N0)`` from a second series of short runs, for both
+    engines: ``compiled`` (blocks of ticks in ``twodof/native/kernel/tick_loop.c``) and
+    ``python`` (the reference loop).
 ``raw ctypes``
     The hand-written loop of direct ``fmi2SetReal/fmi2DoStep/fmi2GetReal`` calls on
     pre-allocated ctypes arrays (``bench_step_loop.bare_raw``): the floor for a Python master.
@@ -47,6 +49,7 @@ HERE = Path(__file__).resolve().parent
 SCENARIO = HERE.parent / "scenarios" / "qube_pd_step.toml"
 CASE = "pd"
 TARGET_US = 4.0  # the goal for one closed-loop step under our master, native FMUs [µs]
+ENGINES = ("compiled", "python")
 
 
 def _bench_step_loop() -> ModuleType:
@@ -77,11 +80,11 @@ def build_loops(tmp: Path) -> dict[str, Loop]:
 
 def print_table(rows: list[tuple[str, float, float]], floor: float) -> None:
     """Print ``(method, best, median)`` rows in µs per step, with the ratio to ``floor``."""
-    header = f"{'method':<46} {'best µs/step':>12} {'median µs/step':>14} {'× native raw':>12}"
+    header = f"{'method':<52} {'best µs/step':>12} {'median µs/step':>14} {'× native raw':>12}"
     print(header)
     print("-" * len(header))
     for name, best, median in rows:
-        print(f"{name:<46} {best * 1e6:12.2f} {median * 1e6:14.2f} {best / floor:12.2f}")
+        print(f"{name:<52} {best * 1e6:12.2f} {median * 1e6:14.2f} {best / floor:12.2f}")
     print("(ratios use the best times)")
 
 
@@ -106,35 +109,44 @@ def main(argv: list[str] | None = None) -> int:
                 for backend, loop in loops.items()}
         measures: dict[str, Callable[[], tuple[float, object]]] = {}
         for backend, loop in loops.items():
-            measures[f"master, {backend}"] = lambda lp=loop: base.run_master(lp, n)
+            for engine in ENGINES:
+                measures[f"master {engine}, {backend}"] = \
+                    lambda lp=loop, e=engine: base.run_master(lp, n, e)
             measures[f"raw ctypes, {backend}"] = lambda b=bare[backend]: b.run(n, base.bare_raw)
         trajectories = {name: measure()[1] for name, measure in measures.items()}
-        reference = trajectories.pop("master, pythonfmu")
+        reference = trajectories.pop("master python, pythonfmu")
         ok = base.check({"master": reference, **trajectories},
                         "every method against the master on pythonfmu FMUs")
         print()
 
         for backend, loop in loops.items():
-            measures[f"master N0, {backend}"] = lambda lp=loop: base.run_master(lp, n0)
+            for engine in ENGINES:
+                measures[f"master {engine} N0, {backend}"] = \
+                    lambda lp=loop, e=engine: base.run_master(lp, n0, e)
         seconds: dict[str, list[float]] = {name: [] for name in measures}
         for _ in range(args.repeat):  # round robin: a drift of the machine hits all alike
             for name, measure in measures.items():
                 seconds[name].append(measure()[0])
         timing = {name: base.Timing(values) for name, values in seconds.items()}
         rows: list[tuple[str, float, float]] = []
+        marginals: dict[str, float] = {}
         for backend in loops:
-            whole, short = timing[f"master, {backend}"], timing[f"master N0, {backend}"]
-            rows.append((f"master ({backend}): whole run / N", whole.best / n, whole.median / n))
-            rows.append((f"master ({backend}): marginal per step",
-                         (whole.best - short.best) / (n - n0),
-                         (whole.median - short.median) / (n - n0)))
+            for engine in ENGINES:
+                whole = timing[f"master {engine}, {backend}"]
+                short = timing[f"master {engine} N0, {backend}"]
+                rows.append((f"master, {engine} loop ({backend}): whole run / N",
+                             whole.best / n, whole.median / n))
+                marginals[f"{engine}, {backend}"] = (whole.best - short.best) / (n - n0)
+                rows.append((f"master, {engine} loop ({backend}): marginal",
+                             marginals[f"{engine}, {backend}"],
+                             (whole.median - short.median) / (n - n0)))
             raw = timing[f"raw ctypes, {backend}"]
             rows.append((f"raw ctypes loop ({backend})", raw.best / n, raw.median / n))
         print_table(rows, floor=timing["raw ctypes, native"].best / n)
-        marginal = rows[1][1] * 1e6
+        marginal = marginals["compiled, native"] * 1e6
         verdict = "meets" if marginal <= TARGET_US else "misses"
-        print(f"native under the master: {marginal:.2f} µs per step marginal, {verdict} the "
-              f"target of {TARGET_US:g} µs")
+        print(f"native under the master (compiled loop): {marginal:.2f} µs per step marginal, "
+              f"{verdict} the target of {TARGET_US:g} µs")
     finally:
         shutil.rmtree(tmp, ignore_errors=True)
     if not ok:

@@ -19,7 +19,7 @@ loop of ``scenarios/qube_pd_step.toml``, case ``pd`` (PD controller + QUBE-Servo
     with pre-allocated ctypes arrays (argument types bound as in ``twodof.cosim.fmu``).
 ``monolithic``
     :func:`twodof.models.loop.simulate_loop` with :class:`~twodof.models.qube.QubeServo2`
-    and :class:`~twodof.models.pd.DiscretePD`: the same models, no FMI.
+    and :class:`~twodof.models.pd.PDController`: the same models, no FMI.
 
 Only the stepping loop is timed for the bare loops (instances are created and initialized
 before the timer starts and freed after it stops), and only the ``simulate_loop`` call for
@@ -65,7 +65,7 @@ from fmpy.fmi2 import FMU2Slave
 from twodof.cosim.master import Component, Loop, Master
 from twodof.errors import ConfigError
 from twodof.models.loop import simulate_loop
-from twodof.models.pd import DiscretePD, PDGains
+from twodof.models.pd import PDController, PDGains
 from twodof.models.qube import QubeParameters, QubeServo2
 from twodof.models.saturation import counts_resolution
 from twodof.scenario import load_scenario
@@ -136,11 +136,11 @@ def reference(loop: Loop, n: int) -> np.ndarray:
 # -- 1. the master ----------------------------------------------------------------------------
 
 
-def run_master(loop: Loop, n: int) -> tuple[float, Trajectory]:
-    """Time ``Master(loop).run()`` over ``n`` steps; return seconds and trajectory."""
+def run_master(loop: Loop, n: int, engine: str = "auto") -> tuple[float, Trajectory]:
+    """Time ``Master(loop, engine=engine).run()`` over ``n`` steps; return seconds, trajectory."""
     loop_n = with_steps(loop, n)
     start = time.perf_counter()
-    frame = Master(loop_n).run()
+    frame = Master(loop_n, engine=engine).run()
     elapsed = time.perf_counter() - start
     return elapsed, Trajectory(frame["plant.theta"].to_numpy(), frame["controller.u"].to_numpy())
 
@@ -307,9 +307,9 @@ def run_monolithic(loop: Loop, plant_values: Mapping[str, float],
     physical = {f.name: plant_values[f.name] for f in dataclasses.fields(QubeParameters)}
     gains = {f.name: controller_values[f.name] for f in dataclasses.fields(PDGains)}
     plant = QubeServo2(QubeParameters(**physical))
-    controller = DiscretePD(PDGains(**gains))
+    controller = PDController(PDGains(**gains))
     start = time.perf_counter()
-    trace = simulate_loop(plant, controller.update, r, loop.step,
+    trace = simulate_loop(plant, controller, r, loop.step,
                           u_min=plant_values["v_min"], u_max=plant_values["v_max"],
                           resolution=counts_resolution(plant_values["encoder_counts"]))
     elapsed = time.perf_counter() - start

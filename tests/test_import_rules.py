@@ -20,7 +20,9 @@ ALLOWED = {
     "models": {"twodof.models"},
     "design": {"twodof.models", "twodof.design"},
     "fmu": {"twodof", "twodof.models", "twodof.fmu"},
-    "cosim": {"twodof.cosim", "twodof.errors"},
+    # the kernel's cache path: the version and the user cache directory (twodof.locations
+    # imports nothing but the version)
+    "cosim": {"twodof.cosim", "twodof.errors", "twodof", "twodof.locations"},
 }
 FORBIDDEN_AT_FMU_RUN_TIME = {"control", "scipy", "fmpy", "pandas", "matplotlib", "slycot"}
 

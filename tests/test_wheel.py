@@ -59,6 +59,13 @@ def test_the_wheel_runs_a_shipped_scenario_from_an_empty_directory(installed: Pa
     assert {p.name for p in (tmp_path / "fmus" / "native").glob("*.fmu")} == {
         "PDController.fmu", "QubeServo2.fmu"}
     assert "building" in proc.stderr  # built on demand, and said so
+    # the compiled tick loop builds from the wheel's own sources into a fresh cache
+    env["XDG_CACHE_HOME"] = str(tmp_path / "cache")
+    _run(installed / "twodof", "run", "qube_pd_step", "--engine", "compiled", "--out",
+         str(work / "compiled"), "--quiet", cwd=work, env=env)
+    assert list((tmp_path / "cache" / "twodof").glob("*/kernel/twodof_tick_*.so"))
+    assert (work / "compiled" / "timeseries.csv").read_bytes() == \
+        (out / "timeseries.csv").read_bytes()
     # the core install has no cluster or parquet stack
     missing = _run(installed / "python", "-c",
                    "import importlib.util as u; print([m for m in ('dask', 'distributed', "

@@ -43,7 +43,9 @@ directory; `twodof build` writes them there (or to --dest).
 def _scenario(args: argparse.Namespace) -> Scenario:
     from twodof.scenario import load_scenario
 
-    return load_scenario(find_scenario(args.scenario), args.fmus, backend=args.backend)
+    overrides = {"simulation.engine": args.engine} if getattr(args, "engine", None) else {}
+    return load_scenario(find_scenario(args.scenario), args.fmus, overrides,
+                         backend=args.backend)
 
 
 def _build(args: argparse.Namespace) -> int:
@@ -144,7 +146,7 @@ def _sweep(args: argparse.Namespace) -> int:
     result = run_sweep(scenario, variations, case=args.case, samples=args.samples,
                        seed=args.seed, workers=args.workers, scheduler=args.scheduler,
                        out_dir=out, resume=args.resume, fmu_dir=args.fmus,
-                       backend=args.backend,
+                       backend=args.backend, engine=args.engine,
                        progress=not args.quiet, timeout=args.timeout)
     names = [v.name for v in variations]
     metric = args.metric
@@ -288,6 +290,12 @@ def _parser() -> argparse.ArgumentParser:
                        "$TWODOF_FMU_DIR or the user cache; built there when missing)")
         backend_argument(p)
 
+    def engine_argument(p: argparse.ArgumentParser) -> None:
+        p.add_argument("--engine", choices=("auto", "compiled", "python"), default=None,
+                       help="who steps the ticks: the compiled loop (auto: where it can be "
+                            "built) or the Python reference loop, with the same results; "
+                            "overrides the scenario's simulation.engine")
+
     p = command("build", _build, "build every FMU", "twodof build --dest fmus")
     p.add_argument("--dest", default=None,
                    help="output directory (default: $TWODOF_FMU_DIR or the user cache); "
@@ -298,6 +306,7 @@ def _parser() -> argparse.ArgumentParser:
     p = command("run", _run, "run a scenario and write its results",
                 "twodof run qube_pd_step --case pd --out runs/pd")
     scenario_argument(p)
+    engine_argument(p)
     p.add_argument("--out", default=None, help="output directory (default: runs/NAME); a "
                    "previous run there is replaced whole")
     p.add_argument("--case", action="append", help="run only this case (repeatable)")
@@ -311,6 +320,7 @@ def _parser() -> argparse.ArgumentParser:
     p = command("check", _check, "check a scenario without running it",
                 "twodof check scenarios/qube_fig3.toml")
     scenario_argument(p)
+    engine_argument(p)
 
     p = command("sweep", _sweep, "run a case over a grid or Monte Carlo sample",
                 "twodof sweep qube_fig5 --case cnf_nominal "
@@ -338,6 +348,7 @@ def _parser() -> argparse.ArgumentParser:
                    help="directory of built-in FMUs (default: $TWODOF_FMU_DIR or the user "
                         "cache)")
     backend_argument(p)
+    engine_argument(p)
 
     p = command("export-ssp", _export_ssp, "write one case of a scenario as an SSP 1.0 "
                 "archive", "twodof export-ssp qube_pd_step --case pd -o loop.ssp")

@@ -66,7 +66,7 @@ __all__ = ["Case", "MetricsSpec", "PlotSpec", "Scenario", "default_fmu_dir", "lo
 
 _TOP_KEYS = ("title", "description", "simulation", "fmus", "sources", "connections",
              "record", "metrics", "analysis", "paper", "plot", "cases")
-_SIMULATION_KEYS = ("step", "stop_time", "start_time", "order", "limits", "backend")
+_SIMULATION_KEYS = ("step", "stop_time", "start_time", "order", "limits", "backend", "engine")
 _FMU_KEYS = ("fmu", "role", "period", "design", "parameters", "ports")
 _CONNECTION_KEYS = ("from", "to", "scale", "offset")
 _METRICS_KEYS = ("kind", "reference", "output", "effort", "band", "start", "frequencies")
@@ -420,6 +420,20 @@ def _backend(simulation: Mapping[str, Any], override: str | None) -> str:
     return str(chosen)
 
 
+def _engine(simulation: Mapping[str, Any]) -> str:
+    """``simulation.engine``: who steps the ticks (compiled loop, Python loop, or auto)."""
+    from twodof.cosim.kernel import ENGINES
+
+    chosen = simulation.get("engine", "auto")
+    if chosen not in ENGINES:
+        close = difflib.get_close_matches(str(chosen), ENGINES, n=1)
+        hint = f"; did you mean {close[0]!r}?" if close else ""
+        raise ConfigError(f"must be one of {', '.join(ENGINES)} (auto: the compiled loop "
+                          f"where it can be built){hint}", key="simulation.engine",
+                          value=chosen)
+    return str(chosen)
+
+
 def _case(name: str, data: Mapping[str, Any], base_dir: Path, fmu_dir: Path,
           backend: str | None = None) -> Case:
     simulation = _table(data.get("simulation", {}), "simulation")
@@ -438,6 +452,7 @@ def _case(name: str, data: Mapping[str, Any], base_dir: Path, fmu_dir: Path,
         order=simulation.get("order", "gauss-seidel"),
         record=tuple(record),
         limits=_limits(simulation),
+        engine=_engine(simulation),
     )
     return Case(name, str(data.get("description", "")), loop, _metrics(data),
                 _analysis(data), _paper(data))

@@ -187,7 +187,7 @@ def run_one(task: Mapping[str, Any]) -> dict[str, Any]:
     try:
         case = load_case(task["scenario"], task["case"], task["overrides"], task["fmu_dir"],
                          task.get("backend"))
-        master = Master(case.loop, _pool())
+        master = Master(case.loop, _pool(), engine=task.get("engine"))
         frame = master.run(timeout=task.get("timeout"))
         diverged = master.divergence is not None
         if diverged:
@@ -328,7 +328,7 @@ def run_sweep(scenario: Path | str, variations: Sequence[Variation], *,
               workers: int | None = None, scheduler: str | None = None,
               out_dir: Path | str | None = None, resume: bool = False,
               fmu_dir: Path | str | None = None, progress: bool = True,
-              backend: str | None = None,
+              backend: str | None = None, engine: str | None = None,
               executor: str | None = None, timeout: float | None = None,
               on_row: Callable[[dict[str, Any]], None] | None = None) -> SweepResult:
     """Run a sweep and write its table.
@@ -357,6 +357,8 @@ def run_sweep(scenario: Path | str, variations: Sequence[Variation], *,
         Show a progress bar (runs done, failures, ETA) on stderr.
     backend : {"native", "python"}, optional
         Implementation of the built-in FMUs (default: the scenario's).
+    engine : {"auto", "compiled", "python"}, optional
+        Who steps the ticks (default: the scenario's ``simulation.engine``); same results.
     executor : {"single", "processes", "dask"}, optional
         Force an executor (default: dask with a scheduler, else processes, single for 1).
     timeout : float, optional
@@ -376,6 +378,10 @@ def run_sweep(scenario: Path | str, variations: Sequence[Variation], *,
     scenario = Path(scenario).resolve()
     fmu = str(Path(fmu_dir if fmu_dir is not None else default_fmu_dir()).resolve())
     base = load_case(scenario, case, {}, fmu, backend)  # the base case must be valid first
+    if engine is not None:
+        from twodof.cosim.master import Master
+
+        Master(base.loop, engine=engine)  # checks only: a bad engine fails here, once
     planned = plan_runs(variations, samples, seed)
     for overrides in planned[:1]:
         load_case(scenario, case, overrides, fmu, backend)  # and the overrides name real things
@@ -400,7 +406,7 @@ def run_sweep(scenario: Path | str, variations: Sequence[Variation], *,
         elif log.exists():
             log.unlink()
     tasks = [{"run": i, "scenario": str(scenario), "case": case, "overrides": o,
-              "fmu_dir": fmu, "timeout": timeout, "backend": backend}
+              "fmu_dir": fmu, "timeout": timeout, "backend": backend, "engine": engine}
              for i, o in enumerate(planned)
              if i not in done]
     workers = workers or os.cpu_count() or 1

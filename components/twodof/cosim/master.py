@@ -24,6 +24,7 @@ Recording: row ``k`` of the result holds every signal as it stands at communicat
 from __future__ import annotations
 
 import difflib
+import logging
 import math
 import sys
 import time
@@ -40,6 +41,8 @@ from twodof.cosim.fmu import FMUDescription, FMUInstance
 from twodof.cosim.pool import InstancePool
 from twodof.cosim.signals import Source
 from twodof.errors import ConfigError, FMUCallError, FMULoadError, RunTimeoutError
+
+_log = logging.getLogger("twodof")
 
 __all__ = ["ORDERS", "ROLES", "Component", "Connection", "Divergence", "Loop", "Master",
            "simulate"]
@@ -132,6 +135,8 @@ class Loop:
         first communication point where a bounded signal exceeds its bound or is not
         finite; :attr:`Master.divergence` then says where (checked every
         :data:`LIMIT_CHECK_TICKS` ticks and at the end, so at most that many extra ticks run).
+    engine : str
+        Who steps the ticks: ``auto``, ``compiled`` or ``python`` (see :class:`Master`).
     """
 
     components: Sequence[Component]
@@ -143,6 +148,7 @@ class Loop:
     order: str = "gauss-seidel"
     record: Sequence[str] = ()
     limits: Mapping[str, float] = field(default_factory=dict)
+    engine: str = "auto"
 
 
 #: How often [ticks] the master checks the divergence bounds of :attr:`Loop.limits`.
@@ -217,11 +223,21 @@ class Master:
     With a ``pool`` (:class:`~twodof.cosim.pool.InstancePool`) the FMUs stay extracted and
     their instances loaded after the run, and the next master on the same pool resets and
     reuses them (sweeps); without one each run loads and frees its own.
+
+    ``engine`` (default: the loop's :attr:`Loop.engine`) chooses who steps the ticks
+    (:data:`twodof.cosim.kernel.ENGINES`): ``auto`` runs blocks of ticks in the compiled
+    loop where it can be built and falls back to the Python loop otherwise; ``compiled``
+    insists (a :class:`ConfigError` here if it is unavailable); ``python`` runs the
+    reference loop. Both give the same results to the bit; :attr:`engine_used` says which
+    one ran.
     """
 
-    def __init__(self, loop: Loop, pool: InstancePool | None = None):
+    def __init__(self, loop: Loop, pool: InstancePool | None = None,
+                 engine: str | None = None):
         self.loop = loop
         self.pool = pool
+        self.engine = self._check_engine(loop.engine if engine is None else engine)
+        self.engine_used: str | None = None
         self.step = _positive(loop.step, "step", "base step")
         if not (isinstance(loop.start_time, int | float) and math.isfinite(loop.start_time)):
             raise ConfigError("start time must be finite", key="start_time",
@@ -251,6 +267,21 @@ class Master:
         self.divergence: Divergence | None = None
 
     # -- checks --------------------------------------------------------------------------
+
+    @staticmethod
+    def _check_engine(engine: str) -> str:
+        from twodof.cosim.kernel import ENGINES, KernelUnavailableError, load_kernel
+
+        if engine not in ENGINES:
+            raise ConfigError(f"unknown engine (allowed: {', '.join(ENGINES)})"
+                              f"{_suggest(str(engine), ENGINES)}", key="engine", value=engine)
+        if engine == "compiled":
+            try:
+                load_kernel()
+            except KernelUnavailableError as exc:
+                raise ConfigError(f"the compiled loop is unavailable: {exc}", key="engine",
+                                  value=engine) from None
+        return engine
 
     def _check_components(self) -> None:
         by_path: dict[Path, FMUDescription] = {}
@@ -622,7 +653,88 @@ class Master:
     def _run_ticks(self, slots: list[_Slot], values: Any, values_np: np.ndarray,
                    record: np.ndarray, source_table: np.ndarray, t0: float, h: float,
                    n: int, jacobi: bool) -> int:
-        """Step all ticks (the hot loop): sources, the record row, then the due FMUs."""
+        """Step all ticks, in the compiled loop if the engine allows, else in Python."""
+        ticks = None
+        if self.engine != "python":
+            from twodof.cosim.kernel import CompiledTicks, KernelUnavailableError
+
+            try:
+                ticks = CompiledTicks(slots, values, record, source_table, t0, h, jacobi)
+            except KernelUnavailableError as exc:
+                _log.debug("compiled loop unavailable, stepping in Python: %s", exc)
+        if ticks is None:
+            self.engine_used = "python"
+            return self._run_ticks_python(slots, values, values_np, record, source_table, t0,
+                                          h, n, jacobi)
+        self.engine_used = "compiled"
+        return self._run_ticks_compiled(ticks, slots, values_np, record, source_table, t0, h, n)
+
+    def _run_ticks_compiled(self, ticks: Any, slots: list[_Slot], values_np: np.ndarray,
+                            record: np.ndarray, source_table: np.ndarray, t0: float, h: float,
+                            n: int) -> int:
+        """Step all ticks in blocks of :data:`LIMIT_CHECK_TICKS` in the compiled loop.
+
+        Between blocks it does what the Python loop does at those ticks (divergence check,
+        deadline, sink), so results, divergence rows and failures are the same. With a
+        timeout the kernel also checks the clock after every tick and stops the block when
+        the time left is used up, as the Python loop does after a step that took long.
+        """
+        checked = 0
+        deadline = self._deadline
+        sink_every = self._sink_every if self._sink is not None else 0
+        k = 0
+        while k < n:
+            if self._limit_columns and k - checked >= LIMIT_CHECK_TICKS:
+                bad = self._first_divergent(record, checked, k, t0, h)
+                if bad is not None:
+                    return bad
+                checked = k
+            if deadline is not None and time.monotonic() > deadline:
+                assert self._timeout is not None  # a deadline comes from a timeout
+                raise RunTimeoutError(float(self._timeout), t0 + (k - 1) * h if k else t0)
+            if sink_every and k - self._sunk >= sink_every:
+                self._flush(record, k)
+            end = min(n, k + LIMIT_CHECK_TICKS)
+            self._progress = k
+            budget = None if deadline is None else deadline - time.monotonic()
+            try:
+                failure = ticks.run(k, end, budget)
+            except BaseException:  # Ctrl-C, raised as the call returns: the block is done
+                self._progress = max(ticks.tick, 0)
+                raise
+            if isinstance(failure, str):  # "budget": as the Python loop after a long step
+                assert self._timeout is not None
+                self._progress = ticks.tick
+                raise RunTimeoutError(float(self._timeout), t0 + ticks.tick * h)
+            if failure is not None:
+                self._progress = ticks.tick
+                index, function, status = failure
+                slot = slots[index]
+                t = t0 + ticks.tick * h
+                raise slot.instance.fail(function, status,
+                                         t + slot.period if function == "fmi2GetReal" else t)
+            k = end
+        return self._last_row(slots, values_np, record, source_table, checked, t0, h, n)
+
+    def _last_row(self, slots: list[_Slot], values_np: np.ndarray, record: np.ndarray,
+                  source_table: np.ndarray, checked: int, t0: float, h: float, n: int) -> int:
+        """Record row ``n`` (no step follows it) and check the rows not yet checked."""
+        self._progress = n
+        values_np[:source_table.shape[1]] = source_table[n]
+        for s in slots:
+            if s.deferred and s.n_out and n and not n % s.stride:
+                values_np[s.first:s.first + s.n_out] = s.pending
+        record[n] = values_np
+        if self._limit_columns:
+            bad = self._first_divergent(record, checked, n + 1, t0, h)
+            if bad is not None:
+                return bad
+        return n
+
+    def _run_ticks_python(self, slots: list[_Slot], values: Any, values_np: np.ndarray,
+                          record: np.ndarray, source_table: np.ndarray, t0: float, h: float,
+                          n: int, jacobi: bool) -> int:
+        """Step all ticks (the reference loop): sources, the record row, then the due FMUs."""
         n_src = source_table.shape[1]
         single_rate = all(s.stride == 1 for s in slots)
         deferred = [s for s in slots if s.deferred and s.n_out]
@@ -664,17 +776,7 @@ class Master:
                     _push_inputs(s, values, t)
                     _do_step(s, t)
                     _pull_outputs(s, t)
-        self._progress = n
-        values_np[:n_src] = source_table[n]
-        for s in deferred:
-            if n and not n % s.stride:
-                values_np[s.first:s.first + s.n_out] = s.pending
-        record[n] = values_np
-        if self._limit_columns:
-            bad = self._first_divergent(record, checked, n + 1, t0, h)
-            if bad is not None:
-                return bad
-        return n
+        return self._last_row(slots, values_np, record, source_table, checked, t0, h, n)
 
     def _first_divergent(self, record: np.ndarray, start: int, stop: int, t0: float,
                          h: float) -> int | None:

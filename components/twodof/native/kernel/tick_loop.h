@@ -1,0 +1,97 @@
+/*
+ * tick_loop.h -- the co-simulation master's inner loop in C (twodof.cosim.kernel).
+ *
+ * The Python master (twodof/cosim/master.py) keeps everything but the ticks: the checks, the
+ * instances, the block boundaries (divergence limits, timeouts, sinks, Ctrl-C). For a block
+ * of ticks [begin, end) it hands this kernel plain arrays and the FMUs' own fmi2SetReal,
+ * fmi2DoStep and fmi2GetReal entry points, and the kernel does per tick exactly what the
+ * Python loop (Master._run_ticks_python) does, in the same order and with the same
+ * floating-point operations:
+ *
+ *   t = t0 + k h;  values[0 .. n_sources) = sources row k;
+ *   for each deferred slot whose step ended at k: its pending outputs -> values;
+ *   record row k = values;
+ *   the due slots (k mod stride == 0), in slot order:
+ *     Gauss-Seidel: per slot set inputs, doStep(t, period), get outputs;
+ *     Jacobi:       set all inputs, then step all, then get all.
+ *   An input is values[src], or scale * values[src] + offset for a scaled link.
+ *
+ * Any FMU works (native, third-party, pythonfmu): only its function pointers are called.
+ * No allocation, no global state; several loops may run at once on different data.
+ */
+#ifndef TWODOF_TICK_LOOP_H
+#define TWODOF_TICK_LOOP_H
+
+#include <stddef.h>
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+typedef int (*TwodofSetReal)(void *component, const unsigned int *vr, size_t n,
+                             const double *value);
+typedef int (*TwodofDoStep)(void *component, double t, double h, int no_set_prior_state);
+typedef int (*TwodofGetReal)(void *component, const unsigned int *vr, size_t n,
+                             double *value);
+
+/* Which call failed (TwodofTickLoop.failed_call). */
+enum { TWODOF_CALL_SET_REAL = 0, TWODOF_CALL_DO_STEP = 1, TWODOF_CALL_GET_REAL = 2 };
+
+/* One FMU instance of the loop: the Python _Slot as plain data. */
+typedef struct {
+    void *component;                 /* the fmi2Component */
+    TwodofSetReal set_real;
+    TwodofDoStep do_step;
+    TwodofGetReal get_real;
+    long long stride;                /* period in base steps, >= 1 */
+    double period;                   /* stride h [s] */
+    long long n_in;                  /* connected inputs */
+    const unsigned int *in_vr;       /* their value references */
+    double *in_buf;                  /* room for n_in values */
+    long long n_links;               /* unscaled links: in_buf[dst] = values[src] */
+    const long long *link_dst, *link_src;
+    long long n_scaled;              /* scaled: in_buf[dst] = scale values[src] + offset */
+    const long long *scaled_dst, *scaled_src;
+    const double *scale, *offset;
+    long long n_out;                 /* outputs read per step */
+    const unsigned int *out_vr;
+    double *read;                    /* where fmi2GetReal writes: values + first or pending */
+    long long first;                 /* column of the first output in values */
+    int deferred;                    /* outputs published when the step ends (pending) */
+    double *pending;                 /* n_out values, if deferred */
+} TwodofTickSlot;
+
+/* The loop: slots in execution order and the shared arrays. */
+typedef struct {
+    long long n_slots;
+    TwodofTickSlot *slots;
+    int jacobi;                      /* 0: Gauss-Seidel, 1: Jacobi */
+    long long n_columns;
+    double *values;                  /* the current value of every recorded column */
+    long long n_sources;
+    const double *sources;           /* (n_ticks + 1) x n_sources, row-major */
+    double *record;                  /* rows x n_columns, row-major; row r is tick r + base */
+    long long record_base;
+    double t0, h;
+    double budget;                   /* wall-clock seconds this call may take; < 0: no limit */
+    /* set by twodof_tick_run */
+    long long tick;                  /* last tick whose row is recorded (-1: none yet) */
+    long long failed_slot;           /* index of the failed slot, or -1 */
+    int failed_call;                 /* TWODOF_CALL_* */
+    int failed_status;               /* the fmi2Status it returned */
+} TwodofTickLoop;
+
+/* Run ticks [begin, end). Returns 0; 1 when a call returned a status above fmi2Warning
+ * (failed_slot, failed_call, failed_status and tick say which, where and when); or 2 when
+ * the budget ran out (checked after every tick, on a monotonic clock, only if budget >= 0;
+ * tick is the last tick done). */
+int twodof_tick_run(TwodofTickLoop *loop, long long begin, long long end);
+
+/* The layout version of the structs above; the Python side checks it after loading. */
+int twodof_tick_abi(void);
+
+#ifdef __cplusplus
+}
+#endif
+
+#endif /* TWODOF_TICK_LOOP_H */
