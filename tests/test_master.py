@@ -172,3 +172,23 @@ def test_a_slow_plant_publishes_its_outputs_when_its_step_ends(fmu_dir: Path) ->
     model = QubeServo2()
     model.step(float(frame["controller.u"].iloc[1]), 2 * H)
     assert theta[2] == model.theta
+
+
+@pytest.mark.fmu
+def test_a_record_larger_than_memory_is_refused_before_anything_runs(fmu_dir: Path,
+                                                                    tmp_path: Path) -> None:
+    # 1e9 s at 2 ms: 5e11 rows; the check reads the model descriptions only
+    from twodof.cosim.master import available_memory
+    from twodof.runner import check_scenario
+    from twodof.scenario import load_scenario
+
+    text = (Path(__file__).resolve().parent.parent / "scenarios" / "qube_pd_step.toml"
+            ).read_text()
+    path = tmp_path / "long.toml"
+    path.write_text(text.replace("stop_time = 0.6", "stop_time = 1e9", 1))
+    assert available_memory() is not None  # Linux: MemAvailable
+    with pytest.raises(ConfigError) as info:
+        check_scenario(load_scenario(path, fmu_dir))
+    text = str(info.value)
+    assert info.value.key == "simulation.stop_time" and "\n" not in text
+    assert "500000000001 rows x" in text and "TiB of memory" in text and "available" in text

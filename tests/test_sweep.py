@@ -64,6 +64,18 @@ def test_mixing_grids_and_distributions_or_missing_samples_is_refused() -> None:
 
 # -- execution ---------------------------------------------------------------------------
 
+def test_batches_keep_order_and_size_for_the_workers() -> None:
+    from twodof.sweep import MAX_BATCH, batches
+
+    tasks = [{"run": i} for i in range(10_000)]
+    split = batches(tasks, workers=2)
+    assert [t for b in split for t in b] == tasks  # every run once, in order
+    assert max(len(b) for b in split) == MAX_BATCH and len(split) >= 16
+    small = batches(tasks[:10], workers=2)
+    assert [len(b) for b in small] == [1] * 10  # few runs: one each, for the balance
+    assert batches([], workers=2) == []
+
+
 VARY = [parse_vary("plant.m_d=0.04:0.07:4")]
 
 

@@ -46,6 +46,7 @@ from __future__ import annotations
 
 import copy
 import difflib
+import functools
 import math
 import tomllib
 from collections.abc import Mapping
@@ -609,8 +610,34 @@ def load_case(path: Path | str, case: str | None = None,
     -------
     Case
         The case, its loop checked like any scenario's.
+
+    Notes
+    -----
+    The whole file is checked (every case, every design) once per process and file
+    version; later calls for the same file compute only this case with its overrides, so
+    a sweep's runs pay for their own case and nothing else.
     """
     path = Path(path)
+    stat = path.stat() if path.is_file() else None
+    key = (str(path), str(path.resolve()), stat.st_mtime_ns if stat else 0,
+           stat.st_size if stat else 0, case, None if fmu_dir is None else str(fmu_dir), backend)
+    case, merged = _case_table(*key)
+    try:
+        return _case(case, _overridden(copy.deepcopy(merged), overrides or {}), path.parent,
+                     Path(fmu_dir) if fmu_dir is not None else default_fmu_dir(), backend)
+    except ConfigError as exc:
+        raise exc.in_file(str(path), f"(case {case}) ") from None
+
+
+@functools.lru_cache(maxsize=64)
+def _case_table(given: str, resolved: str, mtime_ns: int, size: int, case: str | None,
+                fmu_dir: str | None, backend: str | None) -> tuple[str, dict[str, Any]]:
+    """Check the whole scenario file once; return the case's name and merged table.
+
+    Keyed by the path as given (for messages) and as resolved, with the file's mtime and
+    size, so an edited file is checked again.
+    """
+    path = Path(given)
     scenario = load_scenario(path, fmu_dir, backend=backend)  # checks the whole file once
     data = tomllib.loads(path.read_text(encoding="utf-8"))
     cases = dict(data.get("cases", {}))
@@ -627,8 +654,4 @@ def load_case(path: Path | str, case: str | None = None,
         merged = _merge(base, cases[case])
     else:
         merged = copy.deepcopy(base)
-    try:
-        return _case(case, _overridden(merged, overrides or {}), path.parent,
-                     Path(fmu_dir) if fmu_dir is not None else default_fmu_dir(), backend)
-    except ConfigError as exc:
-        raise exc.in_file(str(path), f"(case {case}) ") from None
+    return case, merged

@@ -38,7 +38,8 @@ import pandas as pd
 
 from twodof.errors import ConfigError, RunTimeoutError, TwodofError
 
-__all__ = ["SweepResult", "Variation", "parse_vary", "plan_runs", "run_sweep"]
+__all__ = ["MAX_BATCH", "SweepResult", "Variation", "batches", "parse_vary", "plan_runs",
+           "run_batch", "run_one", "run_sweep"]
 
 _NUMBER = r"[-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?"
 _GRID = re.compile(rf"^({_NUMBER}):({_NUMBER}):(\d+)$")
@@ -200,6 +201,26 @@ def run_one(task: Mapping[str, Any]) -> dict[str, Any]:
     return row
 
 
+def run_batch(tasks: Sequence[Mapping[str, Any]]) -> list[dict[str, Any]]:
+    """Run several sweep tasks in this process (:func:`run_one` each), in order."""
+    return [run_one(task) for task in tasks]
+
+
+#: Most runs in one batch: a batch is the unit a worker process or a Dask worker receives.
+MAX_BATCH = 64
+
+
+def batches(tasks: Sequence[dict[str, Any]], workers: int) -> list[list[dict[str, Any]]]:
+    """Split ``tasks`` into consecutive batches for ``workers`` workers.
+
+    About eight batches per worker (so the last ones balance the load), at most
+    :data:`MAX_BATCH` runs each: a batch of a few dozen millisecond runs lasts far longer
+    than the ~5-10 ms a task's round trip costs in a process pool or Dask.
+    """
+    size = max(1, min(MAX_BATCH, len(tasks) // max(1, workers * 8)))
+    return [list(tasks[i:i + size]) for i in range(0, len(tasks), size)]
+
+
 # -- executors -----------------------------------------------------------------------------
 
 def _single(tasks: list[dict[str, Any]], workers: int, scheduler: str | None
@@ -213,10 +234,10 @@ def _processes(tasks: list[dict[str, Any]], workers: int, scheduler: str | None
     # spawn: a fresh interpreter per worker (pythonfmu embeds Python; forking a process
     # that already loaded FMUs would share their state)
     with ProcessPoolExecutor(max_workers=workers, mp_context=get_context("spawn")) as pool:
-        futures = [pool.submit(run_one, task) for task in tasks]
+        futures = [pool.submit(run_batch, batch) for batch in batches(tasks, workers)]
         try:
             for future in as_completed(futures):
-                yield future.result()
+                yield from future.result()
         finally:
             for future in futures:
                 future.cancel()
@@ -228,10 +249,11 @@ def _dask(tasks: list[dict[str, Any]], workers: int, scheduler: str | None
     from distributed import as_completed as dask_completed
 
     with Client(scheduler, set_as_default=False) as client:
-        futures = client.map(run_one, tasks, pure=False)
+        cores = sum(client.nthreads().values()) or workers
+        futures = client.map(run_batch, batches(tasks, cores), pure=False)
         try:
             for future in dask_completed(futures, loop=client.loop):
-                yield future.result()
+                yield from future.result()
         finally:
             client.cancel(futures)
 

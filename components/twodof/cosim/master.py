@@ -26,6 +26,7 @@ from __future__ import annotations
 import difflib
 import logging
 import math
+import os
 import sys
 import time
 from collections.abc import Callable, Mapping, Sequence
@@ -169,6 +170,30 @@ class Divergence:
                 f"at t = {self.time:.6g} s")
 
 
+def available_memory() -> int | None:
+    """Memory available to a new allocation [bytes] (Linux ``MemAvailable``), or None."""
+    try:
+        with Path("/proc/meminfo").open(encoding="ascii") as fh:
+            for line in fh:
+                if line.startswith("MemAvailable:"):
+                    return int(line.split()[1]) * 1024
+    except (OSError, ValueError, IndexError):
+        pass
+    try:
+        return int(os.sysconf("SC_AVPHYS_PAGES")) * int(os.sysconf("SC_PAGE_SIZE"))
+    except (AttributeError, OSError, ValueError):
+        return None
+
+
+def _size(n: int) -> str:
+    value = float(n)
+    for unit in ("B", "KiB", "MiB", "GiB", "TiB", "PiB"):
+        if value < 1024 or unit == "PiB":
+            return f"{value:.3g} {unit}"
+        value /= 1024
+    raise AssertionError("unreachable")
+
+
 def _suggest(name: str, choices: Sequence[str]) -> str:
     close = difflib.get_close_matches(name, list(choices), n=1)
     return f"; did you mean {close[0]!r}?" if close else ""
@@ -264,6 +289,7 @@ class Master:
             self._check_connection(conn, conn.key or f"connections[{i}]")
         self.record_columns = self._record_columns()
         self._limit_columns = self._check_limits()
+        self._check_record_size()
         self.divergence: Divergence | None = None
 
     # -- checks --------------------------------------------------------------------------
@@ -433,6 +459,22 @@ class Master:
             checked.append((self.record_columns.index(name),
                             _positive(bound, key, "divergence bound")))
         return checked
+
+    def record_bytes(self) -> int:
+        """Memory a run allocates for its results [bytes]: rows × (signals + time + sources)."""
+        rows = self.n_ticks + 1
+        return rows * (len(self.record_columns) + 1 + len(self.loop.sources)) * 8
+
+    def _check_record_size(self) -> None:
+        """Refuse, before anything runs, a record larger than the memory available."""
+        available = available_memory()
+        need = self.record_bytes()
+        if available is not None and need > available:
+            raise ConfigError(
+                f"the results ({self.n_ticks + 1} rows x {len(self.record_columns)} "
+                f"signals) need {_size(need)} of memory, {_size(available)} is available: "
+                f"shorten the run, record fewer signals or use a larger base step",
+                key="stop_time", value=self.loop.stop_time)
 
     @staticmethod
     def _check_conversion(conn: Connection, key: str, source: Any, target: Any) -> None:
