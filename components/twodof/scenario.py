@@ -623,7 +623,8 @@ def load_case(path: Path | str, case: str | None = None,
            stat.st_size if stat else 0, case, None if fmu_dir is None else str(fmu_dir), backend)
     case, merged = _case_table(*key)
     try:
-        return _case(case, _overridden(copy.deepcopy(merged), overrides or {}), path.parent,
+        table = _overridden(merged, overrides) if overrides else copy.deepcopy(merged)
+        return _case(case, table, path.parent,
                      Path(fmu_dir) if fmu_dir is not None else default_fmu_dir(), backend)
     except ConfigError as exc:
         raise exc.in_file(str(path), f"(case {case}) ") from None

@@ -8,6 +8,8 @@ scenario without designs starts without them.
 
 from __future__ import annotations
 
+import functools
+import json
 import math
 from collections.abc import Callable
 from dataclasses import fields
@@ -205,7 +207,20 @@ DESIGNS: dict[str, Callable[..., dict[str, float]]] = {"qube_cnf": qube_cnf,
 
 
 def apply_design(name: str, options: dict[str, Any]) -> dict[str, float]:
-    """Compute the named design; raises KeyError/TypeError/ValueError with a clear text."""
+    """Compute the named design; raises KeyError/TypeError/ValueError with a clear text.
+
+    Designs are pure functions of their options, so each (name, options) is computed once
+    per process (a sweep that varies the plant reuses its controller's design).
+    """
     if name not in DESIGNS:
         raise KeyError(name)
-    return DESIGNS[name](**options)
+    try:
+        key = json.dumps(options, sort_keys=True, allow_nan=True)
+    except TypeError:  # an option JSON cannot spell: compute, do not cache
+        return DESIGNS[name](**options)
+    return dict(_cached_design(name, key))
+
+
+@functools.lru_cache(maxsize=128)
+def _cached_design(name: str, options_json: str) -> dict[str, float]:
+    return DESIGNS[name](**json.loads(options_json))
