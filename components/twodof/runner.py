@@ -42,16 +42,10 @@ def _master(scenario: Scenario, case: Case) -> Master:
                     raise ConfigError(f"not a recorded signal (recorded: "
                                       f"{', '.join(master.record_columns)})",
                                       key=f"metrics.{role}", value=name)
-    except ConfigError as exc:
+    except ConfigError as exc:  # the loop's keys are the scenario's (Loop.key_prefix)
         prefix = "" if case is scenario.base else f"(case {case.name}) "
-        if exc.key in _SIMULATION_KEYS or (exc.key or "").startswith("limits."):
-            exc = ConfigError(exc.reason, key=f"simulation.{exc.key}", value=exc.value)
         raise exc.in_file(str(scenario.path), prefix) from None
     return master
-
-
-#: Loop keys that a scenario writes under ``[simulation]``.
-_SIMULATION_KEYS = ("step", "stop_time", "start_time", "order")
 
 
 def case_metrics(case: Case, frame: pd.DataFrame, diverged: bool = False) -> dict[str, float]:

@@ -454,6 +454,7 @@ def _case(name: str, data: Mapping[str, Any], base_dir: Path, fmu_dir: Path,
         record=tuple(record),
         limits=_limits(simulation),
         engine=_engine(simulation),
+        key_prefix="simulation.",
     )
     return Case(name, str(data.get("description", "")), loop, _metrics(data),
                 _analysis(data), _paper(data))

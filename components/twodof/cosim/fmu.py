@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import ctypes
 import shutil
+import sys
 import tempfile
 import zipfile
 from collections import deque
@@ -125,8 +126,14 @@ class FMUDescription:
         return self._unzipdir
 
     def cleanup(self) -> None:
-        """Remove the extraction directory."""
+        """Remove the extraction directory, and the ``sys.path`` entries inside it.
+
+        The one place an extraction is undone: pythonfmu puts each instance's resources
+        directory on ``sys.path``, which must not outlive the files.
+        """
         if self._unzipdir is not None:
+            prefix = str(self._unzipdir)
+            sys.path[:] = [p for p in sys.path if not p.startswith(prefix)]
             shutil.rmtree(self._unzipdir, ignore_errors=True)
             self._unzipdir = None
 

@@ -10,7 +10,6 @@ and replaced. One pool serves one thread: FMU instances are not shared between t
 
 from __future__ import annotations
 
-import sys
 from pathlib import Path
 
 from twodof.cosim.fmu import FMUDescription, FMUInstance
@@ -56,10 +55,6 @@ class InstancePool:
         for instance in self._idle.values():
             instance.close()
         self._idle.clear()
-        dirs = [str(d._unzipdir) for d in self._descriptions.values()
-                if d._unzipdir is not None]
         for description in self._descriptions.values():
             description.cleanup()
         self._descriptions.clear()
-        # pythonfmu puts each instance's resources directory on sys.path; drop ours
-        sys.path[:] = [p for p in sys.path if not any(p.startswith(d) for d in dirs)]

@@ -1,0 +1,346 @@
+"""Every check of a :class:`~twodof.cosim.loop.Loop` before anything runs.
+
+:class:`CheckedLoop` reads the FMUs' model descriptions and checks files, variable names
+(with "did you mean"), causalities, types, units and conversions, periods, parameter values,
+divergence bounds, the engine and the size of the record. Errors are :class:`ConfigError`
+naming the key and value, or :class:`FMULoadError` for an unusable FMU file. A loop from a
+scenario reports its keys as the scenario spells them (``simulation.stop_time``), through
+:attr:`Loop.key_prefix`. The master (:mod:`twodof.cosim.master`) runs a checked loop.
+"""
+
+from __future__ import annotations
+
+import difflib
+import math
+import os
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+from twodof.cosim.fmu import FMUDescription
+from twodof.cosim.loop import ORDERS, ROLES, Component, Connection, Loop
+from twodof.cosim.pool import InstancePool
+from twodof.errors import ConfigError, FMULoadError
+
+__all__ = ["CheckedLoop", "available_memory"]
+
+_PERIOD_RTOL = 1e-9
+
+
+def available_memory() -> int | None:
+    """Memory available to a new allocation [bytes] (Linux ``MemAvailable``), or None."""
+    try:
+        with Path("/proc/meminfo").open(encoding="ascii") as fh:
+            for line in fh:
+                if line.startswith("MemAvailable:"):
+                    return int(line.split()[1]) * 1024
+    except (OSError, ValueError, IndexError):
+        pass
+    try:
+        return int(os.sysconf("SC_AVPHYS_PAGES")) * int(os.sysconf("SC_PAGE_SIZE"))
+    except (AttributeError, OSError, ValueError):
+        return None
+
+
+def _size(n: int) -> str:
+    value = float(n)
+    for unit in ("B", "KiB", "MiB", "GiB", "TiB", "PiB"):
+        if value < 1024 or unit == "PiB":
+            return f"{value:.3g} {unit}"
+        value /= 1024
+    raise AssertionError("unreachable")
+
+
+def _suggest(name: str, choices: Sequence[str]) -> str:
+    close = difflib.get_close_matches(name, list(choices), n=1)
+    return f"; did you mean {close[0]!r}?" if close else ""
+
+
+def _positive(value: Any, key: str, what: str) -> float:
+    if isinstance(value, bool) or not isinstance(value, int | float) or not math.isfinite(value) \
+            or value <= 0:
+        raise ConfigError(f"{what} must be a finite number > 0", key=key, value=value)
+    return float(value)
+
+
+class CheckedLoop:
+    """A :class:`Loop` checked against its FMUs (every check in the constructor).
+
+    Parameters
+    ----------
+    loop : Loop
+        What to check.
+    pool : InstancePool, optional
+        Where FMU descriptions are read from (read once per file), if a sweep shares one.
+    engine : str, optional
+        Who will step the ticks (default: :attr:`Loop.engine`), checked here.
+
+    Attributes
+    ----------
+    descriptions : dict of str to FMUDescription
+        Each component's FMU.
+    strides : dict of str to int
+        Each component's period in base steps.
+    n_ticks : int
+        Base steps from start to stop.
+    record_columns : list of str
+        The recorded signals, in record order.
+    """
+
+    def __init__(self, loop: Loop, pool: InstancePool | None = None,
+                 engine: str | None = None):
+        self.loop = loop
+        self.pool = pool
+        self.engine = self._check_engine(loop.engine if engine is None else engine)
+        k = loop.key_prefix
+        self.step = _positive(loop.step, f"{k}step", "base step")
+        if not (isinstance(loop.start_time, int | float) and math.isfinite(loop.start_time)):
+            raise ConfigError("start time must be finite", key=f"{k}start_time",
+                              value=loop.start_time)
+        stop = _positive(loop.stop_time, f"{k}stop_time", "stop time") if loop.start_time == 0 \
+            else loop.stop_time
+        duration = _positive(stop - loop.start_time, f"{k}stop_time",
+                             "stop time - start time")
+        self.n_ticks = round(duration / self.step)
+        if abs(self.n_ticks * self.step - duration) > _PERIOD_RTOL * duration:
+            raise ConfigError(f"stop time is not a whole number of base steps "
+                              f"({self.step:g} s)", key=f"{k}stop_time", value=loop.stop_time)
+        if loop.order not in ORDERS:
+            raise ConfigError(f"unknown order (allowed: {', '.join(ORDERS)})"
+                              f"{_suggest(str(loop.order), ORDERS)}", key=f"{k}order",
+                              value=loop.order)
+        self._ports: dict[str, dict[str, str]] = {}
+        self._port_of: dict[str, dict[str, str]] = {}
+        self.descriptions: dict[str, FMUDescription] = {}
+        self.strides: dict[str, int] = {}
+        self._check_components()
+        self._inputs_driven: dict[str, str] = {}
+        for i, conn in enumerate(loop.connections):
+            self._check_connection(conn, conn.key or f"connections[{i}]")
+        self.record_columns = self._record_columns()
+        self._limit_columns = self._check_limits()
+        self._check_record_size()
+
+    def _check_engine(self, engine: str) -> str:
+        from twodof.cosim.kernel import ENGINES, KernelUnavailableError, load_kernel
+
+        if engine not in ENGINES:
+            raise ConfigError(f"unknown engine (allowed: {', '.join(ENGINES)})"
+                              f"{_suggest(str(engine), ENGINES)}",
+                              key=f"{self.loop.key_prefix}engine", value=engine)
+        if engine == "compiled":
+            try:
+                load_kernel()
+            except KernelUnavailableError as exc:
+                raise ConfigError(f"the compiled loop is unavailable: {exc}",
+                                  key=f"{self.loop.key_prefix}engine", value=engine) from None
+        return engine
+
+    def _check_components(self) -> None:
+        by_path: dict[Path, FMUDescription] = {}
+        for comp in self.loop.components:
+            key = comp.key or f"components.{comp.name}"
+            if not comp.name or "." in comp.name:
+                raise ConfigError("component names must be non-empty and contain no '.'",
+                                  key=key, value=comp.name)
+            if comp.name in self.descriptions or comp.name in self.loop.sources:
+                raise ConfigError("name is used twice (components and sources share names)",
+                                  key=key, value=comp.name)
+            if comp.role not in ROLES:
+                raise ConfigError(f"unknown role (allowed: {', '.join(ROLES)})"
+                                  f"{_suggest(comp.role, ROLES)}", key=f"{key}.role",
+                                  value=comp.role)
+            path = Path(comp.fmu).resolve()
+            if path not in by_path:
+                try:
+                    by_path[path] = (self.pool.description(path) if self.pool is not None
+                                     else FMUDescription(path))
+                except FMULoadError as exc:
+                    raise ConfigError(str(exc), key=f"{key}.fmu", value=str(comp.fmu)) from None
+            desc = by_path[path]
+            self.descriptions[comp.name] = desc
+            period = self.step if comp.period is None else _positive(
+                comp.period, f"{key}.period", "period")
+            stride = round(period / self.step)
+            if stride < 1 or abs(stride * self.step - period) > _PERIOD_RTOL * period:
+                raise ConfigError(f"period is not an integer multiple of the base step "
+                                  f"{self.step:g} s", key=f"{key}.period", value=comp.period)
+            self.strides[comp.name] = stride
+            self._check_ports(comp, desc, key)
+            for name, value in comp.parameters.items():
+                self._check_value(comp, desc, name, value, f"{key}.parameters.{name}")
+
+    def _check_ports(self, comp: Component, desc: FMUDescription, key: str) -> None:
+        ports = dict(comp.ports)
+        for port, real in ports.items():
+            where = f"{key}.ports.{port}"
+            if not isinstance(real, str) or real not in desc.variables:
+                raise ConfigError(f"FMU {comp.name!r} ({desc.path.name}) has no variable "
+                                  f"{real!r}{_suggest(str(real), list(desc.variables))}",
+                                  key=where, value=real)
+            if port in desc.variables and port != real:
+                raise ConfigError(f"port name {port!r} is also a variable of FMU "
+                                  f"{comp.name!r}: ambiguous", key=where, value=real)
+        if len(set(ports.values())) != len(ports):
+            raise ConfigError("two ports name the same variable", key=f"{key}.ports",
+                              value=ports)
+        self._ports[comp.name] = ports
+        self._port_of[comp.name] = {real: port for port, real in ports.items()}
+
+    def parameter_values(self, name: str) -> dict[str, Any]:
+        """Return the values component ``name`` runs with, by the FMU's variable names.
+
+        The FMU's parameter start values, with the loop's parameters and start values over
+        them (port names resolved).
+        """
+        values: dict[str, Any] = {}
+        for var in self.descriptions[name].variables.values():
+            if var.causality == "parameter" and var.start is not None:
+                values[var.name] = (float(var.start) if var.type == "Real" else
+                                    int(var.start) if var.type == "Integer" else var.start)
+        component = next(c for c in self.loop.components if c.name == name)
+        values.update({self.real_name(name, k): v for k, v in component.parameters.items()})
+        return values
+
+    def real_name(self, comp: str, var: str) -> str:
+        """Return the FMU's own name of ``var`` (a port or a variable name) in ``comp``."""
+        return self._ports.get(comp, {}).get(var, var)
+
+    def _variable(self, comp: str, var: str, key: str, value: Any) -> Any:
+        desc = self.descriptions[comp]
+        real = self.real_name(comp, var)
+        if real not in desc.variables:
+            names = [*desc.variables, *self._ports.get(comp, {})]
+            raise ConfigError(f"FMU {comp!r} ({desc.path.name}) has no variable {var!r}"
+                              f"{_suggest(var, names)}", key=key, value=value)
+        return desc.variables[real]
+
+    def _check_value(self, comp: Component, desc: FMUDescription, name: str, value: Any,
+                     key: str) -> None:
+        var = self._variable(comp.name, name, key, value)
+        if var.causality not in ("parameter", "input"):
+            raise ConfigError(f"{name!r} of FMU {comp.name!r} is {var.causality}, not a "
+                              f"parameter or input", key=key, value=value)
+        ok = {
+            "Real": isinstance(value, int | float) and not isinstance(value, bool),
+            "Integer": isinstance(value, int) and not isinstance(value, bool),
+            "Enumeration": isinstance(value, int) and not isinstance(value, bool),
+            "Boolean": isinstance(value, bool),
+            "String": isinstance(value, str),
+        }[var.type]
+        if not ok:
+            raise ConfigError(f"{name!r} of FMU {comp.name!r} is {var.type}; got "
+                              f"{type(value).__name__}", key=key, value=value)
+        if var.type == "Real" and math.isnan(value):
+            raise ConfigError(f"{name!r} of FMU {comp.name!r} must not be NaN", key=key,
+                              value=value)
+
+    def _split(self, ref: str, key: str) -> tuple[str, str]:
+        comp, sep, var = ref.partition(".")
+        if not sep or comp not in self.descriptions:
+            known = [*self.descriptions, *self.loop.sources]
+            raise ConfigError(f"no component or source {comp!r} (known: "
+                              f"{', '.join(known)}){_suggest(comp, known)}", key=key, value=ref)
+        return comp, var
+
+    def _check_connection(self, conn: Connection, key: str) -> None:
+        if conn.source in self.loop.sources:
+            source_type = "Real"
+        else:
+            comp, var = self._split(conn.source, f"{key}.from")
+            info = self._variable(comp, var, f"{key}.from", conn.source)
+            if info.causality != "output":
+                raise ConfigError(f"{conn.source!r} is {info.causality}; a connection must "
+                                  f"start at an output or a source", key=f"{key}.from",
+                                  value=conn.source)
+            source_type = info.type
+        comp, var = self._split(conn.target, f"{key}.to")
+        info = self._variable(comp, var, f"{key}.to", conn.target)
+        if info.causality != "input":
+            inputs = [v.name for v in self.descriptions[comp].variables.values()
+                      if v.causality == "input"]
+            raise ConfigError(f"{conn.target!r} is {info.causality}; a connection must end at "
+                              f"an input (inputs of {comp!r}: {', '.join(inputs) or 'none'})",
+                              key=f"{key}.to", value=conn.target)
+        if info.type != "Real" or source_type != "Real":
+            raise ConfigError(f"type mismatch: {conn.source!r} is {source_type} and "
+                              f"{conn.target!r} is {info.type}; connections carry Real "
+                              f"signals", key=key, value=f"{conn.source} -> {conn.target}")
+        self._check_conversion(conn, key, None if conn.source in self.loop.sources
+                               else self._variable(*self._split(conn.source, key), key,
+                                                   conn.source), info)
+        if conn.target in self._inputs_driven:
+            raise ConfigError(f"input is already driven by {self._inputs_driven[conn.target]!r}",
+                              key=f"{key}.to", value=conn.target)
+        self._inputs_driven[conn.target] = conn.source
+
+    def _check_limits(self) -> list[tuple[int, float]]:
+        """Column index and bound of each divergence limit."""
+        checked = []
+        for name, bound in self.loop.limits.items():
+            key = f"{self.loop.key_prefix}limits.{name}"
+            if name not in self.record_columns:
+                raise ConfigError(f"not a recorded signal (recorded: "
+                                  f"{', '.join(self.record_columns)})"
+                                  f"{_suggest(name, self.record_columns)}", key=key, value=name)
+            checked.append((self.record_columns.index(name),
+                            _positive(bound, key, "divergence bound")))
+        return checked
+
+    def record_bytes(self) -> int:
+        """Memory a run allocates for its results [bytes]: rows × (signals + time + sources)."""
+        rows = self.n_ticks + 1
+        return rows * (len(self.record_columns) + 1 + len(self.loop.sources)) * 8
+
+    def _check_record_size(self) -> None:
+        """Refuse, before anything runs, a record larger than the memory available."""
+        available = available_memory()
+        need = self.record_bytes()
+        if available is not None and need > available:
+            raise ConfigError(
+                f"the results ({self.n_ticks + 1} rows x {len(self.record_columns)} "
+                f"signals) need {_size(need)} of memory, {_size(available)} is available: "
+                f"shorten the run, record fewer signals or use a larger base step",
+                key=f"{self.loop.key_prefix}stop_time", value=self.loop.stop_time)
+
+    @staticmethod
+    def _check_conversion(conn: Connection, key: str, source: Any, target: Any) -> None:
+        for name in ("scale", "offset"):
+            value = getattr(conn, name)
+            if value is not None and (isinstance(value, bool) or not isinstance(
+                    value, int | float) or not math.isfinite(value)):
+                raise ConfigError("must be a finite number", key=f"{key}.{name}", value=value)
+        stated = conn.scale is not None or conn.offset != 0.0
+        if source is None or stated or not source.unit or not target.unit:
+            return
+        if source.unit != target.unit:
+            raise ConfigError(f"unit mismatch: {conn.source!r} is in {source.unit!r} and "
+                              f"{conn.target!r} in {target.unit!r}; state the conversion "
+                              f"with scale (and offset)", key=key,
+                              value=f"{conn.source} -> {conn.target}")
+
+    def _record_columns(self) -> list[str]:
+        """List the recorded columns: sources, then per component its outputs and extras.
+
+        Each component's columns are contiguous, so one ``fmi2GetReal`` per step reads them
+        straight into the shared value array.
+        """
+        extras: dict[str, list[str]] = {c.name: [] for c in self.loop.components}
+        for i, ref in enumerate(self.loop.record):
+            comp, var = self._split(ref, f"record[{i}]")
+            info = self._variable(comp, var, f"record[{i}]", ref)
+            if info.type != "Real":
+                raise ConfigError("only Real variables can be recorded", key=f"record[{i}]",
+                                  value=ref)
+            if info.causality != "output" and ref not in extras[comp]:
+                extras[comp].append(ref)
+        columns = list(self.loop.sources)
+        for component in self.loop.components:
+            desc = self.descriptions[component.name]
+            port_of = self._port_of.get(component.name, {})
+            columns += [f"{component.name}.{port_of.get(v.name, v.name)}"
+                        for v in desc.variables.values()
+                        if v.causality == "output" and v.type == "Real"]
+            columns += extras[component.name]
+        return columns
+
