@@ -180,3 +180,48 @@ def test_cli_runs_give_the_same_files_with_either_engine(fmu_dir: Path, tmp_path
         assert proc.returncode == 0, proc.stderr
         tables.append((out / "timeseries.csv").read_bytes())
     assert tables[0] == tables[1]
+
+
+# -- streaming: one block in memory, the same rows ------------------------------------------
+
+STREAMED = ["qube_pd_step", "arm_fig5", "belt_fig14", "thirdparty_mass_damper"]
+
+
+@pytest.mark.parametrize("name", STREAMED)
+@pytest.mark.parametrize("engine", ["python", "compiled"])
+def test_a_streamed_run_gives_the_same_rows_block_by_block(name: str, engine: str,
+                                                           fmu_dir: Path,
+                                                           thirdparty: Path) -> None:
+    # arm_fig5 has diverging cases (the stop row must be the same), belt_fig14 runs 56 001
+    # rows (55 blocks of 1024 here), the third-party loop is multi-rate
+    for case in load_scenario(ROOT / "scenarios" / f"{name}.toml", fmu_dir).cases:
+        kept = Master(case.loop, engine=engine)
+        whole = kept.run()
+        got: list[np.ndarray] = []
+        times: list[np.ndarray] = []
+        streamed = Master(case.loop, engine=engine)
+        def sink(t: np.ndarray, r: np.ndarray, times: list = times, got: list = got) -> None:
+            times.append(t.copy())
+            got.append(r.copy())
+
+        tail = streamed.run(sink=sink, sink_every=1000, keep=False)
+        rows = np.concatenate(got)
+        assert rows.shape == (len(whole), len(whole.columns) - 1), case.name
+        assert np.array_equal(np.concatenate(times), whole["time"].to_numpy())
+        assert np.array_equal(rows, whole.to_numpy()[:, 1:], equal_nan=True), case.name
+        assert streamed.divergence == kept.divergence
+        assert len(tail) <= 1024 and tail.iloc[-1].equals(whole.iloc[-1])
+
+
+def test_a_streamed_run_that_fails_sent_every_row_before_the_failure(fmu_dir: Path) -> None:
+    got: list[np.ndarray] = []
+    with pytest.raises(FMUCallError) as info:
+        Master(_faulty_loop(fmu_dir, fail_at_step=700), engine="compiled").run(
+            sink=lambda t, r: got.append(r.copy()), sink_every=256, keep=False)
+    assert sum(len(b) for b in got) == 701  # rows 0 ... 700, the failing step's start
+    assert len(info.value.results) == 701 - 512  # the last block's rows
+
+
+def test_streaming_needs_a_sink(fmu_dir: Path) -> None:
+    with pytest.raises(ValueError, match="needs a sink"):
+        Master(_faulty_loop(fmu_dir)).run(keep=False)

@@ -45,7 +45,7 @@ ENGINES = ("auto", "compiled", "python")
 #: The kernel's C sources (package data).
 KERNEL_SOURCES = Path(__file__).resolve().parent.parent / "native" / "kernel"
 
-_ABI = 2
+_ABI = 3
 _FLAGS = ("-std=c99", "-O2", "-ffp-contract=off", "-fvisibility=hidden", "-Wall", "-Wextra",
           "-shared", "-s")
 
@@ -178,9 +178,9 @@ class CompiledTicks:
     values : ctypes array of c_double
         The shared value array (one entry per recorded column).
     record : numpy.ndarray, shape (rows, columns), float64, C-contiguous
-        Where row ``k`` of the run is written (``record_base = 0``).
-    sources : numpy.ndarray, shape (n_ticks + 1, n_sources), float64, C-contiguous
-        The precomputed sources.
+        Where the rows are written: row ``i`` is tick ``base + i`` (see :meth:`rebase`).
+    sources : numpy.ndarray, shape (rows, n_sources), float64, C-contiguous
+        The precomputed sources, rows as for ``record``.
     t0, h : float
         Start time and base step [s].
     jacobi : bool
@@ -223,6 +223,10 @@ class CompiledTicks:
         loop.record_base, loop.t0, loop.h, loop.budget, loop.tick = 0, t0, h, -1.0, -1
         self._loop = loop
         self._ref = ctypes.byref(loop)
+
+    def rebase(self, base: int) -> None:
+        """Say that row 0 of ``record`` and ``sources`` is now tick ``base``."""
+        self._loop.record_base = base
 
     @property
     def tick(self) -> int:

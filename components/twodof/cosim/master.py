@@ -120,7 +120,7 @@ class Master(CheckedLoop):
 
     def run(self, timeout: float | None = None,
             sink: Callable[[np.ndarray, np.ndarray], None] | None = None,
-            sink_every: int = 16384) -> pd.DataFrame:
+            sink_every: int = 16384, keep: bool = True) -> pd.DataFrame:
         """Run the loop from ``start_time`` to ``stop_time``.
 
         Parameters
@@ -135,25 +135,37 @@ class Master(CheckedLoop):
             caller can write results incrementally; shapes ``(m,)`` and ``(m, columns)``.
         sink_every : int
             Rows per block handed to ``sink``.
+        keep : bool
+            Keep every row in memory and return them (default). ``False`` streams: only one
+            block of rows (``sink_every``, rounded up to a multiple of
+            :data:`LIMIT_CHECK_TICKS`) is held at a time, sources are evaluated block by
+            block, and memory stays bounded whatever the stop time; needs a ``sink``. The
+            rows are the same to the bit either way.
 
         Returns
         -------
         pandas.DataFrame
             Column ``time`` [s] and one column per recorded signal, ``n_ticks + 1`` rows
             (fewer if the loop diverged: then the rows up to and including the first one
-            outside :attr:`Loop.limits`, and :attr:`divergence` says where).
+            outside :attr:`Loop.limits`, and :attr:`divergence` says where). With
+            ``keep=False``, only the rows of the last block (all went to the sink).
 
         Raises
         ------
         FMUCallError
             If an FMU returns error or fatal; its ``results`` attribute holds the rows up to
-            the last good communication point.
+            the last good communication point (with ``keep=False``: those of the last
+            block; the sink got them all).
         RunTimeoutError
             If the run exceeds ``timeout``; ``results`` as for FMUCallError.
         KeyboardInterrupt
             Re-raised after the FMUs are freed; ``self.partial_results`` then holds the
             rows up to the last completed communication point.
+        ValueError
+            If ``keep`` is False without a ``sink``.
         """
+        if not keep and sink is None:
+            raise ValueError("a streaming run (keep=False) needs a sink for its rows")
         loop = self.loop
         h, t0, n = self.step, float(loop.start_time), self.n_ticks
         names = self.record_columns
@@ -161,36 +173,31 @@ class Master(CheckedLoop):
         self._deadline = None if timeout is None else time.monotonic() + float(timeout)
         self._timeout = timeout
         self._sink, self._sink_every, self._sunk = sink, max(1, int(sink_every)), 0
-        self._times = None
         column = {name: i for i, name in enumerate(names)}
-        n_src = len(loop.sources)
-        times = t0 + h * np.arange(n + 1)
-        self._times = times
-        source_table = np.column_stack(
-            [np.asarray(s(times), dtype=float) for s in loop.sources.values()]
-        ) if n_src else np.zeros((n + 1, 0))
+        blocks = -(-self._sink_every // LIMIT_CHECK_TICKS) * LIMIT_CHECK_TICKS
+        rec = _Record(list(loop.sources.values()), len(names), t0, h, n,
+                      n + 1 if keep else blocks)
+        self._rec = rec
         values = (c_double * len(names))()
         values_np = np.ctypeslib.as_array(values)
-        record = np.full((n + 1, len(names)), np.nan)
         slots: list[_Slot] = []
         k = 0
         try:
             for comp in self._ordered():
                 slots.append(self._start(comp, t0, values, column))
-            values_np[:n_src] = source_table[0]
-            k = self._run_ticks(slots, values, values_np, record, source_table, t0, h, n,
-                                jacobi=loop.order == "jacobi")
+            values_np[:rec.n_sources] = rec.sources[0]
+            k = self._run_ticks(slots, values, values_np, rec, jacobi=loop.order == "jacobi")
         except (FMUCallError, KeyboardInterrupt, RunTimeoutError) as exc:
             k = self._progress
             if isinstance(exc, FMUCallError) and self._limit_columns:
                 # a loop that left its bounds before an FMU failed (e.g. on an infinite
                 # input) has diverged: report that, with the rows up to the crossing
-                bad = self._first_divergent(record, 0, k + 1, t0, h)
+                bad = self._first_divergent(rec, rec.base, k + 1)
                 if bad is not None:
-                    self._flush(record, bad + 1)
-                    return self._frame(times[:bad + 1], record[:bad + 1], names)
-            self._flush(record, k + 1)
-            frame = self._frame(times[:k + 1], record[:k + 1], names)
+                    self._flush(rec, bad + 1)
+                    return rec.frame(bad + 1, names)
+            self._flush(rec, k + 1)
+            frame = rec.frame(k + 1, names)
             if isinstance(exc, FMUCallError | RunTimeoutError):
                 exc.results = frame
             else:
@@ -204,21 +211,22 @@ class Master(CheckedLoop):
                     slot.instance.close()
             if self.pool is None:
                 self._cleanup()
-        self._flush(record, k + 1)
-        return self._frame(times[:k + 1], record[:k + 1], names)
+        self._flush(rec, k + 1)
+        return rec.frame(k + 1, names)
 
-    def _flush(self, record: np.ndarray, stop: int) -> None:
+    def _flush(self, rec: _Record, stop: int) -> None:
         """Hand the rows ``[sunk, stop)`` to the sink (once each)."""
         if self._sink is not None and stop > self._sunk:
-            assert self._times is not None  # set by run() before any row is recorded
-            self._sink(self._times[self._sunk:stop], record[self._sunk:stop])
+            lo, hi = self._sunk - rec.base, stop - rec.base
+            self._sink(rec.times[lo:hi], rec.rows[lo:hi])
             self._sunk = stop
 
-    @staticmethod
-    def _frame(times: np.ndarray, record: np.ndarray, names: list[str]) -> pd.DataFrame:
-        frame = pd.DataFrame(record, columns=names)
-        frame.insert(0, "time", times)
-        return frame
+    def _advance(self, rec: _Record, k: int, ticks: Any = None) -> None:
+        """At tick ``k``, the end of a full block: hand it to the sink, start the next."""
+        self._flush(rec, k)
+        rec.fill(k)
+        if ticks is not None:
+            ticks.rebase(k)
 
     def _cleanup(self) -> None:
         for desc in self.descriptions.values():
@@ -284,49 +292,51 @@ class Master(CheckedLoop):
         return slot
 
     def _run_ticks(self, slots: list[_Slot], values: Any, values_np: np.ndarray,
-                   record: np.ndarray, source_table: np.ndarray, t0: float, h: float,
-                   n: int, jacobi: bool) -> int:
+                   rec: _Record, jacobi: bool) -> int:
         """Step all ticks, in the compiled loop if the engine allows, else in Python."""
         ticks = None
         if self.engine != "python":
             from twodof.cosim.kernel import CompiledTicks, KernelUnavailableError
 
             try:
-                ticks = CompiledTicks(slots, values, record, source_table, t0, h, jacobi)
+                ticks = CompiledTicks(slots, values, rec.rows, rec.sources, rec.t0, rec.h,
+                                      jacobi)
             except KernelUnavailableError as exc:
                 _log.debug("compiled loop unavailable, stepping in Python: %s", exc)
         if ticks is None:
             self.engine_used = "python"
-            return self._run_ticks_python(slots, values, values_np, record, source_table, t0,
-                                          h, n, jacobi)
+            return self._run_ticks_python(slots, values, values_np, rec, jacobi)
         self.engine_used = "compiled"
-        return self._run_ticks_compiled(ticks, slots, values_np, record, source_table, t0, h, n)
+        return self._run_ticks_compiled(ticks, slots, values_np, rec)
 
     def _run_ticks_compiled(self, ticks: Any, slots: list[_Slot], values_np: np.ndarray,
-                            record: np.ndarray, source_table: np.ndarray, t0: float, h: float,
-                            n: int) -> int:
+                            rec: _Record) -> int:
         """Step all ticks in blocks of :data:`LIMIT_CHECK_TICKS` in the compiled loop.
 
         Between blocks it does what the Python loop does at those ticks (divergence check,
-        deadline, sink), so results, divergence rows and failures are the same. With a
-        timeout the kernel also checks the clock after every tick and stops the block when
-        the time left is used up, as the Python loop does after a step that took long.
+        deadline, sink, the next block of a streaming run), so results, divergence rows and
+        failures are the same. With a timeout the kernel also checks the clock after every
+        tick and stops the block when the time left is used up, as the Python loop does
+        after a step that took long.
         """
+        t0, h, n = rec.t0, rec.h, rec.n
         checked = 0
         deadline = self._deadline
         sink_every = self._sink_every if self._sink is not None else 0
         k = 0
         while k < n:
             if self._limit_columns and k - checked >= LIMIT_CHECK_TICKS:
-                bad = self._first_divergent(record, checked, k, t0, h)
+                bad = self._first_divergent(rec, checked, k)
                 if bad is not None:
                     return bad
                 checked = k
             if deadline is not None and time.monotonic() > deadline:
                 assert self._timeout is not None  # a deadline comes from a timeout
                 raise RunTimeoutError(float(self._timeout), t0 + (k - 1) * h if k else t0)
-            if sink_every and k - self._sunk >= sink_every:
-                self._flush(record, k)
+            if k == rec.end:
+                self._advance(rec, k, ticks)
+            elif sink_every and k - self._sunk >= sink_every:
+                self._flush(rec, k)
             end = min(n, k + LIMIT_CHECK_TICKS)
             self._progress = k
             budget = None if deadline is None else deadline - time.monotonic()
@@ -347,28 +357,31 @@ class Master(CheckedLoop):
                 raise slot.instance.fail(function, status,
                                          t + slot.period if function == "fmi2GetReal" else t)
             k = end
-        return self._last_row(slots, values_np, record, source_table, checked, t0, h, n)
+        if n == rec.end:
+            self._advance(rec, n, ticks)
+        return self._last_row(slots, values_np, rec, checked)
 
-    def _last_row(self, slots: list[_Slot], values_np: np.ndarray, record: np.ndarray,
-                  source_table: np.ndarray, checked: int, t0: float, h: float, n: int) -> int:
+    def _last_row(self, slots: list[_Slot], values_np: np.ndarray, rec: _Record,
+                  checked: int) -> int:
         """Record row ``n`` (no step follows it) and check the rows not yet checked."""
+        n = rec.n
         self._progress = n
-        values_np[:source_table.shape[1]] = source_table[n]
+        values_np[:rec.n_sources] = rec.sources[n - rec.base]
         for s in slots:
             if s.deferred and s.n_out and n and not n % s.stride:
                 values_np[s.first:s.first + s.n_out] = s.pending
-        record[n] = values_np
+        rec.rows[n - rec.base] = values_np
         if self._limit_columns:
-            bad = self._first_divergent(record, checked, n + 1, t0, h)
+            bad = self._first_divergent(rec, checked, n + 1)
             if bad is not None:
                 return bad
         return n
 
     def _run_ticks_python(self, slots: list[_Slot], values: Any, values_np: np.ndarray,
-                          record: np.ndarray, source_table: np.ndarray, t0: float, h: float,
-                          n: int, jacobi: bool) -> int:
+                          rec: _Record, jacobi: bool) -> int:
         """Step all ticks (the reference loop): sources, the record row, then the due FMUs."""
-        n_src = source_table.shape[1]
+        t0, h, n = rec.t0, rec.h, rec.n
+        n_src = rec.n_sources
         single_rate = all(s.stride == 1 for s in slots)
         deferred = [s for s in slots if s.deferred and s.n_out]
         checked = 0  # rows before this one passed the divergence check
@@ -377,7 +390,7 @@ class Master(CheckedLoop):
         last_check = time.monotonic()
         for k in range(n):
             if self._limit_columns and k - checked >= LIMIT_CHECK_TICKS:
-                bad = self._first_divergent(record, checked, k, t0, h)
+                bad = self._first_divergent(rec, checked, k)
                 if bad is not None:
                     return bad
                 checked = k
@@ -387,15 +400,18 @@ class Master(CheckedLoop):
                 if last_check > deadline:
                     assert self._timeout is not None  # a deadline comes from a timeout
                     raise RunTimeoutError(float(self._timeout), t0 + (k - 1) * h if k else t0)
-            if sink_every and k - self._sunk >= sink_every:
-                self._flush(record, k)
+            if k == rec.end:
+                self._advance(rec, k)
+            elif sink_every and k - self._sunk >= sink_every:
+                self._flush(rec, k)
             self._progress = k
             t = t0 + k * h
-            values_np[:n_src] = source_table[k]
+            row = k - rec.base
+            values_np[:n_src] = rec.sources[row]
             for s in deferred:  # steps that end at t_k make their outputs visible now
                 if k and not k % s.stride:
                     values_np[s.first:s.first + s.n_out] = s.pending
-            record[k] = values_np
+            rec.rows[row] = values_np
             due = slots if single_rate else [s for s in slots if not k % s.stride]
             if jacobi:  # all inputs from the previous exchange, then all steps, then reads
                 for s in due:
@@ -409,25 +425,66 @@ class Master(CheckedLoop):
                     _push_inputs(s, values, t)
                     _do_step(s, t)
                     _pull_outputs(s, t)
-        return self._last_row(slots, values_np, record, source_table, checked, t0, h, n)
+        if n == rec.end:
+            self._advance(rec, n)
+        return self._last_row(slots, values_np, rec, checked)
 
-    def _first_divergent(self, record: np.ndarray, start: int, stop: int, t0: float,
-                         h: float) -> int | None:
-        """Row of the first bound violation in ``record[start:stop]`` (sets divergence)."""
+    def _first_divergent(self, rec: _Record, start: int, stop: int) -> int | None:
+        """Tick of the first bound violation in rows ``[start, stop)`` (sets divergence)."""
         first: tuple[int, int, float] | None = None
+        lo, hi = start - rec.base, stop - rec.base
         for col, bound in self._limit_columns:
-            block = record[start:stop, col]
+            block = rec.rows[lo:hi, col]
             bad = np.flatnonzero(~(np.abs(block) <= bound))  # NaN counts as a violation
             if bad.size and (first is None or start + bad[0] < first[0]):
                 first = (start + int(bad[0]), col, bound)
         if first is None:
             return None
         row, col, bound = first
-        self.divergence = Divergence(self.record_columns[col], bound, t0 + row * h,
-                                     float(record[row, col]))
+        self.divergence = Divergence(self.record_columns[col], bound, rec.t0 + row * rec.h,
+                                     float(rec.rows[row - rec.base, col]))
         return row
 
     _progress = 0
+
+
+class _Record:
+    """The rows of a run in memory: all of them, or one block at a time (streaming).
+
+    Holds ``times``, ``sources`` and ``rows`` for the ticks ``[base, end)``; row ``i`` is
+    tick ``base + i``. The arrays are allocated once and refilled in place for each block,
+    so the compiled loop's pointers into them stay valid. Times are ``t0 + h k`` and the
+    sources are evaluated on them block by block: the same values as over the whole run,
+    since every source is a function of the time alone.
+    """
+
+    def __init__(self, sources: list[Any], n_columns: int, t0: float, h: float, n: int,
+                 capacity: int):
+        self._sources = sources
+        self.n_sources = len(sources)
+        self.t0, self.h, self.n = t0, h, n
+        rows = min(capacity, n + 1)
+        self.times = np.empty(rows)
+        self.sources = np.empty((rows, self.n_sources))
+        self.rows = np.empty((rows, n_columns))
+        self.base = self.end = 0
+        self.fill(0)
+
+    def fill(self, base: int) -> None:
+        """Start the block at tick ``base``: times, sources, and rows unset (NaN)."""
+        m = min(len(self.times), self.n + 1 - base)
+        self.base, self.end = base, base + m
+        self.times[:m] = self.t0 + self.h * np.arange(base, base + m)
+        for j, source in enumerate(self._sources):
+            self.sources[:m, j] = np.asarray(source(self.times[:m]), dtype=float)
+        self.rows.fill(np.nan)
+
+    def frame(self, stop: int, names: list[str]) -> pd.DataFrame:
+        """Return the rows of ticks ``[base, stop)`` as a DataFrame with a ``time`` column."""
+        m = stop - self.base
+        frame = pd.DataFrame(self.rows[:m], columns=names)
+        frame.insert(0, "time", self.times[:m])
+        return frame
 
 
 def _push_inputs(s: _Slot, values: Any, t: float) -> None:

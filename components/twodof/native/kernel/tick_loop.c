@@ -18,7 +18,7 @@
 #define TWODOF_EXPORT __attribute__((visibility("default")))
 #endif
 
-#define TWODOF_TICK_ABI 2
+#define TWODOF_TICK_ABI 3
 
 /* Seconds on a monotonic clock (only differences are used). */
 static double seconds_now(void)
@@ -89,7 +89,7 @@ TWODOF_EXPORT int twodof_tick_run(TwodofTickLoop *loop, long long begin, long lo
     for (k = begin; k < end; k++) {
         double t = loop->t0 + (double)k * loop->h;
         double *row = loop->record + (k - loop->record_base) * loop->n_columns;
-        const double *source = loop->sources + k * loop->n_sources;
+        const double *source = loop->sources + (k - loop->record_base) * loop->n_sources;
         for (j = 0; j < loop->n_sources; j++) values[j] = source[j];
         for (i = 0; i < loop->n_slots; i++) {   /* steps that end at t_k publish now */
             const TwodofTickSlot *s = &loop->slots[i];

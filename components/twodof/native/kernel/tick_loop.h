@@ -69,9 +69,9 @@ typedef struct {
     long long n_columns;
     double *values;                  /* the current value of every recorded column */
     long long n_sources;
-    const double *sources;           /* (n_ticks + 1) x n_sources, row-major */
+    const double *sources;           /* rows x n_sources, row-major; row r is tick r + base */
     double *record;                  /* rows x n_columns, row-major; row r is tick r + base */
-    long long record_base;
+    long long record_base;           /* base: the tick of row 0 of sources and record */
     double t0, h;
     double budget;                   /* wall-clock seconds this call may take; < 0: no limit */
     /* set by twodof_tick_run */
