@@ -370,3 +370,49 @@ def test_helper_validation() -> None:
         integral_absolute_error([0.0, 1.0], [0.0])
     with pytest.raises(ValueError, match=r"^x must not be empty$"):
         rms([])
+
+
+# -- step metrics over arrays too long for memory ------------------------------------------
+
+
+@pytest.mark.parametrize("block", [2, 3, 1000, 1 << 20])
+@pytest.mark.parametrize("kind", ["underdamped", "overdamped", "late_step", "zero_step",
+                                  "never_settles"])
+def test_step_metrics_in_blocks_equal_the_whole_array_version(block: int, kind: str) -> None:
+    from twodof.metrics import step_metrics_in_blocks
+
+    t = np.linspace(0.0, 2.0, 4001)
+    r = np.where(t >= (0.5 if kind == "late_step" else 0.0), 1.0, 0.0)
+    if kind == "zero_step":
+        r = np.zeros_like(t)
+    w, z = 12.0, (0.2 if kind != "overdamped" else 1.5)
+    s = np.clip(t - (0.5 if kind == "late_step" else 0.0), 0.0, None)
+    y = 1.0 - np.exp(-z * w * s) * np.cos(w * np.sqrt(abs(1 - z * z)) * s)
+    if kind == "zero_step":
+        y = 1e-3 * np.sin(20 * t) * np.exp(-t)
+    if kind == "never_settles":
+        y = y + 0.2 * np.sin(40 * t)
+    u = 3.0 * (r - y)
+    whole = step_metrics(t, y, r, u).as_dict()
+    blocks = step_metrics_in_blocks(t, y, r, u, block=block).as_dict()
+    for name, value in whole.items():
+        if name in ("rms_error", "iae"):  # sums of blocks: rounding only
+            assert blocks[name] == pytest.approx(value, rel=1e-13, abs=0), name
+        else:  # the same samples and interpolations: equal exactly (NaN where NaN)
+            assert (math.isnan(value) and math.isnan(blocks[name])) or blocks[name] == value, \
+                name
+
+
+def test_step_metrics_in_blocks_refuse_what_step_metrics_refuses() -> None:
+    from twodof.metrics import step_metrics_in_blocks
+
+    t = np.linspace(0.0, 1.0, 11)
+    ones = np.ones_like(t)
+    with pytest.raises(ValueError, match="finite; first bad value at index 7"):
+        y = ones.copy()
+        y[7] = np.nan
+        step_metrics_in_blocks(t, y, ones, ones, block=4)
+    with pytest.raises(ValueError, match="strictly increasing"):
+        step_metrics_in_blocks(t[::-1].copy(), ones, ones, ones, block=4)
+    with pytest.raises(ValueError, match="band"):
+        step_metrics_in_blocks(t, ones, ones, ones, band=1.5)

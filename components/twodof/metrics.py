@@ -396,6 +396,135 @@ def step_metrics(
     )
 
 
+def step_metrics_in_blocks(t: ArrayLike, y: ArrayLike, r: ArrayLike, u: ArrayLike, *,
+                           band: float = 0.02, block: int = 1 << 20) -> StepMetrics:
+    """:func:`step_metrics` over arrays too long for memory (e.g. ``numpy.memmap``).
+
+    The same definitions, evaluated ``block`` samples at a time, so the temporaries stay
+    ``O(block)`` whatever the length: a first pass finds the step (the first sample where
+    ``r`` differs from ``r[0]``) and checks the samples, a second one gathers the maxima,
+    the last sample outside the band, the first crossings and the sums. Every metric but two
+    is computed exactly as :func:`step_metrics` computes it (the same samples, the same
+    interpolation); ``rms_error`` and ``iae`` add the blocks' sums, which rounds
+    differently from one pairwise sum over the whole window (relative differences of the
+    order of 1e-15).
+
+    Parameters
+    ----------
+    t, y, r, u : array_like, shape (N,)
+        As for :func:`step_metrics` (``step_time`` is always the first change of ``r``).
+    band : float
+        [-] Settling band, in (0, 1).
+    block : int
+        Samples per block (>= 2).
+
+    Returns
+    -------
+    StepMetrics
+        The metrics.
+
+    Raises
+    ------
+    ValueError
+        As :func:`step_metrics` does, for the same faults.
+    """
+    n = len(t)
+    if not (len(y) == len(r) == len(u) == n):
+        raise ValueError(f"t, y, r and u must have equal lengths, got {n}, {len(y)}, "
+                         f"{len(r)}, {len(u)}")
+    if n < 2:
+        raise ValueError(f"at least 2 samples are required, got {n}")
+    band_value = float(band)
+    if not 0.0 < band_value < 1.0:
+        raise ValueError(f"band must be in the open interval (0, 1), got {band!r}")
+    block = max(2, int(block))
+    r0 = float(r[0])
+    start = None
+    previous_t = -math.inf
+    for lo in range(0, n, block):
+        hi = min(n, lo + block)
+        tb = np.asarray(t[lo:hi], dtype=float)
+        for name, arr in (("t", tb), ("y", y[lo:hi]), ("r", r[lo:hi]), ("u", u[lo:hi])):
+            bad = np.flatnonzero(~np.isfinite(np.asarray(arr, dtype=float)))
+            if bad.size:
+                raise ValueError(f"{name} must be finite; first bad value at index "
+                                 f"{lo + int(bad[0])}")
+        if not (tb[0] > previous_t and np.all(np.diff(tb) > 0)):
+            raise ValueError("t must be strictly increasing")
+        previous_t = float(tb[-1])
+        if start is None:
+            moved = np.flatnonzero(np.asarray(r[lo:hi]) != r0)
+            if moved.size:
+                start = lo + int(moved[0])
+    start = 0 if start is None else start
+    t_step = float(t[start])
+    y0 = float(y[start])  # np.interp at a sample instant is that sample
+    target = float(r[n - 1])
+    step = target - y0
+    scale = abs(step) if step != 0.0 else max(abs(target), _TINY)
+    tolerance = band_value * scale
+    direction = math.copysign(1.0, step) if step != 0.0 else 1.0
+    levels = (y0 + _RISE_LOW * step, y0 + _RISE_HIGH * step)
+    crossing: list[int | None] = [None, None]
+    last_outside = -1
+    excursion = -math.inf
+    peak_error = peak_effort = 0.0
+    squares = iae = 0.0
+    for lo in range(start, n, block):
+        hi = min(n, lo + block)
+        tb, yb = np.asarray(t[lo:hi], dtype=float), np.asarray(y[lo:hi], dtype=float)
+        eb = np.asarray(r[lo:hi], dtype=float) - yb
+        outside = np.flatnonzero(np.abs(yb - target) > tolerance)
+        if outside.size:
+            last_outside = lo + int(outside[-1])
+        for j, level in enumerate(levels):
+            if crossing[j] is None and step != 0.0:
+                reached = np.flatnonzero(direction * (yb - level) >= 0.0)
+                if reached.size:
+                    crossing[j] = lo + int(reached[0])
+        excursion = max(excursion, float(np.max(direction * (yb - target))))
+        abs_e = np.abs(eb)
+        peak_error = max(peak_error, float(np.max(abs_e)))
+        peak_effort = max(peak_effort, float(np.max(np.abs(np.asarray(u[lo:hi], dtype=float)))))
+        squares += float(np.sum(eb * eb))
+        if hi < n:  # the trapezoid across the block boundary joins the next sample
+            tb = np.append(tb, float(t[hi]))
+            abs_e = np.append(abs_e, abs(float(r[hi]) - float(y[hi])))
+        iae += float(np.sum(0.5 * (abs_e[1:] + abs_e[:-1]) * np.diff(tb)))
+
+    if last_outside < 0:
+        settling = 0.0
+    elif last_outside == n - 1:
+        settling = math.nan
+    else:
+        k = last_outside
+        d0, d1 = float(y[k]) - target, float(y[k + 1]) - target
+        edge = math.copysign(tolerance, d0)
+        frac = (d0 - edge) / (d0 - d1)
+        settling = float(t[k]) + frac * (float(t[k + 1]) - float(t[k])) - t_step
+
+    def crossed(j: int) -> float:
+        i = crossing[j]
+        if i is None:
+            return math.nan
+        if i == start:
+            return float(t[start])
+        s0 = direction * (float(y[i - 1]) - levels[j])
+        s1 = direction * (float(y[i]) - levels[j])
+        frac = -s0 / (s1 - s0)
+        return float(t[i - 1]) + frac * (float(t[i]) - float(t[i - 1]))
+
+    if step != 0.0:
+        rise = crossed(1) - crossed(0)
+        overshoot = max(excursion, 0.0) / abs(step)
+    else:
+        rise = overshoot = math.nan
+    return StepMetrics(
+        settling_time=float(settling), rise_time=float(rise), overshoot=float(overshoot),
+        peak_error=peak_error, rms_error=math.sqrt(squares / (n - start)), iae=iae,
+        peak_effort=peak_effort, final_error=float(r[n - 1]) - float(y[n - 1]))
+
+
 def _window(t: ArrayLike, signals: dict[str, ArrayLike], start: float
             ) -> tuple[NDArray[np.float64], dict[str, NDArray[np.float64]]]:
     """Validate equal-length finite signals and return the samples with ``t >= start``."""

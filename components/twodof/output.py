@@ -224,8 +224,44 @@ def _write_parquet(result: Result, path: Path) -> Path | None:
     return path
 
 
+def _parquet_from_csv(csv: Path, path: Path, quantities: dict[str, Any]) -> Path | None:
+    """``timeseries.parquet`` converted from ``timeseries.csv`` in blocks (bounded memory).
+
+    The same columns and field metadata as :func:`_write_parquet`; empty CSV fields (NaN)
+    become NaN, not null.
+    """
+    try:
+        import pyarrow as pa
+        import pyarrow.compute as pc
+        import pyarrow.csv as pv
+        import pyarrow.parquet as pq
+    except ImportError:
+        return None
+    with csv.open(encoding="utf-8") as fh:
+        header = fh.readline().rstrip("\n").split(",")
+    types = {name: (pa.string() if name == "case" else pa.float64()) for name in header}
+    # one thread, 4 MiB blocks: no read-ahead, so memory stays at a few blocks
+    reader = pv.open_csv(csv, convert_options=pv.ConvertOptions(column_types=types),
+                         read_options=pv.ReadOptions(block_size=1 << 22, use_threads=False))
+    fields = []
+    for name in header:
+        q = quantities.get(name)
+        field = pa.field(name, types[name])
+        fields.append(field.with_metadata({"unit": q.unit or "", "description": q.description})
+                      if q is not None else field)
+    schema = pa.schema(fields)
+    with pq.ParquetWriter(path, schema) as out:
+        for batch in reader:
+            arrays = [batch.column(i) if types[name] == pa.string()
+                      else pc.fill_null(batch.column(i), float("nan"))
+                      for i, name in enumerate(header)]
+            out.write_batch(pa.RecordBatch.from_arrays(arrays, schema=schema))
+    return path
+
+
 def write_results(result: Result, out_dir: Path, formats: Sequence[str] = ("png",),
-                  timeseries_written: bool = False) -> list[Path]:
+                  timeseries_written: bool = False, parquet_from_csv: bool = False
+                  ) -> list[Path]:
     """Write a result's files into ``out_dir`` (which must exist); return their paths.
 
     Parameters
@@ -238,6 +274,9 @@ def write_results(result: Result, out_dir: Path, formats: Sequence[str] = ("png"
         Formats of the figures.
     timeseries_written : bool
         ``timeseries.csv`` was already written incrementally during the run.
+    parquet_from_csv : bool
+        Build ``timeseries.parquet`` from that CSV block by block (a streamed case's rows
+        are in the file, not in memory) instead of from the frames.
     """
     from twodof.plotting import save_figure
 
@@ -247,7 +286,12 @@ def write_results(result: Result, out_dir: Path, formats: Sequence[str] = ("png"
     content: dict[str, Any] = {k: json_value(v) for k, v in result.metric_values.items()}
     content["units"] = {"signals": result.units, "metrics": result.metric_units}
     files[1].write_text(json.dumps(content, indent=2, sort_keys=True) + "\n")
-    parquet = _write_parquet(result, out_dir / "timeseries.parquet") if result.frames else None
+    if parquet_from_csv:
+        parquet = _parquet_from_csv(files[0], out_dir / "timeseries.parquet",
+                                    result.signal_quantities)
+    else:
+        parquet = _write_parquet(result, out_dir / "timeseries.parquet") if result.frames \
+            else None
     if parquet is not None:
         files.append(parquet)
     if any(c.paper for c in result.cases):

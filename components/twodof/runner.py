@@ -12,29 +12,35 @@ import pandas as pd
 
 from twodof.cosim.master import Master
 from twodof.errors import ConfigError, FMUCallError, RunTimeoutError
-from twodof.metrics import sine_gains, step_metrics, tracking_metrics
+from twodof.metrics import sine_gains, step_metrics, step_metrics_in_blocks, tracking_metrics
 from twodof.output import OutputDirectory, TimeseriesWriter, json_value, write_results
 from twodof.quantities import Quantity, metric_unit, signal_quantities
 from twodof.result import Result, ScenarioResult
 from twodof.scenario import Case, Scenario
+from twodof.streaming import STREAM_BYTES, StreamedCase
 
 __all__ = ["Result", "ScenarioResult", "case_metrics", "check_scenario", "run_scenario"]
 
 
-def check_scenario(scenario: Scenario, cases: Sequence[Case] | None = None) -> list[Master]:
+def check_scenario(scenario: Scenario, cases: Sequence[Case] | None = None,
+                   streaming: bool = False) -> list[Master]:
     """Check the base loop, then each case, against the FMUs; return one master per case.
 
     Errors of the base loop are reported without a case name, so a mistake shared by all
-    cases is reported once, where it was written.
+    cases is reported once, where it was written. Unless ``streaming`` (results go to a
+    directory, where a large case streams), a case whose rows would not fit in memory is
+    refused here too.
     """
     if scenario.base not in scenario.cases:
-        _master(scenario, scenario.base)
-    return [_master(scenario, case) for case in (cases or scenario.cases)]
+        _master(scenario, scenario.base, streaming)
+    return [_master(scenario, case, streaming) for case in (cases or scenario.cases)]
 
 
-def _master(scenario: Scenario, case: Case) -> Master:
+def _master(scenario: Scenario, case: Case, streaming: bool = False) -> Master:
     try:
         master = Master(case.loop)
+        if not streaming:
+            master.check_record_fits()
         if case.metrics is not None:
             for role in ("reference", "output", "effort"):
                 name = getattr(case.metrics, role)
@@ -48,8 +54,12 @@ def _master(scenario: Scenario, case: Case) -> Master:
     return master
 
 
-def case_metrics(case: Case, frame: pd.DataFrame, diverged: bool = False) -> dict[str, float]:
+def case_metrics(case: Case, frame: Any, diverged: bool = False) -> dict[str, float]:
     """Metrics of one case's results as its ``[metrics]`` table asks (empty without one).
+
+    ``frame`` is the case's DataFrame, or for a streamed case the mapping of its time and
+    metric signals to :class:`~twodof.streaming.FileColumn` (step metrics are then
+    computed block by block; the other kinds read their columns into memory).
 
     ``frequency_response`` gives ``frequency[i]`` [rad/s], ``gain[i]`` [-] and
     ``phase_deg[i]`` [deg] for ``i = 1 … F``. A run that ``diverged`` (stopped at a bound)
@@ -59,6 +69,12 @@ def case_metrics(case: Case, frame: pd.DataFrame, diverged: bool = False) -> dic
     if case.metrics is None or (diverged and case.metrics.kind != "tracking"):
         return {}
     spec = case.metrics
+    if not isinstance(frame, pd.DataFrame):  # streamed: columns in files
+        if spec.kind == "step" and not diverged:
+            return step_metrics_in_blocks(frame["time"], frame[spec.output],
+                                          frame[spec.reference], frame[str(spec.effort)],
+                                          band=spec.band).as_dict()
+        frame = pd.DataFrame({name: column[:] for name, column in frame.items()})
     t = frame["time"].to_numpy()
     if diverged:
         whole = tracking_metrics(t, frame[spec.output].to_numpy(),
@@ -125,7 +141,7 @@ class _Progress:
             self.bar.close()
 
 
-def _case_metrics_with_analysis(case: Case, frame: pd.DataFrame, master: Master,
+def _case_metrics_with_analysis(case: Case, frame: Any, master: Master,
                                 analyses: dict[str, Any]) -> dict[str, float]:
     computed = case_metrics(case, frame, diverged=master.divergence is not None)
     if case.analysis is not None:  # the synthesis stack (python-control) only when asked
@@ -157,7 +173,8 @@ def _metric_units(case: Case, computed: dict[str, Any], quantities: dict[str, Qu
 def run_scenario(scenario: Scenario, out_dir: Path | str | None = None,
                  cases: Sequence[str] | None = None,
                  timeout: float | None = None, progress: bool | None = False,
-                 formats: Sequence[str] = ("png",)) -> Result:
+                 formats: Sequence[str] = ("png",),
+                 stream_bytes: int = STREAM_BYTES) -> Result:
     """Run the selected cases (default all) and, with ``out_dir``, write the results.
 
     Parameters
@@ -175,6 +192,11 @@ def run_scenario(scenario: Scenario, out_dir: Path | str | None = None,
         Progress bar on stderr; None: only when stderr is a terminal.
     formats : sequence of {"png", "svg", "pdf"}
         Figure formats.
+    stream_bytes : int
+        With ``out_dir``, a case whose rows would take more memory than this is streamed
+        (:mod:`twodof.streaming`): its rows go to the files block by block, its metrics
+        are computed from disk, and its frame in the result keeps every k-th row (at most
+        :data:`~twodof.streaming.PLOT_ROWS`; ``frame.attrs["thinned"] = k``).
 
     Returns
     -------
@@ -189,46 +211,87 @@ def run_scenario(scenario: Scenario, out_dir: Path | str | None = None,
         recorded, and the error propagates with ``results`` set.
     """
     selected = select_cases(scenario, cases)
-    masters = check_scenario(scenario, selected)  # check everything before running
+    # check everything before running
+    masters = check_scenario(scenario, selected, streaming=out_dir is not None)
     result = Result(scenario, selected, {}, {})
     for case, master in zip(selected, masters, strict=True):
         result.quantities[case.name] = signal_quantities(master)
     target = OutputDirectory(Path(out_dir)) if out_dir is not None else None
     staging = target.__enter__() if target is not None else None
     bar = _Progress(masters, progress, scenario.name)
+    streamed: list[str] = []
     try:
         writer = TimeseriesWriter(staging / "timeseries.csv", masters) if staging else None
         for case, master in zip(selected, masters, strict=True):
-            _run_case(result, case, master, timeout, bar.sink(
-                writer.sink(case.name, master.record_columns) if writer else None,
-                case.name))
+            sink = writer.sink(case.name, master.record_columns) if writer else None
+            stream = None
+            if staging is not None and master.record_bytes() > stream_bytes:
+                stream = StreamedCase(case.name, master.record_columns, _metric_signals(case),
+                                      master.n_ticks + 1, staging)
+                sink = _both(sink, stream.sink)
+                streamed.append(case.name)
+            try:
+                _run_case(result, case, master, timeout, bar.sink(sink, case.name), stream)
+            finally:
+                if stream is not None:
+                    stream.close()
     finally:
         bar.close()
         if target is not None and staging is not None:
             try:
                 if result.frames:
-                    written = write_results(result, staging, formats, timeseries_written=True)
+                    written = write_results(result, staging, formats, timeseries_written=True,
+                                            parquet_from_csv=bool(streamed))
                     result.files = [target.path / f.relative_to(staging) for f in written]
             finally:
                 target.commit()
     return result
 
 
+def _metric_signals(case: Case) -> list[str]:
+    """Return the recorded signals a case's metrics read (output, reference, effort)."""
+    if case.metrics is None:
+        return []
+    names = [case.metrics.output, case.metrics.reference, case.metrics.effort]
+    return list(dict.fromkeys(str(n) for n in names if n is not None))
+
+
+def _both(first: Callable[[np.ndarray, np.ndarray], None] | None,
+          second: Callable[[np.ndarray, np.ndarray], None]
+          ) -> Callable[[np.ndarray, np.ndarray], None]:
+    if first is None:
+        return second
+
+    def sink(times: np.ndarray, rows: np.ndarray) -> None:
+        first(times, rows)
+        second(times, rows)
+    return sink
+
+
 def _run_case(result: Result, case: Case, master: Master, timeout: float | None,
-              sink: Callable[[np.ndarray, np.ndarray], None] | None) -> None:
+              sink: Callable[[np.ndarray, np.ndarray], None] | None,
+              stream: StreamedCase | None = None) -> None:
     """Run one case into ``result``: its frame, status, metrics and their units."""
     metrics = result.metric_values
     try:
-        result.frames[case.name] = master.run(timeout=timeout, sink=sink)
+        if stream is None:
+            result.frames[case.name] = master.run(timeout=timeout, sink=sink)
+        else:
+            master.run(timeout=timeout, sink=sink, keep=False)
+            result.frames[case.name] = stream.frame()
     except (FMUCallError, RunTimeoutError) as exc:
-        if exc.results is not None:
+        if stream is not None:
+            result.frames[case.name] = stream.frame()
+        elif exc.results is not None:
             result.frames[case.name] = exc.results
         metrics[f"{case.name}.status"] = ("timeout" if isinstance(exc, RunTimeoutError)
                                           else "failed")
         metrics[f"{case.name}.error"] = str(exc)
         raise
     except KeyboardInterrupt:
-        if master.partial_results is not None:
+        if stream is not None:
+            result.frames[case.name] = stream.frame()
+        elif master.partial_results is not None:
             result.frames[case.name] = master.partial_results
         raise
     if master.divergence is not None:
@@ -237,8 +300,8 @@ def _run_case(result: Result, case: Case, master: Master, timeout: float | None,
         metrics[f"{case.name}.divergence"] = str(master.divergence)
     else:
         metrics[f"{case.name}.status"] = "completed"
-    computed = _case_metrics_with_analysis(case, result.frames[case.name], master,
-                                           result.analyses)
+    source: Any = result.frames[case.name] if stream is None else stream.columns()
+    computed = _case_metrics_with_analysis(case, source, master, result.analyses)
     for key, value in computed.items():
         metrics[f"{case.name}.{key}"] = json_value(value)
     result.metric_units.update(_metric_units(case, computed, result.quantities[case.name],

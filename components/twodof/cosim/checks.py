@@ -119,7 +119,6 @@ class CheckedLoop:
             self._check_connection(conn, conn.key or f"connections[{i}]")
         self.record_columns = self._record_columns()
         self._limit_columns = self._check_limits()
-        self._check_record_size()
 
     def _check_engine(self, engine: str) -> str:
         from twodof.cosim.kernel import ENGINES, KernelUnavailableError, load_kernel
@@ -292,15 +291,22 @@ class CheckedLoop:
         rows = self.n_ticks + 1
         return rows * (len(self.record_columns) + 1 + len(self.loop.sources)) * 8
 
-    def _check_record_size(self) -> None:
-        """Refuse, before anything runs, a record larger than the memory available."""
+    def check_record_fits(self) -> None:
+        """Refuse a run that keeps its rows (``Master.run()``) if they exceed the memory.
+
+        Raises
+        ------
+        ConfigError
+            One line: what the record needs, what is available, and what to change.
+        """
         available = available_memory()
         need = self.record_bytes()
         if available is not None and need > available:
             raise ConfigError(
                 f"the results ({self.n_ticks + 1} rows x {len(self.record_columns)} "
                 f"signals) need {_size(need)} of memory, {_size(available)} is available: "
-                f"shorten the run, record fewer signals or use a larger base step",
+                f"shorten the run, record fewer signals, use a larger base step, or write "
+                f"the results to a directory (twodof run --out), which streams them",
                 key=f"{self.loop.key_prefix}stop_time", value=self.loop.stop_time)
 
     @staticmethod

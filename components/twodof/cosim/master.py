@@ -161,11 +161,16 @@ class Master(CheckedLoop):
         KeyboardInterrupt
             Re-raised after the FMUs are freed; ``self.partial_results`` then holds the
             rows up to the last completed communication point.
+        ConfigError
+            With ``keep``, if the rows would not fit in the memory available (before any
+            FMU is instantiated; :meth:`check_record_fits`).
         ValueError
             If ``keep`` is False without a ``sink``.
         """
         if not keep and sink is None:
             raise ValueError("a streaming run (keep=False) needs a sink for its rows")
+        if keep:
+            self.check_record_fits()
         loop = self.loop
         h, t0, n = self.step, float(loop.start_time), self.n_ticks
         names = self.record_columns

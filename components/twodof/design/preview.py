@@ -51,7 +51,6 @@ from dataclasses import dataclass, field
 from typing import NamedTuple
 
 import numpy as np
-from scipy import signal
 
 from twodof.models.linear import zoh_discretize
 
@@ -326,8 +325,10 @@ def zoh_plant(alpha: float = ALPHA_NOMINAL, beta: float = BETA_NOMINAL,
     """
     A, B, C = _plant_matrices(alpha, beta)
     Ad, Bd = zoh_discretize(A, B, tau)
-    num, den = signal.ss2tf(Ad, Bd, C, np.zeros((1, 1)))
-    num = np.asarray(num, dtype=float).ravel()
+    # scipy.signal.ss2tf's formula for one input and D = 0, written out (importing
+    # scipy.signal costs ~0.6 s at start-up): den = poly(A), num = poly(A - B C) - den
+    den = np.poly(Ad)
+    num = np.poly(Ad - np.dot(Bd, np.atleast_2d(C))) + (-1.0) * den
     num[0] = 0.0  # D = 0 exactly
     return num / den[0], np.asarray(den, dtype=float) / den[0]
 
