@@ -18,7 +18,6 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Any
 
-import control
 import numpy as np
 from scipy.linalg import solve_continuous_lyapunov
 
@@ -102,6 +101,44 @@ def design_cnf(params: QubeParameters | None = None, **options: Any) -> CNFDesig
     return design_cnf_model(A, B, C, **options)
 
 
+def place_two_states(A: np.ndarray, B: np.ndarray, poles: tuple[complex, complex]
+                     ) -> np.ndarray:
+    """State feedback ``K`` that puts the poles of ``A − B K`` at ``poles`` (Ackermann).
+
+    For one input and two states the gain is unique, so this is the gain any pole
+    placement returns (python-control's ``place`` agrees to rounding, ~1e-15 relative);
+    written out because importing python-control costs a second at start-up.
+
+    Parameters
+    ----------
+    A : ndarray, shape (2, 2)
+        State matrix.
+    B : ndarray, shape (2, 1)
+        Input matrix.
+    poles : pair of complex
+        The closed-loop poles, real or a conjugate pair.
+
+    Returns
+    -------
+    ndarray, shape (2,)
+        ``K``.
+
+    Raises
+    ------
+    ValueError
+        If ``(A, B)`` is not controllable or the poles are not a real or conjugate pair.
+    """
+    p1, p2 = complex(poles[0]), complex(poles[1])
+    if abs((p1 + p2).imag) > 1e-12 * max(1.0, abs(p1), abs(p2)):
+        raise ValueError(f"poles must be real or a conjugate pair, got {poles}")
+    a1, a0 = -(p1 + p2).real, (p1 * p2).real  # s^2 + a1 s + a0
+    controllability = np.hstack([B, A @ B])
+    if abs(np.linalg.det(controllability)) <= 1e-14 * max(1.0, np.abs(controllability).max()) ** 2:
+        raise ValueError("(A, B) is not controllable: the poles cannot be placed")
+    phi = A @ A + a1 * A + a0 * np.eye(2)
+    return (np.linalg.solve(controllability, phi)[1]).ravel()
+
+
 def design_cnf_model(
     A: np.ndarray,
     B: np.ndarray,
@@ -156,7 +193,7 @@ def design_cnf_model(
                          f"(pole {observer_pole:.4g} rad/s)")
     if not (filter_zero_tc > 0 and filter_pole_tc > 0):
         raise ValueError("set-point filter time constants must be > 0")
-    K = np.asarray(control.place(A, B, list(poles)), dtype=float).ravel()
+    K = place_two_states(A, B, poles)
     Acl = A - B @ K[None, :]
     Rs = float(-1.0 / (C @ np.linalg.solve(Acl, B))[0, 0])
     P = solve_continuous_lyapunov(Acl.T, -np.diag(Q))
