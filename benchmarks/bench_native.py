@@ -14,7 +14,10 @@ measurements this script reuses (imported from the file, not copied):
     pre-allocated ctypes arrays (``bench_step_loop.bare_raw``): the floor for a Python master.
 
 each with the native FMUs and with the pythonfmu FMUs, built fresh into a temporary
-directory (native: :func:`twodof.fmu.native_builder.build_native_fmu`, linux64 only).
+directory (native: :func:`twodof.fmu.native_builder.build_native_fmu`, linux64 only). A
+second table times belt_fig14's ``dynamic_switching`` loop (switching 2DOF controller +
+two-mass belt, 10 kHz, 56 000 steps) under our master, both engines, both backends (whole
+run / N), and checks the four runs equal.
 Repetitions are interleaved and the best and median times reported. Before timing, one run
 of each is compared with the master on pythonfmu FMUs; the script exits with status 1 if a
 trajectory differs by more than 1e-9 (timings never affect the exit status).
@@ -88,6 +91,38 @@ def print_table(rows: list[tuple[str, float, float]], floor: float) -> None:
     print("(ratios use the best times)")
 
 
+def belt_table(tmp: Path, repeat: int) -> None:
+    """Time belt_fig14's dynamic_switching loop: both engines, both backends."""
+    from twodof.cosim.master import Master
+
+    python_dir, native_dir = tmp / "pythonfmu", tmp / "native"
+    for name in ("Switching2DOFController", "BeltServoPlant"):
+        build_fmu(name, python_dir)
+        build_native_fmu(name, native_dir, targets=["x86_64-linux-gnu.2.17"])
+    scenario = load_scenario(HERE.parent / "scenarios" / "belt_fig14.toml", fmu_dir=python_dir,
+                             backend="python")
+    loop = {case.name: case for case in scenario.cases}["dynamic_switching"].loop
+    loops = {"native": dataclasses.replace(loop, components=[
+        dataclasses.replace(c, fmu=native_dir / Path(c.fmu).name) for c in loop.components]),
+        "pythonfmu": loop}
+    steps = Master(loop).n_ticks
+    print(f"\nbelt_fig14 case dynamic_switching, h = {loop.step:g} s, N = {steps} steps, "
+          f"best of {repeat} (whole run / N):")
+    frames = {}
+    for backend, lp in loops.items():
+        for engine in ENGINES:
+            times = []
+            for _ in range(repeat):
+                start = time.perf_counter()
+                frames[(backend, engine)] = Master(lp, engine=engine).run()
+                times.append(time.perf_counter() - start)
+            print(f"  master, {engine} loop ({backend}){'':<14} {min(times) / steps * 1e6:8.2f} "
+                  f"µs/step")
+    first = next(iter(frames.values()))
+    same = all(f.equals(first) for f in frames.values())
+    print(f"  all four runs equal: {same}")
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--steps", type=int, default=20000, help="closed-loop steps N")
@@ -144,6 +179,7 @@ def main(argv: list[str] | None = None) -> int:
             rows.append((f"raw ctypes loop ({backend})", raw.best / n, raw.median / n))
         print_table(rows, floor=timing["raw ctypes, native"].best / n)
         marginal = marginals["compiled, native"] * 1e6
+        belt_table(tmp, args.repeat)
         verdict = "meets" if marginal <= TARGET_US else "misses"
         print(f"native under the master (compiled loop): {marginal:.2f} µs per step marginal, "
               f"{verdict} the target of {TARGET_US:g} µs")

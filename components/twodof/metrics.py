@@ -16,16 +16,19 @@ The module depends on numpy and the standard library only.
 
 import math
 from dataclasses import dataclass, fields
+from typing import Any, Protocol
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 __all__ = [
+    "SampleColumn",
     "StepMetrics",
     "integral_absolute_error",
     "rms",
     "sine_gains",
     "step_metrics",
+    "step_metrics_in_blocks",
     "tracking_metrics",
 ]
 
@@ -396,8 +399,19 @@ def step_metrics(
     )
 
 
-def step_metrics_in_blocks(t: ArrayLike, y: ArrayLike, r: ArrayLike, u: ArrayLike, *,
-                           band: float = 0.02, block: int = 1 << 20) -> StepMetrics:
+class SampleColumn(Protocol):
+    """A 1-D sequence of samples read by index and slice: an array, or a file column."""
+
+    def __len__(self) -> int:
+        """Return the number of samples."""
+
+    def __getitem__(self, index: Any) -> Any:
+        """Return one sample (an int index) or an array of them (a slice)."""
+
+
+def step_metrics_in_blocks(t: SampleColumn, y: SampleColumn, r: SampleColumn,
+                           u: SampleColumn, *, band: float = 0.02,
+                           block: int = 1 << 20) -> StepMetrics:
     """:func:`step_metrics` over arrays too long for memory (e.g. ``numpy.memmap``).
 
     The same definitions, evaluated ``block`` samples at a time, so the temporaries stay
