@@ -116,8 +116,8 @@ def belt_table(tmp: Path, repeat: int) -> None:
                 start = time.perf_counter()
                 frames[(backend, engine)] = Master(lp, engine=engine).run()
                 times.append(time.perf_counter() - start)
-            print(f"  master, {engine} loop ({backend}){'':<14} {min(times) / steps * 1e6:8.2f} "
-                  f"µs/step")
+            label = f"master, {engine} loop ({backend})"
+            print(f"  {label:<40} {min(times) / steps * 1e6:8.2f} µs/step")
     first = next(iter(frames.values()))
     same = all(f.equals(first) for f in frames.values())
     print(f"  all four runs equal: {same}")
