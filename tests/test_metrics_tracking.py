@@ -56,3 +56,33 @@ def test_sine_gains_reject_bad_frequencies() -> None:
         sine_gains(t, t, t, [0.0])
     with pytest.raises(ValueError, match="distinct"):
         sine_gains(t, t, t, [5.0, 5.0])
+
+
+@pytest.mark.parametrize("block", [2, 5, 777, 1 << 20])
+@pytest.mark.parametrize("start", [0.0, 0.3337, 1.999])
+def test_tracking_metrics_in_blocks_equal_the_whole_array_version(block: int,
+                                                                  start: float) -> None:
+    from twodof.metrics import tracking_metrics_in_blocks
+
+    t = np.linspace(0.0, 2.0, 2001)
+    r = np.sin(3.0 * t)
+    y = np.sin(3.0 * t - 0.05) + 0.01 * np.cos(40.0 * t)
+    u = 4.0 * (r - y) + np.where(t > 1.0, 0.5, 0.0)
+    whole = tracking_metrics(t, y, r, u, start=start)
+    blocks = tracking_metrics_in_blocks(t, y, r, u, start=start, block=block)
+    assert blocks.keys() == whole.keys()
+    for name, value in whole.items():
+        if name in ("rms_error", "iae"):  # sums of blocks: rounding only
+            assert blocks[name] == pytest.approx(value, rel=1e-13, abs=1e-300), name
+        else:
+            assert blocks[name] == value, name
+
+
+def test_tracking_metrics_in_blocks_refuse_a_window_after_the_end() -> None:
+    from twodof.metrics import tracking_metrics_in_blocks
+
+    t = np.linspace(0.0, 1.0, 11)
+    with pytest.raises(ValueError, match="not after the last sample"):
+        tracking_metrics_in_blocks(t, t, t, t, start=2.0)
+    with pytest.raises(ValueError, match="fewer than 2 samples"):
+        tracking_metrics_in_blocks(t, t, t, t, start=1.0, block=3)

@@ -27,7 +27,7 @@ ROOT = Path(__file__).resolve().parent.parent
 pytestmark = pytest.mark.fmu
 
 
-@pytest.mark.parametrize("name", ["qube_pd_step", "arm_fig5"])
+@pytest.mark.parametrize("name", ["qube_pd_step", "arm_fig5", "belt_fig14"])
 def test_a_streamed_scenario_writes_the_same_files(name: str, fmu_dir: Path,
                                                    tmp_path: Path) -> None:
     # qube_pd_step: step metrics in blocks; arm_fig5: tracking metrics and diverging cases

@@ -30,6 +30,7 @@ __all__ = [
     "step_metrics",
     "step_metrics_in_blocks",
     "tracking_metrics",
+    "tracking_metrics_in_blocks",
 ]
 
 #: Smallest positive normal double; the band scale used when both the step
@@ -596,6 +597,98 @@ def tracking_metrics(t: ArrayLike, y: ArrayLike, r: ArrayLike, u: ArrayLike, *,
         "final_error": float(e[-1]),
         "overall_max_abs_error": float(np.max(np.abs(np.asarray(r) - np.asarray(y)))),
         "overall_peak_effort": float(np.max(np.abs(np.asarray(u)))),
+    }
+
+
+def tracking_metrics_in_blocks(t: SampleColumn, y: SampleColumn, r: SampleColumn,
+                               u: SampleColumn, *, start: float = 0.0,
+                               block: int = 1 << 20) -> dict[str, float]:
+    """:func:`tracking_metrics` over arrays too long for memory, ``block`` samples at a time.
+
+    The maxima, the signed peak (the first sample of largest ``|e|``) and the final error
+    are those of :func:`tracking_metrics` exactly; ``rms_error`` and ``iae`` add the
+    blocks' sums (rounding differs, of the order of 1e-15 relative).
+
+    Parameters
+    ----------
+    t, y, r, u : SampleColumn, shape (N,)
+        As for :func:`tracking_metrics`.
+    start : float
+        [s] First instant of the window.
+    block : int
+        Samples per block (>= 2).
+
+    Returns
+    -------
+    dict
+        The keys of :func:`tracking_metrics`.
+
+    Raises
+    ------
+    ValueError
+        For unequal lengths, non-finite samples, a time that does not increase, or fewer
+        than two samples in the window.
+    """
+    n = len(t)
+    if not (len(y) == len(r) == len(u) == n):
+        raise ValueError(f"t, y, r and u must have equal lengths, got {n}, {len(y)}, "
+                         f"{len(r)}, {len(u)}")
+    start = float(start)
+    if not (math.isfinite(start) and n and start <= float(t[n - 1])):
+        raise ValueError(f"start = {start!r} s must be finite and not after the last sample")
+    threshold = start - 1e-9 * max(1.0, abs(start))
+    block = max(2, int(block))
+    peak = (-1.0, 0.0)  # (|e|, e) of the first largest |e| in the window
+    overall_error = overall_effort = effort = 0.0
+    squares = iae = 0.0
+    count = 0
+    previous_t = -math.inf
+    last: tuple[float, float] | None = None  # (t, |e|) of the window's previous sample
+    final = 0.0
+    for lo in range(0, n, block):
+        hi = min(n, lo + block)
+        tb = np.asarray(t[lo:hi], dtype=float)
+        blocks = {name: np.asarray(c[lo:hi], dtype=float) for name, c in
+                  (("y", y), ("r", r), ("u", u))}
+        for name, arr in (("t", tb), *blocks.items()):
+            bad = np.flatnonzero(~np.isfinite(arr))
+            if bad.size:
+                raise ValueError(f"{name} must be finite; first bad value at index "
+                                 f"{lo + int(bad[0])}")
+        if not (tb[0] > previous_t and np.all(np.diff(tb) > 0)):
+            raise ValueError("t must be strictly increasing")
+        previous_t = float(tb[-1])
+        e_all = blocks["r"] - blocks["y"]
+        overall_error = max(overall_error, float(np.max(np.abs(e_all))))
+        overall_effort = max(overall_effort, float(np.max(np.abs(blocks["u"]))))
+        keep = tb >= threshold
+        if not keep.any():
+            continue
+        tw, ew, uw = tb[keep], e_all[keep], blocks["u"][keep]
+        abs_e = np.abs(ew)
+        i = int(np.argmax(abs_e))
+        if abs_e[i] > peak[0]:
+            peak = (float(abs_e[i]), float(ew[i]))
+        effort = max(effort, float(np.max(np.abs(uw))))
+        squares += float(np.sum(ew * ew))
+        if last is not None:  # the trapezoid across the block boundary
+            tw = np.concatenate(([last[0]], tw))
+            abs_e = np.concatenate(([last[1]], abs_e))
+        iae += float(np.sum(0.5 * (abs_e[1:] + abs_e[:-1]) * np.diff(tw)))
+        last = (float(tw[-1]), float(abs_e[-1]))
+        count += int(keep.sum())
+        final = float(ew[-1])
+    if count < 2:
+        raise ValueError(f"fewer than 2 samples at or after start = {start!r} s")
+    return {
+        "max_abs_error": peak[0],
+        "peak_error": peak[1],
+        "rms_error": math.sqrt(squares / count),
+        "iae": iae,
+        "peak_effort": effort,
+        "final_error": final,
+        "overall_max_abs_error": overall_error,
+        "overall_peak_effort": overall_effort,
     }
 
 

@@ -12,7 +12,13 @@ import pandas as pd
 
 from twodof.cosim.master import Master
 from twodof.errors import ConfigError, FMUCallError, RunTimeoutError
-from twodof.metrics import sine_gains, step_metrics, step_metrics_in_blocks, tracking_metrics
+from twodof.metrics import (
+    sine_gains,
+    step_metrics,
+    step_metrics_in_blocks,
+    tracking_metrics,
+    tracking_metrics_in_blocks,
+)
 from twodof.output import OutputDirectory, TimeseriesWriter, json_value, write_results
 from twodof.quantities import Quantity, metric_unit, signal_quantities
 from twodof.result import Result, ScenarioResult
@@ -58,8 +64,8 @@ def case_metrics(case: Case, frame: Any, diverged: bool = False) -> dict[str, fl
     """Metrics of one case's results as its ``[metrics]`` table asks (empty without one).
 
     ``frame`` is the case's DataFrame, or for a streamed case the mapping of its time and
-    metric signals to :class:`~twodof.streaming.FileColumn` (step metrics are then
-    computed block by block; the other kinds read their columns into memory).
+    metric signals to :class:`~twodof.streaming.FileColumn` (step and tracking metrics are
+    then computed block by block; a frequency response reads its columns into memory).
 
     ``frequency_response`` gives ``frequency[i]`` [rad/s], ``gain[i]`` [-] and
     ``phase_deg[i]`` [deg] for ``i = 1 … F``. A run that ``diverged`` (stopped at a bound)
@@ -69,11 +75,17 @@ def case_metrics(case: Case, frame: Any, diverged: bool = False) -> dict[str, fl
     if case.metrics is None or (diverged and case.metrics.kind != "tracking"):
         return {}
     spec = case.metrics
-    if not isinstance(frame, pd.DataFrame):  # streamed: columns in files
-        if spec.kind == "step" and not diverged:
-            return step_metrics_in_blocks(frame["time"], frame[spec.output],
-                                          frame[spec.reference], frame[str(spec.effort)],
-                                          band=spec.band).as_dict()
+    if not isinstance(frame, pd.DataFrame):  # streamed: columns in files, read in blocks
+        columns = (frame["time"], frame[spec.output], frame[spec.reference],
+                   frame[str(spec.effort)])
+        if diverged:
+            whole = tracking_metrics_in_blocks(*columns, start=float(columns[0][0]))
+            return {k: v for k, v in whole.items() if k.startswith("overall_")}
+        if spec.kind == "step":
+            return step_metrics_in_blocks(*columns, band=spec.band).as_dict()
+        if spec.kind == "tracking":
+            return tracking_metrics_in_blocks(*columns, start=spec.start)
+        # a frequency response (a few periods of sines): its columns fit in memory
         frame = pd.DataFrame({name: column[:] for name, column in frame.items()})
     t = frame["time"].to_numpy()
     if diverged:
