@@ -42,8 +42,12 @@ def test_a_streamed_scenario_writes_the_same_files(name: str, fmu_dir: Path,
                                   pd.read_parquet(b / "timeseries.parquet"))
     assert sorted(p.name for p in b.iterdir()) == sorted(p.name for p in a.iterdir())
     assert kept.metric_values == streamed.metric_values
-    for case, frame in streamed.frames.items():  # short runs: every row kept
-        assert frame.attrs["thinned"] == 1 and frame.equals(kept.frames[case])
+    for case, frame in streamed.frames.items():  # every k-th row of the kept run, and the last
+        full = kept.frames[case]
+        k = frame.attrs["thinned"]
+        assert k == -(-len(full) // streaming.PLOT_ROWS)  # 1 below 20 000 rows
+        rows = sorted({*range(0, len(full), k), len(full) - 1})
+        assert frame.equals(full.iloc[rows].reset_index(drop=True))
 
 
 def test_a_streamed_frame_keeps_every_kth_row_and_the_last(fmu_dir: Path, tmp_path: Path,
