@@ -20,9 +20,9 @@ import numpy as np
 import pandas as pd
 import pytest
 
+from faulty_loop import faulty_loop
 from twodof.cosim import kernel
-from twodof.cosim.master import Component, Connection, Loop, Master
-from twodof.cosim.signals import Step
+from twodof.cosim.master import Loop, Master
 from twodof.errors import ConfigError, FMUCallError, RunTimeoutError
 from twodof.fmu.builder import fmu_file
 from twodof.scenario import load_scenario
@@ -74,18 +74,9 @@ def test_pythonfmu_fmus_multi_rate_and_jacobi_are_identical_in_both_loops(
 
 
 def _faulty_loop(fmu_dir: Path, **faults: float) -> Loop:
+    """Return the fault-injection loop on native FMUs, with a scaled link (0.5, +0.1)."""
     native = fmu_file("FaultInjector", fmu_dir, "native").parent
-    return Loop(
-        components=[
-            Component("controller", native / "PDController.fmu", "controller", H),
-            Component("plant", native / "QubeServo2.fmu", "plant", H),
-            Component("sensor", native / "FaultInjector.fmu", "other", H, dict(faults)),
-        ],
-        connections=[Connection("r", "controller.r"), Connection("plant.theta", "sensor.u"),
-                     Connection("sensor.y", "controller.y", scale=1.0, offset=0.0),
-                     Connection("controller.u", "plant.v_m", scale=0.5, offset=0.1)],
-        step=H, stop_time=2.0, sources={"r": Step(2.0)},
-    )
+    return faulty_loop(native, stop=2.0, scale=0.5, offset=0.1, **faults)
 
 
 @pytest.mark.parametrize("n", [0, 1, 255, 256, 700])

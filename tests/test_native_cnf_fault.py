@@ -32,9 +32,10 @@ from fmpy.fmi1 import FMICallException
 from fmpy.validation import validate_fmu
 
 import native_harness as harness
-from twodof.cosim.master import Component, Connection, Loop, Master
+from faulty_loop import faulty_loop as _faulty_loop
+from faulty_loop import faulty_scenario_file
+from twodof.cosim.master import Loop, Master
 from twodof.cosim.pool import InstancePool
-from twodof.cosim.signals import Step
 from twodof.errors import FMUCallError, RunTimeoutError
 from twodof.fmu.native_builder import build_native_fmu, native_interface
 from twodof.scenario import Scenario, load_scenario
@@ -373,22 +374,6 @@ def test_a_failing_step_is_an_error_with_the_python_message(
 # -- 5. fault injection under the master (tests/test_reliability.py, natively) ----------------
 
 
-def _faulty_loop(fmu_dir: Path, sensor: Path | None = None, **faults: float) -> Loop:
-    """QUBE + PD (pythonfmu) with the fault injector as the sensor between plant and controller."""
-    return Loop(
-        components=[
-            Component("controller", fmu_dir / "PDController.fmu", "controller", H),
-            Component("plant", fmu_dir / "QubeServo2.fmu", "plant", H),
-            Component("sensor", sensor or fmu_dir / "FaultInjector.fmu", "other", H,
-                      dict(faults)),
-        ],
-        connections=[Connection("r", "controller.r"), Connection("plant.theta", "sensor.u"),
-                     Connection("sensor.y", "controller.y"),
-                     Connection("controller.u", "plant.v_m")],
-        step=H, stop_time=0.2, sources={"r": Step(2.0)},
-    )
-
-
 def _failure(loop: Loop, **run: Any) -> FMUCallError | RunTimeoutError:
     with pytest.raises((FMUCallError, RunTimeoutError)) as info:
         Master(loop).run(**run)
@@ -476,47 +461,7 @@ def _cli(*args: str, fmu_dir: Path) -> subprocess.CompletedProcess[str]:
 
 
 def _scenario_file(tmp_path: Path, fmu_dir: Path, sensor: Path, faults: str) -> Path:
-    text = f"""
-[simulation]
-step = {H}
-stop_time = 0.2
-
-[fmus.controller]
-fmu = "{fmu_dir / 'PDController.fmu'}"
-role = "controller"
-
-[fmus.plant]
-fmu = "{fmu_dir / 'QubeServo2.fmu'}"
-role = "plant"
-
-[fmus.sensor]
-fmu = "{sensor}"
-role = "other"
-parameters = {{ {faults} }}
-
-[sources.r]
-kind = "step"
-amplitude = 2.0
-
-[[connections]]
-from = "r"
-to = "controller.r"
-
-[[connections]]
-from = "plant.theta"
-to = "sensor.u"
-
-[[connections]]
-from = "sensor.y"
-to = "controller.y"
-
-[[connections]]
-from = "controller.u"
-to = "plant.v_m"
-"""
-    path = tmp_path / "faulty.toml"
-    path.write_text(text)
-    return path
+    return faulty_scenario_file(tmp_path, fmu_dir, faults, sensor=sensor)
 
 
 def test_cli_reports_the_native_failure_in_one_line(fmu_dir: Path, native_dir: Path,

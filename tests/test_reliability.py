@@ -15,10 +15,11 @@ import numpy as np
 import pandas as pd
 import pytest
 
+from faulty_loop import faulty_loop as _faulty_loop
+from faulty_loop import faulty_scenario_file as _scenario_file
 from slave_helpers import write_model_exchange_only
-from twodof.cosim.master import Component, Connection, Loop, Master
+from twodof.cosim.master import Component, Loop, Master
 from twodof.cosim.pool import InstancePool
-from twodof.cosim.signals import Step
 from twodof.errors import FMUCallError, RunTimeoutError
 
 pytestmark = pytest.mark.fmu
@@ -98,65 +99,6 @@ def test_debug_shows_the_traceback(fmu_dir: Path, bad_dir: Path, tmp_path: Path)
 
 
 # -- fault injection ---------------------------------------------------------------------
-
-def _faulty_loop(fmu_dir: Path, **faults) -> Loop:
-    """QUBE + PD with the fault injector as the sensor between plant and controller."""
-    return Loop(
-        components=[
-            Component("controller", fmu_dir / "PDController.fmu", "controller", H),
-            Component("plant", fmu_dir / "QubeServo2.fmu", "plant", H),
-            Component("sensor", fmu_dir / "FaultInjector.fmu", "other", H, dict(faults)),
-        ],
-        connections=[Connection("r", "controller.r"), Connection("plant.theta", "sensor.u"),
-                     Connection("sensor.y", "controller.y"),
-                     Connection("controller.u", "plant.v_m")],
-        step=H, stop_time=0.2, sources={"r": Step(2.0)},
-    )
-
-
-def _scenario_file(tmp_path: Path, fmu_dir: Path, faults: str, stop: float = 0.2) -> Path:
-    text = f"""
-[simulation]
-step = {H}
-stop_time = {stop}
-
-[fmus.controller]
-fmu = "{fmu_dir / 'PDController.fmu'}"
-role = "controller"
-
-[fmus.plant]
-fmu = "{fmu_dir / 'QubeServo2.fmu'}"
-role = "plant"
-
-[fmus.sensor]
-fmu = "{fmu_dir / 'FaultInjector.fmu'}"
-role = "other"
-parameters = {{ {faults} }}
-
-[sources.r]
-kind = "step"
-amplitude = 2.0
-
-[[connections]]
-from = "r"
-to = "controller.r"
-
-[[connections]]
-from = "plant.theta"
-to = "sensor.u"
-
-[[connections]]
-from = "sensor.y"
-to = "controller.y"
-
-[[connections]]
-from = "controller.u"
-to = "plant.v_m"
-"""
-    path = tmp_path / "faulty.toml"
-    path.write_text(text)
-    return path
-
 
 @pytest.mark.parametrize("n", [0, 1, 37])
 def test_an_fmu_failing_at_step_n_leaves_exactly_the_steps_before_it(

@@ -16,6 +16,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
+from faulty_loop import faulty_scenario_file
 from twodof import streaming
 from twodof.errors import FMUCallError
 from twodof.runner import run_scenario
@@ -70,51 +71,8 @@ def test_a_streamed_frame_keeps_every_kth_row_and_the_last(fmu_dir: Path, tmp_pa
 
 def test_a_streamed_case_that_fails_keeps_its_rows_and_removes_its_column_files(
         fmu_dir: Path, tmp_path: Path) -> None:
-    path = tmp_path / "faulty.toml"
-    path.write_text(f"""
-[simulation]
-step = 0.002
-stop_time = 2.0
-
-[fmus.controller]
-fmu = "{fmu_dir / 'PDController.fmu'}"
-role = "controller"
-
-[fmus.plant]
-fmu = "{fmu_dir / 'QubeServo2.fmu'}"
-role = "plant"
-
-[fmus.sensor]
-fmu = "{fmu_dir / 'FaultInjector.fmu'}"
-role = "other"
-parameters = {{ fail_at_step = 600 }}
-
-[sources.r]
-kind = "step"
-amplitude = 2.0
-
-[[connections]]
-from = "r"
-to = "controller.r"
-
-[[connections]]
-from = "plant.theta"
-to = "sensor.u"
-
-[[connections]]
-from = "sensor.y"
-to = "controller.y"
-
-[[connections]]
-from = "controller.u"
-to = "plant.v_m"
-
-[metrics]
-kind = "step"
-output = "plant.theta"
-reference = "r"
-effort = "controller.u"
-""")
+    path = faulty_scenario_file(tmp_path, fmu_dir, "fail_at_step = 600", stop=2.0,
+                                metrics=True)
     out = tmp_path / "out"
     with pytest.raises(FMUCallError):
         run_scenario(load_scenario(path, fmu_dir), out, stream_bytes=0)

@@ -410,6 +410,26 @@ class SampleColumn(Protocol):
         """Return one sample (an int index) or an array of them (a slice)."""
 
 
+def _checked_block(lo: int, hi: int, t: SampleColumn, y: SampleColumn, r: SampleColumn,
+                   u: SampleColumn, previous_t: float
+                   ) -> tuple[dict[str, NDArray[np.float64]], float]:
+    """Return samples ``[lo, hi)`` of t, y, r, u as arrays, checked (finite, t increasing).
+
+    Returns the arrays by name and the block's last time (``previous_t`` of the next block).
+    """
+    arrays = {name: np.asarray(column[lo:hi], dtype=float)
+              for name, column in (("t", t), ("y", y), ("r", r), ("u", u))}
+    for name, arr in arrays.items():
+        bad = np.flatnonzero(~np.isfinite(arr))
+        if bad.size:
+            raise ValueError(f"{name} must be finite; first bad value at index "
+                             f"{lo + int(bad[0])}")
+    tb = arrays["t"]
+    if not (tb[0] > previous_t and np.all(np.diff(tb) > 0)):
+        raise ValueError("t must be strictly increasing")
+    return arrays, float(tb[-1])
+
+
 def step_metrics_in_blocks(t: SampleColumn, y: SampleColumn, r: SampleColumn,
                            u: SampleColumn, *, band: float = 0.02,
                            block: int = 1 << 20) -> StepMetrics:
@@ -458,15 +478,7 @@ def step_metrics_in_blocks(t: SampleColumn, y: SampleColumn, r: SampleColumn,
     previous_t = -math.inf
     for lo in range(0, n, block):
         hi = min(n, lo + block)
-        tb = np.asarray(t[lo:hi], dtype=float)
-        for name, arr in (("t", tb), ("y", y[lo:hi]), ("r", r[lo:hi]), ("u", u[lo:hi])):
-            bad = np.flatnonzero(~np.isfinite(np.asarray(arr, dtype=float)))
-            if bad.size:
-                raise ValueError(f"{name} must be finite; first bad value at index "
-                                 f"{lo + int(bad[0])}")
-        if not (tb[0] > previous_t and np.all(np.diff(tb) > 0)):
-            raise ValueError("t must be strictly increasing")
-        previous_t = float(tb[-1])
+        _, previous_t = _checked_block(lo, hi, t, y, r, u, previous_t)
         if start is None:
             moved = np.flatnonzero(np.asarray(r[lo:hi]) != r0)
             if moved.size:
@@ -647,17 +659,8 @@ def tracking_metrics_in_blocks(t: SampleColumn, y: SampleColumn, r: SampleColumn
     final = 0.0
     for lo in range(0, n, block):
         hi = min(n, lo + block)
-        tb = np.asarray(t[lo:hi], dtype=float)
-        blocks = {name: np.asarray(c[lo:hi], dtype=float) for name, c in
-                  (("y", y), ("r", r), ("u", u))}
-        for name, arr in (("t", tb), *blocks.items()):
-            bad = np.flatnonzero(~np.isfinite(arr))
-            if bad.size:
-                raise ValueError(f"{name} must be finite; first bad value at index "
-                                 f"{lo + int(bad[0])}")
-        if not (tb[0] > previous_t and np.all(np.diff(tb) > 0)):
-            raise ValueError("t must be strictly increasing")
-        previous_t = float(tb[-1])
+        blocks, previous_t = _checked_block(lo, hi, t, y, r, u, previous_t)
+        tb = blocks["t"]
         e_all = blocks["r"] - blocks["y"]
         overall_error = max(overall_error, float(np.max(np.abs(e_all))))
         overall_effort = max(overall_effort, float(np.max(np.abs(blocks["u"]))))
