@@ -47,6 +47,7 @@ from __future__ import annotations
 import copy
 import difflib
 import functools
+import logging
 import math
 import tomllib
 from collections.abc import Mapping
@@ -61,6 +62,8 @@ from twodof.errors import ConfigError
 from twodof.fmu.builder import BACKENDS, BUILTIN_FMUS, DEFAULT_BACKEND, ensure_fmu
 from twodof.locations import default_fmu_dir
 from twodof.thirdparty import THIRDPARTY_PREFIX, thirdparty_fmu
+
+_log = logging.getLogger("twodof")
 
 __all__ = ["Case", "MetricsSpec", "PlotSpec", "Scenario", "default_fmu_dir", "load_case",
            "load_scenario", "override_path"]
@@ -254,8 +257,10 @@ def _components(data: Mapping[str, Any], base_dir: Path, fmu_dir: Path,
         period = spec.get("period")
         if period is not None:
             period = _number(spec, "period", where)
-        parameters = {**_design(spec.get("design"), f"{where}design"),
-                      **_table(spec.get("parameters", {}), f"{where}parameters")}
+        designed = _design(spec.get("design"), f"{where}design")
+        explicit = _table(spec.get("parameters", {}), f"{where}parameters")
+        _warn_overridden(f"fmus.{name}", spec.get("design"), designed, explicit)
+        parameters = {**designed, **explicit}
         ports = _table(spec.get("ports", {}), f"{where}ports")
         for port, real in ports.items():
             if not isinstance(real, str):
@@ -271,6 +276,30 @@ def _components(data: Mapping[str, Any], base_dir: Path, fmu_dir: Path,
             ports=dict(ports),
         ))
     return components
+
+
+#: Override warnings already given in this process (a sweep loads a case per run).
+_WARNED: set[str] = set()
+
+
+def _warn_overridden(key: str, design: Any, designed: Mapping[str, Any],
+                     explicit: Mapping[str, Any]) -> None:
+    """Warn once when ``parameters`` set variables that the component's ``design`` sets too.
+
+    The explicit value wins (a design gives a starting point that a case may adjust), but a
+    case that inherits ``parameters`` from the base table and brings its own ``design``
+    would otherwise silently run the old values.
+    """
+    both = [name for name in explicit if name in designed and explicit[name] != designed[name]]
+    if not both:
+        return
+    name = design if isinstance(design, str) else dict(design).get("name")
+    changes = ", ".join(f"{n} = {explicit[n]!r} (design: {designed[n]!r})" for n in both)
+    message = (f"{key}: parameters override what design {name!r} computes: {changes}; "
+               f"the parameters win (drop them to run the design's values)")
+    if message not in _WARNED:
+        _WARNED.add(message)
+        _log.warning("%s", message)
 
 
 def _design(spec: Any, key: str) -> dict[str, Any]:
