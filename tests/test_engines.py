@@ -73,10 +73,10 @@ def test_pythonfmu_fmus_multi_rate_and_jacobi_are_identical_in_both_loops(
         assert len(a) == 151
 
 
-def _faulty_loop(fmu_dir: Path, **faults: float) -> Loop:
+def _faulty_loop(fmu_dir: Path, stop: float = 2.0, **faults: float) -> Loop:
     """Return the fault-injection loop on native FMUs, with a scaled link (0.5, +0.1)."""
     native = fmu_file("FaultInjector", fmu_dir, "native").parent
-    return faulty_loop(native, stop=2.0, scale=0.5, offset=0.1, **faults)
+    return faulty_loop(native, stop=stop, scale=0.5, offset=0.1, **faults)
 
 
 @pytest.mark.parametrize("n", [0, 1, 255, 256, 700])
@@ -216,3 +216,49 @@ def test_a_streamed_run_that_fails_sent_every_row_before_the_failure(fmu_dir: Pa
 def test_streaming_needs_a_sink(fmu_dir: Path) -> None:
     with pytest.raises(ValueError, match="needs a sink"):
         Master(_faulty_loop(fmu_dir)).run(keep=False)
+
+
+# -- explicit order -------------------------------------------------------------------------
+
+
+def test_an_explicit_order_steps_the_components_as_listed(fmu_dir: Path) -> None:
+    loop = _faulty_loop(fmu_dir, stop=0.3)
+    default = Master(loop).run()
+    as_roles = Master(dataclasses.replace(loop, order=("controller", "plant", "sensor"))).run()
+    pd.testing.assert_frame_equal(as_roles, default)  # the role order, written out
+    # the sensor before the plant: it passes on the angle of the step before, so the
+    # controller sees theta one step late (by role order the sensor runs after the plant)
+    late = dataclasses.replace(loop, order=("controller", "sensor", "plant"))
+    a, b, _, _ = _both(late)
+    _assert_identical(a, b, "explicit order")
+    assert not a["plant.theta"].equals(default["plant.theta"])
+
+
+@pytest.mark.parametrize(("order", "message"), [
+    (("controller", "plant"), "leaves out sensor"),
+    (("controller", "plant", "sensor", "plant"), "names plant twice"),
+    (("controller", "plnt", "sensor"), "no component 'plnt'.*did you mean 'plant'"),
+    ("gaus-seidel", "unknown order .*did you mean 'gauss-seidel'"),
+])
+def test_a_wrong_explicit_order_is_one_line(fmu_dir: Path, order: object, message: str
+                                            ) -> None:
+    with pytest.raises(ConfigError, match=message) as info:
+        Master(dataclasses.replace(_faulty_loop(fmu_dir), order=order))
+    assert info.value.key == "order" and "\n" not in str(info.value)
+
+
+def test_a_scenario_lists_its_order_and_a_wrong_one_names_the_key(fmu_dir: Path,
+                                                                   tmp_path: Path) -> None:
+    from faulty_loop import faulty_scenario_file
+
+    path = faulty_scenario_file(tmp_path, fmu_dir, "")
+    text = path.read_text()
+    path.write_text(text.replace("[simulation]\n",
+                                 '[simulation]\norder = ["controller", "sensor", "plant"]\n'))
+    case = load_scenario(path, fmu_dir).cases[0]
+    assert case.loop.order == ("controller", "sensor", "plant")
+    assert len(Master(case.loop).run()) == 101
+    path.write_text(text.replace("[simulation]\n", '[simulation]\norder = ["controller"]\n'))
+    with pytest.raises(ConfigError) as info:
+        Master(load_scenario(path, fmu_dir).cases[0].loop)
+    assert info.value.key == "simulation.order" and "leaves out plant, sensor" in str(info.value)

@@ -48,6 +48,11 @@ def _scenario(args: argparse.Namespace) -> Scenario:
                          backend=args.backend)
 
 
+def _order_text(order: str | Sequence[str]) -> str:
+    """Return ``gauss-seidel``, ``jacobi``, or ``controller → junction → plant``."""
+    return order if isinstance(order, str) else " → ".join(order)
+
+
 def _build(args: argparse.Namespace) -> int:
     from twodof.fmu.builder import build_all
 
@@ -95,7 +100,7 @@ def _check(args: argparse.Namespace) -> int:
     scenario = _scenario(args)
     for case, master in zip(scenario.cases, check_scenario(scenario), strict=True):
         print(f"{scenario.name}.{case.name}: ok ({len(case.loop.components)} FMUs, "
-              f"{master.n_ticks} steps of {master.step:g} s, {case.loop.order})")
+              f"{master.n_ticks} steps of {master.step:g} s, {_order_text(case.loop.order)})")
     return 0
 
 
@@ -112,7 +117,7 @@ def _export_ssp(args: argparse.Namespace) -> int:
         print(f"  constant source -> start value {target} = {value:g}")
     if done.order != "jacobi":
         print(f'  note: SSP tools step all FMUs in parallel, as order = "jacobi" does here '
-              f"(this case runs {done.order})")
+              f"(this case runs {_order_text(done.order)})")
     if done.multirate and done.order != "jacobi":
         print("  note: multi-rate loop: SSP tools publish a slow controller's output when its "
               "step ends, this case's Gauss-Seidel order at once")

@@ -450,6 +450,11 @@ def _backend(simulation: Mapping[str, Any], override: str | None) -> str:
     return str(chosen)
 
 
+def _order(value: Any) -> Any:
+    """``simulation.order``: a name, or a list of components (kept as a tuple)."""
+    return tuple(value) if isinstance(value, list) else value
+
+
 def _engine(simulation: Mapping[str, Any]) -> str:
     """``simulation.engine``: who steps the ticks (compiled loop, Python loop, or auto)."""
     from twodof.cosim.kernel import ENGINES
@@ -479,7 +484,7 @@ def _case(name: str, data: Mapping[str, Any], base_dir: Path, fmu_dir: Path,
         stop_time=_number(simulation, "stop_time", "simulation."),
         sources=_sources(data),
         start_time=_number(simulation, "start_time", "simulation.", 0.0),
-        order=simulation.get("order", "gauss-seidel"),
+        order=_order(simulation.get("order", "gauss-seidel")),
         record=tuple(record),
         limits=_limits(simulation),
         engine=_engine(simulation),

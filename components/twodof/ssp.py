@@ -48,7 +48,7 @@ import math
 import os
 import tempfile
 import zipfile
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -90,7 +90,7 @@ class SspExport:
     step: float = 0.0
     start_time: float = 0.0
     stop_time: float = 0.0
-    order: str = "gauss-seidel"
+    order: str | Sequence[str] = "gauss-seidel"
     multirate: bool = False
 
 

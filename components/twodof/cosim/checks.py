@@ -105,20 +105,43 @@ class CheckedLoop:
         if abs(self.n_ticks * self.step - duration) > _PERIOD_RTOL * duration:
             raise ConfigError(f"stop time is not a whole number of base steps "
                               f"({self.step:g} s)", key=f"{k}stop_time", value=loop.stop_time)
-        if loop.order not in ORDERS:
-            raise ConfigError(f"unknown order (allowed: {', '.join(ORDERS)})"
-                              f"{_suggest(str(loop.order), ORDERS)}", key=f"{k}order",
-                              value=loop.order)
+        if isinstance(loop.order, str) and loop.order not in ORDERS:
+            raise ConfigError(f"unknown order (allowed: {', '.join(ORDERS)}, or a list of the "
+                              f"component names){_suggest(str(loop.order), ORDERS)}",
+                              key=f"{k}order", value=loop.order)
         self._ports: dict[str, dict[str, str]] = {}
         self._port_of: dict[str, dict[str, str]] = {}
         self.descriptions: dict[str, FMUDescription] = {}
         self.strides: dict[str, int] = {}
         self._check_components()
+        self._check_order()
         self._inputs_driven: dict[str, str] = {}
         for i, conn in enumerate(loop.connections):
             self._check_connection(conn, conn.key or f"connections[{i}]")
         self.record_columns = self._record_columns()
         self._limit_columns = self._check_limits()
+
+    def _check_order(self) -> None:
+        """Check that an explicit order names every component exactly once."""
+        order = self.loop.order
+        if isinstance(order, str):
+            return
+        key = f"{self.loop.key_prefix}order"
+        names = [c.name for c in self.loop.components]
+        if not isinstance(order, list | tuple) or not all(isinstance(n, str) for n in order):
+            raise ConfigError("must be gauss-seidel, jacobi or a list of component names",
+                              key=key, value=order)
+        for name in order:
+            if name not in names:
+                raise ConfigError(f"no component {name!r} (components: {', '.join(names)})"
+                                  f"{_suggest(name, names)}", key=key, value=list(order))
+        twice = sorted({n for n in order if list(order).count(n) > 1})
+        missing = [n for n in names if n not in order]
+        if twice or missing:
+            what = (f"names {', '.join(twice)} twice" if twice
+                    else f"leaves out {', '.join(missing)}")
+            raise ConfigError(f"an explicit order lists every component once; this one {what}",
+                              key=key, value=list(order))
 
     def _check_engine(self, engine: str) -> str:
         from twodof.cosim.kernel import ENGINES, KernelUnavailableError, load_kernel

@@ -95,8 +95,10 @@ class Loop:
         Time signals by name.
     start_time : float
         Start time ``t_0`` [s].
-    order : str
-        ``gauss-seidel`` or ``jacobi``.
+    order : str or sequence of str
+        ``gauss-seidel`` (components in role order: controllers, plants, others),
+        ``jacobi``, or the component names in the order to step them (Gauss–Seidel in that
+        order; every component once).
     record : sequence of str
         Extra variables (``component.variable``) to record besides sources and outputs.
     limits : mapping of str to float
@@ -118,7 +120,7 @@ class Loop:
     stop_time: float
     sources: Mapping[str, Source] = field(default_factory=dict)
     start_time: float = 0.0
-    order: str = "gauss-seidel"
+    order: str | Sequence[str] = "gauss-seidel"
     record: Sequence[str] = ()
     limits: Mapping[str, float] = field(default_factory=dict)
     engine: str = "auto"

@@ -116,6 +116,11 @@ class Master(CheckedLoop):
     # -- running -------------------------------------------------------------------------
 
     def _ordered(self) -> list[Component]:
+        """Return the components in stepping order: the explicit order, else by role."""
+        order = self.loop.order
+        if not isinstance(order, str):
+            position = {name: i for i, name in enumerate(order)}
+            return sorted(self.loop.components, key=lambda c: position[c.name])
         return sorted(self.loop.components, key=lambda c: ROLES.index(c.role))
 
     def run(self, timeout: float | None = None,
