@@ -172,8 +172,8 @@ def test_cli_build_writes_every_fmu(fmu_dir: Path, tmp_path: Path) -> None:
         assert path.read_bytes() == (fmu_dir / f"{name}.fmu").read_bytes()
 
 
-def test_parameters_that_override_a_design_are_warned_once_and_win(
-        fmu_dir: Path, tmp_path: Path, caplog: pytest.LogCaptureFixture) -> None:
+def test_parameters_that_override_a_design_are_warned_once_and_win(fmu_dir: Path,
+                                                                    tmp_path: Path) -> None:
     # a case that brings its own design but inherits the base table's explicit Kp
     text = (ROOT / "scenarios" / "qube_pd_step.toml").read_text()
     path = tmp_path / "override.toml"
@@ -195,9 +195,22 @@ omega_f = 300.0
     from twodof.design.registry import apply_design
     from twodof.scenario import load_scenario
 
-    with caplog.at_level(logging.WARNING, logger="twodof"):
+    class Collect(logging.Handler):
+        def __init__(self) -> None:
+            super().__init__(logging.WARNING)
+            self.messages: list[str] = []
+
+        def emit(self, record: logging.LogRecord) -> None:
+            self.messages.append(record.getMessage())
+
+    log = logging.getLogger("twodof")  # the CLI may have stopped its propagation
+    collect = Collect()
+    log.addHandler(collect)
+    try:
         first = load_scenario(path, fmu_dir)
         load_scenario(path, fmu_dir)  # again: no second warning
+    finally:
+        log.removeHandler(collect)
     designed = apply_design("pd_model", {"a0": 0.0, "a1": -10.0, "b": 20.0, "omega_n": 30.0,
                                          "zeta": 0.8, "omega_f": 300.0})
     case = next(c for c in first.cases if c.name == "designed")
@@ -205,7 +218,7 @@ omega_f = 300.0
     assert controller.parameters["Kp"] == 1.5  # the explicit value wins
     assert controller.parameters["Kd"] == 0.25  # inherited from the base table: wins too
     assert controller.parameters["b"] == designed["b"]  # the rest is the design's
-    warnings = [r.getMessage() for r in caplog.records if "override" in r.getMessage()]
+    warnings = [m for m in collect.messages if "override" in m]
     assert len(warnings) == 1  # once per process, not per load
     assert warnings[0].startswith("fmus.controller: parameters override what design "
                                   f"'pd_model' computes: Kp = 1.5 (design: {designed['Kp']!r}), "

@@ -259,7 +259,7 @@ def _components(data: Mapping[str, Any], base_dir: Path, fmu_dir: Path,
             period = _number(spec, "period", where)
         designed = _design(spec.get("design"), f"{where}design")
         explicit = _table(spec.get("parameters", {}), f"{where}parameters")
-        _warn_overridden(f"fmus.{name}", spec.get("design"), designed, explicit)
+        _warn_overridden(f"fmus.{name}", spec.get("design"), designed, explicit, base_dir)
         parameters = {**designed, **explicit}
         ports = _table(spec.get("ports", {}), f"{where}ports")
         for port, real in ports.items():
@@ -278,12 +278,13 @@ def _components(data: Mapping[str, Any], base_dir: Path, fmu_dir: Path,
     return components
 
 
-#: Override warnings already given in this process (a sweep loads a case per run).
-_WARNED: set[str] = set()
+#: Override warnings already given in this process, by scenario directory and text (a
+#: sweep loads a case per run).
+_WARNED: set[tuple[str, str]] = set()
 
 
 def _warn_overridden(key: str, design: Any, designed: Mapping[str, Any],
-                     explicit: Mapping[str, Any]) -> None:
+                     explicit: Mapping[str, Any], where: Path) -> None:
     """Warn once when ``parameters`` set variables that the component's ``design`` sets too.
 
     The explicit value wins (a design gives a starting point that a case may adjust), but a
@@ -297,8 +298,8 @@ def _warn_overridden(key: str, design: Any, designed: Mapping[str, Any],
     changes = ", ".join(f"{n} = {explicit[n]!r} (design: {designed[n]!r})" for n in both)
     message = (f"{key}: parameters override what design {name!r} computes: {changes}; "
                f"the parameters win (drop them to run the design's values)")
-    if message not in _WARNED:
-        _WARNED.add(message)
+    if (str(where), message) not in _WARNED:
+        _WARNED.add((str(where), message))
         _log.warning("%s", message)
 
 
