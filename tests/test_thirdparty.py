@@ -203,3 +203,9 @@ def test_cli_identify_prints_the_model_and_rejects_a_wrong_input(thirdparty: Pat
                           check=False)
     assert proc.returncode == 2 and len(proc.stderr.strip().splitlines()) == 1
     assert "has no variable 'force'" in proc.stderr
+    # a typo in --output: one line with the outputs and a suggestion, no traceback
+    proc = subprocess.run([*args[:6], "yy", *args[7:], "--input", "f"], capture_output=True,
+                          text=True, check=False)
+    assert proc.returncode == 2 and len(proc.stderr.strip().splitlines()) == 1, proc.stderr
+    assert "--output = 'yy': FMU Mass_Damper.fmu has no output 'yy'" in proc.stderr
+    assert "did you mean 'y'?" in proc.stderr and "Traceback" not in proc.stderr

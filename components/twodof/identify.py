@@ -7,6 +7,7 @@ recorded response is fitted by :func:`twodof.design.second_order.fit_second_orde
 
 from __future__ import annotations
 
+import difflib
 from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
@@ -14,6 +15,7 @@ from typing import Any
 from twodof.cosim.master import Component, Connection, Loop, Master
 from twodof.cosim.signals import Step
 from twodof.design.second_order import SecondOrderModel, fit_second_order
+from twodof.errors import ConfigError
 
 __all__ = ["identify_plant"]
 
@@ -40,6 +42,12 @@ def identify_plant(fmu: Path | str, input_name: str, output_name: str, *, amplit
     -------
     SecondOrderModel
         The fitted model.
+
+    Raises
+    ------
+    ConfigError
+        Before anything runs, for a name the FMU does not have (input or output, with "did
+        you mean"), as the master checks every name of a loop.
     """
     loop = Loop(
         components=[Component("plant", Path(fmu), "plant", period, dict(parameters or {}),
@@ -47,7 +55,16 @@ def identify_plant(fmu: Path | str, input_name: str, output_name: str, *, amplit
         connections=[Connection("u", f"plant.{input_name}", key="identify.input")],
         step=period, stop_time=duration, sources={"u": Step(amplitude, time=step_time)},
     )
-    frame = Master(loop).run()
+    master = Master(loop)  # checks the input and the parameters
+    column = f"plant.{output_name}"
+    if column not in master.record_columns:
+        outputs = [c.partition(".")[2] for c in master.record_columns if c.startswith("plant.")]
+        close = difflib.get_close_matches(output_name, outputs, n=1)
+        hint = f"; did you mean {close[0]!r}?" if close else ""
+        raise ConfigError(f"FMU {Path(fmu).name} has no output {output_name!r} (outputs: "
+                          f"{', '.join(outputs) or 'none'}){hint}", key="--output",
+                          value=output_name)
+    frame = master.run()
     # row k holds u(t_k), which is the input applied over [t_k, t_k+1); the fit expects the
     # value of the step that ended at t_k in row k, i.e. u shifted by one
     u = frame["u"].to_numpy()
