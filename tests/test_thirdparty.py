@@ -209,3 +209,16 @@ def test_cli_identify_prints_the_model_and_rejects_a_wrong_input(thirdparty: Pat
     assert proc.returncode == 2 and len(proc.stderr.strip().splitlines()) == 1, proc.stderr
     assert "--output = 'yy': FMU Mass_Damper.fmu has no output 'yy'" in proc.stderr
     assert "did you mean 'y'?" in proc.stderr and "Traceback" not in proc.stderr
+
+
+def test_derived_figures_of_a_model_without_stable_equilibrium_are_not_defined() -> None:
+    import math
+
+    from twodof.design.second_order import SecondOrderModel
+
+    stable = SecondOrderModel(a0=-100.0, a1=-10.0, b=5.0, y_eq=0.0, residual=0.0)
+    assert stable.natural_frequency == 10.0 and stable.damping_ratio == 0.5
+    assert stable.static_gain == 0.05
+    for a0 in (0.0, 3.0):  # integrating, unstable: -b/a0 is no steady state
+        model = SecondOrderModel(a0=a0, a1=-10.0, b=5.0, y_eq=0.0, residual=0.0)
+        assert math.isnan(model.static_gain) and math.isnan(model.natural_frequency)

@@ -191,9 +191,14 @@ def _identify(args: argparse.Namespace) -> int:
     print(f"{args.fmu}: y'' = a1 y' + a0 (y - y_eq) + b u   ({args.output} from {args.input})")
     for name in ("a0", "a1", "b", "y_eq"):
         print(f"  {name:<6} {getattr(model, name):.6g}")
-    print(f"  natural frequency {model.natural_frequency:.6g} rad/s, damping ratio "
-          f"{model.damping_ratio:.4g}, static gain {model.static_gain:.6g}, fit residual "
-          f"{model.residual:.3g}")
+    if model.a0 < 0:
+        print(f"  natural frequency {model.natural_frequency:.6g} rad/s, damping ratio "
+              f"{model.damping_ratio:.4g}, static gain {model.static_gain:.6g}, fit residual "
+              f"{model.residual:.3g}")
+    else:  # unstable or integrating: those figures would be NaN or meaningless
+        print(f"  a0 >= 0: the fitted model has no stable equilibrium (unstable or "
+              f"integrating), so no natural frequency, damping ratio or static gain; fit "
+              f"residual {model.residual:.3g}")
     print(f"  design = {{ name = \"cnf_model\", a0 = {model.a0:.6g}, a1 = {model.a1:.6g}, "
           f"b = {model.b:.6g}, omega_n = ..., zeta = ..., L_R = ... }}")
     return 0

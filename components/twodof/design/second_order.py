@@ -65,8 +65,8 @@ class SecondOrderModel:
 
     @property
     def static_gain(self) -> float:
-        """Steady-state ``(y − y_eq)/u = −b/a0``."""
-        return -self.b / self.a0
+        """Steady-state ``(y − y_eq)/u = −b/a0`` (nan if a0 >= 0: no stable equilibrium)."""
+        return -self.b / self.a0 if self.a0 < 0 else math.nan
 
 
 def fit_second_order(t: np.ndarray, u: ArrayLike, y: np.ndarray) -> SecondOrderModel:
