@@ -2,11 +2,20 @@
 
 from __future__ import annotations
 
+import difflib
+from collections.abc import Iterable
 from typing import Any
 
-__all__ = ["ConfigError", "FMUCallError", "FMULoadError", "RunTimeoutError", "TwodofError"]
+__all__ = ["ConfigError", "FMUCallError", "FMULoadError", "RunTimeoutError", "TwodofError",
+           "did_you_mean"]
 
 _UNSET: Any = object()
+
+
+def did_you_mean(word: str, choices: Iterable[str]) -> str:
+    """Return ``"; did you mean 'x'?"`` for the choice closest to ``word``, or ``""``."""
+    close = difflib.get_close_matches(str(word), list(choices), n=1)
+    return f"; did you mean {close[0]!r}?" if close else ""
 
 
 class TwodofError(Exception):

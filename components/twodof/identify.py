@@ -7,7 +7,6 @@ recorded response is fitted by :func:`twodof.design.second_order.fit_second_orde
 
 from __future__ import annotations
 
-import difflib
 from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
@@ -15,7 +14,7 @@ from typing import Any
 from twodof.cosim.master import Component, Connection, Loop, Master
 from twodof.cosim.signals import Step
 from twodof.design.second_order import SecondOrderModel, fit_second_order
-from twodof.errors import ConfigError
+from twodof.errors import ConfigError, did_you_mean
 
 __all__ = ["identify_plant"]
 
@@ -59,10 +58,9 @@ def identify_plant(fmu: Path | str, input_name: str, output_name: str, *, amplit
     column = f"plant.{output_name}"
     if column not in master.record_columns:
         outputs = [c.partition(".")[2] for c in master.record_columns if c.startswith("plant.")]
-        close = difflib.get_close_matches(output_name, outputs, n=1)
-        hint = f"; did you mean {close[0]!r}?" if close else ""
         raise ConfigError(f"FMU {Path(fmu).name} has no output {output_name!r} (outputs: "
-                          f"{', '.join(outputs) or 'none'}){hint}", key="--output",
+                          f"{', '.join(outputs) or 'none'}){did_you_mean(output_name, outputs)}",
+                          key="--output",
                           value=output_name)
     frame = master.run()
     # row k holds u(t_k), which is the input applied over [t_k, t_k+1); the fit expects the

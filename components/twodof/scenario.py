@@ -58,7 +58,7 @@ from typing import Any
 from twodof.cosim.master import Component, Connection, Loop
 from twodof.cosim.signals import Source, source_from_spec
 from twodof.design.registry import DESIGNS, apply_design
-from twodof.errors import ConfigError
+from twodof.errors import ConfigError, did_you_mean
 from twodof.fmu.builder import BACKENDS, BUILTIN_FMUS, DEFAULT_BACKEND, ensure_fmu
 from twodof.locations import default_fmu_dir
 from twodof.thirdparty import THIRDPARTY_PREFIX, thirdparty_fmu
@@ -231,8 +231,7 @@ def _resolve_fmu(value: Any, key: str, base_dir: Path, fmu_dir: Path,
         path = Path(value)
         return path if path.is_absolute() else base_dir / path
     if value not in BUILTIN_FMUS:
-        close = difflib.get_close_matches(value, list(BUILTIN_FMUS), n=1)
-        hint = f"; did you mean {close[0]!r}?" if close else ""
+        hint = did_you_mean(value, list(BUILTIN_FMUS))
         raise ConfigError(f"unknown built-in FMU (built-in: {', '.join(BUILTIN_FMUS)}){hint}",
                           key=key, value=value)
     try:
@@ -310,8 +309,7 @@ def _design(spec: Any, key: str) -> dict[str, Any]:
     options = dict(_table(spec, key)) if not isinstance(spec, str) else {"name": spec}
     name = options.pop("name", None)
     if name not in DESIGNS:
-        close = difflib.get_close_matches(str(name), list(DESIGNS), n=1)
-        hint = f"; did you mean {close[0]!r}?" if close else ""
+        hint = did_you_mean(str(name), list(DESIGNS))
         raise ConfigError(f"unknown design (designs: {', '.join(DESIGNS)}){hint}",
                           key=f"{key}.name" if not isinstance(spec, str) else key, value=name)
     try:
@@ -462,8 +460,7 @@ def _engine(simulation: Mapping[str, Any]) -> str:
 
     chosen = simulation.get("engine", "auto")
     if chosen not in ENGINES:
-        close = difflib.get_close_matches(str(chosen), ENGINES, n=1)
-        hint = f"; did you mean {close[0]!r}?" if close else ""
+        hint = did_you_mean(str(chosen), ENGINES)
         raise ConfigError(f"must be one of {', '.join(ENGINES)} (auto: the compiled loop "
                           f"where it can be built){hint}", key="simulation.engine",
                           value=chosen)
@@ -599,8 +596,7 @@ def override_path(name: str, data: Mapping[str, Any]) -> list[str]:
         return parts
     if parts[0] not in _table(data.get("fmus", {}), "fmus"):
         known = list(_table(data.get("fmus", {}), "fmus"))
-        close = difflib.get_close_matches(parts[0], known + list(_TOP_KEYS), n=1)
-        hint = f"; did you mean {close[0]!r}?" if close else ""
+        hint = did_you_mean(parts[0], known + list(_TOP_KEYS))
         raise ConfigError(f"no component {parts[0]!r} (components: {', '.join(known)}){hint}",
                           key=name)
     if len(parts) >= 3 and parts[1] == "design":

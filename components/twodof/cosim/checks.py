@@ -10,17 +10,15 @@ scenario reports its keys as the scenario spells them (``simulation.stop_time``)
 
 from __future__ import annotations
 
-import difflib
 import math
 import os
-from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
 from twodof.cosim.fmu import FMUDescription
 from twodof.cosim.loop import ORDERS, ROLES, Component, Connection, Loop
 from twodof.cosim.pool import InstancePool
-from twodof.errors import ConfigError, FMULoadError
+from twodof.errors import ConfigError, FMULoadError, did_you_mean
 
 __all__ = ["CheckedLoop", "available_memory"]
 
@@ -49,11 +47,6 @@ def _size(n: int) -> str:
             return f"{value:.3g} {unit}"
         value /= 1024
     raise AssertionError("unreachable")
-
-
-def _suggest(name: str, choices: Sequence[str]) -> str:
-    close = difflib.get_close_matches(name, list(choices), n=1)
-    return f"; did you mean {close[0]!r}?" if close else ""
 
 
 def _positive(value: Any, key: str, what: str) -> float:
@@ -107,7 +100,7 @@ class CheckedLoop:
                               f"({self.step:g} s)", key=f"{k}stop_time", value=loop.stop_time)
         if isinstance(loop.order, str) and loop.order not in ORDERS:
             raise ConfigError(f"unknown order (allowed: {', '.join(ORDERS)}, or a list of the "
-                              f"component names){_suggest(str(loop.order), ORDERS)}",
+                              f"component names){did_you_mean(str(loop.order), ORDERS)}",
                               key=f"{k}order", value=loop.order)
         self._ports: dict[str, dict[str, str]] = {}
         self._port_of: dict[str, dict[str, str]] = {}
@@ -134,7 +127,7 @@ class CheckedLoop:
         for name in order:
             if name not in names:
                 raise ConfigError(f"no component {name!r} (components: {', '.join(names)})"
-                                  f"{_suggest(name, names)}", key=key, value=list(order))
+                                  f"{did_you_mean(name, names)}", key=key, value=list(order))
         twice = sorted({n for n in order if list(order).count(n) > 1})
         missing = [n for n in names if n not in order]
         if twice or missing:
@@ -148,7 +141,7 @@ class CheckedLoop:
 
         if engine not in ENGINES:
             raise ConfigError(f"unknown engine (allowed: {', '.join(ENGINES)})"
-                              f"{_suggest(str(engine), ENGINES)}",
+                              f"{did_you_mean(str(engine), ENGINES)}",
                               key=f"{self.loop.key_prefix}engine", value=engine)
         if engine == "compiled":
             try:
@@ -170,7 +163,7 @@ class CheckedLoop:
                                   key=key, value=comp.name)
             if comp.role not in ROLES:
                 raise ConfigError(f"unknown role (allowed: {', '.join(ROLES)})"
-                                  f"{_suggest(comp.role, ROLES)}", key=f"{key}.role",
+                                  f"{did_you_mean(comp.role, ROLES)}", key=f"{key}.role",
                                   value=comp.role)
             path = Path(comp.fmu).resolve()
             if path not in by_path:
@@ -198,7 +191,7 @@ class CheckedLoop:
             where = f"{key}.ports.{port}"
             if not isinstance(real, str) or real not in desc.variables:
                 raise ConfigError(f"FMU {comp.name!r} ({desc.path.name}) has no variable "
-                                  f"{real!r}{_suggest(str(real), list(desc.variables))}",
+                                  f"{real!r}{did_you_mean(str(real), list(desc.variables))}",
                                   key=where, value=real)
             if port in desc.variables and port != real:
                 raise ConfigError(f"port name {port!r} is also a variable of FMU "
@@ -234,7 +227,7 @@ class CheckedLoop:
         if real not in desc.variables:
             names = [*desc.variables, *self._ports.get(comp, {})]
             raise ConfigError(f"FMU {comp!r} ({desc.path.name}) has no variable {var!r}"
-                              f"{_suggest(var, names)}", key=key, value=value)
+                              f"{did_you_mean(var, names)}", key=key, value=value)
         return desc.variables[real]
 
     def _check_value(self, comp: Component, desc: FMUDescription, name: str, value: Any,
@@ -262,7 +255,7 @@ class CheckedLoop:
         if not sep or comp not in self.descriptions:
             known = [*self.descriptions, *self.loop.sources]
             raise ConfigError(f"no component or source {comp!r} (known: "
-                              f"{', '.join(known)}){_suggest(comp, known)}", key=key, value=ref)
+                              f"{', '.join(known)}){did_you_mean(comp, known)}", key=key, value=ref)
         return comp, var
 
     def _check_connection(self, conn: Connection, key: str) -> None:
@@ -304,7 +297,7 @@ class CheckedLoop:
             if name not in self.record_columns:
                 raise ConfigError(f"not a recorded signal (recorded: "
                                   f"{', '.join(self.record_columns)})"
-                                  f"{_suggest(name, self.record_columns)}", key=key, value=name)
+                                  f"{did_you_mean(name, self.record_columns)}", key=key, value=name)
             checked.append((self.record_columns.index(name),
                             _positive(bound, key, "divergence bound")))
         return checked

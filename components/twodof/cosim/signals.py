@@ -37,6 +37,8 @@ from typing import Any, ClassVar, Literal
 import numpy as np
 import numpy.typing as npt
 
+from twodof.errors import did_you_mean
+
 __all__ = [
     "SWITCH_RTOL",
     "Constant",
@@ -465,7 +467,7 @@ class Table(Source):
             raise ValueError(
                 f"interpolation must be one of {allowed}, got {self.interpolation!r}"
                 + (
-                    _suggestion(self.interpolation, self.INTERPOLATIONS)
+                    did_you_mean(self.interpolation, self.INTERPOLATIONS)
                     if isinstance(self.interpolation, str)
                     else ""
                 )
@@ -521,12 +523,6 @@ class Constant(Source):
 _KINDS: dict[str, type[Source]] = {cls.kind: cls for cls in (Step, SCurve, Sines, Table, Constant)}
 
 
-def _suggestion(word: str, candidates: Sequence[str]) -> str:
-    """Return ``"; did you mean 'x'?"`` for the closest candidate, or ``""``."""
-    matches = difflib.get_close_matches(word, candidates, n=1)
-    return f"; did you mean {matches[0]!r}?" if matches else ""
-
-
 def _quoted(names: Sequence[str]) -> str:
     return ", ".join(repr(name) for name in names)
 
@@ -572,7 +568,7 @@ def source_from_spec(spec: Mapping[str, Any]) -> Source:
     if not isinstance(kind, str) or kind not in _KINDS:
         raise ValueError(
             f"unknown source kind {kind!r} (allowed: {', '.join(_KINDS)})"
-            + (_suggestion(kind, list(_KINDS)) if isinstance(kind, str) else "")
+            + (did_you_mean(kind, list(_KINDS)) if isinstance(kind, str) else "")
         )
     cls = _KINDS[kind]
     fields = dataclasses.fields(cls)  # type: ignore[arg-type]
