@@ -4,17 +4,34 @@ from __future__ import annotations
 
 import re
 import zipfile
+from importlib import import_module
 from pathlib import Path
+from typing import Any
+
+from twodof.models.components import slave_script
 
 
-def make_slave(cls: type, **values: float) -> object:
-    """Instantiate ``cls``, set ``values`` (int → Integer, else Real) and initialize it."""
-    slave = cls(instance_name="test", resources=".")
+def start_slave(cls: type | str, instance_name: str = "inst", **values: float) -> Any:
+    """Instantiate a slave in-process, set ``values`` and enter initialization mode.
+
+    ``cls`` is a slave class or a built-in component's name (its pythonfmu slave class);
+    ``values`` are set as Integer when ``int``, else as Real.
+    """
+    if isinstance(cls, str):
+        module = import_module(f"twodof.fmu.slaves.{Path(slave_script(cls)).stem}")
+        cls = getattr(module, cls)
+    slave = cls(instance_name=instance_name, resources=".")
     for name, value in values.items():
         var = slave._by_name[name]
         setter = slave.set_integer if isinstance(value, int) else slave.set_real
         setter([var.vr], [value])
     slave.enter_initialization_mode()
+    return slave
+
+
+def make_slave(cls: type | str, **values: float) -> Any:
+    """Instantiate ``cls``, set ``values`` (int → Integer, else Real) and initialize it."""
+    slave = start_slave(cls, "test", **values)
     slave.exit_initialization_mode()
     return slave
 

@@ -36,6 +36,7 @@ from fmpy.fmi2 import (
 )
 from fmpy.validation import validate_fmu
 
+from slave_helpers import start_slave
 from twodof.cosim.master import Loop, Master
 from twodof.fmu import native_builder
 from twodof.fmu.native_builder import (
@@ -148,17 +149,7 @@ def _error_text(slave: Slave) -> str:
 def _python_messages(name: str, inputs: Mapping[str, float] | None = None,
                      step: float = 0.002, **parameters: float) -> str:
     """Return the message the Python slave logs for the same failure (in-process)."""
-    from importlib import import_module
-
-    from twodof.fmu.builder import BUILTIN_FMUS
-
-    module = import_module(f"twodof.fmu.slaves.{Path(BUILTIN_FMUS[name]).stem}")
-    slave = getattr(module, name)(instance_name="inst", resources=".")
-    for key, value in parameters.items():
-        var = slave._by_name[key]
-        setter = slave.set_integer if isinstance(value, int) else slave.set_real
-        setter([var.vr], [value])
-    slave.enter_initialization_mode()
+    slave = start_slave(name, **parameters)
     try:
         slave.exit_initialization_mode()
         for key, value in (inputs or {}).items():

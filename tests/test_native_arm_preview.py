@@ -19,9 +19,7 @@ from __future__ import annotations
 import dataclasses
 import math
 from collections.abc import Callable, Iterator, Mapping
-from importlib import import_module
 from pathlib import Path
-from typing import Any
 
 import numpy as np
 import pandas as pd
@@ -29,8 +27,8 @@ import pytest
 from fmpy.validation import validate_fmu
 
 from native_harness import Slave, fmi_status
+from slave_helpers import start_slave
 from twodof.cosim.master import Loop, Master
-from twodof.fmu.builder import BUILTIN_FMUS
 from twodof.fmu.native_builder import build_native_fmu
 from twodof.models.arm import encoder_resolution
 from twodof.scenario import load_scenario
@@ -65,21 +63,9 @@ def native_dir(tmp_path_factory: pytest.TempPathFactory) -> Path:
 # -- harnesses --------------------------------------------------------------------------------
 
 
-def _python_slave(name: str, **parameters: float) -> Any:
-    """Instantiate the pythonfmu slave ``name`` in-process (the code of its FMU)."""
-    module = import_module(f"twodof.fmu.slaves.{Path(BUILTIN_FMUS[name]).stem}")
-    slave = getattr(module, name)(instance_name="inst", resources=".")
-    for key, value in parameters.items():
-        var = slave._by_name[key]
-        setter = slave.set_integer if isinstance(value, int) else slave.set_real
-        setter([var.vr], [value])
-    slave.enter_initialization_mode()
-    return slave
-
-
 def _python_error(name: str, step: float | None = None, **parameters: float) -> str:
     """Return what the Python slave logs when it fails to initialize (or in one step)."""
-    slave = _python_slave(name, **parameters)
+    slave = start_slave(name, **parameters)
     try:
         slave.exit_initialization_mode()
         if step is not None:
@@ -171,7 +157,7 @@ def _open_loop(name: str, native_dir: Path, tmp: Path, parameters: Mapping[str, 
                inputs: Callable[[int], dict[str, float]], steps: list[float],
                outputs: tuple[str, ...]) -> tuple[np.ndarray, np.ndarray]:
     """Step the Python slave and the native FMU alike; return their outputs per step."""
-    python = _python_slave(name, **parameters)
+    python = start_slave(name, **parameters)
     python.exit_initialization_mode()
     native = Slave(native_dir / f"{name}.fmu", tmp, **parameters)
     vr = [python._by_name[o].vr for o in outputs]
@@ -299,7 +285,7 @@ def test_preview_step_within_1e_9_of_tau_is_accepted(native_dir: Path, tmp_path:
     slave = Slave(native_dir / "PreviewController.fmu", tmp_path)
     slave.set(r=1.0, y=0.25)
     assert fmi_status(lambda: slave.fmu.doStep(0.0, h)) == 0
-    python = _python_slave("PreviewController")
+    python = start_slave("PreviewController")
     python.exit_initialization_mode()
     python.set_real([python._by_name["r"].vr, python._by_name["y"].vr], [1.0, 0.25])
     python.do_step(0.0, h)

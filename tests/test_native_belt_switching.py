@@ -16,7 +16,6 @@ from __future__ import annotations
 import dataclasses
 import math
 from collections.abc import Iterator
-from importlib import import_module
 from pathlib import Path
 from typing import Any
 
@@ -27,9 +26,8 @@ import pytest
 from fmpy.validation import validate_fmu
 
 from native_harness import Slave, fmi_status
-from slave_helpers import make_slave
+from slave_helpers import make_slave, start_slave
 from twodof.cosim.master import Loop, Master
-from twodof.fmu.builder import BUILTIN_FMUS
 from twodof.fmu.native_builder import build_native_fmu
 from twodof.scenario import load_scenario
 
@@ -225,13 +223,7 @@ def test_fmpy_validate_reports_no_problems(native_dir: Path, name: str) -> None:
 
 def _python_message(name: str, step: float | None = None, **parameters: float) -> str:
     """Return the message the pythonfmu slave logs for the same failure (in-process)."""
-    module = import_module(f"twodof.fmu.slaves.{Path(BUILTIN_FMUS[name]).stem}")
-    slave = getattr(module, name)(instance_name="inst", resources=".")
-    for key, value in parameters.items():
-        var = slave._by_name[key]
-        setter = slave.set_integer if isinstance(value, int) else slave.set_real
-        setter([var.vr], [value])
-    slave.enter_initialization_mode()
+    slave = start_slave(name, **parameters)
     try:
         slave.exit_initialization_mode()
         if step is not None:
