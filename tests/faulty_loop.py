@@ -16,6 +16,22 @@ from twodof.cosim.signals import Step
 #: Base step of the loop [s] (500 Hz, the QUBE's rate).
 H = 0.002
 
+#: The warning the fault injector's ports give: they declare no unit (they pass any signal).
+UNITLESS_SENSOR = ("twodof: connected ports without a unit (no unit check or conversion): "
+                   "sensor.u, sensor.y")
+
+
+def error_lines(stderr: str) -> list[str]:
+    """Return the lines of a run's stderr after the one unit warning of the fault injector.
+
+    The warning must come first and exactly once (it is checked here); what follows is
+    what a test of the error reporting looks at.
+    """
+    lines = stderr.strip().splitlines()
+    assert lines and lines[0] == UNITLESS_SENSOR, stderr
+    assert UNITLESS_SENSOR not in lines[1:], stderr
+    return lines[1:]
+
 
 def faulty_loop(fmu_dir: Path, sensor: Path | None = None, stop: float = 0.2,
                 scale: float | None = None, offset: float = 0.0, **faults: float) -> Loop:

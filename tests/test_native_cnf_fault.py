@@ -32,8 +32,8 @@ from fmpy.fmi1 import FMICallException
 from fmpy.validation import validate_fmu
 
 import native_harness as harness
+from faulty_loop import error_lines, faulty_scenario_file
 from faulty_loop import faulty_loop as _faulty_loop
-from faulty_loop import faulty_scenario_file
 from twodof.cosim.master import Loop, Master
 from twodof.cosim.pool import InstancePool
 from twodof.errors import FMUCallError, RunTimeoutError
@@ -471,8 +471,9 @@ def test_cli_reports_the_native_failure_in_one_line(fmu_dir: Path, native_dir: P
     out = tmp_path / "out"
     proc = _cli("run", str(path), "--out", str(out), fmu_dir=fmu_dir)
     assert proc.returncode == 1
-    line = proc.stderr.strip()
-    assert "\n" not in line and "Traceback" not in line
+    lines = error_lines(proc.stderr)
+    assert len(lines) == 1 and "Traceback" not in proc.stderr
+    line = lines[0]
     assert f"FMU 'sensor': fmi2DoStep returned Error at t = {37 * H:.9g} s" in line
     assert "injected failure at step 37" in line
     assert len(pd.read_csv(out / "timeseries.csv")) == 38

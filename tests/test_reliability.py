@@ -15,6 +15,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
+from faulty_loop import error_lines
 from faulty_loop import faulty_loop as _faulty_loop
 from faulty_loop import faulty_scenario_file as _scenario_file
 from slave_helpers import write_model_exchange_only
@@ -107,8 +108,9 @@ def test_an_fmu_failing_at_step_n_leaves_exactly_the_steps_before_it(
     out = tmp_path / "out"
     proc = _cli("run", str(path), "--out", str(out), fmu_dir=fmu_dir)
     assert proc.returncode == 1
-    line = proc.stderr.strip()
-    assert "\n" not in line and "Traceback" not in line
+    lines = error_lines(proc.stderr)
+    assert len(lines) == 1 and "Traceback" not in proc.stderr
+    line = lines[0]
     assert f"FMU 'sensor': fmi2DoStep returned Fatal at t = {n * H:.9g} s" in line
     assert f"injected failure at step {n}" in line  # the FMU's own last log line
     frame = pd.read_csv(out / "timeseries.csv")
@@ -137,7 +139,7 @@ def test_a_run_that_hangs_is_stopped_at_its_timeout(fmu_dir: Path, tmp_path: Pat
     proc = _cli("run", str(path), "--out", str(out), "--timeout", "0.5", fmu_dir=fmu_dir)
     assert proc.returncode == 1
     assert "timed out: still running after 0.5 s" in proc.stderr
-    assert len(proc.stderr.strip().splitlines()) == 1
+    assert len(error_lines(proc.stderr)) == 1
     metrics = json.loads((out / "metrics.json").read_text())
     assert metrics["base.status"] == "timeout"
     frame = pd.read_csv(out / "timeseries.csv")

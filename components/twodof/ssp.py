@@ -211,7 +211,7 @@ def build_ssd(scenario: Any, case_name: str | None = None
     summary = SspExport(Path(), case.name, [c.name for c in loop.components],
                         step=h, start_time=t0, stop_time=t1, order=loop.order)
     fmu_links = []
-    for conn in loop.connections:
+    for conn in master.connections:  # unit conversions applied, written as transformations
         comp, port = _split(conn.target)
         var = real_name[comp].get(port, port)
         factor, offset = _transform(conn)

@@ -10,6 +10,8 @@ scenario reports its keys as the scenario spells them (``simulation.stop_time``)
 
 from __future__ import annotations
 
+import dataclasses
+import logging
 import math
 import os
 from pathlib import Path
@@ -18,11 +20,15 @@ from typing import Any
 from twodof.cosim.fmu import FMUDescription
 from twodof.cosim.loop import ORDERS, ROLES, Component, Connection, Loop
 from twodof.cosim.pool import InstancePool
+from twodof.cosim.units import UnitDimensionError, convert_units
 from twodof.errors import ConfigError, FMULoadError, did_you_mean
 
 __all__ = ["CheckedLoop", "available_memory"]
 
 _PERIOD_RTOL = 1e-9
+_log = logging.getLogger("twodof")
+#: ports already reported as having no unit in this process (a sweep checks a loop per run)
+_WARNED_UNITLESS: set[tuple[str, str]] = set()
 
 
 def available_memory() -> int | None:
@@ -109,8 +115,12 @@ class CheckedLoop:
         self._check_components()
         self._check_order()
         self._inputs_driven: dict[str, str] = {}
-        for i, conn in enumerate(loop.connections):
+        self._unitless: list[str] = []
+        #: the loop's connections with the unit conversions applied (what the engines run)
+        self.connections: list[Connection] = [
             self._check_connection(conn, conn.key or f"connections[{i}]")
+            for i, conn in enumerate(loop.connections)]
+        self._warn_unitless()
         self.record_columns = self._record_columns()
         self._limit_columns = self._check_limits()
 
@@ -258,7 +268,7 @@ class CheckedLoop:
                               f"{', '.join(known)}){did_you_mean(comp, known)}", key=key, value=ref)
         return comp, var
 
-    def _check_connection(self, conn: Connection, key: str) -> None:
+    def _check_connection(self, conn: Connection, key: str) -> Connection:
         if conn.source in self.loop.sources:
             source_type = "Real"
         else:
@@ -281,13 +291,14 @@ class CheckedLoop:
             raise ConfigError(f"type mismatch: {conn.source!r} is {source_type} and "
                               f"{conn.target!r} is {info.type}; connections carry Real "
                               f"signals", key=key, value=f"{conn.source} -> {conn.target}")
-        self._check_conversion(conn, key, None if conn.source in self.loop.sources
-                               else self._variable(*self._split(conn.source, key), key,
-                                                   conn.source), info)
+        resolved = self._check_conversion(
+            conn, key, None if conn.source in self.loop.sources
+            else self._variable(*self._split(conn.source, key), key, conn.source), info)
         if conn.target in self._inputs_driven:
             raise ConfigError(f"input is already driven by {self._inputs_driven[conn.target]!r}",
                               key=f"{key}.to", value=conn.target)
         self._inputs_driven[conn.target] = conn.source
+        return resolved
 
     def _check_limits(self) -> list[tuple[int, float]]:
         """Column index and bound of each divergence limit."""
@@ -325,21 +336,71 @@ class CheckedLoop:
                 f"the results to a directory (twodof run --out), which streams them",
                 key=f"{self.loop.key_prefix}stop_time", value=self.loop.stop_time)
 
-    @staticmethod
-    def _check_conversion(conn: Connection, key: str, source: Any, target: Any) -> None:
+    def _check_conversion(self, conn: Connection, key: str, source: Any,
+                          target: Any) -> Connection:
+        """Check a connection's conversion against the units; return it with the one applied.
+
+        Between ports of two different units of one dimension, the scale and offset come
+        from the FMUs' ``UnitDefinitions`` (deg → rad: π/180); a stated ``scale`` must agree
+        with them, a stated (non-zero) ``offset`` replaces the units' own offset (a datum
+        shift in the target's unit). Between different dimensions, or units an FMU does not
+        define, the conversion must be stated. Between equal units a stated scale is a gain.
+        A port without a unit is noted for one warning line (:meth:`_warn_unitless`).
+        """
         for name in ("scale", "offset"):
             value = getattr(conn, name)
             if value is not None and (isinstance(value, bool) or not isinstance(
                     value, int | float) or not math.isfinite(value)):
                 raise ConfigError("must be a finite number", key=f"{key}.{name}", value=value)
+        if source is None:  # a time source: no unit
+            return conn
+        missing = [end for end, info in ((conn.source, source), (conn.target, target))
+                   if not info.unit]
+        if missing:
+            self._unitless += [m for m in missing if m not in self._unitless]
+            return conn
+        if source.unit == target.unit:
+            return conn
         stated = conn.scale is not None or conn.offset != 0.0
-        if source is None or stated or not source.unit or not target.unit:
-            return
-        if source.unit != target.unit:
-            raise ConfigError(f"unit mismatch: {conn.source!r} is in {source.unit!r} and "
-                              f"{conn.target!r} in {target.unit!r}; state the conversion "
+        source_comp, target_comp = conn.source.partition(".")[0], conn.target.partition(".")[0]
+        source_def = self.descriptions[source_comp].units.get(source.unit)
+        target_def = self.descriptions[target_comp].units.get(target.unit)
+        where = f"{conn.source!r} is in {source.unit!r} and {conn.target!r} in {target.unit!r}"
+        try:
+            derived = convert_units(source_def, target_def)
+        except UnitDimensionError as exc:
+            if stated:  # an explicit conversion between dimensions (V of a controller = N)
+                return conn
+            raise ConfigError(f"unit mismatch: {where}, different dimensions ({exc}); state "
+                              f"the conversion with scale (and offset)", key=key,
+                              value=f"{conn.source} -> {conn.target}") from None
+        if derived is None:
+            if stated:
+                return conn
+            undefined = [u for u, d in ((source.unit, source_def), (target.unit, target_def))
+                         if d is None]
+            raise ConfigError(f"unit mismatch: {where}; the FMUs do not define "
+                              f"{', '.join(map(repr, undefined))}, so state the conversion "
                               f"with scale (and offset)", key=key,
                               value=f"{conn.source} -> {conn.target}")
+        scale, offset = derived
+        if conn.scale is not None and not math.isclose(conn.scale, scale, rel_tol=1e-9):
+            raise ConfigError(f"scale = {conn.scale!r} contradicts the units: {where}, which "
+                              f"their unitDefinitions convert with scale {scale:.10g}; leave "
+                              f"scale out (it is applied) or state {scale:.10g}",
+                              key=f"{key}.scale", value=conn.scale)
+        return dataclasses.replace(conn, scale=scale,
+                                   offset=conn.offset if conn.offset != 0.0 else offset)
+
+    def _warn_unitless(self) -> None:
+        """One warning line listing the connected ports that declare no unit (once each)."""
+        keyed = {p: (str(self.descriptions[p.partition(".")[0]].path), p)
+                 for p in self._unitless}
+        fresh = [p for p in self._unitless if keyed[p] not in _WARNED_UNITLESS]
+        if fresh:
+            _WARNED_UNITLESS.update(keyed[p] for p in fresh)
+            _log.warning("connected ports without a unit (no unit check or conversion): %s",
+                         ", ".join(fresh))
 
     def _record_columns(self) -> list[str]:
         """List the recorded columns: sources, then per component its outputs and extras.

@@ -30,6 +30,7 @@ from fmpy.fmi2 import (
     fmi2CallbackLoggerTYPE,
 )
 
+from twodof.cosim.units import UnitDefinition, unit_definitions
 from twodof.errors import FMUCallError, FMULoadError
 
 __all__ = ["STATUS_NAMES", "FMUDescription", "FMUInstance", "VariableInfo",
@@ -108,6 +109,8 @@ class FMUDescription:
                                  v.start)
             for v in md.modelVariables
         }
+        #: the units the FMU defines, by name (deg, rpm, ...)
+        self.units: dict[str, UnitDefinition] = unit_definitions(md.unitDefinitions)
         self._unzipdir: Path | None = None
         #: set when an instance returned fmi2Fatal: FMI 2.0 then forbids any further call
         #: to any instance of this FMU

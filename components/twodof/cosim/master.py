@@ -264,7 +264,7 @@ class Master(CheckedLoop):
         slot.do_step = slot.instance.do_step
         slot.set_real = slot.instance.set_real
         slot.get_real = slot.instance.get_real
-        conns = [c for c in self.loop.connections if c.target.partition(".")[0] == comp.name]
+        conns = [c for c in self.connections if c.target.partition(".")[0] == comp.name]
         targets = [(c.source, self.real_name(comp.name, c.target.partition(".")[2]))
                    for c in conns]
         slot.n_in = len(targets)
