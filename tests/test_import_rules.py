@@ -1,6 +1,7 @@
 """The layering of DESIGN.md §2, checked on the source: who may import what.
 
-models imports nothing of ours; design may import models; fmu imports models only (and
+models imports nothing of ours; design may import models (and the pure-numerics step
+metrics, which judge a tuned design's simulated response); fmu imports models only (and
 the package root for its version); cosim imports fmpy and never fmu. An FMU's run-time
 files never import python-control, scipy, fmpy, pandas or matplotlib.
 """
@@ -18,7 +19,7 @@ PACKAGE = Path(__file__).resolve().parent.parent / "components" / "twodof"
 
 ALLOWED = {
     "models": {"twodof.models"},
-    "design": {"twodof.models", "twodof.design"},
+    "design": {"twodof.models", "twodof.design", "twodof.metrics"},
     "fmu": {"twodof", "twodof.models", "twodof.fmu"},
     # the kernel's cache path: the version and the user cache directory (twodof.locations
     # imports nothing but the version)

@@ -138,3 +138,21 @@ def test_paper_numbers_stand_in_one_source_file(pattern: str, home: str) -> None
             if re.search(pattern, code) and '"""' not in code and "``" not in code:
                 places.append(str(path.relative_to(COMPONENTS)))
     assert set(places) <= {home}, places
+
+
+def test_with_starts_renames_and_checks_the_values() -> None:
+    from twodof.models import pd
+
+    tuned = pd.INTERFACE.with_starts("PD_for_plant", {"Kp": 2.5, "omega_f": 400.0}, "tuned")
+    assert tuned.name == "PD_for_plant" and tuned.description == "tuned"
+    assert tuned.start("Kp") == 2.5 and tuned.start("omega_f") == 400.0
+    assert tuned.start("Kd") == pd.INTERFACE.start("Kd")  # the rest unchanged
+    assert [v.name for v in tuned.variables()] == [v.name for v in pd.INTERFACE.variables()]
+    for name, values, message in [
+        ("9lives", {}, "must be an ASCII identifier"),
+        ("PD_x", {"Kq": 1.0}, "PDController has no parameter 'Kq'"),
+        ("PD_x", {"Kp": float("nan")}, "PDController.Kp = nan is not a finite number"),
+        ("PD_x", {"omega_f": 0.0}, r"PDController.omega_f = 0.0 is outside \[1e-12, None\]"),
+    ]:
+        with pytest.raises(ValueError, match=message):
+            pd.INTERFACE.with_starts(name, values)

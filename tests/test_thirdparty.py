@@ -198,7 +198,15 @@ def test_cli_identify_prints_the_model_and_rejects_a_wrong_input(thirdparty: Pat
     proc = subprocess.run([*args, "--input", "f"], capture_output=True, text=True,
                           check=False)
     assert proc.returncode == 0, proc.stderr
-    assert re.search(r"a0\s+-10004\.5", proc.stdout) and "y_eq   -0.5" in proc.stdout
+    assert "second_order model, fit 99.99" in proc.stdout
+    # the explicit-Euler FMU's model (see the scenario): a0 = -10004.5, a1 = -9.004, y_eq
+    # = -0.5 m; output error at a 1e-4 s step recovers them to 1e-4 relative
+    found = re.search(r"in the plant's units: y'' = (\S+) y' - (\S+) \(y - y_eq\) \+ (\S+) u "
+                      r"\(y in no unit, u in N\), y_eq = (\S+)", proc.stdout)
+    assert found, proc.stdout
+    a1, a0, b, y_eq = (float(v) for v in found.groups())
+    assert (a1, -a0, b, y_eq) == pytest.approx((-9.004, -10004.5, 1.0004, -0.5), rel=2e-4)
+    assert "natural frequency 100.02" in proc.stdout
     proc = subprocess.run([*args, "--input", "force"], capture_output=True, text=True,
                           check=False)
     assert proc.returncode == 2 and len(proc.stderr.strip().splitlines()) == 1

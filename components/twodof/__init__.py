@@ -1,7 +1,8 @@
 """twodof: FMI co-simulation components for two-degree-of-freedom servo control.
 
-``twodof.load(scenario)`` and ``twodof.run(scenario, ...)`` are the Python API (see
-:mod:`twodof.api`); they are imported on first use.
+``twodof.load(scenario)``, ``twodof.run(scenario, ...)`` and
+``twodof.design_controller(plant_fmu, ...)`` are the Python API (see :mod:`twodof.api`);
+they are imported on first use.
 
 This module is embedded in every FMU that twodof builds, so it must stay free of
 imports: an FMU at run time needs only numpy and the Python standard library.
@@ -9,13 +10,13 @@ imports: an FMU at run time needs only numpy and the Python standard library.
 
 __version__ = "0.1.0"
 
-__all__ = ["__version__", "load", "run"]
+__all__ = ["__version__", "design_controller", "load", "run"]
 
-_API = ("load", "run")
+_API = ("design_controller", "load", "run")
 
 TYPE_CHECKING = False  # typing is not imported here; type checkers take it as true
 if TYPE_CHECKING:
-    from .api import load, run
+    from .api import design_controller, load, run
 
 
 def __getattr__(name: str) -> object:

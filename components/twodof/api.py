@@ -1,4 +1,4 @@
-"""The Python API for scripts and notebooks: ``twodof.load`` and ``twodof.run``.
+"""The Python API for scripts and notebooks: ``load``, ``run``, ``design_controller``.
 
 >>> import twodof
 >>> scenario = twodof.load("qube_pd_step")          # a shipped scenario, or a .toml path
@@ -23,7 +23,7 @@ from twodof.locations import find_scenario
 from twodof.result import Result
 from twodof.scenario import Scenario, load_scenario
 
-__all__ = ["load", "run"]
+__all__ = ["design_controller", "load", "run"]
 
 
 def load(scenario: str | Path, fmus: str | Path | None = None,
@@ -110,3 +110,23 @@ def run(scenario: str | Path | Scenario, cases: Sequence[str] | None = None,
         scenario = scenario.with_overrides(overrides)
     return run_scenario(scenario, Path(out) if out is not None else None, cases,
                         timeout=timeout, progress=progress, formats=formats)
+
+
+def design_controller(plant: str | Path, input_name: str, output_name: str,
+                      controller: str = "pd", **options: Any) -> Any:
+    """Tune a controller FMU for a plant FMU: ``twodof design`` from Python.
+
+    >>> result = twodof.design_controller("plant.fmu", "V", "angle", "cnf", settling=0.3,
+    ...                                   overshoot=2.0, limit=10.0, reference=30.0,
+    ...                                   out="tuned")  # doctest: +SKIP
+    >>> result.met, result.measured["settling_time"], result.controller_fmu  # doctest: +SKIP
+
+    See :func:`twodof.autodesign.design_controller` for the options (``settling``,
+    ``overshoot``, ``rate``, ``limit``, ``reference``, ``name``, ``out``, ``backend``, the
+    identification test) and :class:`twodof.autodesign.DesignResult` for the result: the
+    identified model in plant and SI units, the design, the written FMU and scenario, and
+    the figures requested and measured on the plant FMU.
+    """
+    from twodof.autodesign import design_controller as design
+
+    return design(plant, input_name, output_name, controller, **options)

@@ -1,4 +1,6 @@
-"""Command line: ``twodof build | run | check | list | info | sweep | export-ssp | identify``.
+"""Command line: ``twodof build | run | check | list | info | sweep | export-ssp``, more.
+
+Also ``identify``, ``design``, ``fetch``.
 
 Errors print one line, ``twodof: error: ...``, and exit with status 2 for bad input
 (scenario, FMU files) or 1 for a failed run; ``--debug`` (anywhere on the line) shows the
@@ -180,28 +182,42 @@ def _sweep(args: argparse.Namespace) -> int:
 
 
 def _identify(args: argparse.Namespace) -> int:
-    from twodof.identify import identify_plant
+    from twodof.design.identification import IdentificationError
+    from twodof.identify import identify_model
+
+    structures = args.structure or None
+    try:
+        found = identify_model(_fmu_argument(args.fmu, args.fmus), args.input, args.output,
+                               test=args.test, amplitude=args.amplitude,
+                               duration=args.duration, period=args.period,
+                               step_time=args.step_time, max_delay=args.max_delay,
+                               min_fit=args.min_fit,
+                               **({"structures": structures} if structures else {}))
+    except IdentificationError as exc:
+        raise TwodofError(f"cannot identify {args.fmu}: {exc}") from None
+    from twodof.autodesign import describe_model
+
+    for line in describe_model(found, f"{args.fmu} ({args.output} from {args.input})"):
+        print(line)
+    return 0
+
+
+def _design(args: argparse.Namespace) -> int:
+    from twodof.autodesign import DESIGN_ERRORS, describe, design_controller
 
     try:
-        model = identify_plant(_fmu_argument(args.fmu, None), args.input, args.output,
-                               amplitude=args.amplitude, step_time=args.step_time,
-                               duration=args.duration, period=args.period)
-    except ValueError as exc:
-        raise ConfigError(f"cannot identify {args.fmu}: {exc}") from None
-    print(f"{args.fmu}: y'' = a1 y' + a0 (y - y_eq) + b u   ({args.output} from {args.input})")
-    for name in ("a0", "a1", "b", "y_eq"):
-        print(f"  {name:<6} {getattr(model, name):.6g}")
-    if model.a0 < 0:
-        print(f"  natural frequency {model.natural_frequency:.6g} rad/s, damping ratio "
-              f"{model.damping_ratio:.4g}, static gain {model.static_gain:.6g}, fit residual "
-              f"{model.residual:.3g}")
-    else:  # unstable or integrating: those figures would be NaN or meaningless
-        print(f"  a0 >= 0: the fitted model has no stable equilibrium (unstable or "
-              f"integrating), so no natural frequency, damping ratio or static gain; fit "
-              f"residual {model.residual:.3g}")
-    print(f"  design = {{ name = \"cnf_model\", a0 = {model.a0:.6g}, a1 = {model.a1:.6g}, "
-          f"b = {model.b:.6g}, omega_n = ..., zeta = ..., L_R = ... }}")
-    return 0
+        result = design_controller(
+            args.fmu, args.input, args.output, args.controller, settling=args.settling,
+            overshoot=args.overshoot, rate=args.rate, limit=args.limit,
+            reference=args.reference, name=args.name, out=args.out, backend=args.backend,
+            test=args.test, amplitude=args.amplitude, duration=args.duration,
+            period=args.period, max_delay=args.max_delay, min_fit=args.min_fit,
+            fmu_dir=args.fmus, **({"structures": args.structure} if args.structure else {}))
+    except DESIGN_ERRORS as exc:
+        raise TwodofError(f"cannot design for {args.fmu}: {exc}") from None
+    for line in describe(result):
+        print(line)
+    return 0 if result.met else 1
 
 
 def _fetch(args: argparse.Namespace) -> int:
@@ -373,17 +389,62 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--fmus", default=None, help="directory of built-in FMUs")
     backend_argument(p)
 
-    p = command("identify", _identify, "fit a second-order model to a plant FMU's step test",
+    def test_arguments(p: argparse.ArgumentParser, required: bool) -> None:
+        p.add_argument("fmu", help="the plant FMU (any FMI 2.0 co-simulation FMU, or "
+                                   "thirdparty:NAME)")
+        p.add_argument("--input", required=True, help="the plant's input (actuator)")
+        p.add_argument("--output", required=True, help="the plant's measured output")
+        p.add_argument("--test", choices=("step", "pulse", "chirp"), default="step",
+                       help="test signal (pulse: up at 10 %%, back at 50 %% of the test)")
+        p.add_argument("--amplitude", type=float, required=required, default=None,
+                       help="test signal height, in the input's unit")
+        p.add_argument("--duration", type=float, default=2.0 if required else None,
+                       help="test length [s]")
+        p.add_argument("--period", type=float, required=required, default=None,
+                       help="communication step of the test [s]")
+        p.add_argument("--structure", action="append", default=None,
+                       choices=("integrator", "first_order", "integrator_lag",
+                                "second_order"),
+                       help="model structure to consider (repeatable; default all, the "
+                            "simplest that explains the response is chosen)")
+        p.add_argument("--max-delay", type=float, default=0.0,
+                       help="largest input dead time searched [s] (default 0: none)")
+        p.add_argument("--min-fit", type=float, default=95.0,
+                       help="smallest acceptable fit [%%] (default 95)")
+        p.add_argument("--fmus", default=None, help="directory of built-in FMUs")
+
+    p = command("identify", _identify, "fit a low-order model to a plant FMU's test "
+                "response, in the plant's and in SI units",
                 "twodof identify thirdparty:Mass_Damper --input f --output y "
                 "--amplitude 100 --period 1e-4")
-    p.add_argument("fmu", help="the plant FMU (any FMI 2.0 co-simulation FMU, or "
-                               "thirdparty:NAME)")
-    p.add_argument("--input", required=True, help="input variable stepped")
-    p.add_argument("--output", required=True, help="output variable measured")
-    p.add_argument("--amplitude", type=float, required=True, help="input step height")
-    p.add_argument("--step-time", type=float, default=1.0, help="when the step comes [s]")
-    p.add_argument("--duration", type=float, default=2.0, help="test length [s]")
-    p.add_argument("--period", type=float, required=True, help="communication step [s]")
+    test_arguments(p, required=True)
+    p.add_argument("--step-time", type=float, default=None,
+                   help="when the step comes [s] (default 10 %% of the test)")
+
+    p = command("design", _design, "identify a plant FMU, tune a PD, linear or CNF "
+                "controller for settling time and overshoot, write the controller FMU and "
+                "a scenario, and check them on the plant",
+                "twodof design plant.fmu --input V --output angle --controller cnf "
+                "--settling 0.3 --overshoot 2 --limit 10 --reference 30")
+    test_arguments(p, required=False)
+    p.add_argument("--controller", choices=("pd", "linear", "cnf"), default="pd",
+                   help="controller to tune (default pd)")
+    p.add_argument("--settling", type=float, required=True,
+                   help="2 %% settling time of the reference step [s]")
+    p.add_argument("--overshoot", type=float, default=5.0,
+                   help="largest overshoot [%%] (default 5)")
+    p.add_argument("--rate", type=float, default=1000.0,
+                   help="controller sample rate [Hz] (default 1000)")
+    p.add_argument("--limit", type=float, default=None,
+                   help="input limit |u| <= LIMIT in the input's unit (default: its "
+                        "declared range)")
+    p.add_argument("--reference", type=float, default=None,
+                   help="reference step from where the plant starts, in the output's unit")
+    p.add_argument("--name", default=None, help="model identifier of the controller FMU")
+    p.add_argument("--out", default=".", help="directory for the FMU, the scenario and "
+                                              "the closed-loop run (default .)")
+    p.add_argument("--backend", choices=("native", "python"), default="native",
+                   help="controller FMU implementation (default native C99)")
 
     p = command("fetch", _fetch, "fetch the pinned third-party FMUs",
                 "twodof fetch --dest fmus/thirdparty")

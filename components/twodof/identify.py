@@ -1,58 +1,91 @@
-"""Identify a second-order model of any plant FMU by running a test through the master.
+"""Identify a low-order model of any plant FMU by running a test through the master.
 
-The plant runs alone: from its own initial state (a plant exported with a non-zero initial
-position gives a free response) with a step of the chosen input at ``step_time``. The
-recorded response is fitted by :func:`twodof.design.second_order.fit_second_order`.
+The plant runs alone, from its own initial state, with a test signal on the chosen input:
+a ``step`` at 10 % of the test, a ``pulse`` (up at 10 %, back to zero at 50 %: an
+integrating plant comes to rest again) or a ``chirp`` (a sine sweeping from 1/duration to
+1/(20 period) Hz, held over each period). :func:`identify_model` fits the structures of
+:mod:`twodof.design.identification` to the recorded response and converts the chosen model
+to SI units with the FMU's own unit definitions. :func:`identify_plant` keeps the earlier
+second-order fit (:func:`twodof.design.second_order.fit_second_order`).
 """
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+import math
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+
 from twodof.cosim.master import Component, Connection, Loop, Master
-from twodof.cosim.signals import Step
+from twodof.cosim.signals import Source, Step, Table
+from twodof.cosim.units import UnitDefinition
+from twodof.design.identification import STRUCTURES, PlantModel, identify_structure
 from twodof.design.second_order import SecondOrderModel, fit_second_order
 from twodof.errors import ConfigError, did_you_mean
 
-__all__ = ["identify_plant"]
+__all__ = ["TESTS", "Identified", "TestResponse", "identify_model", "identify_plant",
+           "run_test"]
+
+#: Test signals :func:`run_test` applies.
+TESTS: tuple[str, ...] = ("step", "pulse", "chirp")
 
 
-def identify_plant(fmu: Path | str, input_name: str, output_name: str, *, amplitude: float,
-                   step_time: float, duration: float, period: float,
-                   parameters: Mapping[str, Any] | None = None) -> SecondOrderModel:
-    """Run a step test on ``fmu`` and fit ``y'' = a1 y' + a0 (y − y_eq) + b u``.
+@dataclass(frozen=True)
+class TestResponse:
+    """One test of a plant FMU: the samples and the units its ports declare.
 
-    Parameters
+    Attributes
     ----------
-    fmu : Path or str
-        Any FMI 2.0 co-simulation FMU.
-    input_name, output_name : str
-        Its input and output variables.
-    amplitude : float
-        Height of the input step, in the input's unit.
-    step_time, duration, period : float
-        [s] When the step comes, how long the test runs, and the communication step.
-    parameters : mapping, optional
-        Parameters or start values for the FMU.
-
-    Returns
-    -------
-    SecondOrderModel
-        The fitted model.
-
-    Raises
-    ------
-    ConfigError
-        Before anything runs, for a name the FMU does not have (input or output, with "did
-        you mean"), as the master checks every name of a loop.
+    t, u, y : ndarray, shape (N,)
+        [s] times; input held over ``[t_k, t_k+1)``; output at ``t_k`` (plant units).
+    input_unit, output_unit : UnitDefinition or None
+        The ports' units as the FMU defines them (None: no unit or no definition).
+    input_unit_name, output_unit_name : str or None
+        The names the ports declare.
+    input_range : (float or None, float or None)
+        The input's declared ``min``, ``max``.
     """
+
+    t: np.ndarray
+    u: np.ndarray
+    y: np.ndarray
+    input_unit: UnitDefinition | None
+    output_unit: UnitDefinition | None
+    input_unit_name: str | None
+    output_unit_name: str | None
+    input_range: tuple[float | None, float | None]
+
+
+def _test_source(test: str, amplitude: float, duration: float, period: float,
+                 step_time: float | None = None) -> Source:
+    if test == "step":
+        return Step(amplitude, time=0.1 * duration if step_time is None else step_time)
+    if test == "pulse":
+        return Table((0.0, 0.1 * duration, 0.5 * duration), (0.0, amplitude, 0.0),
+                     interpolation="hold")
+    if test == "chirp":
+        n = max(2, round(duration / period))
+        t = period * np.arange(n)
+        f0, f1 = 1.0 / duration, 1.0 / (20.0 * period)
+        phase = 2 * math.pi * (f0 * t + 0.5 * (f1 - f0) / duration * t**2)
+        return Table(tuple(float(v) for v in t), tuple(float(v) for v in amplitude
+                                                       * np.sin(phase)), interpolation="hold")
+    raise ConfigError(f"unknown test (known: {', '.join(TESTS)}){did_you_mean(test, TESTS)}",
+                      key="--test", value=test)
+
+
+def _test_master(fmu: Path | str, input_name: str, output_name: str, source: Source,
+                 duration: float, period: float,
+                 parameters: Mapping[str, Any] | None) -> tuple[Master, str]:
+    """Check the loop of the plant alone driven by ``source``; return it and the column."""
     loop = Loop(
         components=[Component("plant", Path(fmu), "plant", period, dict(parameters or {}),
                               key="identify.plant")],
-        connections=[Connection("u", f"plant.{input_name}", key="identify.input")],
-        step=period, stop_time=duration, sources={"u": Step(amplitude, time=step_time)},
+        connections=[Connection("u", f"plant.{input_name}", key="--input")],
+        step=period, stop_time=duration, sources={"u": source},
     )
     master = Master(loop)  # checks the input and the parameters
     column = f"plant.{output_name}"
@@ -60,12 +93,155 @@ def identify_plant(fmu: Path | str, input_name: str, output_name: str, *, amplit
         outputs = [c.partition(".")[2] for c in master.record_columns if c.startswith("plant.")]
         raise ConfigError(f"FMU {Path(fmu).name} has no output {output_name!r} (outputs: "
                           f"{', '.join(outputs) or 'none'}){did_you_mean(output_name, outputs)}",
-                          key="--output",
-                          value=output_name)
+                          key="--output", value=output_name)
+    return master, column
+
+
+def run_test(fmu: Path | str, input_name: str, output_name: str, *, test: str = "step",
+             amplitude: float, duration: float, period: float,
+             parameters: Mapping[str, Any] | None = None,
+             step_time: float | None = None) -> TestResponse:
+    """Run one test of the plant FMU alone through the master.
+
+    Parameters
+    ----------
+    fmu : Path or str
+        Any FMI 2.0 co-simulation FMU.
+    input_name, output_name : str
+        Its input and output variables.
+    test : {"step", "pulse", "chirp"}
+        The test signal (see the module docstring).
+    amplitude : float
+        Height of the test signal, in the input's unit.
+    duration, period : float
+        [s] Length of the test and communication step.
+    parameters : mapping, optional
+        Parameters or start values for the FMU.
+    step_time : float, optional
+        [s] When a step test's step comes (default 10 % of the test).
+
+    Returns
+    -------
+    TestResponse
+        The samples and units.
+
+    Raises
+    ------
+    ConfigError
+        Before anything runs, for a name the FMU does not have (input or output, with "did
+        you mean"), as the master checks every name of a loop, or a bad test setting.
+    """
+    for key, value in (("--amplitude", amplitude), ("--duration", duration),
+                       ("--period", period)):
+        if not (isinstance(value, int | float) and math.isfinite(value)
+                and (value != 0 if key == "--amplitude" else value > 0)):
+            raise ConfigError("must be a finite number" + (", not 0" if key == "--amplitude"
+                                                           else " > 0"), key=key, value=value)
+    master, column = _test_master(fmu, input_name, output_name,
+                                  _test_source(test, amplitude, duration, period, step_time),
+                                  duration, period, parameters)
+    desc = master.descriptions["plant"]
+    u_var = desc.variables[master.real_name("plant", input_name)]
+    y_var = desc.variables[master.real_name("plant", output_name)]
+    md_var = next(v for v in desc.model_description.modelVariables if v.name == u_var.name)
+    limits = (_number(md_var.min), _number(md_var.max))
     frame = master.run()
-    # row k holds u(t_k), which is the input applied over [t_k, t_k+1); the fit expects the
-    # value of the step that ended at t_k in row k, i.e. u shifted by one
+    # row k holds u(t_k), the input applied over [t_k, t_k+1)
+    return TestResponse(frame["time"].to_numpy(), frame["u"].to_numpy(),
+                        frame[column].to_numpy(), desc.units.get(u_var.unit or ""),
+                        desc.units.get(y_var.unit or ""), u_var.unit, y_var.unit, limits)
+
+
+def _number(text: Any) -> float | None:
+    try:
+        value = float(text)
+    except (TypeError, ValueError):
+        return None
+    return value if math.isfinite(value) else None
+
+
+@dataclass(frozen=True)
+class Identified:
+    """An identified plant: the chosen model in the plant's and in SI units.
+
+    Attributes
+    ----------
+    model : PlantModel
+        In the FMU's units.
+    si : PlantModel
+        In the SI units of the same dimensions (deg → rad, rpm → rad/s).
+    candidates : list of PlantModel
+        Every structure fitted (plant units).
+    response : TestResponse
+        The test it was fitted to.
+    """
+
+    model: PlantModel
+    si: PlantModel
+    candidates: list[PlantModel]
+    response: TestResponse
+
+
+def identify_model(fmu: Path | str, input_name: str, output_name: str, *,
+                   test: str = "step", amplitude: float, duration: float, period: float,
+                   structures: Sequence[str] = STRUCTURES, max_delay: float = 0.0,
+                   min_fit: float = 95.0, parameters: Mapping[str, Any] | None = None,
+                   step_time: float | None = None) -> Identified:
+    """Test the plant FMU, choose a model structure, and express it in plant and SI units.
+
+    Parameters
+    ----------
+    fmu, input_name, output_name, test, amplitude, duration, period, parameters, step_time
+        As for :func:`run_test`.
+    structures : sequence of str
+        Candidate structures (:data:`twodof.design.identification.STRUCTURES`).
+    max_delay : float
+        [s] Largest input dead time searched.
+    min_fit : float
+        [%] Smallest acceptable fit.
+
+    Returns
+    -------
+    Identified
+        The model, its SI form, all candidates and the test.
+
+    Raises
+    ------
+    ConfigError
+        A bad name or setting (before anything runs).
+    IdentificationError
+        A poor fit or an uninformative test (one line).
+    """
+    response = run_test(fmu, input_name, output_name, test=test, amplitude=amplitude,
+                        duration=duration, period=period, parameters=parameters,
+                        step_time=step_time)
+    model, candidates = identify_structure(response.t, response.u, response.y,
+                                           structures=structures, max_delay=max_delay,
+                                           min_fit=min_fit)
+    model = _named_units(model, response)
+    si = model.to_si(response.output_unit, response.input_unit)
+    return Identified(model, si, [_named_units(c, response) for c in candidates], response)
+
+
+def _named_units(model: PlantModel, response: TestResponse) -> PlantModel:
+    from dataclasses import replace
+
+    return replace(model, y_unit=response.output_unit_name, u_unit=response.input_unit_name)
+
+
+def identify_plant(fmu: Path | str, input_name: str, output_name: str, *, amplitude: float,
+                   step_time: float, duration: float, period: float,
+                   parameters: Mapping[str, Any] | None = None) -> SecondOrderModel:
+    """Run a step test on ``fmu`` and fit ``y'' = a1 y' + a0 (y − y_eq) + b u``.
+
+    The step comes at ``step_time`` [s]; otherwise as :func:`run_test`. Returns the
+    :class:`~twodof.design.second_order.SecondOrderModel` (equation error, plant units).
+    """
+    master, column = _test_master(fmu, input_name, output_name,
+                                  Step(amplitude, time=step_time), duration, period, parameters)
+    frame = master.run()
+    # row k holds u(t_k), applied over [t_k, t_k+1); the fit expects in row k the input of
+    # the step that ended at t_k, i.e. u shifted by one
     u = frame["u"].to_numpy()
-    u_applied = [0.0, *u[:-1]]
-    return fit_second_order(frame["time"].to_numpy(), u_applied,
-                            frame[f"plant.{output_name}"].to_numpy())
+    return fit_second_order(frame["time"].to_numpy(), [0.0, *u[:-1]],
+                            frame[column].to_numpy())

@@ -9,6 +9,10 @@ gemseo-fmu wheel carries FMUs exported by OpenModelica and PythonFMU3:
 - ``Mass_Damper.fmu``: a Modelica mass–spring–damper, FMI 2.0 (model exchange and
   co-simulation, linux64), input force ``f`` [N], output position ``y``, starting 0.5 m from
   its rest position;
+- ``MassSpringSubSystem1.fmu``: a Modelica mass between two springs, FMI 2.0 (OpenModelica,
+  co-simulation, linux64), no units declared: the far end's position ``x2`` is its input
+  (a displacement, not a force), the mass's position ``x1`` and speed ``v1`` its outputs;
+  undamped (x1'' = −(k1 + k2)/m1 x1 + k2/m1 x2), starting at x1 = 0 with v1 = 1;
 - ``FMU3Model.fmu``: an FMI 3.0 FMU, used to show the error twodof gives for FMI 3.
 """
 
@@ -46,6 +50,9 @@ class ThirdPartyFMU:
 THIRDPARTY = (
     ThirdPartyFMU("Mass_Damper.fmu", "gemseo_fmu/problems/fmu_files/linux/Mass_Damper.fmu",
                   "319a1417576bc63ca148e688dd25cc1e834e0c112172405fc0f18132073f136e"),
+    ThirdPartyFMU("MassSpringSubSystem1.fmu",
+                  "gemseo_fmu/problems/fmu_files/linux/MassSpringSubSystem1.fmu",
+                  "2008929caf21c5b6820a3fd6bc328f9cf6fc7202db1af54cf780e322b83eba2d"),
     ThirdPartyFMU("FMU3Model.fmu", "gemseo_fmu/problems/fmu_files/linux/FMU3Model.fmu",
                   "ba076f516e57fa90a795c403edfc0d6cfd46a764ed8458507fff741c2ab55a9b"),
 )

@@ -24,7 +24,8 @@ import zipfile
 from pathlib import Path
 
 from twodof import __version__
-from twodof.models.components import COMPONENTS, slave_script
+from twodof.models.components import COMPONENTS, slave_script, snake_name
+from twodof.models.interface import Interface
 
 __all__ = ["BACKENDS", "BUILD_INFO_ENTRY", "BUILTIN_FMUS", "DEFAULT_BACKEND", "build_all",
            "build_fmu", "ensure_fmu", "fmu_file", "is_current", "runtime_files",
@@ -67,8 +68,11 @@ def _runtime_hash(script: Path) -> str:
     """Hash of the run-time code and ``script`` (cached: sources do not change in a run)."""
     digest = hashlib.sha256()
     root = PACKAGE_DIR.parent
-    for rel in [*runtime_files(), script.relative_to(root)]:
+    own = script.relative_to(root) if script.is_relative_to(root) else None
+    for rel in runtime_files():
         digest.update(rel.as_posix().encode() + b"\0" + (root / rel).read_bytes())
+    name = own.as_posix() if own is not None else script.name  # a generated script
+    digest.update(name.encode() + b"\0" + script.read_bytes())
     return digest.hexdigest()[:10]
 
 
@@ -167,13 +171,52 @@ def build_fmu(name: str, dest_dir: Path | str) -> Path:
     KeyError
         If ``name`` is not a built-in FMU.
     """
-    from pythonfmu.builder import FmuBuilder  # only building needs pythonfmu's builder
-
     if name not in BUILTIN_FMUS:
         raise KeyError(f"unknown built-in FMU {name!r} (known: {', '.join(BUILTIN_FMUS)})")
-    dest_dir = Path(dest_dir)
+    return _build_script(SLAVES_DIR / BUILTIN_FMUS[name], name, Path(dest_dir))
+
+
+def build_tuned_fmu(component: str, table: Interface, dest_dir: Path | str) -> Path:
+    """Build the pythonfmu FMU of ``component`` under ``table`` (a tuned controller).
+
+    The FMU's script is the component's slave script with one subclass appended, named
+    as the table and declaring it (:meth:`Interface.with_starts`): the same code, the
+    tuned values as start values.
+
+    Parameters
+    ----------
+    component : str
+        A key of :data:`BUILTIN_FMUS` whose code the FMU runs.
+    table : Interface
+        Its interface under the new model identifier, with the tuned start values.
+    dest_dir : Path or str
+        Output directory; the FMU is ``<table.name>.fmu``.
+
+    Returns
+    -------
+    Path
+        The written FMU.
+    """
+    if component not in BUILTIN_FMUS:
+        raise KeyError(f"unknown built-in FMU {component!r} (known: {', '.join(BUILTIN_FMUS)})")
+    base = SLAVES_DIR / BUILTIN_FMUS[component]
+    values = {p.name: p.start for p in table.parameters}
+    text = base.read_text() + (
+        f"\n\nclass {table.name}({component}):\n"
+        f'    """{component} with tuned start values (written by twodof design)."""\n\n'
+        f"    table = {component}.table.with_starts(\n"
+        f"        {table.name!r}, {values!r},\n        {table.description!r})\n")
+    with tempfile.TemporaryDirectory(prefix="twodof_tuned_") as tmp:
+        script = Path(tmp) / f"twodof_{snake_name(table.name)}.py"
+        script.write_text(text)
+        return _build_script(script, table.name, Path(dest_dir))
+
+
+def _build_script(script: Path, name: str, dest_dir: Path) -> Path:
+    """Build the pythonfmu FMU of a slave script as ``dest_dir/<name>.fmu``."""
+    from pythonfmu.builder import FmuBuilder  # only building needs pythonfmu's builder
+
     dest_dir.mkdir(parents=True, exist_ok=True)
-    script = SLAVES_DIR / BUILTIN_FMUS[name]
     with tempfile.TemporaryDirectory(prefix="twodof_build_") as tmp:
         tmp_path = Path(tmp)
         staged_script, runtime = _stage(script, tmp_path / "stage")

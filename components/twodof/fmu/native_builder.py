@@ -299,7 +299,8 @@ def _fmi2_headers() -> dict[str, bytes]:
         raise NativeBuildError(f"FMI 2.0 headers not found in {code}: {exc}") from None
 
 
-def native_sources(name: str, guid: str = _GUID_PLACEHOLDER) -> dict[str, bytes]:
+def native_sources(name: str, guid: str = _GUID_PLACEHOLDER,
+                   interface: Interface | None = None) -> dict[str, bytes]:
     """Return the files of ``sources/`` of the native FMU ``name``, by file name.
 
     Parameters
@@ -308,6 +309,9 @@ def native_sources(name: str, guid: str = _GUID_PLACEHOLDER) -> dict[str, bytes]
         A key of :data:`NATIVE_COMPONENTS`.
     guid : str
         GUID written into the generated header (empty: the placeholder hashed for the GUID).
+    interface : Interface, optional
+        The component's table under another identifier and start values
+        (:meth:`Interface.with_starts`); default its own.
 
     Returns
     -------
@@ -318,30 +322,32 @@ def native_sources(name: str, guid: str = _GUID_PLACEHOLDER) -> dict[str, bytes]
     files = {Path(rel).name: (NATIVE_DIR / rel).read_bytes()
              for rel in (*_LAYER_FILES, NATIVE_COMPONENTS[name])}
     files.update(_fmi2_headers())
-    files[_header_name(name)] = interface_header(native_interface(name), _header_name(name),
-                                                 guid).encode()
+    files[_header_name(name)] = interface_header(interface or native_interface(name),
+                                                 _header_name(name), guid).encode()
     return files
 
 
-def _description_xml(name: str, sources: Sequence[str], guid: str) -> bytes:
+def _description_xml(name: str, sources: Sequence[str], guid: str,
+                     interface: Interface | None = None) -> bytes:
     """``modelDescription.xml`` of the native FMU, formatted as pythonfmu formats it."""
-    root = model_description(native_interface(name),
+    root = model_description(interface or native_interface(name),
                              generation_tool=f"twodof {__version__} (native C99)",
                              source_files=sorted(s for s in sources if s.endswith(".c")))
     text = parseString(tostring(root, "UTF-8")).toprettyxml(encoding="UTF-8")
     return _GUID_RE.sub(f'guid="{guid}"'.encode(), text, count=1)
 
 
-def sources_digest(name: str) -> str:
+def sources_digest(name: str, interface: Interface | None = None) -> str:
     """SHA-256 over everything the native FMU ``name`` is built from (not the binaries).
 
     The sources with the GUID placeholder in the generated header, and the model description
     without GUID: the interface, the C code and the twodof version. The GUID is a UUID-5 of
     it; the build record keeps it, so a staleness check needs no compiler.
     """
-    sources = native_sources(name)
+    sources = native_sources(name, interface=interface)
     entries = {f"sources/{n}": data for n, data in sources.items()}
-    entries["modelDescription.xml"] = _description_xml(name, list(sources), _GUID_PLACEHOLDER)
+    entries["modelDescription.xml"] = _description_xml(name, list(sources), _GUID_PLACEHOLDER,
+                                                       interface)
     digest = hashlib.sha256()
     for entry in sorted(entries):
         digest.update(entry.encode() + b"\0" + hashlib.sha256(entries[entry]).digest())
@@ -407,7 +413,8 @@ def _compile(name: str, target: str, src: Path, work: Path) -> bytes:
 
 
 def build_native_fmu(name: str, dest_dir: Path | str,
-                     targets: Sequence[str] = DEFAULT_TARGETS) -> Path:
+                     targets: Sequence[str] = DEFAULT_TARGETS,
+                     interface: Interface | None = None) -> Path:
     """Build the native FMU of the built-in component ``name`` into ``dest_dir``.
 
     Parameters
@@ -418,11 +425,14 @@ def build_native_fmu(name: str, dest_dir: Path | str,
         Output directory, created if needed; the FMU is written as ``<name>.fmu``.
     targets : sequence of str
         zig targets to compile, keys of :data:`TARGETS` (default: all three).
+    interface : Interface, optional
+        Build the component's code under this table instead (another model identifier
+        and start values, :meth:`Interface.with_starts`): a tuned controller.
 
     Returns
     -------
     Path
-        The written FMU: ``modelDescription.xml``, ``binaries/<platform>/<name>.<ext>``,
+        The written FMU: ``modelDescription.xml``, ``binaries/<platform>/<id>.<ext>``,
         ``sources/`` and the build record ``resources/twodof_fmu.json``.
 
     Raises
@@ -438,12 +448,13 @@ def build_native_fmu(name: str, dest_dir: Path | str,
         raise KeyError(f"unknown targets {unknown} (known: {', '.join(TARGETS)})")
     dest_dir = Path(dest_dir)
     dest_dir.mkdir(parents=True, exist_ok=True)
-    digest = sources_digest(name)
+    identifier = interface.name if interface is not None else name
+    digest = sources_digest(name, interface)
     guid = _guid(digest)
-    sources = native_sources(name, guid)
+    sources = native_sources(name, guid, interface)
     compiler = zig_version()
     entries = {f"sources/{n}": data for n, data in sources.items()}
-    entries["modelDescription.xml"] = _description_xml(name, list(sources), guid)
+    entries["modelDescription.xml"] = _description_xml(name, list(sources), guid, interface)
     with tempfile.TemporaryDirectory(prefix="twodof_native_") as tmp:
         src = Path(tmp) / "src"
         src.mkdir()
@@ -451,12 +462,14 @@ def build_native_fmu(name: str, dest_dir: Path | str,
             (src / file).write_bytes(data)
         for target in targets:
             folder, suffix = TARGETS[target]
-            entries[f"binaries/{folder}/{name}{suffix}"] = _compile(name, target, src,
-                                                                    Path(tmp))
-    record = {"model": name, "twodof_version": __version__, "backend": "native",
+            entries[f"binaries/{folder}/{identifier}{suffix}"] = _compile(identifier, target,
+                                                                          src, Path(tmp))
+    record = {"model": identifier, "twodof_version": __version__, "backend": "native",
               "sources_sha256": digest, "guid": guid, "compiler": f"zig {compiler}",
               "targets": {TARGETS[t][0]: t for t in targets}}
+    if interface is not None:  # a tuned variant: which component's code it runs
+        record["component"] = name
     entries[BUILD_INFO_ENTRY] = (json.dumps(record, indent=2, sort_keys=True) + "\n").encode()
-    dest = dest_dir / f"{name}.fmu"
+    dest = dest_dir / f"{identifier}.fmu"
     write_fmu_archive(entries, dest)
     return dest

@@ -12,7 +12,8 @@ This module is pure data (standard library only): it is embedded in every FMU.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from collections.abc import Mapping
+from dataclasses import dataclass, replace
 
 __all__ = ["Derived", "Input", "Interface", "InterfaceVariable", "Local", "Output",
            "Parameter", "VariableSpec", "fmi_type", "xml_number"]
@@ -186,6 +187,48 @@ class Interface:
     outputs: tuple[Output, ...] = ()
     local_variables: tuple[Local, ...] = ()
     default_step: float | None = None
+
+    def with_starts(self, name: str, values: Mapping[str, float],
+                    description: str | None = None) -> Interface:
+        """Return this component under another model identifier, with other parameter starts.
+
+        A tuned controller is this: the component's code with its designed values as the
+        FMU's start values (``twodof design``).
+
+        Parameters
+        ----------
+        name : str
+            Model identifier of the new FMU (a C identifier).
+        values : mapping of str to float
+            Parameter name → start value; each must be a parameter, finite (unless the
+            parameter allows infinity) and within its range.
+        description : str, optional
+            One line for the model description (default: this one's).
+
+        Raises
+        ------
+        ValueError
+            An invalid identifier, an unknown parameter or a value out of range (one line).
+        """
+        if not name.isidentifier() or not name.isascii():
+            raise ValueError(f"model identifier {name!r} must be an ASCII identifier "
+                             f"(letters, digits, _; not starting with a digit)")
+        by_name = {p.name: p for p in self.parameters}
+        for key, value in values.items():
+            spec = by_name.get(key)
+            if spec is None:
+                raise ValueError(f"{self.name} has no parameter {key!r}")
+            number = float(value)
+            if math.isnan(number) or (math.isinf(number) and not spec.allow_infinite):
+                raise ValueError(f"{self.name}.{key} = {value!r} is not a finite number")
+            if ((spec.minimum is not None and number < spec.minimum)
+                    or (spec.maximum is not None and number > spec.maximum)):
+                raise ValueError(f"{self.name}.{key} = {value!r} is outside "
+                                 f"[{spec.minimum}, {spec.maximum}]")
+        parameters = tuple(replace(p, start=float(values[p.name])) if p.name in values
+                           else p for p in self.parameters)
+        return replace(self, name=name, parameters=parameters,
+                       description=self.description if description is None else description)
 
     def variables(self) -> tuple[InterfaceVariable, ...]:
         """All variables in value-reference order.

@@ -1,0 +1,494 @@
+"""``twodof design``: tune a controller FMU for any plant FMU in one call.
+
+1. **Identify** (:func:`twodof.identify.identify_model`): a step, pulse or chirp test of the
+   plant alone through the master; the simplest of the structures of
+   :mod:`twodof.design.identification` that explains the response (a poor fit is refused),
+   converted to SI with the plant's own unit definitions (deg → rad, rpm → rad/s).
+2. **Tune** (:func:`twodof.design.tuning.tune_controller`): the PD, linear 2DOF or CNF design
+   that meets the settling time and overshoot within the input limit on the model, with
+   margin, by simulating the sampled loop.
+3. **Bake** the values into a controller FMU as its start values — the component's own
+   code under the new model identifier (native C by default, or pythonfmu).
+4. **Write** a scenario that closes the loop around the plant FMU: the reference in the
+   plant's output unit, the datum (rest output or initial output of an integrating plant)
+   taken off by connection offsets, unit conversions from the unit definitions where they
+   exist and stated where they cannot be derived, step metrics.
+5. **Run** it on the plant FMU itself and compare the measured settling time, overshoot and
+   peak input with the request.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from twodof.cosim.fmu import FMUDescription
+from twodof.cosim.units import UnitDimensionError, convert_units
+from twodof.design.identification import STRUCTURES, IdentificationError
+from twodof.design.tuning import CONTROLLERS, Spec, TunedController, TuningError, tune_controller
+from twodof.errors import ConfigError, TwodofError
+from twodof.identify import Identified, identify_model
+
+__all__ = ["DesignResult", "design_controller"]
+
+#: A design is "met" on the plant FMU when every measured figure is within the request:
+#: the tuning already kept a margin (SETTLING_MARGIN, OVERSHOOT_MARGIN) for model error.
+_BACKENDS = ("native", "python")
+
+
+@dataclass(frozen=True)
+class DesignResult:
+    """What :func:`design_controller` made and measured.
+
+    Attributes
+    ----------
+    identified : Identified
+        The plant model (plant and SI units) and the test.
+    tuned : TunedController
+        The design, the FMU parameters and the figures predicted on the model.
+    controller_fmu, scenario : Path
+        The written controller FMU and scenario file.
+    requested : dict of str to float
+        ``settling_time`` [s], ``overshoot`` [%], ``peak_effort`` (the limit, plant input
+        unit), ``reference`` (the step, plant output unit).
+    measured : dict of str to float
+        The same figures measured on the plant FMU (empty when not run).
+    """
+
+    identified: Identified
+    tuned: TunedController
+    controller_fmu: Path
+    scenario: Path
+    requested: dict[str, float]
+    measured: dict[str, float]
+
+    @property
+    def met(self) -> bool:
+        """Whether every measured figure is within the request."""
+        return bool(self.measured) and all(
+            math.isfinite(self.measured[k]) and self.measured[k] <= self.requested[k]
+            for k in ("settling_time", "overshoot", "peak_effort"))
+
+    def margins(self) -> dict[str, float]:
+        """Request minus measurement per figure (positive: met with that much to spare)."""
+        return {k: self.requested[k] - self.measured[k]
+                for k in ("settling_time", "overshoot", "peak_effort") if k in self.measured}
+
+
+def _plant_path(plant: str | Path, fmu_dir: Path | None) -> Path:
+    from twodof.thirdparty import THIRDPARTY_PREFIX, thirdparty_fmu
+
+    text = str(plant)
+    if text.startswith(THIRDPARTY_PREFIX):
+        try:
+            return thirdparty_fmu(text.removeprefix(THIRDPARTY_PREFIX), fmu_dir)
+        except KeyError as exc:
+            raise ConfigError(str(exc.args[0]), file=text) from None
+        except RuntimeError as exc:
+            raise TwodofError(str(exc)) from None
+    return Path(plant)
+
+
+def _positive(value: float | None, key: str, allow_zero: bool = False) -> float | None:
+    if value is None:
+        return None
+    if isinstance(value, bool) or not isinstance(value, int | float) or not (
+            math.isfinite(value) and (value >= 0 if allow_zero else value > 0)):
+        raise ConfigError(f"must be a finite number {'>= 0' if allow_zero else '> 0'}",
+                          key=key, value=value)
+    return float(value)
+
+
+def _default_name(kind: str, description: FMUDescription) -> str:
+    stem = "".join(c if c.isalnum() else "_" for c in description.model_identifier)
+    return f"{kind.upper() if kind == 'pd' else kind.capitalize()}_for_{stem}"
+
+
+def _plant_period(description: FMUDescription, period: float | None, T: float) -> float:
+    """Choose the plant's communication step: given, its default experiment's, or T; T divides."""
+    if period is None:
+        experiment = description.model_description.defaultExperiment
+        step = getattr(experiment, "stepSize", None) if experiment else None
+        period = float(step) if step not in (None, "") else T
+    period = min(float(period), T)
+    return T / math.ceil(T / period - 1e-9)
+
+
+def _input_limit(response: Any, limit: float | None) -> float:
+    if limit is not None:
+        return limit
+    lo, hi = response.input_range
+    bounds = [abs(v) for v in (lo, hi) if v is not None and v != 0]
+    return min(bounds) if bounds else math.inf
+
+
+def design_controller(plant: str | Path, input_name: str, output_name: str,
+                      controller: str = "pd", *, settling: float, overshoot: float = 5.0,
+                      rate: float = 1000.0, limit: float | None = None,
+                      reference: float | None = None, name: str | None = None,
+                      out: str | Path = ".", backend: str = "native", test: str = "step",
+                      amplitude: float | None = None, duration: float | None = None,
+                      period: float | None = None, structures: Sequence[str] = STRUCTURES,
+                      max_delay: float = 0.0, min_fit: float = 95.0,
+                      parameters: Mapping[str, Any] | None = None,
+                      fmu_dir: str | Path | None = None, run: bool = True,
+                      targets: Sequence[str] | None = None) -> DesignResult:
+    """Identify ``plant``, tune a controller, write its FMU and a scenario, and check it.
+
+    Parameters
+    ----------
+    plant : str or Path
+        The plant FMU (any FMI 2.0 co-simulation FMU, or ``thirdparty:NAME``).
+    input_name, output_name : str
+        The plant's actuating input and controlled output.
+    controller : {"pd", "linear", "cnf"}
+        PD with set-point weight (``PDController``), linear 2DOF state feedback with
+        observer (``CNFController`` with β = 0) or CNF (β, α chosen for this plant).
+    settling : float
+        [s] Requested 2 % settling time of the reference step.
+    overshoot : float
+        [%] Largest overshoot allowed.
+    rate : float
+        [Hz] Controller sample rate.
+    limit : float, optional
+        ``|u| <= limit`` in the plant's input unit (default: the input's declared range,
+        else none).
+    reference : float, optional
+        Reference step from where the plant starts, in the plant's output unit (default:
+        half the output excursion of the identification test).
+    name : str, optional
+        Model identifier of the controller FMU (default ``PD_for_<plant>`` etc.).
+    out : str or Path
+        Directory for ``<name>.fmu``, ``<name>.toml`` and the closed-loop run ``<name>/``.
+    backend : {"native", "python"}
+        The controller FMU's implementation.
+    test, amplitude, duration, period, structures, max_delay, min_fit
+        The identification (:func:`twodof.identify.identify_model`): default a step of
+        20 % of the limit (or 1) lasting twice the settling time (at least 500 steps), at
+        the plant's default step size (or the controller period).
+    parameters : mapping, optional
+        Parameters of the plant FMU (for the test and in the scenario).
+    fmu_dir : str or Path, optional
+        FMU directory (for ``thirdparty:`` plants).
+    run : bool
+        Run the scenario on the plant FMU and measure (default True).
+    targets : sequence of str, optional
+        zig targets of a native FMU (default all: linux64, win64, darwin64).
+
+    Returns
+    -------
+    DesignResult
+        Model, design, files, requested and measured figures.
+
+    Raises
+    ------
+    ConfigError
+        A bad argument, name or plant (one line, before anything runs).
+    TwodofError
+        A poor fit, no design meeting the specs, or a build failure (one line).
+    """
+    if controller not in CONTROLLERS:
+        raise ConfigError(f"unknown controller (known: {', '.join(CONTROLLERS)})",
+                          key="--controller", value=controller)
+    if backend not in _BACKENDS:
+        raise ConfigError(f"unknown backend (known: {', '.join(_BACKENDS)})",
+                          key="--backend", value=backend)
+    settling_s = _positive(settling, "--settling")
+    assert settling_s is not None
+    overshoot_pc = _positive(overshoot, "--overshoot", allow_zero=True)
+    rate_hz = _positive(rate, "--rate")
+    assert overshoot_pc is not None and rate_hz is not None
+    limit = _positive(limit, "--limit")
+    for key, value in (("--amplitude", amplitude), ("--reference", reference)):
+        if value is not None and not (isinstance(value, int | float) and math.isfinite(value)
+                                      and value != 0):
+            raise ConfigError("must be a finite, non-zero number", key=key, value=value)
+    fmu_dir = Path(fmu_dir) if fmu_dir is not None else None
+    path = _plant_path(plant, fmu_dir)
+    description = FMUDescription(path)
+    T = 1.0 / rate_hz
+    h = _plant_period(description, _positive(period, "--period"), T)
+    declared = _declared_limit(description, input_name)
+    test_limit = limit if limit is not None else declared
+    identified = identify_model(
+        path, input_name, output_name, test=test,
+        amplitude=amplitude if amplitude is not None else (
+            0.2 * test_limit if math.isfinite(test_limit) else 1.0),
+        duration=_positive(duration, "--duration") or max(2.0 * settling_s, 500 * h),
+        period=h,
+        structures=structures, max_delay=max_delay, min_fit=min_fit, parameters=parameters)
+    response = identified.response
+    u_limit = _input_limit(response, limit)
+    y0 = float(response.y[0])
+    step = reference if reference is not None else 0.5 * float(response.y.max()
+                                                               - response.y.min())
+    fy = response.output_unit.factor if response.output_unit else 1.0
+    oy = response.output_unit.offset if response.output_unit else 0.0
+    fu = response.input_unit.factor if response.input_unit else 1.0
+    spec = Spec(settling=settling_s, overshoot=overshoot_pc, limit=fu * u_limit,
+                step=fy * step, rate=rate_hz)
+    tuned = tune_controller(identified.si, controller, spec, fy * y0 + oy)
+    out_dir = Path(out)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    fmu_name = name or _default_name(controller, description)
+    controller_fmu = _bake(tuned, fmu_name, out_dir, backend, description, identified,
+                           targets)
+    scenario = _write_scenario(out_dir / f"{fmu_name}.toml", plant, path, input_name,
+                               output_name, controller_fmu, description, identified, tuned,
+                               spec, y0 + step, h, T, parameters)
+    requested = {"settling_time": settling_s, "overshoot": overshoot_pc,
+                 "peak_effort": u_limit, "reference": float(step)}
+    measured: dict[str, float] = {}
+    if run:
+        measured = _measure(scenario, out_dir / fmu_name, fmu_dir, fu)
+    return DesignResult(identified, tuned, controller_fmu, scenario, requested, measured)
+
+
+def _declared_limit(description: FMUDescription, input_name: str) -> float:
+    var = next((v for v in description.model_description.modelVariables
+                if v.name == input_name), None)
+    if var is None:
+        return math.inf  # identify_model reports the bad name with "did you mean"
+    bounds = []
+    for text in (var.min, var.max):
+        try:
+            value = abs(float(text))
+        except (TypeError, ValueError):
+            continue
+        if math.isfinite(value) and value > 0:
+            bounds.append(value)
+    return min(bounds) if bounds else math.inf
+
+
+def _bake(tuned: TunedController, name: str, out_dir: Path, backend: str,
+          plant: FMUDescription, identified: Identified,
+          targets: Sequence[str] | None) -> Path:
+    """Write the controller FMU with the tuned values as its start values."""
+    from twodof.models.components import interface as component_interface
+
+    model = identified.model
+    text = (f"{tuned.fmu} tuned by twodof design for {plant.model_identifier}: "
+            f"{model.structure} model, fit {model.fit:.2f} %")
+    try:
+        table = component_interface(tuned.fmu).with_starts(name, tuned.parameters, text)
+    except ValueError as exc:
+        raise ConfigError(str(exc), key="--name", value=name) from None
+    if backend == "native":
+        from twodof.fmu.native_builder import DEFAULT_TARGETS, NativeBuildError, build_native_fmu
+
+        try:
+            return build_native_fmu(tuned.fmu, out_dir, tuple(targets or DEFAULT_TARGETS),
+                                    interface=table)
+        except NativeBuildError as exc:
+            raise TwodofError(str(exc)) from None
+    from twodof.fmu.builder import build_tuned_fmu
+
+    return build_tuned_fmu(tuned.fmu, table, out_dir)
+
+
+def _toml_number(value: float) -> str:
+    return repr(float(value)) if math.isfinite(value) else ("inf" if value > 0 else "-inf")
+
+
+def _conversion_lines(source_unit: Any, target_unit: Any, scale: float, offset: float,
+                      what: str) -> list[str]:
+    """TOML lines of one connection's conversion, leaving to the units what they derive."""
+    try:
+        derived = convert_units(source_unit, target_unit)
+    except UnitDimensionError:
+        derived = None
+    lines = []
+    if derived is not None and math.isclose(derived[0], scale, rel_tol=1e-12) and (
+            offset != 0.0 or derived[1] == 0.0):
+        lines.append(f"# same unit ({source_unit.name})" if source_unit.name == target_unit.name
+                     else f"# scale {derived[0]:.10g} from the unitDefinitions "
+                          f"({source_unit.name} -> {target_unit.name})")
+    else:
+        lines.append(f"scale = {_toml_number(scale)}   # {what}")
+    if offset != 0.0:
+        lines.append(f"offset = {_toml_number(offset)}   # takes off the datum")
+    return lines
+
+
+def _write_scenario(path: Path, plant_ref: str | Path, plant_path: Path, input_name: str,
+                    output_name: str, controller_fmu: Path, plant: FMUDescription,
+                    identified: Identified, tuned: TunedController, spec: Spec,
+                    target: float, h: float, T: float,
+                    parameters: Mapping[str, Any] | None) -> Path:
+    """Write the closed-loop scenario: controller FMU, plant FMU, reference, metrics."""
+    controller = FMUDescription(controller_fmu)
+    response, model, si = identified.response, identified.model, identified.si
+    fy = response.output_unit.factor if response.output_unit else 1.0
+    oy = response.output_unit.offset if response.output_unit else 0.0
+    fu = response.input_unit.factor if response.input_unit else 1.0
+    datum_offset = oy - si.y_eq  # controller input = fy y + oy - y_eq(SI)
+    ref = str(plant_ref)
+    if not ref.startswith("thirdparty:"):
+        try:
+            ref = os.path.relpath(plant_path.resolve(), path.parent.resolve())
+        except ValueError:  # another drive
+            ref = str(plant_path.resolve())
+    y_unit = response.output_unit_name or "(no unit)"
+    u_unit = response.input_unit_name or "(no unit)"
+    stop = T * math.ceil(2.5 * spec.settling / T)
+    p = tuned.prediction
+    options = ", ".join(f"{k} = {v:.6g}" for k, v in tuned.options.items())
+    lines = [
+        f'title = "{controller.model_identifier}: {tuned.kind} controller tuned by twodof '
+        f'design for {plant.model_identifier}"',
+        'description = """',
+        f"Written by `twodof design` (twodof {_version()}). Plant {plant_path.name}: "
+        f"{input_name} [{u_unit}] -> {output_name} [{y_unit}].",
+        f"Identified ({response.t.size} samples, {response.t[1] - response.t[0]:g} s): "
+        f"{_model_text(model)}; fit {model.fit:.3f} %.",
+        f"In SI: {_model_text(si)}.",
+        f"Design ({tuned.kind}, {tuned.candidates} candidates simulated): {options}.",
+        f"Predicted on the model: settling {p.settling_time:.4g} s, overshoot "
+        f"{p.overshoot:.3g} %, |u| <= {p.peak_effort / fu:.4g} {u_unit}.",
+        f"Requested: settling <= {spec.settling:g} s, overshoot <= {spec.overshoot:g} %, "
+        f"|u| <= {spec.limit / fu:g} {u_unit}, step {(spec.step / fy):g} {y_unit}.",
+        '"""',
+        "",
+        "[simulation]",
+        f"step = {_toml_number(h)}",
+        f"stop_time = {_toml_number(stop)}",
+        'order = "gauss-seidel"',
+        "",
+        "[fmus.controller]",
+        f'fmu = "{controller_fmu.name}"',
+        'role = "controller"',
+        f"period = {_toml_number(T)}",
+        "",
+        "[fmus.plant]",
+        f'fmu = "{ref}"',
+        'role = "plant"',
+        f"period = {_toml_number(h)}",
+    ]
+    if parameters:
+        items = ", ".join(f'"{k}" = {_toml_value(v)}' for k, v in parameters.items())
+        lines.append(f"parameters = {{ {items} }}")
+    y_var = plant.variables[output_name]
+    u_var = plant.variables[input_name]
+    lines += [
+        "", "[sources.r]", 'kind = "constant"',
+        f"value = {_toml_number(target)}   # {y_unit}, absolute: a step from "
+        f"{response.y[0]:.6g}",
+        "", "[[connections]]", 'from = "r"', 'to = "controller.r"',
+        f"scale = {_toml_number(fy)}   # the reference is in the plant's {y_unit}",
+    ]
+    if datum_offset != 0.0:
+        lines.append(f"offset = {_toml_number(datum_offset)}   # takes off the datum")
+    lines += ["", "[[connections]]", f'from = "plant.{output_name}"', 'to = "controller.y"']
+    lines += _conversion_lines(plant.units.get(y_var.unit or ""),
+                               controller.units.get(controller.variables["y"].unit or ""),
+                               fy, datum_offset, f"{y_unit} as the controller's rad")
+    lines += ["", "[[connections]]", 'from = "controller.u"', f'to = "plant.{input_name}"']
+    lines += _conversion_lines(controller.units.get(controller.variables["u"].unit or ""),
+                               plant.units.get(u_var.unit or ""), 1.0 / fu, 0.0,
+                               f"the controller's V stand for the plant's {u_unit}")
+    lines += ["", "[metrics]", 'reference = "r"', f'output = "plant.{output_name}"',
+              'effort = "controller.u"', ""]
+    path.write_text("\n".join(lines), encoding="utf-8")
+    return path
+
+
+def _toml_value(value: Any) -> str:
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, int | float):
+        return _toml_number(float(value)) if isinstance(value, float) else str(value)
+    return '"' + str(value).replace("\\", "\\\\").replace('"', '\\"') + '"'
+
+
+def _model_text(model: Any) -> str:
+    """``y'' = -20 y' + 300 u (y in rad, u in V), y_eq = 0.218`` for a model."""
+    units = (f"y in {model.y_unit or 'no unit'}, u in {model.u_unit or 'no unit'}"
+             if model.y_unit or model.u_unit else "no units declared")
+
+    def term(coefficient: float, what: str, first: bool = False) -> str:
+        sign = "-" if coefficient < 0 else ("" if first else "+")
+        return f"{sign} {abs(coefficient):.6g} {what}".lstrip() if first else \
+            f" {sign} {abs(coefficient):.6g} {what}"
+
+    rhs = {"integrator": term(model.b, "u", True),
+           "first_order": term(model.a0, "(y - y_eq)", True) + term(model.b, "u"),
+           "integrator_lag": term(model.a1, "y'", True) + term(model.b, "u"),
+           "second_order": term(model.a1, "y'", True) + term(model.a0, "(y - y_eq)")
+           + term(model.b, "u")}[model.structure]
+    lhs = "y'" if model.order == 1 else "y''"
+    delay = f", dead time {model.delay:g} s" if model.delay else ""
+    return f"{lhs} = {rhs.replace('- ', '-', 1) if rhs.startswith('- ') else rhs} " \
+           f"({units}), y_eq = {model.y_eq:.6g}{delay}"
+
+
+def _version() -> str:
+    from twodof import __version__
+
+    return __version__
+
+
+def _measure(scenario: Path, out: Path, fmu_dir: Path | None, fu: float) -> dict[str, float]:
+    """Run the scenario on the plant FMU; its settling time, overshoot [%], peak input."""
+    from twodof.api import run
+
+    result = run(scenario, out=out, progress=False, fmus=fmu_dir)
+    values = {row.metric: float(row.value) for row in result.metrics.itertuples()}
+    return {"settling_time": values["settling_time"],
+            "overshoot": 100.0 * values["overshoot"],
+            "peak_effort": values["peak_effort"] / fu}
+
+
+def describe_model(identified: Identified, what: str) -> list[str]:
+    """Return the lines describing an identified model: plant units, SI, derived figures.
+
+    Natural frequency, damping and static gain are printed only for a stable second-order
+    model; a time constant only for a stable lag; nothing derived for an integrator.
+    """
+    m, si = identified.model, identified.si
+    others = ", ".join(f"{c.structure} {c.fit:.2f} %" for c in identified.candidates
+                       if c.structure != m.structure)
+    lines = [f"{what}: {m.structure} model, fit {m.fit:.4f} % (others: {others or 'none'})",
+             f"  in the plant's units: {_model_text(m)}", f"  in SI: {_model_text(si)}"]
+    if math.isfinite(si.natural_frequency):
+        lines.append(f"  natural frequency {si.natural_frequency:.6g} rad/s, damping ratio "
+                     f"{si.damping_ratio:.4g}, static gain {si.static_gain:.6g}")
+    elif math.isfinite(si.time_constant):
+        lines.append(f"  time constant {si.time_constant:.6g} s")
+    if m.integrating:
+        lines.append(f"  integrating: no rest output; the datum y_eq = {m.y_eq:.6g} is the "
+                     f"initial output")
+    elif m.order == 2 and not m.a0 < 0:
+        lines.append("  a0 >= 0: no stable equilibrium, so no natural frequency, damping "
+                     "ratio or static gain")
+    return lines
+
+
+def describe(result: DesignResult) -> list[str]:
+    """Return the lines ``twodof design`` prints: model, design, files, the spec check."""
+    tuned, m = result.tuned, result.identified.model
+    lines = describe_model(result.identified, "identified")
+    options = ", ".join(f"{k} = {v:.6g}" for k, v in tuned.options.items())
+    p = tuned.prediction
+    lines += [f"design: {tuned.kind} ({tuned.fmu}), {options} ({tuned.candidates} designs "
+              f"simulated on the model)",
+              f"  predicted: settling {p.settling_time:.4g} s, overshoot {p.overshoot:.3g} %",
+              f"wrote {result.controller_fmu}", f"wrote {result.scenario}"]
+    if result.measured:
+        req, got = result.requested, result.measured
+        verdict = "met" if result.met else "NOT met"
+        lines.append(f"on the plant FMU: specs {verdict}")
+        for key, label, unit in (("settling_time", "settling time", "s"),
+                                 ("overshoot", "overshoot", "%"),
+                                 ("peak_effort", "peak input", m.u_unit or "")):
+            ok = got[key] <= req[key]
+            lines.append(f"  {label:<13} {got[key]:.4g} {unit} (requested <= {req[key]:.4g}; "
+                         f"{'margin' if ok else 'MISSED by'} {abs(req[key] - got[key]):.3g})")
+    return lines
+
+
+# the errors a design can end with, reported in one line by the command
+DESIGN_ERRORS = (IdentificationError, TuningError)
