@@ -47,7 +47,28 @@ def bad_dir(fmu_dir: Path, thirdparty: Path, tmp_path_factory: pytest.TempPathFa
                     'numberOfEventIndicators="0"><ModelVariables/></fmiModelDescription>')
     shutil.copy(thirdparty / "FMU3Model.fmu", bad / "fmi3.fmu")
     write_model_exchange_only(thirdparty / "Mass_Damper.fmu", bad / "me_only.fmu")
+    _declare_feedthrough(fmu_dir / "native" / "FaultInjector.fmu", bad / "feedthrough.fmu")
     return bad
+
+
+def _declare_feedthrough(source: Path, target: Path) -> None:
+    """Copy the fault injector, declaring its output ``y`` directly dependent on ``u``.
+
+    (It is a pass-through, so the declaration is true of its equations; ours declare no
+    feedthrough because the injector holds ``y`` over the step.)
+    """
+    with zipfile.ZipFile(source) as src, zipfile.ZipFile(target, "w") as dst:
+        for item in src.infolist():
+            data = src.read(item)
+            if item.filename == "modelDescription.xml":
+                text = data.decode()
+                names = re.findall(r'<ScalarVariable name="([^"]+)"', text)
+                u = names.index("u") + 1
+                text, n = re.subn(r'(<Outputs>\s*<Unknown index="\d+") dependencies=""',
+                                  rf'\1 dependencies="{u}"', text)
+                assert n == 1
+                data = text.encode()
+            dst.writestr(item, data)
 
 
 def _cli(*args: str, fmu_dir: Path) -> subprocess.CompletedProcess:
@@ -70,7 +91,9 @@ def test_the_corpus_covers_every_kind_of_bad_input() -> None:
         "unknown_variable", "wrong_causality", "type_mismatch", "period_not_multiple",
         "zero_step", "negative_step", "nan_step", "infinite_stop_time", "negative_stop_time",
         "nan_limit", "infinite_limit", "inverted_limits", "negative_resolution", "nan_gain",
-        "infinite_gain"}
+        "infinite_gain", "int32_overflow", "huge_integer", "overflowing_stop_time",
+        "subnormal_step", "role_number", "start_after_stop", "deep_nesting",
+        "case_unknown_component", "algebraic_loop"}
 
 
 @pytest.mark.parametrize("path", CORPUS, ids=lambda p: p.stem)

@@ -11,9 +11,9 @@ from __future__ import annotations
 
 import argparse
 import logging
+import math
 import os
 import sys
-import tomllib
 from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING
@@ -233,6 +233,8 @@ def _fetch(args: argparse.Namespace) -> int:
 
 
 def _list_directory(directory: Path, heading: str) -> None:
+    from twodof.scenario import read_toml
+
     files = sorted(directory.glob("*.toml"))
     if not files:
         raise ConfigError("no scenario files (*.toml) here", file=str(directory))
@@ -240,11 +242,12 @@ def _list_directory(directory: Path, heading: str) -> None:
     width = max(len(f.stem) for f in files)
     for f in files:
         try:
-            data = tomllib.loads(f.read_text(encoding="utf-8"))
-            cases = ", ".join(data.get("cases", {})) or "base"
-            print(f"  {f.stem:<{width}}  {data.get('title', '')}  [cases: {cases}]")
-        except (OSError, UnicodeDecodeError, tomllib.TOMLDecodeError) as exc:
-            print(f"  {f.stem:<{width}}  (unreadable: {exc})")
+            data = read_toml(f)
+            cases = data.get("cases", {})
+            names = ", ".join(cases) if isinstance(cases, dict) else "?"
+            print(f"  {f.stem:<{width}}  {data.get('title', '')}  [cases: {names or 'base'}]")
+        except ConfigError as exc:
+            print(f"  {f.stem:<{width}}  (unreadable: {exc.reason})")
 
 
 def _list(args: argparse.Namespace) -> int:
@@ -468,6 +471,26 @@ def _log_to_stderr() -> None:
         log.propagate = False
 
 
+#: command-line numbers that must be positive (None: not given)
+_POSITIVE_OPTIONS = {"timeout": "--timeout", "settling": "--settling", "rate": "--rate",
+                     "limit": "--limit", "duration": "--duration", "period": "--period"}
+
+
+def _check_options(args: argparse.Namespace) -> None:
+    """Refuse option values argparse lets through: a NaN or negative timeout, no workers."""
+    for attr, flag in _POSITIVE_OPTIONS.items():
+        value = getattr(args, attr, None)
+        if value is not None and not (math.isfinite(value) and value > 0):
+            raise ConfigError("must be a finite number > 0", key=flag, value=value)
+    workers = getattr(args, "workers", None)
+    if workers is not None and workers < 1:
+        raise ConfigError("must be >= 1 (leave it out for one worker per core)",
+                          key="--workers", value=workers)
+    seed = getattr(args, "seed", None)
+    if seed is not None and not 0 <= seed < 2**63:
+        raise ConfigError("must be an integer in [0, 2**63)", key="--seed", value=seed)
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``twodof`` command; returns the exit status."""
     args = _parser().parse_args(argv)
@@ -476,6 +499,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     os.environ.setdefault("MPLBACKEND", "Agg")
     _log_to_stderr()
     try:
+        _check_options(args)
         return args.func(args)
     except (ConfigError, FMULoadError) as exc:
         if args.debug:

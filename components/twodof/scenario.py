@@ -525,14 +525,7 @@ def load_scenario(path: Path | str, fmu_dir: Path | str | None = None,
     fmu_dir = given_fmu_dir if given_fmu_dir is not None else default_fmu_dir()
     overrides = dict(overrides or {})
     shown = str(path)
-    try:
-        data = tomllib.loads(path.read_text(encoding="utf-8"))
-    except FileNotFoundError:
-        raise ConfigError("no such scenario file", file=shown) from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise ConfigError(f"cannot read: {exc}", file=shown) from None
-    except tomllib.TOMLDecodeError as exc:
-        raise ConfigError(f"invalid TOML: {exc}", file=shown) from None
+    data = read_toml(path)
     try:
         _unknown_keys(data, _TOP_KEYS, "")
         cases_table = _table(data.get("cases", {}), "cases")
@@ -553,6 +546,7 @@ def load_scenario(path: Path | str, fmu_dir: Path | str | None = None,
         try:
             override = _table(override, f"cases.{name}")
             _unknown_keys(override, _CASE_KEYS, f"cases.{name}.")
+            _check_case_components(name, override, base)
             case = _case(name, _overridden(_merge(base, override), overrides), path.parent,
                          fmu_dir, backend)
         except ConfigError as exc:
@@ -570,6 +564,49 @@ def load_scenario(path: Path | str, fmu_dir: Path | str | None = None,
         overrides=overrides,
         backend=backend,
     )
+
+
+def read_toml(path: Path) -> dict[str, Any]:
+    """Read a scenario file: UTF-8 (a byte-order mark is allowed), TOML 1.0.
+
+    Raises
+    ------
+    ConfigError
+        One line: missing, unreadable, not UTF-8, invalid TOML, or nested too deep.
+    """
+    shown = str(path)
+    try:
+        return tomllib.loads(path.read_text(encoding="utf-8-sig"))
+    except FileNotFoundError:
+        raise ConfigError("no such scenario file", file=shown) from None
+    except IsADirectoryError:
+        raise ConfigError("is a directory, not a scenario file", file=shown) from None
+    except (OSError, UnicodeDecodeError) as exc:
+        raise ConfigError(f"cannot read: {exc}", file=shown) from None
+    except tomllib.TOMLDecodeError as exc:
+        raise ConfigError(f"invalid TOML: {exc}", file=shown) from None
+    except RecursionError:
+        raise ConfigError("invalid TOML: arrays or tables nested too deep to read",
+                          file=shown) from None
+
+
+def _check_case_components(name: str, override: Mapping[str, Any],
+                           base: Mapping[str, Any]) -> None:
+    """Refuse a case that sets something of a component the scenario does not have.
+
+    A case may add a component (a table with its ``fmu``); anything else under an unknown
+    name is a typo or a component removed from the base.
+    """
+    fmus = override.get("fmus", {})
+    if not isinstance(fmus, Mapping):
+        return
+    known = list(base.get("fmus", {})) if isinstance(base.get("fmus"), Mapping) else []
+    for component, spec in fmus.items():
+        if component not in known and not (isinstance(spec, Mapping) and "fmu" in spec):
+            raise ConfigError(f"no component {component!r} in the scenario (components: "
+                              f"{', '.join(known)}){did_you_mean(component, known)}; a case "
+                              f"that adds a component gives its fmu",
+                              key=f"cases.{name}.fmus.{component}")
 
 
 def _overridden(data: dict[str, Any], overrides: Mapping[str, Any]) -> dict[str, Any]:
@@ -672,7 +709,7 @@ def _case_table(given: str, resolved: str, mtime_ns: int, size: int, case: str |
     """
     path = Path(given)
     scenario = load_scenario(path, fmu_dir, backend=backend)  # checks the whole file once
-    data = tomllib.loads(path.read_text(encoding="utf-8"))
+    data = read_toml(path)
     cases = dict(data.get("cases", {}))
     base = {k: v for k, v in data.items() if k not in ("cases", "plot")}
     if case is None:

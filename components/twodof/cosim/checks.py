@@ -29,6 +29,8 @@ _PERIOD_RTOL = 1e-9
 _log = logging.getLogger("twodof")
 #: ports already reported as having no unit in this process (a sweep checks a loop per run)
 _WARNED_UNITLESS: set[tuple[str, str]] = set()
+#: inputs already reported as unconnected in this process, by FMU file and port
+_WARNED_UNCONNECTED: set[tuple[str, str]] = set()
 
 
 def available_memory() -> int | None:
@@ -55,11 +57,60 @@ def _size(n: int) -> str:
     raise AssertionError("unreachable")
 
 
+#: Most ticks a run may have: beyond 2**53 consecutive tick counts are no longer exact
+#: doubles (and such a run would take centuries).
+MAX_TICKS = 2**53
+#: fmi2Integer is a 32-bit int
+_INT32 = (-(2**31), 2**31 - 1)
+
+
+def _finite(value: Any) -> bool:
+    """Whether a number is finite as a double (a 400-digit integer is not)."""
+    try:
+        return math.isfinite(value)
+    except OverflowError:
+        return False
+
+
 def _positive(value: Any, key: str, what: str) -> float:
-    if isinstance(value, bool) or not isinstance(value, int | float) or not math.isfinite(value) \
+    if isinstance(value, bool) or not isinstance(value, int | float) or not _finite(value) \
             or value <= 0:
-        raise ConfigError(f"{what} must be a finite number > 0", key=key, value=value)
+        raise ConfigError(f"{what} must be a finite number > 0", key=key, value=_short(value))
     return float(value)
+
+
+def _short(value: Any) -> Any:
+    """Show a value in a message: a huge integer by its size, not its digits."""
+    if isinstance(value, int) and not isinstance(value, bool) and abs(value) >= 10**20:
+        return f"<an integer of {len(str(abs(value)))} digits>"
+    return value
+
+
+def _find_cycle(edges: dict[str, list[str]]) -> list[str] | None:
+    """Return one cycle of the directed graph ``edges`` (iterative DFS), or None."""
+    state: dict[str, int] = {}  # 1: on the current path, 2: done
+    for start in list(edges):
+        if state.get(start):
+            continue
+        path: list[str] = []
+        stack: list[tuple[str, int]] = [(start, 0)]
+        while stack:
+            node, i = stack.pop()
+            if i == 0:
+                state[node] = 1
+                path.append(node)
+            successors = edges.get(node, [])
+            if i < len(successors):
+                stack.append((node, i + 1))
+                nxt = successors[i]
+                if state.get(nxt) == 1:
+                    return path[path.index(nxt):]
+                if not state.get(nxt):
+                    stack.append((nxt, 0))
+            else:
+                state[node] = 2
+                path.pop()
+    return None
 
 
 class CheckedLoop:
@@ -93,14 +144,26 @@ class CheckedLoop:
         self.engine = self._check_engine(loop.engine if engine is None else engine)
         k = loop.key_prefix
         self.step = _positive(loop.step, f"{k}step", "base step")
-        if not (isinstance(loop.start_time, int | float) and math.isfinite(loop.start_time)):
-            raise ConfigError("start time must be finite", key=f"{k}start_time",
-                              value=loop.start_time)
+        if isinstance(loop.start_time, bool) or not (
+                isinstance(loop.start_time, int | float) and _finite(loop.start_time)):
+            raise ConfigError("start time must be a finite number", key=f"{k}start_time",
+                              value=_short(loop.start_time))
         stop = _positive(loop.stop_time, f"{k}stop_time", "stop time") if loop.start_time == 0 \
             else loop.stop_time
+        if loop.start_time != 0 and not _finite(stop):
+            raise ConfigError("stop time must be a finite number", key=f"{k}stop_time",
+                              value=_short(stop))
+        if stop <= loop.start_time:
+            raise ConfigError(f"stop time must be after the start time "
+                              f"({loop.start_time:g} s)", key=f"{k}stop_time", value=stop)
         duration = _positive(stop - loop.start_time, f"{k}stop_time",
                              "stop time - start time")
-        self.n_ticks = round(duration / self.step)
+        ticks = duration / self.step
+        if not ticks <= MAX_TICKS:  # also inf
+            raise ConfigError(f"(stop time - start time) / step = {ticks:.3g} ticks, more "
+                              f"than the {MAX_TICKS:.3g} a run can count exactly: use a larger "
+                              f"step or a shorter run", key=f"{k}stop_time", value=loop.stop_time)
+        self.n_ticks = round(ticks)
         if abs(self.n_ticks * self.step - duration) > _PERIOD_RTOL * duration:
             raise ConfigError(f"stop time is not a whole number of base steps "
                               f"({self.step:g} s)", key=f"{k}stop_time", value=loop.stop_time)
@@ -120,9 +183,12 @@ class CheckedLoop:
         self.connections: list[Connection] = [
             self._check_connection(conn, conn.key or f"connections[{i}]")
             for i, conn in enumerate(loop.connections)]
-        self._warn_unitless()
+        self._check_algebraic_loops()
         self.record_columns = self._record_columns()
         self._limit_columns = self._check_limits()
+        # warnings last: a loop that fails a check gets its one error line and nothing else
+        self._warn_unitless()
+        self._warn_unconnected()
 
     def _check_order(self) -> None:
         """Check that an explicit order names every component exactly once."""
@@ -171,11 +237,15 @@ class CheckedLoop:
             if comp.name in self.descriptions or comp.name in self.loop.sources:
                 raise ConfigError("name is used twice (components and sources share names)",
                                   key=key, value=comp.name)
-            if comp.role not in ROLES:
+            if not isinstance(comp.role, str) or comp.role not in ROLES:
                 raise ConfigError(f"unknown role (allowed: {', '.join(ROLES)})"
-                                  f"{did_you_mean(comp.role, ROLES)}", key=f"{key}.role",
+                                  f"{did_you_mean(str(comp.role), ROLES)}", key=f"{key}.role",
                                   value=comp.role)
-            path = Path(comp.fmu).resolve()
+            try:
+                path = Path(comp.fmu).resolve()
+            except (OSError, RuntimeError) as exc:  # a symlink loop
+                raise ConfigError(f"cannot resolve the FMU path: {exc}", key=f"{key}.fmu",
+                                  value=str(comp.fmu)) from None
             if path not in by_path:
                 try:
                     by_path[path] = (self.pool.description(path) if self.pool is not None
@@ -255,10 +325,37 @@ class CheckedLoop:
         }[var.type]
         if not ok:
             raise ConfigError(f"{name!r} of FMU {comp.name!r} is {var.type}; got "
-                              f"{type(value).__name__}", key=key, value=value)
-        if var.type == "Real" and math.isnan(value):
+                              f"{type(value).__name__}", key=key, value=_short(value))
+        if var.type == "Real" and isinstance(value, float) and math.isnan(value):
             raise ConfigError(f"{name!r} of FMU {comp.name!r} must not be NaN", key=key,
                               value=value)
+        if var.type == "Real" and isinstance(value, int) and not _finite(value):
+            raise ConfigError(f"{name!r} of FMU {comp.name!r} is too large for a double "
+                              f"(beyond 1.8e308)", key=key, value=_short(value))
+        if var.type in ("Integer", "Enumeration") and not _INT32[0] <= value <= _INT32[1]:
+            raise ConfigError(f"{name!r} of FMU {comp.name!r} is a 32-bit fmi2Integer: "
+                              f"{_INT32[0]} ... {_INT32[1]}", key=key, value=_short(value))
+        self._check_declared_range(desc, var, value, key)
+
+    @staticmethod
+    def _check_declared_range(desc: FMUDescription, var: Any, value: Any, key: str) -> None:
+        """Refuse a number outside the variable's declared ``min`` / ``max``."""
+        if var.type not in ("Real", "Integer", "Enumeration"):
+            return
+        declared = next((v for v in desc.model_description.modelVariables
+                         if v.name == var.name), None)
+        limits = []
+        for bound, default in (("min", -math.inf), ("max", math.inf)):
+            text = getattr(declared, bound, None) if declared is not None else None
+            try:
+                limits.append(float(text) if text not in (None, "") else default)
+            except (TypeError, ValueError):
+                limits.append(default)
+        lo, hi = limits
+        if not lo <= value <= hi:
+            raise ConfigError(f"{var.causality} {var.name} = {_short(value)} is outside its "
+                              f"range [{lo:g}, {hi:g}] (declared by FMU {desc.path.name})",
+                              key=key, value=_short(value))
 
     def _split(self, ref: str, key: str) -> tuple[str, str]:
         comp, sep, var = ref.partition(".")
@@ -391,6 +488,60 @@ class CheckedLoop:
                               key=f"{key}.scale", value=conn.scale)
         return dataclasses.replace(conn, scale=scale,
                                    offset=conn.offset if conn.offset != 0.0 else offset)
+
+    def _warn_unconnected(self) -> None:
+        """One warning line listing inputs no connection drives and no parameter sets."""
+        unset = []
+        for comp in self.loop.components:
+            desc = self.descriptions[comp.name]
+            given = {self.real_name(comp.name, n) for n in comp.parameters}
+            port_of = self._port_of.get(comp.name, {})
+            for var in desc.variables.values():
+                shown = f"{comp.name}.{port_of.get(var.name, var.name)}"
+                if (var.causality == "input" and shown not in self._inputs_driven
+                        and f"{comp.name}.{var.name}" not in self._inputs_driven
+                        and var.name not in given):
+                    unset.append((str(desc.path), shown, var.start))
+        fresh = [u for u in unset if u[:2] not in _WARNED_UNCONNECTED]
+        if fresh:
+            _WARNED_UNCONNECTED.update(u[:2] for u in fresh)
+            _log.warning("inputs not connected, left at their start values: %s (connect "
+                         "them or set them in parameters)",
+                         ", ".join(f"{name} = {start}" for _, name, start in fresh))
+
+    def _check_algebraic_loops(self) -> None:
+        """Refuse a cycle of connections through outputs that declare direct feedthrough.
+
+        An FMU's ``ModelStructure`` says which inputs each output depends on directly. A
+        cycle of connections in which every FMU passes its input straight to its output is
+        an algebraic loop: a co-simulation master without iteration breaks it with a
+        communication step of delay, silently changing the loop. None of our FMUs has
+        feedthrough; an output without the ``dependencies`` attribute (unknown) is taken
+        as having none.
+        """
+        edges: dict[str, list[str]] = {}
+        for conn in self.connections:
+            if conn.source not in self.loop.sources:
+                edges.setdefault(self._real_ref(conn.source), []).append(
+                    self._real_ref(conn.target))
+        for comp in self.loop.components:
+            md = self.descriptions[comp.name].model_description
+            for unknown in md.outputs:
+                for dep in unknown.dependencies or ():
+                    if dep.causality == "input":
+                        edges.setdefault(f"{comp.name}.{dep.name}", []).append(
+                            f"{comp.name}.{unknown.variable.name}")
+        cycle = _find_cycle(edges)
+        if cycle:
+            raise ConfigError(f"algebraic loop: {' -> '.join([*cycle, cycle[0]])} (the FMUs "
+                              f"declare direct feedthrough on it; co-simulation would add a "
+                              f"step of delay silently): break the loop or use an FMU "
+                              f"without feedthrough there", key=f"{self.loop.key_prefix}"
+                              f"connections")
+
+    def _real_ref(self, ref: str) -> str:
+        comp, _, var = ref.partition(".")
+        return f"{comp}.{self.real_name(comp, var)}"
 
     def _warn_unitless(self) -> None:
         """One warning line listing the connected ports that declare no unit (once each)."""
