@@ -6,8 +6,8 @@ import difflib
 from collections.abc import Iterable
 from typing import Any
 
-__all__ = ["ConfigError", "FMUCallError", "FMULoadError", "RunTimeoutError", "TwodofError",
-           "did_you_mean"]
+__all__ = ["ConfigError", "FMUCallError", "FMULoadError", "ResultWriteError", "RunTimeoutError",
+           "TwodofError", "did_you_mean"]
 
 _UNSET: Any = object()
 
@@ -117,3 +117,20 @@ class RunTimeoutError(TwodofError, TimeoutError):
         self.results: Any = None
         super().__init__(f"timed out: still running after {limit:g} s of wall-clock time, "
                          f"at t = {time:.9g} s")
+
+
+class ResultWriteError(TwodofError, OSError):
+    """Results could not be written (disk full, read-only, a path in the way).
+
+    The file holds every complete block written before (a failed block is cut off), so
+    what was computed so far is readable; the message names the file and the reason.
+
+    Attributes
+    ----------
+    path : str
+        The file or directory that could not be written.
+    """
+
+    def __init__(self, path: object, reason: str):
+        self.path = str(path)
+        super().__init__(f"cannot write the results to {self.path}: {reason}")

@@ -27,7 +27,8 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 import pandas as pd
 
-from twodof.errors import ConfigError
+from twodof.errors import ConfigError, ResultWriteError
+from twodof.safe_files import DirectoryLock, append_block, write_text
 
 if TYPE_CHECKING:
     from twodof.cosim.master import Master
@@ -64,14 +65,22 @@ class OutputDirectory:
                               "directory (a previous run's directory is replaced whole)",
                               key="--out", value=str(self.path))
         self.staging = self.path.parent / f".{self.path.name}.partial-{os.getpid()}"
+        self.lock = DirectoryLock(self.path, "--out")
 
     def __enter__(self) -> Path:
-        shutil.rmtree(self.staging, ignore_errors=True)
         try:
+            self.path.parent.mkdir(parents=True, exist_ok=True)
+        except OSError as exc:
+            raise ConfigError(f"cannot create the output directory: {exc.strerror or exc}",
+                              key="--out", value=str(self.path)) from None
+        self.lock.acquire()  # one run at a time into one directory
+        try:
+            shutil.rmtree(self.staging, ignore_errors=True)
             self.staging.mkdir(parents=True)
             (self.staging / MARKER).write_text("results of `twodof run`; this directory is "
                                                "replaced whole by the next run into it\n")
         except OSError as exc:
+            self.lock.release()
             raise ConfigError(f"cannot create the output directory: {exc.strerror or exc}",
                               key="--out", value=str(self.path)) from None
         return self.staging
@@ -81,14 +90,28 @@ class OutputDirectory:
         self.commit()
 
     def commit(self) -> None:
-        """Replace ``path`` by the staging directory (the old one is removed)."""
-        if not self.staging.is_dir():
-            return
-        old = self.path.parent / f".{self.path.name}.old-{os.getpid()}"
-        if self.path.exists():
-            self.path.rename(old)
-        self.staging.rename(self.path)
-        shutil.rmtree(old, ignore_errors=True)
+        """Replace ``path`` by the staging directory (the old one is removed); unlock.
+
+        Raises
+        ------
+        ResultWriteError
+            The directory could not be replaced (the results stay in the staging folder,
+            which the message names).
+        """
+        try:
+            if not self.staging.is_dir():
+                return
+            old = self.path.parent / f".{self.path.name}.old-{os.getpid()}"
+            try:
+                if self.path.exists():
+                    self.path.rename(old)
+                self.staging.rename(self.path)
+            except OSError as exc:
+                raise ResultWriteError(self.path, f"{exc.strerror or exc}; the results are in "
+                                                  f"{self.staging}") from None
+            shutil.rmtree(old, ignore_errors=True)
+        finally:
+            self.lock.release()
 
 
 def json_value(value: Any) -> Any:
@@ -111,8 +134,11 @@ class TimeseriesWriter:
         self.columns = ["time"]
         for master in masters:
             self.columns += [c for c in master.record_columns if c not in self.columns]
-        path.parent.mkdir(parents=True, exist_ok=True)
-        pd.DataFrame(columns=["case", *self.columns]).to_csv(path, index=False)
+        try:
+            path.parent.mkdir(parents=True, exist_ok=True)
+        except OSError as exc:
+            raise ResultWriteError(path.parent, exc.strerror or str(exc)) from None
+        write_text(path, ",".join(_csv_field(c) for c in ["case", *self.columns]) + "\n")
 
     def sink(self, case: str, names: Sequence[str]
              ) -> Callable[[np.ndarray, np.ndarray], None]:
@@ -131,8 +157,7 @@ class TimeseriesWriter:
             block[:, 0] = times
             block[:, where] = rows
             text = "".join(prefix + ",".join(map(repr, row)) + "\n" for row in block.tolist())
-            with self.path.open("a", encoding="utf-8", newline="") as fh:
-                fh.write(text.replace("nan", ""))
+            append_block(self.path, text.replace("nan", ""))  # whole block or nothing
         return write
 
 

@@ -10,8 +10,9 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
+from twodof.cosim import interrupts
 from twodof.cosim.master import Master
-from twodof.errors import ConfigError, FMUCallError, RunTimeoutError
+from twodof.errors import ConfigError, FMUCallError, ResultWriteError, RunTimeoutError
 from twodof.metrics import (
     sine_gains,
     step_metrics,
@@ -222,6 +223,15 @@ def run_scenario(scenario: Scenario, out_dir: Path | str | None = None,
         last good communication point are kept (and written), its status and error
         recorded, and the error propagates with ``results`` set.
     """
+    with interrupts.deferred():  # Ctrl-C stops between steps, never inside a write
+        return _run_scenario(scenario, out_dir, cases, timeout, progress, formats,
+                             stream_bytes)
+
+
+def _run_scenario(scenario: Scenario, out_dir: Path | str | None,
+                  cases: Sequence[str] | None, timeout: float | None,
+                  progress: bool | None, formats: Sequence[str], stream_bytes: int) -> Result:
+    """:func:`run_scenario` with SIGINT deferred."""
     selected = select_cases(scenario, cases)
     # check everything before running
     masters = check_scenario(scenario, selected, streaming=out_dir is not None)
@@ -250,11 +260,18 @@ def run_scenario(scenario: Scenario, out_dir: Path | str | None = None,
     finally:
         bar.close()
         if target is not None and staging is not None:
+            failing = sys.exc_info()[1]
             try:
                 if result.frames:
                     written = write_results(result, staging, formats, timeseries_written=True,
                                             parquet_from_csv=bool(streamed))
                     result.files = [target.path / f.relative_to(staging) for f in written]
+            except OSError as exc:
+                # a full or read-only disk: keep what is written; a second failure of the
+                # same disk must not hide the first error
+                if failing is None:
+                    raise (exc if isinstance(exc, ResultWriteError)
+                           else ResultWriteError(staging, exc.strerror or str(exc))) from None
             finally:
                 target.commit()
     return result
@@ -305,6 +322,7 @@ def _run_case(result: Result, case: Case, master: Master, timeout: float | None,
             result.frames[case.name] = stream.frame()
         elif master.partial_results is not None:
             result.frames[case.name] = master.partial_results
+        metrics[f"{case.name}.status"] = "interrupted"
         raise
     if master.divergence is not None:
         metrics[f"{case.name}.status"] = "diverged"

@@ -18,12 +18,16 @@ interruption), so an interrupted sweep keeps what it finished; ``resume`` skips 
 
 from __future__ import annotations
 
+import contextlib
 import importlib.util
 import itertools
 import json
+import logging
 import math
 import os
 import re
+import signal
+import sys
 import threading
 import time
 from collections.abc import Callable, Iterable, Mapping, Sequence
@@ -36,7 +40,10 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from twodof.errors import ConfigError, RunTimeoutError, TwodofError
+from twodof.errors import ConfigError, ResultWriteError, RunTimeoutError, TwodofError
+from twodof.safe_files import DirectoryLock, append_block, read_jsonl
+
+_log = logging.getLogger("twodof")
 
 __all__ = ["MAX_BATCH", "SweepResult", "Variation", "batches", "parse_vary", "plan_runs",
            "run_batch", "run_one", "run_sweep"]
@@ -91,6 +98,12 @@ def _number(text: str, spec: str) -> float | int:
     return value
 
 
+#: Most runs one sweep plans: its table, its run list and its results must fit in memory
+#: (a million runs of a few metrics each are some hundred MB), and at ~1 ms a run it is
+#: already a quarter of an hour of compute per core.
+MAX_RUNS = 1_000_000
+
+
 def parse_vary(text: str) -> Variation:
     """Parse ``NAME=SPEC``.
 
@@ -108,6 +121,10 @@ def parse_vary(text: str) -> Variation:
         lo, hi, n = float(grid[1]), float(grid[2]), int(grid[3])
         if n < 1 or (n > 1 and not lo < hi):
             raise ConfigError("a grid lo:hi:n needs n >= 1 and lo < hi", key="--vary",
+                              value=text)
+        if n > MAX_RUNS:
+            raise ConfigError(f"a grid of {n} points; a sweep runs at most {MAX_RUNS} "
+                              f"(split it, or sample with --samples)", key="--vary",
                               value=text)
         return Variation(name, tuple(float(v) for v in np.linspace(lo, hi, n)))
     dist = _DIST.match(spec)
@@ -145,14 +162,20 @@ def plan_runs(variations: Sequence[Variation], samples: int | None = None,
         if samples is not None:
             raise ConfigError("--samples is for distributions; a grid runs every point",
                               key="--samples", value=samples)
+        total = math.prod(len(v.values) for v in variations)
+        if total > MAX_RUNS:
+            raise ConfigError(f"the grid has {total} runs "
+                              f"({' x '.join(str(len(v.values)) for v in variations)}); a "
+                              f"sweep runs at most {MAX_RUNS} (split it, or sample with "
+                              f"--samples)", key="--vary", value=names)
         return [dict(zip(names, combo, strict=True))
                 for combo in itertools.product(*(v.values for v in variations))]
     if len(random) != len(variations):
         raise ConfigError("mix of grids and distributions: sample all names or grid all",
                           key="--vary", value=names)
-    if not samples or samples < 1:
-        raise ConfigError("distributions need --samples N (N >= 1)", key="--samples",
-                          value=samples)
+    if not samples or samples < 1 or samples > MAX_RUNS:
+        raise ConfigError(f"distributions need --samples N (1 <= N <= {MAX_RUNS})",
+                          key="--samples", value=samples)
     rng = np.random.default_rng(seed)
     columns = [v.sample(rng, samples) for v in variations]
     return [{n: float(c[i]) for n, c in zip(names, columns, strict=True)}
@@ -229,11 +252,34 @@ def _single(tasks: list[dict[str, Any]], workers: int, scheduler: str | None
         yield run_one(task)
 
 
+def _die_with_parent(parent: int) -> None:
+    """Make a sweep worker end when the sweep does, even one killed with ``kill -9``.
+
+    On Linux the kernel sends the worker SIGKILL when its parent dies
+    (``prctl(PR_SET_PDEATHSIG)``); the parent's pid is checked once after, since it may
+    have died before the call. Elsewhere the workers notice a broken pipe on their next
+    task (multiprocessing's own behaviour).
+    """
+    if not sys.platform.startswith("linux"):
+        return
+    import ctypes
+    import ctypes.util
+
+    try:
+        libc = ctypes.CDLL(ctypes.util.find_library("c") or "libc.so.6", use_errno=True)
+        libc.prctl(1, signal.SIGKILL, 0, 0, 0)  # 1 = PR_SET_PDEATHSIG
+    except (OSError, AttributeError):
+        return
+    if os.getppid() != parent:
+        os._exit(1)
+
+
 def _processes(tasks: list[dict[str, Any]], workers: int, scheduler: str | None
                ) -> Iterable[dict[str, Any]]:
     # spawn: a fresh interpreter per worker (pythonfmu embeds Python; forking a process
     # that already loaded FMUs would share their state)
-    with ProcessPoolExecutor(max_workers=workers, mp_context=get_context("spawn")) as pool:
+    with ProcessPoolExecutor(max_workers=workers, mp_context=get_context("spawn"),
+                             initializer=_die_with_parent, initargs=(os.getpid(),)) as pool:
         futures = [pool.submit(run_batch, batch) for batch in batches(tasks, workers)]
         try:
             for future in as_completed(futures):
@@ -272,12 +318,15 @@ class SweepResult:
 
 
 def _read_done(path: Path) -> dict[int, dict[str, Any]]:
+    """Read the runs already in a sweep's log; a torn last line (a killed sweep) is dropped."""
+    rows, torn = read_jsonl(path)
+    if torn:
+        _log.warning("%s: dropped a torn last line (its run is done again)", path)
     done: dict[int, dict[str, Any]] = {}
-    if path.is_file():
-        for line in path.read_text().splitlines():
-            if line.strip():
-                row = json.loads(line)
-                done[int(row["run"])] = row
+    for number, row in enumerate(rows, 1):
+        if not isinstance(row.get("run"), int):
+            raise ConfigError(f"line {number} has no run number", file=str(path))
+        done[row["run"]] = row
     return done
 
 
@@ -415,61 +464,75 @@ def run_sweep(scenario: Path | str, variations: Sequence[Variation], *,
     log: Path | None = None
     done: dict[int, dict[str, Any]] = {}
     if out is not None:
-        log = out / "runs.jsonl"
-        out.mkdir(parents=True, exist_ok=True)
-        if resume:
-            done = _read_done(log)
-            for index, row in done.items():
-                if index >= len(planned) or any(
-                        not _same(row.get(n), planned[index][n]) for n in names):
-                    raise ConfigError("the sweep in this directory was planned differently "
-                                      "(other --vary, --samples or --seed)", key="--resume",
-                                      value=str(out))
-        elif log.exists():
-            log.unlink()
-    tasks = [{"run": i, "scenario": str(scenario), "case": case, "overrides": o,
-              "fmu_dir": fmu, "timeout": timeout, "backend": backend, "engine": engine}
-             for i, o in enumerate(planned)
-             if i not in done]
-    workers = workers or os.cpu_count() or 1
-    kind = executor or ("dask" if scheduler else "single" if workers == 1 else "processes")
-    if kind == "dask" and importlib.util.find_spec("distributed") is None:
-        raise ConfigError("needs dask.distributed: pip install 'twodof[cluster]'",
-                          key="--scheduler", value=scheduler)
-    units = _column_units(base, names)
-    run = {"single": _single, "processes": _processes, "dask": _dask}[kind]
-    rows = dict(done)
-    failed = sum(r["status"] != "completed" for r in done.values())
-    files: list[Path] = []
-    bar = None
-    if progress:
-        from tqdm import tqdm
+        try:
+            out.mkdir(parents=True, exist_ok=True)
+        except OSError as exc:
+            raise ConfigError(f"cannot create the output directory: {exc.strerror or exc}",
+                              key="--out", value=str(out)) from None
+    # one sweep at a time into one directory (the lock goes with the process)
+    with DirectoryLock(out, "--out") if out is not None else contextlib.nullcontext():
+        if out is not None:
+            log = out / "runs.jsonl"
+            if resume:
+                done = _read_done(log)
+                for index, row in done.items():
+                    if index >= len(planned) or any(
+                            not _same(row.get(n), planned[index][n]) for n in names):
+                        raise ConfigError("the sweep in this directory was planned "
+                                          "differently (other --vary, --samples or --seed)",
+                                          key="--resume", value=str(out))
+            elif log.exists():
+                log.unlink()
+        tasks = [{"run": i, "scenario": str(scenario), "case": case, "overrides": o,
+                  "fmu_dir": fmu, "timeout": timeout, "backend": backend, "engine": engine}
+                 for i, o in enumerate(planned)
+                 if i not in done]
+        workers = workers or os.cpu_count() or 1
+        kind = executor or ("dask" if scheduler else "single" if workers == 1
+                            else "processes")
+        if kind == "dask" and importlib.util.find_spec("distributed") is None:
+            raise ConfigError("needs dask.distributed: pip install 'twodof[cluster]'",
+                              key="--scheduler", value=scheduler)
+        units = _column_units(base, names)
+        run = {"single": _single, "processes": _processes, "dask": _dask}[kind]
+        rows = dict(done)
+        failed = sum(r["status"] != "completed" for r in done.values())
+        files: list[Path] = []
+        bar = None
+        if progress:
+            from tqdm import tqdm
 
-        bar = tqdm(total=len(planned), initial=len(done), unit="run", desc=scenario.stem,
-                   dynamic_ncols=True)
-    last_write = time.monotonic()
-    try:
-        for row in run(tasks, workers, scheduler):
-            rows[row["run"]] = row
-            failed += row["status"] != "completed"
-            if log is not None and out is not None:
-                with log.open("a") as fh:
-                    fh.write(json.dumps(row, default=_json_default) + "\n")
-                if time.monotonic() - last_write > 1.0:
-                    _write_table(_table(rows.values(), names), out, units)
-                    last_write = time.monotonic()
-            if on_row is not None:
-                on_row(row)
+            bar = tqdm(total=len(planned), initial=len(done), unit="run", desc=scenario.stem,
+                       dynamic_ncols=True)
+        last_write = time.monotonic()
+        try:
+            for row in run(tasks, workers, scheduler):
+                rows[row["run"]] = row
+                failed += row["status"] != "completed"
+                if log is not None and out is not None:
+                    append_block(log, json.dumps(row, default=_json_default) + "\n")
+                    if time.monotonic() - last_write > 1.0:
+                        _write_table(_table(rows.values(), names), out, units)
+                        last_write = time.monotonic()
+                if on_row is not None:
+                    on_row(row)
+                if bar is not None:
+                    bar.update(1)
+                    bar.set_postfix(failed=failed)
+        finally:
             if bar is not None:
-                bar.update(1)
-                bar.set_postfix(failed=failed)
-    finally:
-        if bar is not None:
-            bar.close()
-        table = _table(rows.values(), names)
-        if out is not None and rows:
-            files = _write_table(table, out, units)
-    return SweepResult(table, files, len(done), failed, {c: units(c) for c in table.columns})
+                bar.close()
+            table = _table(rows.values(), names)
+            if out is not None and rows:
+                failing = sys.exc_info()[1]
+                try:
+                    files = _write_table(table, out, units)
+                except OSError as exc:  # a full or read-only disk; runs.jsonl has the rows
+                    if failing is None:
+                        raise (exc if isinstance(exc, ResultWriteError) else
+                               ResultWriteError(out, exc.strerror or str(exc))) from None
+        return SweepResult(table, files, len(done), failed,
+                           {c: units(c) for c in table.columns})
 
 
 def _same(a: Any, b: Any) -> bool:

@@ -32,6 +32,7 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
+from twodof.cosim import interrupts
 from twodof.cosim.checks import CheckedLoop, available_memory
 from twodof.cosim.fmu import FMUInstance
 from twodof.cosim.loop import (
@@ -191,6 +192,13 @@ class Master(CheckedLoop):
         values = (c_double * len(names))()
         values_np = np.ctypeslib.as_array(values)
         slots: list[_Slot] = []
+        with interrupts.deferred():
+            return self._run(loop, rec, slots, values, values_np, column, names)
+
+    def _run(self, loop: Loop, rec: _Record, slots: list[_Slot], values: Any,
+             values_np: np.ndarray, column: dict[str, int], names: list[str]) -> pd.DataFrame:
+        """Start the FMUs, step them, and stop cleanly on a failure or a Ctrl-C."""
+        t0 = float(loop.start_time)
         k = 0
         try:
             for comp in self._ordered():
@@ -199,7 +207,10 @@ class Master(CheckedLoop):
             k = self._run_ticks(slots, values, values_np, rec, jacobi=loop.order == "jacobi")
         except (FMUCallError, KeyboardInterrupt, RunTimeoutError) as exc:
             k = self._progress
-            if isinstance(exc, FMUCallError) and self._limit_columns:
+            # a second Ctrl-C inside a pythonfmu FMU's code comes back as its fmi2Fatal: it
+            # is the user's interrupt, not the FMU's failure
+            interrupted = isinstance(exc, KeyboardInterrupt) or interrupts.requested()
+            if isinstance(exc, FMUCallError) and not interrupted and self._limit_columns:
                 # a loop that left its bounds before an FMU failed (e.g. on an infinite
                 # input) has diverged: report that, with the rows up to the crossing
                 bad = self._first_divergent(rec, rec.base, k + 1)
@@ -208,10 +219,13 @@ class Master(CheckedLoop):
                     return rec.frame(bad + 1, names)
             self._flush(rec, k + 1)
             frame = rec.frame(k + 1, names)
+            if interrupted:
+                self.partial_results = frame
+                if isinstance(exc, KeyboardInterrupt):
+                    raise
+                raise KeyboardInterrupt from None
             if isinstance(exc, FMUCallError | RunTimeoutError):
                 exc.results = frame
-            else:
-                self.partial_results = frame
             raise
         finally:
             for slot in slots:
@@ -228,8 +242,9 @@ class Master(CheckedLoop):
         """Hand the rows ``[sunk, stop)`` to the sink (once each)."""
         if self._sink is not None and stop > self._sunk:
             lo, hi = self._sunk - rec.base, stop - rec.base
-            self._sink(rec.times[lo:hi], rec.rows[lo:hi])
-            self._sunk = stop
+            with interrupts.critical():  # a Ctrl-C waits until the block is written
+                self._sink(rec.times[lo:hi], rec.rows[lo:hi])
+                self._sunk = stop
 
     def _advance(self, rec: _Record, k: int, ticks: Any = None) -> None:
         """At tick ``k``, the end of a full block: hand it to the sink, start the next."""
@@ -335,6 +350,7 @@ class Master(CheckedLoop):
         sink_every = self._sink_every if self._sink is not None else 0
         k = 0
         while k < n:
+            interrupts.check()
             if self._limit_columns and k - checked >= LIMIT_CHECK_TICKS:
                 bad = self._first_divergent(rec, checked, k)
                 if bad is not None:
@@ -399,6 +415,8 @@ class Master(CheckedLoop):
         sink_every = self._sink_every if self._sink is not None else 0
         last_check = time.monotonic()
         for k in range(n):
+            if not k % LIMIT_CHECK_TICKS:
+                interrupts.check()
             if self._limit_columns and k - checked >= LIMIT_CHECK_TICKS:
                 bad = self._first_divergent(rec, checked, k)
                 if bad is not None:
