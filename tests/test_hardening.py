@@ -259,3 +259,34 @@ def test_sweep_workers_die_with_a_killed_sweep(fmu_dir: Path, tmp_path: Path) ->
             break
         time.sleep(0.05)
     assert not any(_alive(p) for p in workers), "workers outlived their sweep"
+
+
+def test_isolate_lets_the_timeout_stop_an_fmu_call_that_never_returns(
+        fmu_dir: Path, tmp_path: Path) -> None:
+    from faulty_loop import faulty_scenario_file
+
+    # the native fault injector sleeps an hour inside fmi2DoStep at step 2500
+    path = faulty_scenario_file(tmp_path, fmu_dir, "sleep_at_step = 2500, sleep_seconds = "
+                                "3600.0", stop=20.0, sensor=fmu_dir / "native" /
+                                "FaultInjector.fmu")
+    out = tmp_path / "out"
+    started = time.monotonic()
+    proc = _twodof("run", str(path), "--out", str(out), "--isolate", "--timeout", "5",
+                   "--quiet", fmu_dir=fmu_dir)
+    _, err = proc.communicate(timeout=300)
+    # not an hour: the child was killed at the deadline (the bound only catches a hang)
+    assert time.monotonic() - started < 120
+    assert proc.returncode == 1
+    assert "twodof: error: timed out: still running after 5 s" in err
+    assert json.loads((out / "metrics.json").read_text())["base.status"] == "timeout"
+    frame = _rows_are_clean(out / "timeseries.csv")
+    assert len(frame) in (0, 1024, 2048)  # whole blocks before the hang at row 2500
+
+
+def test_isolated_runs_give_the_same_results(fmu_dir: Path, tmp_path: Path) -> None:
+    from twodof import run
+
+    inside = run(SCENARIO, fmus=fmu_dir, progress=False)
+    isolated = run(SCENARIO, fmus=fmu_dir, progress=False, isolate=True)
+    pd.testing.assert_frame_equal(inside.timeseries, isolated.timeseries, check_exact=True)
+    assert inside.metric_values == isolated.metric_values

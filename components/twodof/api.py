@@ -62,7 +62,7 @@ def run(scenario: str | Path | Scenario, cases: Sequence[str] | None = None,
         overrides: Mapping[str, Any] | None = None, out: str | Path | None = None,
         progress: bool | None = None, *, fmus: str | Path | None = None,
         timeout: float | None = None, formats: Sequence[str] = ("png",),
-        backend: str | None = None) -> Result:
+        backend: str | None = None, isolate: bool = False) -> Result:
     """Run a scenario's cases and return their results.
 
     Parameters
@@ -85,6 +85,9 @@ def run(scenario: str | Path | Scenario, cases: Sequence[str] | None = None,
         Figure formats written to ``out``.
     backend : {"native", "python"}, optional
         Implementation of the built-in FMUs (see :func:`load`).
+    isolate : bool
+        Run each case in a child process, so that ``timeout`` also stops an FMU call
+        that never returns (:mod:`twodof.cosim.isolated`).
 
     Returns
     -------
@@ -109,7 +112,7 @@ def run(scenario: str | Path | Scenario, cases: Sequence[str] | None = None,
     elif overrides:
         scenario = scenario.with_overrides(overrides)
     return run_scenario(scenario, Path(out) if out is not None else None, cases,
-                        timeout=timeout, progress=progress, formats=formats)
+                        timeout=timeout, progress=progress, formats=formats, isolate=isolate)
 
 
 def design_controller(plant: str | Path, input_name: str, output_name: str,

@@ -77,7 +77,7 @@ def _run(args: argparse.Namespace) -> int:
     try:
         result = run_scenario(scenario, out, args.case, timeout=args.timeout,
                               progress=None if not args.quiet else False,
-                              formats=args.format or ["png"])
+                              formats=args.format or ["png"], isolate=args.isolate)
     except (FMUCallError, RunTimeoutError) as exc:
         if args.debug:
             raise
@@ -344,6 +344,9 @@ def _parser() -> argparse.ArgumentParser:
                         "and recorded as timeout")
     p.add_argument("--format", action="append", choices=("png", "svg", "pdf"),
                    help="figure format (repeatable; default png)")
+    p.add_argument("--isolate", action="store_true",
+                   help="run each case in a child process: --timeout then also stops an "
+                        "FMU call that never returns, and an FMU crash ends only its case")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
 
     p = command("check", _check, "check a scenario without running it",

@@ -187,7 +187,7 @@ def run_scenario(scenario: Scenario, out_dir: Path | str | None = None,
                  cases: Sequence[str] | None = None,
                  timeout: float | None = None, progress: bool | None = False,
                  formats: Sequence[str] = ("png",),
-                 stream_bytes: int = STREAM_BYTES) -> Result:
+                 stream_bytes: int = STREAM_BYTES, isolate: bool = False) -> Result:
     """Run the selected cases (default all) and, with ``out_dir``, write the results.
 
     Parameters
@@ -210,6 +210,10 @@ def run_scenario(scenario: Scenario, out_dir: Path | str | None = None,
         (:mod:`twodof.streaming`): its rows go to the files block by block, its metrics
         are computed from disk, and its frame in the result keeps every k-th row (at most
         :data:`~twodof.streaming.PLOT_ROWS`; ``frame.attrs["thinned"] = k``).
+    isolate : bool
+        Run each case in a child process (:mod:`twodof.cosim.isolated`): a ``timeout``
+        then also stops an FMU call that never returns, and an FMU that crashes takes
+        only its case down. Costs a Python start-up per case; same results.
 
     Returns
     -------
@@ -225,12 +229,13 @@ def run_scenario(scenario: Scenario, out_dir: Path | str | None = None,
     """
     with interrupts.deferred():  # Ctrl-C stops between steps, never inside a write
         return _run_scenario(scenario, out_dir, cases, timeout, progress, formats,
-                             stream_bytes)
+                             stream_bytes, isolate)
 
 
 def _run_scenario(scenario: Scenario, out_dir: Path | str | None,
                   cases: Sequence[str] | None, timeout: float | None,
-                  progress: bool | None, formats: Sequence[str], stream_bytes: int) -> Result:
+                  progress: bool | None, formats: Sequence[str], stream_bytes: int,
+                  isolate: bool) -> Result:
     """:func:`run_scenario` with SIGINT deferred."""
     selected = select_cases(scenario, cases)
     # check everything before running
@@ -253,7 +258,8 @@ def _run_scenario(scenario: Scenario, out_dir: Path | str | None,
                 sink = _both(sink, stream.sink)
                 streamed.append(case.name)
             try:
-                _run_case(result, case, master, timeout, bar.sink(sink, case.name), stream)
+                _run_case(result, case, master, timeout, bar.sink(sink, case.name), stream,
+                          isolate)
             finally:
                 if stream is not None:
                     stream.close()
@@ -299,14 +305,20 @@ def _both(first: Callable[[np.ndarray, np.ndarray], None] | None,
 
 def _run_case(result: Result, case: Case, master: Master, timeout: float | None,
               sink: Callable[[np.ndarray, np.ndarray], None] | None,
-              stream: StreamedCase | None = None) -> None:
+              stream: StreamedCase | None = None, isolate: bool = False) -> None:
     """Run one case into ``result``: its frame, status, metrics and their units."""
     metrics = result.metric_values
+    run: Callable[..., Any] = master.run
+    if isolate:
+        from twodof.cosim.isolated import run_isolated
+
+        def run(**options: Any) -> Any:
+            return run_isolated(master, **options)
     try:
         if stream is None:
-            result.frames[case.name] = master.run(timeout=timeout, sink=sink)
+            result.frames[case.name] = run(timeout=timeout, sink=sink)
         else:
-            master.run(timeout=timeout, sink=sink, keep=False)
+            run(timeout=timeout, sink=sink, keep=False)
             result.frames[case.name] = stream.frame()
     except (FMUCallError, RunTimeoutError) as exc:
         if stream is not None:

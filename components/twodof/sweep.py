@@ -26,7 +26,6 @@ import logging
 import math
 import os
 import re
-import signal
 import sys
 import threading
 import time
@@ -40,6 +39,7 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
+from twodof.cosim.isolated import die_with_parent
 from twodof.errors import ConfigError, ResultWriteError, RunTimeoutError, TwodofError
 from twodof.safe_files import DirectoryLock, append_block, read_jsonl
 
@@ -252,34 +252,12 @@ def _single(tasks: list[dict[str, Any]], workers: int, scheduler: str | None
         yield run_one(task)
 
 
-def _die_with_parent(parent: int) -> None:
-    """Make a sweep worker end when the sweep does, even one killed with ``kill -9``.
-
-    On Linux the kernel sends the worker SIGKILL when its parent dies
-    (``prctl(PR_SET_PDEATHSIG)``); the parent's pid is checked once after, since it may
-    have died before the call. Elsewhere the workers notice a broken pipe on their next
-    task (multiprocessing's own behaviour).
-    """
-    if not sys.platform.startswith("linux"):
-        return
-    import ctypes
-    import ctypes.util
-
-    try:
-        libc = ctypes.CDLL(ctypes.util.find_library("c") or "libc.so.6", use_errno=True)
-        libc.prctl(1, signal.SIGKILL, 0, 0, 0)  # 1 = PR_SET_PDEATHSIG
-    except (OSError, AttributeError):
-        return
-    if os.getppid() != parent:
-        os._exit(1)
-
-
 def _processes(tasks: list[dict[str, Any]], workers: int, scheduler: str | None
                ) -> Iterable[dict[str, Any]]:
     # spawn: a fresh interpreter per worker (pythonfmu embeds Python; forking a process
     # that already loaded FMUs would share their state)
     with ProcessPoolExecutor(max_workers=workers, mp_context=get_context("spawn"),
-                             initializer=_die_with_parent, initargs=(os.getpid(),)) as pool:
+                             initializer=die_with_parent, initargs=(os.getpid(),)) as pool:
         futures = [pool.submit(run_batch, batch) for batch in batches(tasks, workers)]
         try:
             for future in as_completed(futures):
