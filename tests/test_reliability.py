@@ -114,6 +114,30 @@ def test_corpus_case_gives_its_one_line_message(path: Path, fmu_dir: Path, bad_d
     assert not (tmp_path / "escaped.txt").exists()
 
 
+INPUT_ERRORS = [p for p in CORPUS if _expectation(p)[0] == 2]
+
+
+@pytest.mark.parametrize("command", ["check", "export-ssp"])
+@pytest.mark.parametrize("path", INPUT_ERRORS, ids=lambda p: p.stem)
+def test_other_commands_give_the_same_line_for_bad_input(
+        path: Path, command: str, fmu_dir: Path, bad_dir: Path, tmp_path: Path,
+        capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch) -> None:
+    """``check`` and ``export-ssp`` read a scenario as ``run`` does: the same one line."""
+    from twodof.cli import main
+
+    _, message = _expectation(path)
+    scenario = tmp_path / path.name
+    scenario.write_text(path.read_text().replace("{FMUS}", str(fmu_dir))
+                        .replace("{BAD}", str(bad_dir)))
+    monkeypatch.setenv("TWODOF_FMU_DIR", str(fmu_dir))
+    extra = ["-o", str(tmp_path / "x.ssp")] if command == "export-ssp" else []
+    assert main([command, str(scenario), *extra]) == 2
+    lines = capsys.readouterr().err.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("twodof: error: "), lines
+    assert re.search(message, lines[0]), lines[0]
+    assert not (tmp_path / "x.ssp").exists()
+
+
 def test_debug_shows_the_traceback(fmu_dir: Path, bad_dir: Path, tmp_path: Path) -> None:
     path = next(p for p in CORPUS if p.stem == "unknown_variable")
     scenario = tmp_path / path.name
