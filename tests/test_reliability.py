@@ -48,6 +48,9 @@ def bad_dir(fmu_dir: Path, thirdparty: Path, tmp_path_factory: pytest.TempPathFa
     shutil.copy(thirdparty / "FMU3Model.fmu", bad / "fmi3.fmu")
     write_model_exchange_only(thirdparty / "Mass_Damper.fmu", bad / "me_only.fmu")
     _declare_feedthrough(fmu_dir / "native" / "FaultInjector.fmu", bad / "feedthrough.fmu")
+    (bad / "loop_a.fmu").symlink_to(bad / "loop_b.fmu")
+    (bad / "loop_b.fmu").symlink_to(bad / "loop_a.fmu")
+    (bad / "directory.fmu").mkdir()
     return bad
 
 
@@ -93,7 +96,7 @@ def test_the_corpus_covers_every_kind_of_bad_input() -> None:
         "nan_limit", "infinite_limit", "inverted_limits", "negative_resolution", "nan_gain",
         "infinite_gain", "int32_overflow", "huge_integer", "overflowing_stop_time",
         "subnormal_step", "role_number", "start_after_stop", "deep_nesting",
-        "case_unknown_component", "algebraic_loop"}
+        "case_unknown_component", "algebraic_loop", "symlink_loop", "directory_as_fmu"}
 
 
 @pytest.mark.parametrize("path", CORPUS, ids=lambda p: p.stem)

@@ -27,7 +27,7 @@ from typing import Any
 
 import fmpy
 
-from twodof.cosim.fmu import escapes_extraction
+from twodof.cosim.extraction import escapes_extraction
 from twodof.errors import FMULoadError
 from twodof.fmu.builder import BUILD_INFO_ENTRY
 

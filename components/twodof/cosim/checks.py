@@ -17,6 +17,7 @@ import os
 from pathlib import Path
 from typing import Any
 
+from twodof.cosim.extraction import resolve_fmu_path
 from twodof.cosim.fmu import FMUDescription
 from twodof.cosim.loop import ORDERS, ROLES, Component, Connection, Loop
 from twodof.cosim.pool import InstancePool
@@ -242,10 +243,9 @@ class CheckedLoop:
                                   f"{did_you_mean(str(comp.role), ROLES)}", key=f"{key}.role",
                                   value=comp.role)
             try:
-                path = Path(comp.fmu).resolve()
-            except (OSError, RuntimeError) as exc:  # a symlink loop
-                raise ConfigError(f"cannot resolve the FMU path: {exc}", key=f"{key}.fmu",
-                                  value=str(comp.fmu)) from None
+                path = resolve_fmu_path(comp.fmu)  # a symlink loop is refused here
+            except FMULoadError as exc:
+                raise ConfigError(str(exc), key=f"{key}.fmu", value=str(comp.fmu)) from None
             if path not in by_path:
                 try:
                     by_path[path] = (self.pool.description(path) if self.pool is not None

@@ -1,21 +1,25 @@
 """Loading FMI 2.0 co-simulation FMUs with fmpy, and the raw FMI calls of the hot path.
 
-fmpy reads the model description, extracts the archive, loads the shared library and
-instantiates the slave. For stepping, the master calls the library's ``fmi2SetReal``,
-``fmi2DoStep`` and ``fmi2GetReal`` directly with pre-allocated ctypes arrays: fmpy's
-convenience wrappers (``setReal(list)``, ``doStep``) allocate arrays and check status in
-Python on every call: about 1 µs per call, 30 % of a closed-loop step with pythonfmu FMUs
-(``benchmarks/bench_step_loop.py``).
+twodof checks the archive and extracts it itself; fmpy reads the model description, loads
+the shared library and instantiates the slave. For stepping, the master calls the library's
+``fmi2SetReal``, ``fmi2DoStep`` and ``fmi2GetReal`` directly with pre-allocated ctypes
+arrays: fmpy's convenience wrappers (``setReal(list)``, ``doStep``) allocate arrays and
+check status in Python on every call: about 1 µs per call, 30 % of a closed-loop step with
+pythonfmu FMUs (``benchmarks/bench_step_loop.py``).
+
+Archives are checked and extracted by :mod:`twodof.cosim.extraction`; pythonfmu
+slaves are kept apart in the one interpreter by :mod:`twodof.cosim.pythonfmu_modules`.
 """
 
-from __future__ import annotations
-
 import ctypes
-import shutil
+import hashlib
+import re
 import sys
-import tempfile
 import zipfile
+import zlib
 from collections import deque
+from collections.abc import Iterator
+from contextlib import contextmanager
 from ctypes import POINTER, c_double, c_int, c_size_t, c_uint, c_void_p
 from dataclasses import dataclass
 from pathlib import Path
@@ -30,24 +34,40 @@ from fmpy.fmi2 import (
     fmi2CallbackLoggerTYPE,
 )
 
+from twodof.cosim.extraction import (
+    OWN_DIRS,
+    check_declared,
+    check_entry_name,
+    check_file,
+    extract_archive,
+    extraction_limits,
+    new_extraction_dir,
+    one_line,
+    remove_path,
+)
+from twodof.cosim.pythonfmu_modules import (
+    SLAVE_LOCK,
+    SLAVE_MODULE_ENTRY,
+    is_inside,
+    path_prefixes,
+    provided_modules,
+    python_slave_imports,
+    source_digest,
+)
 from twodof.cosim.units import UnitDefinition, unit_definitions
 from twodof.errors import FMUCallError, FMULoadError
 
-__all__ = ["STATUS_NAMES", "FMUDescription", "FMUInstance", "VariableInfo",
-           "escapes_extraction"]
+__all__ = ["STATUS_NAMES", "FMUDescription", "FMUInstance", "VariableInfo"]
+
 
 STATUS_NAMES = ("OK", "Warning", "Discard", "Error", "Fatal", "Pending")
 _LOG_LINES = 50
+_SETTABLE = ("input", "parameter")
+#: a model identifier names the binary file: a plain file name, never a path
+_MODEL_IDENTIFIER_RE = re.compile(r"[A-Za-z0-9_][A-Za-z0-9_.+-]*")
 
 
-def escapes_extraction(name: str) -> bool:
-    """Whether a zip entry would land outside the directory it is extracted into.
-
-    Absolute paths, ``..`` components and drive letters, with either slash.
-    """
-    parts = Path(name.replace("\\", "/")).parts
-    return name.startswith(("/", "\\")) or ".." in parts or name[1:2] == ":"
-
+# -- descriptions ----------------------------------------------------------------------------
 
 @dataclass(frozen=True)
 class VariableInfo:
@@ -73,24 +93,43 @@ class FMUDescription:
     Raises
     ------
     FMULoadError
-        If the file is missing, not a zip archive, has no ``modelDescription.xml``, is not
-        FMI 2.0, or does not support co-simulation.
+        If the path is missing, a symbolic link loop, a directory or not a regular file; if
+        the file is not a zip archive, has entries that would escape the extraction
+        directory, more entries or uncompressed bytes than :func:`extraction_limits`
+        allows, or no ``modelDescription.xml``; if the FMU is not FMI 2.0 or does not
+        support co-simulation; if its model identifier is not a plain file name, it has no
+        binary for this platform, two variables share a name, or two inputs or parameters
+        share a value reference (an alias: setting both would silently keep one value);
+        or if it is a pythonfmu FMU whose ``resources/slavemodule.txt`` does not name a
+        module of its resources.
     """
 
     def __init__(self, path: Path):
         self.path = Path(path)
-        if not self.path.is_file():
-            raise FMULoadError(f"no such FMU file: {self.path}")
+        check_file(self.path)
         if not zipfile.is_zipfile(self.path):
             raise FMULoadError(f"{self.path} is not an FMU (not a zip archive)")
-        with zipfile.ZipFile(self.path) as archive:
-            for name in archive.namelist():
-                if escapes_extraction(name):
-                    raise FMULoadError(f"{self.path}: archive entry {name!r} would escape the "
-                                       f"extraction directory; refusing the FMU")
-            if "modelDescription.xml" not in archive.namelist():
-                raise FMULoadError(f"{self.path} is not an FMU (no modelDescription.xml in "
-                                   f"the archive)")
+        max_bytes, max_entries = extraction_limits()
+        try:
+            with zipfile.ZipFile(self.path) as archive:
+                infos = archive.infolist()
+                check_declared(self.path, infos, max_bytes, max_entries)
+                names = [info.filename for info in infos]
+                for name in names:
+                    check_entry_name(self.path, name)
+                if "modelDescription.xml" not in names:
+                    raise FMULoadError(f"{self.path} is not an FMU (no modelDescription.xml "
+                                       f"in the archive)")
+                description_xml = archive.read("modelDescription.xml")
+                slave_module = (archive.read(SLAVE_MODULE_ENTRY)
+                                if SLAVE_MODULE_ENTRY in names else None)
+        except FMULoadError:
+            raise
+        except (zipfile.BadZipFile, OSError, EOFError, RuntimeError, NotImplementedError,
+                ValueError, zlib.error) as exc:
+            raise FMULoadError(f"{self.path}: cannot read the archive: {one_line(exc)}"
+                               ) from exc
+        self._digest = hashlib.sha256(description_xml).digest()
         try:
             md = fmpy.read_model_description(str(self.path), validate=False)
         except Exception as exc:  # fmpy raises bare Exceptions with useful text
@@ -102,7 +141,9 @@ class FMUDescription:
                                f"(Model Exchange only)")
         self.model_description = md
         self.model_identifier: str = md.coSimulation.modelIdentifier
+        self._check_model_identifier(names)
         self.guid: str = md.guid
+        self._check_variables(md.modelVariables)
         self.variables: dict[str, VariableInfo] = {
             v.name: VariableInfo(v.name, v.valueReference, v.type, v.causality, v.variability,
                                  v.unit or (v.declaredType.unit if v.declaredType else None),
@@ -111,34 +152,151 @@ class FMUDescription:
         }
         #: the units the FMU defines, by name (deg, rpm, ...)
         self.units: dict[str, UnitDefinition] = unit_definitions(md.unitDefinitions)
+        #: the module pythonfmu imports for the slave (None: not a pythonfmu FMU)
+        self.python_module: str | None = (None if slave_module is None
+                                          else self._check_slave_module(slave_module, names))
         self._unzipdir: Path | None = None
+        self._provided: set[str] | None = None
+        self._digests: dict[str, bytes] = {}
         #: set when an instance returned fmi2Fatal: FMI 2.0 then forbids any further call
         #: to any instance of this FMU
         self.fatal = False
 
+    def _check_model_identifier(self, names: list[str]) -> None:
+        """Refuse an identifier that is not a plain file name, or has no binary here."""
+        identifier = self.model_identifier
+        if (not isinstance(identifier, str) or ".." in identifier
+                or not _MODEL_IDENTIFIER_RE.fullmatch(identifier)):
+            raise FMULoadError(f"{self.path}: modelIdentifier {identifier!r} is not a plain "
+                               f"file name (FMI 2.0: a C identifier such as 'A_B_C'); it names "
+                               f"the FMU's binary, so refusing the FMU")
+        folder = f"binaries/{fmpy.platform}/"
+        binary = f"{folder}{identifier}{fmpy.sharedLibraryExtension}"
+        if binary in names:
+            return
+        found = sorted(n for n in names if n.startswith("binaries/") and not n.endswith("/"))
+        here = [n.removeprefix(folder) for n in found if n.startswith(folder)]
+        if here:
+            shown = ", ".join(here[:5]) + (", ..." if len(here) > 5 else "")
+            detail = f"{folder} holds {shown}"
+        elif found:
+            platforms = sorted({n.split("/")[1] for n in found if n.count("/") >= 2})
+            detail = f"the archive has binaries for {', '.join(platforms)} only"
+        else:
+            detail = "the archive has no binaries (a source-only FMU cannot run here)"
+        raise FMULoadError(f"{self.path}: no {binary} in the archive, the binary this "
+                           f"platform ({fmpy.platform}) needs; {detail}")
+
+    def _check_variables(self, variables: list[Any]) -> None:
+        """Refuse a name declared twice, and two settable variables on one reference."""
+        seen: set[str] = set()
+        settable: dict[tuple[str, int], Any] = {}
+        for v in variables:
+            if v.name in seen:
+                raise FMULoadError(f"{self.path}: variable {v.name!r} is declared twice in "
+                                   f"modelDescription.xml")
+            seen.add(v.name)
+            if v.causality not in _SETTABLE:
+                continue
+            kind = "Integer" if v.type == "Enumeration" else v.type  # both fmi2SetInteger
+            other = settable.setdefault((kind, v.valueReference), v)
+            if other is not v:
+                raise FMULoadError(
+                    f"{self.path}: variables {other.name!r} ({other.causality}) and "
+                    f"{v.name!r} ({v.causality}) share valueReference {v.valueReference} "
+                    f"({kind}): they are one value, and setting both would silently keep "
+                    f"only one; refusing the FMU")
+
+    def _check_slave_module(self, text: bytes, names: list[str]) -> str:
+        """Return the module ``resources/slavemodule.txt`` names, checked."""
+        module = text.decode("utf-8", "replace").split("\n", 1)[0].strip()
+        if not module.isidentifier() or module in sys.stdlib_module_names:
+            raise FMULoadError(f"{self.path}: {SLAVE_MODULE_ENTRY} names {module!r}, not a "
+                               f"module name of its own (an identifier that is no standard "
+                               f"library module); refusing the FMU")
+        if f"resources/{module}.py" not in names:
+            raise FMULoadError(f"{self.path}: {SLAVE_MODULE_ENTRY} names module "
+                               f"{module!r} but the archive has no resources/{module}.py")
+        return module
+
     def extract(self) -> Path:
-        """Extract the FMU once into a temporary directory and return it."""
+        """Extract the FMU once into a directory of its own and return that directory.
+
+        The archive is checked again as it is extracted (names, sizes, the bytes actually
+        written, and that its model description is the one checked).
+
+        Returns
+        -------
+        Path
+            The extraction directory, under :func:`extraction_root`.
+
+        Raises
+        ------
+        FMULoadError
+            If the archive is refused or cannot be extracted; nothing of it is left.
+        """
         if self._unzipdir is None:
-            target = Path(tempfile.mkdtemp(prefix=f"twodof_{self.model_identifier}_"))
+            target = new_extraction_dir()
             try:
-                fmpy.extract(str(self.path), str(target))
-            except Exception as exc:
-                shutil.rmtree(target, ignore_errors=True)
-                raise FMULoadError(f"{self.path}: cannot extract: {exc}") from exc
+                description_xml = extract_archive(self.path, target)
+                if hashlib.sha256(description_xml).digest() != self._digest:
+                    raise FMULoadError(f"{self.path} changed since it was checked (another "
+                                       f"modelDescription.xml); load it again")
+            except BaseException:
+                remove_path(target)
+                OWN_DIRS.discard(target)
+                raise
             self._unzipdir = target
         return self._unzipdir
+
+    def provided_modules(self) -> set[str]:
+        """Return the top-level Python modules the extracted ``resources`` provide."""
+        if self._provided is None:
+            assert self._unzipdir is not None
+            self._provided = provided_modules(self._unzipdir / "resources")
+        return self._provided
+
+    def source_digest(self, top: str) -> bytes:
+        """Return the digest of the extracted source tree of Python module ``top``."""
+        if top not in self._digests:
+            assert self._unzipdir is not None
+            self._digests[top] = source_digest(self._unzipdir / "resources", top)
+        return self._digests[top]
+
+    @contextmanager
+    def instantiating(self) -> Iterator[None]:
+        """Wrap the instantiation of a slave of this FMU: isolate a pythonfmu FMU's code.
+
+        For a pythonfmu FMU (:attr:`python_module` set), see :func:`python_slave_imports`;
+        it holds a process-wide lock, as ``sys.modules`` is one for all threads.
+        """
+        if self.python_module is None or self._unzipdir is None:
+            yield
+            return
+        with SLAVE_LOCK, python_slave_imports(self, self._unzipdir / "resources",
+                                                self.python_module):
+            yield
 
     def cleanup(self) -> None:
         """Remove the extraction directory, and the ``sys.path`` entries inside it.
 
         The one place an extraction is undone: pythonfmu puts each instance's resources
-        directory on ``sys.path``, which must not outlive the files.
+        directory on ``sys.path``, which must not outlive the files. The modules it loaded
+        stay in ``sys.modules`` (instances may outlive this, and the next extraction of the
+        same FMU uses them again: :func:`python_slave_imports`).
         """
         if self._unzipdir is not None:
-            prefix = str(self._unzipdir)
-            sys.path[:] = [p for p in sys.path if not p.startswith(prefix)]
-            shutil.rmtree(self._unzipdir, ignore_errors=True)
+            directory = self._unzipdir
+            prefixes = path_prefixes(directory)
+            sys.path[:] = [p for p in sys.path
+                           if p not in prefixes and not is_inside(p, prefixes)]
+            for entry in [p for p in sys.path_importer_cache if is_inside(p, prefixes)]:
+                sys.path_importer_cache.pop(entry, None)
+            remove_path(directory)
+            OWN_DIRS.discard(directory)
             self._unzipdir = None
+            self._provided = None
+            self._digests.clear()
 
 
 class FMUInstance:
@@ -217,8 +375,9 @@ class FMUInstance:
         """Instantiate, set up, apply ``values`` (name → value) and leave initialization."""
         fmu = self._fmu
         assert fmu is not None
-        self._call("fmi2Instantiate", lambda: fmu.instantiate(callbacks=self._callbacks,
-                                                               loggingOn=True))
+        with self.description.instantiating():
+            self._call("fmi2Instantiate", lambda: fmu.instantiate(callbacks=self._callbacks,
+                                                                   loggingOn=True))
         self.component = fmu.component
         self._setup(start_time, values)
 

@@ -12,6 +12,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from twodof.cosim.extraction import resolve_fmu_path
 from twodof.cosim.fmu import FMUDescription, FMUInstance
 
 __all__ = ["InstancePool"]
@@ -27,8 +28,14 @@ class InstancePool:
         self.created = 0
 
     def description(self, path: Path) -> FMUDescription:
-        """Return the checked description of ``path``, read (and later extracted) once."""
-        path = Path(path).resolve()
+        """Return the checked description of ``path``, read (and later extracted) once.
+
+        Raises
+        ------
+        FMULoadError
+            If the path is a symbolic link loop, or the FMU is refused.
+        """
+        path = resolve_fmu_path(path)
         if path not in self._descriptions:
             self._descriptions[path] = FMUDescription(path)
         return self._descriptions[path]
