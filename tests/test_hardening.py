@@ -290,3 +290,29 @@ def test_isolated_runs_give_the_same_results(fmu_dir: Path, tmp_path: Path) -> N
     isolated = run(SCENARIO, fmus=fmu_dir, progress=False, isolate=True)
     pd.testing.assert_frame_equal(inside.timeseries, isolated.timeseries, check_exact=True)
     assert inside.metric_values == isolated.metric_values
+
+
+def test_ctrl_c_stops_a_sweep_without_tracebacks(fmu_dir: Path, tmp_path: Path) -> None:
+    out = tmp_path / "sweep"
+    sweep = _twodof("sweep", str(_long_scenario(tmp_path, stop=60.0)), "--case", "pd",
+                    "--vary", "controller.Kp=5:7:40", "--workers", "2", "--out", str(out),
+                    "--quiet", fmu_dir=fmu_dir)
+    log = out / "runs.jsonl"
+    for _ in range(1200):  # until the first runs are logged
+        if log.exists() and log.read_text().count("\n") >= 1:
+            break
+        time.sleep(0.05)
+    workers = _children(sweep.pid)
+    sweep.send_signal(signal.SIGINT)
+    started = time.monotonic()
+    _, err = sweep.communicate(timeout=120)
+    assert time.monotonic() - started < 30  # the workers were stopped, not waited for
+    assert sweep.returncode == 130, err
+    assert "Traceback" not in err and err.strip().splitlines()[-1] == "twodof: interrupted"
+    rows, torn = read_jsonl(log)
+    assert rows and not torn  # every logged row whole
+    for _ in range(200):
+        if not any(_alive(p) for p in workers):
+            break
+        time.sleep(0.05)
+    assert not any(_alive(p) for p in workers)

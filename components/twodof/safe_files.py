@@ -18,6 +18,8 @@ from __future__ import annotations
 import contextlib
 import json
 import os
+import signal
+from collections.abc import Iterator
 from pathlib import Path
 from types import TracebackType
 from typing import Any
@@ -34,6 +36,25 @@ __all__ = ["DirectoryLock", "append_block", "read_jsonl", "write_text"]
 
 def _reason(exc: OSError) -> str:
     return exc.strerror or str(exc)
+
+
+@contextlib.contextmanager
+def _signals_held() -> Iterator[None]:
+    """Hold SIGINT and SIGTERM back while a block is written (delivered right after).
+
+    A Ctrl-C then never leaves half a line: Python runs its handler once the write is
+    complete. (POSIX; elsewhere the block is cut back if an exception interrupts it.)
+    """
+    mask = getattr(signal, "pthread_sigmask", None)
+    if mask is None:
+        yield
+        return
+    held = {signal.SIGINT, signal.SIGTERM}
+    previous = mask(signal.SIG_BLOCK, held)
+    try:
+        yield
+    finally:
+        mask(signal.SIG_SETMASK, previous)
 
 
 def append_block(path: Path, text: str) -> None:
@@ -53,9 +74,10 @@ def append_block(path: Path, text: str) -> None:
         start = os.lseek(fd, 0, os.SEEK_END)
         view = memoryview(data)
         try:
-            while view:
-                written = os.write(fd, view)
-                view = view[written:]
+            with _signals_held():
+                while view:
+                    written = os.write(fd, view)
+                    view = view[written:]
         except OSError as exc:
             with contextlib.suppress(OSError):
                 os.ftruncate(fd, start)  # frees what the failed block took

@@ -26,6 +26,7 @@ import logging
 import math
 import os
 import re
+import signal
 import sys
 import threading
 import time
@@ -257,14 +258,26 @@ def _processes(tasks: list[dict[str, Any]], workers: int, scheduler: str | None
     # spawn: a fresh interpreter per worker (pythonfmu embeds Python; forking a process
     # that already loaded FMUs would share their state)
     with ProcessPoolExecutor(max_workers=workers, mp_context=get_context("spawn"),
-                             initializer=die_with_parent, initargs=(os.getpid(),)) as pool:
+                             initializer=_init_worker, initargs=(os.getpid(),)) as pool:
         futures = [pool.submit(run_batch, batch) for batch in batches(tasks, workers)]
         try:
             for future in as_completed(futures):
                 yield from future.result()
+        except KeyboardInterrupt:
+            # Ctrl-C: the workers ignore it (no tracebacks from them); stop them now rather
+            # than wait for their batches, and keep the rows already logged
+            for process in list(getattr(pool, "_processes", {}).values()):
+                process.kill()
+            raise
         finally:
             for future in futures:
                 future.cancel()
+
+
+def _init_worker(parent: int) -> None:
+    """Set up a sweep worker: it dies with the sweep and leaves Ctrl-C to the sweep."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    die_with_parent(parent)
 
 
 def _dask(tasks: list[dict[str, Any]], workers: int, scheduler: str | None
