@@ -12,6 +12,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
+from log_capture import twodof_warnings
 from twodof.runner import run_scenario
 from twodof.scenario import load_scenario
 
@@ -190,27 +191,13 @@ omega_n = 30.0
 zeta = 0.8
 omega_f = 300.0
 ''')
-    import logging
 
     from twodof.design.registry import apply_design
     from twodof.scenario import load_scenario
 
-    class Collect(logging.Handler):
-        def __init__(self) -> None:
-            super().__init__(logging.WARNING)
-            self.messages: list[str] = []
-
-        def emit(self, record: logging.LogRecord) -> None:
-            self.messages.append(record.getMessage())
-
-    log = logging.getLogger("twodof")  # the CLI may have stopped its propagation
-    collect = Collect()
-    log.addHandler(collect)
-    try:
+    with twodof_warnings() as messages:
         first = load_scenario(path, fmu_dir)
         load_scenario(path, fmu_dir)  # again: no second warning
-    finally:
-        log.removeHandler(collect)
     designed = apply_design("pd_model", {"a0": 0.0, "a1": -10.0, "b": 20.0, "omega_n": 30.0,
                                          "zeta": 0.8, "omega_f": 300.0})
     case = next(c for c in first.cases if c.name == "designed")
@@ -218,7 +205,7 @@ omega_f = 300.0
     assert controller.parameters["Kp"] == 1.5  # the explicit value wins
     assert controller.parameters["Kd"] == 0.25  # inherited from the base table: wins too
     assert controller.parameters["b"] == designed["b"]  # the rest is the design's
-    warnings = [m for m in collect.messages if "override" in m]
+    warnings = [m for m in messages if "override" in m]
     assert len(warnings) == 1  # once per process, not per load
     assert warnings[0].startswith("fmus.controller: parameters override what design "
                                   f"'pd_model' computes: Kp = 1.5 (design: {designed['Kp']!r}), "

@@ -8,7 +8,6 @@ resolved conversion can be compared with the one the units imply, exactly.
 
 from __future__ import annotations
 
-import logging
 import math
 import re
 import zipfile
@@ -16,6 +15,7 @@ from pathlib import Path
 
 import pytest
 
+from log_capture import twodof_warnings
 from twodof.cosim.master import Component, Connection, Loop, Master
 from twodof.cosim.signals import Constant
 from twodof.cosim.units import UnitDefinition, UnitDimensionError, convert_units
@@ -179,22 +179,9 @@ def test_ports_without_a_unit_get_one_warning_line(fmu_dir: Path, tmp_path: Path
     plant = _with_units(fmu_dir / "native" / "QubeServo2.fmu", tmp_path / "QubeServo2.fmu",
                         {"theta": None, "v_m": None}, define=())
 
-    class Collect(logging.Handler):
-        def __init__(self) -> None:
-            super().__init__(logging.WARNING)
-            self.messages: list[str] = []
-
-        def emit(self, record: logging.LogRecord) -> None:
-            self.messages.append(record.getMessage())
-
-    log = logging.getLogger("twodof")  # the CLI may have stopped its propagation
-    collect = Collect()
-    log.addHandler(collect)
-    try:
+    with twodof_warnings() as messages:
         Master(_loop(plant, fmu_dir))
         Master(_loop(plant, fmu_dir))  # again: no second line for the same ports
-    finally:
-        log.removeHandler(collect)
-    lines = [m for m in collect.messages if "without a unit" in m]
+    lines = [m for m in messages if "without a unit" in m]
     assert lines == ["connected ports without a unit (no unit check or conversion): "
                      "plant.theta, plant.v_m"]

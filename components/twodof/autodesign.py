@@ -32,6 +32,7 @@ from twodof.design.identification import STRUCTURES, IdentificationError
 from twodof.design.tuning import CONTROLLERS, Spec, TunedController, TuningError, tune_controller
 from twodof.errors import ConfigError, TwodofError
 from twodof.identify import Identified, identify_model
+from twodof.thirdparty import fmu_path
 
 __all__ = ["DesignResult", "design_controller"]
 
@@ -77,20 +78,6 @@ class DesignResult:
         """Request minus measurement per figure (positive: met with that much to spare)."""
         return {k: self.requested[k] - self.measured[k]
                 for k in ("settling_time", "overshoot", "peak_effort") if k in self.measured}
-
-
-def _plant_path(plant: str | Path, fmu_dir: Path | None) -> Path:
-    from twodof.thirdparty import THIRDPARTY_PREFIX, thirdparty_fmu
-
-    text = str(plant)
-    if text.startswith(THIRDPARTY_PREFIX):
-        try:
-            return thirdparty_fmu(text.removeprefix(THIRDPARTY_PREFIX), fmu_dir)
-        except KeyError as exc:
-            raise ConfigError(str(exc.args[0]), file=text) from None
-        except RuntimeError as exc:
-            raise TwodofError(str(exc)) from None
-    return Path(plant)
 
 
 def _positive(value: float | None, key: str, allow_zero: bool = False) -> float | None:
@@ -208,7 +195,7 @@ def design_controller(plant: str | Path, input_name: str, output_name: str,
                                       and value != 0):
             raise ConfigError("must be a finite, non-zero number", key=key, value=value)
     fmu_dir = Path(fmu_dir) if fmu_dir is not None else None
-    path = _plant_path(plant, fmu_dir)
+    path = fmu_path(plant, fmu_dir)
     description = FMUDescription(path)
     T = 1.0 / rate_hz
     h = _plant_period(description, _positive(period, "--period"), T)

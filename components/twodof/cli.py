@@ -272,19 +272,12 @@ def _info(args: argparse.Namespace) -> int:
 def _fmu_argument(value: str, fmu_dir: str | None, backend: str | None = None) -> Path:
     """Resolve an FMU path, a built-in name (built on demand) or ``thirdparty:NAME``."""
     from twodof.fmu.builder import BUILTIN_FMUS, DEFAULT_BACKEND, ensure_fmu
-    from twodof.thirdparty import THIRDPARTY_PREFIX, thirdparty_fmu
+    from twodof.thirdparty import fmu_path
 
     directory = Path(fmu_dir) if fmu_dir else default_fmu_dir()
     if value in BUILTIN_FMUS:
         return ensure_fmu(value, directory, backend or DEFAULT_BACKEND)
-    if value.startswith(THIRDPARTY_PREFIX):
-        try:
-            return thirdparty_fmu(value.removeprefix(THIRDPARTY_PREFIX), directory)
-        except KeyError as exc:
-            raise ConfigError(str(exc.args[0]), file=value) from None
-        except RuntimeError as exc:
-            raise TwodofError(str(exc)) from None
-    return Path(value)
+    return fmu_path(value, directory)
 
 
 def _parser() -> argparse.ArgumentParser:

@@ -29,7 +29,7 @@ from pathlib import Path
 from twodof.locations import default_fmu_dir
 
 __all__ = ["THIRDPARTY", "THIRDPARTY_PREFIX", "ThirdPartyFMU", "fetch_thirdparty",
-           "thirdparty_dir", "thirdparty_fmu"]
+           "fmu_path", "thirdparty_dir", "thirdparty_fmu"]
 
 #: How a scenario names a pinned third-party FMU: ``fmu = "thirdparty:Mass_Damper"``.
 THIRDPARTY_PREFIX = "thirdparty:"
@@ -153,3 +153,26 @@ def fetch_thirdparty(dest: Path | str | None = None) -> list[Path]:
                                        f"{fmu.sha256}")
                 (dest / fmu.name).write_bytes(content)
     return paths
+
+
+def fmu_path(value: str | Path, fmu_dir: Path | None = None) -> Path:
+    """Resolve an FMU named on a command line or in a call: ``thirdparty:NAME`` or a path.
+
+    Raises
+    ------
+    ConfigError
+        An unknown pinned name (the message lists the pinned ones).
+    TwodofError
+        The pinned FMU had to be fetched and the download failed.
+    """
+    from twodof.errors import ConfigError, TwodofError
+
+    text = str(value)
+    if not text.startswith(THIRDPARTY_PREFIX):
+        return Path(value)
+    try:
+        return thirdparty_fmu(text.removeprefix(THIRDPARTY_PREFIX), fmu_dir)
+    except KeyError as exc:
+        raise ConfigError(str(exc.args[0]), file=text) from None
+    except RuntimeError as exc:
+        raise TwodofError(str(exc)) from None
