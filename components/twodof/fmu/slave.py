@@ -15,21 +15,44 @@ A slave script declares its variables as tuples of :class:`Parameter`, :class:`D
 Everything else is done here, once for all FMUs: pythonfmu variables, clipping of actuating
 inputs to parameter limits (the applied value is an output), quantization of measured
 outputs by a resolution parameter (the exact value is a local), parameter checks, NaN/inf
-input checks with a log message naming the input, saving and restoring *all* internal state
-(variables and the model's own state), and a complete ``modelDescription.xml``: units,
-``initial="exact"`` outputs with start values, ``InitialUnknowns`` and empty output
-``dependencies`` (outputs change only in ``fmi2DoStep``; nothing feeds through).
+input checks with a log message naming the input, checks of value references, saving and
+restoring *all* internal state (variables and the model's own state, checked whole before
+it is taken), and a complete ``modelDescription.xml``: units, ``initial="exact"`` outputs
+with start values, ``InitialUnknowns`` and empty output ``dependencies`` (outputs change
+only in ``fmi2DoStep``; nothing feeds through).
 
 Timing contract: an FMU samples its inputs at ``t`` inside ``do_step(t, h)``. A discrete
 controller computes ``u_k`` from them and holds it on ``[t, t + h)``; a plant integrates
 ``[t, t + h)`` with the input held (zero-order hold).
+
+Failures under pythonfmu 0.7. Its C wrapper (``PySlaveInstance``) turns *every* Python
+exception into ``fmi2Fatal`` and then releases the Python instance (``handle_py_exception``
+calls ``cleanPyObject``), so no further call is safe; the only other statuses it returns
+are ``fmi2OK`` and, for a ``do_step`` that returns False, ``fmi2Discard``. The slave
+therefore tells the two ways it runs apart: created by the wrapper (which passes a
+``logger`` argument) it raises only where a failure must stop the simulation (a non-finite
+input, a failing model, bad parameters at initialization) and otherwise refuses without
+raising -- it logs the reason with status ``fmi2Error`` and changes nothing:
+
+* a step it cannot take (before initialization, a step size that is not > 0 and finite, or
+  one the model refuses with ``ValueError``, such as a PreviewController stepped with
+  another period than its ``tau``) returns False: ``fmi2Discard``, the model rolled back;
+* an unknown value reference, one of another type, or a variable that cannot be set: the
+  call returns ``fmi2OK`` (pythonfmu cannot return ``fmi2Error`` for it), sets nothing, and
+  reads NaN, 0 or False for the bad reference;
+* a state that is not one of this FMU (fmi2DeSerializeFMUstate, fmi2SetFMUstate): the same,
+  ``fmi2OK`` with the instance unchanged; the refusal is logged by fmi2SetFMUstate (the
+  wrapper calls ``_fmu_state_from_bytes`` on the class, which cannot log).
+
+Created in-process (tests, tools) it raises ``ValueError`` instead, as a Python API does.
+pythonfmu forwards log messages only when the instance was created with ``loggingOn``.
 """
 
 from __future__ import annotations
 
 import json
 import math
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping, Sequence
 from typing import Any, ClassVar
 from xml.etree.ElementTree import Element
 
@@ -73,6 +96,79 @@ _CAUSALITY = {"parameter": Fmi2Causality.parameter,
 _INITIAL = {"exact": Fmi2Initial.exact, "calculated": Fmi2Initial.calculated, None: None}
 _VARIABILITY = {"fixed": Fmi2Variability.fixed, "discrete": Fmi2Variability.discrete,
                 "continuous": Fmi2Variability.continuous}
+_TYPE_NAMES = {Real: "Real", Integer: "Integer", Boolean: "Boolean"}
+_CAUSALITY_WORDS = {"calculatedParameter": "calculated parameter"}
+
+#: The serialized state: JSON with this format tag and version, and a digest of the interface.
+_STATE_FORMAT = "twodof-fmu-state"
+_STATE_VERSION = 2
+_STATE_ENTRIES = frozenset({"values", "initialized", "resolutions", "model"})
+#: The key of what ``_fmu_state_from_bytes`` returns for bytes that are no state of the FMU.
+_REFUSED = "twodof_refused_state"
+_INT32 = (-(2**31), 2**31 - 1)
+
+
+class _RefusedError(Exception):
+    """A request the slave refuses without a change; ``reason`` is the exception to report."""
+
+    def __init__(self, reason: Exception):
+        super().__init__(str(reason))
+        self.reason = reason
+
+
+def _same(a: float, b: float) -> bool:
+    """Whether two numbers are the same float: any NaN is NaN, but 0.0 is not -0.0."""
+    x, y = float(a), float(b)
+    if math.isnan(x) or math.isnan(y):
+        return math.isnan(x) and math.isnan(y)
+    return x == y and math.copysign(1.0, x) == math.copysign(1.0, y)
+
+
+def _shown(value: Any) -> str:
+    """Show a value from a state in a one-line message (cut short: it may be anything)."""
+    text = repr(value) if isinstance(value, str) else str(value)
+    text = " ".join(text.split())
+    return text if len(text) <= 60 else text[:57] + "..."
+
+
+def _is_value(kind: type, value: Any) -> bool:
+    """Whether a value from a state is one a variable of ``kind`` can hold."""
+    if kind is Boolean:
+        return isinstance(value, bool)
+    if isinstance(value, bool) or not isinstance(value, int | float):
+        return False
+    if kind is Integer:
+        return isinstance(value, int) and _INT32[0] <= value <= _INT32[1]
+    return isinstance(value, float) or abs(value) < 2**1023  # an int that is a float
+
+
+def _interface_digest(table: Interface) -> str:
+    """SHA-256 (16 hex digits) of everything a state's layout and values depend on."""
+    import hashlib  # here: only the FMU state needs it, and every FMU start pays an import
+
+    rows: list[Any] = [table.name, _STATE_VERSION]
+    for v in table.variables():
+        spec = v.spec
+        rows.append([v.vr, v.name, v.type, v.causality, v.variability, v.initial,
+                     repr(spec.start), repr(getattr(spec, "minimum", None)),
+                     repr(getattr(spec, "maximum", None)),
+                     bool(getattr(spec, "allow_infinite", False))])
+    return hashlib.sha256(json.dumps(rows).encode()).hexdigest()[:16]
+
+
+def _model_state_rules(model: Any) -> tuple[frozenset[int], frozenset[int]]:
+    """Entries of a model's state that may be non-finite, and entries that must be >= 0.
+
+    Every other entry must be finite. The models do not check what ``set_state`` is given,
+    so the base knows the one exception: the FaultInjector holds its output ``y`` (NaN on
+    its NaN step) and counts its steps (never negative).
+    """
+    # by name, importing nothing: the run-time package of a pythonfmu FMU may be cached in
+    # sys.modules from an extraction that is gone by now (no submodule can be loaded then)
+    kind = type(model)
+    if kind.__name__ == "FaultInjector" and kind.__module__.endswith(".models.fault"):
+        return frozenset({1}), frozenset({0})
+    return frozenset(), frozenset()
 
 
 class _Var:
@@ -151,6 +247,9 @@ class TwodofSlave(Fmi2Slave):
             (self._index(i.name), self._index(i.applied) if i.applied else None, i)
             for i in self.inputs
         ]
+        # pythonfmu's C wrapper passes its logger (pythonfmu 0.7, PySlaveInstance::initialize);
+        # a slave made in-process gets none: it raises where the FMU refuses (module notes)
+        self._hosted = "logger" in kwargs
 
     # -- declaration ---------------------------------------------------------------------
 
@@ -202,6 +301,107 @@ class TwodofSlave(Fmi2Slave):
         self._values[index] = bool(value) if kind is Boolean else (
             int(value) if kind is Integer else float(value))
 
+    # -- fmi2GetXXX / fmi2SetXXX -----------------------------------------------------------
+
+    def _refuse(self, message: str) -> None:
+        """Log ``message`` as an fmi2Error; in-process, raise it as a ``ValueError``.
+
+        Under pythonfmu's wrapper nothing is raised: an exception would be fmi2Fatal.
+        """
+        self.log(f"{self.instance_name}: {message}", Fmi2Status.error)
+        if not self._hosted:
+            raise ValueError(message)
+
+    def _reference_problem(self, function: str, vr: int, kind: type | None,
+                           setting: bool) -> str | None:
+        """Say why ``vr`` cannot be read (or set) as ``kind`` now; None if it can."""
+        n = len(self._vars)
+        # pythonfmu passes the unsigned reference as a C int: show it as the host gave it
+        shown = vr & 0xFFFFFFFF
+        if kind is None:
+            return f"{function}: no String variable with value reference {shown}"
+        if not 0 <= vr < n:
+            return (f"{function}: no variable with value reference {shown} "
+                    f"(valid value references: 0 to {n - 1})")
+        var = self._vars[vr]
+        if var.kind is not kind:
+            return (f"{function}: variable {var.spec.name} (value reference {vr}) is "
+                    f"{_TYPE_NAMES[var.kind]}, not {_TYPE_NAMES[kind]}")
+        if setting:
+            if var.causality is Fmi2Causality.parameter:
+                if self._initialized:
+                    return f"{function}: parameter {var.spec.name} is fixed after initialization"
+            elif var.causality is not Fmi2Causality.input:
+                return (f"{function}: variable {var.spec.name} is {var.variable.causality} and "
+                        f"cannot be set")
+        return None
+
+    def _get(self, function: str, kind: type, vrs: Sequence[int],
+             convert: Callable[[Value], Value], missing: Value) -> list[Any]:
+        values, variables, n = self._values, self._vars, len(self._vars)
+        out: list[Any] = []
+        problem = None
+        for vr in vrs:
+            if 0 <= vr < n and variables[vr].kind is kind:
+                out.append(convert(values[vr]))
+            else:
+                out.append(missing)
+                problem = problem or self._reference_problem(function, vr, kind, False)
+        if problem is not None:
+            self._refuse(problem)
+        return out
+
+    def _put(self, function: str, kind: type | None, vrs: Sequence[int],
+             values: Sequence[Any]) -> None:
+        variables, n, fixed = self._vars, len(self._vars), self._initialized
+        for vr in vrs:
+            var = variables[vr] if 0 <= vr < n else None
+            if var is None or var.kind is not kind or not (
+                    var.causality is Fmi2Causality.input
+                    or (var.causality is Fmi2Causality.parameter and not fixed)):
+                self._refuse(self._reference_problem(function, vr, kind, True) or "")
+                return  # nothing is set
+        convert: Callable[[Any], Value] = (
+            bool if kind is Boolean else int if kind is Integer else float)
+        stored = self._values
+        for vr, value in zip(vrs, values, strict=False):  # pythonfmu zips the two lists too
+            stored[vr] = convert(value)
+
+    def get_real(self, vrs: Sequence[int]) -> list[float]:
+        """Return the Real variables ``vrs`` (NaN and a logged error for a bad reference)."""
+        return self._get("fmi2GetReal", Real, vrs, float, math.nan)
+
+    def get_integer(self, vrs: Sequence[int]) -> list[int]:
+        """Return the Integer variables ``vrs`` (0 and a logged error for a bad reference)."""
+        return self._get("fmi2GetInteger", Integer, vrs, int, 0)
+
+    def get_boolean(self, vrs: Sequence[int]) -> list[bool]:
+        """Return the Boolean variables ``vrs`` (False and a logged error for a bad one)."""
+        return self._get("fmi2GetBoolean", Boolean, vrs, bool, False)
+
+    def get_string(self, vrs: Sequence[int]) -> list[str]:
+        """Return "" for each of ``vrs``: there are no String variables (a logged error)."""
+        if vrs:
+            self._refuse(self._reference_problem("fmi2GetString", vrs[0], None, False) or "")
+        return ["" for _ in vrs]
+
+    def set_real(self, vrs: Sequence[int], values: Sequence[float]) -> None:
+        """Set Real parameters or inputs; a bad reference sets none (a logged error)."""
+        self._put("fmi2SetReal", Real, vrs, values)
+
+    def set_integer(self, vrs: Sequence[int], values: Sequence[int]) -> None:
+        """Set Integer parameters or inputs; a bad reference sets none (a logged error)."""
+        self._put("fmi2SetInteger", Integer, vrs, values)
+
+    def set_boolean(self, vrs: Sequence[int], values: Sequence[bool]) -> None:
+        """Set Boolean parameters or inputs; a bad reference sets none (a logged error)."""
+        self._put("fmi2SetBoolean", Boolean, vrs, values)
+
+    def set_string(self, vrs: Sequence[int], values: Sequence[str]) -> None:
+        """Set nothing: there are no String variables (a logged error)."""
+        if vrs:
+            self._put("fmi2SetString", None, vrs[:1], values)
+
     # -- hooks for subclasses ------------------------------------------------------------
 
     def create_model(self, p: Mapping[str, Value]) -> Any:
@@ -222,14 +422,15 @@ class TwodofSlave(Fmi2Slave):
 
     # -- FMI life cycle ------------------------------------------------------------------
 
-    def _logged(self, where: str, exc: BaseException) -> None:
+    def _logged(self, where: str, exc: BaseException,
+                status: Fmi2Status = Fmi2Status.error) -> None:
         """Log ``exc`` before pythonfmu turns it into fmi2Fatal without its text."""
-        self.log(f"{self.instance_name}: {where}: {exc}", Fmi2Status.error)
+        self.log(f"{self.instance_name}: {where}: {exc}", status)
 
     def exit_initialization_mode(self) -> None:
         """Check the parameters, build the model and compute derived values."""
         try:
-            params = self._checked_parameters()
+            params, self._resolutions = self._checked_parameters(self._values)
             self._resolve_limits()
             self.model = self.create_model(params)
             for d in self.derived:
@@ -243,10 +444,19 @@ class TwodofSlave(Fmi2Slave):
             self._logged("initialization failed", exc)
             raise
 
-    def _checked_parameters(self) -> dict[str, Value]:
+    def _checked_parameters(self, values: Sequence[Value]
+                            ) -> tuple[dict[str, Value], dict[str, float]]:
+        """Check the parameters among ``values``; return them by name, and the resolutions.
+
+        Raises
+        ------
+        ValueError
+            A parameter is not finite or outside its range, limits are inverted, or a
+            resolution is negative (the messages of fmi2ExitInitializationMode).
+        """
         params: dict[str, Value] = {}
         for p in self.parameters:
-            value = self._values[self._index(p.name)]
+            value = values[self._index(p.name)]
             if isinstance(value, float) and (
                 math.isnan(value) or (math.isinf(value) and not p.allow_infinite)
             ):
@@ -259,15 +469,14 @@ class TwodofSlave(Fmi2Slave):
         for i in self.inputs:
             if i.limits:
                 check_limits(float(params[i.limits[0]]), float(params[i.limits[1]]), i.name)
+        resolutions: dict[str, float] = {}
         for o in self.outputs:
             if o.resolution:
                 value = float(params[o.resolution])
-                self._resolutions[o.name] = (
-                    counts_resolution(value) if o.per_revolution else value
-                )
-                if self._resolutions[o.name] < 0:
+                resolutions[o.name] = counts_resolution(value) if o.per_revolution else value
+                if resolutions[o.name] < 0:
                     raise ValueError(f"parameter {o.resolution} = {value} must be >= 0")
-        return params
+        return params, resolutions
 
     def _resolve_limits(self) -> None:
         """Read the limit parameters once: they are fixed after initialization."""
@@ -291,54 +500,217 @@ class TwodofSlave(Fmi2Slave):
                 values[i_out] = quantize(exact[spec.name], self._resolutions[spec.name])
 
     def do_step(self, current_time: float, step_size: float) -> bool:
-        """Sample the inputs, clip actuating ones, advance the model, quantize outputs."""
+        """Sample the inputs, clip actuating ones, advance the model, quantize outputs.
+
+        A step the slave cannot take changes nothing: under pythonfmu it returns False
+        (fmi2Discard) with the reason logged; in-process it raises the reason. A non-finite
+        input or a failing model raises (pythonfmu: fmi2Fatal).
+        """
+        where = f"doStep at t = {current_time} s failed"
         try:
-            if not self._initialized:
-                raise RuntimeError("fmi2DoStep before initialization")
-            if not (step_size > 0.0 and math.isfinite(step_size)):
-                raise ValueError(f"communication step size {step_size} must be > 0 and finite")
-            applied: dict[str, float] = {}
-            values = self._values
-            for i_in, i_applied, spec in self._input_table:
-                value = float(values[i_in])
-                if not math.isfinite(value):
-                    raise ValueError(f"input {spec.name} = {value} at t = {current_time} s "
-                                     f"is not finite")
-                value = self._clip(spec, value)
-                if i_applied is not None:
-                    values[i_applied] = value
-                applied[spec.name] = value
-            self._store(self.advance(current_time, step_size, applied))
-            return True
+            return self._step(current_time, step_size)
+        except _RefusedError as refused:
+            self._logged(where, refused.reason,
+                         Fmi2Status.discard if self._hosted else Fmi2Status.error)
+            if self._hosted:
+                return False
+            raise refused.reason from None
         except Exception as exc:
-            self._logged(f"doStep at t = {current_time} s failed", exc)
+            self._logged(where, exc)
             raise
 
+    def _step(self, t: float, h: float) -> bool:
+        if not self._initialized:
+            raise _RefusedError(RuntimeError("fmi2DoStep before initialization"))
+        if not (h > 0.0 and math.isfinite(h)):
+            raise _RefusedError(ValueError(f"communication step size {h} must be > 0 and finite"))
+        applied: dict[str, float] = {}
+        held: list[tuple[int, float]] = []
+        values = self._values
+        for i_in, i_applied, spec in self._input_table:
+            value = float(values[i_in])
+            if not math.isfinite(value):
+                raise ValueError(f"input {spec.name} = {value} at t = {t} s is not finite")
+            value = self._clip(spec, value)
+            if i_applied is not None:
+                held.append((i_applied, value))
+            applied[spec.name] = value
+        # a model refuses a step it cannot take (e.g. another period than it is designed
+        # for) with ValueError; under pythonfmu it is rolled back and the step discarded
+        saved = self.model.get_state() if self._hosted else None
+        try:
+            exact = self.advance(t, h, applied)
+        except ValueError as exc:
+            if saved is not None:
+                self.model.set_state(saved)
+            raise _RefusedError(exc) from exc
+        for i_applied, value in held:
+            values[i_applied] = value
+        self._store(exact)
+        return True
+
     # -- FMU state -----------------------------------------------------------------------
+
+    @classmethod
+    def _state_header(cls) -> dict[str, Any]:
+        """Return the entries that say whose state it is: format, version, FMU, interface."""
+        table = cls.interface()
+        digest = cls.__dict__.get("_digest")
+        if digest is None:
+            digest = _interface_digest(table)
+            cls._digest = digest  # per class: a subclass may have another table
+        return {"format": _STATE_FORMAT, "version": _STATE_VERSION, "fmu": table.name,
+                "interface": digest, "twodof": twodof_version}
 
     def _get_fmu_state(self) -> dict[str, Any]:
         """Return a fresh, JSON-serializable copy of all internal state."""
         return {
+            **self._state_header(),
             "values": list(self._values),
             "initialized": self._initialized,
             "resolutions": dict(self._resolutions),
             "model": None if self.model is None else self.model.get_state(),
         }
 
-    def _set_fmu_state(self, state: Mapping[str, Any]) -> None:
-        """Restore a state returned by :meth:`_get_fmu_state` (or its JSON round trip)."""
-        self._values[:] = state["values"]
+    @classmethod
+    def _form_problem(cls, state: Any) -> str | None:
+        """Say what makes ``state`` no state of this FMU by its form alone (None: nothing)."""
+        table = cls.interface()
+        if not isinstance(state, dict):
+            return f"a JSON {type(state).__name__}, not a state of {table.name}"
+        if _REFUSED in state:  # from _fmu_state_from_bytes (or crafted to look so)
+            return " ".join(str(state[_REFUSED]).split())[:400]
+        header = cls._state_header()
+        if state.get("format") != _STATE_FORMAT:
+            return f"no twodof FMU state (format tag {_shown(state.get('format'))})"
+        if state.get("version") != _STATE_VERSION:
+            return (f"state format version {_shown(state.get('version'))}; this "
+                    f"{table.name} reads version {_STATE_VERSION}")
+        if state.get("fmu") != table.name:
+            return f"a state of {_shown(state.get('fmu'))}; this FMU is {table.name}"
+        if state.get("twodof") != twodof_version:
+            return (f"a state of twodof {_shown(state.get('twodof'))}; this {table.name} is "
+                    f"twodof {twodof_version}")
+        if state.get("interface") != header["interface"]:
+            return (f"a state of another interface of {table.name} (digest "
+                    f"{_shown(state.get('interface'))}, this one has {header['interface']})")
+        if set(state) - set(header) != _STATE_ENTRIES:
+            return (f"state entries {_shown(sorted(set(state) - set(header)))}, a state of "
+                    f"{table.name} has {sorted(_STATE_ENTRIES)}")
+        values, variables = state["values"], table.variables()
+        if not isinstance(values, list) or len(values) != len(variables):
+            count = len(values) if isinstance(values, list) else _shown(values)
+            return f"{count} values, a state of {table.name} has {len(variables)}"
+        for var, value in zip(variables, values, strict=True):
+            if not _is_value(_KINDS[var.type], value):
+                article = "an" if var.type == "Integer" else "a"
+                return f"variable {var.name} = {_shown(value)} is not {article} {var.type} value"
+        initialized, resolutions, model = (state[k] for k in ("initialized", "resolutions",
+                                                                "model"))
+        if not isinstance(initialized, bool):
+            return f"initialized = {_shown(initialized)} is not a Boolean"
+        quantized = {o.name for o in table.outputs if o.resolution}
+        if not (isinstance(resolutions, dict) and set(resolutions) <= quantized
+                and all(_is_value(Real, r) for r in resolutions.values())):
+            return f"resolutions {_shown(resolutions)} are not those of {sorted(quantized)}"
+        if initialized and not (isinstance(model, list)
+                                and all(_is_value(Real, x) for x in model)):
+            return f"model state {_shown(model)} is not a list of numbers"
+        if not initialized and model is not None:
+            return "a model state before initialization"
+        return None
+
+    def _uninitialized_problem(self, state: Mapping[str, Any]) -> str | None:
+        """Say what is wrong with a state before initialization (None: nothing).
+
+        Only parameters and inputs can differ from their start values then.
+        """
+        if state["resolutions"]:
+            return f"resolutions {_shown(state['resolutions'])} before initialization"
+        for var, value in zip(self._vars, state["values"], strict=True):
+            if var.causality in (Fmi2Causality.parameter, Fmi2Causality.input):
+                continue
+            if not _same(value, var.spec.start):
+                word = _CAUSALITY_WORDS.get(var.variable.causality, var.variable.causality)
+                return (f"{word} {var.spec.name} = {value} before initialization, where it has "
+                        f"its start value {var.spec.start}")
+        return None
+
+    def _restored_model(self, state: Mapping[str, Any]) -> tuple[Any, str | None]:
+        """Build the model of an initialized state: (model, None), or (None, the problem).
+
+        The parameters pass the checks of fmi2ExitInitializationMode; the resolutions and
+        calculated parameters are what they give; the model built from them takes the
+        saved model state and gives it back unchanged, every entry finite.
+        """
+        values = state["values"]
+        try:
+            params, resolutions = self._checked_parameters(values)
+        except ValueError as exc:
+            return None, str(exc)
+        given = state["resolutions"]
+        for name, value in resolutions.items():
+            if name not in given or not _same(given[name], value):
+                return None, (f"resolution of {name} = {_shown(given.get(name))}, the parameters "
+                              f"give {value}")
+        try:
+            model = self.create_model(params)
+        except Exception as exc:  # a model's own checks (ValueError, ZeroDivisionError, ...)
+            return None, str(exc)
+        for d in self.derived:
+            value, expected = values[self._index(d.name)], getattr(model, d.attribute or d.name)
+            if not _same(value, expected):
+                return None, (f"calculated parameter {d.name} = {value}, the parameters give "
+                              f"{expected}")
+        saved = state["model"]
+        size = len(model.get_state())
+        if len(saved) != size:
+            return None, f"a model state of {len(saved)} numbers, {self.modelName} has {size}"
+        free, nonnegative = _model_state_rules(model)
+        for i, x in enumerate(saved):
+            if i not in free and not math.isfinite(x):
+                return None, f"model state[{i}] = {x} is not finite"
+            if i in nonnegative and x < 0:
+                return None, f"model state[{i}] = {x} is negative"
+        try:
+            model.set_state(list(saved))
+            again = model.get_state()
+        except Exception as exc:
+            return None, f"the model refuses its state: {exc}"
+        for i, (x, y) in enumerate(zip(saved, again, strict=True)):
+            if not _same(x, y):
+                return None, f"model state[{i}] = {x} is no value the model holds (it holds {y})"
+        return model, None
+
+    def _set_fmu_state(self, state: Any) -> None:
+        """Restore a state returned by :meth:`_get_fmu_state` (or its JSON round trip).
+
+        The state is checked whole first (:meth:`_form_problem`, then the parameters and
+        the model state as for initialization); one that is not a state of this FMU is
+        refused and changes nothing (module notes: fmi2OK under pythonfmu, else ValueError).
+        The model is always built anew from the state's parameters.
+        """
+        attributes = dict(self.__dict__)  # create_model may bind attributes (ArmRobotPlant)
+        model = None
+        try:
+            problem = self._form_problem(state)
+            if problem is None:
+                if state["initialized"]:
+                    model, problem = self._restored_model(state)
+                else:
+                    problem = self._uninitialized_problem(state)
+        except Exception as exc:  # never out of here under pythonfmu: it would be fmi2Fatal
+            problem = f"the state cannot be checked: {_shown(exc)}"
+        if problem is not None:
+            self.__dict__.clear()
+            self.__dict__.update(attributes)
+            self._refuse(f"fmi2SetFMUstate: state refused: {problem}")
+            return
+        self._values[:] = state["values"]  # in place: the pythonfmu getters hold this list
         self._resolutions = dict(state["resolutions"])
         self._resolve_limits()
-        if state["model"] is not None:
-            if self.model is None:
-                self.model = self.create_model(
-                    {p.name: self._values[self._index(p.name)] for p in self.parameters}
-                )
-            self.model.set_state(state["model"])
-        else:
-            self.model = None
-        self._initialized = bool(state["initialized"])
+        self.model = model
+        self._initialized = state["initialized"]
 
     # -- model description ---------------------------------------------------------------
 
@@ -353,6 +725,23 @@ class TwodofSlave(Fmi2Slave):
     def _fmu_state_to_bytes(state: Mapping[str, Any]) -> bytes:
         return json.dumps(state).encode("utf-8")
 
-    @staticmethod
-    def _fmu_state_from_bytes(state: bytes) -> dict[str, Any]:
-        return json.loads(state.decode("utf-8"))
+    @classmethod
+    def _fmu_state_from_bytes(cls, state: bytes) -> dict[str, Any]:
+        """Read a serialized state; bytes that are none of this FMU give a refused state.
+
+        pythonfmu calls this on the class and turns an exception into fmi2Fatal: it never
+        raises. What it returns is checked again, and a refusal logged, by fmi2SetFMUstate.
+        """
+        name = cls.interface().name
+        where = f"fmi2DeSerializeFMUstate: {len(state)} bytes are not a serialized state of {name}"
+        try:
+            parsed = json.loads(bytes(state).decode("utf-8"))
+        except Exception as exc:  # not UTF-8, not JSON, nested too deep, ...
+            return {_REFUSED: f"{where}: not UTF-8 JSON ({_shown(exc)})"}
+        try:
+            problem = cls._form_problem(parsed)
+        except Exception as exc:  # never out of here under pythonfmu: it would be fmi2Fatal
+            problem = f"the state cannot be checked: {_shown(exc)}"
+        if problem is not None:
+            return {_REFUSED: f"{where}: {problem}"}
+        return parsed

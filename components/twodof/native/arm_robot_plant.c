@@ -134,6 +134,18 @@ static int arm_step(void *state, double *v, const double *u, double t, double h,
     return arm_outputs(s, v, error);
 }
 
+/* A restored state: plant, dead zone and encoder of these parameters, a finite state. */
+static int arm_check(const void *state, const void *fresh, TwodofMessage *error)
+{
+    const ArmState *s = (const ArmState *)state, *f = (const ArmState *)fresh;
+    if (twodof_zoh_check(&s->plant, &f->plant, "plant", error) != TWODOF_OK
+        || twodof_check_same(error, "dead_zone", &s->dead_zone, &f->dead_zone, 1) != TWODOF_OK
+        || twodof_check_same(error, "resolution", &s->resolution, &f->resolution, 1)
+               != TWODOF_OK)
+        return TWODOF_FAILED;
+    return twodof_check_finite(error, "u_effective", &s->u_effective, 1);
+}
+
 const TwodofComponent twodof_component = {
-    &twodof_interface, sizeof(ArmState), arm_setup, arm_step
+    &twodof_interface, sizeof(ArmState), arm_setup, arm_step, arm_check
 };

@@ -164,6 +164,17 @@ static int belt_step(void *state, double *v, const double *u, double t, double h
     return TWODOF_OK;
 }
 
+/* A restored state: the belt variant, encoder and plant of these parameters. */
+static int belt_check(const void *state, const void *fresh, TwodofMessage *error)
+{
+    const BeltState *s = (const BeltState *)state, *f = (const BeltState *)fresh;
+    if (twodof_check_same_int(error, "rigid", s->rigid, f->rigid) != TWODOF_OK
+        || twodof_check_same(error, "resolution", &s->resolution, &f->resolution, 1)
+               != TWODOF_OK)
+        return TWODOF_FAILED;
+    return twodof_zoh_check(&s->plant, &f->plant, "plant", error);
+}
+
 const TwodofComponent twodof_component = {
-    &twodof_interface, sizeof(BeltState), belt_setup, belt_step
+    &twodof_interface, sizeof(BeltState), belt_setup, belt_step, belt_check
 };

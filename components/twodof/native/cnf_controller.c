@@ -210,6 +210,29 @@ static int cnf_step(void *state, double *v, const double *u, double t, double h,
     return TWODOF_OK;
 }
 
+/* A restored state: finite observer, filter and memories; after a sample a period > 0. */
+static int cnf_check(const void *state, const void *fresh, TwodofMessage *error)
+{
+    const CnfState *s = (const CnfState *)state;
+    const double memories[7] = {s->x_v, s->x_f, s->u_applied, s->y_prev, s->r_prev, s->T_prev,
+                                s->alpha0};
+    static const char *const names[7] = {"x_v", "x_f", "u_applied", "y_prev", "r_prev",
+                                         "T_prev", "alpha0"};
+    char value[32];
+    int i;
+    (void)fresh;
+    for (i = 0; i < 7; i++)
+        if (twodof_check_finite(error, names[i], &memories[i], 1) != TWODOF_OK)
+            return TWODOF_FAILED;
+    if (twodof_check_flag(error, "started", s->started) != TWODOF_OK) return TWODOF_FAILED;
+    if (s->started && !(s->T_prev > 0.0)) {
+        snprintf(error->text, sizeof error->text, "model state T_prev = %s is not a period",
+                 twodof_format_real(value, sizeof value, s->T_prev));
+        return TWODOF_FAILED;
+    }
+    return TWODOF_OK;
+}
+
 const TwodofComponent twodof_component = {
-    &twodof_interface, sizeof(CnfState), cnf_setup, cnf_step
+    &twodof_interface, sizeof(CnfState), cnf_setup, cnf_step, cnf_check
 };

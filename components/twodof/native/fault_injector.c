@@ -96,6 +96,23 @@ static int fault_step(void *state, double *v, const double *u, double t, double 
     return TWODOF_OK;
 }
 
+/* A restored state: a whole number of steps done; y is anything (NaN on its NaN step). */
+static int fault_check(const void *state, const void *fresh, TwodofMessage *error)
+{
+    const FaultState *s = (const FaultState *)state;
+    char value[32];
+    (void)fresh;
+    if (twodof_check_finite(error, "step_index", &s->step_index, 1) != TWODOF_OK)
+        return TWODOF_FAILED;
+    if (!(s->step_index >= 0.0 && floor(s->step_index) == s->step_index)) {
+        snprintf(error->text, sizeof error->text,
+                 "model state step_index = %s is not a number of steps",
+                 twodof_format_real(value, sizeof value, s->step_index));
+        return TWODOF_FAILED;
+    }
+    return TWODOF_OK;
+}
+
 const TwodofComponent twodof_component = {
-    &twodof_interface, sizeof(FaultState), fault_setup, fault_step
+    &twodof_interface, sizeof(FaultState), fault_setup, fault_step, fault_check
 };

@@ -161,3 +161,57 @@ int twodof_tustin_update(TwodofTustin *f, double u, double T, double *y, TwodofM
     *y = out;
     return TWODOF_OK;
 }
+
+int twodof_tustin_check(const TwodofTustin *f, const TwodofTustin *fresh, TwodofMessage *error)
+{
+    char field[64];
+    const char *name = fresh->name;
+    int n = fresh->order;
+    if (memcmp(f->name, fresh->name, sizeof f->name) != 0) {
+        snprintf(error->text, sizeof error->text, "model state: filter %s has another name",
+                 name);
+        return TWODOF_FAILED;
+    }
+    snprintf(field, sizeof field, "%s.order", name);
+    if (twodof_check_same_int(error, field, f->order, n) != TWODOF_OK) return TWODOF_FAILED;
+    snprintf(field, sizeof field, "%s.A", name);
+    if (twodof_check_same(error, field, f->A, fresh->A, (size_t)(n * n)) != TWODOF_OK)
+        return TWODOF_FAILED;
+    snprintf(field, sizeof field, "%s.B", name);
+    if (twodof_check_same(error, field, f->B, fresh->B, (size_t)n) != TWODOF_OK)
+        return TWODOF_FAILED;
+    snprintf(field, sizeof field, "%s.C", name);
+    if (twodof_check_same(error, field, f->C, fresh->C, (size_t)n) != TWODOF_OK)
+        return TWODOF_FAILED;
+    snprintf(field, sizeof field, "%s.D", name);
+    if (twodof_check_same(error, field, &f->D, &fresh->D, 1) != TWODOF_OK) return TWODOF_FAILED;
+    snprintf(field, sizeof field, "%s.cached", name);
+    if (twodof_check_flag(error, field, f->cached) != TWODOF_OK) return TWODOF_FAILED;
+    if (f->cached) {
+        /* the matrices of the cached period, recomputed as a miss would */
+        TwodofTustin again = *f;
+        char value[32];
+        again.cached = 0;
+        if (discrete(&again, f->T, error) != TWODOF_OK) {
+            snprintf(error->text, sizeof error->text, "model state %s.T = %s is no period this "
+                     "filter can run at", name, twodof_format_real(value, sizeof value, f->T));
+            return TWODOF_FAILED;
+        }
+        snprintf(field, sizeof field, "%s.Ad", name);
+        if (twodof_check_same(error, field, f->Ad, again.Ad, (size_t)(n * n)) != TWODOF_OK)
+            return TWODOF_FAILED;
+        snprintf(field, sizeof field, "%s.Bd", name);
+        if (twodof_check_same(error, field, f->Bd, again.Bd, (size_t)n) != TWODOF_OK)
+            return TWODOF_FAILED;
+        snprintf(field, sizeof field, "%s.Cd", name);
+        if (twodof_check_same(error, field, f->Cd, again.Cd, (size_t)n) != TWODOF_OK)
+            return TWODOF_FAILED;
+        snprintf(field, sizeof field, "%s.Dd", name);
+        if (twodof_check_same(error, field, &f->Dd, &again.Dd, 1) != TWODOF_OK)
+            return TWODOF_FAILED;
+    }
+    snprintf(field, sizeof field, "%s.x", name);
+    if (twodof_check_finite(error, field, f->x, (size_t)n) != TWODOF_OK) return TWODOF_FAILED;
+    snprintf(field, sizeof field, "%s.output", name);
+    return twodof_check_finite(error, field, &f->output, 1);
+}

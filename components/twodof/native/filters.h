@@ -67,6 +67,13 @@ int twodof_tustin_init(TwodofTustin *f, const char *name, int n_num, const doubl
  */
 int twodof_tustin_update(TwodofTustin *f, double u, double T, double *y, TwodofMessage *error);
 
+/**
+ * Whether f, from a restored model state, is one that fresh (set up from the same parameters
+ * by twodof_tustin_init) can have become: the same name, order, A, B, C and D, the cached
+ * matrices those of its period (as a miss recomputes them), a finite state and output.
+ */
+int twodof_tustin_check(const TwodofTustin *f, const TwodofTustin *fresh, TwodofMessage *error);
+
 #ifdef __cplusplus
 }
 #endif

@@ -7,6 +7,7 @@
  */
 #include "numerics.h"
 
+#include <stdio.h>
 #include <string.h>
 
 #define NN (TWODOF_MAX_ORDER * TWODOF_MAX_ORDER)
@@ -415,4 +416,51 @@ int twodof_zoh_step(TwodofZoh *z, const double *u, double h)
     }
     memcpy(z->x, x, sizeof(double) * (size_t)n);
     return TWODOF_NUM_OK;
+}
+
+int twodof_zoh_check(const TwodofZoh *z, const TwodofZoh *fresh, const char *name,
+                     TwodofMessage *error)
+{
+    char field[64];
+    double Phi[TWODOF_MAX_ORDER * TWODOF_MAX_ORDER], Gamma[TWODOF_MAX_ORDER * TWODOF_MAX_ORDER];
+    int i, n = fresh->n, m = fresh->m;
+    snprintf(field, sizeof field, "%s.n", name);
+    if (twodof_check_same_int(error, field, z->n, n) != TWODOF_OK) return TWODOF_FAILED;
+    snprintf(field, sizeof field, "%s.m", name);
+    if (twodof_check_same_int(error, field, z->m, m) != TWODOF_OK) return TWODOF_FAILED;
+    snprintf(field, sizeof field, "%s.A", name);
+    if (twodof_check_same(error, field, z->A, fresh->A, (size_t)(n * n)) != TWODOF_OK)
+        return TWODOF_FAILED;
+    snprintf(field, sizeof field, "%s.B", name);
+    if (twodof_check_same(error, field, z->B, fresh->B, (size_t)(n * m)) != TWODOF_OK)
+        return TWODOF_FAILED;
+    snprintf(field, sizeof field, "%s.x", name);
+    if (twodof_check_finite(error, field, z->x, (size_t)n) != TWODOF_OK) return TWODOF_FAILED;
+    if (z->next < 0 || z->next >= TWODOF_ZOH_CACHE) {
+        snprintf(error->text, sizeof error->text, "model state %s.next = %d is not a cache slot",
+                 name, z->next);
+        return TWODOF_FAILED;
+    }
+    for (i = 0; i < TWODOF_ZOH_CACHE; i++) {
+        const TwodofZohEntry *e = &z->cache[i];
+        snprintf(field, sizeof field, "%s.cache[%d].used", name, i);
+        if (twodof_check_flag(error, field, e->used) != TWODOF_OK) return TWODOF_FAILED;
+        if (!e->used) continue;
+        /* a cached step was taken, so h > 0 and finite; its matrices are recomputed */
+        if (!(twodof_isfinite(e->h) && e->h > 0.0)
+            || twodof_zoh_discretize(n, m, z->A, z->B, e->h, Phi, Gamma) != TWODOF_NUM_OK) {
+            char value[32];
+            snprintf(error->text, sizeof error->text, "model state %s.cache[%d].h = %s is no "
+                     "step this plant can take", name, i,
+                     twodof_format_real(value, sizeof value, e->h));
+            return TWODOF_FAILED;
+        }
+        snprintf(field, sizeof field, "%s.cache[%d].Phi", name, i);
+        if (twodof_check_same(error, field, e->Phi, Phi, (size_t)(n * n)) != TWODOF_OK)
+            return TWODOF_FAILED;
+        snprintf(field, sizeof field, "%s.cache[%d].Gamma", name, i);
+        if (twodof_check_same(error, field, e->Gamma, Gamma, (size_t)(n * m)) != TWODOF_OK)
+            return TWODOF_FAILED;
+    }
+    return TWODOF_OK;
 }

@@ -14,6 +14,8 @@
 #ifndef TWODOF_NUMERICS_H
 #define TWODOF_NUMERICS_H
 
+#include "twodof_component.h" /* TwodofMessage, for twodof_zoh_check */
+
 #ifdef __cplusplus
 extern "C" {
 #endif
@@ -134,6 +136,14 @@ int twodof_zoh_init(TwodofZoh *z, int n, int m, const double *A, const double *B
 
 /** x <- Phi(h) x + Gamma(h) u, with u (m values) held over the step of h [s] > 0. */
 int twodof_zoh_step(TwodofZoh *z, const double *u, double h);
+
+/**
+ * Whether z, from a restored model state, is one that fresh (set up from the same parameters
+ * by twodof_zoh_init) can have become: the same n, m, A and B, a finite state and a cache that
+ * holds what a miss would recompute. TWODOF_OK, or a message naming name (e.g. "plant").
+ */
+int twodof_zoh_check(const TwodofZoh *z, const TwodofZoh *fresh, const char *name,
+                     TwodofMessage *error);
 
 #ifdef __cplusplus
 }

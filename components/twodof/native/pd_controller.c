@@ -51,6 +51,17 @@ static int pd_step(void *state, double *v, const double *u, double t, double h,
     return TWODOF_OK;
 }
 
+/* A restored state: finite memories of the last sample, started 0 or 1. */
+static int pd_check(const void *state, const void *fresh, TwodofMessage *error)
+{
+    const PdState *s = (const PdState *)state;
+    (void)fresh;
+    if (twodof_check_finite(error, "e_prev", &s->e_prev, 1) != TWODOF_OK
+        || twodof_check_finite(error, "v_prev", &s->v_prev, 1) != TWODOF_OK)
+        return TWODOF_FAILED;
+    return twodof_check_flag(error, "started", s->started);
+}
+
 const TwodofComponent twodof_component = {
-    &twodof_interface, sizeof(PdState), pd_setup, pd_step
+    &twodof_interface, sizeof(PdState), pd_setup, pd_step, pd_check
 };

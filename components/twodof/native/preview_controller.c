@@ -162,6 +162,27 @@ static int preview_step(void *state, double *v, const double *u, double t, doubl
     return TWODOF_OK;
 }
 
+/* A restored state: the design of these parameters, finite histories and states. */
+static int preview_check(const void *state, const void *fresh, TwodofMessage *error)
+{
+    const PreviewState *s = (const PreviewState *)state, *f = (const PreviewState *)fresh;
+    if (twodof_check_same(error, "AR", s->AR, f->AR, L * L) != TWODOF_OK
+        || twodof_check_same(error, "K2_A", &s->K2_A, &f->K2_A, 1) != TWODOF_OK
+        || twodof_check_same(error, "K2_C", &s->K2_C, &f->K2_C, 1) != TWODOF_OK
+        || twodof_check_same(error, "BK", s->BK, f->BK, N_K) != TWODOF_OK
+        || twodof_check_same(error, "DK", s->DK, f->DK, N_K) != TWODOF_OK
+        || twodof_check_same(error, "num", s->num, f->num, N_TAPS) != TWODOF_OK
+        || twodof_check_same(error, "den", s->den, f->den, N_DEN) != TWODOF_OK
+        || twodof_check_same_int(error, "q", s->q, f->q) != TWODOF_OK
+        || twodof_check_same(error, "tau", &s->tau, &f->tau, 1) != TWODOF_OK)
+        return TWODOF_FAILED;
+    if (twodof_check_finite(error, "r_hist", s->r_hist, N_HIST) != TWODOF_OK
+        || twodof_check_finite(error, "v_hist", s->v_hist, N_DEN) != TWODOF_OK
+        || twodof_check_finite(error, "x_R", s->x_R, L) != TWODOF_OK)
+        return TWODOF_FAILED;
+    return twodof_check_finite(error, "x_K", &s->x_K, 1);
+}
+
 const TwodofComponent twodof_component = {
-    &twodof_interface, sizeof(PreviewState), preview_setup, preview_step
+    &twodof_interface, sizeof(PreviewState), preview_setup, preview_step, preview_check
 };

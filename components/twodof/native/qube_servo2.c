@@ -46,6 +46,13 @@ static int qube_step(void *state, double *v, const double *u, double t, double h
     return TWODOF_OK;
 }
 
+/* A restored state: the plant of these parameters, a finite [theta, omega]. */
+static int qube_check(const void *state, const void *fresh, TwodofMessage *error)
+{
+    return twodof_zoh_check(&((const QubeState *)state)->plant,
+                            &((const QubeState *)fresh)->plant, "plant", error);
+}
+
 const TwodofComponent twodof_component = {
-    &twodof_interface, sizeof(QubeState), qube_setup, qube_step
+    &twodof_interface, sizeof(QubeState), qube_setup, qube_step, qube_check
 };

@@ -155,12 +155,18 @@ static int switching_setup(void *state, double *v, TwodofMessage *error)
  * _NominalModel.step: y = phi y + gamma u with phi = exp(a T), a = -B/J, and
  * gamma = (expm1(a T)/a, or T for a = 0) * Kt / J, evaluated left to right as in Python.
  */
+static void nominal_coefficients(const SwitchingState *s, double T, double *phi,
+                                 double *gamma)
+{
+    double a = -s->pn_B / s->pn_J;
+    *phi = exp(a * T);
+    *gamma = (a != 0.0 ? expm1(a * T) / a : T) * s->pn_Kt / s->pn_J;
+}
+
 static void nominal_step(SwitchingState *s, double u, double T)
 {
     if (!s->pn_have || s->pn_T != T) {
-        double a = -s->pn_B / s->pn_J;
-        s->pn_phi = exp(a * T);
-        s->pn_gamma = (a != 0.0 ? expm1(a * T) / a : T) * s->pn_Kt / s->pn_J;
+        nominal_coefficients(s, T, &s->pn_phi, &s->pn_gamma);
         s->pn_T = T;
         s->pn_have = 1;
     }
@@ -211,6 +217,42 @@ static int switching_step(void *state, double *v, const double *u, double t, dou
     return TWODOF_OK;
 }
 
+/* A restored state: structure, filters and nominal model of these parameters, the nominal
+ * coefficients those of their step, finite states and last values. */
+static int switching_check(const void *state, const void *fresh, TwodofMessage *error)
+{
+    const SwitchingState *s = (const SwitchingState *)state;
+    const SwitchingState *f = (const SwitchingState *)fresh;
+    const double last[6] = {s->pn_y, s->u, s->u_ref, s->y_ref, s->u_fb, s->e};
+    static const char *const names[6] = {"pn_y", "u", "u_ref", "y_ref", "u_fb", "e"};
+    int i;
+    if (twodof_check_same_int(error, "structure", s->structure, f->structure) != TWODOF_OK
+        || twodof_tustin_check(&s->K, &f->K, error) != TWODOF_OK
+        || twodof_tustin_check(&s->C, &f->C, error) != TWODOF_OK
+        || twodof_tustin_check(&s->psi, &f->psi, error) != TWODOF_OK
+        || twodof_check_same(error, "pn_Kt", &s->pn_Kt, &f->pn_Kt, 1) != TWODOF_OK
+        || twodof_check_same(error, "pn_J", &s->pn_J, &f->pn_J, 1) != TWODOF_OK
+        || twodof_check_same(error, "pn_B", &s->pn_B, &f->pn_B, 1) != TWODOF_OK
+        || twodof_check_flag(error, "pn_have", s->pn_have) != TWODOF_OK)
+        return TWODOF_FAILED;
+    if (s->pn_have) {
+        double phi, gamma;
+        char value[32];
+        if (!(twodof_isfinite(s->pn_T) && s->pn_T > 0.0)) {
+            snprintf(error->text, sizeof error->text, "model state pn_T = %s is not a step",
+                     twodof_format_real(value, sizeof value, s->pn_T));
+            return TWODOF_FAILED;
+        }
+        nominal_coefficients(s, s->pn_T, &phi, &gamma);
+        if (twodof_check_same(error, "pn_phi", &s->pn_phi, &phi, 1) != TWODOF_OK
+            || twodof_check_same(error, "pn_gamma", &s->pn_gamma, &gamma, 1) != TWODOF_OK)
+            return TWODOF_FAILED;
+    }
+    for (i = 0; i < 6; i++)
+        if (twodof_check_finite(error, names[i], &last[i], 1) != TWODOF_OK) return TWODOF_FAILED;
+    return TWODOF_OK;
+}
+
 const TwodofComponent twodof_component = {
-    &twodof_interface, sizeof(SwitchingState), switching_setup, switching_step
+    &twodof_interface, sizeof(SwitchingState), switching_setup, switching_step, switching_check
 };

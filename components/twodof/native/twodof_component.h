@@ -42,9 +42,19 @@
  *    exact value you wrote to its "<name>_exact" local and replaces the output by
  *    resolution * round_half_even(exact / resolution). So write every quantized output in
  *    every step (and in setup), always the exact value.
+ *
+ *    check(state, fresh, error)
+ *        Called by fmi2SetFMUstate and fmi2DeSerializeFMUstate for a state of an initialized
+ *        instance, once the layer has checked its header, the types of its values and its
+ *        parameters (as fmi2ExitInitializationMode does). fresh is what setup builds from
+ *        those parameters. Accept the state only if it is one your code can have produced:
+ *        everything setup derives from the parameters equal to fresh (bit for bit), flags 0
+ *        or 1, every value the model computes with finite, any cache what a miss would
+ *        recompute. The helpers below name the field in the message. A state is accepted or
+ *        refused as a whole; nothing is repaired.
  * 4. Define the one descriptor the layer links against:
  *        const TwodofComponent twodof_component = {
- *            &twodof_interface, sizeof(QubeState), qube_setup, qube_step
+ *            &twodof_interface, sizeof(QubeState), qube_setup, qube_step, qube_check
  *        };
  * 5. Add the model identifier and file to NATIVE_COMPONENTS in twodof/fmu/native_builder.py.
  *
@@ -135,11 +145,15 @@ typedef int (*TwodofSetupFunction)(void *state, double *values, TwodofMessage *e
 typedef int (*TwodofStepFunction)(void *state, double *values, const double *u, double t,
                                   double h, TwodofMessage *error);
 
+/** Whether a restored model state is one the component can have produced (fresh: setup's). */
+typedef int (*TwodofCheckFunction)(const void *state, const void *fresh, TwodofMessage *error);
+
 typedef struct {
     const TwodofInterface *interface;
     size_t state_size;       /* sizeof the component's model-state struct */
     TwodofSetupFunction setup;
     TwodofStepFunction step;
+    TwodofCheckFunction check;
 } TwodofComponent;
 
 /** The one component of this FMU, defined in <component>.c. */
@@ -155,6 +169,24 @@ int twodof_fail(TwodofMessage *error, const char *text);
  * so that messages match the Python backend. Returns buf. size >= 32 always suffices.
  */
 char *twodof_format_real(char *buf, size_t size, double x);
+
+/*
+ * Checks of a restored model state, for check(): each returns TWODOF_OK, or fails with a
+ * message naming the field ("model state x_v = nan is not finite").
+ */
+
+/** The n doubles at x are all finite. */
+int twodof_check_finite(TwodofMessage *error, const char *field, const double *x, size_t n);
+
+/** The n doubles at x are bit for bit the n doubles at fresh (what setup derives). */
+int twodof_check_same(TwodofMessage *error, const char *field, const double *x,
+                      const double *fresh, size_t n);
+
+/** The integer value equals fresh (what setup derives). */
+int twodof_check_same_int(TwodofMessage *error, const char *field, int value, int fresh);
+
+/** The flag is 0 or 1. */
+int twodof_check_flag(TwodofMessage *error, const char *field, int flag);
 
 #ifdef __cplusplus
 }

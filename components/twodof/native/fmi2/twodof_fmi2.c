@@ -160,8 +160,9 @@ static int valid_reference(TwodofInstance *inst, const char *function, fmi2Value
 {
     const TwodofInterface *itf = inst->component->interface;
     if (vr >= itf->n_variables) {
-        twodof_error(inst, "%s: %s: no variable with value reference %u", inst->name, function,
-                     (unsigned)vr);
+        twodof_error(inst, "%s: %s: no variable with value reference %lu (valid value "
+                     "references: 0 to %lu)", inst->name, function, (unsigned long)vr,
+                     (unsigned long)itf->n_variables - 1);
         return 0;
     }
     if (itf->variables[vr].type != type) {
@@ -302,34 +303,50 @@ fmi2Status fmi2SetString(fmi2Component c, const fmi2ValueReference vr[], size_t 
 
 /* -- FMU state ---------------------------------------------------------------------------- */
 
+/* A state argument that is not a state of this FMU, or missing, is refused: fmi2Error, and
+ * nothing changes (not the call-sequence state either; see twodof_instance.h). */
+
+/* Whether FMUstate, handed in by the host, is a state block of this FMU (header and size). */
+static int own_state(TwodofInstance *inst, fmi2FMUstate FMUstate)
+{
+    return FMUstate != NULL
+           && twodof_snapshot_matches(inst, (const TwodofSnapshot *)FMUstate,
+                                      (size_t)inst->live->size);
+}
+
 fmi2Status fmi2GetFMUstate(fmi2Component c, fmi2FMUstate *FMUstate)
 {
     size_t size;
     if (c == NULL || !twodof_allowed(INST, "fmi2GetFMUstate", STATE_CALLS)) return fmi2Error;
     if (FMUstate == NULL)
-        return twodof_error(INST, "%s: fmi2GetFMUstate: FMUstate is NULL", INST->name);
+        return twodof_refuse(INST, "%s: fmi2GetFMUstate: FMUstate is NULL", INST->name);
     size = (size_t)INST->live->size;
     if (*FMUstate == NULL) {
         *FMUstate = INST->allocate(1, size);
         if (*FMUstate == NULL)
             return twodof_error(INST, "%s: fmi2GetFMUstate: out of memory", INST->name);
-    } else if (!twodof_snapshot_matches(INST, (const TwodofSnapshot *)*FMUstate, size)) {
-        return twodof_error(INST, "%s: fmi2GetFMUstate: *FMUstate is not a state of this FMU",
-                            INST->name);
+    } else if (!own_state(INST, *FMUstate)) {
+        return twodof_refuse(INST, "%s: fmi2GetFMUstate: *FMUstate is not a state of this FMU",
+                             INST->name);
     }
     memcpy(*FMUstate, INST->live, size);
     return fmi2OK;
 }
 
 /* The whole instance state comes back, the call-sequence state included (a state saved in
- * step mode resumes stepping, as the Python slave restores its "initialized" flag). */
+ * step mode resumes stepping, as the Python slave restores its "initialized" flag), once it
+ * has passed every check of twodof_check_state; a refused state changes nothing. */
 fmi2Status fmi2SetFMUstate(fmi2Component c, fmi2FMUstate FMUstate)
 {
     const TwodofSnapshot *snap = (const TwodofSnapshot *)FMUstate;
+    TwodofMessage why;
     if (c == NULL || !twodof_allowed(INST, "fmi2SetFMUstate", STATE_CALLS)) return fmi2Error;
-    if (snap == NULL || !twodof_snapshot_matches(INST, snap, (size_t)snap->size))
-        return twodof_error(INST, "%s: fmi2SetFMUstate: not a state of this FMU", INST->name);
-    memcpy(INST->live, snap, (size_t)snap->size);
+    if (snap == NULL)
+        return twodof_refuse(INST, "%s: fmi2SetFMUstate: FMUstate is NULL", INST->name);
+    if (twodof_check_state(INST, snap, (size_t)snap->size, &why) != TWODOF_OK)
+        return twodof_refuse(INST, "%s: fmi2SetFMUstate: state refused: %s", INST->name,
+                             why.text);
+    memcpy(INST->live, INST->candidate, (size_t)INST->live->size);
     return fmi2OK;
 }
 
@@ -347,7 +364,10 @@ fmi2Status fmi2SerializedFMUstateSize(fmi2Component c, fmi2FMUstate FMUstate, si
     if (c == NULL || !twodof_allowed(INST, "fmi2SerializedFMUstateSize", STATE_CALLS))
         return fmi2Error;
     if (FMUstate == NULL || size == NULL)
-        return twodof_error(INST, "%s: fmi2SerializedFMUstateSize: NULL argument", INST->name);
+        return twodof_refuse(INST, "%s: fmi2SerializedFMUstateSize: NULL argument", INST->name);
+    if (!own_state(INST, FMUstate))
+        return twodof_refuse(INST, "%s: fmi2SerializedFMUstateSize: FMUstate is not a state of "
+                             "this FMU", INST->name);
     *size = (size_t)((const TwodofSnapshot *)FMUstate)->size;
     return fmi2OK;
 }
@@ -359,43 +379,44 @@ fmi2Status fmi2SerializeFMUstate(fmi2Component c, fmi2FMUstate FMUstate,
     if (c == NULL || !twodof_allowed(INST, "fmi2SerializeFMUstate", STATE_CALLS))
         return fmi2Error;
     if (snap == NULL || serializedState == NULL)
-        return twodof_error(INST, "%s: fmi2SerializeFMUstate: NULL argument", INST->name);
+        return twodof_refuse(INST, "%s: fmi2SerializeFMUstate: NULL argument", INST->name);
+    if (!own_state(INST, FMUstate))
+        return twodof_refuse(INST, "%s: fmi2SerializeFMUstate: FMUstate is not a state of this "
+                             "FMU", INST->name);
     if (size < (size_t)snap->size)
-        return twodof_error(INST, "%s: fmi2SerializeFMUstate: buffer of %lu bytes, the state "
-                            "needs %lu", INST->name, (unsigned long)size,
-                            (unsigned long)snap->size);
+        return twodof_refuse(INST, "%s: fmi2SerializeFMUstate: buffer of %lu bytes, the state "
+                             "needs %lu", INST->name, (unsigned long)size,
+                             (unsigned long)snap->size);
     memcpy(serializedState, snap, (size_t)snap->size);
     return fmi2OK;
 }
 
+/* The bytes become a state only once they pass every check of twodof_check_state (the same
+ * as fmi2SetFMUstate makes): a refused state changes nothing, *FMUstate included. */
 fmi2Status fmi2DeSerializeFMUstate(fmi2Component c, const fmi2Byte serializedState[],
                                    size_t size, fmi2FMUstate *FMUstate)
 {
-    TwodofSnapshot header;
+    TwodofMessage why;
     void *copy;
     if (c == NULL || !twodof_allowed(INST, "fmi2DeSerializeFMUstate", STATE_CALLS))
         return fmi2Error;
     if (serializedState == NULL || FMUstate == NULL)
-        return twodof_error(INST, "%s: fmi2DeSerializeFMUstate: NULL argument", INST->name);
-    /* the bytes may be unaligned: check a copy of the header */
-    if (size >= sizeof header) memcpy(&header, serializedState, sizeof header);
-    if (size < sizeof header || !twodof_snapshot_matches(INST, &header, size))
-        return twodof_error(INST, "%s: fmi2DeSerializeFMUstate: %lu bytes are not a serialized "
-                            "state of this FMU (version %u, GUID %s)", INST->name,
-                            (unsigned long)size, TWODOF_STATE_VERSION,
-                            INST->component->interface->guid);
+        return twodof_refuse(INST, "%s: fmi2DeSerializeFMUstate: NULL argument", INST->name);
+    if (twodof_check_state(INST, serializedState, size, &why) != TWODOF_OK)
+        return twodof_refuse(INST, "%s: fmi2DeSerializeFMUstate: not a serialized state of this "
+                             "FMU: %s", INST->name, why.text);
     /* as fmi2GetFMUstate: a state given on entry is overwritten, else a new one is made */
     if (*FMUstate != NULL) {
-        if (!twodof_snapshot_matches(INST, (const TwodofSnapshot *)*FMUstate, size))
-            return twodof_error(INST, "%s: fmi2DeSerializeFMUstate: *FMUstate is not a state "
-                                "of this FMU", INST->name);
+        if (!own_state(INST, *FMUstate))
+            return twodof_refuse(INST, "%s: fmi2DeSerializeFMUstate: *FMUstate is not a state "
+                                 "of this FMU", INST->name);
         copy = *FMUstate;
     } else {
         copy = INST->allocate(1, size);
         if (copy == NULL)
             return twodof_error(INST, "%s: fmi2DeSerializeFMUstate: out of memory", INST->name);
     }
-    memcpy(copy, serializedState, size);
+    memcpy(copy, INST->candidate, size);
     *FMUstate = copy;
     return fmi2OK;
 }

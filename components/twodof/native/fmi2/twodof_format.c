@@ -1,6 +1,7 @@
 /*
  * twodof_format.c -- numbers printed as Python prints them, so log messages match the
- * Python backend word for word (the slave formats values with f"{value}", i.e. repr()).
+ * Python backend word for word (the slave formats values with f"{value}", i.e. repr()), and
+ * the field checks components use to judge a restored model state.
  */
 #include "twodof_component.h"
 
@@ -96,4 +97,64 @@ char *twodof_format_real(char *buf, size_t size, double x)
     out[k] = '\0';
     snprintf(buf, size, "%s", out);
     return buf;
+}
+
+/* -- checks of a restored model state ------------------------------------------------------ */
+
+/* Finite: neither NaN nor +-inf (x - x is 0 only for a finite x; no libm needed). */
+static int finite(double x)
+{
+    return (x - x) == 0.0;
+}
+
+/* "field" for one value, "field[i]" for one of several. */
+static void field_name(char *buf, size_t size, const char *field, size_t i, size_t n)
+{
+    if (n == 1) snprintf(buf, size, "%s", field);
+    else snprintf(buf, size, "%s[%lu]", field, (unsigned long)i);
+}
+
+int twodof_check_finite(TwodofMessage *error, const char *field, const double *x, size_t n)
+{
+    char name[96], value[32];
+    size_t i;
+    for (i = 0; i < n; i++) {
+        if (finite(x[i])) continue;
+        field_name(name, sizeof name, field, i, n);
+        snprintf(error->text, sizeof error->text, "model state %s = %s is not finite", name,
+                 twodof_format_real(value, sizeof value, x[i]));
+        return TWODOF_FAILED;
+    }
+    return TWODOF_OK;
+}
+
+int twodof_check_same(TwodofMessage *error, const char *field, const double *x,
+                      const double *fresh, size_t n)
+{
+    char name[96], value[32], expected[32];
+    size_t i;
+    for (i = 0; i < n; i++) {
+        if (memcmp(&x[i], &fresh[i], sizeof x[i]) == 0) continue;
+        field_name(name, sizeof name, field, i, n);
+        snprintf(error->text, sizeof error->text, "model state %s = %s, the parameters give %s",
+                 name, twodof_format_real(value, sizeof value, x[i]),
+                 twodof_format_real(expected, sizeof expected, fresh[i]));
+        return TWODOF_FAILED;
+    }
+    return TWODOF_OK;
+}
+
+int twodof_check_same_int(TwodofMessage *error, const char *field, int value, int fresh)
+{
+    if (value == fresh) return TWODOF_OK;
+    snprintf(error->text, sizeof error->text, "model state %s = %d, the parameters give %d",
+             field, value, fresh);
+    return TWODOF_FAILED;
+}
+
+int twodof_check_flag(TwodofMessage *error, const char *field, int flag)
+{
+    if (flag == 0 || flag == 1) return TWODOF_OK;
+    snprintf(error->text, sizeof error->text, "model state %s = %d is not 0 or 1", field, flag);
+    return TWODOF_FAILED;
 }

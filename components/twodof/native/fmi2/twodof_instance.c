@@ -73,7 +73,9 @@ TwodofInstance *twodof_instance_new(const TwodofComponent *component, const char
     size_t head = round16(sizeof(TwodofInstance));
     size_t snap = twodof_snapshot_size(component);
     size_t inputs = round16(sizeof(double) * (itf->n_inputs + 1));
-    size_t total = head + snap + inputs + strlen(name) + 1;
+    /* the live state, then a candidate and a fresh one for twodof_check_state */
+    size_t states = 3 * snap;
+    size_t total = head + states + inputs + strlen(name) + 1;
     unsigned char *block;
     TwodofInstance *inst;
     if (functions->allocateMemory != NULL && functions->freeMemory != NULL) {
@@ -92,9 +94,12 @@ TwodofInstance *twodof_instance_new(const TwodofComponent *component, const char
     /* errors are always reported; the debug categories follow loggingOn */
     inst->log_enabled = logging_on ? TWODOF_LOG_EVERYTHING : (TWODOF_LOG_ERROR | TWODOF_LOG_FATAL);
     inst->live = (TwodofSnapshot *)(block + head);
-    inst->applied = (double *)(block + head + snap);
-    memcpy(block + head + snap + inputs, name, strlen(name) + 1);
-    inst->name = (const char *)(block + head + snap + inputs);
+    inst->candidate = (TwodofSnapshot *)(block + head + snap);
+    inst->fresh = (TwodofSnapshot *)(block + head + 2 * snap);
+    snapshot_header(component, inst->fresh);  /* only its layout is used */
+    inst->applied = (double *)(block + head + states);
+    memcpy(block + head + states + inputs, name, strlen(name) + 1);
+    inst->name = (const char *)(block + head + states + inputs);
     twodof_instance_reset(inst);
     return inst;
 }
@@ -179,6 +184,15 @@ fmi2Status twodof_error(TwodofInstance *inst, const char *format, ...)
     vlog(inst, fmi2Error, format, args);
     va_end(args);
     inst->live->phase = TWODOF_ERROR;
+    return fmi2Error;
+}
+
+fmi2Status twodof_refuse(TwodofInstance *inst, const char *format, ...)
+{
+    va_list args;
+    va_start(args, format);
+    vlog(inst, fmi2Error, format, args);
+    va_end(args);
     return fmi2Error;
 }
 

@@ -14,7 +14,10 @@
 /* -- the FMI 2.0 Co-Simulation states this FMU can be in (bit masks) ----------------------- */
 /* instantiated -> initialization mode -> step complete -> terminated; any call that returns
  * fmi2Error leaves the instance in the error state (FMI 2.0, 2.1.3), from which only getters,
- * fmi2SetFMUstate, fmi2Reset and fmi2FreeInstance lead on. The FMU never steps
+ * fmi2SetFMUstate, fmi2Reset and fmi2FreeInstance lead on -- except a refused FMU state
+ * (fmi2SetFMUstate, fmi2DeSerializeFMUstate, and the other state functions given a state
+ * that is not one of this FMU): that is fmi2Error too, but changes nothing, not even the
+ * state of the call sequence, so the instance goes on as before. The FMU never steps
  * asynchronously (no pending/failed/canceled states) and never returns fmi2Fatal. */
 #define TWODOF_INSTANTIATED 0x01u
 #define TWODOF_INITIALIZATION_MODE 0x02u
@@ -36,7 +39,12 @@
  * and (de)serialization are plain copies: header, values[n_values] (every variable as a
  * double, value reference = index), resolutions[n_quantizers], then the component's model
  * state (model_size bytes, at a 16-byte boundary). Byte order and sizes are those of the
- * platform: a serialized state is read back on the same platform only (magic and size say). */
+ * platform: a serialized state is read back on the same platform only (magic and size say).
+ * A state coming back (fmi2SetFMUstate, fmi2DeSerializeFMUstate) is checked whole before it
+ * is taken (twodof_check_state): the header (magic, version, GUID -- which hashes the
+ * interface, the C code and the twodof version --, sizes), the type of every value, and for
+ * an initialized instance its parameters as fmi2ExitInitializationMode checks them and the
+ * model state against the one setup builds from them (the component's check). */
 #define TWODOF_STATE_MAGIC 0x46444F54u /* "TODF" in little-endian byte order */
 #define TWODOF_STATE_VERSION 1u
 
@@ -63,6 +71,8 @@ typedef struct {
     unsigned log_enabled;                 /* TWODOF_LOG_* bits */
     const char *name;
     TwodofSnapshot *live;                 /* the instance's state */
+    TwodofSnapshot *candidate;            /* a state being checked (twodof_check_state) */
+    TwodofSnapshot *fresh;                /* what setup builds from the candidate's values */
     double *values;                       /* into live */
     double *resolutions;                  /* into live: step of each quantizer, 0 = off */
     void *model;                          /* into live: the component's model state */
@@ -86,6 +96,12 @@ void twodof_instance_reset(TwodofInstance *inst);
 int twodof_snapshot_matches(const TwodofInstance *inst, const TwodofSnapshot *snap,
                             size_t size);
 
+/** Whether size bytes at bytes (any alignment) are a state this instance can take: header,
+ *  value types, and for an initialized state its parameters and model state. TWODOF_OK leaves
+ *  a copy in inst->candidate; otherwise why says what is wrong. The instance is unchanged. */
+int twodof_check_state(TwodofInstance *inst, const void *bytes, size_t size,
+                       TwodofMessage *why);
+
 /** Point values/resolutions/model of a snapshot block (used for the live state). */
 void twodof_snapshot_parts(TwodofSnapshot *snap, double **values, double **resolutions,
                            void **model);
@@ -101,6 +117,13 @@ void twodof_log(const TwodofInstance *inst, fmi2Status status, const char *forma
 
 /** Log an error, put the instance into the error state and return fmi2Error. */
 fmi2Status twodof_error(TwodofInstance *inst, const char *format, ...)
+#if defined(__GNUC__)
+    __attribute__((format(printf, 2, 3)))
+#endif
+    ;
+
+/** Log an error and return fmi2Error, changing nothing (a refused FMU state). */
+fmi2Status twodof_refuse(TwodofInstance *inst, const char *format, ...)
 #if defined(__GNUC__)
     __attribute__((format(printf, 2, 3)))
 #endif
