@@ -316,3 +316,33 @@ def test_ctrl_c_stops_a_sweep_without_tracebacks(fmu_dir: Path, tmp_path: Path) 
             break
         time.sleep(0.05)
     assert not any(_alive(p) for p in workers)
+
+
+def test_a_full_disk_while_streaming_is_one_line(tmp_path: Path) -> None:
+    import numpy as np
+
+    from twodof.streaming import StreamedCase
+
+    stream = StreamedCase("c", ["plant.y", "r"], ["plant.y", "r"], 10, tmp_path)
+    stream.sink(np.arange(3.0), np.ones((3, 2)))
+
+    class Full:
+        def write(self, data: bytes) -> int:
+            raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC))
+
+        def flush(self) -> None:
+            raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC))
+
+        def close(self) -> None:
+            raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC))
+
+    for fh in stream._files:
+        fh.close()
+    stream._files = [Full() for _ in stream._files]  # type: ignore[misc]
+    with pytest.raises(ResultWriteError, match=r"No space left on device"):
+        stream.sink(np.arange(3.0, 6.0), np.ones((3, 2)))
+    assert stream.count == 3  # the failed block is not counted
+    with pytest.raises(ResultWriteError):
+        stream.columns()
+    stream.close()  # scratch files: closing a full disk's file is no error
+    assert not any(p.exists() for p in stream.paths)

@@ -11,12 +11,15 @@ row) for the figure and ``Result.frames``.
 
 from __future__ import annotations
 
+import contextlib
 import math
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 import pandas as pd
+
+from twodof.errors import ResultWriteError
 
 __all__ = ["PLOT_ROWS", "STREAM_BYTES", "FileColumn", "StreamedCase"]
 
@@ -87,10 +90,18 @@ class StreamedCase:
         self.count = 0
 
     def sink(self, times: np.ndarray, rows: np.ndarray) -> None:
-        """Append a block: metric columns to their files, every ``every``-th row kept."""
-        self._files[0].write(np.ascontiguousarray(times, dtype=np.float64).tobytes())
-        for fh, j in zip(self._files[1:], self._index, strict=True):
-            fh.write(np.ascontiguousarray(rows[:, j], dtype=np.float64).tobytes())
+        """Append a block: metric columns to their files, every ``every``-th row kept.
+
+        A failed write (a full disk) is one :class:`~twodof.errors.ResultWriteError`; the
+        rows counted stay those of the complete blocks (a column file is read only up to
+        :attr:`count`, so a partly written block is ignored).
+        """
+        try:
+            self._files[0].write(np.ascontiguousarray(times, dtype=np.float64).tobytes())
+            for fh, j in zip(self._files[1:], self._index, strict=True):
+                fh.write(np.ascontiguousarray(rows[:, j], dtype=np.float64).tobytes())
+        except OSError as exc:
+            raise ResultWriteError(self.paths[0].parent, exc.strerror or str(exc)) from None
         keep = (np.arange(self.count, self.count + len(times)) % self.every) == 0
         self._kept_t.append(times[keep].copy())
         self._kept.append(rows[keep].copy())
@@ -100,8 +111,11 @@ class StreamedCase:
 
     def columns(self) -> dict[str, FileColumn]:
         """Return the time and metric signals as file columns (after the run)."""
-        for fh in self._files:
-            fh.flush()
+        try:
+            for fh in self._files:
+                fh.flush()
+        except OSError as exc:
+            raise ResultWriteError(self.paths[0].parent, exc.strerror or str(exc)) from None
         return {name: FileColumn(path, self.count)
                 for name, path in zip(["time", *self.metric_signals], self.paths, strict=True)}
 
@@ -118,8 +132,9 @@ class StreamedCase:
         return frame
 
     def close(self) -> None:
-        """Close and remove the column files."""
+        """Close and remove the column files (a failed flush of scratch data is moot)."""
         for fh in self._files:
-            fh.close()
+            with contextlib.suppress(OSError):
+                fh.close()
         for path in self.paths:
             path.unlink(missing_ok=True)
