@@ -105,14 +105,6 @@ def _plant_period(description: FMUDescription, period: float | None, T: float) -
     return T / math.ceil(T / period - 1e-9)
 
 
-def _input_limit(response: Any, limit: float | None) -> float:
-    if limit is not None:
-        return limit
-    lo, hi = response.input_range
-    bounds = [abs(v) for v in (lo, hi) if v is not None and v != 0]
-    return min(bounds) if bounds else math.inf
-
-
 def design_controller(plant: str | Path, input_name: str, output_name: str,
                       controller: str = "pd", *, settling: float, overshoot: float = 5.0,
                       rate: float = 1000.0, limit: float | None = None,
@@ -209,7 +201,7 @@ def design_controller(plant: str | Path, input_name: str, output_name: str,
         period=h,
         structures=structures, max_delay=max_delay, min_fit=min_fit, parameters=parameters)
     response = identified.response
-    u_limit = _input_limit(response, limit)
+    u_limit = test_limit
     y0 = float(response.y[0])
     step = reference if reference is not None else 0.5 * float(response.y.max()
                                                                - response.y.min())
@@ -236,18 +228,11 @@ def design_controller(plant: str | Path, input_name: str, output_name: str,
 
 
 def _declared_limit(description: FMUDescription, input_name: str) -> float:
-    var = next((v for v in description.model_description.modelVariables
-                if v.name == input_name), None)
+    """Return the input's limit from its declared range: the smaller non-zero finite bound."""
+    var = description.variables.get(input_name)
     if var is None:
         return math.inf  # identify_model reports the bad name with "did you mean"
-    bounds = []
-    for text in (var.min, var.max):
-        try:
-            value = abs(float(text))
-        except (TypeError, ValueError):
-            continue
-        if math.isfinite(value) and value > 0:
-            bounds.append(value)
+    bounds = [abs(b) for b in (var.minimum, var.maximum) if math.isfinite(b) and b != 0]
     return min(bounds) if bounds else math.inf
 
 
@@ -396,20 +381,17 @@ def _model_text(model: Any) -> str:
     units = (f"y in {model.y_unit or 'no unit'}, u in {model.u_unit or 'no unit'}"
              if model.y_unit or model.u_unit else "no units declared")
 
-    def term(coefficient: float, what: str, first: bool = False) -> str:
-        sign = "-" if coefficient < 0 else ("" if first else "+")
-        return f"{sign} {abs(coefficient):.6g} {what}".lstrip() if first else \
-            f" {sign} {abs(coefficient):.6g} {what}"
-
-    rhs = {"integrator": term(model.b, "u", True),
-           "first_order": term(model.a0, "(y - y_eq)", True) + term(model.b, "u"),
-           "integrator_lag": term(model.a1, "y'", True) + term(model.b, "u"),
-           "second_order": term(model.a1, "y'", True) + term(model.a0, "(y - y_eq)")
-           + term(model.b, "u")}[model.structure]
+    terms = {"integrator": [(model.b, "u")],
+             "first_order": [(model.a0, "(y - y_eq)"), (model.b, "u")],
+             "integrator_lag": [(model.a1, "y'"), (model.b, "u")],
+             "second_order": [(model.a1, "y'"), (model.a0, "(y - y_eq)"), (model.b, "u")],
+             }[model.structure]
+    (first, what), rest = terms[0], terms[1:]
+    rhs = f"{first:.6g} {what}" + "".join(f" {'-' if c < 0 else '+'} {abs(c):.6g} {w}"
+                                          for c, w in rest)
     lhs = "y'" if model.order == 1 else "y''"
     delay = f", dead time {model.delay:g} s" if model.delay else ""
-    return f"{lhs} = {rhs.replace('- ', '-', 1) if rhs.startswith('- ') else rhs} " \
-           f"({units}), y_eq = {model.y_eq:.6g}{delay}"
+    return f"{lhs} = {rhs} ({units}), y_eq = {model.y_eq:.6g}{delay}"
 
 
 def _version() -> str:

@@ -143,21 +143,13 @@ def run_test(fmu: Path | str, input_name: str, output_name: str, *, test: str = 
     desc = master.descriptions["plant"]
     u_var = desc.variables[master.real_name("plant", input_name)]
     y_var = desc.variables[master.real_name("plant", output_name)]
-    md_var = next(v for v in desc.model_description.modelVariables if v.name == u_var.name)
-    limits = (_number(md_var.min), _number(md_var.max))
+    limits = (u_var.minimum if math.isfinite(u_var.minimum) else None,
+              u_var.maximum if math.isfinite(u_var.maximum) else None)
     frame = master.run()
     # row k holds u(t_k), the input applied over [t_k, t_k+1)
     return TestResponse(frame["time"].to_numpy(), frame["u"].to_numpy(),
                         frame[column].to_numpy(), desc.units.get(u_var.unit or ""),
                         desc.units.get(y_var.unit or ""), u_var.unit, y_var.unit, limits)
-
-
-def _number(text: Any) -> float | None:
-    try:
-        value = float(text)
-    except (TypeError, ValueError):
-        return None
-    return value if math.isfinite(value) else None
 
 
 @dataclass(frozen=True)

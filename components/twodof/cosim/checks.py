@@ -342,16 +342,7 @@ class CheckedLoop:
         """Refuse a number outside the variable's declared ``min`` / ``max``."""
         if var.type not in ("Real", "Integer", "Enumeration"):
             return
-        declared = next((v for v in desc.model_description.modelVariables
-                         if v.name == var.name), None)
-        limits = []
-        for bound, default in (("min", -math.inf), ("max", math.inf)):
-            text = getattr(declared, bound, None) if declared is not None else None
-            try:
-                limits.append(float(text) if text not in (None, "") else default)
-            except (TypeError, ValueError):
-                limits.append(default)
-        lo, hi = limits
+        lo, hi = var.minimum, var.maximum
         if not lo <= value <= hi:
             raise ConfigError(f"{var.causality} {var.name} = {_short(value)} is outside its "
                               f"range [{lo:g}, {hi:g}] (declared by FMU {desc.path.name})",

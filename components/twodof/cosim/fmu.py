@@ -13,6 +13,7 @@ slaves are kept apart in the one interpreter by :mod:`twodof.cosim.pythonfmu_mod
 
 import ctypes
 import hashlib
+import math
 import re
 import sys
 import zipfile
@@ -80,6 +81,16 @@ class VariableInfo:
     variability: str
     unit: str | None
     start: Any
+    minimum: float = -math.inf  #: the declared ``min`` (-inf: none)
+    maximum: float = math.inf  #: the declared ``max`` (inf: none)
+
+
+def _bound(text: Any, default: float) -> float:
+    """Read a declared ``min``/``max`` attribute as a number (``default`` if absent or bad)."""
+    try:
+        return float(text) if text not in (None, "") else default
+    except (TypeError, ValueError):
+        return default
 
 
 class FMUDescription:
@@ -147,7 +158,7 @@ class FMUDescription:
         self.variables: dict[str, VariableInfo] = {
             v.name: VariableInfo(v.name, v.valueReference, v.type, v.causality, v.variability,
                                  v.unit or (v.declaredType.unit if v.declaredType else None),
-                                 v.start)
+                                 v.start, _bound(v.min, -math.inf), _bound(v.max, math.inf))
             for v in md.modelVariables
         }
         #: the units the FMU defines, by name (deg, rpm, ...)

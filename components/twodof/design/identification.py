@@ -295,18 +295,18 @@ def _from_coefficients(structure: str, coef: np.ndarray, y0: float, v0: float) -
     return PlantModel(structure, a0, a1, b, -c / a0 if a0 != 0 else y0, v0=v0)
 
 
+#: the coefficients the output-error fit adjusts, per structure
+_FREE = {"integrator": ("b",), "first_order": ("a0", "b", "y_eq"),
+         "integrator_lag": ("a1", "b", "v0"), "second_order": ("a0", "a1", "b", "y_eq", "v0")}
+
+
 def _free_parameters(model: PlantModel) -> list[float]:
-    return {"integrator": [model.b],
-            "first_order": [model.a0, model.b, model.y_eq],
-            "integrator_lag": [model.a1, model.b, model.v0],
-            "second_order": [model.a0, model.a1, model.b, model.y_eq, model.v0]}[model.structure]
+    return [getattr(model, n) for n in _FREE[model.structure]]
 
 
 def _with_parameters(model: PlantModel, p: Sequence[float] | np.ndarray) -> PlantModel:
-    names = {"integrator": ("b",), "first_order": ("a0", "b", "y_eq"),
-             "integrator_lag": ("a1", "b", "v0"),
-             "second_order": ("a0", "a1", "b", "y_eq", "v0")}[model.structure]
-    values: dict[str, Any] = {n: float(v) for n, v in zip(names, p, strict=True)}
+    values: dict[str, Any] = {n: float(v)
+                              for n, v in zip(_FREE[model.structure], p, strict=True)}
     return replace(model, **values)
 
 
