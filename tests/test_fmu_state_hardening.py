@@ -356,6 +356,25 @@ def test_a_crafted_state_is_refused_and_the_instance_goes_on(
     slave.fmu.freeFMUstate(state)
 
 
+@pytest.mark.parametrize("backend", BACKENDS)
+@pytest.mark.parametrize("index", [-1.0, 2.5])
+def test_the_fault_injectors_step_count_must_be_a_count(opened: Callable[..., Slave],
+                                                       backend: str, index: float) -> None:
+    """Its model's own rule: the step index is a whole number >= 0 (y may be NaN)."""
+    slave = opened("FaultInjector", backend)
+    state, blob, continuation = _saved(slave)  # saved after 10 steps: step_index = 10
+    if backend == "native":
+        _, model = _native_layout(blob)
+        at = blob.index(struct.pack("<d", 10.0), model)
+        crafted = blob[:at] + struct.pack("<d", index) + blob[at + 8:]
+    else:
+        crafted = _edited(backend, slave, blob, lambda st: st["model"].__setitem__(0, index))
+    _assert_refused(slave, backend, crafted,
+                    f"model state step_index = {index!r} is not a number of steps")
+    assert _run(slave, 10, 10) == continuation
+    slave.fmu.freeFMUstate(state)
+
+
 # -- rejected steps ---------------------------------------------------------------------------
 
 

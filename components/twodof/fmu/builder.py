@@ -54,12 +54,13 @@ def runtime_files() -> list[Path]:
     list of Path
         ``twodof/__init__.py``, ``twodof/models/*.py`` (the interface tables among them)
         and of ``twodof/fmu/`` the package ``__init__``, ``model_description.py``,
-        ``slave.py`` and ``units.py``.
+        ``slave.py``, ``slave_state.py`` and ``units.py``.
     """
     root = PACKAGE_DIR.parent
     files = [PACKAGE_DIR / "__init__.py", *sorted((PACKAGE_DIR / "models").glob("*.py"))]
     files += [PACKAGE_DIR / "fmu" / name
-              for name in ("__init__.py", "model_description.py", "slave.py", "units.py")]
+              for name in ("__init__.py", "model_description.py", "slave.py", "slave_state.py",
+                           "units.py")]
     return [f.relative_to(root) for f in files]
 
 

@@ -73,7 +73,9 @@ from ..models.interface import (
     VariableSpec,
 )
 from ..models.saturation import check_limits, counts_resolution, quantize, saturate
+from . import slave_state
 from .model_description import model_description
+from .slave_state import same, shown
 from .units import UNITS
 
 __all__ = [
@@ -97,16 +99,6 @@ _INITIAL = {"exact": Fmi2Initial.exact, "calculated": Fmi2Initial.calculated, No
 _VARIABILITY = {"fixed": Fmi2Variability.fixed, "discrete": Fmi2Variability.discrete,
                 "continuous": Fmi2Variability.continuous}
 _TYPE_NAMES = {Real: "Real", Integer: "Integer", Boolean: "Boolean"}
-_CAUSALITY_WORDS = {"calculatedParameter": "calculated parameter"}
-
-#: The serialized state: JSON with this format tag and version, and a digest of the interface.
-_STATE_FORMAT = "twodof-fmu-state"
-_STATE_VERSION = 2
-_STATE_ENTRIES = frozenset({"values", "initialized", "resolutions", "model"})
-#: The key of what ``_fmu_state_from_bytes`` returns for bytes that are no state of the FMU.
-_REFUSED = "twodof_refused_state"
-_INT32 = (-(2**31), 2**31 - 1)
-
 
 class _RefusedError(Exception):
     """A request the slave refuses without a change; ``reason`` is the exception to report."""
@@ -114,61 +106,6 @@ class _RefusedError(Exception):
     def __init__(self, reason: Exception):
         super().__init__(str(reason))
         self.reason = reason
-
-
-def _same(a: float, b: float) -> bool:
-    """Whether two numbers are the same float: any NaN is NaN, but 0.0 is not -0.0."""
-    x, y = float(a), float(b)
-    if math.isnan(x) or math.isnan(y):
-        return math.isnan(x) and math.isnan(y)
-    return x == y and math.copysign(1.0, x) == math.copysign(1.0, y)
-
-
-def _shown(value: Any) -> str:
-    """Show a value from a state in a one-line message (cut short: it may be anything)."""
-    text = repr(value) if isinstance(value, str) else str(value)
-    text = " ".join(text.split())
-    return text if len(text) <= 60 else text[:57] + "..."
-
-
-def _is_value(kind: type, value: Any) -> bool:
-    """Whether a value from a state is one a variable of ``kind`` can hold."""
-    if kind is Boolean:
-        return isinstance(value, bool)
-    if isinstance(value, bool) or not isinstance(value, int | float):
-        return False
-    if kind is Integer:
-        return isinstance(value, int) and _INT32[0] <= value <= _INT32[1]
-    return isinstance(value, float) or abs(value) < 2**1023  # an int that is a float
-
-
-def _interface_digest(table: Interface) -> str:
-    """SHA-256 (16 hex digits) of everything a state's layout and values depend on."""
-    import hashlib  # here: only the FMU state needs it, and every FMU start pays an import
-
-    rows: list[Any] = [table.name, _STATE_VERSION]
-    for v in table.variables():
-        spec = v.spec
-        rows.append([v.vr, v.name, v.type, v.causality, v.variability, v.initial,
-                     repr(spec.start), repr(getattr(spec, "minimum", None)),
-                     repr(getattr(spec, "maximum", None)),
-                     bool(getattr(spec, "allow_infinite", False))])
-    return hashlib.sha256(json.dumps(rows).encode()).hexdigest()[:16]
-
-
-def _model_state_rules(model: Any) -> tuple[frozenset[int], frozenset[int]]:
-    """Entries of a model's state that may be non-finite, and entries that must be >= 0.
-
-    Every other entry must be finite. The models do not check what ``set_state`` is given,
-    so the base knows the one exception: the FaultInjector holds its output ``y`` (NaN on
-    its NaN step) and counts its steps (never negative).
-    """
-    # by name, importing nothing: the run-time package of a pythonfmu FMU may be cached in
-    # sys.modules from an extraction that is gone by now (no submodule can be loaded then)
-    kind = type(model)
-    if kind.__name__ == "FaultInjector" and kind.__module__.endswith(".models.fault"):
-        return frozenset({1}), frozenset({0})
-    return frozenset(), frozenset()
 
 
 class _Var:
@@ -553,14 +490,13 @@ class TwodofSlave(Fmi2Slave):
 
     @classmethod
     def _state_header(cls) -> dict[str, Any]:
-        """Return the entries that say whose state it is: format, version, FMU, interface."""
+        """Return the entries that say whose state it is (:func:`slave_state.header`)."""
         table = cls.interface()
         digest = cls.__dict__.get("_digest")
         if digest is None:
-            digest = _interface_digest(table)
+            digest = slave_state.interface_digest(table)
             cls._digest = digest  # per class: a subclass may have another table
-        return {"format": _STATE_FORMAT, "version": _STATE_VERSION, "fmu": table.name,
-                "interface": digest, "twodof": twodof_version}
+        return slave_state.header(table, digest, twodof_version)
 
     def _get_fmu_state(self) -> dict[str, Any]:
         """Return a fresh, JSON-serializable copy of all internal state."""
@@ -575,66 +511,7 @@ class TwodofSlave(Fmi2Slave):
     @classmethod
     def _form_problem(cls, state: Any) -> str | None:
         """Say what makes ``state`` no state of this FMU by its form alone (None: nothing)."""
-        table = cls.interface()
-        if not isinstance(state, dict):
-            return f"a JSON {type(state).__name__}, not a state of {table.name}"
-        if _REFUSED in state:  # from _fmu_state_from_bytes (or crafted to look so)
-            return " ".join(str(state[_REFUSED]).split())[:400]
-        header = cls._state_header()
-        if state.get("format") != _STATE_FORMAT:
-            return f"no twodof FMU state (format tag {_shown(state.get('format'))})"
-        if state.get("version") != _STATE_VERSION:
-            return (f"state format version {_shown(state.get('version'))}; this "
-                    f"{table.name} reads version {_STATE_VERSION}")
-        if state.get("fmu") != table.name:
-            return f"a state of {_shown(state.get('fmu'))}; this FMU is {table.name}"
-        if state.get("twodof") != twodof_version:
-            return (f"a state of twodof {_shown(state.get('twodof'))}; this {table.name} is "
-                    f"twodof {twodof_version}")
-        if state.get("interface") != header["interface"]:
-            return (f"a state of another interface of {table.name} (digest "
-                    f"{_shown(state.get('interface'))}, this one has {header['interface']})")
-        if set(state) - set(header) != _STATE_ENTRIES:
-            return (f"state entries {_shown(sorted(set(state) - set(header)))}, a state of "
-                    f"{table.name} has {sorted(_STATE_ENTRIES)}")
-        values, variables = state["values"], table.variables()
-        if not isinstance(values, list) or len(values) != len(variables):
-            count = len(values) if isinstance(values, list) else _shown(values)
-            return f"{count} values, a state of {table.name} has {len(variables)}"
-        for var, value in zip(variables, values, strict=True):
-            if not _is_value(_KINDS[var.type], value):
-                article = "an" if var.type == "Integer" else "a"
-                return f"variable {var.name} = {_shown(value)} is not {article} {var.type} value"
-        initialized, resolutions, model = (state[k] for k in ("initialized", "resolutions",
-                                                                "model"))
-        if not isinstance(initialized, bool):
-            return f"initialized = {_shown(initialized)} is not a Boolean"
-        quantized = {o.name for o in table.outputs if o.resolution}
-        if not (isinstance(resolutions, dict) and set(resolutions) <= quantized
-                and all(_is_value(Real, r) for r in resolutions.values())):
-            return f"resolutions {_shown(resolutions)} are not those of {sorted(quantized)}"
-        if initialized and not (isinstance(model, list)
-                                and all(_is_value(Real, x) for x in model)):
-            return f"model state {_shown(model)} is not a list of numbers"
-        if not initialized and model is not None:
-            return "a model state before initialization"
-        return None
-
-    def _uninitialized_problem(self, state: Mapping[str, Any]) -> str | None:
-        """Say what is wrong with a state before initialization (None: nothing).
-
-        Only parameters and inputs can differ from their start values then.
-        """
-        if state["resolutions"]:
-            return f"resolutions {_shown(state['resolutions'])} before initialization"
-        for var, value in zip(self._vars, state["values"], strict=True):
-            if var.causality in (Fmi2Causality.parameter, Fmi2Causality.input):
-                continue
-            if not _same(value, var.spec.start):
-                word = _CAUSALITY_WORDS.get(var.variable.causality, var.variable.causality)
-                return (f"{word} {var.spec.name} = {value} before initialization, where it has "
-                        f"its start value {var.spec.start}")
-        return None
+        return slave_state.form_problem(cls.interface(), state, cls._state_header())
 
     def _restored_model(self, state: Mapping[str, Any]) -> tuple[Any, str | None]:
         """Build the model of an initialized state: (model, None), or (None, the problem).
@@ -650,8 +527,8 @@ class TwodofSlave(Fmi2Slave):
             return None, str(exc)
         given = state["resolutions"]
         for name, value in resolutions.items():
-            if name not in given or not _same(given[name], value):
-                return None, (f"resolution of {name} = {_shown(given.get(name))}, the parameters "
+            if name not in given or not same(given[name], value):
+                return None, (f"resolution of {name} = {shown(given.get(name))}, the parameters "
                               f"give {value}")
         try:
             model = self.create_model(params)
@@ -659,28 +536,11 @@ class TwodofSlave(Fmi2Slave):
             return None, str(exc)
         for d in self.derived:
             value, expected = values[self._index(d.name)], getattr(model, d.attribute or d.name)
-            if not _same(value, expected):
+            if not same(value, expected):
                 return None, (f"calculated parameter {d.name} = {value}, the parameters give "
                               f"{expected}")
-        saved = state["model"]
-        size = len(model.get_state())
-        if len(saved) != size:
-            return None, f"a model state of {len(saved)} numbers, {self.modelName} has {size}"
-        free, nonnegative = _model_state_rules(model)
-        for i, x in enumerate(saved):
-            if i not in free and not math.isfinite(x):
-                return None, f"model state[{i}] = {x} is not finite"
-            if i in nonnegative and x < 0:
-                return None, f"model state[{i}] = {x} is negative"
-        try:
-            model.set_state(list(saved))
-            again = model.get_state()
-        except Exception as exc:
-            return None, f"the model refuses its state: {exc}"
-        for i, (x, y) in enumerate(zip(saved, again, strict=True)):
-            if not _same(x, y):
-                return None, f"model state[{i}] = {x} is no value the model holds (it holds {y})"
-        return model, None
+        problem = slave_state.model_state_problem(model, state["model"], self.modelName)
+        return (None, problem) if problem is not None else (model, None)
 
     def _set_fmu_state(self, state: Any) -> None:
         """Restore a state returned by :meth:`_get_fmu_state` (or its JSON round trip).
@@ -698,9 +558,10 @@ class TwodofSlave(Fmi2Slave):
                 if state["initialized"]:
                     model, problem = self._restored_model(state)
                 else:
-                    problem = self._uninitialized_problem(state)
+                    problem = slave_state.uninitialized_problem(
+                        self.interface().variables(), state)
         except Exception as exc:  # never out of here under pythonfmu: it would be fmi2Fatal
-            problem = f"the state cannot be checked: {_shown(exc)}"
+            problem = f"the state cannot be checked: {shown(exc)}"
         if problem is not None:
             self.__dict__.clear()
             self.__dict__.update(attributes)
@@ -737,11 +598,11 @@ class TwodofSlave(Fmi2Slave):
         try:
             parsed = json.loads(bytes(state).decode("utf-8"))
         except Exception as exc:  # not UTF-8, not JSON, nested too deep, ...
-            return {_REFUSED: f"{where}: not UTF-8 JSON ({_shown(exc)})"}
+            return {slave_state.REFUSED: f"{where}: not UTF-8 JSON ({shown(exc)})"}
         try:
             problem = cls._form_problem(parsed)
         except Exception as exc:  # never out of here under pythonfmu: it would be fmi2Fatal
-            problem = f"the state cannot be checked: {_shown(exc)}"
+            problem = f"the state cannot be checked: {shown(exc)}"
         if problem is not None:
-            return {_REFUSED: f"{where}: {problem}"}
+            return {slave_state.REFUSED: f"{where}: {problem}"}
         return parsed

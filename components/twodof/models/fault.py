@@ -37,6 +37,9 @@ class FaultPlan:
 class FaultInjector:
     """``y[k+1] = u[k]`` with the faults of a :class:`FaultPlan`."""
 
+    #: entries of :meth:`get_state` that may be non-finite: ``y`` is NaN after the NaN step
+    nonfinite_state = (1,)
+
     def __init__(self, plan: FaultPlan):
         self.plan = plan
         self.step_index = 0
@@ -57,8 +60,17 @@ class FaultInjector:
         return [float(self.step_index), self.y]
 
     def set_state(self, state: list[float]) -> None:
-        """Restore a state from :meth:`get_state`."""
-        self.step_index, self.y = int(state[0]), float(state[1])
+        """Restore a state from :meth:`get_state`.
+
+        Raises
+        ------
+        ValueError
+            The step index is not a count of steps (a whole number >= 0).
+        """
+        k = float(state[0])
+        if not (math.isfinite(k) and k >= 0 and k.is_integer()):
+            raise ValueError(f"model state step_index = {k!r} is not a number of steps")
+        self.step_index, self.y = int(k), float(state[1])
 
 
 # -- interface table of the FMU ----------------------------------------------------------
