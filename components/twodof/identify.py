@@ -26,8 +26,8 @@ from twodof.design.identification import STRUCTURES, PlantModel, identify_struct
 from twodof.design.second_order import SecondOrderModel, fit_second_order
 from twodof.errors import ConfigError, did_you_mean
 
-__all__ = ["TESTS", "Identified", "TestResponse", "identify_model", "identify_plant",
-           "run_test"]
+__all__ = ["MAX_SAMPLES", "MIN_SAMPLES", "TESTS", "Identified", "TestResponse",
+           "check_test_settings", "identify_model", "identify_plant", "run_test"]
 
 #: Test signals :func:`run_test` applies.
 TESTS: tuple[str, ...] = ("step", "pulse", "chirp")
@@ -59,6 +59,66 @@ class TestResponse:
     input_range: tuple[float | None, float | None]
 
 
+#: Fewest samples a test must have for a fit, and most (the fit holds a few copies of them).
+MIN_SAMPLES, MAX_SAMPLES = 10, 10_000_000
+
+
+def _finite(value: Any) -> bool:
+    return isinstance(value, int | float) and not isinstance(value, bool) \
+        and math.isfinite(value)
+
+
+def check_test_settings(test: str, amplitude: float, duration: float, period: float,
+                        step_time: float | None = None, max_delay: float = 0.0,
+                        min_fit: float = 95.0) -> None:
+    """Check an identification test's settings before anything runs; one line each.
+
+    Parameters
+    ----------
+    test, amplitude, duration, period, step_time
+        As for :func:`run_test`.
+    max_delay, min_fit
+        As for :func:`identify_model`.
+
+    Raises
+    ------
+    ConfigError
+        Naming the command-line option: a non-finite or zero amplitude, a duration that is
+        not a whole number (from :data:`MIN_SAMPLES` to :data:`MAX_SAMPLES`) of periods, a
+        step time outside the test, a negative or too long dead time, a fit outside
+        (0, 100] %.
+    """
+    if test not in TESTS:
+        raise ConfigError(f"unknown test (known: {', '.join(TESTS)})"
+                          f"{did_you_mean(str(test), TESTS)}", key="--test", value=test)
+    if not (_finite(amplitude) and amplitude != 0):
+        raise ConfigError("must be a finite number, not 0", key="--amplitude", value=amplitude)
+    for key, value in (("--period", period), ("--duration", duration)):
+        if not (_finite(value) and value > 0):
+            raise ConfigError("must be a finite number > 0", key=key, value=value)
+    samples = duration / period
+    if not MIN_SAMPLES <= samples <= MAX_SAMPLES:
+        raise ConfigError(f"is {samples:.3g} periods of {period:g} s; a test needs "
+                          f"{MIN_SAMPLES} to {MAX_SAMPLES:.0e} samples", key="--duration",
+                          value=duration)
+    if abs(samples - round(samples)) > 1e-9 * samples:
+        raise ConfigError(f"must be a whole number of periods ({period:g} s): {samples:.9g} "
+                          f"is not", key="--duration", value=duration)
+    if step_time is not None:
+        if test != "step":
+            raise ConfigError(f"is for the step test, not {test!r}", key="--step-time",
+                              value=step_time)
+        if not (_finite(step_time) and 0 <= step_time < duration - period):
+            raise ConfigError(f"must be inside the test: 0 <= t < {duration - period:g} s "
+                              "(the duration less one period)", key="--step-time",
+                              value=step_time)
+    if not (_finite(max_delay) and 0 <= max_delay <= 0.5 * duration):
+        raise ConfigError(f"must be from 0 to half the test ({0.5 * duration:g} s)",
+                          key="--max-delay", value=max_delay)
+    if not (_finite(min_fit) and 0 < min_fit <= 100):
+        raise ConfigError("must be a percentage in (0, 100]", key="--min-fit", value=min_fit)
+
+
 def _test_source(test: str, amplitude: float, duration: float, period: float,
                  step_time: float | None = None) -> Source:
     if test == "step":
@@ -87,7 +147,12 @@ def _test_master(fmu: Path | str, input_name: str, output_name: str, source: Sou
         connections=[Connection("u", f"plant.{input_name}", key="--input")],
         step=period, stop_time=duration, sources={"u": source},
     )
-    master = Master(loop)  # checks the input and the parameters
+    try:
+        master = Master(loop)  # checks the input and the parameters
+    except ConfigError as exc:
+        if exc.key != "--input.to":
+            raise
+        raise ConfigError(exc.reason, key="--input", value=input_name) from None
     column = f"plant.{output_name}"
     if column not in master.record_columns:
         outputs = [c.partition(".")[2] for c in master.record_columns if c.startswith("plant.")]
@@ -131,12 +196,7 @@ def run_test(fmu: Path | str, input_name: str, output_name: str, *, test: str = 
         Before anything runs, for a name the FMU does not have (input or output, with "did
         you mean"), as the master checks every name of a loop, or a bad test setting.
     """
-    for key, value in (("--amplitude", amplitude), ("--duration", duration),
-                       ("--period", period)):
-        if not (isinstance(value, int | float) and math.isfinite(value)
-                and (value != 0 if key == "--amplitude" else value > 0)):
-            raise ConfigError("must be a finite number" + (", not 0" if key == "--amplitude"
-                                                           else " > 0"), key=key, value=value)
+    check_test_settings(test, amplitude, duration, period, step_time)
     master, column = _test_master(fmu, input_name, output_name,
                                   _test_source(test, amplitude, duration, period, step_time),
                                   duration, period, parameters)
@@ -204,6 +264,7 @@ def identify_model(fmu: Path | str, input_name: str, output_name: str, *,
     IdentificationError
         A poor fit or an uninformative test (one line).
     """
+    check_test_settings(test, amplitude, duration, period, step_time, max_delay, min_fit)
     response = run_test(fmu, input_name, output_name, test=test, amplitude=amplitude,
                         duration=duration, period=period, parameters=parameters,
                         step_time=step_time)

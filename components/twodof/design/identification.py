@@ -452,10 +452,12 @@ def identify_structure(t: ArrayLike, u: ArrayLike, y: ArrayLike, *,
     spread = float(np.sqrt(np.mean((y_arr - y_arr.mean()) ** 2)))
     best = min(fitted, key=lambda m: m.rms_error)
     allowed = _SIMPLER_FACTOR * best.rms_error + _SIMPLER_FLOOR * spread
-    chosen = next(m for m in fitted if m.rms_error <= allowed)
-    if not chosen.fit >= min_fit:
+    if not best.fit >= min_fit:
         raise IdentificationError(
-            f"poor fit: the best structure ({best.structure}) explains {best.fit:.1f} % of the "
-            f"response, {min_fit:g} % is needed; the plant may be nonlinear or saturated, or "
-            f"the test too short or too small (change --amplitude, --duration, --test)")
+            f"poor fit: the best structure ({best.structure}) explains {best.fit:.6g} % of "
+            f"the response, {min_fit:.6g} % is needed; the plant may be nonlinear or "
+            f"saturated, or the test too short or too small (change --amplitude, --duration, "
+            f"--test)")
+    # the simplest structure close to the best one that also reaches the required fit
+    chosen = next((m for m in fitted if m.rms_error <= allowed and m.fit >= min_fit), best)
     return chosen, fitted
