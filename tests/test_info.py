@@ -137,7 +137,7 @@ def test_malformed_build_info_is_a_finding(tmp_path: Path) -> None:
 
 @pytest.mark.parametrize(("name", "make", "reason"), [
     ("missing.fmu", None, "no such FMU file"),
-    ("a_directory.fmu", "dir", "is not a file"),
+    ("a_directory.fmu", "dir", "is a directory, not an FMU file"),
     ("text.fmu", b"this is not a zip archive\n", "not a zip archive"),
     ("empty_zip.fmu", {"resources/readme.txt": "hello"}, "no modelDescription.xml"),
     ("broken_xml.fmu", {"modelDescription.xml": "<fmiModelDescription fmiVersion="},

@@ -27,7 +27,7 @@ from typing import Any
 
 import fmpy
 
-from twodof.cosim.extraction import escapes_extraction
+from twodof.cosim.extraction import check_file, escapes_extraction
 from twodof.errors import FMULoadError
 from twodof.fmu.builder import BUILD_INFO_ENTRY
 
@@ -278,10 +278,7 @@ def _read_archive(path: Path) -> tuple[list[str], bytes | None]:
     cannot be used here: it also rejects FMUs that are not FMI 2.0 co-simulation, and
     ``info`` describes those too.
     """
-    if not path.exists():
-        raise FMULoadError(f"no such FMU file: {path}")
-    if not path.is_file():
-        raise FMULoadError(f"{path} is not a file")
+    check_file(path)  # missing, a link loop or to nothing, a directory, a device
     if not zipfile.is_zipfile(path):
         raise FMULoadError(f"{path} is not an FMU (not a zip archive)")
     try:

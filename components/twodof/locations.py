@@ -14,6 +14,7 @@ r"""Where twodof finds and keeps things: shipped scenarios, built FMUs, third-pa
 from __future__ import annotations
 
 import difflib
+import errno
 import os
 import sys
 from pathlib import Path
@@ -117,6 +118,15 @@ def find_scenario(name: str | Path) -> Path:
             return shipped
     if path.exists():
         raise ConfigError("is not a file (a scenario is a .toml file)", file=str(path))
+    if path.is_symlink():  # a link to nothing, or to itself
+        try:
+            path.resolve(strict=True)
+        except RuntimeError:  # Python < 3.13 reports a loop so
+            raise ConfigError("a symbolic link loop", file=str(path)) from None
+        except OSError as exc:
+            reason = "a symbolic link loop" if exc.errno == errno.ELOOP else \
+                "a symbolic link to nothing"
+            raise ConfigError(reason, file=str(path)) from None
     names = [p.stem for p in shipped_scenarios()]
     close = difflib.get_close_matches(path.stem, names, n=1)
     hint = f"; did you mean {close[0]!r}?" if close else \

@@ -28,7 +28,13 @@ import numpy as np
 import pandas as pd
 
 from twodof.errors import ConfigError, ResultWriteError
-from twodof.safe_files import DirectoryLock, append_block, write_text
+from twodof.safe_files import (
+    DirectoryLock,
+    append_block,
+    directory_problem,
+    make_directory,
+    write_text,
+)
 
 if TYPE_CHECKING:
     from twodof.cosim.master import Master
@@ -59,6 +65,10 @@ class OutputDirectory:
         if self.path.is_file():
             raise ConfigError("is a file, not an output directory", key="--out",
                               value=str(self.path))
+        problem = directory_problem(self.path)  # a part of it a file, a link loop
+        if problem is not None:
+            raise ConfigError(f"cannot create the output directory: {problem}", key="--out",
+                              value=str(self.path))
         if self.path.is_dir() and any(self.path.iterdir()) and not (
                 (self.path / MARKER).exists() or (self.path / "metrics.json").exists()):
             raise ConfigError("is not empty and holds no twodof results; choose another "
@@ -68,11 +78,7 @@ class OutputDirectory:
         self.lock = DirectoryLock(self.path, "--out")
 
     def __enter__(self) -> Path:
-        try:
-            self.path.parent.mkdir(parents=True, exist_ok=True)
-        except OSError as exc:
-            raise ConfigError(f"cannot create the output directory: {exc.strerror or exc}",
-                              key="--out", value=str(self.path)) from None
+        make_directory(self.path.parent, "--out")
         self.lock.acquire()  # one run at a time into one directory
         try:
             shutil.rmtree(self.staging, ignore_errors=True)

@@ -9,6 +9,8 @@
   holder. The lock is an advisory ``flock`` on a file beside the directory, so the kernel
   releases it when the holder exits in any way (also ``kill -9``): no stale locks; the
   file is removed when the run ends normally.
+- :func:`make_directory` creates a directory (and its parents) or says in one line which
+  part of the path is in the way (a file, a symbolic link loop, a link to nothing).
 - :func:`read_jsonl` reads a log of JSON lines, dropping a torn last line (the one a
   killed process was writing) and refusing damage anywhere else.
 """
@@ -16,9 +18,11 @@
 from __future__ import annotations
 
 import contextlib
+import errno
 import json
 import os
 import signal
+import stat
 from collections.abc import Iterator
 from pathlib import Path
 from types import TracebackType
@@ -31,11 +35,83 @@ try:  # POSIX
 except ImportError:  # pragma: no cover - Windows: msvcrt's byte-range lock instead
     fcntl = None  # type: ignore[assignment]
 
-__all__ = ["DirectoryLock", "append_block", "read_jsonl", "write_text"]
+__all__ = ["DirectoryLock", "append_block", "directory_problem", "make_directory",
+           "read_jsonl", "write_text"]
 
 
 def _reason(exc: OSError) -> str:
     return exc.strerror or str(exc)
+
+
+def directory_problem(path: Path | str) -> str | None:
+    """Say what keeps ``path`` from being (or becoming) a directory, or None.
+
+    The path is walked from its root: the first part that is a file, a symbolic link loop
+    or a link to nothing is named. A part that does not exist yet ends the walk (it can
+    be created).
+
+    Parameters
+    ----------
+    path : Path or str
+        A directory to be used or created.
+
+    Returns
+    -------
+    str or None
+        ``"/a/b is a file, not a directory"`` and the like; None if nothing is in the way.
+    """
+    path = Path(path).absolute()
+    for part in [*reversed(path.parents), path]:
+        try:
+            mode = part.stat().st_mode
+        except OSError as exc:
+            if exc.errno == errno.ELOOP:
+                return f"{part} is a symbolic link loop"
+            if exc.errno == errno.ENOENT and part.is_symlink():
+                return f"{part} is a symbolic link to nothing"
+            if exc.errno == errno.ENOTDIR:
+                continue  # reported at the part that is a file
+            return None if exc.errno == errno.ENOENT else f"{part}: {_reason(exc)}"
+        if not stat.S_ISDIR(mode):
+            return f"{part} is a file, not a directory"
+    return None
+
+
+def make_directory(path: Path | str, key: str | None = None,
+                   what: str = "the output directory") -> Path:
+    """Create the directory ``path`` (and its parents); one line if it cannot be.
+
+    Parameters
+    ----------
+    path : Path or str
+        The directory.
+    key : str, optional
+        The option or key that named it (``--out``, ``--dest``), for the message.
+    what : str
+        What the directory is, for the message.
+
+    Returns
+    -------
+    Path
+        ``path``.
+
+    Raises
+    ------
+    ConfigError
+        ``cannot create the output directory: /a/b is a file, not a directory`` (the part
+        in the way), or the system's reason (permission, read-only file system, full disk).
+    """
+    path = Path(path)
+    problem = directory_problem(path)
+    if problem is None:
+        try:
+            path.mkdir(parents=True, exist_ok=True)
+            return path
+        except OSError as exc:
+            problem = directory_problem(path) or _reason(exc)
+    raise ConfigError(f"cannot create {what}: {problem}", key=key,
+                      value=str(path) if key else None,
+                      file=None if key else str(path))
 
 
 @contextlib.contextmanager
@@ -153,6 +229,10 @@ class DirectoryLock:
         self._fd = fd
 
     def _open(self) -> int:
+        problem = directory_problem(self.path.parent)
+        if problem is not None:
+            raise ConfigError(f"cannot use this directory: {problem}", key=self.key,
+                              value=str(self.directory))
         try:
             self.path.parent.mkdir(parents=True, exist_ok=True)
             return os.open(self.path, os.O_RDWR | os.O_CREAT, 0o644)

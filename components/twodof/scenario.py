@@ -46,6 +46,7 @@ from __future__ import annotations
 
 import copy
 import difflib
+import errno
 import functools
 import logging
 import math
@@ -581,8 +582,13 @@ def read_toml(path: Path) -> dict[str, Any]:
         raise ConfigError("no such scenario file", file=shown) from None
     except IsADirectoryError:
         raise ConfigError("is a directory, not a scenario file", file=shown) from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise ConfigError(f"cannot read: {exc}", file=shown) from None
+    except OSError as exc:
+        reason = "a symbolic link loop" if exc.errno == errno.ELOOP else \
+            f"cannot read: {exc.strerror or exc}"
+        raise ConfigError(reason, file=shown) from None
+    except UnicodeDecodeError as exc:
+        raise ConfigError(f"cannot read: not UTF-8 text ({exc.reason} at byte {exc.start})",
+                          file=shown) from None
     except tomllib.TOMLDecodeError as exc:
         raise ConfigError(f"invalid TOML: {exc}", file=shown) from None
     except RecursionError:

@@ -59,6 +59,7 @@ import numpy as np
 from twodof import __version__
 from twodof.cosim.master import Component, Master
 from twodof.errors import ConfigError
+from twodof.safe_files import make_directory
 
 __all__ = ["NAMESPACES", "SSD_NAME", "SspExport", "build_ssd", "export_ssp"]
 
@@ -345,10 +346,13 @@ def export_ssp(scenario: Any, case_name: str | None, path: Path | str) -> SspExp
     path = Path(path)
     if path.suffix != ".ssp":
         raise ConfigError("an SSP archive must end in .ssp", file=str(path))
+    if path.is_dir():
+        raise ConfigError("is a directory; give the archive's file name (NAME.ssp)",
+                          file=str(path))
     ssd, resources, summary = build_ssd(scenario, case_name)
     summary.path = path
+    make_directory(path.parent, what="the archive's directory")
     try:
-        path.parent.mkdir(parents=True, exist_ok=True)
         handle, tmp = tempfile.mkstemp(prefix=f".{path.name}.", dir=path.parent)
         os.close(handle)
         try:
