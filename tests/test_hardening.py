@@ -292,6 +292,40 @@ def test_isolated_runs_give_the_same_results(fmu_dir: Path, tmp_path: Path) -> N
     assert inside.metric_values == isolated.metric_values
 
 
+def test_a_sweep_with_isolate_stops_a_hung_run_and_completes_the_others(
+        fmu_dir: Path, tmp_path: Path) -> None:
+    from faulty_loop import faulty_scenario_file
+
+    # run 1 of three hangs an hour inside the native injector's fmi2DoStep at step 50
+    path = faulty_scenario_file(tmp_path, fmu_dir, "sleep_at_step = 50", metrics=True,
+                                sensor=fmu_dir / "native" / "FaultInjector.fmu")
+    out = tmp_path / "sweep"
+    started = time.monotonic()
+    proc = _twodof("sweep", str(path), "--vary", "sensor.sleep_seconds=0,3600,0",
+                   "--workers", "1", "--isolate", "--timeout", "5", "--out", str(out),
+                   "--quiet", fmu_dir=fmu_dir)
+    out_text, err = proc.communicate(timeout=300)
+    assert time.monotonic() - started < 120  # not an hour: the hung child was killed
+    assert proc.returncode == 0, err
+    assert "Traceback" not in err
+    assert "3 runs (0 resumed), 1 failed or diverged" in out_text
+    table = pd.read_csv(out / "sweep.csv")
+    assert list(table["status"]) == ["completed", "timeout", "completed"]
+    assert "still running after 5 s" in table["error"][1]
+    # the isolated runs give the rows an in-process sweep gives
+    inside = tmp_path / "inside"
+    proc = _twodof("sweep", str(path), "--vary", "sensor.sleep_seconds=0,0", "--workers",
+                   "1", "--out", str(inside), "--quiet", fmu_dir=fmu_dir)
+    assert proc.communicate(timeout=300)[0] and proc.returncode == 0
+    same = pd.read_csv(inside / "sweep.csv")
+    metrics = [c for c in same.columns if c not in ("run", "sensor.sleep_seconds", "status",
+                                                    "error")]
+    assert metrics
+    # (dtypes differ where the timeout row's empty metrics made a column float)
+    pd.testing.assert_frame_equal(table.loc[[0], metrics], same.loc[[0], metrics],
+                                  check_exact=True, check_dtype=False)
+
+
 def test_ctrl_c_stops_a_sweep_without_tracebacks(fmu_dir: Path, tmp_path: Path) -> None:
     out = tmp_path / "sweep"
     sweep = _twodof("sweep", str(_long_scenario(tmp_path, stop=60.0)), "--case", "pd",

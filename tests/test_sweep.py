@@ -171,15 +171,40 @@ def test_an_interrupted_sweep_resumes_without_repeating_runs(fmu_dir: Path,
 @pytest.mark.fmu
 def test_a_failing_run_is_recorded_and_the_rest_complete(fmu_dir: Path,
                                                          tmp_path: Path) -> None:
-    result = _sweep(tmp_path, fmu_dir, workers=1,
-                    vary=[parse_vary("plant.encoder_counts=2048,-1,1024")])
-    status = result.table.set_index("plant.encoder_counts")["status"]
-    assert status.to_dict() == {2048: "completed", -1: "failed", 1024: "completed"}
-    error = result.table.set_index("plant.encoder_counts").loc[-1, "error"]
-    assert "encoder_counts = -1" in error and "\n" not in error
+    from faulty_loop import faulty_scenario_file
+
+    # run 1's fault injector fails its doStep 5 (an FMU failure no check can foresee)
+    scenario = faulty_scenario_file(tmp_path, fmu_dir, "", metrics=True)
+    result = run_sweep(scenario, [parse_vary("sensor.fail_at_step=-1,5,-1")],
+                       out_dir=tmp_path / "out", fmu_dir=fmu_dir, progress=False, workers=1)
+    assert list(result.table["status"]) == ["completed", "failed", "completed"]
+    error = result.table.loc[1, "error"]
+    assert "fmi2DoStep returned Fatal" in error and "injected failure at step 5" in error
+    assert "\n" not in error
     assert result.failed == 1
-    rows = [json.loads(line) for line in (tmp_path / "runs.jsonl").read_text().splitlines()]
+    rows = [json.loads(line)
+            for line in (tmp_path / "out" / "runs.jsonl").read_text().splitlines()]
     assert [r["status"] for r in rows] == ["completed", "failed", "completed"]
+
+
+def test_a_varied_value_out_of_range_is_refused_before_any_run(fmu_dir: Path,
+                                                               tmp_path: Path) -> None:
+    """Every planned value is checked, not only the first run's: no failing rows to read."""
+    with pytest.raises(ConfigError, match=r"--vary plant.encoder_counts = -1: parameter "
+                       r"encoder_counts = -1 is outside its range \[0, inf\]"):
+        _sweep(tmp_path, fmu_dir, workers=1,
+               vary=[parse_vary("plant.encoder_counts=2048,-1,1024")])
+    with pytest.raises(ConfigError, match=r"is a 32-bit fmi2Integer"):
+        _sweep(tmp_path, fmu_dir, workers=1,
+               vary=[parse_vary("plant.encoder_counts=2048,4294969344")])
+    assert not (tmp_path / "runs.jsonl").exists()
+
+
+def test_an_integer_grid_gives_integers() -> None:
+    assert parse_vary("n=0:10:6").values == (0, 2, 4, 6, 8, 10)
+    assert all(type(v) is int for v in parse_vary("n=0:10:6").values)
+    assert parse_vary("n=1:4:3").values == (1.0, 2.5, 4.0)  # not integer spacing
+    assert parse_vary("n=1.0:3:3").values == (1.0, 2.0, 3.0)  # written as a real
 
 
 @pytest.mark.fmu

@@ -10,13 +10,14 @@ traceback instead.
 from __future__ import annotations
 
 import argparse
+import errno
 import logging
 import math
 import os
 import sys
 from collections.abc import Callable, Sequence
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 from twodof import __version__
 from twodof.errors import ConfigError, FMUCallError, FMULoadError, RunTimeoutError, TwodofError
@@ -57,8 +58,10 @@ def _order_text(order: str | Sequence[str]) -> str:
 
 def _build(args: argparse.Namespace) -> int:
     from twodof.fmu.builder import build_all
+    from twodof.safe_files import make_directory
 
     dest = Path(args.dest) if args.dest else default_fmu_dir()
+    make_directory(dest, "--dest", what="the FMU directory")
     try:
         paths = build_all(dest, args.backend)
     except OSError as exc:
@@ -154,7 +157,8 @@ def _sweep(args: argparse.Namespace) -> int:
                        seed=args.seed, workers=args.workers, scheduler=args.scheduler,
                        out_dir=out, resume=args.resume, fmu_dir=args.fmus,
                        backend=args.backend, engine=args.engine,
-                       progress=not args.quiet, timeout=args.timeout)
+                       progress=not args.quiet, timeout=args.timeout,
+                       isolate=args.isolate)
     names = [v.name for v in variations]
     metric = args.metric
     if metric not in result.table:
@@ -232,6 +236,25 @@ def _fetch(args: argparse.Namespace) -> int:
     return 0
 
 
+def _scenario_directory(text: str) -> Path:
+    """Return the directory ``list`` was given, or say in one line why it is none."""
+    directory = Path(text)
+    try:
+        if not directory.resolve(strict=True).is_dir():
+            raise ConfigError("not a directory (give the directory of the scenario files)",
+                              file=text)
+        if not any(directory.glob("*.toml")):  # (and readable)
+            raise ConfigError("no scenario files (*.toml) here", file=text)
+    except RuntimeError:  # Python < 3.13 reports a symlink loop so
+        raise ConfigError("a symbolic link loop", file=text) from None
+    except OSError as exc:
+        reason = {errno.ENOENT: "no such directory",
+                  errno.ELOOP: "a symbolic link loop"}.get(exc.errno or 0)
+        raise ConfigError(reason or f"cannot read it: {exc.strerror or exc}",
+                          file=text) from None
+    return directory
+
+
 def _list_directory(directory: Path, heading: str) -> None:
     from twodof.scenario import read_toml
 
@@ -251,14 +274,12 @@ def _list_directory(directory: Path, heading: str) -> None:
 
 
 def _list(args: argparse.Namespace) -> int:
+    # the directory is checked before anything is printed: a mistake is the only output
+    directory = None if args.directory is None else _scenario_directory(args.directory)
     shipped = shipped_scenarios_dir()
     _list_directory(shipped, f"shipped ({shipped}; run one by name: twodof run NAME):")
-    if args.directory is not None:
-        directory = Path(args.directory)
-        if not directory.is_dir():
-            raise ConfigError("no such directory", file=str(directory))
-        if directory.resolve() != shipped.resolve():
-            _list_directory(directory, f"in {directory}:")
+    if directory is not None and directory.resolve() != shipped.resolve():
+        _list_directory(directory, f"in {directory}:")
     return 0
 
 
@@ -369,6 +390,9 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.add_argument("--timeout", type=float, default=None,
                    help="wall-clock limit per run [s]; a run over it is recorded as timeout")
+    p.add_argument("--isolate", action="store_true",
+                   help="run each run in a child process: --timeout then also stops an FMU "
+                        "call that never returns, and an FMU crash fails only its run")
     p.add_argument("--fmus", default=None,
                    help="directory of built-in FMUs (default: $TWODOF_FMU_DIR or the user "
                         "cache)")
@@ -456,11 +480,27 @@ def _parser() -> argparse.ArgumentParser:
     return parser
 
 
+class _StderrHandler(logging.StreamHandler):
+    """A log handler writing to ``sys.stderr`` as it is at each message.
+
+    Not the stream of the first call: a notebook, a test or a host that replaces
+    ``sys.stderr`` between calls of :func:`main` gets the notes where it now looks.
+    """
+
+    @property
+    def stream(self) -> Any:
+        return sys.stderr
+
+    @stream.setter
+    def stream(self, value: Any) -> None:  # StreamHandler.__init__ sets it; ignored
+        pass
+
+
 def _log_to_stderr() -> None:
     """Show twodof's notes (e.g. an FMU being built) on stderr, once per process."""
     log = logging.getLogger("twodof")
-    if not log.handlers:
-        handler = logging.StreamHandler(sys.stderr)
+    if not any(isinstance(h, _StderrHandler) for h in log.handlers):
+        handler = _StderrHandler()
         handler.setFormatter(logging.Formatter("twodof: %(message)s"))
         log.addHandler(handler)
         log.setLevel(logging.INFO)

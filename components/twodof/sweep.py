@@ -42,7 +42,7 @@ import pandas as pd
 
 from twodof.cosim.isolated import die_with_parent
 from twodof.errors import ConfigError, ResultWriteError, RunTimeoutError, TwodofError
-from twodof.safe_files import DirectoryLock, append_block, read_jsonl
+from twodof.safe_files import DirectoryLock, append_block, make_directory, read_jsonl
 
 _log = logging.getLogger("twodof")
 
@@ -87,13 +87,15 @@ class Variation:
         return out[:n]
 
 
-def _number(text: str, spec: str) -> float | int:
+def _number(text: str, spec: str, bound: bool = False) -> float | int:
+    """Read one number of a ``--vary`` SPEC; ±inf only where it is a bound (normal's)."""
     try:
         value = float(text)
     except ValueError:
         raise ConfigError(f"not a number: {text!r}", key="--vary", value=spec) from None
-    if math.isnan(value):  # ±inf stays allowed: the bounds of a truncated normal
-        raise ConfigError("must not be NaN", key="--vary", value=spec)
+    if math.isnan(value) or (math.isinf(value) and not bound):
+        raise ConfigError("must not be NaN" if math.isnan(value) else
+                          f"{text} is not a finite number", key="--vary", value=spec)
     if re.fullmatch(r"[-+]?\d+", text.strip()):
         return int(text)
     return value
@@ -108,7 +110,8 @@ MAX_RUNS = 1_000_000
 def parse_vary(text: str) -> Variation:
     """Parse ``NAME=SPEC``.
 
-    SPEC is a grid ``lo:hi:n`` (``n`` points, ends included), a list ``a,b,c`` (integers
+    SPEC is a grid ``lo:hi:n`` (``n`` points, ends included; integers when ``lo`` and
+    ``hi`` are written as integers and the spacing is one), a list ``a,b,c`` (integers
     stay integers, for Integer parameters), ``uniform(lo, hi)`` or ``normal(mean, std)`` /
     ``normal(mean, std, lo, hi)`` (truncated to ``[lo, hi]``).
     """
@@ -119,7 +122,7 @@ def parse_vary(text: str) -> Variation:
                           "normal(mean,std[,lo,hi]))", key="--vary", value=text)
     grid = _GRID.match(spec)
     if grid:
-        lo, hi, n = float(grid[1]), float(grid[2]), int(grid[3])
+        lo, hi, n = float(_number(grid[1], text)), float(_number(grid[2], text)), int(grid[3])
         if n < 1 or (n > 1 and not lo < hi):
             raise ConfigError("a grid lo:hi:n needs n >= 1 and lo < hi", key="--vary",
                               value=text)
@@ -127,10 +130,17 @@ def parse_vary(text: str) -> Variation:
             raise ConfigError(f"a grid of {n} points; a sweep runs at most {MAX_RUNS} "
                               f"(split it, or sample with --samples)", key="--vary",
                               value=text)
+        if all(re.fullmatch(r"[-+]?\d+", g) for g in (grid[1], grid[2])) and (
+                n == 1 or (int(grid[2]) - int(grid[1])) % (n - 1) == 0):
+            # integer ends and an integer spacing: integers (for Integer parameters)
+            first, last = int(grid[1]), int(grid[2])
+            spacing = 0 if n == 1 else (last - first) // (n - 1)
+            return Variation(name, tuple(first + i * spacing for i in range(n)))
         return Variation(name, tuple(float(v) for v in np.linspace(lo, hi, n)))
     dist = _DIST.match(spec)
     if dist:
-        args = [float(_number(a, text)) for a in dist[2].split(",") if a]
+        args = [float(_number(a, text, bound=i >= 2))
+                for i, a in enumerate(a for a in dist[2].split(",") if a)]
         if dist[1] == "uniform":
             if len(args) != 2 or not args[0] < args[1]:
                 raise ConfigError("uniform(lo, hi) needs lo < hi", key="--vary", value=text)
@@ -200,8 +210,10 @@ def run_one(task: Mapping[str, Any]) -> dict[str, Any]:
     """Run one sweep task and return its row; never raises for a failing run.
 
     ``task`` holds ``run`` (index), ``scenario`` (path), ``case``, ``overrides`` and
-    ``fmu_dir`` (and optionally ``timeout`` [s]). The row has ``run``, the overrides,
-    ``status`` (completed, diverged, failed or timeout), ``error`` and the metrics.
+    ``fmu_dir`` (and optionally ``timeout`` [s], ``backend``, ``engine`` and ``isolate``:
+    run in a child process, :func:`twodof.cosim.isolated.run_isolated`). The row has
+    ``run``, the overrides, ``status`` (completed, diverged, failed or timeout), ``error``
+    and the metrics.
     """
     from twodof.cosim.master import Master
     from twodof.runner import case_metrics
@@ -212,8 +224,14 @@ def run_one(task: Mapping[str, Any]) -> dict[str, Any]:
     try:
         case = load_case(task["scenario"], task["case"], task["overrides"], task["fmu_dir"],
                          task.get("backend"))
-        master = Master(case.loop, _pool(), engine=task.get("engine"))
-        frame = master.run(timeout=task.get("timeout"))
+        if task.get("isolate"):
+            from twodof.cosim.isolated import run_isolated
+
+            master = Master(case.loop, engine=task.get("engine"))
+            frame = run_isolated(master, timeout=task.get("timeout"))
+        else:
+            master = Master(case.loop, _pool(), engine=task.get("engine"))
+            frame = master.run(timeout=task.get("timeout"))
         diverged = master.divergence is not None
         if diverged:
             row["status"], row["error"] = "diverged", str(master.divergence)
@@ -280,12 +298,30 @@ def _init_worker(parent: int) -> None:
     die_with_parent(parent)
 
 
+#: Seconds to wait for a dask scheduler to answer.
+CONNECT_TIMEOUT = 10.0
+
+
 def _dask(tasks: list[dict[str, Any]], workers: int, scheduler: str | None
           ) -> Iterable[dict[str, Any]]:
     from distributed import Client
     from distributed import as_completed as dask_completed
+    from distributed.comm.addressing import parse_address, parse_host_port
 
-    with Client(scheduler, set_as_default=False) as client:
+    try:  # a malformed address is told apart from an unreachable one (and a half-made
+        # client is not left to fail again, noisily, when it is collected)
+        scheme, location = parse_address(str(scheduler))
+        if scheme in ("tcp", "tls"):
+            parse_host_port(location)
+    except ValueError as exc:
+        raise ConfigError(f"not a scheduler address: {exc}", key="--scheduler",
+                          value=scheduler) from None
+    try:
+        client = Client(scheduler, set_as_default=False, timeout=CONNECT_TIMEOUT)
+    except (OSError, TimeoutError, ValueError, TypeError) as exc:
+        raise ConfigError(f"cannot reach the dask scheduler: {' '.join(str(exc).split())}",
+                          key="--scheduler", value=scheduler) from None
+    with client:
         cores = sum(client.nthreads().values()) or workers
         futures = client.map(run_batch, batches(tasks, cores), pure=False)
         try:
@@ -392,6 +428,7 @@ def run_sweep(scenario: Path | str, variations: Sequence[Variation], *,
               fmu_dir: Path | str | None = None, progress: bool = True,
               backend: str | None = None, engine: str | None = None,
               executor: str | None = None, timeout: float | None = None,
+              isolate: bool = False,
               on_row: Callable[[dict[str, Any]], None] | None = None) -> SweepResult:
     """Run a sweep and write its table.
 
@@ -425,7 +462,12 @@ def run_sweep(scenario: Path | str, variations: Sequence[Variation], *,
         Force an executor (default: dask with a scheduler, else processes, single for 1).
     timeout : float, optional
         Wall-clock limit per run [s]; a run over it is stopped and recorded as
-        ``timeout`` (checked between communication points).
+        ``timeout`` (checked between communication points, unless ``isolate``).
+    isolate : bool
+        Run each run in a child process of its worker
+        (:func:`twodof.cosim.isolated.run_isolated`): the timeout then also stops an FMU
+        call that never returns, and an FMU that crashes fails only its run. It costs a
+        fresh interpreter per run (see ``benchmarks/bench_isolate.py``).
     on_row : callable, optional
         Called with each finished row (in completion order).
 
@@ -445,8 +487,7 @@ def run_sweep(scenario: Path | str, variations: Sequence[Variation], *,
 
         Master(base.loop, engine=engine)  # checks only: a bad engine fails here, once
     planned = plan_runs(variations, samples, seed)
-    for overrides in planned[:1]:
-        load_case(scenario, case, overrides, fmu, backend)  # and the overrides name real things
+    _check_planned(planned, load_case(scenario, case, planned[0], fmu, backend))
     names = [v.name for v in variations]
     out = Path(out_dir) if out_dir is not None else None
     if resume and out is None:
@@ -455,11 +496,7 @@ def run_sweep(scenario: Path | str, variations: Sequence[Variation], *,
     log: Path | None = None
     done: dict[int, dict[str, Any]] = {}
     if out is not None:
-        try:
-            out.mkdir(parents=True, exist_ok=True)
-        except OSError as exc:
-            raise ConfigError(f"cannot create the output directory: {exc.strerror or exc}",
-                              key="--out", value=str(out)) from None
+        make_directory(out, "--out")
     # one sweep at a time into one directory (the lock goes with the process)
     with DirectoryLock(out, "--out") if out is not None else contextlib.nullcontext():
         if out is not None:
@@ -475,7 +512,8 @@ def run_sweep(scenario: Path | str, variations: Sequence[Variation], *,
             elif log.exists():
                 log.unlink()
         tasks = [{"run": i, "scenario": str(scenario), "case": case, "overrides": o,
-                  "fmu_dir": fmu, "timeout": timeout, "backend": backend, "engine": engine}
+                  "fmu_dir": fmu, "timeout": timeout, "backend": backend, "engine": engine,
+                  "isolate": isolate}
                  for i, o in enumerate(planned)
                  if i not in done]
         workers = workers or os.cpu_count() or 1
@@ -524,6 +562,38 @@ def run_sweep(scenario: Path | str, variations: Sequence[Variation], *,
                                ResultWriteError(out, exc.strerror or str(exc))) from None
         return SweepResult(table, files, len(done), failed,
                            {c: units(c) for c in table.columns})
+
+
+def _check_planned(planned: Sequence[Mapping[str, Any]], first: Any) -> None:
+    """Check the planned runs before any runs: every varied FMU value, not only run 0's.
+
+    The first run's case is checked whole (names, kinds, connections). Then each varied
+    FMU parameter's extreme values, and one value of each Python type, are checked as the
+    loop would check them (32-bit integers, declared ranges, types), so that a grid
+    reaching out of range is refused in one line rather than run as failing rows.
+    """
+    from twodof.cosim.master import Master
+
+    try:
+        master = Master(first.loop)  # checks only: reads the model descriptions
+    except ConfigError as exc:  # a varied name is wrong: say so as --vary
+        for name in planned[0]:
+            component, _, variable = name.partition(".")
+            if exc.key == f"fmus.{component}.parameters.{variable}":
+                raise ConfigError(exc.reason, key=f"--vary {name}",
+                                  value=planned[0][name]) from None
+        raise
+    for name in planned[0]:
+        component, _, variable = name.partition(".")
+        if component not in master.descriptions:
+            continue  # a dotted scenario key (sources.r.amplitude, simulation.step)
+        values = [run[name] for run in planned]
+        numbers = [v for v in values if isinstance(v, int | float) and not isinstance(v, bool)]
+        probes: dict[Any, Any] = {type(v): v for v in values}
+        if numbers:
+            probes.update({"min": min(numbers), "max": max(numbers)})
+        for value in probes.values():
+            master.check_parameter(component, variable, value, key=f"--vary {name}")
 
 
 def _same(a: Any, b: Any) -> bool:

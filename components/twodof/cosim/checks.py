@@ -297,6 +297,18 @@ class CheckedLoop:
         values.update({self.real_name(name, k): v for k, v in component.parameters.items()})
         return values
 
+    def check_parameter(self, component: str, name: str, value: Any, key: str) -> None:
+        """Check a value for parameter or input ``name`` of ``component`` as the loop's own.
+
+        Raises
+        ------
+        ConfigError
+            As for a value in the loop: unknown name, wrong causality or type, NaN, out of
+            the 32-bit or the declared range (``key`` names where it came from).
+        """
+        comp = next(c for c in self.loop.components if c.name == component)
+        self._check_value(comp, self.descriptions[component], name, value, key)
+
     def real_name(self, comp: str, var: str) -> str:
         """Return the FMU's own name of ``var`` (a port or a variable name) in ``comp``."""
         return self._ports.get(comp, {}).get(var, var)

@@ -55,14 +55,14 @@ def die_with_parent(parent: int) -> None:
         os._exit(1)
 
 
-def _child(pipe: Pipe, loop: Any, parent: int, block: int) -> None:
-    """Run the loop in the child; send its rows and how it ended."""
+def _child(pipe: Pipe, loop: Any, parent: int, block: int, engine: str) -> None:
+    """Run the loop in the child (with the parent's engine); send its rows and how it ended."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C is the parent's to handle
     die_with_parent(parent)
     from twodof.cosim.master import Master
 
     try:
-        master = Master(loop)
+        master = Master(loop, engine=engine)
         master.run(sink=lambda t, rows: pipe.send(("rows", t, rows)), sink_every=block,
                    keep=False)
         pipe.send(("done", master.divergence))
@@ -106,7 +106,8 @@ def run_isolated(master: Any, timeout: float | None = None,
     """
     context = get_context("spawn")
     receive, send = context.Pipe(duplex=False)
-    child = context.Process(target=_child, args=(send, master.loop, os.getpid(), BLOCK_ROWS),
+    child = context.Process(target=_child, args=(send, master.loop, os.getpid(), BLOCK_ROWS,
+                                  master.engine),
                             daemon=True)
     deadline = None if timeout is None else time.monotonic() + float(timeout)
     times: list[np.ndarray] = []
