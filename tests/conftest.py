@@ -53,6 +53,14 @@ def thirdparty(fmu_dir: Path) -> Path:
 
 
 @pytest.fixture(scope="session")
+def bad_dir(fmu_dir: Path, thirdparty: Path, tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """Broken FMU files, one per way an FMU file can be unusable (:mod:`bad_fmus`)."""
+    from bad_fmus import make_bad_fmus
+
+    return make_bad_fmus(tmp_path_factory.mktemp("bad_fmus"), fmu_dir, thirdparty)
+
+
+@pytest.fixture(scope="session")
 def scenario_run(fmu_dir: Path, thirdparty: Path, tmp_path_factory: pytest.TempPathFactory
                  ) -> Callable[[str], tuple[ScenarioResult, Path]]:
     """Run ``scenarios/<name>.toml`` (all cases) once per session; return result and dir.

@@ -5,10 +5,8 @@ from __future__ import annotations
 import json
 import os
 import re
-import shutil
 import subprocess
 import sys
-import zipfile
 from pathlib import Path
 
 import numpy as np
@@ -18,60 +16,16 @@ import pytest
 from faulty_loop import error_lines
 from faulty_loop import faulty_loop as _faulty_loop
 from faulty_loop import faulty_scenario_file as _scenario_file
-from slave_helpers import write_model_exchange_only
 from twodof.cosim.master import Component, Loop, Master
 from twodof.cosim.pool import InstancePool
 from twodof.errors import FMUCallError, RunTimeoutError
 
 pytestmark = pytest.mark.fmu
 
-CORPUS = sorted((Path(__file__).parent / "corpus").glob("*.toml"))
+#: the scenario files of the corpus (commands.toml, the command-line cases, is not one)
+CORPUS = sorted(p for p in (Path(__file__).parent / "corpus").glob("*.toml")
+                if p.name != "commands.toml")
 H = 0.002
-
-
-@pytest.fixture(scope="module")
-def bad_dir(fmu_dir: Path, thirdparty: Path, tmp_path_factory: pytest.TempPathFactory) -> Path:
-    """Broken FMU files, one per way an FMU file can be unusable."""
-    bad = tmp_path_factory.mktemp("bad_fmus")
-    (bad / "not_a_zip.fmu").write_text("this is not an FMU\n")
-    with zipfile.ZipFile(bad / "no_model_description.fmu", "w") as zf:
-        zf.writestr("binaries/linux64/x.so", b"")
-    shutil.copy(fmu_dir / "QubeServo2.fmu", bad / "zip_slip.fmu")
-    with zipfile.ZipFile(bad / "zip_slip.fmu", "a") as zf:
-        zf.writestr("../escaped.txt", b"outside")
-    with zipfile.ZipFile(bad / "fmi1.fmu", "w") as zf:
-        zf.writestr("modelDescription.xml",
-                    '<?xml version="1.0"?><fmiModelDescription fmiVersion="1.0" '
-                    'modelName="m" modelIdentifier="m" guid="{00000000-0000-0000-0000-'
-                    '000000000000}" numberOfContinuousStates="0" '
-                    'numberOfEventIndicators="0"><ModelVariables/></fmiModelDescription>')
-    shutil.copy(thirdparty / "FMU3Model.fmu", bad / "fmi3.fmu")
-    write_model_exchange_only(thirdparty / "Mass_Damper.fmu", bad / "me_only.fmu")
-    _declare_feedthrough(fmu_dir / "native" / "FaultInjector.fmu", bad / "feedthrough.fmu")
-    (bad / "loop_a.fmu").symlink_to(bad / "loop_b.fmu")
-    (bad / "loop_b.fmu").symlink_to(bad / "loop_a.fmu")
-    (bad / "directory.fmu").mkdir()
-    return bad
-
-
-def _declare_feedthrough(source: Path, target: Path) -> None:
-    """Copy the fault injector, declaring its output ``y`` directly dependent on ``u``.
-
-    (It is a pass-through, so the declaration is true of its equations; ours declare no
-    feedthrough because the injector holds ``y`` over the step.)
-    """
-    with zipfile.ZipFile(source) as src, zipfile.ZipFile(target, "w") as dst:
-        for item in src.infolist():
-            data = src.read(item)
-            if item.filename == "modelDescription.xml":
-                text = data.decode()
-                names = re.findall(r'<ScalarVariable name="([^"]+)"', text)
-                u = names.index("u") + 1
-                text, n = re.subn(r'(<Outputs>\s*<Unknown index="\d+") dependencies=""',
-                                  rf'\1 dependencies="{u}"', text)
-                assert n == 1
-                data = text.encode()
-            dst.writestr(item, data)
 
 
 def _cli(*args: str, fmu_dir: Path) -> subprocess.CompletedProcess:
@@ -120,12 +74,19 @@ def test_corpus_case_gives_its_one_line_message(path: Path, fmu_dir: Path, bad_d
 INPUT_ERRORS = [p for p in CORPUS if _expectation(p)[0] == 2]
 
 
-@pytest.mark.parametrize("command", ["check", "export-ssp"])
+#: what each command needs beside the scenario (a sweep varies a key every scenario has;
+#: the base case is read and checked before any varied one)
+_EXTRA = {"check": [], "export-ssp": ["-o", "{TMP}/x.ssp"],
+          "sweep": ["--vary", "simulation.stop_time=0.1,0.2", "--workers", "1", "--out",
+                    "{TMP}/sweep", "--quiet"]}
+
+
+@pytest.mark.parametrize("command", list(_EXTRA))
 @pytest.mark.parametrize("path", INPUT_ERRORS, ids=lambda p: p.stem)
 def test_other_commands_give_the_same_line_for_bad_input(
         path: Path, command: str, fmu_dir: Path, bad_dir: Path, tmp_path: Path,
         capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch) -> None:
-    """``check`` and ``export-ssp`` read a scenario as ``run`` does: the same one line."""
+    """``check``, ``export-ssp`` and ``sweep`` read a scenario as ``run`` does: one line."""
     from twodof.cli import main
 
     _, message = _expectation(path)
@@ -133,12 +94,13 @@ def test_other_commands_give_the_same_line_for_bad_input(
     scenario.write_text(path.read_text().replace("{FMUS}", str(fmu_dir))
                         .replace("{BAD}", str(bad_dir)))
     monkeypatch.setenv("TWODOF_FMU_DIR", str(fmu_dir))
-    extra = ["-o", str(tmp_path / "x.ssp")] if command == "export-ssp" else []
+    extra = [a.replace("{TMP}", str(tmp_path)) for a in _EXTRA[command]]
     assert main([command, str(scenario), *extra]) == 2
     lines = capsys.readouterr().err.strip().splitlines()
     assert len(lines) == 1 and lines[0].startswith("twodof: error: "), lines
     assert re.search(message, lines[0]), lines[0]
     assert not (tmp_path / "x.ssp").exists()
+    assert not (tmp_path / "sweep" / "runs.jsonl").exists()  # nothing ran
 
 
 def test_debug_shows_the_traceback(fmu_dir: Path, bad_dir: Path, tmp_path: Path) -> None:
