@@ -9,8 +9,8 @@ What the two backends can return differs, and the tests say so: the native FMUs 
 fmi2Error. pythonfmu 0.7 turns every Python exception into fmi2Fatal (and then releases the
 Python instance), and its only other statuses are fmi2OK and -- for a ``do_step`` that
 returns False -- fmi2Discard; so a pythonfmu FMU refuses a state or a bad value reference
-with fmi2OK and an fmi2Error log line, changing nothing, and rejects a step with
-fmi2Discard. Neither backend ever returns fmi2Fatal here.
+with fmi2OK and an fmi2Error log line, changing nothing, and rejects a step (a NaN input among
+them) with fmi2Discard. Neither backend ever returns fmi2Fatal here.
 """
 
 from __future__ import annotations
@@ -446,6 +446,25 @@ def test_native_bad_input_is_an_error_never_fatal(opened: Callable[..., Slave], 
     slave.set(**{_inputs(slave)[-1]: math.nan})
     assert fmi_status(lambda: slave.fmu.doStep(0.0, _step_size(slave))) == ERROR
     assert "= nan at t = 0.0 s is not finite" in slave.error()
+
+
+@pytest.mark.parametrize("name", FOUR)
+def test_a_pythonfmu_nan_input_discards_the_step_and_changes_nothing(
+        opened: Callable[..., Slave], name: str) -> None:
+    """Under pythonfmu a step cannot be fmi2Error: it is fmi2Discard, the reason logged."""
+    slave, twin = opened(name, "python"), opened(name, "python")
+    _run(slave, 0, 5)
+    _run(twin, 0, 5)
+    bad = _inputs(slave)[-1]
+    slave.set(**{bad: math.nan})
+    slave.messages.clear()
+    assert fmi_status(lambda: slave.fmu.doStep(5 * _step_size(slave), _step_size(slave))) \
+        == DISCARD
+    (error,) = [text for status, text in slave.messages if status == DISCARD]
+    assert f"input {bad} = nan at t = " in error and "is not finite" in error
+    assert all(status != 4 for status, _ in slave.messages)
+    # nothing changed: with a good input again it goes on as its twin
+    assert _run(slave, 5, 5) == _run(twin, 5, 5)
 
 
 # -- bad value references ---------------------------------------------------------------------

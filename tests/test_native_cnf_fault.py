@@ -404,8 +404,9 @@ def test_a_nan_output_is_an_error_naming_the_input_that_received_it(fmu_dir: Pat
     native = _failure(_faulty_loop(fmu_dir, sensor, nan_at_step=10))
     python = _failure(_faulty_loop(fmu_dir, nan_at_step=10))
     assert isinstance(native, FMUCallError) and isinstance(python, FMUCallError)
-    # the pythonfmu controller received the NaN: its failure, as before
-    assert native.component == "controller" and native.status == "Fatal"
+    # the pythonfmu controller received the NaN: it discards the step (pythonfmu cannot
+    # say fmi2Error), logging why
+    assert native.component == "controller" and native.status == "Discard"
     assert "input y = nan" in str(native) and "is not finite" in str(native)
     assert native.time == pytest.approx(11 * H)  # the NaN left the sensor after step 10
     assert str(native) == str(python)
@@ -417,7 +418,9 @@ def test_a_nan_output_is_an_error_naming_the_input_that_received_it(fmu_dir: Pat
     everything = _failure(loop)
     assert isinstance(everything, FMUCallError)
     assert everything.status == "Error"
-    assert str(everything) == str(python).replace("returned Fatal", "returned Error")
+    # (each logs with the status it returns)
+    assert str(everything) == str(python).replace("returned Discard", "returned Error") \
+        .replace("[Discard]", "[Error]")
     pd.testing.assert_frame_equal(everything.results, python.results)
 
 

@@ -137,9 +137,9 @@ def test_a_nan_output_is_an_error_naming_the_input_that_received_it(fmu_dir: Pat
     with pytest.raises(FMUCallError) as info:
         Master(_faulty_loop(fmu_dir, nan_at_step=10)).run()
     exc = info.value
-    # pythonfmu 0.7 turns every Python exception into fmi2Fatal (it cannot return
-    # fmi2Error); the slave base logs the reason first, and the message quotes it
-    assert exc.component == "controller" and exc.status == "Fatal"
+    # pythonfmu 0.7 cannot return fmi2Error: the slave refuses the step with fmi2Discard,
+    # changing nothing, and logs the reason, which the message quotes
+    assert exc.component == "controller" and exc.status == "Discard"
     assert "input y = nan" in str(exc) and "is not finite" in str(exc)
     assert exc.time == pytest.approx(11 * H)  # the NaN left the sensor after step 10
     assert len(exc.results) == 12

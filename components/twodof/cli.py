@@ -529,10 +529,22 @@ def _check_options(args: argparse.Namespace) -> None:
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``twodof`` command; returns the exit status."""
+    # figures are written to files here; a GUI backend would only cost time and windows.
+    # The setting is taken back afterwards: a host calling main() (a test, a notebook)
+    # keeps its environment, and the kernels or tools it starts later theirs.
+    chosen = "MPLBACKEND" not in os.environ
+    if chosen:
+        os.environ["MPLBACKEND"] = "Agg"
+    try:
+        return _main(argv)
+    finally:
+        if chosen:
+            os.environ.pop("MPLBACKEND", None)
+
+
+def _main(argv: Sequence[str] | None) -> int:
     args = _parser().parse_args(argv)
     args.debug = getattr(args, "debug", False)
-    # figures are written to files here; a GUI backend would only cost time and windows
-    os.environ.setdefault("MPLBACKEND", "Agg")
     _log_to_stderr()
     try:
         _check_options(args)

@@ -30,13 +30,15 @@ exception into ``fmi2Fatal`` and then releases the Python instance (``handle_py_
 calls ``cleanPyObject``), so no further call is safe; the only other statuses it returns
 are ``fmi2OK`` and, for a ``do_step`` that returns False, ``fmi2Discard``. The slave
 therefore tells the two ways it runs apart: created by the wrapper (which passes a
-``logger`` argument) it raises only where a failure must stop the simulation (a non-finite
-input, a failing model, bad parameters at initialization) and otherwise refuses without
-raising -- it logs the reason with status ``fmi2Error`` and changes nothing:
+``logger`` argument) it raises only where nothing else is possible (a failing model, bad
+parameters at ``fmi2ExitInitializationMode``, which can return nothing but fmi2OK) and
+otherwise refuses without raising -- it logs the reason with status ``fmi2Error`` and
+changes nothing:
 
-* a step it cannot take (before initialization, a step size that is not > 0 and finite, or
-  one the model refuses with ``ValueError``, such as a PreviewController stepped with
-  another period than its ``tau``) returns False: ``fmi2Discard``, the model rolled back;
+* a step it cannot take (before initialization, a step size that is not > 0 and finite, a
+  NaN or infinite input, or one the model refuses with ``ValueError``, such as a
+  PreviewController stepped with another period than its ``tau``) returns False:
+  ``fmi2Discard``, the model rolled back (the native FMUs say fmi2Error);
 * an unknown value reference, one of another type, or a variable that cannot be set: the
   call returns ``fmi2OK`` (pythonfmu cannot return ``fmi2Error`` for it), sets nothing, and
   reads NaN, 0 or False for the bad reference;
@@ -439,9 +441,9 @@ class TwodofSlave(Fmi2Slave):
     def do_step(self, current_time: float, step_size: float) -> bool:
         """Sample the inputs, clip actuating ones, advance the model, quantize outputs.
 
-        A step the slave cannot take changes nothing: under pythonfmu it returns False
-        (fmi2Discard) with the reason logged; in-process it raises the reason. A non-finite
-        input or a failing model raises (pythonfmu: fmi2Fatal).
+        A step the slave cannot take (a non-finite input among them) changes nothing:
+        under pythonfmu it returns False (fmi2Discard) with the reason logged; in-process
+        it raises the reason. A failing model raises (pythonfmu: fmi2Fatal).
         """
         where = f"doStep at t = {current_time} s failed"
         try:
@@ -467,7 +469,8 @@ class TwodofSlave(Fmi2Slave):
         for i_in, i_applied, spec in self._input_table:
             value = float(values[i_in])
             if not math.isfinite(value):
-                raise ValueError(f"input {spec.name} = {value} at t = {t} s is not finite")
+                raise _RefusedError(ValueError(f"input {spec.name} = {value} at t = {t} s is "
+                                               f"not finite"))
             value = self._clip(spec, value)
             if i_applied is not None:
                 held.append((i_applied, value))
