@@ -27,7 +27,7 @@ class Slave:
     """
 
     def __init__(self, path: Path, tmp: Path, name: str = "inst", initialize: bool = True,
-                 **parameters: float):
+                 start_time: float = 0.0, **parameters: float):
         self.md = fmpy.read_model_description(str(path))
         self.vr = {v.name: v.valueReference for v in self.md.modelVariables}
         self.types = {v.name: v.type for v in self.md.modelVariables}
@@ -43,7 +43,7 @@ class Slave:
         self.callbacks.allocateMemory = fmi2CallbackAllocateMemoryTYPE(fmpy.calloc)
         self.callbacks.freeMemory = fmi2CallbackFreeMemoryTYPE(fmpy.free)
         self.fmu.instantiate(callbacks=self.callbacks, loggingOn=True)
-        self.fmu.setupExperiment(startTime=0.0)
+        self.fmu.setupExperiment(startTime=start_time)
         self.fmu.enterInitializationMode()
         self.set(**parameters)
         if initialize:
@@ -57,6 +57,8 @@ class Slave:
         for key, value in values.items():
             if self.types[key] == "Integer":
                 self.fmu.setInteger([self.vr[key]], [int(value)])
+            elif self.types[key] == "Boolean":
+                self.fmu.setBoolean([self.vr[key]], [bool(value)])
             else:
                 self.fmu.setReal([self.vr[key]], [float(value)])
 

@@ -2,7 +2,8 @@
 
 models imports nothing of ours; design may import models (and the pure-numerics step
 metrics, which judge a tuned design's simulated response); fmu imports models only (and
-the package root for its version); cosim imports fmpy and never fmu. An FMU's run-time
+the package root for its version); cosim imports fmpy and never fmu (and of models only
+the reference shapes the SignalSource FMU shares with the master's sources). An FMU's run-time
 files never import python-control, scipy, fmpy, pandas or matplotlib.
 """
 
@@ -22,8 +23,9 @@ ALLOWED = {
     "design": {"twodof.models", "twodof.design", "twodof.metrics"},
     "fmu": {"twodof", "twodof.models", "twodof.fmu"},
     # the kernel's cache path: the version and the user cache directory (twodof.locations
-    # imports nothing but the version)
-    "cosim": {"twodof.cosim", "twodof.errors", "twodof", "twodof.locations"},
+    # imports nothing but the version); the source shapes (twodof.models.signal_source)
+    "cosim": {"twodof.cosim", "twodof.errors", "twodof", "twodof.locations",
+              "twodof.models"},
 }
 FORBIDDEN_AT_FMU_RUN_TIME = {"control", "scipy", "fmpy", "pandas", "matplotlib", "slycot"}
 

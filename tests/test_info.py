@@ -18,13 +18,19 @@ from twodof.info import FMUReport, describe_fmu, format_report
 CAUSALITY_ORDER = ["parameter", "calculatedParameter", "input", "output", "local",
                    "independent"]
 
-#: Known contract findings of built-in FMUs. The test-only FaultInjector passes a signal of
-#: any unit through: its slave declares unit "" (twodof.fmu.slave allows that for
-#: pass-through blocks), so the model description has no unit on u and y.
-KNOWN_FINDINGS = {
-    "FaultInjector": ("u (input): Real variable without a unit",
-                      "y (output): Real variable without a unit"),
-}
+def _unitless(name: str) -> tuple[str, ...]:
+    """Return the findings of the Real variables a table declares with unit "" (any unit)."""
+    from twodof.models.components import interface
+
+    return tuple(f"{v.name} ({v.causality}): Real variable without a unit"
+                 for v in interface(name).variables() if v.type == "Real" and not v.spec.unit)
+
+
+#: Known contract findings of built-in FMUs: the signals of any unit. The test-only
+#: FaultInjector passes a signal through, and the SignalSource gives one in the unit of the
+#: input it drives: their tables declare unit "" (twodof.fmu.slave allows that for such
+#: blocks), so the model description has no unit on them. Every other FMU has none.
+KNOWN_FINDINGS = {name: _unitless(name) for name in ("FaultInjector", "SignalSource")}
 
 # -- synthetic model descriptions (no FMU needed) -------------------------------------------
 

@@ -56,8 +56,13 @@ def test_one_name_per_component_model_slave_c_file_and_fmu(name: str) -> None:
 
 @pytest.mark.parametrize("name", list(components.COMPONENTS))
 def test_every_model_steps_by_its_inputs_then_h(name: str) -> None:
-    # one calling convention for plants and controllers: step(<inputs in table order>, h)
+    # one calling convention for plants and controllers: step(<inputs in table order>, h);
+    # a source has no inputs and no state: its output is a function of time, output(t)
     module = importlib.import_module(f"twodof.models.{components.COMPONENTS[name]}")
+    if not module.INTERFACE.inputs:
+        output = getattr(module, name).output
+        assert list(inspect.signature(output).parameters) == ["self", "t"]
+        return
     step = getattr(module, name).step
     names = list(inspect.signature(step).parameters)
     assert names == ["self", *(i.name for i in module.INTERFACE.inputs), "h"]
@@ -67,7 +72,8 @@ def test_every_model_steps_by_its_inputs_then_h(name: str) -> None:
 def test_file_stems_follow_the_naming_rule() -> None:
     assert [components.snake_name(n) for n in components.COMPONENTS] == [
         "qube_servo2", "pd_controller", "cnf_controller", "belt_servo_plant",
-        "switching2dof_controller", "arm_robot_plant", "preview_controller", "fault_injector"]
+        "switching2dof_controller", "arm_robot_plant", "preview_controller", "fault_injector",
+        "signal_source"]
     slaves = {p.name for p in (COMPONENTS / "fmu" / "slaves").glob("twodof_*.py")}
     assert slaves == {components.slave_script(n) for n in components.COMPONENTS}
 

@@ -38,6 +38,7 @@ import numpy as np
 import numpy.typing as npt
 
 from twodof.errors import did_you_mean
+from twodof.models import signal_source as shapes
 
 __all__ = [
     "SWITCH_RTOL",
@@ -50,9 +51,10 @@ __all__ = [
     "source_from_spec",
 ]
 
-SWITCH_RTOL: float = 1e-9
+SWITCH_RTOL: float = shapes.SWITCH_RTOL
 """Relative tolerance for switching times: ``t`` counts as at or after a switch
-time ``T`` when ``t >= T - SWITCH_RTOL * max(1, |T|)``."""
+time ``T`` when ``t >= T - SWITCH_RTOL * max(1, |T|)`` (the shapes themselves are
+:mod:`twodof.models.signal_source`, shared with the ``SignalSource`` FMU)."""
 
 
 # --------------------------------------------------------------------------- validation
@@ -99,16 +101,6 @@ def _real_tuple(name: str, value: Any) -> tuple[float, ...]:
     if len(items) == 0:
         raise ValueError(f"{name} must not be empty")
     return tuple(_real(f"{name}[{i}]", item) for i, item in enumerate(items))
-
-
-def _switch_tolerance(time: float | np.ndarray) -> float | np.ndarray:
-    """Absolute switching tolerance [s] for a switch at ``time`` [s]."""
-    return SWITCH_RTOL * np.maximum(1.0, np.abs(time))
-
-
-def _at_or_after(t: np.ndarray, time: float) -> np.ndarray:
-    """Boolean mask of the times ``t`` [s] that are at or after ``time`` [s] (with tolerance)."""
-    return t >= time - float(_switch_tolerance(time))
 
 
 # --------------------------------------------------------------------------- base class
@@ -242,7 +234,7 @@ class Step(Source):
             object.__setattr__(self, name, _real(name, getattr(self, name)))
 
     def _shape(self, t: np.ndarray) -> np.ndarray:
-        return np.where(_at_or_after(t, self.time), self.initial + self.amplitude, self.initial)
+        return shapes.step_shape(t, self.amplitude, self.time, self.initial)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -316,12 +308,7 @@ class SCurve(Source):
         return self.PEAK_ACCELERATION_FACTOR * self.amplitude / self.duration**2
 
     def _shape(self, t: np.ndarray) -> np.ndarray:
-        tau = np.clip((t - self.time) / self.duration, 0.0, 1.0)
-        # Snap to the end so that a move ending on a tick reaches the final value exactly;
-        # the snapped error is negligible there because s'(1) = s''(1) = 0.
-        tau = np.where(_at_or_after(t, self.time + self.duration), 1.0, tau)
-        s = tau**3 * (10.0 + tau * (-15.0 + 6.0 * tau))
-        return self.initial + self.amplitude * s
+        return shapes.s_curve_shape(t, self.amplitude, self.duration, self.time, self.initial)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -399,16 +386,8 @@ class Sines(Source):
         object.__setattr__(self, "fade_in", _non_negative("fade_in", self.fade_in))
 
     def _shape(self, t: np.ndarray) -> np.ndarray:
-        elapsed = t - self.time
-        total = np.zeros_like(t)
-        for amplitude, frequency, phase in zip(
-            self.amplitudes, self.frequencies, self.phases or (), strict=True
-        ):
-            total += amplitude * np.sin(2.0 * np.pi * frequency * elapsed + phase)
-        if self.fade_in > 0.0:
-            tau = np.clip(elapsed / self.fade_in, 0.0, 1.0)
-            total *= 0.5 * (1.0 - np.cos(np.pi * tau))
-        return self.offset + np.where(_at_or_after(t, self.time), total, 0.0)
+        return shapes.sines_shape(t, self.amplitudes, self.frequencies, self.phases or (),
+                                  self.offset, self.time, self.fade_in)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -477,15 +456,7 @@ class Table(Source):
         object.__setattr__(self, "lead", _real("lead", self.lead))
 
     def _shape(self, t: np.ndarray) -> np.ndarray:
-        times = np.asarray(self.times)
-        values = np.asarray(self.values)
-        if self.interpolation == "linear":
-            return np.interp(t, times, values)
-        # t counts as at or after times[i] when t >= times[i] - tol(times[i]); the shifted
-        # breakpoints stay strictly increasing because tol grows by at most 1e-9 per second.
-        switch = times - _switch_tolerance(times)
-        index = np.searchsorted(switch, t, side="right") - 1
-        return values[np.maximum(index, 0)]
+        return shapes.table_shape(t, self.times, self.values, self.interpolation == "hold")
 
 
 @dataclasses.dataclass(frozen=True)
@@ -515,7 +486,7 @@ class Constant(Source):
             object.__setattr__(self, name, _real(name, getattr(self, name)))
 
     def _shape(self, t: np.ndarray) -> np.ndarray:
-        return np.full_like(t, self.value)
+        return shapes.constant_shape(t, self.value)
 
 
 # --------------------------------------------------------------------------- factory

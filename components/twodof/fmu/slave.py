@@ -10,7 +10,8 @@ A slave script declares its variables as tuples of :class:`Parameter`, :class:`D
     advance the model over ``[t, t + h)`` with the applied (already clipped) inputs ``u``
     and return the exact values of outputs and locals at ``t + h``;
 ``initial_values()`` (optional)
-    exact values of outputs and locals right after initialization.
+    exact values of outputs and locals right after initialization (``self.start_time``
+    holds the experiment's start time).
 
 Everything else is done here, once for all FMUs: pythonfmu variables, clipping of actuating
 inputs to parameter limits (the applied value is an output), quantization of measured
@@ -170,6 +171,8 @@ class TwodofSlave(Fmi2Slave):
         self.modelName = type(self).__name__
         self.description = type(self).description  # Fmi2Slave resets it to None
         self.model: Any = None
+        #: [s] the experiment's start time (fmi2SetupExperiment), for initial_values()
+        self.start_time = 0.0
         self._initialized = False
         self._vars: list[_Var] = []
         self._by_name: dict[str, _Var] = {}
@@ -365,6 +368,11 @@ class TwodofSlave(Fmi2Slave):
                 status: Fmi2Status = Fmi2Status.error) -> None:
         """Log ``exc`` before pythonfmu turns it into fmi2Fatal without its text."""
         self.log(f"{self.instance_name}: {where}: {exc}", status)
+
+    def setup_experiment(self, start_time: float, stop_time: float | None,
+                         tolerance: float | None) -> None:
+        """Remember the start time: a signal source's first output is its value there."""
+        self.start_time = float(start_time)
 
     def exit_initialization_mode(self) -> None:
         """Check the parameters, build the model and compute derived values."""

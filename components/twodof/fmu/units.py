@@ -25,6 +25,7 @@ UNITS: dict[str, UnitDef] = {
     "1": UnitDef({}),
     "s": UnitDef({"s": 1}, (("ms", 1e3),)),
     "1/s": UnitDef({"s": -1}),
+    "Hz": UnitDef({"s": -1}),
     "1/s2": UnitDef({"s": -2}),
     "1/rad": UnitDef({"rad": -1}),
     "rad": UnitDef({"rad": 1}, (("deg", 180.0 / math.pi),)),

@@ -39,6 +39,7 @@ COMPONENTS: dict[str, str] = {
     "ArmRobotPlant": "arm",
     "PreviewController": "preview",
     "FaultInjector": "fault",
+    "SignalSource": "signal_source",
 }
 
 _LOWER_UPPER = re.compile(r"(?<=[a-z])(?=[A-Z])")

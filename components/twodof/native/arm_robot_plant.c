@@ -147,5 +147,5 @@ static int arm_check(const void *state, const void *fresh, TwodofMessage *error)
 }
 
 const TwodofComponent twodof_component = {
-    &twodof_interface, sizeof(ArmState), arm_setup, arm_step, arm_check
+    &twodof_interface, sizeof(ArmState), arm_setup, arm_step, arm_check, NULL
 };

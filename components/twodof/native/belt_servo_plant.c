@@ -176,5 +176,5 @@ static int belt_check(const void *state, const void *fresh, TwodofMessage *error
 }
 
 const TwodofComponent twodof_component = {
-    &twodof_interface, sizeof(BeltState), belt_setup, belt_step, belt_check
+    &twodof_interface, sizeof(BeltState), belt_setup, belt_step, belt_check, NULL
 };

@@ -234,5 +234,5 @@ static int cnf_check(const void *state, const void *fresh, TwodofMessage *error)
 }
 
 const TwodofComponent twodof_component = {
-    &twodof_interface, sizeof(CnfState), cnf_setup, cnf_step, cnf_check
+    &twodof_interface, sizeof(CnfState), cnf_setup, cnf_step, cnf_check, NULL
 };

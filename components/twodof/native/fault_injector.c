@@ -114,5 +114,5 @@ static int fault_check(const void *state, const void *fresh, TwodofMessage *erro
 }
 
 const TwodofComponent twodof_component = {
-    &twodof_interface, sizeof(FaultState), fault_setup, fault_step, fault_check
+    &twodof_interface, sizeof(FaultState), fault_setup, fault_step, fault_check, NULL
 };

@@ -63,5 +63,5 @@ static int pd_check(const void *state, const void *fresh, TwodofMessage *error)
 }
 
 const TwodofComponent twodof_component = {
-    &twodof_interface, sizeof(PdState), pd_setup, pd_step, pd_check
+    &twodof_interface, sizeof(PdState), pd_setup, pd_step, pd_check, NULL
 };

@@ -184,5 +184,5 @@ static int preview_check(const void *state, const void *fresh, TwodofMessage *er
 }
 
 const TwodofComponent twodof_component = {
-    &twodof_interface, sizeof(PreviewState), preview_setup, preview_step, preview_check
+    &twodof_interface, sizeof(PreviewState), preview_setup, preview_step, preview_check, NULL
 };

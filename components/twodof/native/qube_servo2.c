@@ -54,5 +54,5 @@ static int qube_check(const void *state, const void *fresh, TwodofMessage *error
 }
 
 const TwodofComponent twodof_component = {
-    &twodof_interface, sizeof(QubeState), qube_setup, qube_step, qube_check
+    &twodof_interface, sizeof(QubeState), qube_setup, qube_step, qube_check, NULL
 };

@@ -254,5 +254,6 @@ static int switching_check(const void *state, const void *fresh, TwodofMessage *
 }
 
 const TwodofComponent twodof_component = {
-    &twodof_interface, sizeof(SwitchingState), switching_setup, switching_step, switching_check
+    &twodof_interface, sizeof(SwitchingState), switching_setup, switching_step, switching_check,
+    NULL
 };

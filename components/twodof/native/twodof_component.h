@@ -52,9 +52,13 @@
  *        or 1, every value the model computes with finite, any cache what a miss would
  *        recompute. The helpers below name the field in the message. A state is accepted or
  *        refused as a whole; nothing is repaired.
+ *    start(state, values, t0, error)   (optional, NULL if not needed)
+ *        Called by fmi2ExitInitializationMode right after setup with the start time of
+ *        fmi2SetupExperiment: write outputs whose initial value depends on it.
+ *
  * 4. Define the one descriptor the layer links against:
  *        const TwodofComponent twodof_component = {
- *            &twodof_interface, sizeof(QubeState), qube_setup, qube_step, qube_check
+ *            &twodof_interface, sizeof(QubeState), qube_setup, qube_step, qube_check, NULL
  *        };
  * 5. Add the model identifier and file to NATIVE_COMPONENTS in twodof/fmu/native_builder.py.
  *
@@ -148,12 +152,20 @@ typedef int (*TwodofStepFunction)(void *state, double *values, const double *u, 
 /** Whether a restored model state is one the component can have produced (fresh: setup's). */
 typedef int (*TwodofCheckFunction)(const void *state, const void *fresh, TwodofMessage *error);
 
+/**
+ * Optional: write the outputs at the experiment's start time t0 (fmi2SetupExperiment), after
+ * setup (a signal source's first output is its value at t0). NULL for most components.
+ */
+typedef int (*TwodofStartFunction)(void *state, double *values, double t0,
+                                   TwodofMessage *error);
+
 typedef struct {
     const TwodofInterface *interface;
     size_t state_size;       /* sizeof the component's model-state struct */
     TwodofSetupFunction setup;
     TwodofStepFunction step;
     TwodofCheckFunction check;
+    TwodofStartFunction start;  /* NULL: the outputs setup writes hold at any start time */
 } TwodofComponent;
 
 /** The one component of this FMU, defined in <component>.c. */

@@ -148,6 +148,8 @@ fmi2Status twodof_exit_initialization(TwodofInstance *inst)
         || check_limits(inst, inst->values, &error) != TWODOF_OK
         || resolve_resolutions(inst, inst->values, inst->resolutions, &error) != TWODOF_OK
         || c->setup(inst->model, inst->values, &error) != TWODOF_OK
+        || (c->start != NULL
+            && c->start(inst->model, inst->values, inst->live->time, &error) != TWODOF_OK)
         || quantize_outputs(inst, &error) != TWODOF_OK)
         return twodof_error(inst, "%s: initialization failed: %s", inst->name, error.text);
     for (i = 0; i < itf->n_inputs; i++) {
