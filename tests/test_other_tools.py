@@ -2,10 +2,11 @@
 
 The loop of every run here: ``QubeServo2`` (plant; v_min/v_max = ±15 V, 2048 counts/rev)
 and ``PDController`` (Kp = 6.10, Kd = 0.25, ω_f = 100), 2 rad constant reference, 0.002 s,
-0.5 s. libcosim and ecos have no time sources: the reference is the start value
+0.5 s. Built by hand in libcosim and ecos, the reference is the start value
 ``controller.r = 2.0`` there, and a ``Constant(2.0)`` source in our master (the master
 pushes 2.0 into ``r`` before every step; the FMU then holds the value it was given, so
-both are the same input at every step).
+both are the same input at every step). In an exported SSP every source is a
+``SignalSource`` FMU of its own, connected to the input it drives.
 
 How the time indices line up (both tools, like our master in ``order = "jacobi"``, step
 every FMU from the outputs of the previous exchange):
@@ -60,7 +61,6 @@ from native_libs import preload_tbb
 from twodof.cli import main
 from twodof.cosim.master import Component, Connection, Loop, Master
 from twodof.cosim.signals import Constant
-from twodof.errors import ConfigError
 from twodof.fmu.builder import BACKENDS, BUILTIN_FMUS, fmu_file
 from twodof.scenario import load_scenario
 from twodof.ssp import NAMESPACES, SSD_NAME, export_ssp
@@ -410,7 +410,8 @@ def ours(scenario) -> dict[str, pd.DataFrame]:
 def test_ssp_archive_layout(exported: dict[str, Path], scenario) -> None:
     with zipfile.ZipFile(exported["pd"]) as archive:
         assert archive.namelist() == [SSD_NAME, "resources/PDController.fmu",
-                                      "resources/QubeServo2.fmu"]
+                                      "resources/QubeServo2.fmu",
+                                      "resources/SignalSource.fmu"]
         (plant,) = [c for c in scenario.cases[0].loop.components if c.name == "plant"]
         assert archive.read("resources/QubeServo2.fmu") == plant.fmu.read_bytes()
 
@@ -431,33 +432,42 @@ def test_ssp_is_accepted_by_fmpy(exported: dict[str, Path]) -> None:
     assert ssd.system.name == "retuned"
     components = {c.name: c for c in ssd.system.elements}
     assert {n: c.source for n, c in components.items()} == {
-        "controller": "resources/PDController.fmu", "plant": "resources/QubeServo2.fmu"}
+        "controller": "resources/PDController.fmu", "plant": "resources/QubeServo2.fmu",
+        "r": "resources/SignalSource.fmu"}
     assert {(c.name, c.kind) for c in components["plant"].connectors} == {
         ("v_m", "input"), ("theta", "output"), ("v_applied", "output")}
     values = {p.name: (p.type, p.value) for b in components["plant"].parameterBindings
               for s in b.parameterValues for p in s.parameters}
     assert values == {"v_min": ("Real", "-10.0"), "v_max": ("Real", "10.0"),
                       "encoder_counts": ("Integer", "4096")}
-    values = {p.name: (p.type, p.value) for b in components["controller"].parameterBindings
+    values = {p.name: (p.type, p.value) for b in components["r"].parameterBindings
               for s in b.parameterValues for p in s.parameters}
-    assert values["r"] == ("Real", "2.0")  # the constant source, as a start value
+    assert values == {"kind": ("Integer", "5"), "lead": ("Real", "0.0"),
+                      "value": ("Real", "2.0")}  # the constant source, as an FMU
     assert {(c.startElement, c.startConnector, c.endElement, c.endConnector)
             for c in ssd.system.connections} == {
-        ("plant", "theta", "controller", "y"), ("controller", "u", "plant", "v_m")}
+        ("r", "y", "controller", "r"), ("plant", "theta", "controller", "y"),
+        ("controller", "u", "plant", "v_m")}
     assert {u.name for u in ssd.units} == {"V", "rad"}
 
     with zipfile.ZipFile(exported["scaled"]) as archive:
         root = etree.fromstring(archive.read(SSD_NAME))
     sets = root.findall(".//ssv:ParameterSet", namespaces=NAMESPACES)
-    assert len(sets) == 2
+    assert len(sets) == 3
     for element in sets:
         validate_tree(element, "SystemStructureParameterValues.xsd")
     transforms = root.findall(".//ssd:Connection/ssc:LinearTransformation",
                               namespaces=NAMESPACES)
-    assert [(t.get("factor"), t.get("offset")) for t in transforms] == [("0.8", "0.3")]
-    r = root.find(".//ssd:Component[@name='controller']//ssv:Parameter[@name='r']/ssv:Real",
+    assert [(t.get("factor"), t.get("offset")) for t in transforms] == [
+        ("0.5", "0.0"), ("0.8", "0.3")]
+    r = root.find(".//ssd:Component[@name='r']//ssv:Parameter[@name='value']/ssv:Real",
                   namespaces=NAMESPACES)
-    assert r.get("value") == "2.0"  # 0.5 · 4.0
+    assert r.get("value") == "4.0"  # the source; the connection scales it by 0.5
+    # OMSimulator's own annotation: a fixed-step co-simulation system of the base step
+    master = root.find("ssd:System/ssd:Annotations/ssc:Annotation[@type='org.openmodelica']"
+                       "/oms:Annotations/oms:SimulationInformation/oms:FixedStepMaster",
+                       namespaces=NAMESPACES)
+    assert master is not None and master.get("stepSize") == "0.002"
 
 
 @pytest.mark.parametrize("case", ["pd", "retuned", "scaled"])
@@ -470,7 +480,7 @@ def test_ssp_runs_in_libcosim_like_our_jacobi_run(exported: dict[str, Path],
 
     log_output_level(CosimLogLevel.WARNING)
     execution = CosimExecution.from_ssp_file(str(exported[case]))
-    assert execution.num_slaves() == 2
+    assert execution.num_slaves() == 3  # the plant, the controller and the source r
     theirs = _run_libcosim(execution, STOP)
     del execution
     assert _max_diff(theirs, _trajectory(ours[case])) <= TOL
@@ -536,21 +546,59 @@ def test_ecos_command_line_runs_the_ssp(exported: dict[str, Path], scenario,
     assert _max_diff(theirs, _trajectory(ours["retuned"])) <= 5.0001e-7
 
 
-def test_ssp_export_refuses_a_source_that_changes(fmu_dir: Path, tmp_path: Path) -> None:
-    path = tmp_path / "late_step.toml"
-    path.write_text(SOURCES.replace("{time}", "0.1"), encoding="utf-8")
-    with pytest.raises(ConfigError) as info:
-        export_ssp(load_scenario(path, fmu_dir), None, tmp_path / "x.ssp")
-    message = str(info.value)
-    assert "\n" not in message
-    assert "sources.r" in message and "step source 'r'" in message
-    assert "changes at t = 0.1 s" in message
-    assert not (tmp_path / "x.ssp").exists()
+def test_a_source_that_changes_exports_as_a_signal_source(fmu_dir: Path,
+                                                          tmp_path: Path) -> None:
+    """A step at 0.1 s (SSP has no time signals): a SignalSource FMU, run by libcosim."""
+    from libcosimpy.CosimExecution import CosimExecution
+    from libcosimpy.CosimLogging import CosimLogLevel, log_output_level
 
-    # a step at the start time is constant over the run: exported as a start value
-    path.write_text(SOURCES.replace("{time}", "0.0"), encoding="utf-8")
-    done = export_ssp(load_scenario(path, fmu_dir), None, tmp_path / "x.ssp")
-    assert done.constants == {"controller.r": 2.0}
+    path = tmp_path / "late_step.toml"
+    path.write_text(SOURCES.replace("{time}", "0.1").replace(
+        "stop_time = 0.5", 'stop_time = 0.5\norder = "jacobi"'), encoding="utf-8")
+    scenario = load_scenario(path, fmu_dir)
+    done = export_ssp(scenario, None, tmp_path / "x.ssp")
+    assert done.sources == ["r"] and done.held_inputs == {}
+    log_output_level(CosimLogLevel.WARNING)
+    execution = CosimExecution.from_ssp_file(str(done.path))
+    theirs = _run_libcosim(execution, STOP)
+    del execution
+    ours = Master(scenario.cases[0].loop).run()
+    assert ours["controller.u"].iloc[49] == 0.0 and ours["controller.u"].iloc[51] != 0.0
+    assert _max_diff(theirs, _trajectory(ours)) <= TOL
+
+
+def test_fmpy_simulate_ssp_runs_the_export(fmu_dir: Path, tmp_path: Path) -> None:
+    """The SSP runner of fmpy 0.3.32 on our archive (every input connected, as it needs).
+
+    Its conventions, stated here because the comparison relies on them: it ignores the
+    SSD's parameter bindings (they are passed as its ``parameter_set``, names prefixed by
+    the component); every input is 0 at the first step (not the connected initial
+    output); and its row labelled t_k holds the outputs after the step that starts at t_k,
+    i.e. our row k + 1. A step at 0.1 s keeps every initial output 0, so the runs agree.
+    """
+    from types import SimpleNamespace
+
+    from fmpy.ssp.simulation import simulate_ssp
+    from fmpy.ssp.ssd import read_ssd
+
+    path = tmp_path / "late_step.toml"
+    path.write_text(SOURCES.replace("{time}", "0.1").replace(
+        "stop_time = 0.5", 'stop_time = 0.5\norder = "jacobi"'), encoding="utf-8")
+    scenario = load_scenario(path, fmu_dir)
+    archive = export_ssp(scenario, None, tmp_path / "x.ssp").path
+    ssd = read_ssd(str(archive))
+    values = [SimpleNamespace(name=f"{c.name}.{p.name}", value=p.value)
+              for c in ssd.system.elements for b in c.parameterBindings
+              for pset in b.parameterValues for p in pset.parameters]
+    theirs = simulate_ssp(str(archive), stop_time=STOP, step_size=STEP,
+                          parameter_set=SimpleNamespace(parameters=values))
+    ours = Master(scenario.cases[0].loop).run()
+    assert len(theirs) == N
+    np.testing.assert_allclose(theirs["time"], STEP * np.arange(N), rtol=0, atol=1e-12)
+    for signal in SIGNALS:
+        comp, _, var = signal.partition(".")
+        column = f"{comp}.{var}"
+        assert _max_diff(theirs[column], ours[signal].to_numpy()[1:]) <= TOL, signal
 
 
 def test_export_ssp_command(scenario, tmp_path: Path, fmu_dir: Path,
@@ -560,7 +608,7 @@ def test_export_ssp_command(scenario, tmp_path: Path, fmu_dir: Path,
                  "-o", str(out)]) == 0
     assert out.is_file()
     printed = capsys.readouterr().out
-    assert str(out) in printed and "controller.r = 2" in printed
+    assert str(out) in printed and "sources as SignalSource FMUs: r" in printed
 
     # several cases and none chosen; an unknown case; not an .ssp name: one line, status 2
     for extra, words in (([], "choose one (--case NAME)"), (["--case", "nope"], "no such case"),

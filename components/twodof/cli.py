@@ -118,8 +118,10 @@ def _export_ssp(args: argparse.Namespace) -> int:
     print(f"  case {done.case}: {len(done.components)} FMUs ({', '.join(done.components)}), "
           f"{done.connections} connections, step {done.step:g} s, "
           f"t = {done.start_time:g} .. {done.stop_time:g} s")
-    for target, value in done.constants.items():
-        print(f"  constant source -> start value {target} = {value:g}")
+    if done.sources:
+        print(f"  sources as SignalSource FMUs: {', '.join(done.sources)}")
+    for target, value in done.held_inputs.items():
+        print(f"  input {target} driven by nothing: a constant source of {value:g}")
     if done.order != "jacobi":
         print(f'  note: SSP tools step all FMUs in parallel, as order = "jacobi" does here '
               f"(this case runs {_order_text(done.order)})")

@@ -18,27 +18,34 @@ The archive holds ``SystemStructure.ssd`` and every FMU of the loop under ``reso
 * ``ssd:DefaultExperiment`` with the start and stop time, and the base step as the OSP
   annotation ``osp:FixedStepAlgorithm baseStepSize`` (what libcosim reads; SSP 1.0 itself
   has no step size). A component whose period is a multiple n > 1 of the base step gets
-  the OSP annotation ``osp:StepSizeHint``.
+  the OSP annotation ``osp:StepSizeHint``;
+* the system's OpenModelica annotation ``oms:FixedStepMaster stepSize`` (OMSimulator
+  imports a system as a fixed-step co-simulation system only with it).
 
-Sources (our time signals) have no SSP counterpart. A source that is constant at every
-communication point of the run (a ``constant`` source, or e.g. a ``step`` at or before the
-start time) is exported as the start value of the input it drives, in that component's
-parameter set (transformed by the connection's scale and offset); any other source is
-refused with a :class:`~twodof.errors.ConfigError` naming it.
+Sources (our time signals) have no SSP counterpart: each becomes a component of its own,
+the ``SignalSource`` FMU (:mod:`twodof.models.signal_source`, the same shapes as the
+master's sources), named like the source, with the source's fields as its parameter set
+and its output ``y`` connected to every input the source drives (through the connection's
+transformation). An input that nothing drives gets a constant ``SignalSource`` of the value
+it runs with, so every input of the archive is connected (fmpy's ``simulate_ssp`` needs
+it). The sources run at the base step; up to :data:`~twodof.models.signal_source.MAX_SINES`
+sines and :data:`~twodof.models.signal_source.MAX_POINTS` breakpoints fit.
 
-What an SSP cannot say: the master's ``order``. SSP tools such as libcosim and ecos step
-every FMU from the outputs of the previous exchange (Jacobi), so an exported single-rate
-loop runs there exactly as the same loop with ``order = "jacobi"`` runs in the master,
-whatever the scenario's order (``tests/test_other_tools.py``). Multi-rate loops too: both
-libcosim and the master make a slow FMU's outputs visible when its step ends (in
+What an SSP cannot say: the master's ``order``. SSP tools step every FMU from the outputs
+of the previous exchange (Jacobi: libcosim, ecos and OMSimulator's ``oms-ma``), so an
+exported loop runs there exactly as the same loop with ``order = "jacobi"`` runs in the
+master, whatever the scenario's order -- a source FMU's output at t_k is then r(t_k), the
+master's source value (``tests/test_ssp_export.py``: every shipped case). Multi-rate loops
+too: both libcosim and the master make a slow FMU's outputs visible when its step ends (in
 Gauss-Seidel order the master publishes a sampled controller's output at once instead, as
 its timing contract says, so there an exported multi-rate loop differs from the scenario).
 
-Tools: fmpy 0.3.32 reads and validates the archive (``fmpy.ssp.ssd.read_ssd``), but its
-``simulate_ssp`` is no runner for it: it ignores the SSD's parameter bindings (it applies
-only a ``parameter_set`` argument) and drives every input connector, unconnected ones
-with 0. libcosim (``CosimExecution.from_ssp_file``) and ecos (``EcosSimulation(ssp_path=…)``,
-``init(parameter_set=<case name>)``) run it.
+Tools: fmpy 0.3.32 reads and validates the archive (``fmpy.ssp.ssd.read_ssd``), and its
+``simulate_ssp`` runs it with its own conventions: it ignores the SSD's parameter bindings
+(pass them as its ``parameter_set``), every input is 0 at the first step, and its row
+labelled t_k holds the outputs at t_k+1. libcosim (``CosimExecution.from_ssp_file``) and
+ecos (``EcosSimulation(ssp_path=…)``, ``init(parameter_set=<case name>)``; it reads no
+step-size hint and refuses a negative start time) run it as the master does.
 """
 
 from __future__ import annotations
@@ -53,8 +60,6 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 from xml.etree import ElementTree as ET
-
-import numpy as np
 
 from twodof import __version__
 from twodof.cosim.master import Component, Master
@@ -71,9 +76,13 @@ NAMESPACES = {
     "ssc": "http://ssp-standard.org/SSP1/SystemStructureCommon",
     "ssv": "http://ssp-standard.org/SSP1/SystemStructureParameterValues",
     "osp": "http://opensimulationplatform.com/SSP/OSPAnnotations",
+    "oms": "https://raw.githubusercontent.com/OpenModelica/OMSimulator/master/schema/oms.xsd",
 }
 SSD_NAME = "SystemStructure.ssd"
 _OSP_ANNOTATION = "com.opensimulationplatform"
+_OMS_ANNOTATION = "org.openmodelica"
+#: The FMU every source of a scenario becomes (twodof.models.signal_source).
+SOURCE_FMU = "SignalSource"
 _CONNECTOR_TYPES = ("Real", "Integer", "Boolean", "String")
 _BASE_UNITS = ("kg", "m", "s", "A", "K", "mol", "cd", "rad")
 _FIXED_DATE = (2020, 1, 1, 0, 0, 0)
@@ -87,7 +96,8 @@ class SspExport:
     case: str
     components: list[str] = field(default_factory=list)
     connections: int = 0
-    constants: dict[str, float] = field(default_factory=dict)  # target input -> value
+    sources: list[str] = field(default_factory=list)  # SignalSource components
+    held_inputs: dict[str, float] = field(default_factory=dict)  # undriven input -> value
     step: float = 0.0
     start_time: float = 0.0
     stop_time: float = 0.0
@@ -155,18 +165,74 @@ def _transform(conn: Any) -> tuple[float, float]:
     return (1.0 if scale is None else float(scale)), float(offset or 0.0)
 
 
-def _constant_value(name: str, source: Any, times: np.ndarray, target: str,
-                    shown: str, where: str) -> float:
-    values = np.asarray(source(times), dtype=float)
-    first = float(values[0])
-    if not np.all(values == first):
-        changes = float(times[int(np.flatnonzero(values != first)[0])])
-        kind = getattr(source, "kind", type(source).__name__)
-        raise ConfigError(
-            f"{kind} source {name!r} (driving {target!r}) changes at t = {changes:.6g} s; "
-            f"SSP 1.0 has no time signals, so only sources constant over the run can be "
-            f"exported (as start values)", key=f"{where}sources.{name}", file=shown)
-    return first
+def _vector_values(source: str, name: str, values: Sequence[float], size: int,
+                   shown: str, where: str) -> dict[str, float]:
+    if len(values) > size:
+        raise ConfigError(f"{len(values)} {name}; the {SOURCE_FMU} FMU an SSP carries holds at "
+                          f"most {size}", key=f"{where}sources.{source}.{name}", file=shown)
+    return {f"{name}[{i + 1}]": float(v) for i, v in enumerate(values)}
+
+
+def source_parameters(name: str, source: Any, shown: str = "", where: str = ""
+                      ) -> dict[str, Any]:
+    """Return the parameters of the ``SignalSource`` FMU that gives the signal of ``source``.
+
+    Parameters
+    ----------
+    name : str
+        The source's name in the scenario (for messages).
+    source : twodof.cosim.signals.Source
+        A step, s-curve, sines, table or constant source.
+    shown, where : str
+        The scenario file and case prefix, for messages.
+
+    Raises
+    ------
+    ConfigError
+        More sines or breakpoints than the FMU holds (the limits in the message).
+    """
+    from twodof.models.signal_source import KINDS, MAX_POINTS, MAX_SINES
+
+    spec = source.to_spec()
+    kind = spec.pop("kind")
+    values: dict[str, Any] = {"kind": KINDS.index(kind) + 1, "lead": float(spec.pop("lead"))}
+    if kind in ("step", "s_curve"):
+        values.update({k: float(v) for k, v in spec.items()})
+    elif kind == "sines":
+        values.update(n_sines=len(spec["amplitudes"]), offset=float(spec["offset"]),
+                      time=float(spec["time"]), fade_in=float(spec["fade_in"]))
+        for vector in ("amplitudes", "frequencies", "phases"):
+            values.update(_vector_values(name, vector, spec[vector], MAX_SINES, shown, where))
+    elif kind == "table":
+        values.update(n_points=len(spec["times"]), hold=spec["interpolation"] == "hold")
+        for vector in ("times", "values"):
+            values.update(_vector_values(name, vector, spec[vector], MAX_POINTS, shown, where))
+    else:
+        values["value"] = float(spec["value"])
+    return values
+
+
+def _free_name(name: str, taken: set[str]) -> str:
+    """``name``, or ``name_2``, ``name_3`` ... if a component is already called so."""
+    candidate, n = name, 1
+    while candidate in taken:
+        n += 1
+        candidate = f"{name}_{n}"
+    return candidate
+
+
+def _source_fmu(scenario: Any) -> Path:
+    """Return the SignalSource FMU of the scenario's backend (built when missing)."""
+    from twodof.fmu.builder import DEFAULT_BACKEND, ensure_fmu
+    from twodof.locations import default_fmu_dir
+
+    fmu_dir = getattr(scenario, "fmu_dir", None) or default_fmu_dir()
+    backend = getattr(scenario, "backend", None) or DEFAULT_BACKEND
+    try:
+        return ensure_fmu(SOURCE_FMU, fmu_dir, backend)
+    except OSError as exc:
+        raise ConfigError(f"cannot build {SOURCE_FMU}.fmu into {fmu_dir}: "
+                          f"{exc.strerror or exc}", file=str(scenario.path)) from None
 
 
 def build_ssd(scenario: Any, case_name: str | None = None
@@ -192,7 +258,8 @@ def build_ssd(scenario: Any, case_name: str | None = None
     Raises
     ------
     ConfigError
-        For an unknown case, a loop the master rejects, or a source that is not constant.
+        For an unknown case, a loop the master rejects, or a source with more sines or
+        breakpoints than the SignalSource FMU holds.
     """
     case = _pick_case(scenario, case_name)
     loop = case.loop
@@ -203,29 +270,47 @@ def build_ssd(scenario: Any, case_name: str | None = None
     except ConfigError as exc:
         raise exc.in_file(shown, where) from None
     h, t0 = master.step, float(loop.start_time)
-    times = t0 + h * np.arange(master.n_ticks + 1)
     t1 = t0 + master.n_ticks * h
 
-    # constant sources become start values of the inputs they drive
+    # every source becomes a SignalSource component of the same name, stepped at the base
+    # step: in the tools' parallel (Jacobi) exchange its output at t_k is r(t_k), what the
+    # master's source gives there
     real_name: dict[str, Mapping[str, str]] = {c.name: _ports(c) for c in loop.components}
-    starts: dict[str, dict[str, float]] = {c.name: {} for c in loop.components}
     summary = SspExport(Path(), case.name, [c.name for c in loop.components],
                         step=h, start_time=t0, stop_time=t1, order=loop.order)
+    sources: dict[str, dict[str, Any]] = {}
     fmu_links = []
+    driven: set[tuple[str, str]] = set()
     for conn in master.connections:  # unit conversions applied, written as transformations
         comp, port = _split(conn.target)
         var = real_name[comp].get(port, port)
+        driven.add((comp, var))
         factor, offset = _transform(conn)
         if conn.source in loop.sources:
-            value = _constant_value(conn.source, loop.sources[conn.source], times,
-                                    conn.target, shown, where)
-            starts[comp][var] = factor * value + offset
-            summary.constants[f"{comp}.{var}"] = starts[comp][var]
+            if conn.source not in sources:
+                sources[conn.source] = source_parameters(
+                    conn.source, loop.sources[conn.source], shown, where)
+            fmu_links.append((conn.source, "y", comp, var, factor, offset))
         else:
             src_comp, src_port = _split(conn.source)
             fmu_links.append((src_comp, real_name[src_comp].get(src_port, src_port), comp,
                               var, factor, offset))
+    # an input nothing drives gets a constant source of the value it runs with, so that
+    # every input of the SSP is connected (fmpy's simulate_ssp needs it)
+    for comp in loop.components:
+        runs_with = master.parameter_values(comp.name)
+        for info in master.descriptions[comp.name].variables.values():
+            if info.causality != "input" or info.type != "Real" or \
+                    (comp.name, info.name) in driven:
+                continue
+            name = _free_name(f"{comp.name}_{info.name}", {*sources, *real_name})
+            value = float(runs_with.get(info.name, info.start or 0.0))
+            sources[name] = {"kind": 5, "value": value}
+            fmu_links.append((name, "y", comp.name, info.name, 1.0, 0.0))
+            summary.held_inputs[f"{comp.name}.{info.name}"] = value
+    summary.sources = sorted(sources)
     summary.connections = len(fmu_links)
+    source_fmu = _source_fmu(scenario) if sources else None
 
     for prefix, uri in NAMESPACES.items():
         ET.register_namespace(prefix, uri)
@@ -241,16 +326,24 @@ def build_ssd(scenario: Any, case_name: str | None = None
     resources: dict[str, Path] = {}
     members: dict[Path, str] = {}
     units: dict[str, Any] = {}
-    for comp in loop.components:
-        desc = master.descriptions[comp.name]
-        fmu = Path(comp.fmu).resolve()
+    from twodof.cosim.fmu import FMUDescription
+
+    elements_of: list[tuple[str, Path, FMUDescription, Mapping[str, Any], int]] = [
+        (c.name, Path(c.fmu), master.descriptions[c.name], c.parameters,
+         master.strides[c.name]) for c in loop.components]
+    if source_fmu is not None:
+        source_desc = FMUDescription(source_fmu)
+        elements_of += [(name, source_fmu, source_desc, values, 1)
+                        for name, values in sources.items()]
+    for comp_name, fmu_path, desc, parameters, stride in elements_of:
+        fmu = Path(fmu_path).resolve()
         if fmu not in members:
             member = f"resources/{fmu.name}"
             if member in resources:  # another FMU file of the same name
-                member = f"resources/{fmu.stem}_{comp.name}.fmu"
+                member = f"resources/{fmu.stem}_{comp_name}.fmu"
             members[fmu] = member
             resources[member] = fmu
-        element = _sub(elements, "ssd", "Component", name=comp.name, source=members[fmu],
+        element = _sub(elements, "ssd", "Component", name=comp_name, source=members[fmu],
                        type="application/x-fmu-sharedlibrary", implementation="CoSimulation")
         md_units = {u.name: u for u in desc.model_description.unitDefinitions}
         connectors = [v for v in desc.variables.values()
@@ -264,20 +357,17 @@ def build_ssd(scenario: Any, case_name: str | None = None
                     typed.set("unit", info.unit)
                     if info.unit in md_units:
                         units.setdefault(info.unit, md_units[info.unit])
-        values: dict[str, Any] = {}
-        for name, value in comp.parameters.items():
-            values[real_name[comp.name].get(name, name)] = value
-        values.update(starts[comp.name])
+        ports = real_name.get(comp_name, {})
+        values = {ports.get(name, name): value for name, value in parameters.items()}
         if values:
             binding = _sub(_sub(element, "ssd", "ParameterBindings"), "ssd",
                            "ParameterBinding")
             pset = _sub(_sub(binding, "ssd", "ParameterValues"), "ssv", "ParameterSet",
                         version="1.0", name=case.name)
-            parameters = _sub(pset, "ssv", "Parameters")
+            listed = _sub(pset, "ssv", "Parameters")
             for name, value in values.items():
-                _value_element(_sub(parameters, "ssv", "Parameter", name=name),
+                _value_element(_sub(listed, "ssv", "Parameter", name=name),
                                desc.variables[name].type, value)
-        stride = master.strides[comp.name]
         if stride != 1:
             summary.multirate = True
             note = _sub(_sub(element, "ssd", "Annotations"), "ssc", "Annotation",
@@ -292,6 +382,12 @@ def build_ssd(scenario: Any, case_name: str | None = None
             if factor != 1.0 or offset != 0.0:
                 _sub(link, "ssc", "LinearTransformation", factor=_real_text(factor),
                      offset=_real_text(offset))
+
+    # OMSimulator imports a system as a fixed-step co-simulation system only with its own
+    # annotation (else: "[NewSystem] internal error"); it steps in parallel, like libcosim
+    note = _sub(_sub(system, "ssd", "Annotations"), "ssc", "Annotation", type=_OMS_ANNOTATION)
+    _sub(_sub(_sub(note, "oms", "Annotations"), "oms", "SimulationInformation"), "oms",
+         "FixedStepMaster", description="oms-ma", stepSize=_real_text(h))
 
     if units:
         box = _sub(root, "ssd", "Units")
@@ -341,7 +437,7 @@ def export_ssp(scenario: Any, case_name: str | None, path: Path | str) -> SspExp
     ------
     ConfigError
         One line naming the file, key and value: an unknown case, a loop the master
-        rejects, a source that is not constant over the run, a bad or unwritable path.
+        rejects, a source too long for the SignalSource FMU, a bad or unwritable path.
     """
     path = Path(path)
     if path.suffix != ".ssp":

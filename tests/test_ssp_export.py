@@ -1,0 +1,158 @@
+"""Every case of every shipped scenario leaves twodof whole, as an SSP, and runs the same.
+
+Each case is exported (its sources become ``SignalSource`` FMUs, an input nothing drives a
+constant one) and run in libcosim and in ecos, and compared with our master running the
+same case in ``order = "jacobi"``, the order both tools step in. The runs are cut to
+0.2 s of simulated time (every switch of the papers' references before it is inside:
+steps at 0, s-curves starting at 0, sines from the start) to keep the test short.
+
+Tolerance 1e-9 as in tests/test_other_tools.py: the same FMU binaries get the same inputs;
+the hosts pass slightly different communication times (libcosim integer nanoseconds,
+ecos ``t += h``), and the sources are evaluated at those times. ecos reads no step-size
+hint, so it runs the single-rate cases only; libcosim runs all.
+"""
+
+from __future__ import annotations
+
+import tomllib
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from native_libs import preload_tbb
+from twodof.cosim.master import Master
+from twodof.locations import shipped_scenarios
+from twodof.scenario import load_scenario
+from twodof.ssp import export_ssp
+
+pytestmark = pytest.mark.fmu
+
+STOP = 0.2  # [s] a whole number of steps of every shipped case
+TOL = 1e-9
+
+CASES = [(path.stem, name) for path in shipped_scenarios()
+         for name in tomllib.loads(path.read_text())["cases"]]
+
+
+@pytest.fixture(scope="module")
+def exported(fmu_dir: Path, thirdparty: Path, tmp_path_factory: pytest.TempPathFactory
+             ) -> dict[tuple[str, str], tuple[Path, pd.DataFrame, float, bool]]:
+    """Give each case's archive, Jacobi run, base step and whether it is multi-rate.
+
+    The run's columns are named by the FMUs' own variable names (ports resolved).
+    """
+    directory = tmp_path_factory.mktemp("shipped_ssp")
+    done = {}
+    for path in shipped_scenarios():
+        scenario = load_scenario(path, fmu_dir).with_overrides(
+            {"simulation.order": "jacobi", "simulation.stop_time": STOP})
+        for case in scenario.cases:
+            summary = export_ssp(scenario, case.name,
+                                 directory / f"{path.stem}.{case.name}.ssp")
+            master = Master(case.loop)
+            frame = master.run()
+            frame.columns = [_real_name(case.loop, c) for c in frame.columns]
+            done[(path.stem, case.name)] = (summary.path, frame, master.step,
+                                            summary.multirate)
+    return done
+
+
+def _real_name(loop: object, column: str) -> str:
+    """``plant.position`` → ``plant.y`` where the scenario names a port of the FMU."""
+    comp, dot, var = column.partition(".")
+    ports = {c.name: dict(c.ports or {}) for c in loop.components}  # type: ignore[attr-defined]
+    return f"{comp}.{ports.get(comp, {}).get(var, var)}" if dot else column
+
+
+def _outputs(frame: pd.DataFrame, components: set[str]) -> list[str]:
+    """Return the recorded FMU variables (``comp.var``, not the sources) of ``components``."""
+    return [c for c in frame.columns if "." in c and c.partition(".")[0] in components]
+
+
+def test_every_shipped_case_exports(exported: dict) -> None:
+    assert set(exported) == set(CASES)
+    assert len(CASES) >= 40
+
+
+@pytest.mark.parametrize(("scenario", "case"), CASES, ids=[f"{s}.{c}" for s, c in CASES])
+def test_libcosim_runs_the_case_as_our_jacobi_run(exported: dict, scenario: str,
+                                                 case: str) -> None:
+    from libcosimpy.CosimEnums import CosimVariableType
+    from libcosimpy.CosimExecution import CosimExecution
+    from libcosimpy.CosimLogging import CosimLogLevel, log_output_level
+    from libcosimpy.CosimObserver import CosimObserver
+
+    archive, ours, _, _ = exported[(scenario, case)]
+    n = len(ours) - 1
+    log_output_level(CosimLogLevel.WARNING)
+    execution = CosimExecution.from_ssp_file(str(archive))
+    names = {}
+    for info in execution.slave_infos():
+        name = info.name.decode()
+        names[name] = execution.slave_index_from_instance_name(name)
+    observer = CosimObserver.create_time_series()
+    execution.add_observer(observer)
+    columns = _outputs(ours, set(names))
+    assert columns
+    refs = {}
+    for column in columns:
+        comp, _, var = column.partition(".")
+        found = {v.name.decode(): v.reference
+                 for v in execution.slave_variables(names[comp])}
+        refs[column] = (names[comp], found[var])
+        assert observer.start_time_series(*refs[column], CosimVariableType.REAL)
+    assert execution.simulate_until(round(float(ours["time"].iloc[-1]) * 1e9))
+    worst = 0.0
+    for column, (slave, vr) in refs.items():
+        # a slow slave is sampled at its own steps only: two overlapping reads keyed by
+        # step number (libcosimpy 0.0.6 trims a read that includes step 0)
+        samples: dict[int, float] = {}
+        for first, count in ((0, n + 2), (1, n + 1)):
+            _, steps, values = observer.time_series_real_samples(slave, vr, first, count)
+            samples.update({int(k): float(v) for k, v in zip(steps, values, strict=True)})
+        steps = sorted(k for k in samples if k <= n)
+        theirs = np.array([samples[k] for k in steps])
+        worst = max(worst, float(np.max(np.abs(theirs - ours[column].to_numpy()[steps]))))
+    del execution
+    assert worst <= TOL
+
+
+@pytest.mark.parametrize(("scenario", "case"), CASES, ids=[f"{s}.{c}" for s, c in CASES])
+def test_ecos_runs_the_case_as_our_jacobi_run(exported: dict, scenario: str, case: str
+                                             ) -> None:
+    if preload_tbb() is None:
+        pytest.skip("ecospy needs libtbb.so.12: pip install 'tbb>=2021.1,<2024' (test extra)")
+    from ecospy import EcosLib, EcosSimulation
+    from ecospy.EcosSimulation import SimulationListener
+
+    archive, ours, h, multirate = exported[(scenario, case)]
+    if multirate:
+        pytest.skip("ecos reads no step-size hint: a multi-rate case runs single-rate there")
+    n = len(ours) - 1
+    EcosLib.set_log_level("warn")
+    sim = EcosSimulation(step_size=h, ssp_path=str(archive))
+    start = float(ours["time"].iloc[0])
+    if start < 0.0:  # the arm's runs start at -0.04 s, the lead of its preview
+        assert not sim.init(start_time=start, parameter_set=case)
+        sim.free()
+        pytest.skip("ecos 0.7.2 refuses a negative start time (init returns false)")
+    assert sim.init(start_time=start, parameter_set=case)
+    components = {c.partition(".")[0] for c in ours.columns if "." in c}
+    columns = _outputs(ours, components)
+    rows: list[list[float]] = []
+
+    def row() -> list[float]:
+        return [sim.get_real(c.replace(".", "::", 1)) for c in columns]
+
+    class Recorder(SimulationListener):
+        def post(self, info) -> None:  # after step k: our row k
+            rows.append(row())
+
+    rows.append(row())  # after init(): our row 0
+    sim.add_listener("twodof", Recorder())
+    sim.step(n)
+    sim.terminate()
+    sim.free()
+    assert np.max(np.abs(np.array(rows) - ours[columns].to_numpy())) <= TOL
