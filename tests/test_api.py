@@ -168,7 +168,7 @@ def test_cli_debug_is_accepted_after_the_subcommand(fmu_dir: Path, tmp_path: Pat
 
 
 @pytest.mark.parametrize(("argument", "message"), [
-    ("loop.ssp", "is an SSP archive, not a scenario file"),
+    ("loop.ssp", "loop.ssp: not an SSP archive (not a zip file)"),  # run reads SSP archives
     ("QubeServo2.fmu", "is an FMU, not a scenario file"),
 ])
 def test_cli_says_what_it_was_given_instead_of_a_scenario(argument: str, message: str,

@@ -211,7 +211,7 @@ class _Sink:
 
 def test_the_running_byte_count_stops_a_member_beyond_its_declared_size() -> None:
     sink = _Sink()
-    message = _error(lambda: extraction._copy_bounded(
+    message = _error(lambda: extraction.copy_bounded(
         _Endless(10 * MiB), sink, Path("x.fmu"), "big", declared=3 * MiB, budget=1 << 40))
     assert "x.fmu: archive entry 'big' inflates beyond the 3145728 bytes its header declares" \
         in message
@@ -220,7 +220,7 @@ def test_the_running_byte_count_stops_a_member_beyond_its_declared_size() -> Non
 
 def test_the_running_byte_count_stops_at_the_limit() -> None:
     sink = _Sink()
-    message = _error(lambda: extraction._copy_bounded(
+    message = _error(lambda: extraction.copy_bounded(
         _Endless(10 * MiB), sink, Path("x.fmu"), "big", declared=10 * MiB, budget=2 * MiB))
     assert "passed the TWODOF_MAX_FMU_BYTES limit" in message
     assert sink.written <= 2 * MiB

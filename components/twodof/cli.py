@@ -1,6 +1,7 @@
 """Command line: ``twodof build | run | check | list | info | sweep | export-ssp``, more.
 
-Also ``identify``, ``design``, ``fetch``.
+Also ``identify``, ``design``, ``fetch``, ``import-ssp``; ``run`` and ``check`` also take an
+SSP archive (``.ssp``) in place of a scenario (:mod:`twodof.ssp_import`).
 
 Errors print one line, ``twodof: error: ...``, and exit with status 2 for bad input
 (scenario, FMU files) or 1 for a failed run; ``--debug`` (anywhere on the line) shows the
@@ -21,7 +22,7 @@ from typing import TYPE_CHECKING, Any
 
 from twodof import __version__
 from twodof.errors import ConfigError, FMUCallError, FMULoadError, RunTimeoutError, TwodofError
-from twodof.locations import default_fmu_dir, find_scenario, shipped_scenarios_dir
+from twodof.locations import SSP_INPUTS, default_fmu_dir, find_scenario, shipped_scenarios_dir
 
 if TYPE_CHECKING:
     from twodof.scenario import Scenario
@@ -37,6 +38,8 @@ examples:
   twodof info ~/.cache/twodof/0.1.0/fmus/QubeServo2.fmu
   twodof sweep qube_fig5 --case cnf_nominal --vary "plant.m_d=0.0265:0.0795:11"
   twodof export-ssp qube_pd_step --case pd -o loop.ssp
+  twodof run loop.ssp                           run an SSP archive made by any tool
+  twodof import-ssp loop.ssp -o loop.toml       turn it into a scenario (FMUs beside it)
 
 Built-in FMUs live in --fmus DIR, else $TWODOF_FMU_DIR, else the user cache
 directory; `twodof build` writes them there (or to --dest).
@@ -47,8 +50,16 @@ def _scenario(args: argparse.Namespace) -> Scenario:
     from twodof.scenario import load_scenario
 
     overrides = {"simulation.engine": args.engine} if getattr(args, "engine", None) else {}
-    return load_scenario(find_scenario(args.scenario), args.fmus, overrides,
-                         backend=args.backend)
+    step = getattr(args, "step", None)  # run and check read SSP archives too
+    path = find_scenario(args.scenario, ssp=hasattr(args, "step"))
+    if path.suffix.lower() in SSP_INPUTS:
+        from twodof.ssp_import import load_ssp
+
+        return load_ssp(path, args.fmus, overrides, backend=args.backend, step=step)
+    if step is not None:
+        raise ConfigError("only for an SSP archive (a scenario states simulation.step)",
+                          key="--step", value=step)
+    return load_scenario(path, args.fmus, overrides, backend=args.backend)
 
 
 def _order_text(order: str | Sequence[str]) -> str:
@@ -128,6 +139,21 @@ def _export_ssp(args: argparse.Namespace) -> int:
     if done.multirate and done.order != "jacobi":
         print("  note: multi-rate loop: SSP tools publish a slow controller's output when its "
               "step ends, this case's Gauss-Seidel order at once")
+    return 0
+
+
+def _import_ssp(args: argparse.Namespace) -> int:
+    from twodof.ssp_import import convert_ssp
+
+    done = convert_ssp(find_scenario(args.ssp, ssp=True), args.out, args.resources,
+                       args.step)
+    print(args.out)
+    folders = sorted({str(Path(p).parent) for p in done.fmus.values()})
+    print(f"  {len(done.components)} FMUs ({', '.join(done.components)}) in "
+          f"{', '.join(folders)}, {done.connections} connections, step {done.step:g} s "
+          f"({done.step_from}), t = {done.start_time:g} .. {done.stop_time:g} s")
+    print('  order = "jacobi" (SSP tools step all FMUs in parallel); no metrics, base case '
+          'only: add them to the scenario')
     return 0
 
 
@@ -329,11 +355,19 @@ def _parser() -> argparse.ArgumentParser:
                             "or python (the pythonfmu reference); overrides the scenario's "
                             "simulation.backend")
 
-    def scenario_argument(p: argparse.ArgumentParser) -> None:
-        p.add_argument("scenario", help="scenario file (.toml) or a shipped scenario's name")
+    def scenario_argument(p: argparse.ArgumentParser, ssp: bool = False) -> None:
+        p.add_argument("scenario", help="scenario file (.toml), a shipped scenario's name"
+                       + (", or an SSP archive (.ssp, .ssd)" if ssp else ""))
+        if ssp:
+            step_argument(p)
         p.add_argument("--fmus", default=None, help="directory of built-in FMUs (default: "
                        "$TWODOF_FMU_DIR or the user cache; built there when missing)")
         backend_argument(p)
+
+    def step_argument(p: argparse.ArgumentParser) -> None:
+        p.add_argument("--step", type=float, default=None,
+                       help="base step [s] of an SSP whose SSD states none (OSP "
+                            "baseStepSize, OMSimulator stepSize); overrides the SSD's")
 
     def engine_argument(p: argparse.ArgumentParser) -> None:
         p.add_argument("--engine", choices=("auto", "compiled", "python"), default=None,
@@ -350,7 +384,7 @@ def _parser() -> argparse.ArgumentParser:
 
     p = command("run", _run, "run a scenario and write its results",
                 "twodof run qube_pd_step --case pd --out runs/pd")
-    scenario_argument(p)
+    scenario_argument(p, ssp=True)
     engine_argument(p)
     p.add_argument("--out", default=None, help="output directory (default: runs/NAME); a "
                    "previous run there is replaced whole")
@@ -367,7 +401,7 @@ def _parser() -> argparse.ArgumentParser:
 
     p = command("check", _check, "check a scenario without running it",
                 "twodof check scenarios/qube_fig3.toml")
-    scenario_argument(p)
+    scenario_argument(p, ssp=True)
     engine_argument(p)
 
     p = command("sweep", _sweep, "run a case over a grid or Monte Carlo sample",
@@ -407,6 +441,15 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--case", default=None,
                    help="the case to export (required when the scenario has several)")
     p.add_argument("-o", "--out", required=True, help="the archive to write (.ssp)")
+
+    p = command("import-ssp", _import_ssp, "turn an SSP 1.0 archive of any tool into a "
+                "scenario, its FMUs extracted beside it",
+                "twodof import-ssp loop.ssp -o loop.toml")
+    p.add_argument("ssp", help="the SSP archive (.ssp), or a .ssd file beside its resources")
+    p.add_argument("-o", "--out", required=True, help="the scenario file to write (.toml)")
+    p.add_argument("--resources", default=None, help="directory for the FMUs (default: "
+                   "NAME_resources beside the scenario)")
+    step_argument(p)
 
     p = command("info", _info, "describe an FMU: variables, units, ranges, platforms, "
                 "capabilities, and our contract checks", "twodof info QubeServo2")
@@ -510,8 +553,9 @@ def _log_to_stderr() -> None:
 
 
 #: command-line numbers that must be positive (None: not given)
-_POSITIVE_OPTIONS = {"timeout": "--timeout", "settling": "--settling", "rate": "--rate",
-                     "limit": "--limit", "duration": "--duration", "period": "--period"}
+_POSITIVE_OPTIONS = {"timeout": "--timeout", "step": "--step", "settling": "--settling",
+                     "rate": "--rate", "limit": "--limit", "duration": "--duration",
+                     "period": "--period"}
 
 
 def _check_options(args: argparse.Namespace) -> None:

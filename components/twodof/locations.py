@@ -22,10 +22,12 @@ from pathlib import Path
 from twodof import __version__
 from twodof.errors import ConfigError
 
-__all__ = ["SCENARIO_SUFFIX", "default_fmu_dir", "find_scenario", "shipped_scenarios",
-           "shipped_scenarios_dir", "user_cache_dir"]
+__all__ = ["SCENARIO_SUFFIX", "SSP_INPUTS", "default_fmu_dir", "find_scenario",
+           "shipped_scenarios", "shipped_scenarios_dir", "user_cache_dir"]
 
 SCENARIO_SUFFIX = ".toml"
+#: What ``twodof run`` and ``check`` also read in place of a scenario (twodof.ssp_import).
+SSP_INPUTS = (".ssp", ".ssd")
 _PACKAGE_DIR = Path(__file__).resolve().parent
 
 #: File types users give by mistake where a scenario is expected, and what they are.
@@ -83,30 +85,35 @@ def shipped_scenarios() -> list[Path]:
     return sorted(shipped_scenarios_dir().glob(f"*{SCENARIO_SUFFIX}"))
 
 
-def find_scenario(name: str | Path) -> Path:
+def find_scenario(name: str | Path, *, ssp: bool = False) -> Path:
     """Resolve a scenario argument: an existing file, else a shipped scenario's name.
 
     Parameters
     ----------
     name : str or Path
         A path to a ``.toml`` file, or the stem of a shipped scenario (``qube_pd_step``).
+    ssp : bool
+        Also accept an existing SSP archive (``.ssp``) or system structure file (``.ssd``),
+        which :mod:`twodof.ssp_import` reads (``twodof run`` and ``check`` do).
 
     Returns
     -------
     Path
-        The scenario file.
+        The scenario (or SSP) file.
 
     Raises
     ------
     ConfigError
-        One line: the argument is an SSP, FMU or other non-scenario file, or neither a file
-        nor a shipped scenario (with the closest shipped names).
+        One line: the argument is an SSP (unless ``ssp``), FMU or other non-scenario file,
+        or neither a file nor a shipped scenario (with the closest shipped names).
     """
     path = Path(name)
+    if ssp and path.suffix.lower() in SSP_INPUTS:
+        return _ssp_file(path)
     kind = _NOT_SCENARIOS.get(path.suffix.lower())
     if kind is not None:
-        hint = {".ssp": "; SSP archives run in libcosim/ecos/OMSimulator, and "
-                        "`twodof export-ssp` writes them from a scenario",
+        hint = {".ssp": "; `twodof run` and `twodof check` read SSP archives, and "
+                        "`twodof import-ssp` turns one into a scenario",
                 ".fmu": "; name it in a scenario's [fmus.NAME] table, or inspect it with "
                         "`twodof info`"}.get(path.suffix.lower(), "")
         raise ConfigError(f"is {kind}, not a scenario file (.toml){hint}", file=str(path))
@@ -118,17 +125,35 @@ def find_scenario(name: str | Path) -> Path:
             return shipped
     if path.exists():
         raise ConfigError("is not a file (a scenario is a .toml file)", file=str(path))
-    if path.is_symlink():  # a link to nothing, or to itself
-        try:
-            path.resolve(strict=True)
-        except RuntimeError:  # Python < 3.13 reports a loop so
-            raise ConfigError("a symbolic link loop", file=str(path)) from None
-        except OSError as exc:
-            reason = "a symbolic link loop" if exc.errno == errno.ELOOP else \
-                "a symbolic link to nothing"
-            raise ConfigError(reason, file=str(path)) from None
+    _check_link(path)
     names = [p.stem for p in shipped_scenarios()]
     close = difflib.get_close_matches(path.stem, names, n=1)
     hint = f"; did you mean {close[0]!r}?" if close else \
         f" (shipped: {', '.join(names)})"
     raise ConfigError(f"no such scenario file or shipped scenario{hint}", file=str(path))
+
+
+def _check_link(path: Path) -> None:
+    """Refuse a symbolic link to nothing or to itself, in one line."""
+    if not path.is_symlink():
+        return
+    try:
+        path.resolve(strict=True)
+    except RuntimeError:  # Python < 3.13 reports a loop so
+        raise ConfigError("a symbolic link loop", file=str(path)) from None
+    except OSError as exc:
+        reason = "a symbolic link loop" if exc.errno == errno.ELOOP else \
+            "a symbolic link to nothing"
+        raise ConfigError(reason, file=str(path)) from None
+
+
+def _ssp_file(path: Path) -> Path:
+    """Return an existing ``.ssp`` or ``.ssd`` file, or say in one line what it is."""
+    if path.is_file():
+        return path
+    what = "an SSP archive (.ssp)" if path.suffix.lower() == ".ssp" else \
+        "a system structure description (.ssd)"
+    if path.exists():
+        raise ConfigError(f"is not a file ({what} is one)", file=str(path))
+    _check_link(path)
+    raise ConfigError(f"no such file (expected {what})", file=str(path))

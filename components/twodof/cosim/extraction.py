@@ -55,8 +55,9 @@ from twodof.errors import FMULoadError
 
 __all__ = ["DEFAULT_MAX_FMU_BYTES", "DEFAULT_MAX_FMU_ENTRIES", "MAX_BYTES_VARIABLE",
            "MAX_ENTRIES_VARIABLE", "OWN_DIRS", "check_declared", "check_entry_name", "check_file",
-           "escapes_extraction", "extract_archive", "extraction_limits", "extraction_root",
-           "new_extraction_dir", "one_line", "remove_path", "resolve_fmu_path"]
+           "copy_bounded", "escapes_extraction", "extract_archive", "extraction_limits",
+           "extraction_root", "new_extraction_dir", "one_line", "remove_path",
+           "resolve_fmu_path"]
 
 #: environment variables overriding the extraction limits
 MAX_BYTES_VARIABLE = "TWODOF_MAX_FMU_BYTES"
@@ -165,7 +166,7 @@ def check_entry_name(path: Path, name: str) -> None:
                            f"archives use '/' and no ':'); refusing the FMU")
 
 
-def _copy_bounded(source: IO[bytes], sink: IO[bytes], path: Path, name: str, declared: int,
+def copy_bounded(source: IO[bytes], sink: IO[bytes], path: Path, name: str, declared: int,
                   budget: int) -> int:
     """Copy one archive member in chunks and return the number of bytes written.
 
@@ -227,7 +228,7 @@ def extract_archive(path: Path, target: Path) -> bytes:
                 dest.parent.mkdir(parents=True, exist_ok=True)
                 try:
                     with archive.open(info) as source, dest.open("wb") as sink:
-                        total += _copy_bounded(source, sink, path, name, info.file_size,
+                        total += copy_bounded(source, sink, path, name, info.file_size,
                                                max_bytes - total)
                 except (zipfile.BadZipFile, zlib.error, EOFError) as exc:
                     raise FMULoadError(f"{path}: archive entry {name!r} does not match its "
