@@ -13,6 +13,7 @@ from __future__ import annotations
 import re
 import sys
 import tomllib
+import zipfile
 from pathlib import Path
 from typing import Any
 
@@ -24,8 +25,8 @@ ROOT = Path(__file__).resolve().parent.parent
 CORPUS = Path(__file__).parent / "corpus" / "commands.toml"
 CASES: list[dict[str, Any]] = tomllib.loads(CORPUS.read_text())["case"]
 #: every command of the command line, each of which must have cases here
-COMMANDS = ("build", "run", "check", "sweep", "export-ssp", "info", "identify", "design",
-            "list")
+COMMANDS = ("build", "run", "check", "sweep", "export-ssp", "import-ssp", "info", "identify",
+            "design", "list")
 
 pytestmark = pytest.mark.fmu
 
@@ -67,6 +68,9 @@ def places(fmu_dir: Path, bad_dir: Path, tmp_path_factory: pytest.TempPathFactor
     damaged = base / "damaged"
     damaged.mkdir()
     (damaged / "runs.jsonl").write_text('{\n{"run": 0}\n')
+    (base / "garbage.ssp").write_bytes(b"not a zip archive\n")
+    with zipfile.ZipFile(base / "empty.ssp", "w") as archive:
+        archive.writestr("resources/readme.txt", "no SystemStructure.ssd here")
     faulty = base / "faulty"
     faulty.mkdir()
     return {
@@ -77,7 +81,8 @@ def places(fmu_dir: Path, bad_dir: Path, tmp_path_factory: pytest.TempPathFactor
         "SCENARIO": str(ROOT / "scenarios" / "qube_pd_step.toml"),
         "FAULTY": str(faulty_scenario_file(faulty, fmu_dir, "fail_at_step = 4",
                                            metrics=True)),
-        "UNWRITABLE": "/sys/twodof",
+        "UNWRITABLE": "/sys/twodof", "NOT_SSP": str(base / "garbage.ssp"),
+        "NO_SSD": str(base / "empty.ssp"),
     }
 
 
