@@ -2,7 +2,8 @@
 
 Each case is exported (its sources become ``SignalSource`` FMUs, an input nothing drives a
 constant one) and run in libcosim and in ecos, and compared with our master running the
-same case in ``order = "jacobi"``, the order both tools step in. The runs are cut to
+same case in ``order = "jacobi"``, the order both tools step in; imported back
+(:mod:`twodof.ssp_import`) and run by our master again; and run by fmpy's ``simulate_ssp``. The runs are cut to
 0.2 s of simulated time (every switch of the papers' references before it is inside:
 steps at 0, s-curves starting at 0, sines from the start) to keep the test short.
 
@@ -156,3 +157,44 @@ def test_ecos_runs_the_case_as_our_jacobi_run(exported: dict, scenario: str, cas
     sim.terminate()
     sim.free()
     assert np.max(np.abs(np.array(rows) - ours[columns].to_numpy())) <= TOL
+
+
+@pytest.mark.parametrize(("scenario", "case"), CASES, ids=[f"{s}.{c}" for s, c in CASES])
+def test_the_round_trip_runs_the_case_again(exported: dict, scenario: str, case: str) -> None:
+    """Export, import (twodof.ssp_import) and run: the case in Jacobi order, to 1e-12.
+
+    The imported loop has the sources as SignalSource FMUs, evaluated at the host's times
+    t_k + h rather than the master's t0 + (k + 1) h (equal but for the last bits).
+    """
+    from twodof.ssp_import import load_ssp
+
+    archive, ours, _, _ = exported[(scenario, case)]
+    imported = load_ssp(archive)
+    (loop,) = [c.loop for c in imported.cases]
+    theirs = Master(loop).run()
+    # (the scenario's extra recorded locals are not in an SSP: the outputs are compared)
+    columns = [c for c in _outputs(ours, {c.name for c in loop.components})
+               if c in theirs.columns]
+    assert columns
+    # a case that diverges stops at its divergence limits, which an SSP cannot carry: the
+    # import runs on, and the rows up to the stop are compared
+    theirs = theirs.iloc[:len(ours)]
+    np.testing.assert_allclose(theirs["time"], ours["time"], rtol=0, atol=1e-12)
+    np.testing.assert_allclose(theirs[columns], ours[columns], rtol=1e-12, atol=1e-12)
+
+
+@pytest.mark.parametrize(("scenario", "case"), CASES, ids=[f"{s}.{c}" for s, c in CASES])
+def test_fmpys_simulate_ssp_runs_the_case(exported: dict, scenario: str, case: str) -> None:
+    """The runner of fmpy 0.3.32 accepts every exported case (every input is connected).
+
+    Its results follow its own conventions (tests/test_other_tools.py compares them on a
+    loop where they coincide with ours); here: 20 steps run, every output finite.
+    """
+    from fmpy.ssp.simulation import simulate_ssp
+
+    archive, ours, h, _ = exported[(scenario, case)]
+    t0 = float(ours["time"].iloc[0])
+    result = simulate_ssp(str(archive), start_time=t0, stop_time=t0 + 20 * h, step_size=h)
+    assert len(result) == 20
+    for name in result.dtype.names:
+        assert np.all(np.isfinite(result[name].astype(float))), name

@@ -212,6 +212,22 @@ def source_parameters(name: str, source: Any, shown: str = "", where: str = ""
     return values
 
 
+def _stated_conversion(master: Master, source: str, output: str, target: str,
+                       input_: str) -> bool:
+    """Whether a connection joins units of different dimensions (a stated conversion)."""
+    from twodof.cosim.units import UnitDimensionError, convert_units
+
+    out_desc, in_desc = master.descriptions[source], master.descriptions[target]
+    out_unit, in_unit = out_desc.variables[output].unit, in_desc.variables[input_].unit
+    if not out_unit or not in_unit or out_unit == in_unit:
+        return False
+    try:
+        convert_units(out_desc.units.get(out_unit), in_desc.units.get(in_unit))
+    except UnitDimensionError:
+        return True
+    return False
+
+
 def _free_name(name: str, taken: set[str]) -> str:
     """``name``, or ``name_2``, ``name_3`` ... if a component is already called so."""
     candidate, n = name, 1
@@ -280,6 +296,7 @@ def build_ssd(scenario: Any, case_name: str | None = None
                         step=h, start_time=t0, stop_time=t1, order=loop.order)
     sources: dict[str, dict[str, Any]] = {}
     fmu_links = []
+    stated: set[int] = set()  # links between units of different dimensions
     driven: set[tuple[str, str]] = set()
     for conn in master.connections:  # unit conversions applied, written as transformations
         comp, port = _split(conn.target)
@@ -293,8 +310,10 @@ def build_ssd(scenario: Any, case_name: str | None = None
             fmu_links.append((conn.source, "y", comp, var, factor, offset))
         else:
             src_comp, src_port = _split(conn.source)
-            fmu_links.append((src_comp, real_name[src_comp].get(src_port, src_port), comp,
-                              var, factor, offset))
+            src_var = real_name[src_comp].get(src_port, src_port)
+            if _stated_conversion(master, src_comp, src_var, comp, var):
+                stated.add(len(fmu_links))
+            fmu_links.append((src_comp, src_var, comp, var, factor, offset))
     # an input nothing drives gets a constant source of the value it runs with, so that
     # every input of the SSP is connected (fmpy's simulate_ssp needs it)
     for comp in loop.components:
@@ -376,10 +395,12 @@ def build_ssd(scenario: Any, case_name: str | None = None
 
     if fmu_links:
         box = _sub(system, "ssd", "Connections")
-        for src_comp, src_var, dst_comp, dst_var, factor, offset in fmu_links:
+        for i, (src_comp, src_var, dst_comp, dst_var, factor, offset) in enumerate(fmu_links):
             link = _sub(box, "ssd", "Connection", startElement=src_comp,
                         startConnector=src_var, endElement=dst_comp, endConnector=dst_var)
-            if factor != 1.0 or offset != 0.0:
+            # a conversion between different dimensions (V -> N) is stated even as factor 1:
+            # without it the two units do not connect
+            if factor != 1.0 or offset != 0.0 or i in stated:
                 _sub(link, "ssc", "LinearTransformation", factor=_real_text(factor),
                      offset=_real_text(offset))
 
