@@ -3,9 +3,10 @@
 Each case is exported (its sources become ``SignalSource`` FMUs, an input nothing drives a
 constant one) and run in libcosim and in ecos, and compared with our master running the
 same case in ``order = "jacobi"``, the order both tools step in; imported back
-(:mod:`twodof.ssp_import`) and run by our master again; and run by fmpy's ``simulate_ssp``. The runs are cut to
-0.2 s of simulated time (every switch of the papers' references before it is inside:
-steps at 0, s-curves starting at 0, sines from the start) to keep the test short.
+(:mod:`twodof.ssp_import`) and run by our master again; and run by fmpy's
+``simulate_ssp``. The runs are cut to 0.2 s of simulated time (every switch of the papers'
+references before it is inside: steps at 0, s-curves starting at 0, sines from the start)
+to keep the test short.
 
 Tolerance 1e-9 as in tests/test_other_tools.py: the same FMU binaries get the same inputs;
 the hosts pass slightly different communication times (libcosim integer nanoseconds,
@@ -16,6 +17,7 @@ hint, so it runs the single-rate cases only; libcosim runs all.
 from __future__ import annotations
 
 import tomllib
+import zipfile
 from pathlib import Path
 
 import numpy as np
@@ -198,3 +200,91 @@ def test_fmpys_simulate_ssp_runs_the_case(exported: dict, scenario: str, case: s
     assert len(result) == 20
     for name in result.dtype.names:
         assert np.all(np.isfinite(result[name].astype(float))), name
+
+
+def test_a_conversion_between_units_is_the_whole_transformation(
+        fmu_dir: Path, tmp_path_factory: pytest.TempPathFactory) -> None:
+    """A plant in degrees under a controller in radians: deg -> rad is the master's.
+
+    The SSD carries the master's conversion as the LinearTransformation with
+    ``suppressUnitConversion="true"``: a tool that converts units does not convert again,
+    one that does not (libcosim) gets the factor; the import reads it back.
+    """
+    from libcosimpy.CosimExecution import CosimExecution
+    from libcosimpy.CosimLogging import CosimLogLevel, log_output_level
+    from lxml import etree
+
+    from plant_fmus import build_dc_motor_deg_fmu
+    from twodof.ssp import NAMESPACES, SSD_NAME
+    from twodof.ssp_import import load_ssp
+
+    directory = tmp_path_factory.mktemp("deg")
+    motor = build_dc_motor_deg_fmu(directory)
+    path = directory / "deg.toml"
+    path.write_text(f"""
+[simulation]
+step = 0.002
+stop_time = 0.2
+order = "jacobi"
+
+[fmus.controller]
+fmu = "PDController"
+role = "controller"
+parameters = {{ Kp = 2.0, Kd = 0.05 }}
+
+[fmus.plant]
+fmu = "{motor}"
+role = "plant"
+
+[sources.r]
+kind = "step"
+amplitude = 1.0
+time = 0.02
+
+[[connections]]
+from = "r"
+to = "controller.r"
+
+[[connections]]
+from = "plant.angle"
+to = "controller.y"
+
+[[connections]]
+from = "controller.u"
+to = "plant.V"
+""", encoding="utf-8")
+    scenario = load_scenario(path, fmu_dir)
+    archive = export_ssp(scenario, None, directory / "deg.ssp").path
+    with zipfile.ZipFile(archive) as zf:
+        root = etree.fromstring(zf.read(SSD_NAME))
+    (link,) = root.findall(".//ssd:Connection[@startConnector='angle']", namespaces=NAMESPACES)
+    assert link.get("suppressUnitConversion") == "true"
+    (transform,) = link.findall("ssc:LinearTransformation", namespaces=NAMESPACES)
+    assert float(transform.get("factor")) == pytest.approx(np.pi / 180, rel=1e-15)
+    ours = Master(scenario.cases[0].loop).run()
+    assert np.max(np.abs(ours["controller.u"])) > 0.1  # the loop moves
+
+    log_output_level(CosimLogLevel.WARNING)
+    execution = CosimExecution.from_ssp_file(str(archive))
+    from libcosimpy.CosimEnums import CosimVariableType
+    from libcosimpy.CosimObserver import CosimObserver
+
+    observer = CosimObserver.create_time_series()
+    execution.add_observer(observer)
+    slave = execution.slave_index_from_instance_name("controller")
+    refs = {v.name.decode(): v.reference for v in execution.slave_variables(slave)}
+    assert observer.start_time_series(slave, refs["u"], CosimVariableType.REAL)
+    assert execution.simulate_until(round(0.2e9))
+    n = len(ours) - 1
+    samples: dict[int, float] = {}
+    for first, count in ((0, n + 2), (1, n + 1)):
+        _, steps, values = observer.time_series_real_samples(slave, refs["u"], first, count)
+        samples.update({int(k): float(v) for k, v in zip(steps, values, strict=True)})
+    del execution
+    theirs = np.array([samples[k] for k in range(n + 1)])
+    assert np.max(np.abs(theirs - ours["controller.u"].to_numpy())) <= TOL
+
+    (loop,) = [c.loop for c in load_ssp(archive).cases]
+    back = Master(loop).run()
+    np.testing.assert_allclose(back["controller.u"], ours["controller.u"], rtol=1e-12,
+                               atol=1e-12)

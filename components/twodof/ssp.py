@@ -212,20 +212,20 @@ def source_parameters(name: str, source: Any, shown: str = "", where: str = ""
     return values
 
 
-def _stated_conversion(master: Master, source: str, output: str, target: str,
-                       input_: str) -> bool:
-    """Whether a connection joins units of different dimensions (a stated conversion)."""
+def _units_differ(master: Master, source: str, output: str, target: str,
+                  input_: str) -> str | None:
+    """How a connection's two units differ: ``"dimension"``, ``"unit"`` or None (same/none)."""
     from twodof.cosim.units import UnitDimensionError, convert_units
 
     out_desc, in_desc = master.descriptions[source], master.descriptions[target]
     out_unit, in_unit = out_desc.variables[output].unit, in_desc.variables[input_].unit
     if not out_unit or not in_unit or out_unit == in_unit:
-        return False
+        return None
     try:
-        convert_units(out_desc.units.get(out_unit), in_desc.units.get(in_unit))
+        known = convert_units(out_desc.units.get(out_unit), in_desc.units.get(in_unit))
     except UnitDimensionError:
-        return True
-    return False
+        return "dimension"
+    return "unit" if known is not None else "dimension"  # undefined units: stated too
 
 
 def _free_name(name: str, taken: set[str]) -> str:
@@ -297,6 +297,7 @@ def build_ssd(scenario: Any, case_name: str | None = None
     sources: dict[str, dict[str, Any]] = {}
     fmu_links = []
     stated: set[int] = set()  # links between units of different dimensions
+    converted: set[int] = set()  # links between different units of one dimension
     driven: set[tuple[str, str]] = set()
     for conn in master.connections:  # unit conversions applied, written as transformations
         comp, port = _split(conn.target)
@@ -311,8 +312,9 @@ def build_ssd(scenario: Any, case_name: str | None = None
         else:
             src_comp, src_port = _split(conn.source)
             src_var = real_name[src_comp].get(src_port, src_port)
-            if _stated_conversion(master, src_comp, src_var, comp, var):
-                stated.add(len(fmu_links))
+            differ = _units_differ(master, src_comp, src_var, comp, var)
+            if differ is not None:
+                (stated if differ == "dimension" else converted).add(len(fmu_links))
             fmu_links.append((src_comp, src_var, comp, var, factor, offset))
     # an input nothing drives gets a constant source of the value it runs with, so that
     # every input of the SSP is connected (fmpy's simulate_ssp needs it)
@@ -399,8 +401,13 @@ def build_ssd(scenario: Any, case_name: str | None = None
             link = _sub(box, "ssd", "Connection", startElement=src_comp,
                         startConnector=src_var, endElement=dst_comp, endConnector=dst_var)
             # a conversion between different dimensions (V -> N) is stated even as factor 1:
-            # without it the two units do not connect
-            if factor != 1.0 or offset != 0.0 or i in stated:
+            # without it the two units do not connect. Between units of one dimension
+            # (deg -> rad) the transformation is the master's whole conversion, so the
+            # tool's own is suppressed: right for the tools that convert units and for
+            # those that do not (libcosim, ecos)
+            if i in converted:
+                link.set("suppressUnitConversion", "true")
+            if factor != 1.0 or offset != 0.0 or i in stated or i in converted:
                 _sub(link, "ssc", "LinearTransformation", factor=_real_text(factor),
                      offset=_real_text(offset))
 

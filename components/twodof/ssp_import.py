@@ -1159,7 +1159,9 @@ def _conversion(source_desc: FMUDescription, source: VariableInfo,
 
     SSP converts between the two ends' units first and then applies the transformation;
     the master converts units itself and reads a stated scale between convertible units
-    as that conversion, so there only ``factor = 1`` (an offset on top) can be said.
+    as that conversion, so there only ``factor = 1`` (an offset on top) can be said --
+    unless the connection suppresses the unit conversion: then its transformation is the
+    whole conversion, which the master checks against the units.
     """
     if not source.unit or not target.unit or source.unit == target.unit:
         scale = factor if factor != 1.0 else None
@@ -1173,9 +1175,8 @@ def _conversion(source_desc: FMUDescription, source: VariableInfo,
         if transformed or suppress:
             return factor, offset  # stated: the master accepts it as the conversion
         return None, 0.0  # the master refuses the unit mismatch (reported at `at`)
-    if suppress:
-        raise at.error(f"suppressUnitConversion between {source.unit!r} and {target.unit!r}, "
-                       f"which the FMUs convert, is not supported")
+    if suppress:  # the transformation is the whole conversion (what twodof exports)
+        return factor, offset
     if factor != 1.0:
         raise at.error(f"a LinearTransformation factor between {source.unit!r} and "
                        f"{target.unit!r} is not supported: the master converts these units "
