@@ -53,6 +53,21 @@ def thirdparty(fmu_dir: Path) -> Path:
 
 
 @pytest.fixture(scope="session")
+def tbb() -> Path:
+    """``libtbb.so.12``, loaded into this process; request it before importing ecospy.
+
+    ecospy's library links oneTBB, which the ``tbb`` wheel of the test extra ships in a
+    directory the dynamic loader does not search (:func:`native_libs.preload_tbb`).
+    """
+    from native_libs import preload_tbb
+
+    path = preload_tbb()
+    if path is None:
+        pytest.skip("ecospy needs libtbb.so.12: pip install 'tbb>=2021.1,<2024' (test extra)")
+    return path
+
+
+@pytest.fixture(scope="session")
 def bad_dir(fmu_dir: Path, thirdparty: Path, tmp_path_factory: pytest.TempPathFactory) -> Path:
     """Broken FMU files, one per way an FMU file can be unusable (:mod:`bad_fmus`)."""
     from bad_fmus import make_bad_fmus

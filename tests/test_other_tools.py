@@ -57,7 +57,6 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from native_libs import preload_tbb
 from twodof.cli import main
 from twodof.cosim.master import Component, Connection, Loop, Master
 from twodof.cosim.signals import Constant
@@ -329,15 +328,6 @@ def test_libcosim_loop_equals_our_jacobi_run(loop_fmus: dict[str, Path],
 
 
 # -- ecos -------------------------------------------------------------------------------
-
-
-@pytest.fixture(scope="session")
-def tbb() -> Path:
-    """``libtbb.so.12``, loaded into this process; request it before importing ecospy."""
-    path = preload_tbb()
-    if path is None:
-        pytest.skip("ecospy needs libtbb.so.12: pip install 'tbb>=2021.1,<2024' (test extra)")
-    return path
 
 
 def _run_ecos(sim, n: int) -> pd.DataFrame:

@@ -24,7 +24,6 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from native_libs import preload_tbb
 from twodof.cosim.master import Master
 from twodof.locations import shipped_scenarios
 from twodof.scenario import load_scenario
@@ -123,10 +122,8 @@ def test_libcosim_runs_the_case_as_our_jacobi_run(exported: dict, scenario: str,
 
 
 @pytest.mark.parametrize(("scenario", "case"), CASES, ids=[f"{s}.{c}" for s, c in CASES])
-def test_ecos_runs_the_case_as_our_jacobi_run(exported: dict, scenario: str, case: str
-                                             ) -> None:
-    if preload_tbb() is None:
-        pytest.skip("ecospy needs libtbb.so.12: pip install 'tbb>=2021.1,<2024' (test extra)")
+def test_ecos_runs_the_case_as_our_jacobi_run(exported: dict, scenario: str, case: str,
+                                             tbb: Path) -> None:
     from ecospy import EcosLib, EcosSimulation
     from ecospy.EcosSimulation import SimulationListener
 

@@ -19,7 +19,6 @@
 
 from __future__ import annotations
 
-import logging
 import tomllib
 import zipfile
 from pathlib import Path
@@ -28,7 +27,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from native_libs import preload_tbb
+from log_capture import twodof_warnings
 from twodof.cli import main
 from twodof.cosim.master import Master
 from twodof.errors import ConfigError
@@ -273,15 +272,6 @@ def nested_ssp(fmus: dict[str, Path], tmp_path_factory: pytest.TempPathFactory) 
                       {**fmus, "resources/rig.ssv": RIG_SSV, "resources/rig.ssm": RIG_SSM})
 
 
-@pytest.fixture(scope="session")
-def tbb() -> Path:
-    """``libtbb.so.12``, loaded into this process; request it before importing ecospy."""
-    path = preload_tbb()
-    if path is None:
-        pytest.skip("ecospy needs libtbb.so.12: pip install 'tbb>=2021.1,<2024' (test extra)")
-    return path
-
-
 def _run(scenario) -> pd.DataFrame:
     (case,) = scenario.cases
     return Master(case.loop).run()
@@ -409,9 +399,9 @@ def _run_ecos(path: Path, signals: list[str]) -> pd.DataFrame:
 
 
 def test_a_nested_archive_with_mapped_parameters_runs_as_its_flat_twin_in_ecos(
-        nested_ssp: Path, fmus: dict[str, Path], tmp_path: Path, tbb: Path,
-        caplog: pytest.LogCaptureFixture) -> None:
-    with caplog.at_level(logging.WARNING, logger="twodof"):
+        nested_ssp: Path, fmus: dict[str, Path], tmp_path: Path, tbb: Path) -> None:
+    # (not caplog: after an in-process CLI call the twodof logger does not propagate)
+    with twodof_warnings() as warned:
         scenario = load_ssp(nested_ssp)
     loop = scenario.cases[0].loop
     assert loop.order == "jacobi" and loop.step == STEP and loop.stop_time == STOP
@@ -419,7 +409,8 @@ def test_a_nested_archive_with_mapped_parameters_runs_as_its_flat_twin_in_ecos(
     assert sorted((c.source, c.target, c.scale or 1.0, c.offset)
                   for c in loop.connections) == [
         ("Ctrl_pd.u", "servo.v_m", 0.8, 0.3), ("servo.theta", "Ctrl_pd.y", 1.0, 0.0)]
-    assert "unused" in caplog.text and "ignored" in caplog.text  # SSP 1.0: ignored
+    text = " ".join(warned)
+    assert "unused" in text and "ignored" in text  # SSP 1.0: ignored
     ours = _run(scenario)
 
     twin = _write_ssp(tmp_path / "twin.ssp", TWIN_SSD, dict(fmus))
