@@ -66,7 +66,8 @@ from twodof.cosim.master import Component, Master
 from twodof.errors import ConfigError
 from twodof.safe_files import make_directory
 
-__all__ = ["NAMESPACES", "SSD_NAME", "SspExport", "build_ssd", "export_ssp"]
+__all__ = ["NAMESPACES", "SOURCE_FMU", "SSD_NAME", "SspExport", "build_ssd", "export_ssp",
+           "source_parameters"]
 
 #: Namespaces of the SSD, by the prefixes the tools expect literally: libcosim parses the
 #: SSD with boost property_tree, which matches ``ssd:``, ``ssc:``, ``ssv:`` and ``osp:`` as

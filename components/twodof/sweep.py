@@ -111,7 +111,7 @@ def parse_vary(text: str) -> Variation:
     """Parse ``NAME=SPEC``.
 
     SPEC is a grid ``lo:hi:n`` (``n`` points, ends included; integers when ``lo`` and
-    ``hi`` are written as integers and the spacing is one), a list ``a,b,c`` (integers
+    ``hi`` are written as integers and the spacing is a whole number), a list ``a,b,c`` (integers
     stay integers, for Integer parameters), ``uniform(lo, hi)`` or ``normal(mean, std)`` /
     ``normal(mean, std, lo, hi)`` (truncated to ``[lo, hi]``).
     """
