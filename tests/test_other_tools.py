@@ -57,6 +57,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
+from libcosim_host import run_observed
 from twodof.cli import main
 from twodof.cosim.master import Component, Connection, Loop, Master
 from twodof.cosim.signals import Constant
@@ -258,44 +259,16 @@ def test_fmutool_check_command_passes_every_fmu(fmu_dir: Path) -> None:
 # -- libcosim ---------------------------------------------------------------------------
 
 
-def _libcosim_samples(execution, observer, slave: int, vr: int, n: int
-                      ) -> tuple[np.ndarray, np.ndarray]:
-    """Time points [ns] and values of steps 0..n of one observed Real variable.
-
-    libcosimpy 0.0.6 trims the returned lists by counting zero step numbers, so a read
-    that includes step 0 loses its last sample; two overlapping reads keyed by step
-    number give every sample whatever the trimming does.
-    """
-    samples: dict[int, tuple[int, float]] = {}
-    for first, count in ((0, n + 2), (1, n + 1)):
-        times, steps, values = observer.time_series_real_samples(slave, vr, first, count)
-        for t, k, v in zip(times, steps, values, strict=True):
-            samples[int(k)] = (int(t), float(v))
-    assert sorted(samples) == list(range(n + 1))
-    rows = [samples[k] for k in range(n + 1)]
-    return np.array([t for t, _ in rows]), np.array([v for _, v in rows])
-
-
 def _run_libcosim(execution, stop: float) -> np.ndarray:
-    from libcosimpy.CosimEnums import CosimVariableType
-    from libcosimpy.CosimObserver import CosimObserver
-
-    observer = CosimObserver.create_time_series()
-    execution.add_observer(observer)
-    observed = []
-    for signal in SIGNALS:
-        comp, _, var = signal.partition(".")
-        slave = execution.slave_index_from_instance_name(comp)
-        refs = {v.name.decode(): v.reference for v in execution.slave_variables(slave)}
-        assert observer.start_time_series(slave, refs[var], CosimVariableType.REAL)
-        observed.append((slave, refs[var]))
-    assert execution.simulate_until(round(stop * 1e9))
+    """Run libcosim to ``stop`` [s]; return the SIGNALS of steps 0..N as our rows."""
+    series = run_observed(execution, SIGNALS, stop, N)
     columns = []
-    for slave, vr in observed:
-        times, values = _libcosim_samples(execution, observer, slave, vr, N)
+    for signal in SIGNALS:
+        assert sorted(series[signal]) == list(range(N + 1))
         # sample k is at k·h exactly (integer ns): our row k
-        assert times.tolist() == [k * round(STEP * 1e9) for k in range(N + 1)]
-        columns.append(values)
+        assert [series[signal][k][0] for k in range(N + 1)] == [
+            k * round(STEP * 1e9) for k in range(N + 1)]
+        columns.append([series[signal][k][1] for k in range(N + 1)])
     return np.column_stack(columns)
 
 
@@ -620,35 +593,19 @@ def test_multi_rate_ssp_runs_in_libcosim_like_our_jacobi_run(
     visible when that step ends; the master does the same in Jacobi order (and for every
     FMU but a sampled controller in Gauss-Seidel order).
     """
-    from libcosimpy.CosimEnums import CosimVariableType
     from libcosimpy.CosimExecution import CosimExecution
     from libcosimpy.CosimLogging import CosimLogLevel, log_output_level
-    from libcosimpy.CosimObserver import CosimObserver
 
     log_output_level(CosimLogLevel.WARNING)
     execution = CosimExecution.from_ssp_file(str(exported[case]))
-    observer = CosimObserver.create_time_series()
-    execution.add_observer(observer)
-    observed = {}
-    for signal in SIGNALS:
-        comp, _, var = signal.partition(".")
-        slave = execution.slave_index_from_instance_name(comp)
-        refs = {v.name.decode(): v.reference for v in execution.slave_variables(slave)}
-        assert observer.start_time_series(slave, refs[var], CosimVariableType.REAL)
-        observed[signal] = (slave, refs[var])
-    assert execution.simulate_until(round(STOP * 1e9))
+    series = run_observed(execution, SIGNALS, STOP, N)
     frame = ours[case]
     compared = 0
-    for signal, (slave, vr) in observed.items():
-        # a slow slave is sampled at its own steps only (step numbers 0, 2, 4, …); two
-        # overlapping reads, keyed by step number, as in _libcosim_samples
-        samples: dict[int, float] = {}
-        for first, count in ((0, N + 2), (1, N + 1)):
-            _, steps, values = observer.time_series_real_samples(slave, vr, first, count)
-            samples.update({int(k): float(v) for k, v in zip(steps, values, strict=True)})
-        steps = sorted(k for k in samples if k <= N)
+    for signal, found in series.items():
+        # a slow slave is sampled at its own steps only (step numbers 0, 2, 4, …)
+        steps = sorted(found)
         assert len(steps) >= N // 2
-        theirs = np.array([samples[k] for k in steps])
+        theirs = np.array([found[k][1] for k in steps])
         mine = frame[signal].to_numpy()[steps]
         assert np.max(np.abs(theirs - mine)) <= TOL, signal
         compared += len(steps)

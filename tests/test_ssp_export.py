@@ -24,6 +24,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
+from libcosim_host import run_observed
 from twodof.cosim.master import Master
 from twodof.locations import shipped_scenarios
 from twodof.scenario import load_scenario
@@ -81,41 +82,21 @@ def test_every_shipped_case_exports(exported: dict) -> None:
 @pytest.mark.parametrize(("scenario", "case"), CASES, ids=[f"{s}.{c}" for s, c in CASES])
 def test_libcosim_runs_the_case_as_our_jacobi_run(exported: dict, scenario: str,
                                                  case: str) -> None:
-    from libcosimpy.CosimEnums import CosimVariableType
     from libcosimpy.CosimExecution import CosimExecution
     from libcosimpy.CosimLogging import CosimLogLevel, log_output_level
-    from libcosimpy.CosimObserver import CosimObserver
 
     archive, ours, _, _ = exported[(scenario, case)]
     n = len(ours) - 1
     log_output_level(CosimLogLevel.WARNING)
     execution = CosimExecution.from_ssp_file(str(archive))
-    names = {}
-    for info in execution.slave_infos():
-        name = info.name.decode()
-        names[name] = execution.slave_index_from_instance_name(name)
-    observer = CosimObserver.create_time_series()
-    execution.add_observer(observer)
-    columns = _outputs(ours, set(names))
+    names = {info.name.decode() for info in execution.slave_infos()}
+    columns = _outputs(ours, names)
     assert columns
-    refs = {}
-    for column in columns:
-        comp, _, var = column.partition(".")
-        found = {v.name.decode(): v.reference
-                 for v in execution.slave_variables(names[comp])}
-        refs[column] = (names[comp], found[var])
-        assert observer.start_time_series(*refs[column], CosimVariableType.REAL)
-    assert execution.simulate_until(round(float(ours["time"].iloc[-1]) * 1e9))
+    series = run_observed(execution, columns, float(ours["time"].iloc[-1]), n)
     worst = 0.0
-    for column, (slave, vr) in refs.items():
-        # a slow slave is sampled at its own steps only: two overlapping reads keyed by
-        # step number (libcosimpy 0.0.6 trims a read that includes step 0)
-        samples: dict[int, float] = {}
-        for first, count in ((0, n + 2), (1, n + 1)):
-            _, steps, values = observer.time_series_real_samples(slave, vr, first, count)
-            samples.update({int(k): float(v) for k, v in zip(steps, values, strict=True)})
-        steps = sorted(k for k in samples if k <= n)
-        theirs = np.array([samples[k] for k in steps])
+    for column, found in series.items():  # a slow slave: its own steps only
+        steps = sorted(found)
+        theirs = np.array([found[k][1] for k in steps])
         worst = max(worst, float(np.max(np.abs(theirs - ours[column].to_numpy()[steps]))))
     del execution
     assert worst <= TOL
@@ -263,22 +244,10 @@ to = "plant.V"
 
     log_output_level(CosimLogLevel.WARNING)
     execution = CosimExecution.from_ssp_file(str(archive))
-    from libcosimpy.CosimEnums import CosimVariableType
-    from libcosimpy.CosimObserver import CosimObserver
-
-    observer = CosimObserver.create_time_series()
-    execution.add_observer(observer)
-    slave = execution.slave_index_from_instance_name("controller")
-    refs = {v.name.decode(): v.reference for v in execution.slave_variables(slave)}
-    assert observer.start_time_series(slave, refs["u"], CosimVariableType.REAL)
-    assert execution.simulate_until(round(0.2e9))
     n = len(ours) - 1
-    samples: dict[int, float] = {}
-    for first, count in ((0, n + 2), (1, n + 1)):
-        _, steps, values = observer.time_series_real_samples(slave, refs["u"], first, count)
-        samples.update({int(k): float(v) for k, v in zip(steps, values, strict=True)})
+    found = run_observed(execution, ["controller.u"], 0.2, n)["controller.u"]
     del execution
-    theirs = np.array([samples[k] for k in range(n + 1)])
+    theirs = np.array([found[k][1] for k in range(n + 1)])
     assert np.max(np.abs(theirs - ours["controller.u"].to_numpy())) <= TOL
 
     (loop,) = [c.loop for c in load_ssp(archive).cases]

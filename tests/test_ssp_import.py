@@ -27,6 +27,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
+from libcosim_host import run_observed
 from log_capture import twodof_warnings
 from twodof.cli import main
 from twodof.cosim.master import Master
@@ -312,34 +313,14 @@ def test_an_exported_case_imports_and_runs_like_the_case_in_jacobi_order(
 # -- SSPs of other tools ----------------------------------------------------------------
 
 
-def _libcosim_series(execution, observers: dict[str, tuple[int, int]], observer
-                     ) -> dict[str, dict[int, float]]:
-    """Return the samples of each observed Real variable by step number.
-
-    libcosimpy 0.0.6 trims a read that includes step 0 by one sample; two overlapping
-    reads keyed by step number (the approach of tests/test_other_tools.py) give them all.
-    A slave with a step-size hint is sampled at its own steps only.
-    """
-    series = {}
-    for signal, (slave, vr) in observers.items():
-        samples: dict[int, float] = {}
-        for first, count in ((0, N + 2), (1, N + 1)):
-            _, steps, values = observer.time_series_real_samples(slave, vr, first, count)
-            samples.update({int(k): float(v) for k, v in zip(steps, values, strict=True)})
-        series[signal] = {k: v for k, v in samples.items() if k <= N}
-    return series
-
-
 def test_an_osp_style_archive_runs_as_in_libcosim(osp_ssp: Path) -> None:
     """External SSV, a 4 ms regulator on a 2 ms base step, a transformed connection.
 
     libcosim makes a slow slave's outputs visible when its step ends, as the master does
     in Jacobi order, and samples it at its own steps (0, 2, 4, ...).
     """
-    from libcosimpy.CosimEnums import CosimVariableType
     from libcosimpy.CosimExecution import CosimExecution
     from libcosimpy.CosimLogging import CosimLogLevel, log_output_level
-    from libcosimpy.CosimObserver import CosimObserver
 
     scenario = load_ssp(osp_ssp)
     (comp_r, comp_s) = scenario.cases[0].loop.components
@@ -350,17 +331,9 @@ def test_an_osp_style_archive_runs_as_in_libcosim(osp_ssp: Path) -> None:
 
     log_output_level(CosimLogLevel.WARNING)
     execution = CosimExecution.from_ssp_file(str(osp_ssp))
-    observer = CosimObserver.create_time_series()
-    execution.add_observer(observer)
-    observed = {}
-    for signal in ("Servo.theta", "Servo.v_applied", "Regulator.u"):
-        comp, _, var = signal.partition(".")
-        slave = execution.slave_index_from_instance_name(comp)
-        refs = {v.name.decode(): v.reference for v in execution.slave_variables(slave)}
-        assert observer.start_time_series(slave, refs[var], CosimVariableType.REAL)
-        observed[signal] = (slave, refs[var])
-    assert execution.simulate_until(round(STOP * 1e9))
-    theirs = _libcosim_series(execution, observed, observer)
+    theirs = {signal: {k: v for k, (_, v) in found.items()} for signal, found in
+              run_observed(execution, ("Servo.theta", "Servo.v_applied", "Regulator.u"),
+                           STOP, N).items()}
     del execution
     assert sorted(theirs["Servo.theta"]) == list(range(N + 1))
     assert sorted(theirs["Regulator.u"]) == list(range(0, N + 1, 2))  # its own steps
