@@ -56,17 +56,16 @@ def exported(fmu_dir: Path, thirdparty: Path, tmp_path_factory: pytest.TempPathF
                                  directory / f"{path.stem}.{case.name}.ssp")
             master = Master(case.loop)
             frame = master.run()
-            frame.columns = [_real_name(case.loop, c) for c in frame.columns]
+            frame.columns = [_real_name(master, c) for c in frame.columns]
             done[(path.stem, case.name)] = (summary.path, frame, master.step,
                                             summary.multirate)
     return done
 
 
-def _real_name(loop: object, column: str) -> str:
+def _real_name(master: Master, column: str) -> str:
     """``plant.position`` → ``plant.y`` where the scenario names a port of the FMU."""
     comp, dot, var = column.partition(".")
-    ports = {c.name: dict(c.ports or {}) for c in loop.components}  # type: ignore[attr-defined]
-    return f"{comp}.{ports.get(comp, {}).get(var, var)}" if dot else column
+    return f"{comp}.{master.real_name(comp, var)}" if dot else column
 
 
 def _outputs(frame: pd.DataFrame, components: set[str]) -> list[str]:

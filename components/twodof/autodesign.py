@@ -33,6 +33,7 @@ from twodof.design.tuning import CONTROLLERS, Spec, TunedController, TuningError
 from twodof.errors import ConfigError, TwodofError
 from twodof.identify import Identified, identify_model
 from twodof.thirdparty import fmu_path
+from twodof.toml_text import toml_value
 
 __all__ = ["DesignResult", "design_controller"]
 
@@ -262,10 +263,6 @@ def _bake(tuned: TunedController, name: str, out_dir: Path, backend: str,
     return build_tuned_fmu(tuned.fmu, table, out_dir)
 
 
-def _toml_number(value: float) -> str:
-    return repr(float(value)) if math.isfinite(value) else ("inf" if value > 0 else "-inf")
-
-
 def _conversion_lines(source_unit: Any, target_unit: Any, scale: float, offset: float,
                       what: str) -> list[str]:
     """TOML lines of one connection's conversion, leaving to the units what they derive."""
@@ -280,9 +277,9 @@ def _conversion_lines(source_unit: Any, target_unit: Any, scale: float, offset: 
                      else f"# scale {derived[0]:.10g} from the unitDefinitions "
                           f"({source_unit.name} -> {target_unit.name})")
     else:
-        lines.append(f"scale = {_toml_number(scale)}   # {what}")
+        lines.append(f"scale = {toml_value(float(scale))}   # {what}")
     if offset != 0.0:
-        lines.append(f"offset = {_toml_number(offset)}   # takes off the datum")
+        lines.append(f"offset = {toml_value(float(offset))}   # takes off the datum")
     return lines
 
 
@@ -326,34 +323,34 @@ def _write_scenario(path: Path, plant_ref: str | Path, plant_path: Path, input_n
         '"""',
         "",
         "[simulation]",
-        f"step = {_toml_number(h)}",
-        f"stop_time = {_toml_number(stop)}",
+        f"step = {toml_value(float(h))}",
+        f"stop_time = {toml_value(float(stop))}",
         'order = "gauss-seidel"',
         "",
         "[fmus.controller]",
         f'fmu = "{controller_fmu.name}"',
         'role = "controller"',
-        f"period = {_toml_number(T)}",
+        f"period = {toml_value(float(T))}",
         "",
         "[fmus.plant]",
         f'fmu = "{ref}"',
         'role = "plant"',
-        f"period = {_toml_number(h)}",
+        f"period = {toml_value(float(h))}",
     ]
     if parameters:
-        items = ", ".join(f'"{k}" = {_toml_value(v)}' for k, v in parameters.items())
+        items = ", ".join(f'"{k}" = {toml_value(v)}' for k, v in parameters.items())
         lines.append(f"parameters = {{ {items} }}")
     y_var = plant.variables[output_name]
     u_var = plant.variables[input_name]
     lines += [
         "", "[sources.r]", 'kind = "constant"',
-        f"value = {_toml_number(target)}   # {y_unit}, absolute: a step from "
+        f"value = {toml_value(float(target))}   # {y_unit}, absolute: a step from "
         f"{response.y[0]:.6g}",
         "", "[[connections]]", 'from = "r"', 'to = "controller.r"',
-        f"scale = {_toml_number(fy)}   # the reference is in the plant's {y_unit}",
+        f"scale = {toml_value(float(fy))}   # the reference is in the plant's {y_unit}",
     ]
     if datum_offset != 0.0:
-        lines.append(f"offset = {_toml_number(datum_offset)}   # takes off the datum")
+        lines.append(f"offset = {toml_value(float(datum_offset))}   # takes off the datum")
     lines += ["", "[[connections]]", f'from = "plant.{output_name}"', 'to = "controller.y"']
     lines += _conversion_lines(plant.units.get(y_var.unit or ""),
                                controller.units.get(controller.variables["y"].unit or ""),
@@ -366,14 +363,6 @@ def _write_scenario(path: Path, plant_ref: str | Path, plant_path: Path, input_n
               'effort = "controller.u"', ""]
     path.write_text("\n".join(lines), encoding="utf-8")
     return path
-
-
-def _toml_value(value: Any) -> str:
-    if isinstance(value, bool):
-        return "true" if value else "false"
-    if isinstance(value, int | float):
-        return _toml_number(float(value)) if isinstance(value, float) else str(value)
-    return '"' + str(value).replace("\\", "\\\\").replace('"', '\\"') + '"'
 
 
 def _model_text(model: Any) -> str:

@@ -61,7 +61,6 @@ from __future__ import annotations
 
 import errno
 import io
-import json
 import logging
 import math
 import os
@@ -94,6 +93,7 @@ from twodof.cosim.fmu import FMUDescription, VariableInfo
 from twodof.cosim.units import UnitDimensionError, convert_units
 from twodof.errors import ConfigError, FMULoadError, TwodofError
 from twodof.safe_files import make_directory, write_text
+from twodof.toml_text import toml_key, toml_string, toml_value
 
 __all__ = ["SSD_NAME", "SSP_SUFFIXES", "SspImport", "convert_ssp", "import_ssp", "load_ssp",
            "read_ssp"]
@@ -120,7 +120,6 @@ _VALUE_TYPES = ("Real", "Integer", "Boolean", "String")
 _DOUBLE_RE = re.compile(r"[+-]?(\d+(\.\d*)?|\.\d+)([eE][+-]?\d+)?|[+-]?INF|NaN")
 _INT_RE = re.compile(r"[+-]?\d+")
 _INT32 = (-(2**31), 2**31 - 1)
-_BARE_KEY_RE = re.compile(r"[A-Za-z0-9_-]+")
 _NAME_CHAR_RE = re.compile(r"[^A-Za-z0-9_-]")
 
 #: a connector: ("c", component path, name) or ("s", system path, name)
@@ -1190,28 +1189,9 @@ def _conversion(source_desc: FMUDescription, source: VariableInfo,
 
 # -- the scenario text ----------------------------------------------------------------------
 
-def _toml_string(text: str) -> str:
-    """Quote a TOML basic string (JSON's escapes are TOML's; DEL must be escaped too)."""
-    return json.dumps(text, ensure_ascii=False).replace("\x7f", "\\u007f")
-
-
 def _comment(text: str) -> str:
     """Make text safe in a TOML comment: one line, no control characters."""
     return "".join(c if c.isprintable() else "?" for c in " ".join(text.split()))
-
-
-def _toml_key(key: str) -> str:
-    return key if _BARE_KEY_RE.fullmatch(key) else _toml_string(key)
-
-
-def _toml_value(value: Any) -> str:
-    if isinstance(value, bool):
-        return "true" if value else "false"
-    if isinstance(value, int):
-        return str(value)
-    if isinstance(value, float):
-        return repr(value)  # inf, -inf, nan and 1e-05 are TOML floats as repr writes them
-    return _toml_string(str(value))
 
 
 def _fmu_text(path: Path, base: Path | None) -> str:
@@ -1234,14 +1214,14 @@ def _scenario_text(structure: _Structure, loop: _Loop, fmus: Mapping[str, Path],
         "# SSP 1.0 says nothing of metrics or cases: add [metrics] and [cases.NAME] tables",
         "# here (see the shipped scenarios). Roles are unknown: every component is 'other'.",
         "",
-        f"title = {_toml_string(structure.name or source.stem)}",
+        f"title = {toml_string(structure.name or source.stem)}",
     ]
     if structure.description:
-        lines.append(f"description = {_toml_string(structure.description)}")
-    lines += ["", "[simulation]", f"step = {_toml_value(step)}  # {_comment(step_from)}",
-              f"stop_time = {_toml_value(structure.stop)}"]
+        lines.append(f"description = {toml_string(structure.description)}")
+    lines += ["", "[simulation]", f"step = {toml_value(step)}  # {_comment(step_from)}",
+              f"stop_time = {toml_value(structure.stop)}"]
     if structure.start != 0.0:
-        lines.append(f"start_time = {_toml_value(structure.start)}")
+        lines.append(f"start_time = {toml_value(structure.start)}")
     lines.append('order = "jacobi"  # SSP tools step every FMU from the previous exchange')
     experiment = structure.at_experiment
     origins.update({"simulation.stop_time": (experiment.file,
@@ -1257,26 +1237,26 @@ def _scenario_text(structure: _Structure, loop: _Loop, fmus: Mapping[str, Path],
         if len(comp.path) > 2 or comp.key != comp.path[-1]:
             lines.insert(len(lines) - 1,
                          _comment(f"# ssd:Component {'.'.join(comp.path[1:])!r}"))
-        lines += [f"fmu = {_toml_string(_fmu_text(fmus[comp.source], base))}",
+        lines += [f"fmu = {toml_string(_fmu_text(fmus[comp.source], base))}",
                   'role = "other"']
         if comp.key in loop.periods:
             period, at = loop.periods[comp.key]
-            lines.append(f"period = {_toml_value(period)}  # osp:StepSizeHint")
+            lines.append(f"period = {toml_value(period)}  # osp:StepSizeHint")
             origins[f"{key}.period"] = (at.file, at.where)
         values = loop.parameters[comp.key]
         if values:
             lines.append(f"[{key}.parameters]")
             for name, (value, at) in values.items():
-                lines.append(f"{_toml_key(name)} = {_toml_value(value)}")
+                lines.append(f"{toml_key(name)} = {toml_value(value)}")
                 origins[f"{key}.parameters.{name}"] = (at.file, at.attr("value").where)
     for i, (start, end, scale, offset, at) in enumerate(loop.connections):
         origins[f"connections[{i}]"] = (at.file, at.where)
-        lines += ["", "[[connections]]", f"from = {_toml_string(start)}",
-                  f"to = {_toml_string(end)}"]
+        lines += ["", "[[connections]]", f"from = {toml_string(start)}",
+                  f"to = {toml_string(end)}"]
         if scale is not None:
-            lines.append(f"scale = {_toml_value(scale)}")
+            lines.append(f"scale = {toml_value(scale)}")
         if offset != 0.0:
-            lines.append(f"offset = {_toml_value(offset)}")
+            lines.append(f"offset = {toml_value(offset)}")
     text = "\n".join(lines) + "\n"
     tomllib.loads(text)  # what we write must read back
     return text
