@@ -5,7 +5,7 @@ The generalized plant ``P_S`` of eq. (6), its split into a continuous and a disc
 system (Step 2) and the equivalent discrete generalized plant ``P_e(λ)`` (Step 3); an
 independent **fast-sampling** approximation; and the sampled-data H∞ norm of the closed
 loop ``P_S ∗ K2`` for a given ``K2`` (the small-gain condition (4) and the full channel of
-eq. (5)). Synthesis of ``K2`` is not here.
+eq. (5)). Synthesis of ``K2`` is in :mod:`twodof.design.k2_synthesis`.
 
 The generalized plant of eq. (6)
 --------------------------------
@@ -169,6 +169,7 @@ __all__ = [
     "k2_matrices",
     "lifted_norm",
     "lifted_open_loop_norm",
+    "max_singular_values",
     "sampled_data_norm",
     "scaled_small_gain",
     "select_channels",
@@ -783,28 +784,38 @@ def fast_sampling_plant(plant: SampledDataPlant, N: int) -> DiscretePlant:
 # --------------------------------------------------------------------------- norms
 
 
-def k2_matrices(K2: K2Realization) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """Return ``(A_K, B_K, C_K, D_K)`` of a one-state controller on ``[y; x_R]``.
+def k2_matrices(K2: K2Realization | Sequence[np.ndarray]
+                ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Return ``(A_K, B_K, C_K, D_K)`` of a controller on ``[y; x_R]``.
 
     Parameters
     ----------
-    K2 : K2Realization
-        ``x_K⁺ = A x_K + B [y; x_R]``, ``u = C x_K + D [y; x_R]``.
+    K2 : K2Realization or (A_K, B_K, C_K, D_K)
+        ``x_K⁺ = A x_K + B [y; x_R]``, ``u = C x_K + D [y; x_R]``: the one-state K2 of the
+        paper, or matrices of any order (for example a full-order H∞ controller).
 
     Returns
     -------
-    A_K : ndarray, shape (1, 1)
-    B_K : ndarray, shape (1, 1 + L)
-    C_K : ndarray, shape (1, 1)
+    A_K : ndarray, shape (n_K, n_K)
+    B_K : ndarray, shape (n_K, 1 + L)
+    C_K : ndarray, shape (1, n_K)
     D_K : ndarray, shape (1, 1 + L)
         [V/rad] on ``y``, [V] per unit of ``x_R``.
     """
+    if not isinstance(K2, K2Realization):
+        A, B, C, D = (np.atleast_2d(np.asarray(x, dtype=float)) for x in K2)
+        nk = A.shape[0]
+        if A.shape != (nk, nk) or B.shape[0] != nk or C.shape[1] != nk or \
+                D.shape != (C.shape[0], B.shape[1]):
+            raise SampledDataError(f"controller matrices do not fit: A {A.shape}, B {B.shape}, "
+                                   f"C {C.shape}, D {D.shape}")
+        return A, B, C, D
     B = np.atleast_2d(np.asarray(K2.B, dtype=float))
     D = np.atleast_2d(np.asarray(K2.D, dtype=float))
     return np.array([[float(K2.A)]]), B, np.array([[float(K2.C)]]), D
 
 
-def close_loop(P: DiscretePlant, K2: K2Realization
+def close_loop(P: DiscretePlant, K2: K2Realization | Sequence[np.ndarray]
                ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """Close ``u = +K2·y_m`` around a discrete generalized plant: the map ``w → z``.
 
@@ -812,14 +823,14 @@ def close_loop(P: DiscretePlant, K2: K2Realization
     ----------
     P : DiscretePlant
         With ``D[y_m, u] = 0`` (strictly proper in ``u``, as ``P_e`` is).
-    K2 : K2Realization
-        Controller on the ``n_m`` measured outputs.
+    K2 : K2Realization or (A_K, B_K, C_K, D_K)
+        Controller on the ``n_m`` measured outputs (:func:`k2_matrices`).
 
     Returns
     -------
     A, B, C, D : ndarray
-        Closed loop, state ``[x_P-plant; x_K]``: shapes ``(n_x + 1, n_x + 1)``,
-        ``(n_x + 1, n_w)``, ``(n_z, n_x + 1)``, ``(n_z, n_w)``.
+        Closed loop, state ``[x_plant; x_K]``: shapes ``(n_x + n_K, n_x + n_K)``,
+        ``(n_x + n_K, n_w)``, ``(n_z, n_x + n_K)``, ``(n_z, n_w)``.
     """
     Ak, Bk, Ck, Dk = k2_matrices(K2)
     nw, nz = P.n_w, P.n_z
@@ -888,13 +899,54 @@ def continuous_hinf_norm(A: np.ndarray, B: np.ndarray, C: np.ndarray, D: np.ndar
     return _hinf(A, B, C, D, "C", tol, 1.0)
 
 
+def max_singular_values(A: np.ndarray, B: np.ndarray, C: np.ndarray, D: np.ndarray,
+                        theta: np.ndarray) -> np.ndarray:
+    """Return ``σ_max(C (e^{jθ} − A)⁻¹ B + D)`` of a discrete system on a frequency grid.
+
+    The largest eigenvalue of the small Gram matrix ``GᴴG`` (``n_w × n_w``) in closed form
+    for one or two inputs (the hot path of the K2 synthesis), by ``eigvalsh`` otherwise.
+
+    Parameters
+    ----------
+    A, B, C, D : ndarray
+        Shapes ``(n, n)``, ``(n, m)``, ``(p, n)``, ``(p, m)``.
+    theta : ndarray, shape (k,)
+        Frequencies [rad/sample].
+
+    Returns
+    -------
+    ndarray, shape (k,)
+        Gains [-].
+    """
+    n = A.shape[0]
+    z = np.exp(1j * theta)[:, None, None]
+    G = C @ np.linalg.solve(z * np.eye(n) - A, np.broadcast_to(B, (len(theta), *B.shape))) + D
+    if G.shape[2] == 1:
+        return np.sqrt(np.sum(np.abs(G[:, :, 0]) ** 2, axis=1))
+    if G.shape[2] == 2:
+        a = np.sum(np.abs(G[:, :, 0]) ** 2, axis=1)
+        c = np.sum(np.abs(G[:, :, 1]) ** 2, axis=1)
+        b = np.abs(np.sum(np.conj(G[:, :, 0]) * G[:, :, 1], axis=1))
+        return np.sqrt((a + c) / 2 + np.sqrt(((a - c) / 2) ** 2 + b**2))
+    H = np.conj(np.swapaxes(G, 1, 2))
+    gram = G @ H if G.shape[1] < G.shape[2] else H @ G  # the smaller of GGᴴ and GᴴG
+    return np.sqrt(np.clip(np.linalg.eigvalsh(gram)[:, -1], 0.0, None))
+
+
 def _hinf(A: np.ndarray, B: np.ndarray, C: np.ndarray, D: np.ndarray, dico: str, tol: float,
           dt: float) -> tuple[float, float]:
-    """ab13dd with equilibration, then the peak polished by a local 1-D maximization.
+    """ab13dd with equilibration, checked on a frequency grid, the peak polished.
 
-    On flat peaks ``ab13dd`` alone can stop ~1e-7 (relative) short of the maximum; the
-    polish maximizes ``σ_max`` within ±0.01 rad/sample (discrete) or ±1 % (continuous) of
-    its frequency. Both are gains at a frequency, so the larger is the better estimate.
+    ``ab13dd`` alone can stop short of the maximum: by ~1e-7 (relative) on flat peaks, and
+    by 4e-4 on the near-flat responses that an H∞ optimization leaves (measured on the
+    synthesized K2: 1.25231 at 25.9 rad/s against 1.25275 at 98.3 rad/s). So the gain is
+    also evaluated on a grid (uniform in θ for discrete systems, log-spaced around the
+    poles for continuous ones; 2048 points, or 256 when both the inputs and the outputs
+    number more than 4, as in fast sampling, where each point costs an eigenvalue
+    problem), and the best of the two candidates is polished
+    by a local 1-D maximization of ``σ_max`` over the neighbouring grid interval (±0.01
+    rad/sample or ±1 % around ab13dd's own peak). All candidates are gains at a frequency,
+    so the largest is the best estimate.
     """
     A, B, C, D = (np.asarray(x, dtype=float) for x in (A, B, C, D))
     n, m, p = A.shape[0], B.shape[1], C.shape[0]
@@ -904,21 +956,36 @@ def _hinf(A: np.ndarray, B: np.ndarray, C: np.ndarray, D: np.ndarray, dico: str,
     gain, f = slycot.ab13dd(dico, "I", "S", jobd, n, m, p, A, np.eye(n), B, C, D, tol)
     gain, f = float(gain), float(f)
     discrete = dico == "D"
-    if discrete:
-        lo, hi = max(f - 0.01, 0.0), min(f + 0.01, math.pi)
-    else:
-        lo, hi = 0.99 * f, 1.01 * f + 1e-9
 
     def sigma(x: float) -> float:
         s = complex(np.exp(1j * x)) if discrete else 1j * x
         G = C @ np.linalg.solve(s * np.eye(n) - A, B) + D
         return float(np.linalg.svd(G, compute_uv=False)[0])
 
-    if n and hi > lo:
-        best = minimize_scalar(lambda x: -sigma(x), bounds=(lo, hi), method="bounded",
-                               options={"xatol": 1e-12 * max(1.0, hi)})
-        if -best.fun > gain:
-            gain, f = float(-best.fun), float(best.x)
+    if not n:
+        return gain, f / dt
+    points = 2048 if min(m, p) <= 4 else 256
+    if discrete:
+        grid = np.linspace(0.0, math.pi, points)
+        gains = max_singular_values(A, B, C, D, grid)
+    else:
+        poles = np.abs(np.linalg.eigvals(A))
+        w_lo = max(float(poles.min(initial=1.0)), 1e-6) / 100
+        w_hi = max(float(poles.max(initial=1.0)), 1.0) * 100
+        grid = np.geomspace(w_lo, w_hi, points)
+        gains = np.array([sigma(w) for w in grid])
+    k = int(np.argmax(gains))
+    windows = [(grid[max(k - 1, 0)], grid[min(k + 1, len(grid) - 1)])]
+    windows.append((max(f - 0.01, 0.0), min(f + 0.01, math.pi)) if discrete
+                   else (0.99 * f, 1.01 * f + 1e-9))
+    if gains[k] > gain:
+        gain, f = float(gains[k]), float(grid[k])
+    for lo, hi in windows:
+        if hi > lo:
+            best = minimize_scalar(lambda x: -sigma(x), bounds=(lo, hi), method="bounded",
+                                   options={"xatol": 1e-12 * max(1.0, hi)})
+            if -best.fun > gain:
+                gain, f = float(-best.fun), float(best.x)
     return gain, f / dt
 
 
@@ -926,7 +993,8 @@ def _spectral_radius(A: np.ndarray) -> float:
     return float(np.max(np.abs(np.linalg.eigvals(A)), initial=0.0))
 
 
-def _below(plant: SampledDataPlant, K2: K2Realization, gamma: float) -> tuple[bool, float]:
+def _below(plant: SampledDataPlant, K2: K2Realization | Sequence[np.ndarray],
+           gamma: float) -> tuple[bool, float]:
     """Whether the sampled-data norm is < γ, and the peak frequency of ``P_e(γ) ∗ K2``."""
     try:
         A, B, C, D = close_loop(equivalent_plant(plant, gamma), K2)
@@ -952,7 +1020,8 @@ def _bisect(test: Callable[[float], tuple[bool, float]], lo: float, hi: float,
     return hi, payload
 
 
-def lifted_norm(plant: SampledDataPlant, K2: K2Realization = K2_PRINTED,
+def lifted_norm(plant: SampledDataPlant,
+                K2: K2Realization | Sequence[np.ndarray] = K2_PRINTED,
                 method: str = "exact", N: int | None = None, rtol: float = 1e-9,
                 intersample: float | None = None) -> NormResult:
     """Sampled-data H∞ norm of ``P_S ∗ K2`` (``u = +K2·[y; x_R]``) by one method.
@@ -961,8 +1030,8 @@ def lifted_norm(plant: SampledDataPlant, K2: K2Realization = K2_PRINTED,
     ----------
     plant : SampledDataPlant
         Generalized plant (the channel is in its outputs).
-    K2 : K2Realization
-        Discrete controller, one state, inputs ``[y; x_R]`` [V/rad, V].
+    K2 : K2Realization or (A_K, B_K, C_K, D_K)
+        Discrete controller on ``[y; x_R]`` [V/rad, V] (:func:`k2_matrices`).
     method : {"exact", "fast"}
         Exact lifting with bisection on γ, or fast sampling with ``N`` sub-steps.
     N : int, optional
