@@ -41,8 +41,11 @@ NAMES = ("ArmRobotPlant", "PreviewController")
 
 #: Every case of the scenarios that use the two components.
 CASES = {
-    "arm_fig5": ("nominal", "heaviest", "nominal_5V", "heaviest_5V"),
-    "arm_fadein": ("nominal", "heaviest", "nominal_dead_zone", "heaviest_dead_zone"),
+    "arm_fig5": ("nominal", "heaviest", "nominal_5V", "heaviest_5V", "nominal_synthesized",
+                 "heaviest_synthesized"),
+    "arm_fadein": ("nominal", "heaviest", "nominal_dead_zone", "heaviest_dead_zone",
+                   "nominal_synthesized", "heaviest_synthesized"),
+    "arm_k2": ("printed", "synthesized", "printed_heaviest", "synthesized_heaviest"),
     "arm_no_preview": ("preview_q4", "no_preview_q0", "preview_q4_heaviest",
                        "no_preview_q0_heaviest"),
 }

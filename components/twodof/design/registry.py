@@ -93,7 +93,7 @@ def belt_2dof(parameter_set: str = "corrected", gamma: float = 2.44,
 
 def arm_preview(p: int = 4, q: int = 4, rho: float = 1.0, alpha: float = 6.25,
                 beta: float = 52.1, injection: str = "DG_K1",
-                parameter_set: str = "computed") -> dict[str, float]:
+                parameter_set: str = "computed", K2: str = "printed") -> dict[str, float]:
     """Seed 001 K2, internal model and preview feedforward for the ``PreviewController`` FMU.
 
     Parameters
@@ -109,7 +109,12 @@ def arm_preview(p: int = 4, q: int = 4, rho: float = 1.0, alpha: float = 6.25,
         ``K1 r``.
     parameter_set : {"computed", "printed"}
         ``computed``: K1 from Theorem 2 for this plant; ``printed``: the paper's K1 (p = q =
-        4 only) with the printed G's ``D_G``. K2 is the printed one in both.
+        4 only) with the printed G's ``D_G``.
+    K2 : {"printed", "synthesized"}
+        Feedback controller: the paper's, or the first-order K2 that
+        :func:`twodof.design.k2_synthesis.synthesized_k2` computes for the sampled-data H∞
+        problem of eq. (5) (about 2 s on first use). The computed K1 is designed with the
+        local loop of this K2; the printed K1 belongs to the printed K2 only.
 
     Returns
     -------
@@ -118,13 +123,24 @@ def arm_preview(p: int = 4, q: int = 4, rho: float = 1.0, alpha: float = 6.25,
     """
     from twodof.design import preview as pv
 
+    if K2 == "printed":
+        feedback = pv.K2_PRINTED
+    elif K2 == "synthesized":
+        from twodof.design.k2_synthesis import synthesized_k2
+
+        feedback = synthesized_k2()
+    else:
+        raise ValueError(f"K2 must be 'printed' or 'synthesized', got {K2!r}")
     if parameter_set == "computed":
-        design = pv.design_from_plant(p=p, q=q, rho=rho, alpha=alpha, beta=beta)
+        design = pv.design_from_plant(p=p, q=q, rho=rho, alpha=alpha, beta=beta, K2=feedback)
         ff = pv.feedforward_filter(design, injection)
         phi = design.phi
     elif parameter_set == "printed":
         if (p, q) != (4, 4):
             raise ValueError("the printed K1 is for p = q = 4 only")
+        if K2 != "printed":
+            raise ValueError("the printed K1 belongs to the printed K2; use parameter_set = "
+                             "'computed' with K2 = 'synthesized'")
         ff = pv.printed_feedforward_filter(injection)
         phi = pv.internal_model(pv.OMEGAS, pv.TAU)
     else:
@@ -133,10 +149,10 @@ def arm_preview(p: int = 4, q: int = 4, rho: float = 1.0, alpha: float = 6.25,
         raise ValueError(f"the feedforward needs {len(ff.taps)} taps and {len(ff.den) - 1} "
                          f"denominator coefficients; the FMU holds {N_TAPS} and "
                          f"{N_DEN}")
-    K2 = pv.K2_PRINTED
-    values: dict[str, float] = {"tau": pv.TAU, "q": int(ff.q), "K2.A": float(K2.A),
-                                "K2.C": float(K2.C)}
-    for name, vector, size in (("phi", phi[1:], 4), ("K2.B", K2.B, 5), ("K2.D", K2.D, 5),
+    values: dict[str, float] = {"tau": pv.TAU, "q": int(ff.q), "K2.A": float(feedback.A),
+                                "K2.C": float(feedback.C)}
+    for name, vector, size in (("phi", phi[1:], 4), ("K2.B", feedback.B, 5),
+                               ("K2.D", feedback.D, 5),
                                ("ff.num", ff.taps, N_TAPS),
                                ("ff.den", ff.den[1:], N_DEN)):
         padded = [*map(float, vector), *[0.0] * (size - len(vector))]
