@@ -9,6 +9,7 @@ as a notebook cell's value, and a long sweep leaks no figures.
 
 from __future__ import annotations
 
+import textwrap
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -45,11 +46,51 @@ def save_figure(fig: Figure, path: Path) -> Path:
     return path
 
 
-def _label(quantities: Mapping[str, Quantity] | None, name: str) -> str:
-    """Axis label of a signal: quantity and unit when known, else the column name."""
+def _label(quantities: Mapping[str, Quantity] | None, name: str,
+           unit: str | None = None) -> str:
+    """Axis label of a signal: quantity and unit when known, else the column name.
+
+    ``unit`` replaces the signal's own unit (a display unit such as rpm).
+    """
     if quantities is None or name not in quantities:
-        return name
-    return quantities[name].label()
+        return name if unit is None else f"{name} [{unit}]"
+    q = quantities[name]
+    return (q if unit is None else Quantity(q.name, unit, q.description)).label()
+
+
+def _unit(quantities: Mapping[str, Quantity] | None, name: str) -> str | None:
+    return quantities[name].unit if quantities and name in quantities else None
+
+
+def _unit_text(unit: str | None) -> str:
+    return "" if not unit else ("[-]" if unit == "1" else f"[{unit}]")
+
+
+class _Panel:
+    """One axes of the time-response figure and what was drawn on it, for the limits."""
+
+    def __init__(self, ax: Axes) -> None:
+        self.ax = ax
+        self.kept: list[np.ndarray] = []  # values of cases that did not diverge
+        self.curves: dict[str, np.ndarray] = {}
+        self.ends: list[tuple[float, float, str]] = []  # (t, value, colour) of diverged runs
+
+    def fit(self, diverged: bool) -> None:
+        """Clip the y axis to the cases that did not diverge (when some diverged)."""
+        if not diverged or not self.kept:
+            return
+        values = np.concatenate([v[np.isfinite(v)] for v in self.kept])
+        if values.size:
+            low, high = float(values.min()), float(values.max())
+            pad = 0.08 * (high - low) or 0.08 * max(abs(high), 1.0)
+            self.ax.set_ylim(low - pad, high + pad)
+
+    def mark_ends(self) -> None:
+        """Put an ``×`` where each diverged run stopped, on the panel's edge if beyond it."""
+        low, high = self.ax.get_ylim()
+        for t, value, color in self.ends:
+            shown = min(max(value, low), high) if np.isfinite(value) else high
+            self.ax.plot([t], [shown], "x", color=color, ms=8, mew=2, clip_on=False)
 
 
 def step_response_figure(
@@ -64,8 +105,17 @@ def step_response_figure(
     components: Sequence[str] = (),
     error: bool = False,
     quantities: Mapping[str, Quantity] | None = None,
+    diverged: Mapping[str, float] | None = None,
+    display_units: Mapping[str, str] | None = None,
+    band: float | None = None,
 ) -> Figure:
     """Draw every case's output and reference, and optionally error, effort and parts.
+
+    Conventions (:mod:`twodof.plot_style`): every axis names its quantity and unit; a
+    case's colour is its family's and its line style its variant's; legends stand outside
+    the data; a caption line names the curves that coincide; a case that diverged is drawn
+    up to where it stopped but the axes are scaled to the others, with an ``×`` where it
+    left the panel.
 
     Parameters
     ----------
@@ -76,7 +126,7 @@ def step_response_figure(
     effort : str or None
         Column name of the control effort (no effort panel when None).
     title : str
-        Figure title.
+        Figure title (wrapped to the figure's width).
     time_min, time_max : float, optional
         Ends of the time axis [s] (default: the whole run).
     components : sequence of str
@@ -86,49 +136,102 @@ def step_response_figure(
         Add a panel with the tracking error ``reference − output``.
     quantities : mapping of str to Quantity, optional
         Units and descriptions of the signals, for the axis labels.
+    diverged : mapping of str to float, optional
+        Cases that diverged → time [s] at which they stopped.
+    display_units : mapping of str to str, optional
+        Signal → unit to draw it in (:data:`twodof.plot_style.CONVERSIONS`, e.g. ``rpm``);
+        the reference and the error follow the output.
+    band : float, optional
+        Relative settling band (0.02: ±2 %) drawn around the final reference value.
 
     Returns
     -------
     matplotlib.figure.Figure
         The figure (write it with :func:`save_figure`).
     """
+    from twodof.plot_style import LINE_STYLES, coinciding, convert, families
+
+    units = dict(display_units or {})
+    diverged = dict(diverged or {})
+    y_unit, y_factor = convert(_unit(quantities, output), units.get(output))
+    u_unit, u_factor = (convert(_unit(quantities, effort), units.get(effort)) if effort
+                        else (None, 1.0))
     shown = [c for c in components if any(c in f for f in frames.values())]
+    parts = {c: convert(_unit(quantities, c), units.get(c)) for c in shown}
     panels = ["y", *(["e"] if error else []), *(["u"] if effort else []),
               *(["parts"] if shown else [])]
     ratios = [3] + [2] * (len(panels) - 1)
     fig, axes = new_figure(nrows=len(panels), ncols=1, sharex=True,
-                           figsize=(8, 3 + 1.6 * len(panels)),
+                           figsize=(10, 3 + 1.6 * len(panels)), layout="constrained",
                            gridspec_kw={"height_ratios": ratios}, squeeze=False)
-    ax = {name: axes[i, 0] for i, name in enumerate(panels)}
+    panel = {name: _Panel(axes[i, 0]) for i, name in enumerate(panels)}
+    ax = {name: p.ax for name, p in panel.items()}
     first = next(iter(frames.values()))
-    ax["y"].plot(first["time"], first[reference], "k--", lw=1, label=f"reference {reference}")
+    ax["y"].plot(first["time"], y_factor * first[reference], "k--", lw=1,
+                 label=f"reference {reference}")
+    kinds = families(list(frames))
+    palette = {}
+    variants: list[str] = []
+    for family, variant in kinds.values():
+        palette.setdefault(family, f"C{len(palette) % 10}")
+        if variant is not None and variant not in variants:
+            variants.append(variant)
     for case, frame in frames.items():
-        dashed = "--" if "1khz" in case else "-"
-        (line,) = ax["y"].plot(frame["time"], frame[output], dashed, lw=1.4, label=case)
-        color = line.get_color()
+        family, variant = kinds[case]
+        color = palette[family]
+        ls = LINE_STYLES[(variants.index(variant) + 1) % len(LINE_STYLES)] if variant else "-"
+        gone = case in diverged
+        label = f"{case} (diverged at {diverged[case]:.3g} s)" if gone else case
+        t = frame["time"].to_numpy()
+        drawn = {"y": y_factor * frame[output].to_numpy()}
+        ax["y"].plot(t, drawn["y"], ls=ls, lw=1.4, color=color, label=label)
         if error:
-            ax["e"].plot(frame["time"], frame[reference] - frame[output], dashed, lw=1.0,
-                         color=color, label=case)
+            drawn["e"] = y_factor * (frame[reference] - frame[output]).to_numpy()
+            ax["e"].plot(t, drawn["e"], ls=ls, lw=1.0, color=color)
         # a sampled signal recorded at t_k holds over [t_{k-1}, t_k): draw it as steps
         if effort:
-            ax["u"].step(frame["time"], frame[effort], where="pre", lw=1.0, color=color,
-                         ls=dashed, label=case)
-        for style, name in zip(("-", "--", ":", "-."), shown, strict=False):
-            if name in frame:
-                ax["parts"].step(frame["time"], frame[name], where="pre", ls=style, lw=1.0,
-                                 color=color, label=f"{case}: {name}")
-    ax["y"].set_ylabel(_label(quantities, output))
-    ax["y"].legend(loc="lower right", fontsize=7, ncol=2)
+            drawn["u"] = u_factor * frame[effort].to_numpy()
+            ax["u"].step(t, drawn["u"], where="pre", lw=1.0, color=color, ls=ls)
+        for style, name in zip(LINE_STYLES, shown, strict=False):
+            if name in frame and not gone:  # parts of a diverged run tell nothing more
+                values = parts[name][1] * frame[name].to_numpy()
+                ax["parts"].step(t, values, where="pre", ls=style, lw=1.0, color=color)
+                panel["parts"].kept.append(values)
+        for name, values in drawn.items():
+            panel[name].curves[case] = values
+            if gone:
+                panel[name].ends.append((float(t[-1]), float(values[-1]), color))
+            else:
+                panel[name].kept.append(values)
+    if band is not None and band > 0:
+        final = y_factor * float(first[reference].iloc[-1])
+        half = band * abs(final)
+        ax["y"].axhspan(final - half, final + half, color="0.85", zorder=0,
+                        label=f"±{100 * band:g} % settling band")
+    ax["y"].set_ylabel(_label(quantities, output, y_unit if y_factor != 1.0 else None))
     if error:
-        unit = quantities[output].unit_text if quantities and output in quantities else ""
-        ax["e"].set_ylabel(f"tracking error\n{reference} − {output.rpartition('.')[2]} {unit}"
-                           .strip())
+        ax["e"].set_ylabel(f"tracking error\n{reference} − {output.rpartition('.')[2]} "
+                           f"{_unit_text(y_unit)}".strip())
     if effort:
-        ax["u"].set_ylabel(_label(quantities, effort))
+        ax["u"].set_ylabel(_label(quantities, effort, u_unit if u_factor != 1.0 else None))
     if shown:
-        ax["parts"].set_ylabel(_label(quantities, shown[0]) if len(shown) == 1
-                               else "control parts")
-        ax["parts"].legend(loc="upper right", fontsize=7)
+        part_units = {unit for unit, _ in parts.values()}
+        if len(shown) == 1:
+            only = shown[0]
+            ax["parts"].set_ylabel(_label(quantities, only,
+                                          parts[only][0] if parts[only][1] != 1.0 else None))
+        else:
+            common = part_units.pop() if len(part_units) == 1 else None
+            ax["parts"].set_ylabel(f"control parts\n{_unit_text(common)}".strip()
+                                   if common else "control parts\n(mixed units)")
+        # line style names the part; the colour is the case's, as in the first panel
+        for style, name in zip(LINE_STYLES, shown, strict=False):
+            ax["parts"].plot([], [], ls=style, color="0.3", lw=1.0, label=name)
+        ax["parts"].legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=7,
+                           borderaxespad=0.0, title="colours: cases above",
+                           title_fontsize=7)
+    ax["y"].legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=7,
+                   borderaxespad=0.0)
     for a in axes[:, 0]:
         a.grid(True, alpha=0.3)
     axes[-1, 0].set_xlabel("time [s]")
@@ -138,8 +241,18 @@ def step_response_figure(
         if time_min is not None:  # rescale the y axes to the visible window
             for a in axes[:, 0]:
                 _fit_y_to_window(a, *axes[-1, 0].get_xlim())
-    ax["y"].set_title(title, fontsize=10)
-    fig.tight_layout()
+    for p in panel.values():
+        p.fit(bool(diverged))
+        p.mark_ends()
+    notes = []
+    for name, what in (("y", output), ("u", effort)):
+        if name in panel:
+            for group in coinciding(panel[name].curves):
+                notes.append(f"{what}: {' = '.join(group)}")
+    if notes:
+        fig.supxlabel("curves that coincide (within 0.2 % of the panel's range): "
+                      + "; ".join(notes), fontsize=7, wrap=True)
+    fig.suptitle(textwrap.fill(title, 110), fontsize=10)
     return fig
 
 
@@ -186,8 +299,8 @@ def frequency_response_figure(
     matplotlib.figure.Figure
         The figure (write it with :func:`save_figure`).
     """
-    fig, axes = new_figure(nrows=len(panels), ncols=1, sharex=True,
-                           figsize=(8, 2.6 * len(panels) + 1), squeeze=False)
+    fig, axes = new_figure(nrows=len(panels), ncols=1, sharex=True, layout="constrained",
+                           figsize=(10, 2.6 * len(panels) + 1), squeeze=False)
     for ax, (name, lines) in zip(axes[:, 0], panels.items(), strict=True):
         colors = {}
         for label, response in lines.items():
@@ -202,8 +315,7 @@ def frequency_response_figure(
                         color=colors.get(label.split(" ")[0], "k"), label=label)
         ax.set_ylabel(f"{name} [dB]")
         ax.grid(True, which="both", alpha=0.3)
-        ax.legend(fontsize=7, loc="lower left")
+        ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0), borderaxespad=0.0)
     axes[-1, 0].set_xlabel("frequency [rad/s]")
-    axes[0, 0].set_title(title, fontsize=10)
-    fig.tight_layout()
+    fig.suptitle(textwrap.fill(title, 110), fontsize=10)
     return fig

@@ -163,12 +163,16 @@ class Result:
         if output is None or reference is None:
             raise ValueError("the scenario has no [metrics]: name output= and reference=")
         plot = self.scenario.plot
+        diverged = {name: _number(self.metric_values.get(f"{name}.diverged_at"))
+                    for name in frames
+                    if self.metric_values.get(f"{name}.status") == "diverged"}
         return step_response_figure(
             frames, output=output, reference=reference,
             effort=effort or (spec.effort if spec else None),
             title=self.scenario.title or self.scenario.name, time_max=plot.time_max,
             time_min=plot.time_min, components=plot.components, error=plot.error,
-            quantities=self.signal_quantities)
+            quantities=self.signal_quantities, diverged=diverged,
+            band=spec.band if spec is not None and spec.kind == "step" else None)
 
     def save(self, directory: Path | str, formats: Sequence[str] = ("png",)) -> list[Path]:
         """Write the result files into ``directory`` (replacing a previous run there whole).
