@@ -14,7 +14,7 @@ pytestmark = pytest.mark.fmu
 
 ROOT = Path(__file__).resolve().parent.parent
 Q = 2 * np.pi / 2048
-SEED002 = ("qube_pd_step", "qube_fig3", "qube_fig5", "qube_table2")
+SEED002 = ("qube_pd_step", "qube_fig3", "qube_fig5", "qube_table2", "qube_fig6_7")
 
 
 @pytest.fixture(scope="module")
@@ -65,6 +65,23 @@ def test_fig5_heavier_disc_favours_the_pd(results) -> None:
     # paper: "the system using PD-controller seems to be better when the load increases"
     assert m["pd_heavy.settling_time"] < m["cnf_heavy.settling_time"]
     assert m["cnf_nominal.settling_time"] < m["pd_nominal.settling_time"]
+
+
+def test_figs6_7_beta_023_needs_the_alpha0_1_reading_and_the_pd_is_not_20_percent_slower(
+        results) -> None:
+    m = _result(results, "qube_fig6_7").metric_values
+    ts = {case: m[f"{case}.settling_time"] for case in
+          ("cnf_beta023", "cnf_beta023_alpha0_1", "pd", "pd_retuned")}
+    # beta = 0.23 with eq. (11)'s alpha0 = 1/|r − y| creeps in: 149.7 ms, far from the
+    # printed 56.8 ms; read as alpha0 = 1 rad⁻¹ it settles in 53.2 ms (6 % below 56.8),
+    # with 1.5 % overshoot — the "small overshoot" Sec. III.D reselects beta against
+    assert ts["cnf_beta023"] > 0.14
+    assert ts["cnf_beta023_alpha0_1"] == pytest.approx(0.0568, rel=0.10)
+    assert 0.0 < m["cnf_beta023_alpha0_1.overshoot"] < 0.02
+    # "the settling time is still about 20 % slower": not reproduced — the retuned PD
+    # takes 107.7 ms, twice the CNF's 53.2 ms (the printed 71.1/56.8 is 1.25)
+    assert ts["pd_retuned"] / ts["cnf_beta023_alpha0_1"] > 1.9
+    assert ts["pd_retuned"] < ts["pd"]  # Fig. 7's retuned PD does improve on Fig. 6's
 
 
 def test_table2_reproduces_the_cnf_margins_and_reports_the_paper_beside(results) -> None:
