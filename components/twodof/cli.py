@@ -1,4 +1,4 @@
-"""Command line: ``twodof build | run | check | list | info | sweep | export-ssp``, more.
+"""Command line: ``twodof build | run | check | list | info | sweep | export-ssp | report``.
 
 Also ``identify``, ``design``, ``fetch``, ``import-ssp``; ``run`` and ``check`` also take an
 SSP archive (``.ssp``) in place of a scenario (:mod:`twodof.ssp_import`).
@@ -38,6 +38,7 @@ examples:
   twodof info ~/.cache/twodof/0.1.0/fmus/QubeServo2.fmu
   twodof sweep qube_fig5 --case cnf_nominal --vary "plant.m_d=0.0265:0.0795:11"
   twodof export-ssp qube_pd_step --case pd -o loop.ssp
+  twodof report --out runs/report               every paper scenario in one HTML file
   twodof run loop.ssp                           run an SSP archive made by any tool
   twodof import-ssp loop.ssp -o loop.toml       turn it into a scenario (FMUs beside it)
 
@@ -107,6 +108,20 @@ def _run(args: argparse.Namespace) -> int:
         shown = "n/a" if value is None else value if isinstance(value, str) else f"{value:.6g}"
         unit = units.get(key.removesuffix(".paper")) or ""
         print(f"  {key:<32} {shown} {'' if unit == '1' else unit}".rstrip())
+    return 0
+
+
+def _report(args: argparse.Namespace) -> int:
+    from twodof.report import write_report
+
+    out = Path(args.out) if args.out else Path("runs") / "report"
+    fmus = Path(args.fmus) if args.fmus else None
+    command = " ".join(["twodof", *sys.argv[1:]]) if sys.argv[1:2] == ["report"] \
+        else "twodof report"
+    path = write_report(out, fmu_dir=fmus, command=command,
+                        progress=None if args.quiet else
+                        (lambda name: print(f"  running {name}", file=sys.stderr)))
+    print(path)
     return 0
 
 
@@ -398,6 +413,15 @@ def _parser() -> argparse.ArgumentParser:
                    help="run each case in a child process: --timeout then also stops an "
                         "FMU call that never returns, and an FMU crash ends only its case")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
+
+    p = command("report", _report, "run every shipped scenario and write one "
+                "self-contained HTML report (figures inline, paper values beside ours)",
+                "twodof report --out runs/report")
+    p.add_argument("--out", default=None, help="output directory (default: runs/report); "
+                   "its report.html is replaced")
+    p.add_argument("--fmus", default=None, help="directory of built-in FMUs (default: "
+                   "$TWODOF_FMU_DIR or the user cache; built there when missing)")
+    p.add_argument("--quiet", action="store_true", help="no progress lines")
 
     p = command("check", _check, "check a scenario without running it",
                 "twodof check scenarios/qube_fig3.toml")

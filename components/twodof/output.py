@@ -37,10 +37,13 @@ from twodof.safe_files import (
 )
 
 if TYPE_CHECKING:
+    from matplotlib.figure import Figure
+
     from twodof.cosim.master import Master
     from twodof.result import Result
 
-__all__ = ["MARKER", "OutputDirectory", "TimeseriesWriter", "json_value", "write_results"]
+__all__ = ["MARKER", "OutputDirectory", "TimeseriesWriter", "frequency_figure", "json_value",
+           "write_results"]
 
 #: Written into every output directory; a directory holding it may be replaced whole.
 MARKER = ".twodof-run"
@@ -200,20 +203,22 @@ def _paper_table(result: Result) -> str:
     return "\n".join(lines) + "\n"
 
 
-def _write_frequency_responses(result: Result, out_dir: Path, formats: Sequence[str]
-                               ) -> list[Path]:
-    """``frequency_response.csv`` (long format) and a Fig. 11-like figure of the analyses."""
-    from twodof.plotting import frequency_response_figure, save_figure
+def frequency_figure(result: Result) -> Figure:
+    """Draw the Fig. 11-like magnitude plots of a result's loop analyses (``[analysis]``).
+
+    Parameters
+    ----------
+    result : Result
+        A result whose cases have belt-loop analyses (``result.analyses`` not empty).
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        |T|, |S| and |Ω| per structure, with the co-simulated gains as markers.
+    """
+    from twodof.plotting import frequency_response_figure
 
     analyses, metrics = result.analyses, result.metric_values
-    rows = []
-    for case, a in analyses.items():
-        rows.append(pd.DataFrame({"case": case, "structure": a.structure,
-                                  "frequency": a.frequency, "abs_T": np.abs(a.T),
-                                  "abs_S": np.abs(a.S), "abs_Omega": np.abs(a.Omega),
-                                  "inverse_abs_Wu": a.inverse_Wu}))
-    csv = out_dir / "frequency_response.csv"
-    pd.concat(rows, ignore_index=True).to_csv(csv, index=False, float_format="%.17g")
     first = next(iter(analyses.values()))
     markers = {}
     for case in analyses:
@@ -223,7 +228,7 @@ def _write_frequency_responses(result: Result, out_dir: Path, formats: Sequence[
         if points:
             markers[f"{case} (co-simulated)"] = (np.array([p[0] for p in points]),
                                                  np.array([p[1] for p in points]))
-    fig = frequency_response_figure(
+    return frequency_response_figure(
         first.frequency,
         {"tracking |T|": {c: a.T for c, a in analyses.items()},
          "disturbance |S|": {c: a.S for c, a in analyses.items()},
@@ -231,6 +236,22 @@ def _write_frequency_responses(result: Result, out_dir: Path, formats: Sequence[
         title=result.scenario.title or result.scenario.name,
         bounds={"robust stability |Omega|": ("1/|Wu|", first.inverse_Wu)},
         markers={"tracking |T|": markers})
+
+
+def _write_frequency_responses(result: Result, out_dir: Path, formats: Sequence[str]
+                               ) -> list[Path]:
+    """``frequency_response.csv`` (long format) and a Fig. 11-like figure of the analyses."""
+    from twodof.plotting import save_figure
+
+    rows = []
+    for case, a in result.analyses.items():
+        rows.append(pd.DataFrame({"case": case, "structure": a.structure,
+                                  "frequency": a.frequency, "abs_T": np.abs(a.T),
+                                  "abs_S": np.abs(a.S), "abs_Omega": np.abs(a.Omega),
+                                  "inverse_abs_Wu": a.inverse_Wu}))
+    csv = out_dir / "frequency_response.csv"
+    pd.concat(rows, ignore_index=True).to_csv(csv, index=False, float_format="%.17g")
+    fig = frequency_figure(result)
     name = f"{result.scenario.name}_frequency"
     return [csv, *(save_figure(fig, out_dir / f"{name}.{fmt}") for fmt in formats)]
 

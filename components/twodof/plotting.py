@@ -170,7 +170,7 @@ def step_response_figure(
     ax["y"].plot(first["time"], y_factor * first[reference], "k--", lw=1,
                  label=f"reference {reference}")
     kinds = families(list(frames))
-    palette = {}
+    palette: dict[str, str] = {}
     variants: list[str] = []
     for family, variant in kinds.values():
         palette.setdefault(family, f"C{len(palette) % 10}")

@@ -1,0 +1,290 @@
+"""``twodof report``: run every shipped scenario and write one self-contained HTML report.
+
+Per paper (the seed a scenario's title names, ``(seed 001, Fig. 5)``): each scenario's
+description, its figures inline (PNG as ``data:`` URIs), and a table of its figures with
+the paper's printed value beside ours where the scenario states one (``[paper]`` tables)
+and the relative difference. A last section gives the versions, the platform, the command
+and the wall time that produced it. Nothing is fetched: the file opens offline.
+"""
+
+from __future__ import annotations
+
+import base64
+import html
+import io
+import math
+import platform
+import re
+import sys
+import time
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from datetime import UTC, datetime
+from importlib import metadata
+from pathlib import Path
+from typing import TYPE_CHECKING
+
+from twodof import __version__
+
+if TYPE_CHECKING:
+    from matplotlib.figure import Figure
+
+    from twodof.result import Result
+
+__all__ = ["PAPERS", "REPORT_FILE", "ReportSection", "write_report"]
+
+#: The report's file name inside ``--out``.
+REPORT_FILE = "report.html"
+
+#: Seed → the paper it reproduces (shown as the section heading).
+PAPERS = {
+    "000": "Chen & Tsai — belt-driven servo: H∞ loop shaping, double-loop, reference "
+           "feedforward and dynamic switching",
+    "001": "She, Xin & Ohyama — DC-motor arm robot: optimal preview tracking with a "
+           "sampled-data H∞ feedback",
+    "002": "Pyrhönen, Koivisto & Vilkko — QUBE-Servo 2: composite nonlinear feedback "
+           "against PD",
+}
+OTHER = "other"  # scenarios that reproduce no paper (third-party plants)
+
+#: Metrics listed for every case, by metric kind (those a paper prints are added).
+HEADLINE = {
+    "step": ("settling_time", "overshoot", "peak_effort"),
+    "tracking": ("max_abs_error", "overall_max_abs_error", "overall_peak_effort"),
+    "frequency_response": (),
+}
+#: Relative difference up to which a computed figure is called "agrees" with the paper.
+AGREES = 0.05
+
+_STYLE = """
+body { font-family: sans-serif; max-width: 70em; margin: 2em auto; color: #222; }
+table { border-collapse: collapse; margin: 0.5em 0 1.5em; font-size: 0.9em; }
+th, td { border: 1px solid #bbb; padding: 0.2em 0.6em; text-align: left; }
+td.num { text-align: right; font-variant-numeric: tabular-nums; }
+img { max-width: 100%; border: 1px solid #ddd; }
+.desc { white-space: pre-wrap; color: #444; }
+"""
+
+
+@dataclass(frozen=True)
+class ReportSection:
+    """One scenario in the report.
+
+    Attributes
+    ----------
+    paper : str
+        Seed (``"001"``) or :data:`OTHER`.
+    name : str
+        Scenario name (file stem).
+    title, description : str
+        From the scenario file.
+    figures : tuple of (str, bytes)
+        Caption and PNG bytes of each figure.
+    rows : tuple of tuple of str
+        Table rows: case, metric, twodof, paper, unit, verdict.
+    seconds : float
+        Wall time of the run and its figures [s].
+    """
+
+    paper: str
+    name: str
+    title: str
+    description: str
+    figures: tuple[tuple[str, bytes], ...]
+    rows: tuple[tuple[str, str, str, str, str, str], ...]
+    seconds: float
+
+
+def _png(fig: Figure) -> bytes:
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+
+    buffer = io.BytesIO()
+    FigureCanvasAgg(fig)
+    fig.savefig(buffer, format="png", dpi=90)
+    return buffer.getvalue()
+
+
+def _paper_of(title: str) -> str:
+    found = re.search(r"seed (\d{3})", title)
+    return found.group(1) if found and found.group(1) in PAPERS else OTHER
+
+
+def _number_text(value: object) -> str:
+    if isinstance(value, float):
+        return "∞" if math.isinf(value) else f"{value:.6g}"
+    return "—" if value is None else str(value)
+
+
+def _as_float(value: object) -> float | None:
+    """Return a metric or printed value as a number (``"inf"`` as metrics.json stores it)."""
+    if isinstance(value, bool):
+        return None
+    if isinstance(value, int | float):
+        return float(value)
+    if isinstance(value, str) and value in ("inf", "-inf"):
+        return float(value)
+    return None
+
+
+def _verdict(value: object, printed: object) -> str:
+    """``agrees (+1.2 %)`` within :data:`AGREES`, ``differs (…)`` beyond, ``—`` without."""
+    ours, paper = _as_float(value), _as_float(printed)
+    if ours is None or paper is None:
+        return "—"
+    if ours == paper:
+        return "agrees"
+    if paper == 0 or not (math.isfinite(ours) and math.isfinite(paper)):
+        return "differs"
+    diff = (ours - paper) / abs(paper)
+    return f"{'agrees' if abs(diff) <= AGREES else 'differs'} ({100 * diff:+.1f} %)"
+
+
+def _rows(result: Result) -> list[tuple[str, str, str, str, str, str]]:
+    metrics = result.metric_values
+    rows = []
+    for case in result.cases:
+        if f"{case.name}.status" not in metrics:
+            continue
+        status = metrics[f"{case.name}.status"]
+        kind = case.metrics.kind if case.metrics is not None else None
+        names = [*HEADLINE.get(kind or "", ()), *[k for k in case.paper
+                                                 if k not in HEADLINE.get(kind or "", ())]]
+        if status != "completed":
+            rows.append((case.name, "status", str(status), "—", "", "—"))
+            names = [n for n in names if n.startswith("overall_")]
+        for name in names:
+            value = metrics.get(f"{case.name}.{name}")
+            if value is None:
+                continue
+            printed = metrics.get(f"{case.name}.{name}.paper")
+            rows.append((case.name, name, _number_text(_as_float(value) or value),
+                         _number_text(_as_float(printed) if printed is not None else None),
+                         result.metric_units.get(f"{case.name}.{name}") or "",
+                         _verdict(value, printed)))
+    return rows
+
+
+def _section(path: Path, fmu_dir: Path | None) -> ReportSection:
+    from twodof.output import frequency_figure
+    from twodof.runner import run_scenario
+    from twodof.scenario import load_scenario
+
+    start = time.perf_counter()
+    result = run_scenario(load_scenario(path, fmu_dir))
+    title = result.scenario.title or path.stem
+    figures = []
+    if any(c.metrics is not None for c in result.cases):
+        figures.append((f"{title}: time responses", _png(result.plot())))
+    if result.analyses:
+        figures.append((f"{title}: frequency responses of the designs",
+                        _png(frequency_figure(result))))
+    return ReportSection(paper=_paper_of(title), name=path.stem, title=title,
+                         description=result.scenario.description.strip(),
+                         figures=tuple(figures), rows=tuple(_rows(result)),
+                         seconds=time.perf_counter() - start)
+
+
+def _versions() -> list[tuple[str, str]]:
+    out = [("twodof", __version__), ("Python", sys.version.split()[0]),
+           ("platform", platform.platform())]
+    for package in ("numpy", "scipy", "pandas", "control", "slycot", "fmpy", "pythonfmu",
+                    "matplotlib"):
+        try:
+            out.append((package, metadata.version(package)))
+        except metadata.PackageNotFoundError:
+            out.append((package, "not installed"))
+    return out
+
+
+def _anchor(text: str) -> str:
+    return re.sub(r"[^a-z0-9]+", "-", text.lower()).strip("-")
+
+
+def _html(sections: Sequence[ReportSection], command: str, seconds: float) -> str:
+    e = html.escape
+    papers = [p for p in (*PAPERS, OTHER) if any(s.paper == p for s in sections)]
+    out = ["<!DOCTYPE html>", '<html lang="en"><head><meta charset="utf-8">',
+           f"<title>twodof {e(__version__)}: reproduction report</title>",
+           f"<style>{_STYLE}</style></head><body>",
+           f"<h1>twodof {e(__version__)}: reproduction report</h1>",
+           f"<p>{len(sections)} scenarios, {sum(len(s.figures) for s in sections)} figures, "
+           f"run in {seconds:.1f} s. Every number below was computed by this run; the "
+           "paper's printed values stand beside them where a scenario states one.</p>",
+           '<nav><h2 id="contents">Contents</h2><ul>']
+    for paper in papers:
+        heading = f"Seed {paper}: {PAPERS[paper]}" if paper in PAPERS else "Other scenarios"
+        out.append(f'<li><a href="#paper-{paper}">{e(heading)}</a><ul>')
+        for s in sections:
+            if s.paper == paper:
+                out.append(f'<li><a href="#{_anchor(s.name)}">{e(s.name)}</a></li>')
+        out.append("</ul></li>")
+    out.append('<li><a href="#provenance">Provenance</a></li></ul></nav>')
+    for paper in papers:
+        heading = f"Seed {paper}: {PAPERS[paper]}" if paper in PAPERS else "Other scenarios"
+        out.append(f'<h2 id="paper-{paper}">{e(heading)}</h2>')
+        for s in (s for s in sections if s.paper == paper):
+            out.append(f'<h3 id="{_anchor(s.name)}">{e(s.name)}: {e(s.title)}</h3>')
+            out.append(f'<p class="desc">{e(s.description)}</p>')
+            for caption, png in s.figures:
+                data = base64.b64encode(png).decode("ascii")
+                out.append(f'<figure><img src="data:image/png;base64,{data}" '
+                           f'alt="{e(caption)}"><figcaption>{e(caption)}</figcaption>'
+                           "</figure>")
+            out.append("<table><thead><tr><th>case</th><th>metric</th><th>twodof</th>"
+                       "<th>paper</th><th>unit</th><th>verdict</th></tr></thead><tbody>")
+            for case, metric, ours, printed, unit, verdict in s.rows:
+                out.append(f"<tr><td>{e(case)}</td><td>{e(metric)}</td>"
+                           f'<td class="num">{e(ours)}</td><td class="num">{e(printed)}</td>'
+                           f"<td>{e(unit)}</td><td>{e(verdict)}</td></tr>")
+            out.append(f"</tbody></table><p>run and figures: {s.seconds:.1f} s</p>")
+    out.append('<h2 id="provenance">Provenance</h2><table><tbody>')
+    stamp = datetime.now(UTC).strftime("%Y-%m-%d %H:%M:%S UTC")
+    for key, value in [*_versions(), ("command", command), ("date", stamp),
+                       ("wall time", f"{seconds:.1f} s")]:
+        out.append(f"<tr><th>{e(key)}</th><td>{e(value)}</td></tr>")
+    out.append('</tbody></table><p><a href="#contents">back to the contents</a></p>')
+    out.append("</body></html>")
+    return "\n".join(out) + "\n"
+
+
+def write_report(out_dir: Path, scenarios: Sequence[Path] | None = None,
+                 fmu_dir: Path | None = None, command: str = "twodof report",
+                 progress: Callable[[str], None] | None = None) -> Path:
+    """Run the scenarios and write ``report.html`` into ``out_dir``.
+
+    Parameters
+    ----------
+    out_dir : Path
+        Directory for the report (created; an existing ``report.html`` is replaced).
+    scenarios : sequence of Path, optional
+        Scenario files; default every shipped one.
+    fmu_dir : Path, optional
+        Directory of built-in FMUs (built there when missing).
+    command : str
+        The command line recorded in the provenance table.
+    progress : callable, optional
+        Called with each scenario's name as it starts.
+
+    Returns
+    -------
+    Path
+        The report file.
+    """
+    from twodof.locations import shipped_scenarios_dir
+    from twodof.safe_files import make_directory
+
+    paths = (sorted(shipped_scenarios_dir().glob("*.toml")) if scenarios is None
+             else [Path(p) for p in scenarios])
+    make_directory(out_dir, "--out", what="the report directory")
+    start = time.perf_counter()
+    sections = []
+    for path in paths:
+        if progress is not None:
+            progress(path.stem)
+        sections.append(_section(path, fmu_dir))
+    text = _html(sections, command, time.perf_counter() - start)
+    target = out_dir / REPORT_FILE
+    partial = target.with_name(f".{REPORT_FILE}.partial")
+    partial.write_text(text, encoding="utf-8")
+    partial.replace(target)
+    return target

@@ -1,0 +1,111 @@
+"""``twodof report``: one self-contained HTML file with every shipped scenario (issue 19).
+
+Tier 4: the report runs every file in ``scenarios/``; the test parses the HTML and checks
+that it stands on its own: every image is an embedded PNG, every table row has a cell per
+column, every link points at an anchor in the file, and every scenario has its section.
+"""
+
+from __future__ import annotations
+
+import base64
+import re
+from html.parser import HTMLParser
+from pathlib import Path
+
+import pytest
+
+from twodof.cli import main
+from twodof.report import PAPERS, _verdict, write_report
+
+pytestmark = pytest.mark.fmu
+
+ROOT = Path(__file__).resolve().parent.parent
+SCENARIOS = sorted((ROOT / "scenarios").glob("*.toml"))
+
+
+class _Parsed(HTMLParser):
+    """Images, anchors, links and tables of an HTML document."""
+
+    def __init__(self) -> None:
+        super().__init__()
+        self.images: list[str] = []
+        self.ids: set[str] = set()
+        self.links: list[str] = []
+        self.tables: list[list[int]] = []  # cells per row, per table
+        self._row = 0
+
+    def handle_starttag(self, tag: str, attrs: list[tuple[str, str | None]]) -> None:
+        a = dict(attrs)
+        if a.get("id"):
+            self.ids.add(str(a["id"]))
+        if tag == "img":
+            self.images.append(str(a.get("src")))
+        elif tag == "a":
+            self.links.append(str(a.get("href")))
+        elif tag == "table":
+            self.tables.append([])
+        elif tag == "tr":
+            self._row = 0
+        elif tag in ("td", "th"):
+            self._row += 1
+
+    def handle_endtag(self, tag: str) -> None:
+        if tag == "tr":
+            self.tables[-1].append(self._row)
+
+
+@pytest.fixture(scope="module")
+def report(fmu_dir: Path, thirdparty: Path, tmp_path_factory: pytest.TempPathFactory
+           ) -> tuple[str, _Parsed]:
+    path = write_report(tmp_path_factory.mktemp("report"), fmu_dir=fmu_dir,
+                        command="twodof report --out X")
+    text = path.read_text(encoding="utf-8")
+    parsed = _Parsed()
+    parsed.feed(text)
+    return text, parsed
+
+
+def test_every_image_is_an_embedded_png(report) -> None:
+    text, parsed = report
+    assert len(parsed.images) >= len(SCENARIOS)  # every scenario draws at least one figure
+    for src in parsed.images:
+        assert src.startswith("data:image/png;base64,"), src[:40]
+        assert base64.b64decode(src.split(",", 1)[1])[:8] == b"\x89PNG\r\n\x1a\n"
+    # nothing is fetched from elsewhere: no external URL anywhere in the file
+    assert not re.search(r"""(src|href)=["'](https?:|//)""", text)
+
+
+def test_every_table_is_complete_and_every_link_resolves(report) -> None:
+    _, parsed = report
+    for cells in parsed.tables:
+        assert cells and len(set(cells[1:] or cells)) == 1, cells
+    metric_tables = [t for t in parsed.tables if t and t[0] == 6]
+    assert len(metric_tables) == len(SCENARIOS)
+    for href in parsed.links:
+        assert href.startswith("#") and href[1:] in parsed.ids, href
+
+
+def test_every_scenario_and_paper_has_its_section(report) -> None:
+    text, parsed = report
+    for path in SCENARIOS:
+        assert re.sub(r"[^a-z0-9]+", "-", path.stem.lower()) in parsed.ids
+    for seed in PAPERS:
+        assert f"paper-{seed}" in parsed.ids
+    # the paper's value beside ours, and a verdict computed from the two
+    assert "<td>settling_time</td>" in text and "differs (+" in text and "agrees (" in text
+    assert "twodof report --out X" in text  # the provenance names the command
+
+
+def test_verdicts_compare_with_the_tolerance() -> None:
+    assert _verdict(0.0599443, 0.0568) == "differs (+5.5 %)"
+    assert _verdict(38.9698, 39.0) == "agrees (-0.1 %)"
+    assert _verdict("inf", float("inf")) == "agrees"
+    assert _verdict(1.0, None) == "—"
+
+
+def test_the_command_refuses_an_output_path_that_is_a_file(tmp_path: Path, capsys) -> None:
+    blocker = tmp_path / "file"
+    blocker.write_text("x")
+    assert main(["report", "--out", str(blocker / "sub"), "--quiet"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith("twodof: error:") and "--out" in err[0]
