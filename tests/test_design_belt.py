@@ -22,12 +22,14 @@ from twodof.design.belt import (
     PS_PRINTED,
     STRUCTURES,
     WU,
-    belt_metrics,
     design_belt,
     nominal_plant,
     plant_tf,
     shaped_plant_from_weights,
     shaped_plant_realization,
+)
+from twodof.design.belt_analysis import (
+    belt_metrics,
     structure_interconnection,
     structure_responses,
 )

@@ -44,11 +44,13 @@ from twodof.design.preview import (
     printed_local_loop,
     reference_gain,
     reference_samples,
+    transient_sequences,
+    zoh_plant,
+)
+from twodof.design.preview_analysis import (
     simulate_linear_loop,
     spectral_radius,
     spectral_radius_grid,
-    transient_sequences,
-    zoh_plant,
 )
 
 P = np.polynomial.polynomial

@@ -27,26 +27,24 @@ Parameter sets of :func:`design_belt`:
     the central ``K∞`` at ``γ``, ``K = (P_s/P_n) K∞``, ``C`` from the formula.
 
 Sign convention throughout: negative feedback, ``u = K (r − y)``, loops ``1 + P K``.
+
+Module layout for seed 000: this module is the design; the loop analysis of the four
+structures (:func:`~twodof.design.belt_analysis.structure_responses`,
+:func:`~twodof.design.belt_analysis.loop_responses`,
+:func:`~twodof.design.belt_analysis.structure_interconnection`,
+:func:`~twodof.design.belt_analysis.belt_metrics` and the per-case analysis) is
+:mod:`twodof.design.belt_analysis`; the frequency tools are :mod:`twodof.design.frequency`.
 """
 
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
 from dataclasses import dataclass
-from typing import cast
 
 import control
 import numpy as np
 
-from twodof.design.loop_shaping import (
-    CoprimeFactors,
-    crossing_frequency,
-    frequency_response,
-    glover_mcfarlane,
-    hinf_norm,
-    ncf_cost,
-)
+from twodof.design.loop_shaping import CoprimeFactors, glover_mcfarlane, ncf_cost
 from twodof.models.belt import B_NOMINAL, J_NOMINAL, KT_NOMINAL, BeltParameters
 
 __all__ = [
@@ -61,16 +59,12 @@ __all__ = [
     "WE",
     "WU",
     "BeltDesign",
-    "belt_metrics",
     "design_belt",
-    "loop_responses",
     "nominal_plant",
     "pi_pole_placement",
     "plant_tf",
     "shaped_plant_from_weights",
     "shaped_plant_realization",
-    "structure_interconnection",
-    "structure_responses",
 ]
 
 _s = control.tf("s")
@@ -371,248 +365,3 @@ def design_belt(parameter_set: str = "corrected", gamma: float = 2.44,
 def _ss_to_poly(sys: control.StateSpace) -> tuple[np.ndarray, np.ndarray]:
     tf = control.ss2tf(sys)
     return _coeffs(tf)
-
-
-# ---------------------------------------------------------------------------- structures
-
-
-def _psi_tf(structure: str, omega_psi: float) -> control.TransferFunction:
-    if structure == "double_loop":
-        return control.tf([1.0], [1.0])
-    if structure == "reference_feedforward":
-        return control.tf([0.0], [1.0])
-    if structure == "dynamic_switching":
-        return control.tf([omega_psi], [1.0, omega_psi])
-    raise ValueError(f"unknown structure {structure!r} (structures: {', '.join(STRUCTURES)})")
-
-
-def structure_responses(design: BeltDesign, P, w: np.ndarray,
-                        omega_psi: float = 32.0) -> dict[str, dict[str, np.ndarray]]:
-    """Closed-loop frequency responses of the four structures.
-
-    Signals: ``y = P u + d``; sdof ``u = K (r − y)``; the TDOF structures
-    ``u_ref = C (r − ψ y − (1 − ψ) y_ref)``, ``y_ref = P_n u_ref``,
-    ``u = u_ref + K (y_ref − y)`` with ``ψ = 1`` (double loop), ``0`` (reference feedforward)
-    and ``ω_ψ/(s + ω_ψ)`` (dynamic switching). With ``D = 1 + P K``:
-
-    ======================  =============================  =================  ==============
-    structure               T = y/r                        S = y/d            Ω
-    ======================  =============================  =================  ==============
-    sdof                    P K / D                        1/D                Ω_K
-    double_loop             P(1+KP_n)C / (D + P C(1+KP_n)) 1/(D + PC(1+KP_n)) Ω_CK (eq. 19)
-    reference_feedforward   P(1+KP_n)C / ((1+P_nC) D)      1/D                Ω_K
-    dynamic_switching       P(1+KP_n)C / Σ (eq. 21)        (1+(1−ψ)P_nC)/Σ    Ω_DS (eq. 23)
-    ======================  =============================  =================  ==============
-
-    ``Σ = (1 + P_n C) D + ψ (P − P_n) C`` (eq. 22). ``Ω`` is the robust stability function seen
-    by a multiplicative input perturbation ``P = P_n (1 + W_u Δ)``, i.e. minus the transfer
-    function from a signal added at the plant input to ``u`` with ``P = P_n``; it does not
-    depend on ``P``: ``Ω_K = P_n K/(1 + P_n K)``,
-    ``Ω_DS = Ω_K + ψ P_n C/((1 + P_n K)(1 + P_n C))`` (``ψ = 1`` gives Ω_CK).
-
-    Parameters
-    ----------
-    design : BeltDesign
-        Supplies ``K``, ``C`` and ``P_n``.
-    P : control LTI (SISO) or ndarray of complex, shape (k,)
-        True plant current [A] → speed [rad/s], or its response on ``w``.
-    w : ndarray, shape (k,)
-        Frequencies [rad/s].
-    omega_psi : float
-        Switching breakpoint ω_ψ [rad/s].
-
-    Returns
-    -------
-    dict
-        ``{structure: {"T": ..., "S": ..., "Omega": ...}}``, complex arrays of shape (k,).
-    """
-    w = np.asarray(w, dtype=float)
-    psi = {name: frequency_response(_psi_tf(name, omega_psi), w) for name in STRUCTURES[1:]}
-    return loop_responses(frequency_response(P, w), frequency_response(design.Pn, w),
-                          frequency_response(design.K, w), frequency_response(design.C, w),
-                          psi)
-
-
-def loop_responses(p: np.ndarray, pn: np.ndarray, k: np.ndarray, c: np.ndarray,
-                   psi: dict[str, np.ndarray]) -> dict[str, dict[str, np.ndarray]]:
-    """Closed-loop responses of the four structures from the blocks' responses.
-
-    The formulas of :func:`structure_responses`, evaluated on given complex responses, so that
-    they serve continuous (``s = jω``) and sampled-data (``z = e^{jωT}``) loops alike.
-
-    Parameters
-    ----------
-    p, pn, k, c : ndarray of complex, shape (F,)
-        Plant, nominal model, internal controller and external controller on one grid.
-    psi : dict of str to ndarray of complex, shape (F,)
-        ψ of ``double_loop`` (1), ``reference_feedforward`` (0) and ``dynamic_switching``.
-
-    Returns
-    -------
-    dict
-        ``{structure: {"T": ..., "S": ..., "Omega": ...}}``, complex arrays of shape (F,).
-    """
-    omega_k = pn * k / (1 + pn * k)
-    d = 1 + p * k
-    out = {"sdof": {"T": p * k / d, "S": 1 / d, "Omega": omega_k}}
-    for name in STRUCTURES[1:]:
-        sigma = (1 + pn * c) * d + psi[name] * (p - pn) * c
-        out[name] = {
-            "T": p * (1 + k * pn) * c / sigma,
-            "S": (1 + (1 - psi[name]) * pn * c) / sigma,
-            "Omega": omega_k + psi[name] * pn * c / ((1 + pn * k) * (1 + pn * c)),
-        }
-    return out
-
-
-def structure_interconnection(design: BeltDesign, P, structure: str,
-                              omega_psi: float = 32.0) -> control.StateSpace:
-    """Block diagram of one structure as a state-space system (``control.interconnect``).
-
-    Inputs ``[r, d, v]``: speed command [rad/s], output disturbance [rad/s] and a signal
-    [A] added to the plant input (``y = P (u + v) + d``); outputs ``[y, u]``. So ``T = y/r``,
-    ``S = y/d`` and, for ``P = P_n``, ``Ω = −u/v``.
-
-    Parameters
-    ----------
-    design : BeltDesign
-        Supplies ``K``, ``C``, ``P_n``.
-    P : control LTI
-        True plant current → speed.
-    structure : str
-        One of :data:`STRUCTURES`.
-    omega_psi : float
-        ω_ψ [rad/s] for ``dynamic_switching``.
-
-    Returns
-    -------
-    control.StateSpace
-        The closed loop (its poles tell internal stability).
-    """
-    plant = control.ss(P, inputs="up", outputs="yp", name="P")
-    K = control.ss(design.K, inputs="ek", outputs="uk", name="K")
-    sum_up = control.summing_junction(["u", "v"], "up", name="sum_up")
-    sum_y = control.summing_junction(["yp", "d"], "y", name="sum_y")
-    if structure == "sdof":
-        sum_ek = control.summing_junction(["r", "-y"], "ek", name="sum_ek")
-        gain_u = control.summing_junction(["uk"], "u", name="sum_u")
-        systems = [plant, K, sum_up, sum_y, sum_ek, gain_u]
-    else:
-        psi = control.ss(_psi_tf(structure, omega_psi), inputs="dy", outputs="ypsi",
-                         name="psi")
-        Pn = control.ss(design.Pn, inputs="uref", outputs="yref", name="Pn")
-        C = control.ss(design.C, inputs="e", outputs="uref", name="C")
-        systems = [
-            plant, K, Pn, C, psi, sum_up, sum_y,
-            control.summing_junction(["yref", "-y"], "ek", name="sum_ek"),
-            control.summing_junction(["y", "-yref"], "dy", name="sum_dy"),
-            control.summing_junction(["r", "-yref", "-ypsi"], "e", name="sum_e"),
-            control.summing_junction(["uref", "uk"], "u", name="sum_u"),
-        ]
-    return control.interconnect(systems, inplist=["r", "d", "v"], outlist=["y", "u"])
-
-
-# ------------------------------------------------------------------------------- metrics
-
-
-def belt_metrics(design: BeltDesign, plants: dict[str, object] | None = None,
-                 omega_psi: float = 32.0, epsilon: float = 0.1,
-                 w: np.ndarray | None = None) -> dict[str, float]:
-    """Compute the numbers Section V quotes for a design.
-
-    Parameters
-    ----------
-    design : BeltDesign
-        The design.
-    plants : dict of str to control LTI, optional
-        True plants current → speed by name (e.g. ``{"tight": plant_tf(...)}``) for ``ω_R``
-        and closed-loop stability.
-    omega_psi : float
-        ω_ψ [rad/s].
-    epsilon : float
-        Tolerance ε of eq. (13), taken *relative*: ``ω_R`` is the first frequency where
-        ``|P_K/P_n − 1| ≥ ε``, ``P_K = P (1 + K P_n)/(1 + P K)``. The paper gives no ε (it reads
-        ω_R ≈ 155.8 rad/s off Fig. 8).
-    w : ndarray, optional
-        Search grid [rad/s] (default 1e-3 … 1e7, 200 points per decade); H∞ peaks are
-        refined off the grid (bounded Brent on log ω), crossings by Brent root finding.
-
-    Returns
-    -------
-    dict of str to float
-        * ``gamma_opt``, ``gamma``, ``cost_K_inf`` [-], ``K_gain``, ``C_P``, ``C_I``;
-        * ``bandwidth_sdof``, ``bandwidth_tdof`` [rad/s]: ``P = P_n``, first drop below
-          ``|T(0)|/√2`` (the three TDOF structures share ``T = P_n C/(1 + P_n C)`` then);
-          ``bandwidth_sdof_3db``, ``bandwidth_tdof_3db``: the same at −3 dB (MATLAB's
-          ``bandwidth``, level 0.70795);
-        * ``hinf_Wu_Omega_K``, ``hinf_Wu_Omega_CK``, ``hinf_Wu_Omega_DS`` [-] and their peak
-          frequencies ``w_peak_Wu_Omega_*`` [rad/s];
-        * ``omega_bound_eq20`` [rad/s]: ``|1 + P_n C/((1 + P_n C) P_n K)| > 1`` for every
-          ω at or above it (the paper's "if ω ≥ 461.8 rad/s"); ``omega_psi_max`` [rad/s]:
-          first ω where ``|1 + P_n C| ≤ 1`` (``nan``: never, ``|S_C| < 1`` everywhere);
-        * per plant ``omega_R.<name>`` [rad/s], ``epsilon_at_155.8.<name>`` [-]
-          (``|P_K/P_n − 1|`` at the paper's ω_R) and ``max_pole_real.<structure>.<name>``
-          [1/s] (largest real part of the closed-loop poles; < 0 is stable).
-    """
-    w = np.logspace(-3, 7, 2001) if w is None else np.asarray(w, dtype=float)
-    Pn, K, C = design.Pn, design.K, design.C
-
-    def resp(sys):
-        return lambda wv: frequency_response(sys, wv)
-
-    def nominal(structure: str, key: str):
-        return lambda wv: structure_responses(design, Pn, wv, omega_psi)[structure][key]
-
-    out: dict[str, float] = {
-        "gamma_opt": design.gamma_opt, "gamma": design.gamma,
-        "cost_K_inf": design.cost_K_inf, "K_gain": design.K_gain,
-        "C_P": design.C_P, "C_I": design.C_I,
-    }
-    for label, structure in (("sdof", "sdof"), ("tdof", "reference_feedforward")):
-        T = nominal(structure, "T")
-        dc = abs(T(np.array([w[0] * 1e-3]))[0])
-        out[f"bandwidth_{label}"] = crossing_frequency(T, w, dc / math.sqrt(2.0))
-        out[f"bandwidth_{label}_3db"] = crossing_frequency(T, w, dc * 10.0 ** (-3.0 / 20.0))
-    wu = resp(WU)
-    for label, structure in (("K", "sdof"), ("CK", "double_loop"),
-                             ("DS", "dynamic_switching")):
-        omega = nominal(structure, "Omega")
-        # the default argument binds this loop's omega; mypy cannot infer such a lambda
-        value, w_peak = hinf_norm(cast(Callable[[np.ndarray], np.ndarray],
-                                       lambda wv, om=omega: wu(wv) * om(wv)), w)
-        out[f"hinf_Wu_Omega_{label}"] = value
-        out[f"w_peak_Wu_Omega_{label}"] = w_peak
-
-    def bound(wv):
-        pn, k, c = resp(Pn)(wv), resp(K)(wv), resp(C)(wv)
-        return 1 + pn * c / ((1 + pn * c) * pn * k)
-
-    out["omega_bound_eq20"] = _from_on(bound, w, 1.0)
-    out["omega_psi_max"] = crossing_frequency(lambda wv: 1 + resp(Pn)(wv) * resp(C)(wv), w,
-                                              1.0, direction="below")
-    for name, P in (plants or {}).items():
-        def dev(wv, P=P):
-            p, pn, k = resp(P)(wv), resp(Pn)(wv), resp(K)(wv)
-            return (p - pn) / (pn * (1 + p * k))
-
-        out[f"omega_R.{name}"] = crossing_frequency(dev, w, epsilon, direction="above")
-        out[f"epsilon_at_155.8.{name}"] = float(np.abs(dev(np.array([155.8])))[0])
-        for structure in STRUCTURES:
-            cl = structure_interconnection(design, P, structure, omega_psi)
-            out[f"max_pole_real.{structure}.{name}"] = float(np.max(cl.poles().real))
-    return out
-
-
-def _from_on(func, w: np.ndarray, level: float) -> float:
-    """Least ω with ``|func| > level`` on all of ``[ω, w[-1]]`` (Brent-refined).
-
-    ``nan`` if it fails at ``w[-1]``, ``w[0]`` if it holds on the whole grid.
-    """
-    ok = np.abs(func(w)) > level
-    if not ok[-1]:
-        return float("nan")
-    bad = np.flatnonzero(~ok)
-    if bad.size == 0:
-        return float(w[0])
-    k = int(bad[-1])  # the crossing lies in (w[k], w[k + 1]]
-    return crossing_frequency(func, w[k:], level, direction="above")

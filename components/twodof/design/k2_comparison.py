@@ -15,6 +15,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from twodof.design import preview as pv
+from twodof.design import preview_analysis as pa
 from twodof.design.k2_synthesis import synthesized_k2
 from twodof.design.sampled_data import (
     NormResult,
@@ -126,7 +127,7 @@ def loop_figures(K2: pv.K2Realization, alpha: float, beta: float,
     ff = pv.feedforward_filter(design, "DG_K1")
     n = round(DURATION / pv.TAU) + 1
     r = pv.reference_samples(n + ff.q)
-    loop = pv.simulate_linear_loop(alpha, beta, r, ff, K2=K2, start=-ff.q)
+    loop = pa.simulate_linear_loop(alpha, beta, r, ff, K2=K2, start=-ff.q)
     early = loop.t < TRANSIENT_END
     return LoopFigures(transient_error=float(np.max(np.abs(loop.e[early]))),
                        residual_error=float(np.max(np.abs(loop.e[~early]))),
@@ -153,13 +154,13 @@ def k2_figures(name: str, K2: pv.K2Realization, grid: int = 21) -> K2Figures:
     full = lifted_norm(full_plant, K2, intersample=intersample_norm(full_plant))
     robust = lifted_norm(robust_plant, K2, intersample=intersample_norm(robust_plant))
     scaled, d = scaled_small_gain(K2)
-    alphas, betas, radius = pv.spectral_radius_grid(grid, K2=K2)
+    alphas, betas, radius = pa.spectral_radius_grid(grid, K2=K2)
     i, j = np.unravel_index(int(np.argmax(radius)), radius.shape)
     designs = {(p, q): pv.design_from_plant(p, q, K2=K2) for p, q in ((4, 0), (4, 4))}
     main = designs[4, 4]
     loops = {plant: loop_figures(K2, a, b, main) for plant, (a, b) in PLANTS.items()}
     return K2Figures(name=name, K2=K2, full=full, robust=robust, scaled=scaled, scaling=d,
-                     radius_nominal=pv.spectral_radius(pv.ALPHA_NOMINAL, pv.BETA_NOMINAL, K2),
+                     radius_nominal=pa.spectral_radius(pv.ALPHA_NOMINAL, pv.BETA_NOMINAL, K2),
                      radius_box=float(radius[i, j]),
                      worst_plant=(float(alphas[i]), float(betas[j])), N_G=main.N_G,
                      D_G=main.D_G, K1=main.K1, J_M=float(main.J_M),

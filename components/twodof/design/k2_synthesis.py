@@ -79,18 +79,17 @@ import numpy as np
 import slycot  # type: ignore[import-untyped]
 from scipy.optimize import minimize
 
+from twodof.design.frequency import discrete_hinf_norm, max_singular_values
 from twodof.design.preview import K2_PRINTED, K2Realization
 from twodof.design.sampled_data import (
     DiscretePlant,
     SampledDataError,
     SampledDataPlant,
     close_loop,
-    discrete_hinf_norm,
     equivalent_plant,
     generalized_plant,
     intersample_norm,
     lifted_norm,
-    max_singular_values,
     select_channels,
 )
 

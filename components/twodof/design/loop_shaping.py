@@ -1,4 +1,4 @@
-"""H∞ loop shaping numerics: normalized coprime factors, Glover–McFarlane, frequency helpers.
+"""H∞ loop shaping numerics: normalized coprime factors and Glover–McFarlane.
 
 Plant-agnostic and written for state-space matrices ``(A, B, C, D)`` of shapes
 ``(n, n)``, ``(n, m)``, ``(p, n)``, ``(p, m)``. python-control 0.10 has no ``ncfsyn``, so the
@@ -20,17 +20,29 @@ With ``R = I + D Dᵀ`` and ``S = I + Dᵀ D``:
 Sign convention: every controller returned here is for **negative feedback**
 ``u = K (r − y)`` (closed loop ``1 + P K``), the convention of the seed-000 paper. The textbook
 central controller is written for positive feedback ``u = K₊ y``; ``K = −K₊``.
+
+The frequency tools once defined here (:func:`frequency_response`, :func:`hinf_norm`,
+:func:`hinf_norm_on_grid`, :func:`bandwidth`, :func:`crossing_frequency`) live in
+:mod:`twodof.design.frequency`; they are re-exported under their old names.
 """
 
 from __future__ import annotations
 
-from collections.abc import Callable
 from dataclasses import dataclass
 
 import control
 import numpy as np
 from scipy.linalg import solve_continuous_are, sqrtm
-from scipy.optimize import brentq, minimize_scalar
+
+from twodof.design.frequency import (
+    bandwidth,
+    crossing_frequency,
+    frequency_response,
+    hinf_norm,
+    hinf_norm_on_grid,
+    max_singular_value,
+    state_space_response,
+)
 
 __all__ = [
     "CoprimeFactors",
@@ -110,7 +122,7 @@ class CoprimeFactors:
         M = _ss_response(self.M, s)
         G = N @ np.conj(np.swapaxes(N, 1, 2)) + M @ np.conj(np.swapaxes(M, 1, 2))
         G -= np.eye(G.shape[1])[None]
-        return float(np.max(np.linalg.norm(G, ord=2, axis=(1, 2))))
+        return float(np.max(max_singular_value(G)))
 
 
 def normalized_left_coprime(A, B, C, D=None) -> CoprimeFactors:
@@ -321,189 +333,6 @@ def _lft_positive(Pg: control.StateSpace, Kp: control.StateSpace, p: int,
     return control.ss(Acl.reshape(n + nk, n + nk), Bcl, Ccl, Dcl)
 
 
-# --------------------------------------------------------------------------- frequency tools
-
-
 def _ss_response(sys: control.StateSpace, s: np.ndarray) -> np.ndarray:
-    """Frequency response ``C (sI − A)⁻¹ B + D`` at points ``s``, shape (k, p, m)."""
-    A, B, C, D = (np.asarray(x, dtype=float) for x in (sys.A, sys.B, sys.C, sys.D))
-    n = A.shape[0]
-    s = np.atleast_1d(s)
-    if n == 0:
-        return np.broadcast_to(D, (s.size, *D.shape)).astype(complex)
-    # batched LU solves: as accurate as one solve per frequency (no eigenvector conditioning)
-    M = s[:, None, None] * np.eye(n)[None] - A[None]
-    return C[None] @ np.linalg.solve(M, np.broadcast_to(B, (s.size, *B.shape))) + D[None]
-
-
-def frequency_response(sys, w: np.ndarray) -> np.ndarray:
-    """Complex frequency response of a SISO LTI system, or pass a complex array through.
-
-    Parameters
-    ----------
-    sys : control.TransferFunction, control.StateSpace or array_like of complex
-        The system; an array must already have shape (k,).
-    w : ndarray, shape (k,)
-        Frequencies [rad/s].
-
-    Returns
-    -------
-    ndarray of complex, shape (k,)
-        ``sys(jω)``.
-    """
-    w = np.asarray(w, dtype=float)
-    if isinstance(sys, control.TransferFunction):
-        num, den = (np.asarray(x, dtype=float) for x in control.tfdata(sys)[:2])
-        num, den = num.ravel(), den.ravel()
-        s = 1j * w
-        return np.polyval(num, s) / np.polyval(den, s)
-    if isinstance(sys, control.StateSpace):
-        return _ss_response(sys, 1j * w)[:, 0, 0]
-    arr = np.asarray(sys, dtype=complex)
-    if arr.shape != w.shape:
-        raise ValueError(f"response has shape {arr.shape}, frequencies {w.shape}")
-    return arr
-
-
-def hinf_norm_on_grid(response: np.ndarray, w: np.ndarray) -> tuple[float, float]:
-    """Peak gain of a sampled frequency response.
-
-    Parameters
-    ----------
-    response : ndarray of complex, shape (k,) or (k, p, m)
-        Frequency response samples.
-    w : ndarray, shape (k,)
-        Their frequencies [rad/s].
-
-    Returns
-    -------
-    peak : float
-        ``max_k σ_max(response[k])``.
-    w_peak : float
-        Frequency of the peak [rad/s].
-    """
-    r = np.asarray(response)
-    sig = np.abs(r) if r.ndim == 1 else np.linalg.norm(r, ord=2, axis=(1, 2))
-    k = int(np.argmax(sig))
-    return float(sig[k]), float(np.asarray(w)[k])
-
-
-def hinf_norm(func: Callable[[np.ndarray], np.ndarray], w: np.ndarray | None = None,
-              xatol: float = 1e-10) -> tuple[float, float]:
-    """H∞ norm of a stable system from its frequency response: dense grid, then refinement.
-
-    Parameters
-    ----------
-    func : callable
-        ``func(w)`` returns the response at frequencies ``w`` [rad/s], shape (k,) or
-        (k, p, m).
-    w : ndarray, shape (k,), optional
-        Search grid [rad/s] (default 4000 points from 1e-4 to 1e8 rad/s, log spaced). The
-        norm is not searched beyond it; ``ω = 0`` is checked separately.
-    xatol : float
-        Tolerance on ``log10 ω`` of the refined peak.
-
-    Returns
-    -------
-    norm : float
-        ``sup_ω σ_max`` [-] (relative accuracy ~1e-9 for an isolated smooth peak).
-    w_peak : float
-        Its frequency [rad/s] (0 if the supremum is at DC).
-    """
-    w = np.logspace(-4, 8, 4001) if w is None else np.asarray(w, dtype=float)
-
-    def sigma(wv: np.ndarray) -> np.ndarray:
-        r = np.asarray(func(np.atleast_1d(wv)))
-        return np.abs(r) if r.ndim == 1 else np.linalg.norm(r, ord=2, axis=(1, 2))
-
-    sig = sigma(w)
-    k = int(np.argmax(sig))
-    best, w_best = float(sig[k]), float(w[k])
-    lw = np.log10(w)
-    lo, hi = lw[max(k - 1, 0)], lw[min(k + 1, len(w) - 1)]
-    if hi > lo:
-        res = minimize_scalar(lambda x: -sigma(np.array([10.0**x]))[0], bounds=(lo, hi),
-                              method="bounded", options={"xatol": xatol})
-        if -res.fun > best:
-            best, w_best = float(-res.fun), float(10.0**res.x)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        dc = float(sigma(np.array([0.0]))[0])  # inf/nan with an integrator: skipped
-    if np.isfinite(dc) and dc > best:
-        best, w_best = dc, 0.0
-    return best, w_best
-
-
-def crossing_frequency(func: Callable[[np.ndarray], np.ndarray], w: np.ndarray,
-                       level: float, direction: str = "below") -> float:
-    """First frequency of a grid where ``|func(ω)|`` crosses ``level``, refined by Brent.
-
-    Parameters
-    ----------
-    func : callable
-        ``func(w)`` → complex or real array of shape (k,).
-    w : ndarray, shape (k,)
-        Increasing frequencies [rad/s].
-    level : float
-        Threshold on the magnitude.
-    direction : {"below", "above"}
-        Find where ``|func|`` first drops below (or rises above) ``level``.
-
-    Returns
-    -------
-    float
-        The crossing [rad/s] (Brent on ``log ω`` to 1e-12 relative); ``nan`` if none on the
-        grid, ``w[0]`` if the condition already holds there.
-    """
-    w = np.asarray(w, dtype=float)
-    sign = 1.0 if direction == "below" else -1.0
-    g = sign * (np.abs(func(w)) - level)  # > 0 before the crossing, ≤ 0 after
-    idx = np.flatnonzero(g <= 0.0)
-    if idx.size == 0:
-        return float("nan")
-    k = int(idx[0])
-    if k == 0:
-        return float(w[0])
-
-    def h(x: float) -> float:
-        return float(sign * (np.abs(func(np.array([10.0**x])))[0] - level))
-
-    x = brentq(h, np.log10(w[k - 1]), np.log10(w[k]), xtol=1e-14, rtol=1e-14)
-    return float(10.0**x)
-
-
-def bandwidth(mag: np.ndarray, w: np.ndarray, dc: float | None = None,
-              drop_db: float | None = None) -> float:
-    """First frequency where a magnitude drops below ``|T(0)|/√2``, interpolated on log scale.
-
-    Parameters
-    ----------
-    mag : ndarray, shape (k,)
-        ``|T(jω)|`` [-] (complex values are accepted and their modulus taken).
-    w : ndarray, shape (k,)
-        Increasing frequencies [rad/s]; ``w[0]`` should be well below the bandwidth.
-    dc : float, optional
-        ``|T(0)|``; default ``mag[0]``.
-    drop_db : float, optional
-        Use the level ``|T(0)| · 10^(−drop_db/20)`` instead of ``|T(0)|/√2`` (MATLAB's
-        ``bandwidth`` uses ``drop_db = 3``, i.e. a factor 0.70795 instead of 0.70711).
-
-    Returns
-    -------
-    float
-        Bandwidth [rad/s], linear interpolation of ``log|T|`` against ``log ω`` between the
-        bracketing samples; ``nan`` if the magnitude never drops that low.
-    """
-    mag = np.abs(np.asarray(mag))
-    w = np.asarray(w, dtype=float)
-    ref = mag[0] if dc is None else abs(dc)
-    level = ref / np.sqrt(2.0) if drop_db is None else ref * 10.0 ** (-drop_db / 20.0)
-    idx = np.flatnonzero(mag < level)
-    if idx.size == 0:
-        return float("nan")
-    k = int(idx[0])
-    if k == 0:
-        return float(w[0])
-    x0, x1 = np.log(w[k - 1]), np.log(w[k])
-    y0, y1 = np.log(mag[k - 1]), np.log(mag[k])
-    x = x0 + (np.log(level) - y0) * (x1 - x0) / (y1 - y0)
-    return float(np.exp(x))
+    """Frequency response ``C (sI − A)⁻¹ B + D`` of a state-space system, shape (k, p, m)."""
+    return state_space_response(sys.A, sys.B, sys.C, sys.D, s)

@@ -1,4 +1,10 @@
-"""Continuous-time frequency-domain figures of Table II of seed 002 (QUBE-Servo 2).
+"""Seed 002 (QUBE-Servo 2): the continuous-time loop analysis of Table II and Fig. 4.
+
+Module layout for seed 002: the CNF design is :mod:`twodof.design.cnf`; this module forms the
+loops, computes their figures with :mod:`twodof.design.frequency` (margins, bandwidths,
+Nyquist data) and analyses a co-simulated case from the parameters its FMUs run with
+(:func:`case_metrics`; :func:`twodof.analysis.qube_loop_metrics` reads them off a master and
+calls it).
 
 The loops are broken at the plant input, as for the Nyquist plots of Fig. 4 (``r = 0``):
 
@@ -10,7 +16,9 @@ The loops are broken at the plant input, as for the Nyquist plots of Fig. 4 (``r
 
 :func:`loop_metrics` computes gain, phase and stability margins, the crossover frequency
 and three −3 dB bandwidths (of ``T = L/(1 + L)``, of ``G_f·T`` and of a given closed-loop
-``r → y`` system); :func:`table2` collects them for the four controllers of Table II.
+``r → y`` system; the paper's "−3 dB" is the half-power level ``|H(0)|/√2`` here, see
+:func:`twodof.design.frequency.system_bandwidth`); :func:`table2` collects them for the four
+controllers of Table II; :func:`nyquist` gives the data of the Nyquist plots of Fig. 4.
 
 The observer input matters when the loop is cut
 -----------------------------------------------
@@ -39,20 +47,35 @@ observer pole ``F``, separation principle), but different margins. Only the
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
 from typing import Literal
 
 import control
 import numpy as np
-from scipy.optimize import brentq, minimize_scalar
 
 from twodof.design.cnf import CNFDesign, design_cnf
+from twodof.design.frequency import (
+    NyquistData,
+    control_response,
+    gain_margin,
+    log_grid,
+    nyquist_data,
+    phase_margin,
+    stability_margin,
+    system_bandwidth,
+)
+from twodof.models.cnf import STRUCTURED_NAMES
 from twodof.models.qube import QubeParameters
 
 __all__ = [
+    "CASE_METRICS",
     "FREQUENCY_GRID",
+    "case_metrics",
+    "cnf_design_from_parameters",
     "cnf_loop",
     "cnf_r_to_y",
     "loop_metrics",
+    "nyquist",
     "pd_loop",
     "pd_r_to_y",
     "plant_tf",
@@ -63,7 +86,11 @@ ObserverInput = Literal["plant", "controller"]
 
 #: Dense logarithmic frequency grid [rad/s] on which margins and bandwidths are searched
 #: (2000 points per decade from 1e-2 to 1e5 rad/s), then refined locally.
-FREQUENCY_GRID: np.ndarray = np.logspace(-2.0, 5.0, 7 * 2000 + 1)
+FREQUENCY_GRID: np.ndarray = log_grid(-2.0, 5.0, 2000)
+
+#: The figures :func:`case_metrics` reports per system.
+CASE_METRICS = ("gain_margin", "phase_margin_deg", "stability_margin", "crossover_frequency",
+                "bandwidth_T", "bandwidth_filtered", "bandwidth_r_to_y")
 
 def plant_tf(params: QubeParameters | None = None) -> control.StateSpace:
     """Plant from motor voltage ``v_m`` [V] to disc angle ``θ`` [rad] (eqs. 23–24).
@@ -273,67 +300,6 @@ def pd_r_to_y(Kp: float, Kd: float, omega_f: float, b: float = 1.0, c: float = 0
     return control.minreal(closed * reference_part, tol=1e-9, verbose=False)
 
 
-def _response(sys: control.LTI, w: np.ndarray | float) -> np.ndarray:
-    """Complex frequency response of a SISO system at ``s = jω``."""
-    return np.asarray(sys(1j * np.asarray(w, dtype=float)), dtype=complex).reshape(-1)
-
-
-def _gain_margin(L: control.LTI, w: np.ndarray, Lw: np.ndarray) -> float:
-    """Upper gain margin from the negative-real-axis crossings of ``L(jω)`` on ``w``.
-
-    A crossing is a sign change (or zero) of ``Im L`` between neighbouring grid points with
-    ``Re L < 0``, refined by ``brentq``. The margin is the smallest ``1/|L|`` over the
-    crossings with ``|L| < 1``; ``math.inf`` if there is none (the Nyquist curve never crosses
-    the negative real axis inside the grid, or only outside the unit circle).
-    """
-    im = Lw.imag
-    idx = np.flatnonzero((np.sign(im[:-1]) != np.sign(im[1:])) | (im[:-1] == 0.0))
-    margins = []
-    for i in idx:
-        if im[i] == 0.0:
-            w_pc = w[i]
-        else:
-            w_pc = brentq(lambda x: float(_response(L, x)[0].imag), w[i], w[i + 1],
-                          xtol=1e-12, rtol=1e-12)
-        value = _response(L, w_pc)[0]
-        if value.real < 0.0 and abs(value) < 1.0:
-            margins.append(1.0 / abs(value))
-    return min(margins) if margins else math.inf
-
-
-def _stability_margin(L: control.LTI, w: np.ndarray, Lw: np.ndarray) -> float:
-    """``min_ω |1 + L(jω)|`` on ``w``, refined by a bounded scalar minimizer in ``log ω``."""
-    distance = np.abs(1.0 + Lw)
-    i = int(np.argmin(distance))
-    lo, hi = np.log(w[max(i - 1, 0)]), np.log(w[min(i + 1, w.size - 1)])
-    best = float(distance[i])
-    if hi > lo:
-        res = minimize_scalar(lambda t: float(abs(1.0 + _response(L, math.exp(t))[0])),
-                              bounds=(lo, hi), method="bounded",
-                              options={"xatol": 1e-12})
-        best = min(best, float(res.fun))
-    return best
-
-
-def _bandwidth(H: control.LTI, w: np.ndarray = FREQUENCY_GRID) -> float:
-    """First frequency [rad/s] where ``|H(jω)|`` falls below ``|H(0)|/√2``.
-
-    Searched on the grid ``w`` and refined by ``brentq``. Returns NaN if ``|H(0)|`` is zero or
-    infinite, ``math.inf`` if ``|H|`` never falls below the threshold on the grid.
-    """
-    h0 = abs(complex(np.asarray(control.dcgain(H)).item()))
-    if not (math.isfinite(h0) and h0 > 0.0):
-        return math.nan
-    level = h0 / math.sqrt(2.0)
-    below = np.flatnonzero(np.abs(_response(H, w)) < level)
-    if below.size == 0:
-        return math.inf
-    i = int(below[0])
-    w_lo = w[i - 1] if i > 0 else 0.0
-    return float(brentq(lambda x: abs(_response(H, x)[0]) - level, w_lo, w[i],
-                        xtol=1e-13, rtol=1e-13))
-
-
 def loop_metrics(L: control.LTI, *, reference_filter: control.LTI | None = None,
                  closed_loop_r_to_y: control.LTI | None = None) -> dict[str, float]:
     """Frequency-domain figures of a SISO loop transfer ``L(s)``.
@@ -372,23 +338,43 @@ def loop_metrics(L: control.LTI, *, reference_filter: control.LTI | None = None,
         Every −3 dB bandwidth is the first frequency where ``|H(jω)| < |H(0)|/√2``.
     """
     w = FREQUENCY_GRID
-    Lw = _response(L, w)
-    _, pm, _, _, wc, _ = control.stability_margins(L)
+    Lw = control_response(L, w)
+    pm, wc = phase_margin(L)
     T = control.feedback(L, 1)
     out = {
-        "gain_margin": _gain_margin(L, w, Lw),
-        "phase_margin_deg": float(pm),
-        "stability_margin": _stability_margin(L, w, Lw),
-        "crossover_frequency": float(wc),
-        "bandwidth_T": _bandwidth(T),
+        "gain_margin": gain_margin(L, w, Lw),
+        "phase_margin_deg": pm,
+        "stability_margin": stability_margin(L, w, Lw),
+        "crossover_frequency": wc,
+        "bandwidth_T": system_bandwidth(T, w),
         "bandwidth_filtered": math.nan,
         "bandwidth_r_to_y": math.nan,
     }
     if reference_filter is not None:
-        out["bandwidth_filtered"] = _bandwidth(control.series(T, control.ss(reference_filter)))
+        out["bandwidth_filtered"] = system_bandwidth(
+            control.series(T, control.ss(reference_filter)), w)
     if closed_loop_r_to_y is not None:
-        out["bandwidth_r_to_y"] = _bandwidth(closed_loop_r_to_y)
+        out["bandwidth_r_to_y"] = system_bandwidth(closed_loop_r_to_y, w)
     return out
+
+
+def nyquist(L: control.LTI, w: np.ndarray = FREQUENCY_GRID) -> NyquistData:
+    """Nyquist data of a loop transfer (Fig. 4): the curve, its distance to −1, encirclements.
+
+    Parameters
+    ----------
+    L : control.LTI
+        Loop transfer at the cut (:func:`cnf_loop`, :func:`pd_loop`).
+    w : ndarray, shape (k,)
+        Grid [rad/s] (default :data:`FREQUENCY_GRID`).
+
+    Returns
+    -------
+    NyquistData
+        :func:`twodof.design.frequency.nyquist_data`; its ``min_distance`` is the
+        ``stability_margin`` of :func:`loop_metrics`.
+    """
+    return nyquist_data(L, w)
 
 
 def table2(design: CNFDesign | None = None, beta: float = 0.16,
@@ -429,3 +415,81 @@ def table2(design: CNFDesign | None = None, beta: float = 0.16,
         result[name] = loop_metrics(pd_loop(Kp, Kd, wf),
                                     closed_loop_r_to_y=pd_r_to_y(Kp, Kd, wf))
     return result
+
+
+def cnf_design_from_parameters(params: Mapping[str, float],
+                               plant: QubeParameters) -> CNFDesign:
+    """Rebuild a CNF design from a ``CNFController``'s parameters.
+
+    Parameters
+    ----------
+    params : mapping of str to float
+        The FMU's structured parameters by name
+        (:data:`twodof.models.cnf.STRUCTURED_NAMES`: gains ``K``, ``Kn``, ``Rs``, observer
+        ``L_R``, ``F``, ``G``, ``H`` and filter ``Tz``, ``Tp`` [s]).
+    plant : QubeParameters
+        The plant the design is for.
+
+    Returns
+    -------
+    CNFDesign
+        With the plant's matrices; ``P`` is NaN (not an FMU parameter) and ``poles`` those of
+        ``A − B K``.
+    """
+    A, B, C = plant.state_space()
+    g = {field: float(params[name]) for field, name in STRUCTURED_NAMES.items()}
+    K = np.array([g["K1"], g["K2"]])
+    return CNFDesign(
+        A=A, B=B, C=C, K=K, Rs=g["Rs"], P=np.full((2, 2), np.nan),
+        Kn=np.array([g["Kn1"], g["Kn2"]]), L_R=g["L_R"], F=g["F"], G=g["G"], H=g["H"],
+        filter_num=(g["Tz"], 1.0), filter_den=(g["Tp"], 1.0),
+        poles=np.linalg.eigvals(A - B @ K[None, :]),
+    )
+
+
+def case_metrics(controller: str, params: Mapping[str, float],
+                 plant: QubeParameters) -> dict[str, float]:
+    """Table II figures of a co-simulated case (loop broken at the plant input).
+
+    Parameters
+    ----------
+    controller : {"PDController", "CNFController"}
+        Model identifier of the case's controller FMU.
+    params : mapping of str to float
+        Its parameters as the case runs them (PD: ``Kp``, ``Kd``, ``omega_f``, ``b``, ``c``;
+        CNF: the structured names and ``beta``).
+    plant : QubeParameters
+        The plant FMU's parameters.
+
+    Returns
+    -------
+    dict of str to float
+        :data:`CASE_METRICS` of :func:`loop_metrics`: ``gain_margin`` [-],
+        ``phase_margin_deg`` [deg], ``stability_margin`` [-], ``crossover_frequency``,
+        ``bandwidth_T``, ``bandwidth_filtered`` (CNF only), ``bandwidth_r_to_y`` [rad/s]. The
+        CNF figures are given for the initial (``ρ = 0``) and the final (``ρ = −β``) system,
+        with the suffixes ``_initial`` and ``_final``.
+
+    Raises
+    ------
+    ValueError
+        For another controller.
+    """
+    p = params
+    if controller == "PDController":
+        L = pd_loop(p["Kp"], p["Kd"], p["omega_f"], plant)
+        ry = pd_r_to_y(p["Kp"], p["Kd"], p["omega_f"], p["b"], p["c"], plant)
+        metrics = loop_metrics(L, closed_loop_r_to_y=ry)
+        return {k: metrics[k] for k in CASE_METRICS if k != "bandwidth_filtered"}
+    if controller != "CNFController":
+        raise ValueError(f"controller must be 'PDController' or 'CNFController', "
+                         f"got {controller!r}")
+    design = cnf_design_from_parameters(p, plant)
+    gf = (design.filter_num, design.filter_den)
+    results: dict[str, float] = {}
+    for suffix, rho in (("initial", 0.0), ("final", -float(p["beta"]))):
+        metrics = loop_metrics(cnf_loop(design, rho),
+                               reference_filter=control.tf(*gf),
+                               closed_loop_r_to_y=cnf_r_to_y(design, rho))
+        results.update({f"{k}_{suffix}": metrics[k] for k in CASE_METRICS})
+    return results

@@ -96,8 +96,11 @@ when ``Σ22(τ)`` is singular at ``γ = σ``; ``γ > ‖D̂11‖`` iff ``Σ22(t)
 The sampled-data norm is then ``inf{γ > ‖D̂11‖ : K stabilizes P_e(γ), ‖P_e(γ) ∗ K‖∞ < γ}``,
 found by bisection on γ; each test is a discrete H∞ norm computed with slycot's ``ab13dd``
 (Bruinsma–Steinbuch two-step algorithm on the symplectic pencil, via
-:func:`discrete_hinf_norm`). The peak frequency is that of ``P_e(γ*) ∗ K`` in
-``[0, π/τ]`` rad/s: the lifted frequency, defined modulo the sampling frequency ``2π/τ``.
+:func:`~twodof.design.frequency.discrete_hinf_norm`, checked on a grid; the state-space
+norms :func:`discrete_hinf_norm`, :func:`continuous_hinf_norm` and
+:func:`max_singular_values` live in :mod:`twodof.design.frequency` and are re-exported
+here). The peak frequency is that of ``P_e(γ*) ∗ K`` in ``[0, π/τ]`` rad/s: the lifted
+frequency, defined modulo the sampling frequency ``2π/τ``.
 
 Fast sampling (the independent check)
 -------------------------------------
@@ -131,10 +134,14 @@ from dataclasses import dataclass, field, replace
 from typing import Any, NamedTuple
 
 import numpy as np
-import slycot  # type: ignore[import-untyped]
 from scipy.linalg import expm
 from scipy.optimize import minimize_scalar
 
+from twodof.design.frequency import (
+    continuous_hinf_norm,
+    discrete_hinf_norm,
+    max_singular_values,
+)
 from twodof.design.preview import (
     ALPHA_BOX,
     ALPHA_NOMINAL,
@@ -846,147 +853,6 @@ def close_loop(P: DiscretePlant, K2: K2Realization | Sequence[np.ndarray]
     C = np.hstack([Cz + Dzu @ Dk @ Cm, Dzu @ Ck])
     D = Dzw + Dzu @ Dk @ Dmw
     return A, B, C, D
-
-
-def discrete_hinf_norm(A: np.ndarray, B: np.ndarray, C: np.ndarray, D: np.ndarray,
-                       dt: float, tol: float = 1e-10) -> tuple[float, float]:
-    """Return the H∞ norm of a discrete system and its peak frequency (slycot ``ab13dd``).
-
-    ``ab13dd`` is the Bruinsma–Steinbuch two-step algorithm: the gain at a candidate
-    frequency, then the unit-circle eigenvalues of a symplectic pencil at that level; run
-    with equilibration, its peak is then polished by a local maximization of ``σ_max``.
-
-    Parameters
-    ----------
-    A, B, C, D : ndarray
-        Shapes ``(n, n)``, ``(n, m)``, ``(p, n)``, ``(p, m)``; ``A`` Schur stable.
-    dt : float
-        Sampling period [s].
-    tol : float
-        Relative accuracy of ``ab13dd``.
-
-    Returns
-    -------
-    gain : float
-        ``sup_θ σ_max(C (e^{jθ} − A)⁻¹ B + D)`` [-].
-    omega : float
-        Peak frequency ``θ/dt`` [rad/s], in ``[0, π/dt]``.
-    """
-    return _hinf(A, B, C, D, "D", tol, dt)
-
-
-def continuous_hinf_norm(A: np.ndarray, B: np.ndarray, C: np.ndarray, D: np.ndarray | None = None,
-                         tol: float = 1e-10) -> tuple[float, float]:
-    """Return the H∞ norm of a continuous system and its peak frequency (slycot ``ab13dd``).
-
-    Parameters
-    ----------
-    A, B, C : ndarray
-        Shapes ``(n, n)``, ``(n, m)``, ``(p, n)``; ``A`` Hurwitz.
-    D : ndarray, shape (p, m), optional
-        Zero by default.
-    tol : float
-        Relative accuracy.
-
-    Returns
-    -------
-    gain : float
-        ``sup_ω σ_max(C (jω − A)⁻¹ B + D)`` [-].
-    omega : float
-        Peak frequency [rad/s].
-    """
-    D = np.zeros((C.shape[0], B.shape[1])) if D is None else D
-    return _hinf(A, B, C, D, "C", tol, 1.0)
-
-
-def max_singular_values(A: np.ndarray, B: np.ndarray, C: np.ndarray, D: np.ndarray,
-                        theta: np.ndarray) -> np.ndarray:
-    """Return ``σ_max(C (e^{jθ} − A)⁻¹ B + D)`` of a discrete system on a frequency grid.
-
-    The largest eigenvalue of the small Gram matrix ``GᴴG`` (``n_w × n_w``) in closed form
-    for one or two inputs (the hot path of the K2 synthesis), by ``eigvalsh`` otherwise.
-
-    Parameters
-    ----------
-    A, B, C, D : ndarray
-        Shapes ``(n, n)``, ``(n, m)``, ``(p, n)``, ``(p, m)``.
-    theta : ndarray, shape (k,)
-        Frequencies [rad/sample].
-
-    Returns
-    -------
-    ndarray, shape (k,)
-        Gains [-].
-    """
-    n = A.shape[0]
-    z = np.exp(1j * theta)[:, None, None]
-    G = C @ np.linalg.solve(z * np.eye(n) - A, np.broadcast_to(B, (len(theta), *B.shape))) + D
-    if G.shape[2] == 1:
-        return np.sqrt(np.sum(np.abs(G[:, :, 0]) ** 2, axis=1))
-    if G.shape[2] == 2:
-        a = np.sum(np.abs(G[:, :, 0]) ** 2, axis=1)
-        c = np.sum(np.abs(G[:, :, 1]) ** 2, axis=1)
-        b = np.abs(np.sum(np.conj(G[:, :, 0]) * G[:, :, 1], axis=1))
-        return np.sqrt((a + c) / 2 + np.sqrt(((a - c) / 2) ** 2 + b**2))
-    H = np.conj(np.swapaxes(G, 1, 2))
-    gram = G @ H if G.shape[1] < G.shape[2] else H @ G  # the smaller of GGᴴ and GᴴG
-    return np.sqrt(np.clip(np.linalg.eigvalsh(gram)[:, -1], 0.0, None))
-
-
-def _hinf(A: np.ndarray, B: np.ndarray, C: np.ndarray, D: np.ndarray, dico: str, tol: float,
-          dt: float) -> tuple[float, float]:
-    """ab13dd with equilibration, checked on a frequency grid, the peak polished.
-
-    ``ab13dd`` alone can stop short of the maximum: by ~1e-7 (relative) on flat peaks, and
-    by 4e-4 on the near-flat responses that an H∞ optimization leaves (measured on the
-    synthesized K2: 1.25231 at 25.9 rad/s against 1.25275 at 98.3 rad/s). So the gain is
-    also evaluated on a grid (uniform in θ for discrete systems, log-spaced around the
-    poles for continuous ones; 2048 points, or 256 when both the inputs and the outputs
-    number more than 4, as in fast sampling, where each point costs an eigenvalue
-    problem), and the best of the two candidates is polished
-    by a local 1-D maximization of ``σ_max`` over the neighbouring grid interval (±0.01
-    rad/sample or ±1 % around ab13dd's own peak). All candidates are gains at a frequency,
-    so the largest is the best estimate.
-    """
-    A, B, C, D = (np.asarray(x, dtype=float) for x in (A, B, C, D))
-    n, m, p = A.shape[0], B.shape[1], C.shape[0]
-    if m == 0 or p == 0:
-        return 0.0, 0.0
-    jobd = "D" if np.any(D != 0) else "Z"
-    gain, f = slycot.ab13dd(dico, "I", "S", jobd, n, m, p, A, np.eye(n), B, C, D, tol)
-    gain, f = float(gain), float(f)
-    discrete = dico == "D"
-
-    def sigma(x: float) -> float:
-        s = complex(np.exp(1j * x)) if discrete else 1j * x
-        G = C @ np.linalg.solve(s * np.eye(n) - A, B) + D
-        return float(np.linalg.svd(G, compute_uv=False)[0])
-
-    if not n:
-        return gain, f / dt
-    points = 2048 if min(m, p) <= 4 else 256
-    if discrete:
-        grid = np.linspace(0.0, math.pi, points)
-        gains = max_singular_values(A, B, C, D, grid)
-    else:
-        poles = np.abs(np.linalg.eigvals(A))
-        w_lo = max(float(poles.min(initial=1.0)), 1e-6) / 100
-        w_hi = max(float(poles.max(initial=1.0)), 1.0) * 100
-        grid = np.geomspace(w_lo, w_hi, points)
-        gains = np.array([sigma(w) for w in grid])
-    k = int(np.argmax(gains))
-    windows = [(grid[max(k - 1, 0)], grid[min(k + 1, len(grid) - 1)])]
-    windows.append((max(f - 0.01, 0.0), min(f + 0.01, math.pi)) if discrete
-                   else (0.99 * f, 1.01 * f + 1e-9))
-    if gains[k] > gain:
-        gain, f = float(gains[k]), float(grid[k])
-    for lo, hi in windows:
-        if hi > lo:
-            best = minimize_scalar(lambda x: -sigma(x), bounds=(lo, hi), method="bounded",
-                                   options={"xatol": 1e-12 * max(1.0, hi)})
-            if -best.fun > gain:
-                gain, f = float(-best.fun), float(best.x)
-    return gain, f / dt
 
 
 def _spectral_radius(A: np.ndarray) -> float:
