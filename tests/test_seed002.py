@@ -167,3 +167,20 @@ def test_recalibrated_rs_with_x_d_leaves_an_offset() -> None:
     expected = (rs_recalibrated + beta * d.Kn[0]) / (d.K[0] + beta * d.Kn[0])  # 1.0316
     assert trace.y[-1] / 2.0 == pytest.approx(expected, rel=1e-3)
     assert trace.y[-1] / 2.0 - 1 > 0.03  # a 3 % offset instead of the bias it should remove
+
+
+def test_fig4_nyquist_curves_stay_outside_the_margin_circle_and_match_table2(results) -> None:
+    result, directory = results["qube_table2"]
+    m = result.metric_values
+    curves = {(case, label): data for case, loops in result.nyquist.items()
+              for label, data in loops.items()}
+    assert set(curves) == {("cnf", "ρ = 0"), ("cnf", "ρ = −β"), ("pd", "PD"),
+                           ("pd_retuned", "PD")}
+    for (case, label), data in curves.items():
+        metric = "stability_margin" + {"ρ = 0": "_initial", "ρ = −β": "_final"}.get(label, "")
+        # the curve's distance to −1 is Table II's stability margin (the same loop)
+        assert data.min_distance == pytest.approx(m[f"{case}.{metric}"], rel=1e-6)
+        # "the maximum sensitivities of all control systems are less than 2"
+        assert data.min_distance > 0.5
+        assert data.encirclements == 0  # a stable loop: no encirclement of −1
+    assert (directory / "qube_table2_nyquist.png").stat().st_size > 10_000

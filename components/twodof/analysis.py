@@ -32,12 +32,14 @@ from dataclasses import fields
 
 from twodof.cosim.master import Master
 from twodof.design.belt_analysis import BELT_GRID, BeltAnalysis, case_analysis
-from twodof.design.qube_analysis import case_metrics
+from twodof.design.frequency import NyquistData
+from twodof.design.qube_analysis import case_loops, case_metrics, nyquist
 from twodof.errors import ConfigError
 from twodof.models.belt import belt_from_code
 from twodof.models.qube import QubeParameters
 
-__all__ = ["BELT_GRID", "BeltAnalysis", "belt_loop_analysis", "qube_loop_metrics"]
+__all__ = ["BELT_GRID", "BeltAnalysis", "belt_loop_analysis", "qube_loop_metrics",
+           "qube_loop_nyquist"]
 
 
 def _component(master: Master, role: str, identifiers: tuple[str, ...]) -> str:
@@ -46,6 +48,32 @@ def _component(master: Master, role: str, identifiers: tuple[str, ...]) -> str:
             return comp.name
     raise ConfigError(f"needs a {role} FMU among {', '.join(identifiers)}",
                       key="analysis.kind", value="qube_loop")
+
+
+def _qube_case(master: Master) -> tuple[str, dict[str, float], QubeParameters]:
+    plant_name = _component(master, "plant", ("QubeServo2",))
+    plant_values = master.parameter_values(plant_name)
+    plant = QubeParameters(**{f.name: float(plant_values[f.name])
+                              for f in fields(QubeParameters)})
+    ctrl = _component(master, "controller", ("CNFController", "PDController"))
+    return (master.descriptions[ctrl].model_identifier, master.parameter_values(ctrl), plant)
+
+
+def qube_loop_nyquist(master: Master) -> dict[str, NyquistData]:
+    """Nyquist data of the loops of the case run by ``master`` (seed 002, Fig. 4).
+
+    Parameters
+    ----------
+    master : Master
+        As :func:`qube_loop_metrics`.
+
+    Returns
+    -------
+    dict of str to NyquistData
+        ``"PD"``, or ``"ρ = 0"`` and ``"ρ = −β"`` for the CNF
+        (:func:`twodof.design.qube_analysis.case_loops`).
+    """
+    return {label: nyquist(L) for label, L in case_loops(*_qube_case(master)).items()}
 
 
 def qube_loop_metrics(master: Master) -> dict[str, float]:
@@ -66,13 +94,7 @@ def qube_loop_metrics(master: Master) -> dict[str, float]:
         (of G_f·L/(1+L), CNF only) and ``bandwidth_r_to_y`` [rad/s]; CNF metrics end in
         ``_initial`` / ``_final`` (:func:`twodof.design.qube_analysis.case_metrics`).
     """
-    plant_name = _component(master, "plant", ("QubeServo2",))
-    plant_values = master.parameter_values(plant_name)
-    plant = QubeParameters(**{f.name: float(plant_values[f.name])
-                              for f in fields(QubeParameters)})
-    ctrl = _component(master, "controller", ("CNFController", "PDController"))
-    return case_metrics(master.descriptions[ctrl].model_identifier,
-                        master.parameter_values(ctrl), plant)
+    return case_metrics(*_qube_case(master))
 
 
 def belt_loop_analysis(master: Master, frequencies: Sequence[float] = ()) -> BeltAnalysis:

@@ -43,7 +43,7 @@ if TYPE_CHECKING:
     from twodof.result import Result
 
 __all__ = ["MARKER", "OutputDirectory", "TimeseriesWriter", "frequency_figure", "json_value",
-           "write_results"]
+           "nyquist_result_figure", "write_results"]
 
 #: Written into every output directory; a directory holding it may be replaced whole.
 MARKER = ".twodof-run"
@@ -238,6 +238,30 @@ def frequency_figure(result: Result) -> Figure:
         markers={"tracking |T|": markers})
 
 
+def nyquist_result_figure(result: Result) -> Figure:
+    """Draw seed 002's Fig. 4 from a result's loop analyses (``kind = "qube_loop"``).
+
+    Parameters
+    ----------
+    result : Result
+        A result with Nyquist data (``result.nyquist`` not empty).
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        One curve per loop of every case (``case`` or ``case, ρ = 0`` …).
+    """
+    from twodof.plotting import nyquist_figure
+
+    curves = {}
+    for case, loops in result.nyquist.items():
+        for label, data in loops.items():
+            curves[case if len(loops) == 1 else f"{case}, {label}"] = data
+    title = (f"{result.scenario.title or result.scenario.name}: Nyquist plots of the loops "
+             "at the plant input, r = 0 (seed 002, Fig. 4)")
+    return nyquist_figure(curves, title=title)
+
+
 def _write_frequency_responses(result: Result, out_dir: Path, formats: Sequence[str]
                                ) -> list[Path]:
     """``frequency_response.csv`` (long format) and a Fig. 11-like figure of the analyses."""
@@ -351,6 +375,10 @@ def write_results(result: Result, out_dir: Path, formats: Sequence[str] = ("png"
         files[-1].write_text(_paper_table(result))
     if result.analyses:
         files += _write_frequency_responses(result, out_dir, formats)
+    if result.nyquist:
+        fig = nyquist_result_figure(result)
+        files += [save_figure(fig, out_dir / f"{result.scenario.name}_nyquist.{fmt}")
+                  for fmt in formats]
     if result.frames and any(c.metrics is not None for c in result.cases):
         fig = result.plot()
         files += [save_figure(fig, out_dir / f"{result.scenario.name}.{fmt}")

@@ -23,8 +23,8 @@ if TYPE_CHECKING:
     from matplotlib.axes import Axes
     from matplotlib.figure import Figure
 
-__all__ = ["FIGURE_FORMATS", "frequency_response_figure", "new_figure", "save_figure",
-           "step_response_figure"]
+__all__ = ["FIGURE_FORMATS", "frequency_response_figure", "new_figure", "nyquist_figure",
+           "save_figure", "step_response_figure"]
 
 #: File formats a figure can be written in (``twodof run --format``).
 FIGURE_FORMATS = ("png", "svg", "pdf")
@@ -318,4 +318,56 @@ def frequency_response_figure(
         ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0), borderaxespad=0.0)
     axes[-1, 0].set_xlabel("frequency [rad/s]")
     fig.suptitle(textwrap.fill(title, 110), fontsize=10)
+    return fig
+
+
+def nyquist_figure(curves: Mapping[str, Any], *, title: str,
+                   margin_circle: float | None = 0.5,
+                   window: tuple[float, float, float, float] = (-3.0, 1.0, -2.5, 1.0)
+                   ) -> Figure:
+    """Nyquist plots: ``L(jω)`` for ω > 0 (solid) and ω < 0 (dotted), −1 and a margin circle.
+
+    Parameters
+    ----------
+    curves : mapping of str to NyquistData
+        Label → :class:`twodof.design.frequency.NyquistData`; each curve's point nearest −1
+        is marked and its distance ``min |1 + L|`` given in the legend.
+    title : str
+        Figure title (wrapped).
+    margin_circle : float or None
+        Radius [-] of the circle around −1 drawn dashed: ``|1 + L| = r`` is the maximum
+        sensitivity ``1/r`` (0.5: M_s = 2, the bound the paper states for every loop).
+    window : (float, float, float, float)
+        Real and imaginary limits ``(re_min, re_max, im_min, im_max)`` [-]: the curves of
+        loops with an integrator leave any finite window at low frequency.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
+    fig, ax = new_figure(figsize=(8, 6.5), layout="constrained")
+    for i, (label, data) in enumerate(curves.items()):
+        color = f"C{i % 10}"
+        L = np.asarray(data.response)
+        ax.plot(L.real, L.imag, "-", color=color, lw=1.4,
+                label=f"{label}: min |1 + L| = {data.min_distance:.3g} at "
+                      f"{data.w_min_distance:.3g} rad/s")
+        ax.plot(L.real, -L.imag, ":", color=color, lw=1.0)
+        point = complex(data.point_min_distance)
+        ax.plot([point.real], [point.imag], "o", color=color, mfc="none", ms=7)
+    if margin_circle:
+        phi = np.linspace(0.0, 2 * np.pi, 361)
+        ax.plot(-1 + margin_circle * np.cos(phi), margin_circle * np.sin(phi), "k--", lw=0.8,
+                label=f"|1 + L| = {margin_circle:g} (max. sensitivity {1 / margin_circle:g})")
+    ax.plot([-1.0], [0.0], "k+", ms=12, mew=2, label="critical point −1")
+    ax.axhline(0.0, color="0.6", lw=0.6)
+    ax.axvline(0.0, color="0.6", lw=0.6)
+    ax.set_xlim(window[0], window[1])
+    ax.set_ylim(window[2], window[3])
+    ax.set_aspect("equal", adjustable="box")
+    ax.set_xlabel("Re L(jω) [-]")
+    ax.set_ylabel("Im L(jω) [-]")
+    ax.grid(True, alpha=0.3)
+    ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=7, borderaxespad=0.0)
+    fig.suptitle(textwrap.fill(title, 90), fontsize=10)
     return fig

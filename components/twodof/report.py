@@ -165,7 +165,7 @@ def _rows(result: Result) -> list[tuple[str, str, str, str, str, str]]:
 
 
 def _section(path: Path, fmu_dir: Path | None) -> ReportSection:
-    from twodof.output import frequency_figure
+    from twodof.output import frequency_figure, nyquist_result_figure
     from twodof.runner import run_scenario
     from twodof.scenario import load_scenario
 
@@ -178,6 +178,8 @@ def _section(path: Path, fmu_dir: Path | None) -> ReportSection:
     if result.analyses:
         figures.append((f"{title}: frequency responses of the designs",
                         _png(frequency_figure(result))))
+    if result.nyquist:
+        figures.append((f"{title}: Nyquist plots (Fig. 4)", _png(nyquist_result_figure(result))))
     return ReportSection(paper=_paper_of(title), name=path.stem, title=title,
                          description=result.scenario.description.strip(),
                          figures=tuple(figures), rows=tuple(_rows(result)),

@@ -55,6 +55,9 @@ class Result:
         ``"<case>.<metric>" → unit``.
     analyses : dict
         Frequency analyses by case (``[analysis] kind = "belt_loop"``).
+    nyquist : dict
+        Per case, loop label → :class:`~twodof.design.frequency.NyquistData`
+        (``[analysis] kind = "qube_loop"``).
     files : list of Path
         Files written (empty until saved).
     """
@@ -66,6 +69,7 @@ class Result:
     quantities: dict[str, dict[str, Quantity]] = dataclasses.field(default_factory=dict)
     metric_units: dict[str, str | None] = dataclasses.field(default_factory=dict)
     analyses: dict[str, Any] = dataclasses.field(default_factory=dict)
+    nyquist: dict[str, dict[str, Any]] = dataclasses.field(default_factory=dict)
     files: list[Path] = dataclasses.field(default_factory=list)
 
     @property

@@ -70,6 +70,7 @@ from twodof.models.qube import QubeParameters
 __all__ = [
     "CASE_METRICS",
     "FREQUENCY_GRID",
+    "case_loops",
     "case_metrics",
     "cnf_design_from_parameters",
     "cnf_loop",
@@ -445,6 +446,38 @@ def cnf_design_from_parameters(params: Mapping[str, float],
         filter_num=(g["Tz"], 1.0), filter_den=(g["Tp"], 1.0),
         poles=np.linalg.eigvals(A - B @ K[None, :]),
     )
+
+
+def case_loops(controller: str, params: Mapping[str, float],
+               plant: QubeParameters) -> dict[str, control.LTI]:
+    """Loop transfers at the plant input of a co-simulated case (the curves of Fig. 4).
+
+    Parameters
+    ----------
+    controller : {"PDController", "CNFController"}
+        Model identifier of the case's controller FMU.
+    params : mapping of str to float
+        Its parameters as the case runs them.
+    plant : QubeParameters
+        The plant FMU's parameters.
+
+    Returns
+    -------
+    dict of str to control.LTI
+        PD: ``{"PD": L}``; CNF: ``{"ρ = 0": L_initial, "ρ = −β": L_final}``.
+
+    Raises
+    ------
+    ValueError
+        For another controller.
+    """
+    if controller == "PDController":
+        return {"PD": pd_loop(params["Kp"], params["Kd"], params["omega_f"], plant)}
+    if controller != "CNFController":
+        raise ValueError(f"controller must be 'PDController' or 'CNFController', "
+                         f"got {controller!r}")
+    design = cnf_design_from_parameters(params, plant)
+    return {"ρ = 0": cnf_loop(design, 0.0), "ρ = −β": cnf_loop(design, -float(params["beta"]))}
 
 
 def case_metrics(controller: str, params: Mapping[str, float],
