@@ -67,7 +67,8 @@ def report(fmu_dir: Path, thirdparty: Path, tmp_path_factory: pytest.TempPathFac
 
 def test_every_image_is_an_embedded_png(report) -> None:
     text, parsed = report
-    assert len(parsed.images) >= len(SCENARIOS)  # every scenario draws at least one figure
+    # every scenario draws at least one figure, and seed 000 has five design figures
+    assert len(parsed.images) >= len(SCENARIOS) + 5
     for src in parsed.images:
         assert src.startswith("data:image/png;base64,"), src[:40]
         assert base64.b64decode(src.split(",", 1)[1])[:8] == b"\x89PNG\r\n\x1a\n"
@@ -91,6 +92,10 @@ def test_every_scenario_and_paper_has_its_section(report) -> None:
         assert re.sub(r"[^a-z0-9]+", "-", path.stem.lower()) in parsed.ids
     for seed in PAPERS:
         assert f"paper-{seed}" in parsed.ids
+    assert "design-000" in parsed.ids
+    for figure in ("Fig. 2", "Fig. 8", "Fig. 9", "Fig. 10", "Fig. 15 (robustness)",
+                   "Nyquist plots (Fig. 4)"):
+        assert figure in text
     # the paper's value beside ours, and a verdict computed from the two
     assert "<td>settling_time</td>" in text and "differs (+" in text and "agrees (" in text
     assert "twodof report --out X" in text  # the provenance names the command

@@ -277,6 +277,7 @@ def frequency_response_figure(
     title: str,
     bounds: Mapping[str, tuple[str, np.ndarray]] | None = None,
     markers: Mapping[str, Mapping[str, tuple[np.ndarray, np.ndarray]]] | None = None,
+    vlines: Mapping[str, Mapping[str, float]] | None = None,
 ) -> Figure:
     """Magnitude plots in dB, one panel per quantity, one line per structure.
 
@@ -293,6 +294,9 @@ def frequency_response_figure(
     markers : mapping, optional
         Panel title → {label → (frequencies, magnitudes)} drawn as markers (e.g. gains
         measured by co-simulation).
+    vlines : mapping, optional
+        Panel title → {label → frequency [rad/s]} drawn as dotted vertical lines (a bound,
+        or the paper's printed value of a frequency).
 
     Returns
     -------
@@ -313,6 +317,10 @@ def frequency_response_figure(
         for label, (w, mag) in (markers or {}).get(name, {}).items():
             ax.semilogx(w, 20 * np.log10(mag), "o", mfc="none",
                         color=colors.get(label.split(" ")[0], "k"), label=label)
+        for i, (label, where) in enumerate((vlines or {}).get(name, {}).items()):
+            if where is not None and np.isfinite(where):
+                ax.axvline(where, ls=(0, (1, 1 + i)), lw=1.0, color=f"C{(i + 5) % 10}",
+                           label=label)
         ax.set_ylabel(f"{name} [dB]")
         ax.grid(True, which="both", alpha=0.3)
         ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0), borderaxespad=0.0)

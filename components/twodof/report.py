@@ -1,10 +1,11 @@
 """``twodof report``: run every shipped scenario and write one self-contained HTML report.
 
-Per paper (the seed a scenario's title names, ``(seed 001, Fig. 5)``): each scenario's
-description, its figures inline (PNG as ``data:`` URIs), and a table of its figures with
-the paper's printed value beside ours where the scenario states one (``[paper]`` tables)
-and the relative difference. A last section gives the versions, the platform, the command
-and the wall time that produced it. Nothing is fetched: the file opens offline.
+Per paper (the seed a scenario's title names, ``(seed 001, Fig. 5)``): the design figures
+(:mod:`twodof.design_figures`), then each scenario's description, its figures inline (PNG
+as ``data:`` URIs), and a table of its figures with the paper's printed value beside ours
+where the scenario states one (``[paper]`` tables) and the relative difference. A last
+section gives the versions, the platform, the command and the wall time that produced it.
+Nothing is fetched: the file opens offline.
 """
 
 from __future__ import annotations
@@ -198,13 +199,22 @@ def _versions() -> list[tuple[str, str]]:
     return out
 
 
+def _figure(caption: str, png: bytes) -> str:
+    data = base64.b64encode(png).decode("ascii")
+    return (f'<figure><img src="data:image/png;base64,{data}" alt="{html.escape(caption)}">'
+            f"<figcaption>{html.escape(caption)}</figcaption></figure>")
+
+
 def _anchor(text: str) -> str:
     return re.sub(r"[^a-z0-9]+", "-", text.lower()).strip("-")
 
 
-def _html(sections: Sequence[ReportSection], command: str, seconds: float) -> str:
+def _html(sections: Sequence[ReportSection], command: str, seconds: float,
+          designs: dict[str, list[tuple[str, bytes]]] | None = None) -> str:
     e = html.escape
-    papers = [p for p in (*PAPERS, OTHER) if any(s.paper == p for s in sections)]
+    designs = designs or {}
+    papers = [p for p in (*PAPERS, OTHER)
+              if any(s.paper == p for s in sections) or p in designs]
     out = ["<!DOCTYPE html>", '<html lang="en"><head><meta charset="utf-8">',
            f"<title>twodof {e(__version__)}: reproduction report</title>",
            f"<style>{_STYLE}</style></head><body>",
@@ -216,6 +226,8 @@ def _html(sections: Sequence[ReportSection], command: str, seconds: float) -> st
     for paper in papers:
         heading = f"Seed {paper}: {PAPERS[paper]}" if paper in PAPERS else "Other scenarios"
         out.append(f'<li><a href="#paper-{paper}">{e(heading)}</a><ul>')
+        if designs.get(paper):
+            out.append(f'<li><a href="#design-{paper}">the design</a></li>')
         for s in sections:
             if s.paper == paper:
                 out.append(f'<li><a href="#{_anchor(s.name)}">{e(s.name)}</a></li>')
@@ -224,14 +236,13 @@ def _html(sections: Sequence[ReportSection], command: str, seconds: float) -> st
     for paper in papers:
         heading = f"Seed {paper}: {PAPERS[paper]}" if paper in PAPERS else "Other scenarios"
         out.append(f'<h2 id="paper-{paper}">{e(heading)}</h2>')
+        if designs.get(paper):
+            out.append(f'<h3 id="design-{paper}">The design</h3>')
+            out.extend(_figure(caption, png) for caption, png in designs[paper])
         for s in (s for s in sections if s.paper == paper):
             out.append(f'<h3 id="{_anchor(s.name)}">{e(s.name)}: {e(s.title)}</h3>')
             out.append(f'<p class="desc">{e(s.description)}</p>')
-            for caption, png in s.figures:
-                data = base64.b64encode(png).decode("ascii")
-                out.append(f'<figure><img src="data:image/png;base64,{data}" '
-                           f'alt="{e(caption)}"><figcaption>{e(caption)}</figcaption>'
-                           "</figure>")
+            out.extend(_figure(caption, png) for caption, png in s.figures)
             out.append("<table><thead><tr><th>case</th><th>metric</th><th>twodof</th>"
                        "<th>paper</th><th>unit</th><th>verdict</th></tr></thead><tbody>")
             for case, metric, ours, printed, unit, verdict in s.rows:
@@ -284,7 +295,11 @@ def write_report(out_dir: Path, scenarios: Sequence[Path] | None = None,
         if progress is not None:
             progress(path.stem)
         sections.append(_section(path, fmu_dir))
-    text = _html(sections, command, time.perf_counter() - start)
+    from twodof.design_figures import design_figures
+
+    designs = {paper: [(caption, _png(fig)) for caption, fig in figures]
+               for paper, figures in design_figures().items()}
+    text = _html(sections, command, time.perf_counter() - start, designs)
     target = out_dir / REPORT_FILE
     partial = target.with_name(f".{REPORT_FILE}.partial")
     partial.write_text(text, encoding="utf-8")

@@ -13,8 +13,9 @@ a design and a plant, with the frequency tools of :mod:`twodof.design.frequency`
   parameters its FMUs run with (:func:`twodof.analysis.belt_loop_analysis` reads them off a
   master and calls it), as a :class:`BeltAnalysis` on :data:`BELT_GRID`.
 
-The structure functions were defined in :mod:`twodof.design.belt` before; they are still
-importable from there.
+* :func:`design_curves` — the magnitude curves of the design figures (Figs. 2, 8, 9, 10);
+* :func:`robust_stability_vs_omega_psi` — ``‖W_u Ω_DS‖∞`` against the switching breakpoint
+  ω_ψ (Fig. 15's "degradation in robust stability").
 
 Sign convention throughout: negative feedback, ``u = K (r − y)``, loops ``1 + P K``.
 """
@@ -51,9 +52,12 @@ from twodof.models.switching import K_LENGTH
 __all__ = [
     "BELT_GRID",
     "BeltAnalysis",
+    "DesignCurves",
     "belt_metrics",
     "case_analysis",
+    "design_curves",
     "loop_responses",
+    "robust_stability_vs_omega_psi",
     "structure_interconnection",
     "structure_responses",
 ]
@@ -423,3 +427,103 @@ def _psi(w: np.ndarray, omega_psi: float, response: Any) -> dict[str, np.ndarray
     one = np.ones(w.size, dtype=complex)
     return {"double_loop": one, "reference_feedforward": 0 * one,
             "dynamic_switching": response(control.tf([omega_psi], [1.0, omega_psi]))}
+
+
+@dataclasses.dataclass(frozen=True)
+class DesignCurves:
+    """Magnitudes of the seed-000 design figures on one grid.
+
+    Attributes
+    ----------
+    frequency : ndarray, shape (F,)
+        [rad/s] Grid.
+    plants : dict of str to ndarray
+        Fig. 2: ``|P(jω)|`` [(rad/s)/A] of each named belt and ``|P_n|``.
+    inner_loops : dict of str to ndarray
+        Fig. 8: ``|P_K| = |P (1 + K P_n)/(1 + P K)|`` [(rad/s)/A] per belt, and ``|P_n|``.
+    outer_loop : dict of str to ndarray
+        Fig. 9: ``|T̂_CK| = |P_n C/(1 + P_n C)|`` and ``|S_C| = |1/(1 + P_n C)|`` [-].
+    switching : dict of str to ndarray
+        Fig. 10: ``|1 + P_n C|`` (disturbance rejection: > 1 below the upper bound of ω_ψ)
+        and ``|1 + P_n C/((1 + P_n C) P_n K)|`` (eq. 20: > 1 above the lower bound) [-].
+    omega_R : dict of str to float
+        [rad/s] ω_R per belt (:func:`belt_metrics`, ε = 0.1).
+    """
+
+    frequency: np.ndarray
+    plants: dict[str, np.ndarray]
+    inner_loops: dict[str, np.ndarray]
+    outer_loop: dict[str, np.ndarray]
+    switching: dict[str, np.ndarray]
+    omega_R: dict[str, float]
+
+
+def design_curves(design: BeltDesign, plants: Mapping[str, Any],
+                  w: np.ndarray | None = None) -> DesignCurves:
+    """Compute the curves of Figs. 2, 8, 9 and 10 for a design and some belts.
+
+    Parameters
+    ----------
+    design : BeltDesign
+        Supplies ``P_n``, ``K`` and ``C``.
+    plants : mapping of str to control LTI
+        True plants current [A] → speed [rad/s] by name (``tight``, ``loose``).
+    w : ndarray, optional
+        [rad/s] Grid (default 1e-1 … 1e5, 100 points per decade).
+
+    Returns
+    -------
+    DesignCurves
+    """
+    w = log_grid(-1, 5, 100) if w is None else np.asarray(w, dtype=float)
+    pn, k, c = (frequency_response(sys, w) for sys in (design.Pn, design.K, design.C))
+    responses = {name: frequency_response(P, w) for name, P in plants.items()}
+    metrics = belt_metrics(design, dict(plants))
+    return DesignCurves(
+        frequency=w,
+        plants={**{f"P {name}": np.abs(p) for name, p in responses.items()},
+                "P_n": np.abs(pn)},
+        inner_loops={**{f"P_K {name}": np.abs(p * (1 + k * pn) / (1 + p * k))
+                        for name, p in responses.items()}, "P_n": np.abs(pn)},
+        outer_loop={"T̂_CK": np.abs(pn * c / (1 + pn * c)), "S_C": np.abs(1 / (1 + pn * c))},
+        switching={"|1 + P_n C|": np.abs(1 + pn * c),
+                   "|1 + P_n C/((1 + P_n C) P_n K)|": np.abs(1 + pn * c / ((1 + pn * c)
+                                                                           * pn * k))},
+        omega_R={name: float(metrics[f"omega_R.{name}"]) for name in plants})
+
+
+def robust_stability_vs_omega_psi(design: BeltDesign, omega_psis: Sequence[float] | np.ndarray,
+                                  w: np.ndarray | None = None) -> np.ndarray:
+    """``‖W_u Ω_DS‖∞`` of the dynamic-switching structure for each breakpoint ω_ψ.
+
+    ``Ω_DS = Ω_K + ψ P_n C/((1 + P_n K)(1 + P_n C))`` with ``ψ = ω_ψ/(s + ω_ψ)`` (eq. 23):
+    robust stability against ``P = P_n (1 + W_u Δ)``, ``‖Δ‖∞ ≤ 1``, needs a value < 1. It
+    grows from ``‖W_u Ω_K‖∞`` (ω_ψ → 0, reference feedforward) towards ``‖W_u Ω_CK‖∞``
+    (ω_ψ → ∞, double loop).
+
+    Parameters
+    ----------
+    design : BeltDesign
+        The design.
+    omega_psis : sequence of float
+        [rad/s] Breakpoints.
+    w : ndarray, optional
+        [rad/s] Grid of the H∞ search (default as :func:`belt_metrics`).
+
+    Returns
+    -------
+    ndarray, shape (len(omega_psis),)
+        ``‖W_u Ω_DS‖∞`` [-], refined off the grid as :func:`belt_metrics` does.
+    """
+    w = log_grid(-3, 7, 200) if w is None else np.asarray(w, dtype=float)
+    Pn, K, C = design.Pn, design.K, design.C
+    out = []
+    for omega_psi in omega_psis:
+        def weighted(wv: np.ndarray, omega_psi: float = float(omega_psi)) -> np.ndarray:
+            pn, k, c = (frequency_response(sys, wv) for sys in (Pn, K, C))
+            psi = frequency_response(_psi_tf("dynamic_switching", omega_psi), wv)
+            omega = pn * k / (1 + pn * k) + psi * pn * c / ((1 + pn * k) * (1 + pn * c))
+            return frequency_response(WU, wv) * omega
+
+        out.append(hinf_norm(weighted, w)[0])
+    return np.array(out)
