@@ -158,8 +158,12 @@ def step_response_figure(
                         else (None, 1.0))
     shown = [c for c in components if any(c in f for f in frames.values())]
     parts = {c: convert(_unit(quantities, c), units.get(c)) for c in shown}
-    panels = ["y", *(["e"] if error else []), *(["u"] if effort else []),
-              *(["parts"] if shown else [])]
+    # one panel per unit among the extra signals (Fig. 13: u_ref, u_fb in A, y_ref in rad/s)
+    groups: dict[str | None, list[str]] = {}
+    for name in shown:
+        groups.setdefault(parts[name][0], []).append(name)
+    part_panels = {f"parts{i}": names for i, names in enumerate(groups.values())}
+    panels = ["y", *(["e"] if error else []), *(["u"] if effort else []), *part_panels]
     ratios = [3] + [2] * (len(panels) - 1)
     fig, axes = new_figure(nrows=len(panels), ncols=1, sharex=True,
                            figsize=(10, 3 + 1.6 * len(panels)), layout="constrained",
@@ -192,11 +196,12 @@ def step_response_figure(
         if effort:
             drawn["u"] = u_factor * frame[effort].to_numpy()
             ax["u"].step(t, drawn["u"], where="pre", lw=1.0, color=color, ls=ls)
-        for style, name in zip(LINE_STYLES, shown, strict=False):
-            if name in frame and not gone:  # parts of a diverged run tell nothing more
-                values = parts[name][1] * frame[name].to_numpy()
-                ax["parts"].step(t, values, where="pre", ls=style, lw=1.0, color=color)
-                panel["parts"].kept.append(values)
+        for key, names in part_panels.items():
+            for style, name in zip(LINE_STYLES, names, strict=False):
+                if name in frame and not gone:  # parts of a diverged run tell nothing more
+                    values = parts[name][1] * frame[name].to_numpy()
+                    ax[key].step(t, values, where="pre", ls=style, lw=1.0, color=color)
+                    panel[key].kept.append(values)
         for name, values in drawn.items():
             panel[name].curves[case] = values
             if gone:
@@ -214,22 +219,18 @@ def step_response_figure(
                            f"{_unit_text(y_unit)}".strip())
     if effort:
         ax["u"].set_ylabel(_label(quantities, effort, u_unit if u_factor != 1.0 else None))
-    if shown:
-        part_units = {unit for unit, _ in parts.values()}
-        if len(shown) == 1:
-            only = shown[0]
-            ax["parts"].set_ylabel(_label(quantities, only,
-                                          parts[only][0] if parts[only][1] != 1.0 else None))
+    for key, names in part_panels.items():
+        if len(names) == 1:
+            only = names[0]
+            ax[key].set_ylabel(_label(quantities, only,
+                                      parts[only][0] if parts[only][1] != 1.0 else None))
         else:
-            common = part_units.pop() if len(part_units) == 1 else None
-            ax["parts"].set_ylabel(f"control parts\n{_unit_text(common)}".strip()
-                                   if common else "control parts\n(mixed units)")
+            ax[key].set_ylabel(f"control parts\n{_unit_text(parts[names[0]][0])}".strip())
         # line style names the part; the colour is the case's, as in the first panel
-        for style, name in zip(LINE_STYLES, shown, strict=False):
-            ax["parts"].plot([], [], ls=style, color="0.3", lw=1.0, label=name)
-        ax["parts"].legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=7,
-                           borderaxespad=0.0, title="colours: cases above",
-                           title_fontsize=7)
+        for style, name in zip(LINE_STYLES, names, strict=False):
+            ax[key].plot([], [], ls=style, color="0.3", lw=1.0, label=name)
+        ax[key].legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=7,
+                       borderaxespad=0.0, title="colours: cases above", title_fontsize=7)
     ax["y"].legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=7,
                    borderaxespad=0.0)
     for a in axes[:, 0]:
