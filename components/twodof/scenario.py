@@ -56,12 +56,14 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from twodof import scenario_keys as keys
 from twodof.cosim.master import Component, Connection, Loop
 from twodof.cosim.signals import Source, source_from_spec
 from twodof.design.registry import DESIGNS, apply_design
 from twodof.errors import ConfigError, did_you_mean
 from twodof.fmu.builder import BACKENDS, BUILTIN_FMUS, DEFAULT_BACKEND, ensure_fmu
 from twodof.locations import default_fmu_dir
+from twodof.scenario_keys import ANALYSES, METRIC_KINDS
 from twodof.thirdparty import THIRDPARTY_PREFIX, thirdparty_fmu
 
 _log = logging.getLogger("twodof")
@@ -69,17 +71,16 @@ _log = logging.getLogger("twodof")
 __all__ = ["Case", "MetricsSpec", "PlotSpec", "Scenario", "default_fmu_dir", "load_case",
            "load_scenario", "override_path"]
 
-_TOP_KEYS = ("title", "description", "simulation", "fmus", "sources", "connections",
-             "record", "metrics", "analysis", "paper", "plot", "cases")
-_SIMULATION_KEYS = ("step", "stop_time", "start_time", "order", "limits", "backend", "engine")
-_FMU_KEYS = ("fmu", "role", "period", "design", "parameters", "ports")
-_CONNECTION_KEYS = ("from", "to", "scale", "offset")
-_METRICS_KEYS = ("kind", "reference", "output", "effort", "band", "start", "frequencies")
-METRIC_KINDS = ("step", "tracking", "frequency_response")
-_ANALYSIS_KEYS = ("kind",)
-ANALYSES = ("qube_loop", "belt_loop")
-_CASE_KEYS = tuple(k for k in _TOP_KEYS if k not in ("cases", "plot"))
-_PLOT_KEYS = ("time_min", "time_max", "components", "error")
+# The accepted keys of each table, and their defaults, are those of twodof.scenario_keys
+# (from which the documentation's scenario reference is generated, too).
+_TOP_KEYS = keys.TOP.names
+_SIMULATION_KEYS = keys.SIMULATION.names
+_FMU_KEYS = keys.FMUS.names
+_CONNECTION_KEYS = keys.CONNECTIONS.names
+_METRICS_KEYS = keys.METRICS.names
+_ANALYSIS_KEYS = keys.ANALYSIS.names
+_CASE_KEYS = keys.CASES.names
+_PLOT_KEYS = keys.PLOT.names
 
 
 @dataclass(frozen=True)
@@ -269,7 +270,7 @@ def _components(data: Mapping[str, Any], base_dir: Path, fmu_dir: Path,
         components.append(Component(
             name=name,
             fmu=_resolve_fmu(spec["fmu"], f"{where}fmu", base_dir, fmu_dir, backend),
-            role=spec.get("role", "plant"),
+            role=spec.get("role", keys.FMUS.default("role")),
             period=period,
             parameters=dict(parameters),
             key=f"fmus.{name}",
@@ -344,7 +345,7 @@ def _connections(data: Mapping[str, Any]) -> list[Connection]:
                 raise ConfigError("must be a signal name such as 'plant.theta'",
                                   key=f"{key}.{end}", value=item.get(end))
         scale = _number(item, "scale", f"{key}.") if "scale" in item else None
-        offset = _number(item, "offset", f"{key}.", 0.0)
+        offset = _number(item, "offset", f"{key}.", keys.CONNECTIONS.default("offset"))
         for name, value in (("scale", scale), ("offset", offset)):
             if value is not None and not math.isfinite(value):
                 raise ConfigError("must be finite", key=f"{key}.{name}", value=value)
@@ -357,7 +358,7 @@ def _metrics(data: Mapping[str, Any]) -> MetricsSpec | None:
         return None
     spec = _table(data["metrics"], "metrics")
     _unknown_keys(spec, _METRICS_KEYS, "metrics.")
-    kind = spec.get("kind", "step")
+    kind = spec.get("kind", keys.METRICS.default("kind"))
     if kind not in METRIC_KINDS:
         raise ConfigError(f"unknown metrics kind (kinds: {', '.join(METRIC_KINDS)})",
                           key="metrics.kind", value=kind)
@@ -378,10 +379,10 @@ def _metrics(data: Mapping[str, Any]) -> MetricsSpec | None:
             raise ConfigError("must be a list of angular frequencies > 0 [rad/s]",
                               key="metrics.frequencies", value=raw)
         frequencies = tuple(float(f) for f in raw)
-    start = _number(spec, "start", "metrics.", 0.0)
+    start = _number(spec, "start", "metrics.", keys.METRICS.default("start"))
     if not math.isfinite(start):
         raise ConfigError("must be finite", key="metrics.start", value=start)
-    band = _number(spec, "band", "metrics.", 0.02)
+    band = _number(spec, "band", "metrics.", keys.METRICS.default("band"))
     if not 0.0 < band < 1.0:
         raise ConfigError("must lie in (0, 1)", key="metrics.band", value=band)
     return MetricsSpec(reference=str(names["reference"]), output=str(names["output"]),
@@ -409,7 +410,7 @@ def _plot(data: Mapping[str, Any]) -> PlotSpec:
     if not isinstance(components, list) or not all(isinstance(c, str) for c in components):
         raise ConfigError("must be a list of signal names", key="plot.components",
                           value=components)
-    error = spec.get("error", False)
+    error = spec.get("error", keys.PLOT.default("error"))
     if not isinstance(error, bool):
         raise ConfigError("must be true or false", key="plot.error", value=error)
     return PlotSpec(None if math.isinf(time_max) else time_max, tuple(components),
@@ -442,7 +443,7 @@ def _backend(simulation: Mapping[str, Any], override: str | None) -> str:
             raise ConfigError(f"must be one of {', '.join(BACKENDS)}", key="--backend",
                               value=override)
         return override
-    chosen = simulation.get("backend", DEFAULT_BACKEND)
+    chosen = simulation.get("backend", keys.SIMULATION.default("backend"))
     if chosen not in BACKENDS:
         raise ConfigError(f"must be one of {', '.join(BACKENDS)} (native: the C99 FMUs; "
                           f"python: the pythonfmu reference)", key="simulation.backend",
@@ -459,7 +460,7 @@ def _engine(simulation: Mapping[str, Any]) -> str:
     """``simulation.engine``: who steps the ticks (compiled loop, Python loop, or auto)."""
     from twodof.cosim.kernel import ENGINES
 
-    chosen = simulation.get("engine", "auto")
+    chosen = simulation.get("engine", keys.SIMULATION.default("engine"))
     if chosen not in ENGINES:
         hint = did_you_mean(str(chosen), ENGINES)
         raise ConfigError(f"must be one of {', '.join(ENGINES)} (auto: the compiled loop "
@@ -482,8 +483,9 @@ def _case(name: str, data: Mapping[str, Any], base_dir: Path, fmu_dir: Path,
         step=_number(simulation, "step", "simulation."),
         stop_time=_number(simulation, "stop_time", "simulation."),
         sources=_sources(data),
-        start_time=_number(simulation, "start_time", "simulation.", 0.0),
-        order=_order(simulation.get("order", "gauss-seidel")),
+        start_time=_number(simulation, "start_time", "simulation.",
+                           keys.SIMULATION.default("start_time")),
+        order=_order(simulation.get("order", keys.SIMULATION.default("order"))),
         record=tuple(record),
         limits=_limits(simulation),
         engine=_engine(simulation),

@@ -32,6 +32,7 @@ import dataclasses
 import difflib
 import math
 from collections.abc import Mapping, Sequence
+from types import MappingProxyType
 from typing import Any, ClassVar, Literal
 
 import numpy as np
@@ -41,6 +42,7 @@ from twodof.errors import did_you_mean
 from twodof.models import signal_source as shapes
 
 __all__ = [
+    "SOURCE_KINDS",
     "SWITCH_RTOL",
     "Constant",
     "SCurve",
@@ -492,6 +494,10 @@ class Constant(Source):
 # --------------------------------------------------------------------------- factory
 
 _KINDS: dict[str, type[Source]] = {cls.kind: cls for cls in (Step, SCurve, Sines, Table, Constant)}
+
+#: Source classes by the ``kind`` a spec names, in the order messages list them; a spec's
+#: other keys are the class's fields (the scenario reference is generated from them).
+SOURCE_KINDS: Mapping[str, type[Source]] = MappingProxyType(_KINDS)
 
 
 def _quoted(names: Sequence[str]) -> str:

@@ -1,0 +1,121 @@
+"""The documentation site builds with warnings as errors, and its generated pages are whole.
+
+One build (``python3 -m sphinx -W --keep-going -b html components/docs OUT``, as a reader
+would run it) for the module; then the generated FMU reference names every variable of every
+built-in FMU in its row, the scenario reference every key of every section of
+:mod:`twodof.scenario_keys` with its type, default and meaning, and the API index every
+module of the package that is not left out. README's relative links all lead to files.
+"""
+
+from __future__ import annotations
+
+import html
+import importlib.util
+import re
+import runpy
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from twodof.fmu.builder import BUILTIN_FMUS
+from twodof.models.components import interface
+from twodof.scenario_keys import SECTIONS, SOURCE_KIND, source_sections
+
+ROOT = Path(__file__).resolve().parent.parent
+DOCS = ROOT / "components" / "docs"
+sys.path.insert(0, str(DOCS / "_ext"))
+
+from docgen_api import plan_modules  # noqa: E402  (the generator, from the docs' _ext)
+from docgen_fmus import table_id as fmu_table_id  # noqa: E402
+from docgen_scenario import table_id as keys_table_id  # noqa: E402
+
+BUILD_TIMEOUT = 300  # [s] a build takes about 40 s on 2 cores; this only stops a hang
+
+
+@pytest.fixture(scope="module")
+def site(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """Build the site once into a fresh directory; fail with Sphinx's own messages."""
+    if importlib.util.find_spec("sphinx") is None:  # installed by the [test] extra
+        pytest.fail(f"sphinx is not installed for {sys.executable} (pip install -e '.[docs]')")
+    out = tmp_path_factory.mktemp("site")
+    proc = subprocess.run([sys.executable, "-m", "sphinx", "-W", "--keep-going", "-b", "html",
+                           str(DOCS), str(out)], cwd=ROOT, capture_output=True, text=True,
+                          timeout=BUILD_TIMEOUT, check=False)
+    assert proc.returncode == 0, proc.stderr[-8000:] or proc.stdout[-4000:]
+    return out
+
+
+def _table(page: Path, table_id: str) -> list[list[str]]:
+    """Return the rows (cell texts, markup removed) of the table ``table_id`` on ``page``."""
+    text = page.read_text(encoding="utf-8")
+    match = re.search(rf'<table[^>]*\bid="{re.escape(table_id)}"[^>]*>(.*?)</table>', text,
+                      re.DOTALL)
+    assert match, f"no table {table_id!r} on {page.name}"
+    rows = []
+    for row in re.findall(r"<tr[^>]*>(.*?)</tr>", match.group(1), re.DOTALL):
+        cells = re.findall(r"<t[dh][^>]*>(.*?)</t[dh]>", row, re.DOTALL)
+        rows.append([" ".join(html.unescape(re.sub(r"<[^>]+>", "", c)).split())
+                     for c in cells])
+    return rows
+
+
+def _plain(rst: str) -> str:
+    """Return the text a reST cell of the generators renders as (literals, escapes)."""
+    return " ".join(re.sub(r"\\(.)", r"\1", rst.replace("``", "")).split())
+
+
+def test_every_variable_of_every_builtin_fmu_has_its_row(site: Path) -> None:
+    index = (site / "_generated" / "fmus" / "index.html").read_text(encoding="utf-8")
+    for fmu in BUILTIN_FMUS:
+        assert f"{fmu}.html" in index, fmu
+        rows = _table(site / "_generated" / "fmus" / f"{fmu}.html", fmu_table_id(fmu))
+        assert rows[0][:3] == ["variable", "vr", "causality"]
+        variables = interface(fmu).variables()
+        assert [r[0] for r in rows[1:]] == [v.name for v in variables], fmu
+        for row, var in zip(rows[1:], variables, strict=True):
+            assert row[1:4] == [str(var.vr), var.causality, var.type], (fmu, var.name)
+            assert row[7].startswith(var.spec.description), (fmu, var.name)
+
+
+def test_every_scenario_key_has_its_row_with_type_default_and_meaning(site: Path) -> None:
+    page = site / "_generated" / "scenario_keys.html"
+    tables = [(keys_table_id(s), s.keys) for s in SECTIONS]
+    tables.append(("sources-kind", (SOURCE_KIND,)))
+    tables += [(keys_table_id(s, sources=True), s.keys) for s in source_sections()]
+    for table_id, keys in tables:
+        rows = _table(page, table_id)
+        assert rows[0] == ["key", "type", "default", "meaning"]
+        assert [r[0] for r in rows[1:]] == [k.name for k in keys], table_id
+        for row, key in zip(rows[1:], keys, strict=True):
+            default = "required" if key.required and not key.shown else key.shown_default
+            assert row[1:] == [key.type, _plain(default), _plain(key.meaning)], \
+                (table_id, key.name)
+
+
+def test_every_module_not_left_out_has_an_api_page(site: Path) -> None:
+    left_out = runpy.run_path(str(DOCS / "conf.py"))["api_left_out"]
+    plan = plan_modules("twodof", left_out)
+    assert plan.problems == ()
+    assert "twodof.scenario" in plan.documented and "twodof.__main__" in plan.left_out
+    listed = [r[0] for r in _table(site / "_generated" / "api" / "index.html", "api-modules")]
+    assert listed[1:] == list(plan.documented)
+    for name in plan.documented:
+        page = (site / "_generated" / "api" / f"{name}.html").read_text(encoding="utf-8")
+        assert f'id="module-{name}"' in page, name
+
+
+def test_the_narrative_pages_are_in_the_site(site: Path) -> None:
+    for name in ("timing", "tools", "scenarios", "install", "seeds/seed002", "seeds/seed000",
+                 "seeds/seed001"):
+        assert (site / f"{name}.html").is_file(), name
+
+
+def test_readme_links_lead_to_files() -> None:
+    text = (ROOT / "README.md").read_text(encoding="utf-8")
+    links = re.findall(r"\]\(([^)#\s]+)(?:#[^)]*)?\)", text)
+    assert links
+    for link in links:
+        assert not re.match(r"[a-z]+:", link), f"README links outside the repository: {link}"
+        assert (ROOT / link).exists(), f"README links to a missing file: {link}"
