@@ -80,7 +80,8 @@ def convert(unit: str | None, display: str | None) -> tuple[str | None, float]:
     Returns
     -------
     unit : str or None
-        ``display`` when it converts from ``unit``, else ``unit``.
+        ``display`` when it converts from ``unit``, or when ``unit`` is None (the signal's
+        FMU declares none: ``display`` then names the unit it is in), else ``unit``.
     factor : float
         Multiplier of the values (1 when nothing converts).
 
@@ -91,6 +92,8 @@ def convert(unit: str | None, display: str | None) -> tuple[str | None, float]:
     """
     if display is None or display == unit:
         return unit, 1.0
+    if unit is None:
+        return display, 1.0
     if display not in CONVERSIONS:
         raise ValueError(f"unknown display unit {display!r} (known: "
                          f"{', '.join(CONVERSIONS)})")

@@ -213,17 +213,20 @@ def step_response_figure(
         half = band * abs(final)
         ax["y"].axhspan(final - half, final + half, color="0.85", zorder=0,
                         label=f"±{100 * band:g} % settling band")
-    ax["y"].set_ylabel(_label(quantities, output, y_unit if y_factor != 1.0 else None))
+    ax["y"].set_ylabel(_label(quantities, output,
+                              y_unit if y_unit != _unit(quantities, output) else None))
     if error:
         ax["e"].set_ylabel(f"tracking error\n{reference} − {output.rpartition('.')[2]} "
                            f"{_unit_text(y_unit)}".strip())
     if effort:
-        ax["u"].set_ylabel(_label(quantities, effort, u_unit if u_factor != 1.0 else None))
+        ax["u"].set_ylabel(_label(quantities, effort,
+                                  u_unit if u_unit != _unit(quantities, effort) else None))
     for key, names in part_panels.items():
         if len(names) == 1:
             only = names[0]
+            unit = parts[only][0]
             ax[key].set_ylabel(_label(quantities, only,
-                                      parts[only][0] if parts[only][1] != 1.0 else None))
+                                      unit if unit != _unit(quantities, only) else None))
         else:
             ax[key].set_ylabel(f"control parts\n{_unit_text(parts[names[0]][0])}".strip())
         # line style names the part; the colour is the case's, as in the first panel

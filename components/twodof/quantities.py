@@ -63,7 +63,7 @@ class Quantity:
         width : int
             Characters per line of the description part.
         """
-        clause = re.split(r"[;(,]| measured | applied | actually ", self.description)[0]
+        clause = re.split(r"[;:(,]| measured | applied | actually ", self.description)[0]
         lines = textwrap.wrap(clause.strip(), width)[:2]
         return "\n".join([*lines, f"{self.symbol} {self.unit_text}".strip()])
 

@@ -176,6 +176,7 @@ class Result:
             title=self.scenario.title or self.scenario.name, time_max=plot.time_max,
             time_min=plot.time_min, components=plot.components, error=plot.error,
             quantities=self.signal_quantities, diverged=diverged,
+            display_units=plot.units,
             band=spec.band if spec is not None and spec.kind == "step" else None)
 
     def save(self, directory: Path | str, formats: Sequence[str] = ("png",)) -> list[Path]:

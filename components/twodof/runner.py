@@ -55,10 +55,29 @@ def _master(scenario: Scenario, case: Case, streaming: bool = False) -> Master:
                     raise ConfigError(f"not a recorded signal (recorded: "
                                       f"{', '.join(master.record_columns)})",
                                       key=f"metrics.{role}", value=name)
+        _check_plot_units(scenario, master)
     except ConfigError as exc:  # the loop's keys are the scenario's (Loop.key_prefix)
         prefix = "" if case is scenario.base else f"(case {case.name}) "
         raise exc.in_file(str(scenario.path), prefix) from None
     return master
+
+
+def _check_plot_units(scenario: Scenario, master: Master) -> None:
+    """Refuse ``[plot] units`` that name no recorded signal or do not convert (before a run)."""
+    from twodof.plot_style import convert
+
+    if not scenario.plot.units:
+        return
+    quantities = signal_quantities(master)
+    for name, unit in scenario.plot.units.items():
+        if name not in quantities:
+            raise ConfigError(f"not a recorded signal (recorded: "
+                              f"{', '.join(master.record_columns)})", key="plot.units",
+                              value=name)
+        try:
+            convert(quantities[name].unit, unit)
+        except ValueError as exc:
+            raise ConfigError(str(exc), key=f"plot.units.{name}", value=unit) from None
 
 
 def case_metrics(case: Case, frame: Any, diverged: bool = False) -> dict[str, float]:

@@ -103,12 +103,13 @@ class MetricsSpec:
 
 @dataclass(frozen=True)
 class PlotSpec:
-    """Figure options: time axis [s], signals of an extra panel, a tracking-error panel."""
+    """Figure options: time axis [s], extra signals, a tracking-error panel, display units."""
 
     time_max: float | None = None
     components: tuple[str, ...] = ()
     time_min: float | None = None
     error: bool = False
+    units: Mapping[str, str] = field(default_factory=dict)
 
 
 @dataclass(frozen=True)
@@ -413,8 +414,13 @@ def _plot(data: Mapping[str, Any]) -> PlotSpec:
     error = spec.get("error", keys.PLOT.default("error"))
     if not isinstance(error, bool):
         raise ConfigError("must be true or false", key="plot.error", value=error)
+    units = _table(spec.get("units", keys.PLOT.default("units")), "plot.units")
+    for name, unit in units.items():
+        if not isinstance(unit, str) or not unit:
+            raise ConfigError("must be a unit name such as 'rpm'", key=f"plot.units.{name}",
+                              value=unit)
     return PlotSpec(None if math.isinf(time_max) else time_max, tuple(components),
-                    None if math.isinf(time_min) else time_min, error)
+                    None if math.isinf(time_min) else time_min, error, dict(units))
 
 
 def _paper(data: Mapping[str, Any]) -> dict[str, float]:

@@ -249,6 +249,11 @@ PLOT = Section("[plot]", "Figure options of the scenario (top level only).", (
     Key("components", "array of strings", "Signals drawn in a third panel.", []),
     Key("error", "boolean", "Add a panel with the tracking error ``reference − output``.",
         False),
+    Key("units", "table of strings", "Signal → the unit to draw it in: a display unit that "
+        "converts from the signal's own (``rpm`` from ``rad/s``, ``deg`` from ``rad``, "
+        "``mrad``, ``ms``, ``mA``, ``mV``), so that a figure reads in the paper's units; or, "
+        "for a signal whose FMU declares no unit, the unit it is in. The reference and the "
+        "tracking error follow the output.", {}),
 ))
 
 #: Top-level keys a case may not set: the cases themselves and the scenario's figure.
