@@ -57,15 +57,7 @@ numpydoc_class_members_toctree = False
 # The generated API pages walk `api_package` with pkgutil; private modules (a name part
 # starting with "_", e.g. twodof.__main__, the `python -m twodof` entry point) are left
 # out by rule. Every module imports in the docs build, the FMU slave scripts included
-# (pythonfmu is a dependency). The modules below are left out because a docstring of
-# theirs is not valid reST (the build would fail on it); each joins the API pages when
-# that docstring is fixed: delete its line here (a line naming no module is only noted).
-# design/ is another engineer's refactoring (issue 19, item 5), not edited for the docs.
-api_left_out = {
-    "twodof.design.belt_analysis": "the table in the docstring of structure_responses is "
-                                   "wider than its borders",
-    "twodof.design.identification": "the table in the module docstring is wider than its "
-                                    "borders",
-    "twodof.design.k2_synthesis": "a heading in the module docstring is longer than its "
-                                  "underline",
-}
+# (pythonfmu is a dependency). A module whose docstring is not valid reST can be left out
+# here with the reason (module name → reason; a name naming no module is only noted);
+# today none is.
+api_left_out: dict[str, str] = {}

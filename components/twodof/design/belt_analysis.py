@@ -88,14 +88,14 @@ def structure_responses(design: BeltDesign, P, w: np.ndarray,
     ``u = u_ref + K (y_ref − y)`` with ``ψ = 1`` (double loop), ``0`` (reference feedforward)
     and ``ω_ψ/(s + ω_ψ)`` (dynamic switching). With ``D = 1 + P K``:
 
-    ======================  =============================  =================  ==============
-    structure               T = y/r                        S = y/d            Ω
-    ======================  =============================  =================  ==============
-    sdof                    P K / D                        1/D                Ω_K
-    double_loop             P(1+KP_n)C / (D + P C(1+KP_n)) 1/(D + PC(1+KP_n)) Ω_CK (eq. 19)
-    reference_feedforward   P(1+KP_n)C / ((1+P_nC) D)      1/D                Ω_K
-    dynamic_switching       P(1+KP_n)C / Σ (eq. 21)        (1+(1−ψ)P_nC)/Σ    Ω_DS (eq. 23)
-    ======================  =============================  =================  ==============
+    =====================  ==============================  ==================  =============
+    structure              T = y/r                         S = y/d             Ω
+    =====================  ==============================  ==================  =============
+    sdof                   P K / D                         1/D                 Ω_K
+    double_loop            P(1+KP_n)C / (D + P C(1+KP_n))  1/(D + PC(1+KP_n))  Ω_CK (eq. 19)
+    reference_feedforward  P(1+KP_n)C / ((1+P_nC) D)       1/D                 Ω_K
+    dynamic_switching      P(1+KP_n)C / Σ (eq. 21)         (1+(1−ψ)P_nC)/Σ     Ω_DS (eq. 23)
+    =====================  ==============================  ==================  =============
 
     ``Σ = (1 + P_n C) D + ψ (P − P_n) C`` (eq. 22). ``Ω`` is the robust stability function seen
     by a multiplicative input perturbation ``P = P_n (1 + W_u Δ)``, i.e. minus the transfer

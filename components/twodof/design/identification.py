@@ -2,14 +2,14 @@
 
 Four structures, each with an optional dead time ``L`` on the input (``u_L(t) = u(t − L)``):
 
-=================  ==============================================  =====================
-structure          model                                           datum ``y_eq``
-=================  ==============================================  =====================
-``integrator``     ``y' = b u_L``                                  initial output
-``first_order``    ``y' = a0 (y − y_eq) + b u_L``                  fitted (rest output)
-``integrator_lag`` ``y'' = a1 y' + b u_L``                         initial output
-``second_order``   ``y'' = a1 y' + a0 (y − y_eq) + b u_L``         fitted (rest output)
-=================  ==============================================  =====================
+==================  ==============================================  =====================
+structure           model                                           datum ``y_eq``
+==================  ==============================================  =====================
+``integrator``      ``y' = b u_L``                                  initial output
+``first_order``     ``y' = a0 (y − y_eq) + b u_L``                  fitted (rest output)
+``integrator_lag``  ``y'' = a1 y' + b u_L``                         initial output
+``second_order``    ``y'' = a1 y' + a0 (y − y_eq) + b u_L``         fitted (rest output)
+==================  ==============================================  =====================
 
 An integrating plant has no rest output: its datum is where the test starts (a sensor
 offset shows up there), and ``a0 ≡ 0``. The fit is *output error*: the model, discretized

@@ -19,7 +19,7 @@ level found at ``ε`` is an **upper bound** of the full-order optimum and conver
 result can never be below the full-order optimum, which makes the pair a bracket.
 
 First order: frequency-grid epigraph with exact-lifting re-centering
--------------------------------------------------------------------
+--------------------------------------------------------------------
 Theorem 1 gives a K2 of order ``n_P − 1 = 1``. Among the routes the issue names, the LMI route
 of the paper's ref. [8] needs an SDP solver outside the chosen dependencies, and a fixed-order
 constraint makes it non-convex anyway; the structured (non-smooth) route is taken.
