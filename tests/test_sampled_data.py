@@ -24,8 +24,8 @@ from twodof.design.preview import (
     K2_PRINTED,
     TAU,
     K2Realization,
-    spectral_radius,
 )
+from twodof.design.preview_analysis import spectral_radius
 from twodof.design.sampled_data import (
     FAST_SAMPLING_N,
     SampledDataError,
