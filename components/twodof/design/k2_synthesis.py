@@ -57,10 +57,12 @@ Findings (computed here; the tests pin them)
   balanced (:func:`channel_breakdown`): lowering one raises the other.
 * **Why**: the weight on ``x_R``. With ``Q_R = q·I`` (:func:`weight_tradeoff`) the
   full-order optimum falls to 1.048 (q = 0.1), 0.903 (0.01), 0.798 (10⁻³) and 0.720
-  (10⁻⁴); the first-order search, started from the previous weight's result, follows it to
-  within 10⁻⁵ at every weight, so condition (4) < 1 and even ``‖P_S ∗ K2‖ < 1`` are
-  reachable by a first-order K2 once ``q ≤ 0.01``. (Started from the printed K2 instead,
-  the search stops in local minima for ``q ≤ 10⁻³``.)
+  (10⁻⁴); the first-order search, started from the previous weight's result, followed it to
+  within 10⁻⁵ at every weight in our runs (single-threaded BLAS), so condition (4) < 1 and
+  even ``‖P_S ∗ K2‖ < 1`` are reachable by a first-order K2 once ``q ≤ 0.01``. The problem
+  is non-convex at fixed order: with threaded BLAS the rounding changed SLSQP's path once
+  and the search stopped in a local minimum (1.042 at q = 0.01); started from the printed
+  K2 it stops in local minima for ``q ≤ 10⁻³``.
 * **Robust stability** of the synthesized K2: condition (4) itself is 1.250 (printed:
   1.565), not < 1; but Γ is diagonal, and with ``D = diag{0.253, 1}`` the scaled test gives
   0.936 < 1, which proves stability for all time-varying α(t), β(t) in the box. The
