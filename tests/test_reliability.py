@@ -157,10 +157,10 @@ def test_a_run_that_hangs_is_stopped_at_its_timeout(fmu_dir: Path, tmp_path: Pat
     frame = pd.read_csv(out / "timeseries.csv")
     assert 20 <= len(frame) < 100  # the rows before the hang are kept
     # and in-process: the same stop, with the results attached to the error
-    # the hang (2 s) is far longer than the timeout (1 s), which leaves the five steps
-    # before it ample time even on a loaded machine
+    # the clock starts before the FMUs are instantiated: the timeout (3 s) leaves that and
+    # the five steps before the hang (5 s) ample time even on a loaded machine
     with pytest.raises(RunTimeoutError) as info:
-        Master(_faulty_loop(fmu_dir, sleep_at_step=5, sleep_seconds=2.0)).run(timeout=1.0)
+        Master(_faulty_loop(fmu_dir, sleep_at_step=5, sleep_seconds=5.0)).run(timeout=3.0)
     assert info.value.results is not None and len(info.value.results) >= 6
 
 
