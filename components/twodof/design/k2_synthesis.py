@@ -92,6 +92,7 @@ from twodof.design.sampled_data import (
     generalized_plant,
     intersample_norm,
     lifted_norm,
+    matrix_spectral_radius,
     select_channels,
 )
 
@@ -203,7 +204,7 @@ def _checked_controller(plant: SampledDataPlant, gamma: float, eps: float
         return None
     K = (Ak, Bk, Ck, Dk)
     Acl, Bcl, Ccl, Dcl = close_loop(P, K)
-    if float(np.max(np.abs(np.linalg.eigvals(Acl)))) >= 1.0:
+    if matrix_spectral_radius(Acl) >= 1.0:
         return None
     achieved = discrete_hinf_norm(Acl, Bcl, Ccl, Dcl, plant.tau)[0]
     return (achieved, K) if achieved < gamma else None
@@ -293,9 +294,6 @@ def _unpack(x: np.ndarray, c: float, n_in: int) -> K2Realization:
                          D=np.array(x[1 + n_in:1 + 2 * n_in]))
 
 
-def _radius(A: np.ndarray) -> float:
-    return float(np.max(np.abs(np.linalg.eigvals(A))))
-
 
 def synthesize_first_order(plant: SampledDataPlant | None = None,
                            start: K2Realization = K2_PRINTED, grid: int = 300,
@@ -357,7 +355,7 @@ def synthesize_first_order(plant: SampledDataPlant | None = None,
             return zeta[-1] - max_singular_values(*loop(zeta), grid_theta)
 
         def stable(zeta: np.ndarray) -> float:
-            return 1.0 - radius_margin - _radius(loop(zeta)[0])
+            return 1.0 - radius_margin - matrix_spectral_radius(loop(zeta)[0])
 
         z0 = np.append(x / scale, best.gamma)
         bounds = [(v - radius, v + radius) for v in z0[:-1]] + [(0.0, None)]

@@ -176,6 +176,7 @@ __all__ = [
     "k2_matrices",
     "lifted_norm",
     "lifted_open_loop_norm",
+    "matrix_spectral_radius",
     "max_singular_values",
     "sampled_data_norm",
     "scaled_small_gain",
@@ -855,7 +856,17 @@ def close_loop(P: DiscretePlant, K2: K2Realization | Sequence[np.ndarray]
     return A, B, C, D
 
 
-def _spectral_radius(A: np.ndarray) -> float:
+def matrix_spectral_radius(A: np.ndarray) -> float:
+    """Return ``max |eig(A)|`` (0 for an empty matrix): < 1 is a Schur-stable ``A``.
+
+    Parameters
+    ----------
+    A : ndarray, shape (n, n)
+
+    Returns
+    -------
+    float
+    """
     return float(np.max(np.abs(np.linalg.eigvals(A)), initial=0.0))
 
 
@@ -866,7 +877,7 @@ def _below(plant: SampledDataPlant, K2: K2Realization | Sequence[np.ndarray],
         A, B, C, D = close_loop(equivalent_plant(plant, gamma), K2)
     except SampledDataError:
         return False, math.nan
-    if _spectral_radius(A) >= 1.0:
+    if matrix_spectral_radius(A) >= 1.0:
         return False, math.nan
     gain, omega = discrete_hinf_norm(A, B, C, D, plant.tau)
     return gain < gamma, omega
@@ -916,13 +927,13 @@ def lifted_norm(plant: SampledDataPlant,
         if N is None:
             raise SampledDataError("method 'fast' needs N")
         A, B, C, D = close_loop(fast_sampling_plant(plant, N), K2)
-        if _spectral_radius(A) >= 1.0:
+        if matrix_spectral_radius(A) >= 1.0:
             return NormResult(math.inf, math.nan, "fast", N)
         gain, omega = discrete_hinf_norm(A, B, C, D, plant.tau)
         return NormResult(gain, omega, "fast", N)
     if method != "exact":
         raise SampledDataError(f"method must be 'exact' or 'fast', got {method!r}")
-    if _spectral_radius(close_loop(fast_sampling_plant(plant, 1), K2)[0]) >= 1.0:
+    if matrix_spectral_radius(close_loop(fast_sampling_plant(plant, 1), K2)[0]) >= 1.0:
         return NormResult(math.inf, math.nan, "exact")
     lo = intersample_norm(plant) if intersample is None else intersample
     lo = max(lo, 1e-12)
@@ -970,7 +981,7 @@ def lifted_open_loop_norm(A: np.ndarray, B: np.ndarray, C: np.ndarray, tau: floa
             d = hinf_discretization(plant, gamma)
         except SampledDataError:
             return False, math.nan
-        if _spectral_radius(d.A) >= 1.0:
+        if matrix_spectral_radius(d.A) >= 1.0:
             return False, math.nan
         gain, omega = discrete_hinf_norm(d.A, d.B1, d.C1, np.zeros((d.C1.shape[0], n)), tau)
         return gain < gamma, omega
@@ -1013,7 +1024,7 @@ def sampled_data_norm(K2: K2Realization = K2_PRINTED, Ns: tuple[int, ...] = FAST
     SampledDataNorms
     """
     plants = {c: generalized_plant(c, **plant_options) for c in _CHANNELS}  # type: ignore[arg-type]
-    rho = _spectral_radius(close_loop(fast_sampling_plant(plants["robust"], 1), K2)[0])
+    rho = matrix_spectral_radius(close_loop(fast_sampling_plant(plants["robust"], 1), K2)[0])
     robust, full = (_channel_norms(plants[c], c, K2, tuple(Ns)) for c in _CHANNELS)
     return SampledDataNorms(robust=robust, full=full, spectral_radius=rho)
 
