@@ -16,8 +16,14 @@ COUNT_X4 = encoder_resolution(16, 64.8, 4)  # 1.515 mrad
 
 def test_controller_fmu_defaults_are_the_computed_design() -> None:
     starts = {p.name: p.start for p in PreviewController.parameters}
-    for name, value in arm_preview().items():
-        assert starts[name] == pytest.approx(value, rel=1e-15, abs=0), name
+    # the start values are the design's digits; recomputing it on another numpy/LAPACK
+    # build moves its least-squares solve by rounding, relative to the largest coefficient
+    # (4e-14 on ff.num[3] = 0.0069 beside ff.num[4] = 297, OpenBLAS 0.3.31): 1e-13 of the
+    # largest tells that from a changed design, which moves the coefficients by 1e-4 or more
+    design = arm_preview()
+    scale = max(abs(v) for v in design.values())
+    for name, value in design.items():
+        assert starts[name] == pytest.approx(value, rel=1e-12, abs=1e-13 * scale), name
 
 
 @pytest.mark.fmu

@@ -110,8 +110,8 @@ _P = np.polynomial.polynomial
 TAU = 0.01
 #: Nominal plant of Section 5 as printed: α [1/s], β [1/s²]. The midpoint of the box is
 #: (6.25, 52.05); the paper rounds β̄ to 52.1 and K2 was designed for its nominal plant, so
-#: 52.1 is used (the 0.1 % difference changes J by < 0.1 %, far below the paper's
-#: inconsistencies).
+#: 52.1 is used (β̄ = 52.05 instead changes J_M by 0.3 % and J_min(4, 4) by 1.1 %, far
+#: below the paper's inconsistencies; the J claims of twodof.claims.seed001 allow for it).
 ALPHA_NOMINAL, BETA_NOMINAL = 6.25, 52.1
 #: Parameter box [α_m, α_M] [1/s] and [β_m, β_M] [1/s²].
 ALPHA_BOX = (4.17, 8.33)
