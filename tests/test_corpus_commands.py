@@ -26,7 +26,7 @@ CORPUS = Path(__file__).parent / "corpus" / "commands.toml"
 CASES: list[dict[str, Any]] = tomllib.loads(CORPUS.read_text())["case"]
 #: every command of the command line, each of which must have cases here
 COMMANDS = ("build", "run", "check", "sweep", "export-ssp", "import-ssp", "info", "identify",
-            "design", "list", "report")
+            "design", "list", "report", "claims")
 
 pytestmark = pytest.mark.fmu
 

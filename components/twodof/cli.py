@@ -125,6 +125,24 @@ def _report(args: argparse.Namespace) -> int:
     return 0
 
 
+def _claims(args: argparse.Namespace) -> int:
+    from twodof.claims import CLAIMS, claims_of, evaluate, shipped_runs
+    from twodof.safe_files import make_directory
+
+    fmus = make_directory(args.fmus, "--fmus", what="the FMU directory") if args.fmus else None
+    claims = CLAIMS if args.paper is None else claims_of(args.paper)
+    results = evaluate(claims, shipped_runs(fmus))
+    for r in results:
+        print(f"{r.claim.key:<36} {r.claim.verdict:<16} {r.status}")
+        if not args.quiet:
+            print(f"    the paper: {r.paper}\n    twodof:    {r.finding}\n"
+                  f"    criterion: {r.criterion}\n    test:      {r.claim.test}")
+    failed = [r.claim.key for r in results if not r.holds]
+    print(f"{len(results) - len(failed)} of {len(results)} claims hold"
+          + (f"; not: {', '.join(failed)}" if failed else ""))
+    return 1 if failed else 0
+
+
 def _check(args: argparse.Namespace) -> int:
     from twodof.runner import check_scenario
 
@@ -422,6 +440,15 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--fmus", default=None, help="directory of built-in FMUs (default: "
                    "$TWODOF_FMU_DIR or the user cache; built there when missing)")
     p.add_argument("--quiet", action="store_true", help="no progress lines")
+
+    p = command("claims", _claims, "compute every claim of the documentation about the "
+                "papers and check its criterion (exit 1 when one does not hold)",
+                "twodof claims --seed 002")
+    p.add_argument("--seed", dest="paper", choices=("000", "001", "002"), default=None,
+                   help="only this paper's claims (its seed number)")
+    p.add_argument("--fmus", default=None, help="directory of built-in FMUs (default: "
+                   "$TWODOF_FMU_DIR or the user cache; built there when missing)")
+    p.add_argument("--quiet", action="store_true", help="one line per claim")
 
     p = command("check", _check, "check a scenario without running it",
                 "twodof check scenarios/qube_fig3.toml")
