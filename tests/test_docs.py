@@ -4,13 +4,16 @@ One build (``python3 -m sphinx -W --keep-going -b html components/docs OUT``, as
 would run it) for the module; then the generated FMU reference names every variable of every
 built-in FMU in its row, the scenario reference every key of every section of
 :mod:`twodof.scenario_keys` with its type, default and meaning, and the API index every
-module of the package that is not left out. README's relative links all lead to files.
+module of the package that is not left out, and each seed page a claims table row per claim
+(computed in the build: the FMUs come from the session's ``fmu_dir``). README's relative
+links all lead to files.
 """
 
 from __future__ import annotations
 
 import html
 import importlib.util
+import os
 import re
 import runpy
 import subprocess
@@ -19,6 +22,7 @@ from pathlib import Path
 
 import pytest
 
+from twodof.claims import CLAIMS
 from twodof.fmu.builder import BUILTIN_FMUS
 from twodof.models.components import interface
 from twodof.scenario_keys import SECTIONS, SOURCE_KIND, source_sections
@@ -28,21 +32,23 @@ DOCS = ROOT / "components" / "docs"
 sys.path.insert(0, str(DOCS / "_ext"))
 
 from docgen_api import plan_modules  # noqa: E402  (the generator, from the docs' _ext)
+from docgen_claims import table_id as claims_table_id  # noqa: E402
 from docgen_fmus import table_id as fmu_table_id  # noqa: E402
 from docgen_scenario import table_id as keys_table_id  # noqa: E402
 
-BUILD_TIMEOUT = 300  # [s] a build takes about 40 s on 2 cores; this only stops a hang
+BUILD_TIMEOUT = 600  # [s] a build takes about 90 s on 2 cores; this only stops a hang
 
 
 @pytest.fixture(scope="module")
-def site(tmp_path_factory: pytest.TempPathFactory) -> Path:
+def site(tmp_path_factory: pytest.TempPathFactory, fmu_dir: Path) -> Path:
     """Build the site once into a fresh directory; fail with Sphinx's own messages."""
     if importlib.util.find_spec("sphinx") is None:  # installed by the [test] extra
         pytest.fail(f"sphinx is not installed for {sys.executable} (pip install -e '.[docs]')")
     out = tmp_path_factory.mktemp("site")
     proc = subprocess.run([sys.executable, "-m", "sphinx", "-W", "--keep-going", "-b", "html",
                            str(DOCS), str(out)], cwd=ROOT, capture_output=True, text=True,
-                          timeout=BUILD_TIMEOUT, check=False)
+                          timeout=BUILD_TIMEOUT, check=False,
+                          env={**os.environ, "TWODOF_FMU_DIR": str(fmu_dir)})
     assert proc.returncode == 0, proc.stderr[-8000:] or proc.stdout[-4000:]
     return out
 
@@ -110,6 +116,24 @@ def test_the_narrative_pages_are_in_the_site(site: Path) -> None:
     for name in ("timing", "tools", "scenarios", "install", "seeds/seed002", "seeds/seed000",
                  "seeds/seed001"):
         assert (site / f"{name}.html").is_file(), name
+
+
+@pytest.mark.parametrize("seed", ["000", "001", "002"])
+def test_every_claim_has_its_row_on_its_seed_page(site: Path, seed: str) -> None:
+    page = site / "seeds" / f"seed{seed}.html"
+    claims = [c for c in CLAIMS if c.seed == seed]
+    rows = {}
+    for topic in dict.fromkeys(c.topic for c in claims):
+        table = _table(page, claims_table_id(seed, topic))
+        assert table[0] == ["the paper", "twodof", "verdict", "asserted by"]
+        for row in table[1:]:
+            assert len(row) == 4 and all(row), row
+            rows[row[3].split("]", 1)[0] + "]"] = row
+    for claim in claims:
+        row = rows[claim.test]  # the row names the test that asserts the claim
+        assert row[2] == claim.verdict
+        # every template was formatted: no "{name}" or "{name:.3f}" is left
+        assert not re.search(r"\{[A-Za-z_]\w*(:[^{}]*)?\}", row[0] + row[1] + row[3]), row
 
 
 def test_readme_links_lead_to_files() -> None:

@@ -8,7 +8,8 @@ At ``builder-inited`` (before Sphinx looks for its source files) it writes into
 * ``scenario_keys.rst``: the scenario-file reference from :mod:`twodof.scenario_keys`
   (:mod:`docgen_scenario`).
 
-It also reads the docstrings' plain-text magnitudes ``|x|`` as text
+The ``claims`` directive (:mod:`docgen_claims`) renders each paper's claims, computed in
+the build. It also reads the docstrings' plain-text magnitudes ``|x|`` as text
 (:mod:`docgen_docstrings`). Configuration values: ``api_package`` (the package to walk,
 ``twodof``) and ``api_left_out`` (module → the reason it has no API page).
 """
@@ -19,6 +20,7 @@ from pathlib import Path
 from typing import Any
 
 from docgen_api import api_pages
+from docgen_claims import setup_claims
 from docgen_docstrings import process_docstring
 from docgen_fmus import fmu_pages
 from docgen_rst import sync_pages
@@ -67,4 +69,5 @@ def setup(app: Sphinx) -> dict[str, Any]:
     app.connect("builder-inited", _autodoc_signatures)
     app.connect("builder-inited", generate)
     app.connect("autodoc-process-docstring", process_docstring)
+    setup_claims(app)
     return {"version": "1", "parallel_read_safe": True, "parallel_write_safe": True}

@@ -1,0 +1,145 @@
+"""The ``claims`` directive: a table of a paper's claims, computed at build time.
+
+In a Markdown page::
+
+    ```{claims} 002
+    :topic: Table II
+    ```
+
+renders the claims of :mod:`twodof.claims` for seed 002 on that topic as a table — what
+the paper says, what twodof computes, the verdict, the test that asserts it and its
+criterion — evaluated in this build by the same code ``tests/test_claims.py`` runs. So the
+numbers on the seed pages are computed, never typed. A claim whose computation fails or
+whose criterion does not hold is a build warning (an error under ``-W``), and so is a claim
+that no directive shows.
+
+The co-simulated claims run the shipped scenarios with the built-in FMUs of
+``$TWODOF_FMU_DIR`` (default the user cache; built there when missing). All claims are
+evaluated once per build process, at the first directive.
+"""
+
+from __future__ import annotations
+
+import functools
+import re
+from typing import Any, ClassVar
+
+from docutils import nodes
+from docutils.parsers.rst import directives
+from sphinx.application import Sphinx
+from sphinx.environment import BuildEnvironment
+from sphinx.util import logging
+from sphinx.util.docutils import SphinxDirective
+
+__all__ = ["ClaimsDirective", "table_id"]
+
+_log = logging.getLogger(__name__)
+_COLUMNS = (("the paper", 30), ("twodof", 40), ("verdict", 10), ("asserted by", 30))
+
+
+def table_id(seed: str, topic: str | None) -> str:
+    """Return the HTML id of a claims table (``claims-002-table-ii``)."""
+    slug = re.sub(r"[^a-z0-9]+", "-", (topic or "all").lower()).strip("-")
+    return f"claims-{seed}-{slug}"
+
+
+@functools.cache
+def _evaluated() -> dict[str, Any]:
+    """Every claim evaluated once: key → ClaimResult."""
+    from twodof.claims import CLAIMS, evaluate, shipped_runs
+
+    _log.info("twodof: evaluating %d claims (co-simulating the scenarios they read)",
+              len(CLAIMS))
+    return {r.claim.key: r for r in evaluate(CLAIMS, shipped_runs())}
+
+
+def _paragraph(text: str) -> nodes.paragraph:
+    return nodes.paragraph(text, text)
+
+
+def _asserted_by(result: Any) -> list[nodes.Node]:
+    test = result.claim.test
+    para = nodes.paragraph()
+    para += nodes.literal(test, test)
+    return [para, _paragraph(result.criterion)]
+
+
+def _row(cells: list[list[nodes.Node]]) -> nodes.row:
+    row = nodes.row()
+    for content in cells:
+        entry = nodes.entry()
+        entry.extend(content)
+        row += entry
+    return row
+
+
+class ClaimsDirective(SphinxDirective):
+    """``claims SEED`` with ``:topic:`` (optional): the claims table of one paper."""
+
+    required_arguments = 1
+    optional_arguments = 0
+    has_content = False
+    option_spec: ClassVar[dict[str, Any]] = {"topic": directives.unchanged_required}
+
+    def run(self) -> list[nodes.Node]:
+        """Evaluate (once per build) and return the table."""
+        from twodof.claims import claims_of
+
+        seed, topic = self.arguments[0], self.options.get("topic")
+        try:
+            claims = claims_of(seed, topic)
+        except KeyError as exc:
+            _log.warning("claims: %s", exc.args[0], location=self.get_location())
+            return []
+        results = _evaluated()
+        shown = self.env.__dict__.setdefault("twodof_claims_shown", {})
+        table = nodes.table(ids=[table_id(seed, topic)], classes=["claims"])
+        group = nodes.tgroup(cols=len(_COLUMNS))
+        table += group
+        for _, width in _COLUMNS:
+            group += nodes.colspec(colwidth=width)
+        head = nodes.thead()
+        head += _row([[_paragraph(name)] for name, _ in _COLUMNS])
+        group += head
+        body = nodes.tbody()
+        group += body
+        for claim in claims:
+            result = results[claim.key]
+            shown[claim.key] = self.env.docname
+            if result.error is not None or not result.holds:
+                _log.warning("claim %s (%s): %s — %s", claim.key, claim.verdict,
+                             result.status, result.criterion, location=self.get_location())
+            lead = f"{claim.topic}: {result.paper}" if topic is None else result.paper
+            body += _row([[_paragraph(lead)], [_paragraph(result.finding)],
+                          [_paragraph(claim.verdict)], _asserted_by(result)])
+        return [table]
+
+
+def _merge(app: Sphinx, env: BuildEnvironment, docnames: set[str],
+           other: BuildEnvironment) -> None:
+    env.__dict__.setdefault("twodof_claims_shown", {}).update(
+        other.__dict__.get("twodof_claims_shown", {}))
+
+
+def _purge(app: Sphinx, env: BuildEnvironment, docname: str) -> None:
+    shown = env.__dict__.get("twodof_claims_shown", {})
+    for key in [k for k, doc in shown.items() if doc == docname]:
+        del shown[key]
+
+
+def _every_claim_shown(app: Sphinx, env: BuildEnvironment) -> None:
+    from twodof.claims import CLAIMS
+
+    shown = env.__dict__.get("twodof_claims_shown", {})
+    for claim in CLAIMS:
+        if claim.key not in shown:
+            _log.warning("claim %s is shown by no claims directive (topic %r of seed %s)",
+                         claim.key, claim.topic, claim.seed)
+
+
+def setup_claims(app: Sphinx) -> None:
+    """Register the directive and the check that every claim is shown."""
+    app.add_directive("claims", ClaimsDirective)
+    app.connect("env-merge-info", _merge)
+    app.connect("env-purge-doc", _purge)
+    app.connect("env-check-consistency", _every_claim_shown)
