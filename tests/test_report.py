@@ -14,6 +14,7 @@ from pathlib import Path
 
 import pytest
 
+from twodof.claims import CLAIMS
 from twodof.cli import main
 from twodof.report import PAPERS, _verdict, write_report
 
@@ -99,6 +100,17 @@ def test_every_scenario_and_paper_has_its_section(report) -> None:
     # the paper's value beside ours, and a verdict computed from the two
     assert "<td>settling_time</td>" in text and "differs (+" in text and "agrees (" in text
     assert "twodof report --out X" in text  # the provenance names the command
+
+
+def test_every_claim_is_in_the_report_with_its_test_and_holds(report) -> None:
+    text, parsed = report
+    for seed in PAPERS:
+        assert f"claims-{seed}" in parsed.ids  # each paper's claims and errata
+    claim_tables = [t for t in parsed.tables if t and t[0] == 7]
+    assert sum(len(t) - 1 for t in claim_tables) == len(CLAIMS)
+    for claim in CLAIMS:
+        assert f"<code>{claim.test}</code>" in text
+    assert text.count("<td>holds</td>") == len(CLAIMS)  # none fails, none errs
 
 
 def test_verdicts_compare_with_the_tolerance() -> None:

@@ -3,9 +3,11 @@
 Per paper (the seed a scenario's title names, ``(seed 001, Fig. 5)``): the design figures
 (:mod:`twodof.design_figures`), then each scenario's description, its figures inline (PNG
 as ``data:`` URIs), and a table of its figures with the paper's printed value beside ours
-where the scenario states one (``[paper]`` tables) and the relative difference. A last
-section gives the versions, the platform, the command and the wall time that produced it.
-Nothing is fetched: the file opens offline.
+where the scenario states one (``[paper]`` tables) and the relative difference; then the
+paper's claims and errata (:mod:`twodof.claims`), each evaluated on this run's results with
+its verdict, whether its criterion holds, and the test that asserts it. A last section
+gives the versions, the platform, the command and the wall time that produced it. Nothing
+is fetched: the file opens offline.
 """
 
 from __future__ import annotations
@@ -30,6 +32,7 @@ from twodof import __version__
 if TYPE_CHECKING:
     from matplotlib.figure import Figure
 
+    from twodof.claims import ClaimResult
     from twodof.result import Result
 
 __all__ = ["PAPERS", "REPORT_FILE", "ReportSection", "write_report"]
@@ -165,7 +168,7 @@ def _rows(result: Result) -> list[tuple[str, str, str, str, str, str]]:
     return rows
 
 
-def _section(path: Path, fmu_dir: Path | None) -> ReportSection:
+def _section(path: Path, fmu_dir: Path | None) -> tuple[ReportSection, Result]:
     from twodof.output import frequency_figure, nyquist_result_figure
     from twodof.runner import run_scenario
     from twodof.scenario import load_scenario
@@ -184,7 +187,7 @@ def _section(path: Path, fmu_dir: Path | None) -> ReportSection:
     return ReportSection(paper=_paper_of(title), name=path.stem, title=title,
                          description=result.scenario.description.strip(),
                          figures=tuple(figures), rows=tuple(_rows(result)),
-                         seconds=time.perf_counter() - start)
+                         seconds=time.perf_counter() - start), result
 
 
 def _versions() -> list[tuple[str, str]]:
@@ -209,8 +212,23 @@ def _anchor(text: str) -> str:
     return re.sub(r"[^a-z0-9]+", "-", text.lower()).strip("-")
 
 
+def _claims_table(results: Sequence[ClaimResult]) -> list[str]:
+    e = html.escape
+    out = ["<table><thead><tr><th>topic</th><th>the paper</th><th>twodof</th>"
+           "<th>verdict</th><th>criterion</th><th>check</th><th>asserted by</th></tr>"
+           "</thead><tbody>"]
+    for r in results:
+        out.append(f"<tr><td>{e(r.claim.topic)}</td><td>{e(r.paper)}</td>"
+                   f"<td>{e(r.finding)}</td><td>{e(r.claim.verdict)}</td>"
+                   f"<td>{e(r.criterion)}</td><td>{e(r.status)}</td>"
+                   f"<td><code>{e(r.claim.test)}</code></td></tr>")
+    out.append("</tbody></table>")
+    return out
+
+
 def _html(sections: Sequence[ReportSection], command: str, seconds: float,
-          designs: dict[str, list[tuple[str, bytes]]] | None = None) -> str:
+          designs: dict[str, list[tuple[str, bytes]]] | None = None,
+          claims: Sequence[ClaimResult] = ()) -> str:
     e = html.escape
     designs = designs or {}
     papers = [p for p in (*PAPERS, OTHER)
@@ -231,6 +249,8 @@ def _html(sections: Sequence[ReportSection], command: str, seconds: float,
         for s in sections:
             if s.paper == paper:
                 out.append(f'<li><a href="#{_anchor(s.name)}">{e(s.name)}</a></li>')
+        if any(r.claim.seed == paper for r in claims):
+            out.append(f'<li><a href="#claims-{paper}">claims and errata</a></li>')
         out.append("</ul></li>")
     out.append('<li><a href="#provenance">Provenance</a></li></ul></nav>')
     for paper in papers:
@@ -250,6 +270,13 @@ def _html(sections: Sequence[ReportSection], command: str, seconds: float,
                            f'<td class="num">{e(ours)}</td><td class="num">{e(printed)}</td>'
                            f"<td>{e(unit)}</td><td>{e(verdict)}</td></tr>")
             out.append(f"</tbody></table><p>run and figures: {s.seconds:.1f} s</p>")
+        own = [r for r in claims if r.claim.seed == paper]
+        if own:
+            held = sum(r.holds for r in own)
+            out.append(f'<h3 id="claims-{paper}">Claims and errata</h3>')
+            out.append(f"<p>{len(own)} claims of the documentation, evaluated on this run; "
+                       f"{held} hold. Each is asserted by the test named beside it.</p>")
+            out.extend(_claims_table(own))
     out.append('<h2 id="provenance">Provenance</h2><table><tbody>')
     stamp = datetime.now(UTC).strftime("%Y-%m-%d %H:%M:%S UTC")
     for key, value in [*_versions(), ("command", command), ("date", stamp),
@@ -263,7 +290,7 @@ def _html(sections: Sequence[ReportSection], command: str, seconds: float,
 def write_report(out_dir: Path, scenarios: Sequence[Path] | None = None,
                  fmu_dir: Path | None = None, command: str = "twodof report",
                  progress: Callable[[str], None] | None = None) -> Path:
-    """Run the scenarios and write ``report.html`` into ``out_dir``.
+    """Run the scenarios, evaluate the claims on them, and write ``report.html``.
 
     Parameters
     ----------
@@ -290,16 +317,23 @@ def write_report(out_dir: Path, scenarios: Sequence[Path] | None = None,
              else [Path(p) for p in scenarios])
     make_directory(out_dir, "--out", what="the report directory")
     start = time.perf_counter()
-    sections = []
+    sections, results = [], {}
     for path in paths:
         if progress is not None:
             progress(path.stem)
-        sections.append(_section(path, fmu_dir))
+        section, results[path.stem] = _section(path, fmu_dir)
+        sections.append(section)
+    from twodof.claims import CLAIMS, evaluate
     from twodof.design_figures import design_figures
 
     designs = {paper: [(caption, _png(fig)) for caption, fig in figures]
                for paper, figures in design_figures().items()}
-    text = _html(sections, command, time.perf_counter() - start, designs)
+    if progress is not None:
+        progress("claims")
+    # the claims whose scenarios this report ran (all of them for the shipped set)
+    claims = evaluate([c for c in CLAIMS if set(c.scenarios) <= set(results)],
+                      results.__getitem__)
+    text = _html(sections, command, time.perf_counter() - start, designs, claims)
     target = out_dir / REPORT_FILE
     partial = target.with_name(f".{REPORT_FILE}.partial")
     partial.write_text(text, encoding="utf-8")
