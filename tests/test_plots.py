@@ -53,9 +53,20 @@ def test_display_units_convert_only_from_their_own_unit() -> None:
 def test_coinciding_groups_curves_within_the_fraction_of_the_range() -> None:
     t = np.linspace(0, 1, 101)
     curves = {"a": np.sin(t), "b": np.sin(t) + 1e-4, "c": np.cos(t), "d": np.sin(t)[:50]}
-    # range of all curves ≈ 1: b is 1e-4 from a (< 2e-3), c is far, d is shorter
+    # range of all curves ≈ 1: b is 1e-4 from a (< 5e-3), c is far, d is shorter
     assert coinciding(curves) == [["a", "b"]]
     assert coinciding({"a": t, "b": t + 0.01}) == []
+
+
+@pytest.mark.fmu
+def test_fig14_names_sdof_hidden_under_reference_feedforward(scenario_run) -> None:
+    result, _ = scenario_run("belt_fig14")
+    fig = result.plot()
+    caption = fig._supxlabel.get_text()  # type: ignore[attr-defined]
+    # after the load step the two differ by at most one encoder count: one curve hides
+    # the other in the 4.9–5.6 s window, and the caption says so for speed and current
+    assert "plant.omega: sdof = reference_feedforward" in caption
+    assert "plant.i_applied: sdof = reference_feedforward" in caption
 
 
 # -- tier 4: every shipped figure ---------------------------------------------------------------
@@ -96,6 +107,26 @@ def test_every_shipped_plot_has_units_outside_legends_and_a_title_that_fits(
         assert worst > max(abs(v) for v in panel.get_ylim())
         texts = [t.get_text() for t in axes[0].get_legend().get_texts()]
         assert all(any(t.startswith(f"{c} (diverged at") for t in texts) for c in diverged)
+
+
+@pytest.mark.fmu
+def test_the_printed_settling_times_are_marked_beside_ours(scenario_run) -> None:
+    result, _ = scenario_run("qube_table2")
+    fig = result.plot()
+    ax = fig.axes[0]
+    hollow = [ln for ln in ax.get_lines() if ln.get_marker() == "v"
+              and ln.get_markerfacecolor() == "none" and len(ln.get_xdata())]
+    filled = [ln for ln in ax.get_lines() if ln.get_marker() == "v"
+              and ln.get_markerfacecolor() != "none" and len(ln.get_xdata())]
+    m = result.metric_values
+    cases = [c.name for c in result.cases]
+    # one ▽ per case at its printed T_s, one ▼ at ours (the step is at t = 0)
+    assert sorted(float(ln.get_xdata()[0]) for ln in hollow) == pytest.approx(
+        sorted(m[f"{c}.settling_time.paper"] for c in cases))
+    assert sorted(float(ln.get_xdata()[0]) for ln in filled) == pytest.approx(
+        sorted(m[f"{c}.settling_time"] for c in cases))
+    labels = [t.get_text() for t in ax.get_legend().get_texts()]
+    assert "settling time printed in the paper" in labels
 
 
 def test_the_design_figures_have_units_and_the_papers_values_drawn() -> None:

@@ -20,7 +20,7 @@ from collections.abc import Mapping, Sequence
 
 import numpy as np
 
-__all__ = ["CONVERSIONS", "LINE_STYLES", "coinciding", "convert", "families"]
+__all__ = ["COINCIDE_FRACTION", "CONVERSIONS", "LINE_STYLES", "coinciding", "convert", "families"]
 
 #: Line styles by variant: the base case solid, then these in the order variants appear.
 LINE_STYLES = ("-", "--", ":", "-.")
@@ -104,7 +104,14 @@ def convert(unit: str | None, display: str | None) -> tuple[str | None, float]:
     return display, factor
 
 
-def coinciding(curves: Mapping[str, np.ndarray], fraction: float = 2e-3) -> list[list[str]]:
+#: Curves closer than this fraction of a panel's range are called coinciding: 0.5 %, three
+#: pixels of a 600-pixel panel, so a curve hidden under another's line is always named
+#: (one encoder count of a quantized speed, 0.57 rpm on a 150 rpm panel, included).
+COINCIDE_FRACTION = 5e-3
+
+
+def coinciding(curves: Mapping[str, np.ndarray],
+               fraction: float = COINCIDE_FRACTION) -> list[list[str]]:
     """Group cases whose curves differ nowhere by more than ``fraction`` of the common range.
 
     Curves of different lengths (a diverged run stops early) never coincide.
@@ -114,8 +121,8 @@ def coinciding(curves: Mapping[str, np.ndarray], fraction: float = 2e-3) -> list
     curves : mapping of str to ndarray
         Case → samples on the shared time grid.
     fraction : float
-        Tolerance as a fraction of the range of all curves together (2e-3: a fifth of a
-        percent, below a line width on a 600-pixel panel).
+        Tolerance as a fraction of the range of all curves together (default
+        :data:`COINCIDE_FRACTION`).
 
     Returns
     -------

@@ -9,6 +9,7 @@ as a notebook cell's value, and a long sweep leaks no figures.
 
 from __future__ import annotations
 
+import math
 import textwrap
 from collections.abc import Mapping, Sequence
 from pathlib import Path
@@ -108,6 +109,7 @@ def step_response_figure(
     diverged: Mapping[str, float] | None = None,
     display_units: Mapping[str, str] | None = None,
     band: float | None = None,
+    settling: Mapping[str, tuple[float | None, float | None]] | None = None,
 ) -> Figure:
     """Draw every case's output and reference, and optionally error, effort and parts.
 
@@ -143,13 +145,16 @@ def step_response_figure(
         the reference and the error follow the output.
     band : float, optional
         Relative settling band (0.02: ±2 %) drawn around the final reference value.
+    settling : mapping of str to (float or None, float or None), optional
+        Case → (its settling time, the paper's printed one) [s] after the step; each is
+        marked on the band's upper edge in the case's colour (▼ ours, ▽ the paper's).
 
     Returns
     -------
     matplotlib.figure.Figure
         The figure (write it with :func:`save_figure`).
     """
-    from twodof.plot_style import LINE_STYLES, coinciding, convert, families
+    from twodof.plot_style import COINCIDE_FRACTION, LINE_STYLES, coinciding, convert, families
 
     units = dict(display_units or {})
     diverged = dict(diverged or {})
@@ -176,6 +181,7 @@ def step_response_figure(
     kinds = families(list(frames))
     palette: dict[str, str] = {}
     variants: list[str] = []
+    times: dict[str, np.ndarray] = {}
     for family, variant in kinds.values():
         palette.setdefault(family, f"C{len(palette) % 10}")
         if variant is not None and variant not in variants:
@@ -186,7 +192,7 @@ def step_response_figure(
         ls = LINE_STYLES[(variants.index(variant) + 1) % len(LINE_STYLES)] if variant else "-"
         gone = case in diverged
         label = f"{case} (diverged at {diverged[case]:.3g} s)" if gone else case
-        t = frame["time"].to_numpy()
+        t = times[case] = frame["time"].to_numpy()
         drawn = {"y": y_factor * frame[output].to_numpy()}
         ax["y"].plot(t, drawn["y"], ls=ls, lw=1.4, color=color, label=label)
         if error:
@@ -213,6 +219,9 @@ def step_response_figure(
         half = band * abs(final)
         ax["y"].axhspan(final - half, final + half, color="0.85", zorder=0,
                         label=f"±{100 * band:g} % settling band")
+    if settling and band is not None and band > 0:
+        _mark_settling(ax["y"], first, reference, y_factor, band,
+                       {c: (v, palette[kinds[c][0]]) for c, v in settling.items() if c in kinds})
     ax["y"].set_ylabel(_label(quantities, output,
                               y_unit if y_unit != _unit(quantities, output) else None))
     if error:
@@ -249,15 +258,45 @@ def step_response_figure(
         p.fit(bool(diverged))
         p.mark_ends()
     notes = []
+    lo, hi = axes[-1, 0].get_xlim()  # curves coincide or not where they are seen
     for name, what in (("y", output), ("u", effort)):
         if name in panel:
-            for group in coinciding(panel[name].curves):
+            seen = {c: v[(times[c] >= lo) & (times[c] <= hi)]
+                    for c, v in panel[name].curves.items()}
+            for group in coinciding(seen):
                 notes.append(f"{what}: {' = '.join(group)}")
     if notes:
-        fig.supxlabel("curves that coincide (within 0.2 % of the panel's range): "
+        fig.supxlabel(f"curves that coincide (within {100 * COINCIDE_FRACTION:g} % of the "
+                      "panel's range): "
                       + "; ".join(notes), fontsize=7, wrap=True)
     fig.suptitle(textwrap.fill(title, 110), fontsize=10)
     return fig
+
+
+def _mark_settling(ax: Axes, frame: pd.DataFrame, reference: str, factor: float, band: float,
+                   cases: Mapping[str, tuple[tuple[float | None, float | None], str]]) -> None:
+    """Mark settling times on the settling band's upper edge: ▼ ours, ▽ the paper's."""
+    r = frame[reference].to_numpy()
+    t = frame["time"].to_numpy()
+    moved = np.flatnonzero(r != r[0])
+    step_time = float(t[moved[0]]) if moved.size else float(t[0])
+    final = factor * float(r[-1])
+    edge = final + band * abs(final)
+    drawn = {"ours": False, "paper": False}
+    for ours, printed in (v for v, _ in cases.values()):
+        drawn["ours"] |= ours is not None and math.isfinite(ours)
+        drawn["paper"] |= printed is not None and math.isfinite(printed)
+    for (ours, printed), color in cases.values():
+        if ours is not None and math.isfinite(ours):
+            ax.plot([step_time + ours], [edge], "v", color=color, ms=7, zorder=5)
+        if printed is not None and math.isfinite(printed):
+            ax.plot([step_time + printed], [edge], "v", mfc="none", mec=color, mew=1.5,
+                    ms=9, zorder=5)
+    if drawn["ours"]:
+        ax.plot([], [], "v", color="0.3", ls="none", label="settling time (twodof)")
+    if drawn["paper"]:
+        ax.plot([], [], "v", mfc="none", mec="0.3", ls="none",
+                label="settling time printed in the paper")
 
 
 def _fit_y_to_window(ax: Axes, t0: float, t1: float) -> None:

@@ -177,7 +177,10 @@ class Result:
             time_min=plot.time_min, components=plot.components, error=plot.error,
             quantities=self.signal_quantities, diverged=diverged,
             display_units=plot.units,
-            band=spec.band if spec is not None and spec.kind == "step" else None)
+            band=spec.band if spec is not None and spec.kind == "step" else None,
+            settling={name: (_number(self.metric_values.get(f"{name}.settling_time")),
+                             _number(self.metric_values.get(f"{name}.settling_time.paper")))
+                      for name in frames})
 
     def save(self, directory: Path | str, formats: Sequence[str] = ("png",)) -> list[Path]:
         """Write the result files into ``directory`` (replacing a previous run there whole).
