@@ -178,3 +178,36 @@ def test_plot_units_that_do_not_convert_are_refused_before_the_run(fmu_dir: Path
         with pytest.raises(ConfigError) as caught:
             check_scenario(load_scenario(path, fmu_dir))
         assert message in str(caught.value)
+
+
+@pytest.mark.parametrize(("plot", "message"), [
+    ("{ error_band = 0.002 }", "plot.error_band = 0.002: draws on the tracking-error panel: "
+                               "set plot.error = true too"),
+    ("{ error = true, error_band = 2.0 }", "plot.error_band = 2.0: must be a fraction of the "
+                                           "final reference between 0 and 1"),
+    ("{ error = true, error_band = nan }", "plot.error_band = nan: must be a number"),
+])
+def test_a_printed_error_band_needs_the_error_panel_and_a_fraction(
+        tmp_path: Path, plot: str, message: str) -> None:
+    from twodof.errors import ConfigError
+    from twodof.scenario import load_scenario
+
+    text = (ROOT / "scenarios" / "qube_pd_step.toml").read_text()
+    path = tmp_path / "band.toml"
+    path.write_text(text.replace("[simulation]", f"plot = {plot}\n\n[simulation]", 1))
+    with pytest.raises(ConfigError) as caught:
+        load_scenario(path, tmp_path)
+    assert message in str(caught.value)
+
+
+@pytest.mark.fmu
+def test_fig12_draws_the_papers_0_2_percent_band_on_the_error_panel(scenario_run) -> None:
+    result, _ = scenario_run("belt_fig12")
+    fig = result.plot()
+    (panel,) = [a for a in fig.axes if a.get_ylabel().startswith("tracking error")]
+    texts = [t.get_text() for t in panel.get_legend().get_texts()]
+    assert texts == ["±0.2 % of the final reference (paper)"]
+    (band,) = panel.patches
+    low, high = band.get_extents().transformed(panel.transData.inverted()).intervaly
+    # ±0.2 % of 1000 rpm, drawn in rpm as the panel is
+    assert (low, high) == pytest.approx((-2.0, 2.0), rel=1e-6)

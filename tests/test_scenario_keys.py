@@ -86,7 +86,7 @@ MESSAGES = [
     ("analysis", "zzz = 1", "s.toml: analysis.zzz: unknown key (allowed: kind)"),
     ("analysis", "knd = 1", "s.toml: analysis.knd: unknown key; did you mean 'kind'?"),
     ("plot", "zzz = 1", "s.toml: plot.zzz: unknown key (allowed: time_min, time_max, "
-     "components, error, units)"),
+     "components, error, error_band, units)"),
     ("plot", "time_mx = 1", "s.toml: plot.time_mx: unknown key; did you mean 'time_max'?"),
     ("cases", "zzz = 1", "s.toml: (case a) cases.a.zzz: unknown key (allowed: title, "
      "description, simulation, fmus, sources, connections, record, metrics, analysis, "

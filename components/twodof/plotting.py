@@ -110,6 +110,7 @@ def step_response_figure(
     display_units: Mapping[str, str] | None = None,
     band: float | None = None,
     settling: Mapping[str, tuple[float | None, float | None]] | None = None,
+    error_band: float | None = None,
 ) -> Figure:
     """Draw every case's output and reference, and optionally error, effort and parts.
 
@@ -148,6 +149,9 @@ def step_response_figure(
     settling : mapping of str to (float or None, float or None), optional
         Case → (its settling time, the paper's printed one) [s] after the step; each is
         marked on the band's upper edge in the case's colour (▼ ours, ▽ the paper's).
+    error_band : float, optional
+        A printed tolerance of the tracking error, a fraction of the final reference,
+        drawn as ``±error_band·|r_final|`` on the error panel.
 
     Returns
     -------
@@ -219,6 +223,14 @@ def step_response_figure(
         half = band * abs(final)
         ax["y"].axhspan(final - half, final + half, color="0.85", zorder=0,
                         label=f"±{100 * band:g} % settling band")
+    if error and error_band:
+        final = y_factor * float(first[reference].iloc[-1])
+        half = error_band * abs(final)
+        ax["e"].axhspan(-half, half, color="0.85", zorder=0)
+        ax["e"].plot([], [], lw=6, color="0.85",
+                     label=f"±{100 * error_band:g} % of the final reference (paper)")
+        ax["e"].legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=7,
+                       borderaxespad=0.0)
     if settling and band is not None and band > 0:
         _mark_settling(ax["y"], first, reference, y_factor, band,
                        {c: (v, palette[kinds[c][0]]) for c, v in settling.items() if c in kinds})

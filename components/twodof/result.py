@@ -176,7 +176,7 @@ class Result:
             title=self.scenario.title or self.scenario.name, time_max=plot.time_max,
             time_min=plot.time_min, components=plot.components, error=plot.error,
             quantities=self.signal_quantities, diverged=diverged,
-            display_units=plot.units,
+            display_units=plot.units, error_band=plot.error_band,
             band=spec.band if spec is not None and spec.kind == "step" else None,
             settling={name: (_number(self.metric_values.get(f"{name}.settling_time")),
                              _number(self.metric_values.get(f"{name}.settling_time.paper")))

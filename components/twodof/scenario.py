@@ -103,13 +103,18 @@ class MetricsSpec:
 
 @dataclass(frozen=True)
 class PlotSpec:
-    """Figure options: time axis [s], extra signals, a tracking-error panel, display units."""
+    """Figure options: time axis [s], extra signals, a tracking-error panel, display units.
+
+    ``error_band`` is a printed tolerance of the tracking error as a fraction of the final
+    reference [-], drawn on the error panel.
+    """
 
     time_max: float | None = None
     components: tuple[str, ...] = ()
     time_min: float | None = None
     error: bool = False
     units: Mapping[str, str] = field(default_factory=dict)
+    error_band: float | None = None
 
 
 @dataclass(frozen=True)
@@ -419,8 +424,18 @@ def _plot(data: Mapping[str, Any]) -> PlotSpec:
         if not isinstance(unit, str) or not unit:
             raise ConfigError("must be a unit name such as 'rpm'", key=f"plot.units.{name}",
                               value=unit)
+    error_band = None
+    if "error_band" in spec:
+        error_band = _number(spec, "error_band", "plot.")
+        if not 0.0 < error_band < 1.0:
+            raise ConfigError("must be a fraction of the final reference between 0 and 1 "
+                              "(0.002 for ±0.2 %)", key="plot.error_band", value=error_band)
+        if not error:
+            raise ConfigError("draws on the tracking-error panel: set plot.error = true too",
+                              key="plot.error_band", value=error_band)
     return PlotSpec(None if math.isinf(time_max) else time_max, tuple(components),
-                    None if math.isinf(time_min) else time_min, error, dict(units))
+                    None if math.isinf(time_min) else time_min, error, dict(units),
+                    error_band)
 
 
 def _paper(data: Mapping[str, Any]) -> dict[str, float]:

@@ -249,6 +249,9 @@ PLOT = Section("[plot]", "Figure options of the scenario (top level only).", (
     Key("components", "array of strings", "Signals drawn in a third panel.", []),
     Key("error", "boolean", "Add a panel with the tracking error ``reference − output``.",
         False),
+    Key("error_band", "float", "A tolerance the paper states for the tracking error, as a "
+        "fraction of the final reference (0.002: ±0.2 %), drawn as a band on the error "
+        "panel (needs ``error = true``).", None, "none"),
     Key("units", "table of strings", "Signal → the unit to draw it in: a display unit that "
         "converts from the signal's own (``rpm`` from ``rad/s``, ``deg`` from ``rad``, "
         "``mrad``, ``ms``, ``mA``, ``mV``), so that a figure reads in the paper's units; or, "
