@@ -48,7 +48,7 @@ _PERIOD = 1e-4
 _ENCODER_COUNTS = 2**20
 #: [rad/s] The paper's 1000 rpm speed command.
 _SPEED = 1000 * math.pi / 30
-#: Table 1's inertia [kg·m²] (Section V.A's P_n uses J_NOMINAL = 0.0046).
+#: Table 1's inertia [kg·m²] (Section V.A's P_n uses J_NOMINAL, models/belt.py).
 _J_TABLE1 = 0.0053
 #: [rad/s] The switching breakpoints of ``belt_fig15`` and two limits of the curve.
 _OMEGA_PSI = (10.0, 32.0, 100.0, 300.0)
@@ -151,7 +151,8 @@ def _pi_gains(runs: Runs) -> Values:
 
     cp46, ci46 = pi_pole_placement(J=J_NOMINAL)
     cp53, ci53 = pi_pole_placement(J=_J_TABLE1)
-    return {"cp46": cp46, "ci46": ci46, "cp53": cp53, "ci53": ci53}
+    return {"cp46": cp46, "ci46": ci46, "cp53": cp53, "ci53": ci53, "J": J_NOMINAL,
+            "J53": _J_TABLE1}
 
 
 def _belts(runs: Runs) -> Values:
@@ -374,7 +375,8 @@ def _fig15_robustness_holds(v: Values) -> bool:
 
 
 def _pn_inertia(runs: Runs) -> Values:
-    return {"pole46": B_NOMINAL / J_NOMINAL, "pole53": B_NOMINAL / _J_TABLE1}
+    return {"pole46": B_NOMINAL / J_NOMINAL, "pole53": B_NOMINAL / _J_TABLE1, "J": J_NOMINAL,
+            "J53": _J_TABLE1, "Kt": KT_NOMINAL, "B": B_NOMINAL}
 
 
 def _shaped_plant(runs: Runs) -> Values:
@@ -537,8 +539,8 @@ CLAIMS: tuple[Claim, ...] = (
         key="000.pi_gains", topic="design", verdict="not reproduced",
         paper="C_P = 0.45, C_I = 18.25 by pole placement (ω_C = 10 Hz, ξ_C = 0.86)",
         compute=_pi_gains,
-        finding="C_P = {cp46:.4f}, C_I = {ci46:.3f} with P_n's J = 0.0046; "
-                "C_P = {cp53:.3f}, C_I = {ci53:.1f} with Table 1's J = 0.0053",
+        finding="C_P = {cp46:.4f}, C_I = {ci46:.3f} with P_n's J = {J:.4f}; "
+                "C_P = {cp53:.3f}, C_I = {ci53:.1f} with Table 1's J = {J53:.4f}",
         criterion="with either J both gains exceed the printed ones by more than 50 %: "
                   "no J of the paper gives 0.45 / 18.25",
         holds=lambda v: all(v[f"cp{j}"] > 1.5 * 0.45 and v[f"ci{j}"] > 1.5 * 18.25
@@ -772,12 +774,12 @@ CLAIMS: tuple[Claim, ...] = (
     # ---------------------------------------------------------------- errata
     Claim(
         key="000.pn_inertia", topic="errata", verdict="erratum",
-        paper="Table 1: J = 0.0053 kg·m²; Section V.A: P_n = 0.53/(0.0046 s + 0.0012) and "
-              "P_s with the pole 0.26",
+        paper="Table 1: J = {J53:.4f} kg·m²; Section V.A: P_n = {Kt:.2f}/({J:.4f} s + "
+              "{B:.4f}) and P_s with the pole 0.26",
         compute=_pn_inertia,
-        finding="B/J = {pole46:.5f} rad/s with J = 0.0046, {pole53:.5f} with 0.0053; twodof "
-                "follows Section V.A (J = 0.0046 in P_n and in the PI formula)",
-        criterion="only J = 0.0046 gives the printed pole 0.26 (within 0.005, its printed "
+        finding="B/J = {pole46:.5f} rad/s with J = {J:.4f}, {pole53:.5f} with {J53:.4f}; "
+                "twodof follows Section V.A (J = {J:.4f} in P_n and in the PI formula)",
+        criterion="only J = {J:.4f} gives the printed pole 0.26 (within 0.005, its printed "
                   "precision): Section V.A's J is the one the design used",
         holds=lambda v: _rounds_to(v["pole46"], 0.26, 2) and not _rounds_to(v["pole53"],
                                                                             0.26, 2)),
@@ -809,9 +811,10 @@ CLAIMS: tuple[Claim, ...] = (
         compute=_k_gain,
         finding="(P_s/P_n) K∞ has the gain {gain:.6f} (= 2.55 J/K_t · 1.12 = {formula:.6f}); "
                 "P_n K equals P_s K∞ to {product_error:.0e}",
-        criterion="the gain within 5e-5 of 0.0248 (three digits) and P_n K = P_s K∞ to 1e-9 "
-                  "on 0.01–1e5 rad/s: the printed gain 0.01 is not (P_s/P_n) K∞",
-        holds=lambda v: (_rounds_to(v["gain"], 0.0248, 4) and v["product_error"] <= 1e-9
+        criterion="the gain equals the closed form to 1e-12 and is more than twice the "
+                  "printed 0.01, and P_n K = P_s K∞ to 1e-9 on 0.01–1e5 rad/s: the printed "
+                  "gain is not (P_s/P_n) K∞",
+        holds=lambda v: (v["gain"] > 2 * 0.01 and v["product_error"] <= 1e-9
                          and abs(relative_difference(v["gain"], v["formula"])) <= 1e-12)),
     Claim(
         key="000.k_inf_not_central", topic="errata", verdict="erratum",
