@@ -66,11 +66,14 @@ def test_the_wheel_runs_a_shipped_scenario_from_an_empty_directory(installed: Pa
     assert list((tmp_path / "cache" / "twodof").glob("*/kernel/twodof_tick_*.so"))
     assert (work / "compiled" / "timeseries.csv").read_bytes() == \
         (out / "timeseries.csv").read_bytes()
-    # the core install has no cluster or parquet stack
+    # the core install has no cluster or parquet stack, but slycot (seed 001's H-infinity)
     missing = _run(installed / "python", "-c",
                    "import importlib.util as u; print([m for m in ('dask', 'distributed', "
                    "'pyarrow', 'slycot') if u.find_spec(m)])", cwd=work, env=env).stdout
-    assert missing.strip() == "[]"
+    assert missing.strip() == "['slycot']"
+    # so the arm scenarios, whose synthesized-K2 cases need it, load and check there
+    checked = _run(installed / "twodof", "check", "arm_fig5", cwd=work, env=env).stdout
+    assert "arm_fig5.nominal_synthesized: ok" in checked
 
 
 def test_a_copied_thirdparty_scenario_finds_its_fmu(installed: Path, thirdparty: Path,
