@@ -38,6 +38,7 @@ from twodof.design.preview import (
     feedforward_filter,
     initial_function,
     internal_model,
+    internal_model_realization,
     local_loop,
     performance_index,
     printed_feedforward_filter,
@@ -384,3 +385,23 @@ def test_feedforward_filter_layout(designs) -> None:
     assert q == d.q
     with pytest.raises(ValueError, match="structure"):
         feedforward_filter(d, "D_P")
+
+
+def test_internal_model_realization_generates_one_over_phi_and_refuses_a_bad_phi() -> None:
+    phi = internal_model(OMEGAS, TAU)
+    A_R, B_R = internal_model_realization(phi)
+    L = len(phi) - 1
+    assert A_R.shape == (L, L) and B_R.shape == (L,)
+    # x[i+1] = A_R x[i] + B_R e[i]: the last state's impulse response is the power series
+    # of 1/φ_R(λ), h[k] = −Σ φ_j h[k−j] (closed form of the recursion, 1e-12 of rounding)
+    x, seq = B_R.copy(), []
+    for _ in range(12):
+        seq.append(x[-1])
+        x = A_R @ x
+    h = [1.0]
+    for k in range(1, 12):
+        h.append(-sum(phi[j] * h[k - j] for j in range(1, min(k, L) + 1)))
+    assert seq == pytest.approx(h, rel=1e-12, abs=1e-12)
+    for bad in ([1.0], [2.0, 1.0], [[1.0, 1.0]]):
+        with pytest.raises(ValueError, match=r"phi must be \[1"):
+            internal_model_realization(np.array(bad))

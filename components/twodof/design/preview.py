@@ -92,6 +92,7 @@ __all__ = [
     "feedforward_filter",
     "initial_function",
     "internal_model",
+    "internal_model_realization",
     "local_loop",
     "performance_index",
     "plant_matrices",
@@ -252,6 +253,38 @@ def internal_model(omegas: tuple[float, ...] | list[float] | np.ndarray,
             factor = np.array([1.0, -2.0 * math.cos(wt), 1.0])
         phi = _P.polymul(phi, factor)
     return phi
+
+
+def internal_model_realization(phi: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Return ``A_R`` and ``B_R`` of eq. (3), the internal model in companion form.
+
+    Parameters
+    ----------
+    phi : ndarray, shape (L + 1,)
+        ``[1, φ1, …, φL]``, λ-ascending (:func:`internal_model`), ``L ≥ 1``.
+
+    Returns
+    -------
+    A_R : ndarray, shape (L, L)
+        Shift rows above, ``[−φ_L, …, −φ_1]`` in the last row.
+    B_R : ndarray, shape (L,)
+        ``[0, …, 0, 1]``.
+
+    Raises
+    ------
+    ValueError
+        ``phi`` is not ``[1, φ1, …, φL]`` with ``L ≥ 1``.
+    """
+    phi = np.asarray(phi, dtype=float)
+    if phi.ndim != 1 or len(phi) < 2 or phi[0] != 1.0:
+        raise ValueError("phi must be [1, φ1, …, φL] with L >= 1")
+    L = len(phi) - 1
+    A_R = np.zeros((L, L))
+    A_R[:-1, 1:] = np.eye(L - 1)
+    A_R[-1, :] = -phi[:0:-1]
+    B_R = np.zeros(L)
+    B_R[-1] = 1.0
+    return A_R, B_R
 
 
 def annihilation_residual(phi: np.ndarray, r_samples: np.ndarray) -> np.ndarray:

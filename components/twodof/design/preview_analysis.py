@@ -29,6 +29,7 @@ from twodof.design.preview import (
     Feedforward,
     K2Realization,
     internal_model,
+    internal_model_realization,
     plant_matrices,
 )
 from twodof.models.linear import zoh_discretize
@@ -40,17 +41,6 @@ __all__ = [
     "spectral_radius",
     "spectral_radius_grid",
 ]
-
-
-def _companion(phi: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """A_R, B_R of eq. (3)."""
-    L = len(phi) - 1
-    A_R = np.zeros((L, L))
-    A_R[:-1, 1:] = np.eye(L - 1)
-    A_R[-1, :] = -np.asarray(phi[:0:-1], dtype=float)  # −φ_L … −φ_1
-    B_R = np.zeros(L)
-    B_R[-1] = 1.0
-    return A_R, B_R
 
 
 def closed_loop_matrix(alpha: float, beta: float, K2: K2Realization = K2_PRINTED,
@@ -82,7 +72,7 @@ def closed_loop_matrix(alpha: float, beta: float, K2: K2Realization = K2_PRINTED
     L = len(phi) - 1
     A, B, C = plant_matrices(alpha, beta)
     Ad, Bd = zoh_discretize(A, B, tau)
-    A_R, B_R = _companion(phi)
+    A_R, B_R = internal_model_realization(phi)
     By, BR = float(K2.B[0]), np.asarray(K2.B[1:], dtype=float)
     Dy, DR = float(K2.D[0]), np.asarray(K2.D[1:], dtype=float)
     c = C.ravel()
@@ -233,7 +223,7 @@ def simulate_linear_loop(alpha: float, beta: float, r_samples: np.ndarray,
     Ad, Bd = zoh_discretize(A, B, tau)
     Bd = Bd.ravel()
     c = C.ravel()
-    A_R, B_R = _companion(phi)
+    A_R, B_R = internal_model_realization(phi)
     xP = np.zeros(2)
     xK = 0.0
     xR = np.zeros(len(phi) - 1)

@@ -152,6 +152,7 @@ from twodof.design.preview import (
     TAU,
     K2Realization,
     internal_model,
+    internal_model_realization,
 )
 
 __all__ = [
@@ -483,20 +484,6 @@ def _psd_sqrt(Q: np.ndarray | float, name: str) -> np.ndarray:
     return (V * np.sqrt(np.clip(lam, 0.0, None))) @ V.T
 
 
-def _companion(phi: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """A_R (L, L) and B_R (L, 1) of eq. (3) for φ_R = [1, φ1, …, φL] (λ-ascending)."""
-    phi = np.asarray(phi, dtype=float)
-    if phi.ndim != 1 or len(phi) < 2 or phi[0] != 1.0:
-        raise SampledDataError("phi must be [1, φ1, …, φL] with L >= 1")
-    L = len(phi) - 1
-    A_R = np.zeros((L, L))
-    A_R[:-1, 1:] = np.eye(L - 1)
-    A_R[-1, :] = -phi[:0:-1]
-    B_R = np.zeros((L, 1))
-    B_R[-1, 0] = 1.0
-    return A_R, B_R
-
-
 def generalized_plant(channel: str = "full", *, uncertainty: ArmUncertainty | None = None,
                       tau: float = TAU, phi: np.ndarray | None = None, Q_u: float = 1.0,
                       Q_P: np.ndarray | None = None, Q_R: np.ndarray | None = None,
@@ -536,7 +523,11 @@ def generalized_plant(channel: str = "full", *, uncertainty: ArmUncertainty | No
         raise SampledDataError(f"tau must be > 0, got {tau}")
     unc = arm_uncertainty() if uncertainty is None else uncertainty
     phi = internal_model(OMEGAS, tau) if phi is None else np.asarray(phi, dtype=float)
-    A_R, B_R = _companion(phi)
+    try:
+        A_R, B_R = internal_model_realization(phi)
+    except ValueError as exc:
+        raise SampledDataError(str(exc)) from None
+    B_R = B_R[:, None]
     n, m, L = unc.A_P.shape[0], unc.B_P.shape[1], A_R.shape[0]
     C1, D12 = unc.Psi_A, unc.Psi_B
     C_R = np.zeros((0, L))
