@@ -35,6 +35,7 @@ from twodof.models.belt import B_NOMINAL, J_NOMINAL, KT_NOMINAL
 
 if TYPE_CHECKING:
     from twodof.design.belt import BeltDesign
+    from twodof.result import Result
 
 __all__ = ["CLAIMS"]
 
@@ -42,12 +43,6 @@ __all__ = ["CLAIMS"]
 _SETS = ("corrected", "printed", "central")
 #: The TDOF structures (the co-simulated cases of that name).
 _TDOF = ("double_loop", "reference_feedforward", "dynamic_switching")
-#: [s] Controller and encoder period of the shipped scenarios (10 kHz).
-_PERIOD = 1e-4
-#: Encoder counts per revolution of the time-response scenarios (``encoder_counts``).
-_ENCODER_COUNTS = 2**20
-#: [rad/s] The paper's 1000 rpm speed command.
-_SPEED = 1000 * math.pi / 30
 #: Table 1's inertia [kg·m²] (Section V.A's P_n uses J_NOMINAL, models/belt.py).
 _J_TABLE1 = 0.0053
 #: [rad/s] The switching breakpoints of ``belt_fig15`` and two limits of the curve.
@@ -64,9 +59,41 @@ def _rounds_to(value: float, printed: float, decimals: int) -> bool:
     return abs(value - printed) <= 0.5 * 10.0**-decimals * (1 + 1e-9)
 
 
-def _speed_quantum(period: float, counts: int = _ENCODER_COUNTS) -> float:
+def _speed_quantum(period: float, counts: float) -> float:
     """[rad/s] One encoder count per sample: the measured speed's resolution."""
     return 2 * math.pi / counts / period
+
+
+def _plant_setting(case: Any) -> tuple[float, float]:
+    """Return a scenario case's plant ``(period [s], encoder counts per revolution)``."""
+    (plant,) = [c for c in case.loop.components if c.name == "plant"]
+    return float(plant.period), float(plant.parameters["encoder_counts"])
+
+
+def _quantum(result: Result, case: str) -> float:
+    """[rad/s] The speed quantum of one case of a run, from its own plant's setting."""
+    return _speed_quantum(*_plant_setting(result.scenario.case(case)))
+
+
+@functools.cache
+def _fig12_setting() -> dict[str, float]:
+    """Return ``belt_fig12``'s setting as shipped (loaded, not run).
+
+    The speed command [rad/s], the plant's period [s] and encoder counts, and the paper's
+    tracking tolerance (``plot.error_band``, the fraction drawn on its error panel).
+    """
+    from twodof.locations import find_scenario
+    from twodof.scenario import load_scenario
+
+    scenario = load_scenario(find_scenario("belt_fig12"))
+    case = scenario.case("dynamic_switching")
+    period, counts = _plant_setting(case)
+    band = scenario.plot.error_band
+    if band is None:
+        raise ValueError("belt_fig12 states no plot.error_band (the paper's 0.2 %)")
+    speed = float(case.loop.sources["r"](case.loop.stop_time))  # the command's end value
+    return {"speed": speed, "period": period,
+            "counts": counts, "tolerance": band}
 
 
 # ----------------------------------------------------------------------- shared, cached
@@ -162,7 +189,7 @@ def _belts(runs: Runs) -> Values:
     from twodof.design.frequency import crossing_frequency, frequency_response
     from twodof.models.belt import belt_variant
 
-    out: dict[str, float] = {"nyquist": math.pi / _PERIOD}
+    out: dict[str, float] = {"nyquist": math.pi / _fig12_setting()["period"]}
     w = _grid(-2, 6, 8001)  # 1000 points per decade
     crossings = []
     for name, P in _plants().items():
@@ -181,9 +208,11 @@ def _belts(runs: Runs) -> Values:
 
 
 def _encoder(runs: Runs) -> Values:
-    q = _speed_quantum(_PERIOD)
-    return {"q": q, "q_rpm": q * 30 / math.pi, "q_2500": _speed_quantum(_PERIOD, 10_000),
-            "limit": 0.002 * _SPEED}
+    setting = _fig12_setting()
+    q = _speed_quantum(setting["period"], setting["counts"])
+    return {"q": q, "q_rpm": q * 30 / math.pi,
+            "q_2500": _speed_quantum(setting["period"], 10_000),
+            "limit": setting["tolerance"] * setting["speed"]}
 
 
 # ----------------------------------------------------------------------------- Fig. 11
@@ -232,14 +261,12 @@ def _exact_peak(frame: Any) -> float:
     return float((frame["r"] - frame["plant.omega_exact"]).abs().max())
 
 
-def _period_of(frame: Any) -> float:
-    return float(frame["time"].iloc[1] - frame["time"].iloc[0])
-
-
 def _fig12_tracking(runs: Runs) -> Values:
     result = runs("belt_fig12")
     m = result.metric_values
-    out: dict[str, float] = {"limit": 0.002 * _SPEED, "q": _speed_quantum(_PERIOD)}
+    band = result.scenario.plot.error_band or math.nan  # the paper's 0.2 %, drawn there
+    speed = float(result.frames["sdof"]["r"].iloc[-1])
+    out: dict[str, float] = {"limit": band * speed, "q": _quantum(result, "sdof")}
     for case in ("sdof", *_TDOF):
         out[case] = float(m[f"{case}.peak_error"])
         out[f"{case}_exact"] = _exact_peak(result.frames[case])
@@ -260,7 +287,7 @@ def _fig12_rates(runs: Runs) -> Values:
         frame = result.frames[case]
         out[f"peak_{label}"] = float(m[f"{case}.peak_error"])
         out[f"exact_{label}"] = _exact_peak(frame)
-        out[f"q_{label}"] = _speed_quantum(_period_of(frame))
+        out[f"q_{label}"] = _quantum(result, case)
     return out
 
 
@@ -271,7 +298,7 @@ def _fig14_peaks(runs: Runs) -> Values:
     result = runs("belt_fig14")
     out = {case: float(result.metric_values[f"{case}.max_abs_error"])
            for case in ("sdof", *_TDOF)}
-    out["q"] = _speed_quantum(_period_of(result.frames["sdof"]))
+    out["q"] = _quantum(result, "sdof")
     return out
 
 
@@ -286,7 +313,7 @@ def _fig14_sdof_rff(runs: Runs) -> Values:
     sdof, rff = result.frames["sdof"], result.frames["reference_feedforward"]
     after = sdof["time"] >= 5.0
     diff = float((sdof["plant.omega"] - rff["plant.omega"])[after].abs().max())
-    q = _speed_quantum(_period_of(sdof))
+    q = _quantum(result, "sdof")
     m = result.metric_values
     peak_sdof = float(m["sdof.max_abs_error"])
     peak_rff = float(m["reference_feedforward.max_abs_error"])
@@ -317,7 +344,7 @@ def _oscillation(runs: Runs) -> Values:
         result = runs(scenario)
         for case in cases:
             frame = result.frames[case]
-            q = _speed_quantum(_period_of(frame))
+            q = _quantum(result, case)
             out[f"{case}_under"], out[f"{case}_reversals"] = _recovery(frame, q)
     out.update({f"{k}_pct": 100 * v for k, v in list(out.items()) if k.endswith("_under")})
     return out
@@ -336,7 +363,7 @@ def _fig15_peaks(runs: Runs) -> Values:
     result = runs("belt_fig15")
     out = {f"p{w:.0f}": float(result.metric_values[f"psi_{w:.0f}.max_abs_error"])
            for w in _OMEGA_PSI}
-    out["q"] = _speed_quantum(_period_of(result.frames["psi_32"]))
+    out["q"] = _quantum(result, "psi_32")
     return out
 
 
