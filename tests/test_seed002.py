@@ -110,63 +110,36 @@ def test_table2_reproduces_the_cnf_margins_and_reports_the_paper_beside(results)
 
 
 # -- errata of DESIGN.md §6, checked on the monolithic loop (same models/ code) ------------
-
-def _step_response(law, T: float = 0.002, stop: float = 1.0, amplitude: float = 2.0,
-                   resolution: float = Q):
-    from twodof.metrics import step_metrics
-    from twodof.models.loop import simulate_loop
-    from twodof.models.qube import QubeServo2
-
-    n = round(stop / T)
-    trace = simulate_loop(QubeServo2(), law, amplitude * np.ones(n + 1), T,
-                          u_min=-15.0, u_max=15.0, resolution=resolution)
-    return trace, step_metrics(T * np.arange(n + 1), trace.y, trace.r, trace.applied)
-
+# The loops are the claims' own computations (twodof.claims.seed002), asserted here as well
+# with the bounds this file always had.
 
 def test_a_zoh_observer_more_than_doubles_the_settling_time_at_500_hz() -> None:
-    from twodof.design.cnf import cnf_gains
-    from twodof.models.cnf import CNFController
+    from twodof.claims.seed002 import _held_theta
 
-    class HeldThetaObserver(CNFController):
-        """theta treated as held between samples (plain ZOH on y): no ramp term."""
-
-        def coefficients(self, T: float) -> tuple[float, float, float, float]:
-            phi, gamma0, _, a_f = super().coefficients(T)
-            return phi, gamma0, 0.0, a_f
-
-    _, ours = _step_response(CNFController(cnf_gains()))
-    _, held = _step_response(HeldThetaObserver(cnf_gains()))
-    assert held.settling_time > 2 * ours.settling_time  # measured 145.7 ms vs 59.9 ms
+    v = _held_theta(_no_runs)
+    assert v["held"] > 2 * v["ramp"]  # measured 145.7 ms vs 59.9 ms
 
 
 def test_eq31_as_printed_applies_the_feedforward_twice() -> None:
-    import dataclasses
+    from twodof.claims.seed002 import _eq31_printed
 
-    from twodof.design.cnf import cnf_gains
-    from twodof.models.cnf import CNFController
-
-    g = cnf_gains()
     # printed: -K[(x_hat) - x_d] + Gf Rs r = -K x_hat + (K Rd + Rs) r_f, and K Rd = Rs here
-    assert g.K1 * g.Rd1 + g.K2 * g.Rd2 == pytest.approx(g.Rs, rel=1e-12)
-    printed = dataclasses.replace(g, Rs=g.K1 * g.Rd1 + g.K2 * g.Rd2 + g.Rs)
-    trace, _ = _step_response(CNFController(printed), stop=3.0, amplitude=1.0, resolution=0.0)
-    assert trace.y[-1] == pytest.approx(2.0, abs=1e-3)  # y -> 2 a_r (slow final mode)
+    v = _eq31_printed(_no_runs)
+    assert v["k_rd"] == pytest.approx(v["rs"], rel=1e-12)
+    assert v["final"] == pytest.approx(2.0, abs=1e-3)  # y -> 2 a_r (slow final mode)
 
 
 def test_recalibrated_rs_with_x_d_leaves_an_offset() -> None:
-    import dataclasses
+    from twodof.claims.seed002 import _recalibrated_rs
 
-    from twodof.design.cnf import cnf_gains, design_cnf
-    from twodof.models.cnf import CNFController
+    v = _recalibrated_rs(_no_runs)
+    # the simulated y/2 against the final-value formula (1.0316), both as offsets in %
+    assert 1 + v["offset"] / 100 == pytest.approx(1 + v["expected"] / 100, rel=1e-3)
+    assert v["offset"] / 100 > 0.03  # a 3 % offset instead of the bias it should remove
 
-    d, beta = design_cnf(), 0.16
-    closed = d.A - d.B @ d.K[None, :] - beta * d.B @ d.Kn[None, :]
-    rs_recalibrated = -1.0 / (d.C @ np.linalg.solve(closed, d.B))[0, 0]
-    law = CNFController(dataclasses.replace(cnf_gains(), Rs=rs_recalibrated))
-    trace, _ = _step_response(law, stop=3.0, resolution=0.0)
-    expected = (rs_recalibrated + beta * d.Kn[0]) / (d.K[0] + beta * d.Kn[0])  # 1.0316
-    assert trace.y[-1] / 2.0 == pytest.approx(expected, rel=1e-3)
-    assert trace.y[-1] / 2.0 - 1 > 0.03  # a 3 % offset instead of the bias it should remove
+
+def _no_runs(name: str) -> ScenarioResult:
+    raise AssertionError(f"these errata read no scenario, asked for {name!r}")
 
 
 def test_fig4_nyquist_curves_stay_outside_the_margin_circle_and_match_table2(results) -> None:

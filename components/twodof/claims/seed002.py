@@ -13,7 +13,6 @@ from __future__ import annotations
 import dataclasses
 import functools
 import math
-from collections.abc import Mapping
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
@@ -287,9 +286,6 @@ def _claim(key: str, topic: str, paper: str, verdict: Any, compute: Any, finding
     return Claim(f"002.{key}", topic, paper, verdict, compute, finding, criterion, holds,
                  scenarios)
 
-
-def _within(v: Mapping[str, float], ours: str, paper: str, tolerance: float) -> bool:
-    return abs(relative_difference(v[ours], v[paper])) <= tolerance
 
 
 CLAIMS: tuple[Claim, ...] = (
