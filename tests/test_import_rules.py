@@ -21,7 +21,9 @@ PACKAGE = Path(__file__).resolve().parent.parent / "components" / "twodof"
 ALLOWED = {
     "models": {"twodof.models"},
     "design": {"twodof.models", "twodof.design", "twodof.metrics"},
-    "fmu": {"twodof", "twodof.models", "twodof.fmu"},
+    # the wheel's prebuilt FMUs: where they are (twodof.locations imports only the version
+    # and the errors)
+    "fmu": {"twodof", "twodof.models", "twodof.fmu", "twodof.locations", "twodof.errors"},
     # the kernel's cache path: the version and the user cache directory (twodof.locations
     # imports nothing but the version); the source shapes (twodof.models.signal_source)
     "cosim": {"twodof.cosim", "twodof.errors", "twodof", "twodof.locations",

@@ -3,10 +3,12 @@ r"""Where twodof finds and keeps things: shipped scenarios, built FMUs, third-pa
 * **Shipped scenarios** are package data (``twodof/scenarios/*.toml`` in a wheel; the
   repository's ``scenarios/`` in a source checkout or an editable install). A scenario
   can be named by its stem: ``twodof run qube_pd_step``.
-* **Built-in FMUs** are built on demand, when missing or stale, into one directory:
-  ``--fmus DIR`` if given, else ``$TWODOF_FMU_DIR``, else the user cache directory
-  (``$XDG_CACHE_HOME/twodof/<version>/fmus``, by default ``~/.cache/...`` on Linux,
-  ``~/Library/Caches/...`` on macOS, ``%LOCALAPPDATA%\twodof\...`` on Windows).
+* **Built-in FMUs** come from one resolution order, the same for every command: the FMU
+  directory (``--fmus DIR`` if given, else ``$TWODOF_FMU_DIR``, else the user cache
+  directory ``$XDG_CACHE_HOME/twodof/<version>/fmus``, by default ``~/.cache/...`` on
+  Linux, ``~/Library/Caches/...`` on macOS, ``%LOCALAPPDATA%\twodof\...`` on Windows)
+  if it holds a current one, else the one the wheel carries (:func:`prebuilt_dir`), else
+  one built into the FMU directory for this machine (:func:`twodof.fmu.builder.ensure_fmu`).
 * **Third-party FMUs** (pinned, see :mod:`twodof.thirdparty`) are fetched into
   ``<FMU directory>/thirdparty``; a scenario names them ``thirdparty:Mass_Damper``.
 """
@@ -22,8 +24,8 @@ from pathlib import Path
 from twodof import __version__
 from twodof.errors import ConfigError
 
-__all__ = ["SCENARIO_SUFFIX", "SSP_INPUTS", "default_fmu_dir", "find_scenario",
-           "shipped_scenarios", "shipped_scenarios_dir", "user_cache_dir"]
+__all__ = ["PREBUILT_NAME", "SCENARIO_SUFFIX", "SSP_INPUTS", "default_fmu_dir", "find_scenario",
+           "prebuilt_dir", "shipped_scenarios", "shipped_scenarios_dir", "user_cache_dir"]
 
 SCENARIO_SUFFIX = ".toml"
 #: What ``twodof run`` and ``check`` also read in place of a scenario (twodof.ssp_import).
@@ -63,6 +65,24 @@ def default_fmu_dir() -> Path:
     if configured:
         return Path(configured)
     return user_cache_dir() / __version__ / "fmus"
+
+
+#: The package folder in which a wheel carries its prebuilt FMUs and tick loops.
+PREBUILT_NAME = "prebuilt"
+
+
+def prebuilt_dir() -> Path | None:
+    """Return the FMU directory a wheel carries, or None (a source checkout has none).
+
+    ``twodof/prebuilt/`` is laid out as an FMU directory
+    (:func:`twodof.fmu.builder.fmu_file`): the pythonfmu FMUs at its top, the native ones
+    (linux64, win64 and darwin64 binaries) in ``native/``, and the master's compiled tick
+    loop in ``kernel/<zig target>/``. The build backend (:mod:`twodof.build_backend`) makes
+    them from the same sources as an on-demand build; every use checks them against the
+    hash of the sources installed now, so a stale one is never taken.
+    """
+    directory = _PACKAGE_DIR / PREBUILT_NAME
+    return directory if directory.is_dir() else None
 
 
 def shipped_scenarios_dir() -> Path:

@@ -7,11 +7,13 @@ ticks runs in ``twodof/native/kernel/tick_loop.c``, which calls each FMU's own
 any FMU. It repeats the Python loop operation for operation, so results are the same to the
 bit (tests run every shipped scenario both ways).
 
-The kernel is compiled for this machine with the ``zig cc`` of the ``ziglang`` package (the
-native FMUs' toolchain) on first use, into ``<user cache>/<version>/kernel/``, under a name
-that hashes its sources; later processes load it in a millisecond. Where it cannot be built
-(no ziglang, a platform zig does not target) the master falls back to the Python loop, or,
-if the compiled loop was asked for by name, says why in one line.
+A wheel carries the kernel compiled for every platform of :data:`KERNEL_TARGETS`
+(``twodof/prebuilt/kernel/<zig target>/``, :func:`twodof.locations.prebuilt_dir`), under a
+name that hashes its sources, so it loads in a millisecond and nothing is compiled. Elsewhere
+(a source checkout) it is compiled for this machine with the ``zig cc`` of the ``ziglang``
+package (the ``build`` extra) on first use, into ``<user cache>/<version>/kernel/``. Where
+it cannot be had (no ziglang, a platform zig does not target) the master falls back to the
+Python loop, or, if the compiled loop was asked for by name, says why in one line.
 """
 
 from __future__ import annotations
@@ -21,7 +23,6 @@ import functools
 import hashlib
 import importlib.util
 import logging
-import os
 import platform
 import subprocess
 import sys
@@ -31,10 +32,10 @@ from pathlib import Path
 from typing import Any
 
 from twodof import __version__
-from twodof.locations import user_cache_dir
+from twodof.locations import prebuilt_dir, user_cache_dir
 
-__all__ = ["ENGINES", "KERNEL_SOURCES", "CompiledTicks", "KernelUnavailableError",
-           "host_target", "load_kernel"]
+__all__ = ["ENGINES", "KERNEL_SOURCES", "KERNEL_TARGETS", "CompiledTicks",
+           "KernelUnavailableError", "build_kernel", "host_target", "kernel_name", "load_kernel"]
 
 _log = logging.getLogger("twodof")
 
@@ -48,6 +49,13 @@ KERNEL_SOURCES = Path(__file__).resolve().parent.parent / "native" / "kernel"
 _ABI = 3
 _FLAGS = ("-std=c99", "-O2", "-ffp-contract=off", "-fvisibility=hidden", "-Wall", "-Wextra",
           "-shared", "-s")
+
+
+#: Platforms a wheel carries the kernel for: zig target → library suffix.
+KERNEL_TARGETS: dict[str, str] = {
+    "x86_64-linux-gnu.2.17": ".so", "aarch64-linux-gnu.2.17": ".so",
+    "x86_64-windows-gnu": ".dll", "x86_64-macos": ".dylib", "aarch64-macos": ".dylib",
+}
 
 
 class KernelUnavailableError(RuntimeError):
@@ -98,28 +106,51 @@ def _sources_digest() -> str:
     return digest.hexdigest()[:16]
 
 
+def kernel_name(suffix: str) -> str:
+    """File name of the kernel library built from the sources installed now."""
+    return f"twodof_tick_{_sources_digest()}{suffix}"
+
+
+def build_kernel(target: str, directory: Path) -> Path:
+    """Compile the kernel for the zig ``target`` into ``directory``; return the library.
+
+    Parameters
+    ----------
+    target : str
+        A key of :data:`KERNEL_TARGETS` (or any zig target with its suffix known there).
+    directory : Path
+        Where the library goes, created if needed (:func:`kernel_name` names it).
+
+    Raises
+    ------
+    KernelUnavailableError
+        ziglang is missing or the compile fails (one line).
+    """
+    library = Path(directory) / kernel_name(KERNEL_TARGETS[target])
+    _compile(target, library)
+    return library
+
+
 def _compile(target: str, library: Path) -> None:
     """Compile the kernel for ``target`` into ``library`` (atomically: temp file, rename)."""
     if importlib.util.find_spec("ziglang") is None:
-        raise KernelUnavailableError("the ziglang package is not installed (pip install "
-                                     "ziglang): the compiled loop is built with its zig cc")
+        raise KernelUnavailableError("the compiled loop is built with the zig compiler of "
+                                     "the build extra: pip install 'twodof[build]'")
     library.parent.mkdir(parents=True, exist_ok=True)
-    fd, name = tempfile.mkstemp(prefix=".building-", suffix=library.suffix, dir=library.parent)
-    os.close(fd)
-    tmp = Path(name)
-    try:
+    # compiled in a directory of its own (zig leaves an import library beside a DLL), then
+    # renamed into place: a reader never sees a half-written library
+    with tempfile.TemporaryDirectory(prefix=".building-", dir=library.parent) as work:
+        tmp = Path(work) / library.name
         sources = sorted(str(p) for p in KERNEL_SOURCES.glob("*.c"))
         command = [sys.executable, "-m", "ziglang", "cc", "-target", target, *_FLAGS,
                    *(["-fPIC"] if "windows" not in target else []), *sources, "-o", str(tmp)]
-        proc = subprocess.run(command, capture_output=True, text=True, check=False)
+        proc = subprocess.run(command, capture_output=True, text=True, check=False, cwd=work)
         if proc.returncode != 0:
             lines = [line for line in (proc.stderr + proc.stdout).splitlines() if line.strip()]
             reason = next((line for line in lines if "error" in line.lower()),
                           lines[0] if lines else f"exit status {proc.returncode}")
             raise KernelUnavailableError(f"zig cc for {target} failed: {reason.strip()}")
         tmp.replace(library)
-    finally:
-        tmp.unlink(missing_ok=True)
 
 
 @functools.cache
@@ -136,9 +167,12 @@ def load_kernel() -> Any:
     if target is None:
         raise KernelUnavailableError(f"no zig target for {sys.platform}/{platform.machine()}")
     triple, suffix = target
-    name = f"twodof_tick_{_sources_digest()}{suffix}"
+    name = kernel_name(suffix)
+    shipped = prebuilt_dir()
     library = user_cache_dir() / __version__ / "kernel" / name
-    if not library.is_file():
+    if shipped is not None and (shipped / "kernel" / triple / name).is_file():
+        library = shipped / "kernel" / triple / name  # the wheel's, from these sources
+    elif not library.is_file():
         _log.info("building the compiled tick loop %s", library)
         try:
             _compile(triple, library)

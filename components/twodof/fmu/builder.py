@@ -21,15 +21,17 @@ import sys
 import tempfile
 import uuid
 import zipfile
+from collections.abc import Callable, Sequence
 from pathlib import Path
 
 from twodof import __version__
+from twodof.locations import prebuilt_dir
 from twodof.models.components import COMPONENTS, slave_script, snake_name
 from twodof.models.interface import Interface
 
 __all__ = ["BACKENDS", "BUILD_INFO_ENTRY", "BUILTIN_FMUS", "DEFAULT_BACKEND", "build_all",
-           "build_fmu", "ensure_fmu", "fmu_file", "is_current", "runtime_files",
-           "write_fmu_archive"]
+           "build_fmu", "ensure_fmu", "fmu_file", "is_current", "runtime_files", "shipped_fmu",
+           "write_fmu_archive", "write_fmu_archive_bytes"]
 
 _log = logging.getLogger("twodof")
 
@@ -142,14 +144,7 @@ def write_fmu_archive(entries: dict[str, bytes], dest: Path) -> None:
             zf.writestr(info, entries[name])
     # a unique temporary name, then an atomic rename: processes building the same FMU at
     # once (sweep workers) write identical bytes and never see a half-written file
-    fd, tmp = tempfile.mkstemp(prefix=f".{dest.stem}.", suffix=".fmu.tmp", dir=dest.parent)
-    try:
-        with os.fdopen(fd, "wb") as f:
-            f.write(buffer.getvalue())
-        Path(tmp).replace(dest)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
+    write_fmu_archive_bytes(buffer.getvalue(), dest)
 
 
 def build_fmu(name: str, dest_dir: Path | str) -> Path:
@@ -268,7 +263,8 @@ def fmu_file(name: str, fmu_dir: Path | str, backend: str = DEFAULT_BACKEND) -> 
     return (base / "native" if backend == "native" else base) / f"{name}.fmu"
 
 
-def is_current(path: Path | str, name: str, backend: str = DEFAULT_BACKEND) -> bool:
+def is_current(path: Path | str, name: str, backend: str = DEFAULT_BACKEND,
+               targets: Sequence[str] | None = None) -> bool:
     """Whether ``path`` is the built-in FMU ``name`` built from the sources installed now.
 
     Parameters
@@ -279,31 +275,42 @@ def is_current(path: Path | str, name: str, backend: str = DEFAULT_BACKEND) -> b
         A key of :data:`BUILTIN_FMUS`.
     backend : {"python", "native"}
         Which implementation the file must be.
+    targets : sequence of str, optional
+        Native only: the zig targets whose binaries it must hold (default: this machine's,
+        :data:`twodof.fmu.native_builder.DEFAULT_TARGETS`).
 
     Returns
     -------
     bool
         True if the file's build record names this model, this twodof version, this
         backend, and the hash of the code it would be built from today (the run-time code
-        and slave script, or the C sources with the generated header).
+        and slave script, or the C sources with the generated header), and, for a native
+        FMU, binaries for ``targets``.
     """
     try:
         stat = Path(path).stat()
     except OSError:
         return False
+    if backend == "native" and targets is None:
+        from twodof.fmu.native_builder import DEFAULT_TARGETS
+
+        targets = DEFAULT_TARGETS
     # a sweep resolves its FMUs for every run: judge each file version once
-    return _is_current(str(path), name, backend, stat.st_ino, stat.st_size, stat.st_mtime_ns)
+    return _is_current(str(path), name, backend, tuple(targets or ()), stat.st_ino,
+                       stat.st_size, stat.st_mtime_ns)
 
 
 @functools.lru_cache(maxsize=256)
-def _is_current(path: str, name: str, backend: str, inode: int, size: int,
-                mtime_ns: int) -> bool:
+def _is_current(path: str, name: str, backend: str, targets: tuple[str, ...], inode: int,
+                size: int, mtime_ns: int) -> bool:
     info = _build_info(Path(path))
     if info is None or info.get("model") != name or info.get("twodof_version") != __version__:
         return False
     if backend == "native":
+        built = info.get("targets")
         return (info.get("backend") == "native"
-                and info.get("sources_sha256") == _native_digest(name))
+                and info.get("sources_sha256") == _native_digest(name)
+                and isinstance(built, dict) and set(targets) <= set(built.values()))
     tag = _runtime_hash(SLAVES_DIR / BUILTIN_FMUS[name])
     return info.get("backend", "python") == "python" and \
         info.get("runtime_package") == f"twodof_rt_{tag}"
@@ -316,8 +323,37 @@ def _native_digest(name: str) -> str:
     return sources_digest(name)
 
 
+def shipped_fmu(name: str, backend: str = DEFAULT_BACKEND) -> Path | None:
+    """Return the wheel's FMU ``name`` of ``backend`` if it is current, else None.
+
+    Parameters
+    ----------
+    name : str
+        A key of :data:`BUILTIN_FMUS`.
+    backend : {"native", "python"}
+        Which implementation.
+
+    Returns
+    -------
+    Path or None
+        The file inside the installed package (:func:`twodof.locations.prebuilt_dir`,
+        used in place, never written) when it was built from the sources installed now and
+        holds this machine's binaries; None in a source checkout.
+    """
+    directory = prebuilt_dir()
+    if directory is None:
+        return None
+    path = fmu_file(name, directory, backend)
+    return path if is_current(path, name, backend) else None
+
+
 def ensure_fmu(name: str, dest_dir: Path | str, backend: str = DEFAULT_BACKEND) -> Path:
-    """Return the built-in FMU ``name`` in ``dest_dir``, building it if missing or stale.
+    """Return the built-in FMU ``name``: the FMU directory's, else the wheel's, else built.
+
+    The one resolution order of every command: a current FMU in ``dest_dir`` (``--fmus``,
+    else ``$TWODOF_FMU_DIR``, else the user cache), else the current one the wheel carries
+    (:func:`shipped_fmu`, used in place), else one built into
+    ``dest_dir`` for this machine's platform (native FMUs need ``twodof[build]``).
 
     Parameters
     ----------
@@ -336,25 +372,38 @@ def ensure_fmu(name: str, dest_dir: Path | str, backend: str = DEFAULT_BACKEND) 
     Raises
     ------
     OSError
-        The directory cannot be created or written.
+        It must be built and the directory cannot be created or written.
+    twodof.fmu.native_builder.NativeBuildError
+        It must be built and the compiler is missing (the message names the extra).
     """
     dest = fmu_file(name, dest_dir, backend)
     if is_current(dest, name, backend):
         return dest
+    shipped = shipped_fmu(name, backend)
+    if shipped is not None:
+        return shipped
     _log.info("building %s (%s)", dest, "stale" if dest.exists() else "missing")
     return _build(name, dest_dir, backend)
 
 
-def _build(name: str, fmu_dir: Path | str, backend: str) -> Path:
+def _build(name: str, fmu_dir: Path | str, backend: str,
+           targets: Sequence[str] | None = None) -> Path:
     if backend == "native":
-        from twodof.fmu.native_builder import build_native_fmu
+        from twodof.fmu.native_builder import DEFAULT_TARGETS, build_native_fmu
 
-        return build_native_fmu(name, fmu_file(name, fmu_dir, backend).parent)
+        return build_native_fmu(name, fmu_file(name, fmu_dir, backend).parent,
+                                targets=tuple(targets or DEFAULT_TARGETS))
     return build_fmu(name, fmu_dir)
 
 
-def build_all(dest_dir: Path | str, backend: str = "all") -> list[Path]:
-    """Build every built-in FMU into ``dest_dir``; return their paths in catalog order.
+def build_all(dest_dir: Path | str, backend: str = "all", targets: Sequence[str] | None = None,
+              *, reuse: Sequence[Path | str] = (), force: bool = False,
+              progress: Callable[[str, str], None] | None = None) -> list[Path]:
+    """Make ``dest_dir`` hold every built-in FMU, current; return their paths in catalog order.
+
+    An FMU already current there is kept; one current in a ``reuse`` directory or in the
+    wheel (:func:`twodof.locations.prebuilt_dir`) is copied; the rest are built
+    (``force``: all are).
 
     Parameters
     ----------
@@ -362,8 +411,65 @@ def build_all(dest_dir: Path | str, backend: str = "all") -> list[Path]:
         The FMU directory; native FMUs go to its ``native/`` folder (:func:`fmu_file`).
     backend : {"all", "native", "python"}
         Which implementations to build.
+    targets : sequence of str, optional
+        zig targets of the native FMUs (default: this machine's platform).
+    reuse : sequence of Path or str
+        FMU directories to copy current FMUs from before building.
+    force : bool
+        Build every FMU, even where a current one exists.
+    progress : callable, optional
+        Called as ``progress(path, how)`` after each FMU, ``how`` one of ``"kept"``,
+        ``"copied from DIR"`` or ``"built"``.
     """
     chosen = BACKENDS if backend == "all" else (backend,)
     if any(b not in BACKENDS for b in chosen):
         raise ValueError(f"backend must be all, native or python, got {backend!r}")
-    return [_build(name, dest_dir, b) for b in chosen for name in BUILTIN_FMUS]
+    if targets is None:
+        from twodof.fmu.native_builder import DEFAULT_TARGETS
+
+        targets = DEFAULT_TARGETS
+    sources = [Path(d) for d in reuse]
+    shipped = prebuilt_dir()
+    if shipped is not None:
+        sources.append(shipped)
+    paths = []
+    for b in chosen:
+        for name in BUILTIN_FMUS:
+            dest = fmu_file(name, dest_dir, b)
+            how = "kept"
+            if force or not is_current(dest, name, b, targets):
+                how = "built"
+                for source in [] if force else sources:
+                    candidate = fmu_file(name, source, b)
+                    if candidate.resolve() != dest.resolve() and \
+                            is_current(candidate, name, b, targets):
+                        dest.parent.mkdir(parents=True, exist_ok=True)
+                        write_fmu_archive_bytes(candidate.read_bytes(), dest)
+                        how = f"copied from {source}"
+                        break
+                else:
+                    dest = _build(name, dest_dir, b, targets)
+            paths.append(dest)
+            if progress is not None:
+                progress(str(dest), how)
+    return paths
+
+
+def _file_mode() -> int:
+    """Mode of a new file under the user's umask (what ``open`` would give, not 0600)."""
+    mask = os.umask(0o022)
+    os.umask(mask)
+    return 0o666 & ~mask
+
+
+def write_fmu_archive_bytes(data: bytes, dest: Path) -> None:
+    """Write an FMU's bytes to ``dest`` atomically (a unique temporary name, then rename)."""
+    fd, tmp = tempfile.mkstemp(prefix=f".{dest.stem}.", suffix=".fmu.tmp", dir=dest.parent)
+    try:
+        with os.fdopen(fd, "wb") as f:
+            f.write(data)
+        Path(tmp).chmod(_file_mode())
+        Path(tmp).replace(dest)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise

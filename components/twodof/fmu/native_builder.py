@@ -24,12 +24,15 @@ import hashlib
 import importlib
 import importlib.util
 import json
+import os
+import platform
 import re
 import subprocess
 import sys
 import tempfile
 import uuid
 from collections.abc import Sequence
+from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 from xml.dom.minidom import parseString
 from xml.etree.ElementTree import tostring
@@ -41,9 +44,23 @@ from ..models.interface import Interface, InterfaceVariable, Parameter
 from .builder import BUILD_INFO_ENTRY, write_fmu_archive
 from .model_description import model_description
 
-__all__ = ["DEFAULT_TARGETS", "FMI2_CS_FUNCTIONS", "NATIVE_COMPONENTS", "NATIVE_DIR", "TARGETS",
-           "NativeBuildError", "build_native_fmu", "interface_header", "native_interface",
-           "native_sources", "sources_digest", "zig_version"]
+__all__ = [
+    "DEFAULT_TARGETS",
+    "FMI2_CS_FUNCTIONS",
+    "NATIVE_COMPONENTS",
+    "NATIVE_DIR",
+    "PLATFORMS",
+    "TARGETS",
+    "NativeBuildError",
+    "build_native_fmu",
+    "host_targets",
+    "interface_header",
+    "native_interface",
+    "native_sources",
+    "sources_digest",
+    "targets_of",
+    "zig_version",
+]
 
 #: The C sources of every native FMU, under the package (package data).
 NATIVE_DIR = Path(__file__).resolve().parent.parent / "native"
@@ -78,7 +95,67 @@ TARGETS: dict[str, tuple[str, str]] = {
     "x86_64-windows-gnu": ("win64", ".dll"),
     "x86_64-macos": ("darwin64", ".dylib"),
 }
-DEFAULT_TARGETS: tuple[str, ...] = tuple(TARGETS)
+#: FMI 2.0 platform folder → zig target: what ``--platforms linux64,win64`` names.
+PLATFORMS: dict[str, str] = {folder: target for target, (folder, _) in TARGETS.items()}
+
+
+def host_targets() -> tuple[str, ...]:
+    """Return the zig target of this machine's FMI 2.0 platform, or none if it has none.
+
+    Returns
+    -------
+    tuple of str
+        ``("x86_64-linux-gnu.2.17",)`` on x86_64 Linux, the win64 or darwin64 target on
+        x86_64 Windows or macOS, and ``()`` where FMI 2.0 names no platform folder (arm64).
+    """
+    machine = platform.machine().lower()
+    if machine not in ("x86_64", "amd64"):
+        return ()
+    folder = {"linux": "linux64", "win32": "win64", "darwin": "darwin64"}.get(
+        "linux" if sys.platform.startswith("linux") else sys.platform)
+    return (PLATFORMS[folder],) if folder else ()
+
+
+def targets_of(platforms: str | Sequence[str] | None) -> tuple[str, ...]:
+    """Turn ``--platforms`` (``host``, ``all`` or FMI folders) into zig targets.
+
+    Parameters
+    ----------
+    platforms : str or sequence of str or None
+        ``None`` or ``"host"``: this machine's platform; ``"all"``: linux64, win64 and
+        darwin64; else FMI 2.0 platform folders (``"linux64,win64"`` or a list).
+
+    Returns
+    -------
+    tuple of str
+        Keys of :data:`TARGETS`, in its order.
+
+    Raises
+    ------
+    ValueError
+        One line naming an unknown platform, or a host FMI 2.0 names no folder for.
+    """
+    if platforms is None or platforms == "host":
+        found = host_targets()
+        if not found:
+            raise ValueError(f"FMI 2.0 names no binaries folder for this machine "
+                             f"({sys.platform}/{platform.machine()}): give --platforms "
+                             f"{','.join(PLATFORMS)}")
+        return found
+    if platforms == "all":
+        return tuple(TARGETS)
+    names = [p.strip() for p in (platforms.split(",") if isinstance(platforms, str)
+                                 else platforms) if p.strip()]
+    unknown = [p for p in names if p not in PLATFORMS]
+    if unknown or not names:
+        raise ValueError(f"unknown platform {', '.join(unknown) or '(none)'}: give host, all "
+                         f"or some of {', '.join(PLATFORMS)}")
+    return tuple(t for t in TARGETS if TARGETS[t][0] in names)
+
+
+#: What a build compiles when it is not told: this machine's platform alone (``--platforms``
+#: adds the others; the wheel carries all three, :mod:`twodof.fmu.prebuilt`).
+DEFAULT_TARGETS: tuple[str, ...] = host_targets() or tuple(TARGETS)
 
 #: Flags of every compile. No FMA contraction: the results must not depend on the compiler.
 #: ``-s`` (no symbols, no debug information) keeps paths out of the binaries.
@@ -104,6 +181,11 @@ _C_TYPES = {"Real": "TWODOF_REAL", "Integer": "TWODOF_INTEGER", "Boolean": "TWOD
 _C_CAUSALITIES = {"parameter": "TWODOF_PARAMETER",
                   "calculatedParameter": "TWODOF_CALCULATED_PARAMETER",
                   "input": "TWODOF_INPUT", "output": "TWODOF_OUTPUT", "local": "TWODOF_LOCAL"}
+
+
+#: What building a native FMU says where the compiler is missing: the extra that brings it.
+BUILD_EXTRA_MISSING = ("compiling native FMUs needs the zig compiler of the build extra: "
+                       "pip install 'twodof[build]'")
 
 
 class NativeBuildError(RuntimeError):
@@ -374,8 +456,7 @@ def _first_error_line(text: str) -> str:
 def zig_version() -> str:
     """Return the version of the ``ziglang`` toolchain (``python -m ziglang version``)."""
     if importlib.util.find_spec("ziglang") is None:
-        raise NativeBuildError("the ziglang package is not installed (pip install ziglang): "
-                               "native FMUs are compiled with its zig cc")
+        raise NativeBuildError(BUILD_EXTRA_MISSING)
     proc = subprocess.run([sys.executable, "-m", "ziglang", "version"], capture_output=True,
                           text=True, check=False)
     if proc.returncode != 0:
@@ -424,7 +505,8 @@ def build_native_fmu(name: str, dest_dir: Path | str,
     dest_dir : Path or str
         Output directory, created if needed; the FMU is written as ``<name>.fmu``.
     targets : sequence of str
-        zig targets to compile, keys of :data:`TARGETS` (default: all three).
+        zig targets to compile, keys of :data:`TARGETS` (default: this machine's platform,
+        :data:`DEFAULT_TARGETS`; :func:`targets_of` reads ``--platforms``).
     interface : Interface, optional
         Build the component's code under this table instead (another model identifier
         and start values, :meth:`Interface.with_starts`): a tuned controller.
@@ -460,10 +542,13 @@ def build_native_fmu(name: str, dest_dir: Path | str,
         src.mkdir()
         for file, data in sources.items():
             (src / file).write_bytes(data)
-        for target in targets:
+        # one zig process per target, side by side: each is a separate compiler run
+        with ThreadPoolExecutor(max_workers=max(1, min(len(targets), os.cpu_count() or 1))) as pool:
+            libraries = list(pool.map(lambda t: _compile(identifier, t, src, Path(tmp)),
+                                      targets))
+        for target, library in zip(targets, libraries, strict=True):
             folder, suffix = TARGETS[target]
-            entries[f"binaries/{folder}/{identifier}{suffix}"] = _compile(identifier, target,
-                                                                          src, Path(tmp))
+            entries[f"binaries/{folder}/{identifier}{suffix}"] = library
     record = {"model": identifier, "twodof_version": __version__, "backend": "native",
               "sources_sha256": digest, "guid": guid, "compiler": f"zig {compiler}",
               "targets": {TARGETS[t][0]: t for t in targets}}
