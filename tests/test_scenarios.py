@@ -165,12 +165,30 @@ def test_cli_build_writes_every_fmu(fmu_dir: Path, tmp_path: Path) -> None:
 
     from twodof.fmu.builder import BUILTIN_FMUS
 
-    proc = _cli("build", "--dest", str(tmp_path / "built"), cwd=tmp_path, fmu_dir=fmu_dir)
+    # the pythonfmu FMUs compiled again (no compiler needed): the same bytes as the session's
+    proc = _cli("build", "--dest", str(tmp_path / "built"), "--backend", "python",
+                cwd=tmp_path, fmu_dir=fmu_dir)
     assert proc.returncode == 0, proc.stderr
     for name in BUILTIN_FMUS:
         path = tmp_path / "built" / f"{name}.fmu"
         assert validate_fmu(str(path)) == []
         assert path.read_bytes() == (fmu_dir / f"{name}.fmu").read_bytes()
+    assert proc.stdout.count(", built)") == len(BUILTIN_FMUS)
+    # progress on stderr, one line per FMU; a second build keeps what is current
+    assert proc.stderr.count("twodof: [") == len(BUILTIN_FMUS)
+    again = _cli("build", "--dest", str(tmp_path / "built"), "--backend", "python",
+                 cwd=tmp_path, fmu_dir=fmu_dir)
+    assert again.stdout.count(", kept)") == len(BUILTIN_FMUS)
+
+
+def test_cli_build_refuses_an_unknown_platform_in_one_line(fmu_dir: Path,
+                                                           tmp_path: Path) -> None:
+    proc = _cli("build", "--dest", str(tmp_path), "--platforms", "linux64,amiga",
+                cwd=tmp_path, fmu_dir=fmu_dir)
+    assert proc.returncode == 2
+    assert proc.stderr.strip().splitlines() == [
+        "twodof: error: --platforms = 'linux64,amiga': unknown platform amiga: give host, "
+        "all or some of linux64, win64, darwin64"]
 
 
 def test_parameters_that_override_a_design_are_warned_once_and_win(fmu_dir: Path,

@@ -19,6 +19,7 @@
 
 from __future__ import annotations
 
+import logging
 import math
 import os
 from collections.abc import Mapping, Sequence
@@ -31,9 +32,13 @@ from twodof.cosim.units import UnitDimensionError, convert_units
 from twodof.design.identification import STRUCTURES, IdentificationError
 from twodof.design.tuning import CONTROLLERS, Spec, TunedController, TuningError, tune_controller
 from twodof.errors import ConfigError, TwodofError
+from twodof.fmu.builder import BUILTIN_FMUS, ensure_fmu
 from twodof.identify import Identified, identify_model
+from twodof.locations import default_fmu_dir
 from twodof.thirdparty import fmu_path
 from twodof.toml_text import toml_value
+
+_log = logging.getLogger("twodof")
 
 __all__ = ["DesignResult", "design_controller"]
 
@@ -110,7 +115,7 @@ def design_controller(plant: str | Path, input_name: str, output_name: str,
                       controller: str = "pd", *, settling: float, overshoot: float = 5.0,
                       rate: float = 1000.0, limit: float | None = None,
                       reference: float | None = None, name: str | None = None,
-                      out: str | Path = ".", backend: str = "native", test: str = "step",
+                      out: str | Path = ".", backend: str | None = None, test: str = "step",
                       amplitude: float | None = None, duration: float | None = None,
                       period: float | None = None, structures: Sequence[str] = STRUCTURES,
                       max_delay: float = 0.0, min_fit: float = 95.0,
@@ -144,8 +149,9 @@ def design_controller(plant: str | Path, input_name: str, output_name: str,
         Model identifier of the controller FMU (default ``PD_for_<plant>`` etc.).
     out : str or Path
         Directory for ``<name>.fmu``, ``<name>.toml`` and the closed-loop run ``<name>/``.
-    backend : {"native", "python"}
-        The controller FMU's implementation.
+    backend : {"native", "python"}, optional
+        The controller FMU's implementation (default native where ``twodof[build]``'s
+        compiler is installed, else python, said in a log line).
     test, amplitude, duration, period, structures, max_delay, min_fit
         The identification (:func:`twodof.identify.identify_model`): default a step of
         20 % of the limit (or 1) lasting twice the settling time (at least 500 steps), at
@@ -174,6 +180,8 @@ def design_controller(plant: str | Path, input_name: str, output_name: str,
     if controller not in CONTROLLERS:
         raise ConfigError(f"unknown controller (known: {', '.join(CONTROLLERS)})",
                           key="--controller", value=controller)
+    if backend is None:
+        backend = _default_backend()
     if backend not in _BACKENDS:
         raise ConfigError(f"unknown backend (known: {', '.join(_BACKENDS)})",
                           key="--backend", value=backend)
@@ -188,12 +196,14 @@ def design_controller(plant: str | Path, input_name: str, output_name: str,
                                       and value != 0):
             raise ConfigError("must be a finite, non-zero number", key=key, value=value)
     fmu_dir = Path(fmu_dir) if fmu_dir is not None else None
-    path = fmu_path(plant, fmu_dir)
+    path = plant_fmu(str(plant), fmu_dir)
     description = FMUDescription(path)
     T = 1.0 / rate_hz
     h = _plant_period(description, _positive(period, "--period"), T)
     declared = _declared_limit(description, input_name)
     test_limit = limit if limit is not None else declared
+    _log.info("identifying %s: %s test of %s, measuring %s", path.name, test, input_name,
+              output_name)
     identified = identify_model(
         path, input_name, output_name, test=test,
         amplitude=amplitude if amplitude is not None else (
@@ -211,7 +221,11 @@ def design_controller(plant: str | Path, input_name: str, output_name: str,
     fu = response.input_unit.factor if response.input_unit else 1.0
     spec = Spec(settling=settling_s, overshoot=overshoot_pc, limit=fu * u_limit,
                 step=fy * step, rate=rate_hz)
+    _log.info("tuning a %s controller on the identified %s model (fit %.2f %%)", controller,
+              identified.model.structure, identified.model.fit)
     tuned = tune_controller(identified.si, controller, spec, fy * y0 + oy)
+    _log.info("writing the %s controller FMU %s.fmu", backend,
+              name or _default_name(controller, description))
     out_dir = Path(out)
     out_dir.mkdir(parents=True, exist_ok=True)
     fmu_name = name or _default_name(controller, description)
@@ -224,17 +238,71 @@ def design_controller(plant: str | Path, input_name: str, output_name: str,
                  "peak_effort": u_limit, "reference": float(step)}
     measured: dict[str, float] = {}
     if run:
+        _log.info("checking the closed loop on the plant FMU: %s", scenario.name)
         measured = _measure(scenario, out_dir / fmu_name, fmu_dir, fu)
     return DesignResult(identified, tuned, controller_fmu, scenario, requested, measured)
 
 
+def _default_backend() -> str:
+    """Native where it can be compiled (``twodof[build]``), else pythonfmu, and say which."""
+    import importlib.util
+
+    if importlib.util.find_spec("ziglang") is not None:
+        return "native"
+    _log.info(
+        "writing a pythonfmu controller FMU: a native one needs the compiler of "
+        "pip install 'twodof[build]' (or give --backend python to choose it)")
+    return "python"
+
+
+def plant_fmu(plant: str, fmu_dir: Path | None) -> Path:
+    """Resolve the plant argument: a file, ``thirdparty:NAME`` or a built-in FMU's name.
+
+    A built-in name takes the native FMU by the resolution order of every command
+    (:func:`twodof.fmu.builder.ensure_fmu`).
+    """
+    if plant in BUILTIN_FMUS:
+        return ensure_fmu(plant, fmu_dir if fmu_dir is not None else default_fmu_dir())
+    return fmu_path(plant, fmu_dir)
+
+
 def _declared_limit(description: FMUDescription, input_name: str) -> float:
-    """Return the input's limit from its declared range: the smaller non-zero finite bound."""
+    """Return the input's limit: the smaller non-zero finite bound of its declared range.
+
+    An input with no declared range whose saturation is set by parameters (a twodof
+    component's ``limits``, e.g. QubeServo2's ``v_min``/``v_max`` of ±15 V) is limited by
+    those parameters' start values.
+    """
     var = description.variables.get(input_name)
     if var is None:
         return math.inf  # identify_model reports the bad name with "did you mean"
     bounds = [abs(b) for b in (var.minimum, var.maximum) if math.isfinite(b) and b != 0]
+    if not bounds:
+        bounds = [abs(b) for b in _limit_parameters(description, input_name)
+                  if math.isfinite(b) and b != 0]
     return min(bounds) if bounds else math.inf
+
+
+def _limit_parameters(description: FMUDescription, input_name: str) -> list[float]:
+    """Start values of the parameters that saturate a twodof component's input (else none)."""
+    from twodof.models.components import COMPONENTS
+    from twodof.models.components import interface as component_interface
+
+    if description.model_identifier not in COMPONENTS:
+        return []
+    table = component_interface(description.model_identifier)
+    port = next((i for i in table.inputs if i.name == input_name), None)
+    if port is None or port.limits is None:
+        return []
+    values = []
+    for name in port.limits:  # the FMU's own start value (a tuned copy's), else the table's
+        declared = description.variables.get(name)
+        text = declared.start if declared is not None else table.start(name)
+        try:
+            values.append(float(text))
+        except (TypeError, ValueError):
+            continue
+    return values
 
 
 def _bake(tuned: TunedController, name: str, out_dir: Path, backend: str,
@@ -296,7 +364,7 @@ def _write_scenario(path: Path, plant_ref: str | Path, plant_path: Path, input_n
     fu = response.input_unit.factor if response.input_unit else 1.0
     datum_offset = oy - si.y_eq  # controller input = fy y + oy - y_eq(SI)
     ref = str(plant_ref)
-    if not ref.startswith("thirdparty:"):
+    if not ref.startswith("thirdparty:") and ref not in BUILTIN_FMUS:
         try:
             ref = os.path.relpath(plant_path.resolve(), path.parent.resolve())
         except ValueError:  # another drive

@@ -1,7 +1,7 @@
-"""Command line: ``twodof build | run | check | list | info | sweep | export-ssp | report``.
+"""The ``twodof`` command line: one function per command, one parser that lists them all.
 
-Also ``identify``, ``design``, ``fetch``, ``import-ssp``; ``run`` and ``check`` also take an
-SSP archive (``.ssp``) in place of a scenario (:mod:`twodof.ssp_import`).
+``run`` and ``check`` also take an SSP archive (``.ssp``) in place of a scenario
+(:mod:`twodof.ssp_import`).
 
 Errors print one line, ``twodof: error: ...``, and exit with status 2 for bad input
 (scenario, FMU files) or 1 for a failed run; ``--debug`` (anywhere on the line) shows the
@@ -27,30 +27,43 @@ from twodof.locations import SSP_INPUTS, default_fmu_dir, find_scenario, shipped
 if TYPE_CHECKING:
     from twodof.scenario import Scenario
 
-__all__ = ["main"]
+__all__ = ["main", "parse_settings"]
+
+_DESCRIPTION = ("FMI co-simulation of two-degree-of-freedom servo loops: run the shipped "
+                "paper scenarios or your own, check, sweep, design and export them.")
 
 _EXAMPLES = """\
 examples:
+  (every name below is shipped with twodof: none needs a source checkout)
   twodof list                                   the shipped scenarios
-  twodof run qube_pd_step                       run one (FMUs are built on first use)
-  twodof run scenarios/belt_fig12.toml --case sdof --out runs/sdof --format svg
-  twodof check my_loop.toml                     check a scenario against its FMUs
-  twodof info ~/.cache/twodof/0.1.0/fmus/QubeServo2.fmu
+  twodof run qube_pd_step                       run one into runs/qube_pd_step
+  twodof run belt_fig12 --case sdof --out runs/sdof --format svg
+  twodof run qube_pd_step --set controller.Kp=7.5 --set simulation.stop_time=0.5
+  twodof check qube_fig3                        check a scenario against its FMUs
+  twodof info QubeServo2                        a built-in FMU's variables and checks
   twodof sweep qube_fig5 --case cnf_nominal --vary "plant.m_d=0.0265:0.0795:11"
   twodof export-ssp qube_pd_step --case pd -o loop.ssp
-  twodof report --out runs/report               every paper scenario in one HTML file
   twodof run loop.ssp                           run an SSP archive made by any tool
   twodof import-ssp loop.ssp -o loop.toml       turn it into a scenario (FMUs beside it)
+  twodof report --out runs/report               every paper scenario in one HTML file
+  twodof claims --paper 002                     the claims about one paper, checked
 
-Built-in FMUs live in --fmus DIR, else $TWODOF_FMU_DIR, else the user cache
-directory; `twodof build` writes them there (or to --dest).
+Built-in FMUs, for every command: a current one in the FMU directory (--fmus DIR, else
+$TWODOF_FMU_DIR, else the user cache), else the one the wheel carries, else one built
+into the FMU directory for this machine (needs pip install 'twodof[build]').
 """
+
+#: The help of every --fmus option: the one resolution order (twodof.fmu.builder.ensure_fmu).
+_FMUS_HELP = ("directory of built-in FMUs; a current FMU there is used, else the wheel's "
+              "own, else one is built there (default: $TWODOF_FMU_DIR, else the user cache)")
 
 
 def _scenario(args: argparse.Namespace) -> Scenario:
     from twodof.scenario import load_scenario
 
-    overrides = {"simulation.engine": args.engine} if getattr(args, "engine", None) else {}
+    overrides = {**parse_settings(getattr(args, "set", None) or [])}
+    if getattr(args, "engine", None):
+        overrides["simulation.engine"] = args.engine
     step = getattr(args, "step", None)  # run and check read SSP archives too
     path = find_scenario(args.scenario, ssp=hasattr(args, "step"))
     if path.suffix.lower() in SSP_INPUTS:
@@ -63,24 +76,83 @@ def _scenario(args: argparse.Namespace) -> Scenario:
     return load_scenario(path, args.fmus, overrides, backend=args.backend)
 
 
+def _setting_value(text: str) -> Any:
+    """Read a ``--set`` value as TOML reads it (``7.5``, ``true``, ``[1, 2]``), else the text."""
+    import tomllib
+
+    try:
+        return tomllib.loads(f"value = {text}")["value"]
+    except tomllib.TOMLDecodeError:
+        return text  # a bare word: python, gauss-seidel
+
+
+def parse_settings(items: Sequence[str]) -> dict[str, Any]:
+    """Turn ``--set NAME=VALUE`` options into overrides (:func:`twodof.scenario.override_path`).
+
+    Parameters
+    ----------
+    items : sequence of str
+        ``controller.Kp=7.5``, ``simulation.stop_time=0.5``, ``simulation.engine=python``.
+
+    Returns
+    -------
+    dict
+        Name → value, the value read as a TOML value where it is one, else as text.
+
+    Raises
+    ------
+    ConfigError
+        An item without ``=`` or without a name.
+    """
+    settings: dict[str, Any] = {}
+    for item in items:
+        name, sep, text = item.partition("=")
+        if not sep or not name.strip() or not text.strip():
+            raise ConfigError("must be NAME=VALUE, e.g. controller.Kp=7.5 or "
+                              "simulation.stop_time=0.5", key="--set", value=item)
+        settings[name.strip()] = _setting_value(text.strip())
+    return settings
+
+
 def _order_text(order: str | Sequence[str]) -> str:
     """Return ``gauss-seidel``, ``jacobi``, or ``controller → junction → plant``."""
     return order if isinstance(order, str) else " → ".join(order)
 
 
 def _build(args: argparse.Namespace) -> int:
-    from twodof.fmu.builder import build_all
+    import time
+
+    from twodof.fmu.builder import BUILTIN_FMUS, build_all
+    from twodof.fmu.native_builder import NativeBuildError, targets_of
     from twodof.safe_files import make_directory
 
+    try:
+        targets = targets_of(args.platforms)
+    except ValueError as exc:
+        raise ConfigError(str(exc), key="--platforms", value=args.platforms) from None
     dest = Path(args.dest) if args.dest else default_fmu_dir()
     make_directory(dest, "--dest", what="the FMU directory")
+    total = len(BUILTIN_FMUS) * (2 if args.backend == "all" else 1)
+    done: list[str] = []
+    start = [time.perf_counter()]
+
+    def say(path: str, how: str) -> None:
+        done.append(how)
+        if not args.quiet:
+            now = time.perf_counter()
+            print(f"twodof: [{len(done)}/{total}] {Path(path).relative_to(dest)}: {how} "
+                  f"({now - start[0]:.1f} s)", file=sys.stderr, flush=True)
+            start[0] = now
+
     try:
-        paths = build_all(dest, args.backend)
+        paths = build_all(dest, args.backend, targets, force=args.force, progress=say)
+    except NativeBuildError as exc:
+        raise TwodofError(str(exc)) from None
     except OSError as exc:
         raise ConfigError(f"cannot build into this directory: {exc.strerror or exc}",
                           key="--dest", value=str(dest)) from None
-    for path in paths:
-        print(f"{path}  ({path.stat().st_size / 1024:.0f} KiB)")
+    for path, how in zip(paths, done, strict=True):
+        print(f"{path}  ({path.stat().st_size / 1024:.0f} KiB, {how.split(' from ')[0]})")
     return 0
 
 
@@ -118,11 +190,17 @@ def _report(args: argparse.Namespace) -> int:
     fmus = Path(args.fmus) if args.fmus else None
     command = " ".join(["twodof", *sys.argv[1:]]) if sys.argv[1:2] == ["report"] \
         else "twodof report"
-    path = write_report(out, fmu_dir=fmus, command=command,
-                        progress=None if args.quiet else
-                        (lambda name: print(f"  running {name}", file=sys.stderr)))
+    scenarios = [find_scenario(name) for name in args.scenario] if args.scenario else None
+    path = write_report(out, scenarios, fmu_dir=fmus, command=command,
+                        overrides=parse_settings(args.set or []),
+                        progress=None if args.quiet else _progress_line)
     print(path)
     return 0
+
+
+def _progress_line(text: str) -> None:
+    """Print one progress line of a long command on stderr (``twodof: ...``)."""
+    print(f"twodof: {text}", file=sys.stderr, flush=True)
 
 
 def _claims(args: argparse.Namespace) -> int:
@@ -131,9 +209,12 @@ def _claims(args: argparse.Namespace) -> int:
 
     fmus = make_directory(args.fmus, "--fmus", what="the FMU directory") if args.fmus else None
     claims = CLAIMS if args.paper is None else claims_of(args.paper)
-    results = evaluate(claims, shipped_runs(fmus))
+    runs = shipped_runs(fmus, progress=None if args.quiet else _progress_line)
+    results = evaluate(claims, runs)
+    key_width = max(len(r.claim.key) for r in results) + 2
+    verdict_width = max(len(r.claim.verdict) for r in results) + 2
     for r in results:
-        print(f"{r.claim.key:<36} {r.claim.verdict:<16} {r.status}")
+        print(f"{r.claim.key:<{key_width}}{r.claim.verdict:<{verdict_width}}{r.status}")
         if not args.quiet:
             print(f"    the paper: {r.paper}\n    twodof:    {r.finding}\n"
                   f"    criterion: {r.criterion}\n    test:      {r.claim.test}")
@@ -317,7 +398,7 @@ def _scenario_directory(text: str) -> Path:
 
 
 def _list_directory(directory: Path, heading: str) -> None:
-    from twodof.scenario import read_toml
+    from twodof.scenario_file import read_toml
 
     files = sorted(directory.glob("*.toml"))
     if not files:
@@ -369,7 +450,7 @@ def _parser() -> argparse.ArgumentParser:
     common.add_argument("--debug", action="store_true", default=argparse.SUPPRESS,
                         help="show tracebacks on errors")
     parser = argparse.ArgumentParser(
-        prog="twodof", description=__doc__.splitlines()[0], epilog=_EXAMPLES,
+        prog="twodof", description=_DESCRIPTION, epilog=_EXAMPLES,
         formatter_class=argparse.RawDescriptionHelpFormatter, parents=[common])
     parser.add_argument("--version", action="version", version=f"twodof {__version__}")
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
@@ -393,9 +474,16 @@ def _parser() -> argparse.ArgumentParser:
                        + (", or an SSP archive (.ssp, .ssd)" if ssp else ""))
         if ssp:
             step_argument(p)
-        p.add_argument("--fmus", default=None, help="directory of built-in FMUs (default: "
-                       "$TWODOF_FMU_DIR or the user cache; built there when missing)")
+        p.add_argument("--fmus", default=None, help=_FMUS_HELP)
         backend_argument(p)
+
+    def set_argument(p: argparse.ArgumentParser, report: bool = False) -> None:
+        p.add_argument("--set", action="append", metavar="NAME=VALUE", default=None,
+                       help="override a component parameter (controller.Kp=7.5) or a "
+                            "scenario key (simulation.stop_time=0.5), checked as the "
+                            "scenario file's; repeatable"
+                            + ("; SCENARIO:NAME=VALUE sets it in one scenario only"
+                               if report else ""))
 
     def step_argument(p: argparse.ArgumentParser) -> None:
         p.add_argument("--step", type=float, default=None,
@@ -408,17 +496,27 @@ def _parser() -> argparse.ArgumentParser:
                             "built) or the Python reference loop, with the same results; "
                             "overrides the scenario's simulation.engine")
 
-    p = command("build", _build, "build every FMU", "twodof build --dest fmus")
+    p = command("build", _build, "put every built-in FMU, current, into an FMU directory: "
+                "kept if current, copied from the wheel where it carries them, else "
+                "compiled (pip install 'twodof[build]')",
+                "twodof build --dest fmus --platforms all")
     p.add_argument("--dest", default=None,
                    help="output directory (default: $TWODOF_FMU_DIR or the user cache); "
                         "native FMUs go to its native/ folder")
     p.add_argument("--backend", choices=("all", "native", "python"), default="all",
                    help="which implementations to build (default: all)")
+    p.add_argument("--platforms", default="host",
+                   help="binaries of the native FMUs: host (this machine's, the default), "
+                        "all, or FMI platforms linux64,win64,darwin64")
+    p.add_argument("--force", action="store_true",
+                   help="compile every FMU, even where a current one exists")
+    p.add_argument("--quiet", action="store_true", help="no progress lines")
 
     p = command("run", _run, "run a scenario and write its results",
                 "twodof run qube_pd_step --case pd --out runs/pd")
     scenario_argument(p, ssp=True)
     engine_argument(p)
+    set_argument(p)
     p.add_argument("--out", default=None, help="output directory (default: runs/NAME); a "
                    "previous run there is replaced whole")
     p.add_argument("--case", action="append", help="run only this case (repeatable)")
@@ -437,23 +535,27 @@ def _parser() -> argparse.ArgumentParser:
                 "twodof report --out runs/report")
     p.add_argument("--out", default=None, help="output directory (default: runs/report); "
                    "its report.html is replaced")
-    p.add_argument("--fmus", default=None, help="directory of built-in FMUs (default: "
-                   "$TWODOF_FMU_DIR or the user cache; built there when missing)")
+    p.add_argument("--scenario", action="append", default=None, metavar="NAME",
+                   help="report only this scenario (a shipped name or a file; repeatable; "
+                        "default every shipped scenario)")
+    p.add_argument("--fmus", default=None, help=_FMUS_HELP)
+    set_argument(p, report=True)
     p.add_argument("--quiet", action="store_true", help="no progress lines")
 
     p = command("claims", _claims, "compute every claim of the documentation about the "
                 "papers and check its criterion (exit 1 when one does not hold)",
                 "twodof claims --seed 002")
-    p.add_argument("--seed", dest="paper", choices=("000", "001", "002"), default=None,
-                   help="only this paper's claims (its seed number)")
-    p.add_argument("--fmus", default=None, help="directory of built-in FMUs (default: "
-                   "$TWODOF_FMU_DIR or the user cache; built there when missing)")
-    p.add_argument("--quiet", action="store_true", help="one line per claim")
+    p.add_argument("--paper", "--seed", dest="paper", choices=("000", "001", "002"),
+                   default=None, help="only this paper's claims (its seed number)")
+    p.add_argument("--fmus", default=None, help=_FMUS_HELP)
+    p.add_argument("--quiet", action="store_true",
+                   help="one line per claim, no progress lines")
 
     p = command("check", _check, "check a scenario without running it",
-                "twodof check scenarios/qube_fig3.toml")
+                "twodof check qube_fig3")
     scenario_argument(p, ssp=True)
     engine_argument(p)
+    set_argument(p)
 
     p = command("sweep", _sweep, "run a case over a grid or Monte Carlo sample",
                 "twodof sweep qube_fig5 --case cnf_nominal "
@@ -480,15 +582,14 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--isolate", action="store_true",
                    help="run each run in a child process: --timeout then also stops an FMU "
                         "call that never returns, and an FMU crash fails only its run")
-    p.add_argument("--fmus", default=None,
-                   help="directory of built-in FMUs (default: $TWODOF_FMU_DIR or the user "
-                        "cache)")
+    p.add_argument("--fmus", default=None, help=_FMUS_HELP)
     backend_argument(p)
     engine_argument(p)
 
     p = command("export-ssp", _export_ssp, "write one case of a scenario as an SSP 1.0 "
                 "archive", "twodof export-ssp qube_pd_step --case pd -o loop.ssp")
     scenario_argument(p)
+    set_argument(p)
     p.add_argument("--case", default=None,
                    help="the case to export (required when the scenario has several)")
     p.add_argument("-o", "--out", required=True, help="the archive to write (.ssp)")
@@ -505,12 +606,14 @@ def _parser() -> argparse.ArgumentParser:
     p = command("info", _info, "describe an FMU: variables, units, ranges, platforms, "
                 "capabilities, and our contract checks", "twodof info QubeServo2")
     p.add_argument("fmu", help="an .fmu file, a built-in FMU name or thirdparty:NAME")
-    p.add_argument("--fmus", default=None, help="directory of built-in FMUs")
-    backend_argument(p)
+    p.add_argument("--fmus", default=None, help=_FMUS_HELP)
+    p.add_argument("--backend", choices=("native", "python"), default=None,
+                   help="for a built-in FMU name: which implementation to describe, native "
+                        "(C99, the default) or python (the pythonfmu reference)")
 
     def test_arguments(p: argparse.ArgumentParser, required: bool) -> None:
-        p.add_argument("fmu", help="the plant FMU (any FMI 2.0 co-simulation FMU, or "
-                                   "thirdparty:NAME)")
+        p.add_argument("fmu", help="the plant FMU: any FMI 2.0 co-simulation FMU file, a "
+                                   "built-in FMU name or thirdparty:NAME")
         p.add_argument("--input", required=True, help="the plant's input (actuator)")
         p.add_argument("--output", required=True, help="the plant's measured output")
         p.add_argument("--test", choices=("step", "pulse", "chirp"), default="step",
@@ -530,7 +633,7 @@ def _parser() -> argparse.ArgumentParser:
                        help="largest input dead time searched [s] (default 0: none)")
         p.add_argument("--min-fit", type=float, default=95.0,
                        help="smallest acceptable fit [%%] (default 95)")
-        p.add_argument("--fmus", default=None, help="directory of built-in FMUs")
+        p.add_argument("--fmus", default=None, help=_FMUS_HELP)
 
     p = command("identify", _identify, "fit a low-order model to a plant FMU's test "
                 "response, in the plant's and in SI units",
@@ -562,8 +665,9 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--name", default=None, help="model identifier of the controller FMU")
     p.add_argument("--out", default=".", help="directory for the FMU, the scenario and "
                                               "the closed-loop run (default .)")
-    p.add_argument("--backend", choices=("native", "python"), default="native",
-                   help="controller FMU implementation (default native C99)")
+    p.add_argument("--backend", choices=("native", "python"), default=None,
+                   help="controller FMU implementation: native C99 (the default where "
+                        "twodof[build] is installed) or python (pythonfmu, else)")
 
     p = command("fetch", _fetch, "fetch the pinned third-party FMUs",
                 "twodof fetch --dest fmus/thirdparty")
@@ -572,7 +676,8 @@ def _parser() -> argparse.ArgumentParser:
 
     p = command("list", _list, "list the shipped scenarios (and those of a directory)",
                 "twodof list scenarios")
-    p.add_argument("directory", nargs="?", default=None)
+    p.add_argument("directory", nargs="?", default=None,
+                   help="also list the scenario files (*.toml) of this directory")
     return parser
 
 

@@ -20,14 +20,15 @@ import platform
 import re
 import sys
 import time
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from datetime import UTC, datetime
 from importlib import metadata
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 from twodof import __version__
+from twodof.errors import ConfigError
 
 if TYPE_CHECKING:
     from matplotlib.figure import Figure
@@ -35,7 +36,7 @@ if TYPE_CHECKING:
     from twodof.claims import ClaimResult
     from twodof.result import Result
 
-__all__ = ["PAPERS", "REPORT_FILE", "ReportSection", "write_report"]
+__all__ = ["PAPERS", "REPORT_FILE", "ReportSection", "scenario_overrides", "write_report"]
 
 #: The report's file name inside ``--out``.
 REPORT_FILE = "report.html"
@@ -168,13 +169,34 @@ def _rows(result: Result) -> list[tuple[str, str, str, str, str, str]]:
     return rows
 
 
-def _section(path: Path, fmu_dir: Path | None) -> tuple[ReportSection, Result]:
+def scenario_overrides(overrides: Mapping[str, Any], scenario: str) -> dict[str, Any]:
+    """Pick one scenario's ``--set`` overrides: unprefixed ones and ``SCENARIO:NAME`` ones.
+
+    Parameters
+    ----------
+    overrides : mapping
+        Name → value; a name ``belt_fig12:plant.encoder_counts`` applies to that scenario
+        only, a name without a prefix (``simulation.engine``) to every scenario.
+    scenario : str
+        The scenario's name (its file's stem).
+    """
+    chosen = {}
+    for name, value in overrides.items():
+        target, sep, key = name.rpartition(":")
+        if not sep or target == scenario:
+            chosen[key] = value
+    return chosen
+
+
+def _section(path: Path, fmu_dir: Path | None, overrides: Mapping[str, Any]
+             ) -> tuple[ReportSection, Result]:
     from twodof.output import frequency_figure, nyquist_result_figure
     from twodof.runner import run_scenario
     from twodof.scenario import load_scenario
 
     start = time.perf_counter()
-    result = run_scenario(load_scenario(path, fmu_dir))
+    result = run_scenario(load_scenario(path, fmu_dir, scenario_overrides(overrides,
+                                                                         path.stem)))
     title = result.scenario.title or path.stem
     figures = []
     if any(c.metrics is not None for c in result.cases):
@@ -289,7 +311,8 @@ def _html(sections: Sequence[ReportSection], command: str, seconds: float,
 
 def write_report(out_dir: Path, scenarios: Sequence[Path] | None = None,
                  fmu_dir: Path | None = None, command: str = "twodof report",
-                 progress: Callable[[str], None] | None = None) -> Path:
+                 progress: Callable[[str], None] | None = None,
+                 overrides: Mapping[str, Any] | None = None) -> Path:
     """Run the scenarios, evaluate the claims on them, and write ``report.html``.
 
     Parameters
@@ -299,11 +322,15 @@ def write_report(out_dir: Path, scenarios: Sequence[Path] | None = None,
     scenarios : sequence of Path, optional
         Scenario files; default every shipped one.
     fmu_dir : Path, optional
-        Directory of built-in FMUs (built there when missing).
+        Directory of built-in FMUs (the resolution order of
+        :func:`twodof.fmu.builder.ensure_fmu`).
     command : str
         The command line recorded in the provenance table.
     progress : callable, optional
-        Called with each scenario's name as it starts.
+        Called with a line as each scenario, and then the claims, start.
+    overrides : mapping, optional
+        ``--set`` values (:func:`scenario_overrides`): ``NAME`` for every scenario,
+        ``SCENARIO:NAME`` for one. A prefix that names no scenario is refused.
 
     Returns
     -------
@@ -315,13 +342,20 @@ def write_report(out_dir: Path, scenarios: Sequence[Path] | None = None,
 
     paths = (sorted(shipped_scenarios_dir().glob("*.toml")) if scenarios is None
              else [Path(p) for p in scenarios])
+    overrides = dict(overrides or {})
+    unknown = sorted({n.rpartition(":")[0] for n in overrides if ":" in n}
+                     - {p.stem for p in paths})
+    if unknown:
+        raise ConfigError(f"names no scenario of the report (scenarios: "
+                          f"{', '.join(p.stem for p in paths)})", key="--set",
+                          value=unknown[0])
     make_directory(out_dir, "--out", what="the report directory")
     start = time.perf_counter()
     sections, results = [], {}
-    for path in paths:
+    for number, path in enumerate(paths, 1):
         if progress is not None:
-            progress(path.stem)
-        section, results[path.stem] = _section(path, fmu_dir)
+            progress(f"[{number}/{len(paths)}] running {path.stem}")
+        section, results[path.stem] = _section(path, fmu_dir, overrides)
         sections.append(section)
     from twodof.claims import CLAIMS, evaluate
     from twodof.design_figures import design_figures
@@ -329,7 +363,7 @@ def write_report(out_dir: Path, scenarios: Sequence[Path] | None = None,
     designs = {paper: [(caption, _png(fig)) for caption, fig in figures]
                for paper, figures in design_figures().items()}
     if progress is not None:
-        progress("claims")
+        progress("evaluating the claims")
     # the claims whose scenarios this report ran (all of them for the shipped set)
     claims = evaluate([c for c in CLAIMS if set(c.scenarios) <= set(results)],
                       results.__getitem__)

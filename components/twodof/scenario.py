@@ -46,11 +46,9 @@ from __future__ import annotations
 
 import copy
 import difflib
-import errno
 import functools
 import logging
 import math
-import tomllib
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -63,6 +61,7 @@ from twodof.design.registry import DESIGNS, apply_design
 from twodof.errors import ConfigError, did_you_mean
 from twodof.fmu.builder import BACKENDS, BUILTIN_FMUS, DEFAULT_BACKEND, ensure_fmu
 from twodof.locations import default_fmu_dir
+from twodof.scenario_file import read_toml
 from twodof.scenario_keys import ANALYSES, METRIC_KINDS
 from twodof.thirdparty import THIRDPARTY_PREFIX, thirdparty_fmu
 
@@ -588,35 +587,6 @@ def load_scenario(path: Path | str, fmu_dir: Path | str | None = None,
         overrides=overrides,
         backend=backend,
     )
-
-
-def read_toml(path: Path) -> dict[str, Any]:
-    """Read a scenario file: UTF-8 (a byte-order mark is allowed), TOML 1.0.
-
-    Raises
-    ------
-    ConfigError
-        One line: missing, unreadable, not UTF-8, invalid TOML, or nested too deep.
-    """
-    shown = str(path)
-    try:
-        return tomllib.loads(path.read_text(encoding="utf-8-sig"))
-    except FileNotFoundError:
-        raise ConfigError("no such scenario file", file=shown) from None
-    except IsADirectoryError:
-        raise ConfigError("is a directory, not a scenario file", file=shown) from None
-    except OSError as exc:
-        reason = "a symbolic link loop" if exc.errno == errno.ELOOP else \
-            f"cannot read: {exc.strerror or exc}"
-        raise ConfigError(reason, file=shown) from None
-    except UnicodeDecodeError as exc:
-        raise ConfigError(f"cannot read: not UTF-8 text ({exc.reason} at byte {exc.start})",
-                          file=shown) from None
-    except tomllib.TOMLDecodeError as exc:
-        raise ConfigError(f"invalid TOML: {exc}", file=shown) from None
-    except RecursionError:
-        raise ConfigError("invalid TOML: arrays or tables nested too deep to read",
-                          file=shown) from None
 
 
 def _check_case_components(name: str, override: Mapping[str, Any],

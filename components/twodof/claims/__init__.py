@@ -14,6 +14,7 @@ defines the record. ``tests/test_claims.py`` asserts each; the documentation's s
 from __future__ import annotations
 
 import functools
+from collections.abc import Callable
 from pathlib import Path
 from typing import TYPE_CHECKING
 
@@ -57,14 +58,17 @@ def claims_of(seed: str, topic: str | None = None) -> tuple[Claim, ...]:
     return found
 
 
-def shipped_runs(fmu_dir: Path | None = None) -> Runs:
+def shipped_runs(fmu_dir: Path | None = None,
+                 progress: Callable[[str], None] | None = None) -> Runs:
     """Scenario name → result of the shipped scenario (all cases), each run once.
 
     Parameters
     ----------
     fmu_dir : Path, optional
-        Directory of built-in FMUs (default :func:`twodof.locations.default_fmu_dir`;
-        built there when missing).
+        Directory of built-in FMUs (the resolution order of
+        :func:`twodof.fmu.builder.ensure_fmu`; default :func:`twodof.locations.default_fmu_dir`).
+    progress : callable, optional
+        Called with a line as each scenario starts (``running belt_fig12``).
     """
     from twodof.locations import find_scenario
     from twodof.runner import run_scenario
@@ -72,6 +76,8 @@ def shipped_runs(fmu_dir: Path | None = None) -> Runs:
 
     @functools.cache
     def run(name: str) -> Result:
-        return run_scenario(load_scenario(find_scenario(name), fmu_dir))
+        if progress is not None:
+            progress(f"running {name}")
+        return run_scenario(load_scenario(find_scenario(name), fmu_dir), progress=False)
 
     return run

@@ -75,17 +75,13 @@ def _quantum(result: Result, case: str) -> float:
     return _speed_quantum(*_plant_setting(result.scenario.case(case)))
 
 
-@functools.cache
-def _fig12_setting() -> dict[str, float]:
-    """Return ``belt_fig12``'s setting as shipped (loaded, not run).
+def _fig12_setting(runs: Runs) -> dict[str, float]:
+    """Return ``belt_fig12``'s setting, as its run (FMUs from the runs' own directory) had it.
 
     The speed command [rad/s], the plant's period [s] and encoder counts, and the paper's
     tracking tolerance (``plot.error_band``, the fraction drawn on its error panel).
     """
-    from twodof.locations import find_scenario
-    from twodof.scenario import load_scenario
-
-    scenario = load_scenario(find_scenario("belt_fig12"))
+    scenario = runs("belt_fig12").scenario
     case = scenario.case("dynamic_switching")
     period, counts = _plant_setting(case)
     band = scenario.plot.error_band
@@ -189,7 +185,7 @@ def _belts(runs: Runs) -> Values:
     from twodof.design.frequency import crossing_frequency, frequency_response
     from twodof.models.belt import belt_variant
 
-    out: dict[str, float] = {"nyquist": math.pi / _fig12_setting()["period"]}
+    out: dict[str, float] = {"nyquist": math.pi / _fig12_setting(runs)["period"]}
     w = _grid(-2, 6, 8001)  # 1000 points per decade
     crossings = []
     for name, P in _plants().items():
@@ -208,7 +204,7 @@ def _belts(runs: Runs) -> Values:
 
 
 def _encoder(runs: Runs) -> Values:
-    setting = _fig12_setting()
+    setting = _fig12_setting(runs)
     q = _speed_quantum(setting["period"], setting["counts"])
     return {"q": q, "q_rpm": q * 30 / math.pi,
             "q_2500": _speed_quantum(setting["period"], 10_000),
@@ -585,7 +581,8 @@ CLAIMS: tuple[Claim, ...] = (
                   "first crossing of 1 lies more than ten times above the Nyquist frequency "
                   "of the 10 kHz loop ({nyquist:.0f} rad/s): no loop twodof runs sees it",
         holds=lambda v: (v["ratio_tight"] < 1 and v["ratio_loose"] < 1
-                         and v["cross_e6"] * 1e6 > 10 * v["nyquist"])),
+                         and v["cross_e6"] * 1e6 > 10 * v["nyquist"]),
+        scenarios=("belt_fig12",)),
     Claim(
         key="000.encoder_quantum", topic="design", verdict="beyond the paper",
         paper="— (the TDOF tracking error stays within 0.2 % of 1000 rpm, Fig. 12)",
@@ -595,7 +592,8 @@ CLAIMS: tuple[Claim, ...] = (
         criterion="the 2²⁰-count quantum lies below 0.2 % of 1000 rpm ({limit:.3f} rad/s) "
                   "and the 2500-line one above it: only the finer encoder can show the "
                   "paper's tracking error",
-        holds=lambda v: v["q"] < v["limit"] < v["q_2500"]),
+        holds=lambda v: v["q"] < v["limit"] < v["q_2500"],
+        scenarios=("belt_fig12",)),
     # ---------------------------------------------------------------- Fig. 11
     Claim(
         key="000.tdof_bandwidth", topic="Fig. 11", verdict="reproduced",
