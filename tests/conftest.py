@@ -2,15 +2,18 @@
 
 from __future__ import annotations
 
+import contextlib
+import fcntl
 import os
 import shutil
 import sys
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from pathlib import Path
 
 import pytest
 
 from twodof.fmu.builder import BACKENDS, build_all, fmu_file
+from twodof.fmu.native_builder import TARGETS
 from twodof.runner import ScenarioResult, run_scenario
 from twodof.scenario import load_scenario
 from twodof.thirdparty import fetch_thirdparty, thirdparty_dir
@@ -19,15 +22,38 @@ ROOT = Path(__file__).resolve().parent.parent
 SCENARIOS = ROOT / "scenarios"
 
 
+def shared_dir(tmp_path_factory: pytest.TempPathFactory, name: str) -> Path:
+    """Return a directory of this test run that every xdist worker sees (their common root)."""
+    base = tmp_path_factory.getbasetemp()
+    root = base.parent if os.environ.get("PYTEST_XDIST_WORKER") else base
+    directory = root / name
+    directory.mkdir(exist_ok=True)
+    return directory
+
+
+@contextlib.contextmanager
+def exclusive(directory: Path) -> Iterator[None]:
+    """Hold an exclusive lock on ``directory`` (its ``.lock`` file) across processes."""
+    with (directory / ".lock").open("w") as lock:
+        fcntl.flock(lock, fcntl.LOCK_EX)
+        try:
+            yield
+        finally:
+            fcntl.flock(lock, fcntl.LOCK_UN)
+
+
 @pytest.fixture(scope="session")
 def fmu_dir(tmp_path_factory: pytest.TempPathFactory) -> Path:
-    """Directory holding every FMU that `twodof build` writes (both backends).
+    """Directory holding every FMU that `twodof build --platforms all` writes (both backends).
 
     The pythonfmu FMUs are ``<dir>/<name>.fmu``, the native ones ``<dir>/native/<name>.fmu``
-    (:func:`twodof.fmu.builder.fmu_file`); scenarios load the native ones by default.
+    (:func:`twodof.fmu.builder.fmu_file`), with linux64, win64 and darwin64 binaries, as a
+    wheel carries them; scenarios load the native ones by default. Built once per test run:
+    the first xdist worker builds under a lock, the others find them current.
     """
-    directory = tmp_path_factory.mktemp("fmus")
-    build_all(directory, "all")
+    directory = shared_dir(tmp_path_factory, "fmus")
+    with exclusive(directory):
+        build_all(directory, "all", tuple(TARGETS))
     return directory
 
 
@@ -46,9 +72,10 @@ def thirdparty(fmu_dir: Path) -> Path:
     FMUs, where scenarios naming ``thirdparty:NAME`` find them.
     """
     cached = thirdparty_dir(ROOT / "fmus")
-    fetch_thirdparty(cached)
     directory = thirdparty_dir(fmu_dir)
-    shutil.copytree(cached, directory, dirs_exist_ok=True)
+    with exclusive(fmu_dir):
+        fetch_thirdparty(cached)
+        shutil.copytree(cached, directory, dirs_exist_ok=True)
     return directory
 
 

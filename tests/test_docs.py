@@ -143,3 +143,21 @@ def test_readme_links_lead_to_files() -> None:
     for link in links:
         assert not re.match(r"[a-z]+:", link), f"README links outside the repository: {link}"
         assert (ROOT / link).exists(), f"README links to a missing file: {link}"
+
+
+def _readme_commands() -> list[str]:
+    """Return the README's two commands: the command lines of its first bash block."""
+    text = (ROOT / "README.md").read_text(encoding="utf-8")
+    block = re.search(r"## Two commands.*?```bash\n(.*?)```", text, re.S)
+    assert block, "README has no 'Two commands' block"
+    return [line for line in block.group(1).splitlines()
+            if line.strip() and not line.startswith("#")]
+
+
+def test_ci_runs_the_readme_test_command_in_a_virtual_environment() -> None:
+    setup, tests = _readme_commands()
+    ci = (ROOT / ".ci" / "run").read_text(encoding="utf-8")
+    assert tests in ci.splitlines()  # verbatim
+    for command in (setup, tests):
+        assert command.startswith("python3 -m venv .venv && ")  # no system-wide install
+    assert "-n auto" in tests  # every core (pytest-xdist, in the test extra)

@@ -43,6 +43,7 @@ from twodof.fmu.native_builder import (
     FMI2_CS_FUNCTIONS,
     NATIVE_COMPONENTS,
     NATIVE_DIR,
+    TARGETS,
     NativeBuildError,
     build_native_fmu,
 )
@@ -60,23 +61,19 @@ ENCODER_STEP = 2 * math.pi / 2048
 
 
 class NativeFMUs:
-    """Native FMUs built on first use into one directory (a broken one fails only its tests)."""
+    """The session's native FMUs (all three platforms), by model identifier."""
 
     def __init__(self, directory: Path):
         self.directory = directory
-        self._built: set[str] = set()
 
     def __call__(self, name: str) -> Path:
-        if name not in self._built:
-            build_native_fmu(name, self.directory)
-            self._built.add(name)
         return self.directory / f"{name}.fmu"
 
 
 @pytest.fixture(scope="module")
-def native(tmp_path_factory: pytest.TempPathFactory) -> NativeFMUs:
-    """Build the native FMUs of this module on demand, by model identifier."""
-    return NativeFMUs(tmp_path_factory.mktemp("native_fmus"))
+def native(fmu_dir: Path) -> NativeFMUs:
+    """Give the native FMUs the session built once (``conftest.fmu_dir``), by identifier."""
+    return NativeFMUs(fmu_dir / "native")
 
 
 # -- a small fmpy harness with a logger -------------------------------------------------------
@@ -762,7 +759,7 @@ def test_builds_are_byte_identical_even_without_the_compiler_cache(
     monkeypatch.setenv("ZIG_GLOBAL_CACHE_DIR", str(fresh_zig_cache))
     monkeypatch.setenv("ZIG_LOCAL_CACHE_DIR", str(fresh_zig_cache))
     first = native(name).read_bytes()
-    assert build_native_fmu(name, tmp_path).read_bytes() == first
+    assert build_native_fmu(name, tmp_path, targets=tuple(TARGETS)).read_bytes() == first
 
 
 # -- 8. fmpy compile ----------------------------------------------------------------------------

@@ -29,7 +29,6 @@ from fmpy.validation import validate_fmu
 from native_harness import Slave, fmi_status
 from slave_helpers import start_slave
 from twodof.cosim.master import Loop, Master
-from twodof.fmu.native_builder import build_native_fmu
 from twodof.models.arm import encoder_resolution
 from twodof.scenario import load_scenario
 
@@ -55,12 +54,12 @@ EXTRA_RECORD = ("plant.y_exact", "plant.speed", "plant.u_effective", "controller
 
 
 @pytest.fixture(scope="module")
-def native_dir(tmp_path_factory: pytest.TempPathFactory) -> Path:
-    """Build the native ArmRobotPlant.fmu and PreviewController.fmu into one directory."""
-    directory = tmp_path_factory.mktemp("native_arm_preview")
-    for name in NAMES:
-        build_native_fmu(name, directory)
-    return directory
+def native_dir(fmu_dir: Path) -> Path:
+    """Give the session's native ArmRobotPlant and PreviewController (all three platforms).
+
+    The session builds every native FMU once (``conftest.fmu_dir``); these tests read them.
+    """
+    return fmu_dir / "native"
 
 
 # -- harnesses --------------------------------------------------------------------------------

@@ -28,7 +28,6 @@ from fmpy.validation import validate_fmu
 from native_harness import Slave, fmi_status
 from slave_helpers import make_slave, start_slave
 from twodof.cosim.master import Loop, Master
-from twodof.fmu.native_builder import build_native_fmu
 from twodof.scenario import load_scenario
 
 pytestmark = pytest.mark.fmu
@@ -45,12 +44,12 @@ RTOL = 1e-12
 
 
 @pytest.fixture(scope="module")
-def native_dir(tmp_path_factory: pytest.TempPathFactory) -> Path:
-    """Build the native BeltServoPlant.fmu and Switching2DOFController.fmu into a directory."""
-    directory = tmp_path_factory.mktemp("native_belt_switching")
-    for name in NAMES:
-        build_native_fmu(name, directory)
-    return directory
+def native_dir(fmu_dir: Path) -> Path:
+    """Give the session's native BeltServoPlant and Switching2DOFController (three platforms).
+
+    The session builds every native FMU once (``conftest.fmu_dir``); these tests read them.
+    """
+    return fmu_dir / "native"
 
 
 # -- loops ------------------------------------------------------------------------------------

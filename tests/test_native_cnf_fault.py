@@ -37,7 +37,7 @@ from faulty_loop import faulty_loop as _faulty_loop
 from twodof.cosim.master import Loop, Master
 from twodof.cosim.pool import InstancePool
 from twodof.errors import FMUCallError, RunTimeoutError
-from twodof.fmu.native_builder import build_native_fmu, native_interface
+from twodof.fmu.native_builder import native_interface
 from twodof.scenario import Scenario, load_scenario
 
 pytestmark = pytest.mark.fmu
@@ -59,12 +59,12 @@ _FATAL: list[Any] = []
 
 
 @pytest.fixture(scope="module")
-def native_dir(tmp_path_factory: pytest.TempPathFactory) -> Path:
-    """Build the native FMUs of :data:`NATIVE` (all three platforms) into one directory."""
-    directory = tmp_path_factory.mktemp("native_cnf_fault")
-    for name in NATIVE:
-        build_native_fmu(name, directory)
-    return directory
+def native_dir(fmu_dir: Path) -> Path:
+    """Give the directory of the session's native FMUs of :data:`NATIVE` (all three platforms).
+
+    The session builds every native FMU once (``conftest.fmu_dir``); these tests read them.
+    """
+    return fmu_dir / "native"
 
 
 # -- a small fmpy harness with a logger -------------------------------------------------------
