@@ -1,5 +1,7 @@
-"""Command-line settings: ``--set NAME=VALUE`` on run, check, export-ssp and report; the
-design command on a built-in FMU name with the limits its table declares."""
+"""Command-line settings: ``--set NAME=VALUE`` on run, check, export-ssp and report.
+
+Also the design command on a built-in FMU name, with the limits its table declares.
+"""
 
 from __future__ import annotations
 

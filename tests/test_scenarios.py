@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import contextlib
 import json
 import os
 import subprocess
@@ -174,11 +175,33 @@ def test_cli_build_writes_every_fmu(fmu_dir: Path, tmp_path: Path) -> None:
         assert validate_fmu(str(path)) == []
         assert path.read_bytes() == (fmu_dir / f"{name}.fmu").read_bytes()
     assert proc.stdout.count(", built)") == len(BUILTIN_FMUS)
-    # progress on stderr, one line per FMU; a second build keeps what is current
-    assert proc.stderr.count("twodof: [") == len(BUILTIN_FMUS)
+    assert proc.stderr == ""  # progress lines are for a terminal, not for a pipe
+    # a second build keeps what is current
     again = _cli("build", "--dest", str(tmp_path / "built"), "--backend", "python",
                  cwd=tmp_path, fmu_dir=fmu_dir)
     assert again.stdout.count(", kept)") == len(BUILTIN_FMUS)
+
+
+def test_cli_build_shows_progress_on_a_terminal(fmu_dir: Path, tmp_path: Path) -> None:
+    import pty
+
+    from twodof.fmu.builder import BUILTIN_FMUS
+
+    leader, follower = pty.openpty()  # stderr a terminal, as a person at a shell has it
+    env = {**os.environ, "TWODOF_FMU_DIR": str(fmu_dir)}
+    with os.fdopen(leader, "rb", buffering=0) as screen:
+        proc = subprocess.run([sys.executable, "-m", "twodof", "build", "--dest",
+                               str(tmp_path / "b"), "--backend", "python"], stdout=subprocess.PIPE,
+                              stderr=follower, env=env, cwd=tmp_path, check=False, timeout=600)
+        os.close(follower)
+        shown = b""
+        with contextlib.suppress(OSError):  # the terminal closes with the last reader
+            while chunk := screen.read(65536):
+                shown += chunk
+    assert proc.returncode == 0
+    lines = [line for line in shown.decode().splitlines() if line.startswith("twodof: [")]
+    assert len(lines) == len(BUILTIN_FMUS)
+    assert lines[-1].startswith(f"twodof: [{len(BUILTIN_FMUS)}/{len(BUILTIN_FMUS)}] ")
 
 
 def test_cli_build_refuses_an_unknown_platform_in_one_line(fmu_dir: Path,

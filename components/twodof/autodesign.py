@@ -39,6 +39,8 @@ from twodof.thirdparty import fmu_path
 from twodof.toml_text import toml_value
 
 _log = logging.getLogger("twodof")
+#: The phases of a design, shown on a terminal (twodof.cli.PROGRESS_LOGGER).
+_progress = logging.getLogger("twodof.progress")
 
 __all__ = ["DesignResult", "design_controller"]
 
@@ -202,7 +204,7 @@ def design_controller(plant: str | Path, input_name: str, output_name: str,
     h = _plant_period(description, _positive(period, "--period"), T)
     declared = _declared_limit(description, input_name)
     test_limit = limit if limit is not None else declared
-    _log.info("identifying %s: %s test of %s, measuring %s", path.name, test, input_name,
+    _progress.info("identifying %s: %s test of %s, measuring %s", path.name, test, input_name,
               output_name)
     identified = identify_model(
         path, input_name, output_name, test=test,
@@ -221,10 +223,10 @@ def design_controller(plant: str | Path, input_name: str, output_name: str,
     fu = response.input_unit.factor if response.input_unit else 1.0
     spec = Spec(settling=settling_s, overshoot=overshoot_pc, limit=fu * u_limit,
                 step=fy * step, rate=rate_hz)
-    _log.info("tuning a %s controller on the identified %s model (fit %.2f %%)", controller,
+    _progress.info("tuning a %s controller on the identified %s model (fit %.2f %%)", controller,
               identified.model.structure, identified.model.fit)
     tuned = tune_controller(identified.si, controller, spec, fy * y0 + oy)
-    _log.info("writing the %s controller FMU %s.fmu", backend,
+    _progress.info("writing the %s controller FMU %s.fmu", backend,
               name or _default_name(controller, description))
     out_dir = Path(out)
     out_dir.mkdir(parents=True, exist_ok=True)
@@ -238,7 +240,7 @@ def design_controller(plant: str | Path, input_name: str, output_name: str,
                  "peak_effort": u_limit, "reference": float(step)}
     measured: dict[str, float] = {}
     if run:
-        _log.info("checking the closed loop on the plant FMU: %s", scenario.name)
+        _progress.info("checking the closed loop on the plant FMU: %s", scenario.name)
         measured = _measure(scenario, out_dir / fmu_name, fmu_dir, fu)
     return DesignResult(identified, tuned, controller_fmu, scenario, requested, measured)
 

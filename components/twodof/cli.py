@@ -27,7 +27,7 @@ from twodof.locations import SSP_INPUTS, default_fmu_dir, find_scenario, shipped
 if TYPE_CHECKING:
     from twodof.scenario import Scenario
 
-__all__ = ["main", "parse_settings"]
+__all__ = ["PROGRESS_LOGGER", "main", "parse_settings"]
 
 _DESCRIPTION = ("FMI co-simulation of two-degree-of-freedom servo loops: run the shipped "
                 "paper scenarios or your own, check, sweep, design and export them.")
@@ -133,15 +133,15 @@ def _build(args: argparse.Namespace) -> int:
     dest = Path(args.dest) if args.dest else default_fmu_dir()
     make_directory(dest, "--dest", what="the FMU directory")
     total = len(BUILTIN_FMUS) * (2 if args.backend == "all" else 1)
-    done: list[str] = []
+    done: dict[str, str] = {}
     start = [time.perf_counter()]
 
     def say(path: str, how: str) -> None:
-        done.append(how)
+        done[path] = how
         if not args.quiet:
             now = time.perf_counter()
-            print(f"twodof: [{len(done)}/{total}] {Path(path).relative_to(dest)}: {how} "
-                  f"({now - start[0]:.1f} s)", file=sys.stderr, flush=True)
+            _progress_line(f"[{len(done)}/{total}] {Path(path).relative_to(dest)}: {how} "
+                           f"({now - start[0]:.1f} s)")
             start[0] = now
 
     try:
@@ -151,8 +151,9 @@ def _build(args: argparse.Namespace) -> int:
     except OSError as exc:
         raise ConfigError(f"cannot build into this directory: {exc.strerror or exc}",
                           key="--dest", value=str(dest)) from None
-    for path, how in zip(paths, done, strict=True):
-        print(f"{path}  ({path.stat().st_size / 1024:.0f} KiB, {how.split(' from ')[0]})")
+    for path in paths:
+        how = done[str(path)].split(" from ")[0]
+        print(f"{path}  ({path.stat().st_size / 1024:.0f} KiB, {how})")
     return 0
 
 
@@ -198,9 +199,22 @@ def _report(args: argparse.Namespace) -> int:
     return 0
 
 
+#: Progress of long commands goes through this logger, shown only on a terminal.
+PROGRESS_LOGGER = "twodof.progress"
+
+
+def _on_terminal() -> bool:
+    """Whether stderr is a terminal: progress lines are for a person watching."""
+    try:
+        return sys.stderr.isatty()
+    except (AttributeError, ValueError):  # a replaced or closed stream
+        return False
+
+
 def _progress_line(text: str) -> None:
-    """Print one progress line of a long command on stderr (``twodof: ...``)."""
-    print(f"twodof: {text}", file=sys.stderr, flush=True)
+    """Print one progress line of a long command on stderr, on a terminal only."""
+    if _on_terminal():
+        print(f"twodof: {text}", file=sys.stderr, flush=True)
 
 
 def _claims(args: argparse.Namespace) -> int:
@@ -703,6 +717,7 @@ def _log_to_stderr() -> None:
     if not any(isinstance(h, _StderrHandler) for h in log.handlers):
         handler = _StderrHandler()
         handler.setFormatter(logging.Formatter("twodof: %(message)s"))
+        handler.addFilter(lambda record: record.name != PROGRESS_LOGGER or _on_terminal())
         log.addHandler(handler)
         log.setLevel(logging.INFO)
         log.propagate = False

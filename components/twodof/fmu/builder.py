@@ -19,9 +19,11 @@ import re
 import shutil
 import sys
 import tempfile
+import threading
 import uuid
 import zipfile
 from collections.abc import Callable, Sequence
+from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
 from twodof import __version__
@@ -418,8 +420,9 @@ def build_all(dest_dir: Path | str, backend: str = "all", targets: Sequence[str]
     force : bool
         Build every FMU, even where a current one exists.
     progress : callable, optional
-        Called as ``progress(path, how)`` after each FMU, ``how`` one of ``"kept"``,
-        ``"copied from DIR"`` or ``"built"``.
+        Called as ``progress(path, how)`` as each FMU is done (native ones build side by
+        side, so in the order they finish), ``how`` one of ``"kept"``, ``"copied from DIR"``
+        or ``"built"``.
     """
     chosen = BACKENDS if backend == "all" else (backend,)
     if any(b not in BACKENDS for b in chosen):
@@ -432,27 +435,37 @@ def build_all(dest_dir: Path | str, backend: str = "all", targets: Sequence[str]
     shipped = prebuilt_dir()
     if shipped is not None:
         sources.append(shipped)
-    paths = []
-    for b in chosen:
-        for name in BUILTIN_FMUS:
-            dest = fmu_file(name, dest_dir, b)
-            how = "kept"
-            if force or not is_current(dest, name, b, targets):
-                how = "built"
-                for source in [] if force else sources:
-                    candidate = fmu_file(name, source, b)
-                    if candidate.resolve() != dest.resolve() and \
-                            is_current(candidate, name, b, targets):
-                        dest.parent.mkdir(parents=True, exist_ok=True)
-                        write_fmu_archive_bytes(candidate.read_bytes(), dest)
-                        how = f"copied from {source}"
-                        break
-                else:
-                    dest = _build(name, dest_dir, b, targets)
-            paths.append(dest)
-            if progress is not None:
-                progress(str(dest), how)
-    return paths
+
+    lock = threading.Lock()
+
+    def make(name: str, b: str) -> tuple[Path, str]:
+        path, how = _make(name, b)
+        if progress is not None:
+            with lock:  # one line at a time, in the order they finish
+                progress(str(path), how)
+        return path, how
+
+    def _make(name: str, b: str) -> tuple[Path, str]:
+        dest = fmu_file(name, dest_dir, b)
+        if not force and is_current(dest, name, b, targets):
+            return dest, "kept"
+        for source in [] if force else sources:
+            candidate = fmu_file(name, source, b)
+            if candidate.resolve() != dest.resolve() and is_current(candidate, name, b, targets):
+                dest.parent.mkdir(parents=True, exist_ok=True)
+                write_fmu_archive_bytes(candidate.read_bytes(), dest)
+                return dest, f"copied from {source}"
+        return _build(name, dest_dir, b, targets), "built"
+
+    jobs = [(name, b) for b in chosen for name in BUILTIN_FMUS]
+    # native builds are zig processes: run them side by side; pythonfmu builds import the
+    # slave scripts into this interpreter, so they stay one at a time
+    native = [job for job in jobs if job[1] == "native"]
+    with ThreadPoolExecutor(max_workers=max(1, os.cpu_count() or 1)) as pool:
+        pending = {job: pool.submit(make, *job) for job in native}
+        made = {job: make(*job) for job in jobs if job[1] != "native"}
+        made.update({job: future.result() for job, future in pending.items()})
+    return [made[job][0] for job in jobs]
 
 
 def _file_mode() -> int:
