@@ -27,7 +27,7 @@ import pytest
 from libcosim_host import run_observed
 from twodof.cosim.master import Master
 from twodof.locations import shipped_scenarios
-from twodof.scenario import load_scenario
+from twodof.scenario import Scenario, load_scenario
 from twodof.ssp import export_ssp
 
 pytestmark = pytest.mark.fmu
@@ -49,8 +49,7 @@ def exported(fmu_dir: Path, thirdparty: Path, tmp_path_factory: pytest.TempPathF
     directory = tmp_path_factory.mktemp("shipped_ssp")
     done = {}
     for path in shipped_scenarios():
-        scenario = load_scenario(path, fmu_dir).with_overrides(
-            {"simulation.order": "jacobi", "simulation.stop_time": STOP})
+        scenario = _exported_scenario(path, fmu_dir)
         for case in scenario.cases:
             summary = export_ssp(scenario, case.name,
                                  directory / f"{path.stem}.{case.name}.ssp")
@@ -60,6 +59,12 @@ def exported(fmu_dir: Path, thirdparty: Path, tmp_path_factory: pytest.TempPathF
             done[(path.stem, case.name)] = (summary.path, frame, master.step,
                                             summary.multirate)
     return done
+
+
+def _exported_scenario(path: Path, fmu_dir: Path) -> Scenario:
+    """Load a shipped scenario as it is exported here: Jacobi order, cut to ``STOP``."""
+    return load_scenario(path, fmu_dir).with_overrides(
+        {"simulation.order": "jacobi", "simulation.stop_time": STOP})
 
 
 def _real_name(master: Master, column: str) -> str:
@@ -150,8 +155,9 @@ def test_the_round_trip_runs_the_case_again(exported: dict, scenario: str, case:
     archive, ours, _, _ = exported[(scenario, case)]
     imported = load_ssp(archive)
     (loop,) = [c.loop for c in imported.cases]
-    theirs = Master(loop).run()
-    # (the scenario's extra recorded locals are not in an SSP: the outputs are compared)
+    master = Master(loop)
+    theirs = master.run()
+    theirs.columns = [_real_name(master, c) for c in theirs.columns]
     columns = [c for c in _outputs(ours, {c.name for c in loop.components})
                if c in theirs.columns]
     assert columns
@@ -160,6 +166,35 @@ def test_the_round_trip_runs_the_case_again(exported: dict, scenario: str, case:
     theirs = theirs.iloc[:len(ours)]
     np.testing.assert_allclose(theirs["time"], ours["time"], rtol=0, atol=1e-12)
     np.testing.assert_allclose(theirs[columns], ours[columns], rtol=1e-12, atol=1e-12)
+
+
+def test_a_source_and_its_signalsource_parameters_say_the_same() -> None:
+    """``source_spec`` reads back what ``source_parameters`` writes, for every shape.
+
+    Over the FMU's start values, as an SSP binds only what the source has.
+    """
+    from twodof.cosim.signals import source_from_spec
+    from twodof.models.signal_source import INTERFACE
+    from twodof.ssp import source_parameters, source_spec
+
+    starts = {p.name: p.start for p in INTERFACE.parameters}
+    specs = [{"kind": "step", "amplitude": 2.0, "time": 0.1, "initial": -1.0, "lead": 0.01},
+             {"kind": "s_curve", "amplitude": 104.72, "duration": 1.0, "time": 0.5},
+             {"kind": "sines", "amplitudes": [1.0, 0.5], "frequencies": [0.41, 0.83],
+              "phases": [0.0, 0.3], "offset": 0.1, "time": 0.2, "fade_in": 0.5,
+              "lead": 0.04},
+             {"kind": "table", "times": [0.0, 1.0, 2.0], "values": [0.0, 1.0, 0.5],
+              "interpolation": "hold"},
+             {"kind": "table", "times": [0.0, 1.0], "values": [0.0, 1.0]},
+             {"kind": "constant", "value": -0.4}]
+    for spec in specs:
+        source = source_from_spec(spec)
+        back = source_spec({**starts, **source_parameters("r", source)})
+        assert source_from_spec(back) == source, spec
+    with pytest.raises(ValueError, match=r"kind = 9 is none of 1 \.\. 5"):
+        source_spec({**starts, "kind": 9})
+    with pytest.raises(ValueError, match=r"n_sines = 17 is none of 1 \.\. 16"):
+        source_spec({**starts, "kind": 3, "n_sines": 17})
 
 
 @pytest.mark.parametrize(("scenario", "case"), CASES, ids=[f"{s}.{c}" for s, c in CASES])

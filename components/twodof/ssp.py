@@ -5,7 +5,9 @@ The archive holds ``SystemStructure.ssd`` and every FMU of the loop under ``reso
 * one ``ssd:Component`` per FMU instance, ``source="resources/<FMU file name>"`` (an FMU
   used by several instances is stored once);
 * its connectors: every input and output of type Real, Integer, Boolean or String, with
-  its unit (the units are defined in ``ssd:Units`` from the FMUs' unit definitions).
+  its unit (the units are defined in ``ssd:Units`` from the FMUs' unit definitions); a
+  source's output, which its FMU declares without a unit, gets the unit of the inputs it
+  drives unchanged (the reference ``r`` of the QUBE loops: ``rad``), as a run reports it.
   Enumeration variables get no connector (libcosim aborts on Enumeration connectors, and
   the master only connects Real signals);
 * its parameter values as an inline SSV parameter set
@@ -22,7 +24,8 @@ The archive holds ``SystemStructure.ssd`` and every FMU of the loop under ``reso
 * the system's OpenModelica annotation ``oms:FixedStepMaster stepSize`` (OMSimulator
   imports a system as a fixed-step co-simulation system only with it).
 
-Sources (our time signals) have no SSP counterpart: each becomes a component of its own,
+Sources (our time signals) have no SSP counterpart: each becomes a component of its own
+(also one that drives nothing, such as the arm's unshifted reference its metrics read),
 the ``SignalSource`` FMU (:mod:`twodof.models.signal_source`, the same shapes as the
 master's sources), named like the source, with the source's fields as its parameter set
 and its output ``y`` connected to every input the source drives (through the connection's
@@ -50,6 +53,7 @@ step-size hint and refuses a negative start time) run it as the master does.
 
 from __future__ import annotations
 
+import dataclasses
 import io
 import math
 import os
@@ -67,7 +71,7 @@ from twodof.errors import ConfigError
 from twodof.safe_files import make_directory
 
 __all__ = ["NAMESPACES", "SOURCE_FMU", "SSD_NAME", "SspExport", "build_ssd", "export_ssp",
-           "source_parameters"]
+           "source_parameters", "source_spec"]
 
 #: Namespaces of the SSD, by the prefixes the tools expect literally: libcosim parses the
 #: SSD with boost property_tree, which matches ``ssd:``, ``ssc:``, ``ssv:`` and ``osp:`` as
@@ -213,6 +217,61 @@ def source_parameters(name: str, source: Any, shown: str = "", where: str = ""
     return values
 
 
+def source_spec(values: Mapping[str, Any]) -> dict[str, Any]:
+    """Return the source a ``SignalSource`` FMU's parameter values give, as a spec.
+
+    The inverse of :func:`source_parameters`: the mapping that
+    :func:`twodof.cosim.signals.source_from_spec` reads (a scenario's ``[sources.NAME]``).
+
+    Parameters
+    ----------
+    values : mapping of str to object
+        The FMU's parameter values by name (``kind``, ``lead`` [s], ``amplitude``,
+        ``amplitudes[1]`` ...): those an SSP binds, over the FMU's start values.
+
+    Returns
+    -------
+    dict
+        ``{"kind": "step", "amplitude": 2.0, ...}``: the fields of the source's kind, the
+        first ``n_sines`` sines or ``n_points`` breakpoints.
+
+    Raises
+    ------
+    KeyError
+        A value the kind needs is missing.
+    ValueError
+        ``kind`` is none of 1 .. 5, or ``n_sines`` / ``n_points`` out of their range.
+    """
+    from twodof.cosim.signals import SOURCE_KINDS
+    from twodof.models.signal_source import KINDS, MAX_POINTS, MAX_SINES
+
+    number = values["kind"]
+    if isinstance(number, bool) or number not in range(1, len(KINDS) + 1):
+        raise ValueError(f"kind = {number!r} is none of 1 .. {len(KINDS)}")
+    kind = KINDS[int(number) - 1]
+    spec: dict[str, Any] = {"kind": kind}
+    if kind == "sines":
+        count = _count(values, "n_sines", MAX_SINES)
+        spec.update({vector: [float(values[f"{vector}[{i + 1}]"]) for i in range(count)]
+                     for vector in ("amplitudes", "frequencies", "phases")})
+    elif kind == "table":
+        count = _count(values, "n_points", MAX_POINTS)
+        spec.update({vector: [float(values[f"{vector}[{i + 1}]"]) for i in range(count)]
+                     for vector in ("times", "values")})
+        spec["interpolation"] = "hold" if values["hold"] else "linear"
+    fields = [f.name for f in dataclasses.fields(SOURCE_KINDS[kind])]  # type: ignore[arg-type]
+    spec.update({name: float(values[name]) for name in fields if name not in spec})
+    return spec
+
+
+def _count(values: Mapping[str, Any], name: str, most: int) -> int:
+    """``n_sines`` or ``n_points`` of a SignalSource: an integer in 1 .. ``most``."""
+    count = values[name]
+    if isinstance(count, bool) or count not in range(1, most + 1):
+        raise ValueError(f"{name} = {count!r} is none of 1 .. {most}")
+    return int(count)
+
+
 def _units_differ(master: Master, source: str, output: str, target: str,
                   input_: str) -> str | None:
     """How a connection's two units differ: ``"dimension"``, ``"unit"`` or None (same/none)."""
@@ -250,6 +309,36 @@ def _source_fmu(scenario: Any) -> Path:
     except OSError as exc:
         raise ConfigError(f"cannot build {SOURCE_FMU}.fmu into {fmu_dir}: "
                           f"{exc.strerror or exc}", file=str(scenario.path)) from None
+
+
+def _source_units(master: Master, links: Sequence[tuple[str, str, str, str, float, float]],
+                  sources: Mapping[str, Any]) -> dict[str, tuple[str, Any]]:
+    """Give each SignalSource component the unit of the inputs it drives unchanged.
+
+    The rule of a run's own report (:func:`twodof.quantities.signal_quantities`): a source
+    is in the unit of the inputs it drives when every connection from it passes the value
+    unchanged and they agree; else (or driving nothing) it has none.
+
+    Returns
+    -------
+    dict of str to (str, unit definition or None)
+        Source component → its unit and the driven FMU's definition of it.
+    """
+    found: dict[str, set[tuple[str | None, Any]]] = {}
+    for src_comp, _, dst_comp, dst_var, factor, offset in links:
+        if src_comp not in sources:
+            continue
+        desc = master.descriptions[dst_comp]
+        unit = desc.variables[dst_var].unit if (factor, offset) == (1.0, 0.0) else None
+        definitions = {u.name: u for u in desc.model_description.unitDefinitions}
+        found.setdefault(src_comp, set()).add((unit, definitions.get(unit or "")))
+    units = {}
+    for name, candidates in found.items():
+        if len({unit for unit, _ in candidates}) == 1:
+            unit, definition = next(iter(candidates))
+            if unit:
+                units[name] = (unit, definition)
+    return units
 
 
 def build_ssd(scenario: Any, case_name: str | None = None
@@ -317,6 +406,9 @@ def build_ssd(scenario: Any, case_name: str | None = None
             if differ is not None:
                 (stated if differ == "dimension" else converted).add(len(fmu_links))
             fmu_links.append((src_comp, src_var, comp, var, factor, offset))
+    for name, source in loop.sources.items():  # a source that drives nothing is kept too
+        if name not in sources:  # (a metric's reference: the arm's unshifted r)
+            sources[name] = source_parameters(name, source, shown, where)
     # an input nothing drives gets a constant source of the value it runs with, so that
     # every input of the SSP is connected (fmpy's simulate_ssp needs it)
     for comp in loop.components:
@@ -333,6 +425,7 @@ def build_ssd(scenario: Any, case_name: str | None = None
     summary.sources = sorted(sources)
     summary.connections = len(fmu_links)
     source_fmu = _source_fmu(scenario) if sources else None
+    source_units = _source_units(master, fmu_links, sources)
 
     for prefix, uri in NAMESPACES.items():
         ET.register_namespace(prefix, uri)
@@ -375,10 +468,14 @@ def build_ssd(scenario: Any, case_name: str | None = None
             for info in connectors:
                 connector = _sub(box, "ssd", "Connector", name=info.name, kind=info.causality)
                 typed = _sub(connector, "ssc", info.type)
-                if info.type == "Real" and info.unit:
-                    typed.set("unit", info.unit)
-                    if info.unit in md_units:
-                        units.setdefault(info.unit, md_units[info.unit])
+                # SSP states a connector's unit where the FMU declares none: a source's
+                # output is in the unit of what it drives (rad for the reference r)
+                declared, definition = (info.unit, md_units.get(info.unit or "")) \
+                    if info.unit else source_units.get(comp_name, (None, None))
+                if info.type == "Real" and declared:
+                    typed.set("unit", declared)
+                    if definition is not None:
+                        units.setdefault(declared, definition)
         ports = real_name.get(comp_name, {})
         values = {ports.get(name, name): value for name, value in parameters.items()}
         if values:
