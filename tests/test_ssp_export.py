@@ -168,6 +168,40 @@ def test_the_round_trip_runs_the_case_again(exported: dict, scenario: str, case:
     np.testing.assert_allclose(theirs[columns], ours[columns], rtol=1e-12, atol=1e-12)
 
 
+@pytest.mark.parametrize(("scenario", "case"), CASES, ids=[f"{s}.{c}" for s, c in CASES])
+def test_the_round_trip_keeps_what_the_case_says_beyond_its_loop(
+        exported: dict, fmu_dir: Path, scenario: str, case: str) -> None:
+    """The annotation gives back the case's name, metrics, figure, sources and the rest.
+
+    Everything the scenario says of the case but its stepping order (an SSP runs in Jacobi
+    order, as exported here): the scenario's title and ``[plot]``, the case's name,
+    description, ``[metrics]``, ``[analysis]``, ``paper``, ``record``, ``limits``, roles,
+    ports and sources, and the values of the inputs nothing drives.
+    """
+    from twodof.ssp_import import load_ssp
+
+    path = next(p for p in shipped_scenarios() if p.stem == scenario)
+    written = _exported_scenario(path, fmu_dir)
+    original = written.case(case)
+    imported = load_ssp(exported[(scenario, case)][0])
+    (back,) = imported.cases
+    assert (imported.case_names, imported.title, imported.description, imported.plot) == (
+        [case], written.title, written.description, written.plot)
+    assert (back.description, back.metrics, back.analysis, dict(back.paper)) == (
+        original.description, original.metrics, original.analysis, dict(original.paper))
+    ours, theirs = original.loop, back.loop
+    assert dict(theirs.sources) == dict(ours.sources)
+    assert (theirs.record, dict(theirs.limits)) == (ours.record, dict(ours.limits))
+    assert [(c.name, c.role, dict(c.ports)) for c in theirs.components] == [
+        (c.name, c.role, dict(c.ports)) for c in ours.components]
+    assert len(theirs.connections) == len(ours.connections)
+    written_master, back_master = Master(ours), Master(theirs)
+    for comp in ours.components:  # every value an FMU runs with, held inputs too (which
+        # the import may state where the scenario left the FMU's start value)
+        values = back_master.parameter_values(comp.name)
+        assert written_master.parameter_values(comp.name).items() <= values.items()
+
+
 def test_a_source_and_its_signalsource_parameters_say_the_same() -> None:
     """``source_spec`` reads back what ``source_parameters`` writes, for every shape.
 

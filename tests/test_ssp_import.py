@@ -1,9 +1,13 @@
 """SSP archives into twodof: ours back again, and archives of other tools' making.
 
 * Round trip: a case of a shipped scenario exported by :func:`twodof.ssp.export_ssp` and
-  imported again runs as the original case does in ``order = "jacobi"`` (SSP tools step in
-  parallel). Same FMU binaries, same inputs, same master: equal to 1e-12 (bit-equal in
-  practice; the margin allows for a last-digit difference in a printed start value).
+  imported again is the same case (twodof's annotation: its name, metrics, figure, sources)
+  and runs as the original case does in ``order = "jacobi"`` (SSP tools step in parallel).
+  Same FMU binaries, same inputs (the reference is the master's source again), same master:
+  the same metrics.json, bit for bit. Without the annotation (an SSP as another tool may
+  write it) the base case with the sources as FMUs: equal to 1e-12 (bit-equal in practice;
+  the margin allows for a last-digit difference in a printed start value). A broken
+  annotation: one line naming the attribute.
 * SSPs we did not write, in other structures than ours: an OSP-style archive (external SSV,
   ``osp:StepSizeHint`` multi-rate, a ``LinearTransformation``) against libcosim running the
   same archive, and a nested one (sub-system, OMSimulator step annotation, an external SSV
@@ -19,9 +23,12 @@
 
 from __future__ import annotations
 
+import json
 import tomllib
 import zipfile
 from pathlib import Path
+from typing import Any
+from xml.etree import ElementTree as ET
 
 import numpy as np
 import pandas as pd
@@ -34,8 +41,9 @@ from twodof.cosim.master import Master
 from twodof.errors import ConfigError
 from twodof.fmu.builder import fmu_file
 from twodof.locations import shipped_scenarios_dir
+from twodof.runner import run_scenario
 from twodof.scenario import load_scenario
-from twodof.ssp import export_ssp
+from twodof.ssp import CASE_ANNOTATION, NAMESPACES, SSD_NAME, export_ssp
 from twodof.ssp_import import import_ssp, load_ssp, read_ssp
 
 pytestmark = pytest.mark.fmu
@@ -286,21 +294,150 @@ def _max_diff(a: pd.DataFrame, b: pd.DataFrame, columns: list[str]) -> float:
 # -- round trip -----------------------------------------------------------------------------
 
 
-def test_an_exported_case_imports_and_runs_like_the_case_in_jacobi_order(
-        fmu_dir: Path, tmp_path: Path) -> None:
+@pytest.fixture(scope="module")
+def pd_archive(fmu_dir: Path, tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """Give qube_pd_step's case ``pd`` exported as it is written (Gauss-Seidel order)."""
+    scenario = load_scenario(shipped_scenarios_dir() / "qube_pd_step.toml", fmu_dir)
+    return export_ssp(scenario, "pd", tmp_path_factory.mktemp("pd") / "pd.ssp").path
+
+
+def _with_ssd(archive: Path, out: Path, ssd: bytes) -> Path:
+    """Copy an archive with another ``SystemStructure.ssd``."""
+    with zipfile.ZipFile(archive) as source, zipfile.ZipFile(out, "w") as target:
+        for info in source.infolist():
+            target.writestr(info, ssd if info.filename == SSD_NAME else source.read(info))
+    return out
+
+
+def _ssd_text(archive: Path) -> str:
+    with zipfile.ZipFile(archive) as zf:
+        return zf.read(SSD_NAME).decode()
+
+
+def _figure_text(result: Any) -> list[Any]:
+    """Return what a result's figure says: its title, each panel's labels and curves."""
+    fig = result.plot()
+    return [fig.get_suptitle(), *[(ax.get_xlabel(), ax.get_ylabel(),
+                                   [line.get_label() for line in ax.get_lines()])
+                                  for ax in fig.axes]]
+
+
+def test_the_round_trip_keeps_the_case_its_units_its_metrics_and_its_figure(
+        fmu_dir: Path, pd_archive: Path, tmp_path: Path) -> None:
+    """Export qube_pd_step's case pd, import it, run it: the same case, units, metrics.
+
+    The SSP's loop runs in Jacobi order, as SSP tools run it, so it is compared with the case
+    run in Jacobi order: the same FMU binaries, the same inputs (the reference is the
+    master's own source again, the step of twodof's annotation), the same master: the same
+    metrics.json, values bit for bit (tolerance 0). The scenario's own Gauss-Seidel run has
+    the same keys and units; its values differ (one step less of delay in the loop).
+    """
+    path = shipped_scenarios_dir() / "qube_pd_step.toml"
+    written = load_scenario(path, fmu_dir)
+    jacobi = written.with_overrides({"simulation.order": "jacobi"})
+    ssd = _ssd_text(pd_archive)
+    # the reference's unit where SSP has a place for it: the source's connector, ssd:Units
+    assert ('<ssd:Component name="r" source="resources/SignalSource.fmu"' in ssd
+            and '<ssd:Connector name="y" kind="output">\n            <ssc:Real unit="rad" />'
+            in ssd and '<ssc:Unit name="rad">' in ssd)
+    assert ssd.count(f'<ssc:Annotation type="{CASE_ANNOTATION}">') == 1
+
+    toml = import_ssp(pd_archive, tmp_path / "imported" / "loop.toml")
+    data = tomllib.loads(toml.read_text())
+    assert data["sources"] == {"r": {"kind": "step", "amplitude": 2.0, "time": 0.0,
+                                     "initial": 0.0, "lead": 0.0}}
+    assert data["simulation"]["order"] == "jacobi"
+    imported = load_scenario(toml, fmu_dir)
+    (case,) = imported.cases
+    original = jacobi.case("pd")
+    assert (imported.case_names, imported.title, case.description, case.metrics,
+            imported.plot) == (["pd"], written.title, original.description,
+                               original.metrics, written.plot)
+    assert [(c.name, c.role) for c in case.loop.components] == [
+        ("controller", "controller"), ("plant", "plant")]
+
+    runs = {"original": run_scenario(jacobi, tmp_path / "original", cases=["pd"]),
+            "imported": run_scenario(imported, tmp_path / "imported_run"),
+            "ssp": run_scenario(load_ssp(pd_archive, fmu_dir), tmp_path / "ssp_run")}
+    files = {name: json.loads((tmp_path / folder / "metrics.json").read_text())
+             for name, folder in (("original", "original"), ("imported", "imported_run"),
+                                  ("ssp", "ssp_run"))}
+    assert files["imported"] == files["original"] and files["ssp"] == files["original"]
+    metrics = files["original"]
+    assert {"pd.settling_time", "pd.overshoot", "pd.iae", "pd.peak_effort"} <= set(metrics)
+    assert metrics["units"]["signals"]["r"] == "rad"
+    assert metrics["units"]["metrics"]["pd.iae"] == "rad.s"
+    for name, folder in (("original", "original"), ("imported", "imported_run"),
+                         ("ssp", "ssp_run")):
+        figure = tmp_path / folder / f"{runs[name].scenario.name}.png"
+        assert figure.is_file() and figure.stat().st_size > 10_000, figure
+    assert _figure_text(runs["imported"]) == _figure_text(runs["original"])
+    assert _figure_text(runs["ssp"]) == _figure_text(runs["original"])
+
+    ordered = run_scenario(written, cases=["pd"])  # the scenario's own order
+    assert ordered.metric_units == runs["imported"].metric_units
+    assert set(ordered.metric_values) == set(runs["imported"].metric_values)
+    assert ordered.metric("pd", "settling_time") != runs["imported"].metric("pd",
+                                                                            "settling_time")
+
+
+#: cases whose round trip carries more: a run stopped at its divergence limit and a source
+#: that drives nothing (the arm at +-5 V), a loop analysis and paper values (Table II, Fig.
+#: 11: frequency response, an input nothing drives), recorded locals and display units
+ROUND_TRIPS = [("arm_fig5", "nominal_5V"), ("qube_table2", "pd"), ("belt_fig11", "sdof"),
+               ("belt_fig12", "sdof")]
+
+
+@pytest.mark.parametrize(("scenario", "case"), ROUND_TRIPS,
+                         ids=[f"{s}.{c}" for s, c in ROUND_TRIPS])
+def test_the_round_trip_writes_the_same_metrics_and_a_figure(
+        fmu_dir: Path, tmp_path: Path, scenario: str, case: str) -> None:
+    """``twodof run loop.ssp`` of an exported case: the case's metrics.json, bit for bit.
+
+    Compared with the case run in Jacobi order, for the reason of the test above.
+    """
+    written = load_scenario(shipped_scenarios_dir() / f"{scenario}.toml", fmu_dir)
+    archive = export_ssp(written, case, tmp_path / f"{case}.ssp").path
+    original = run_scenario(written.with_overrides({"simulation.order": "jacobi"}),
+                            tmp_path / "original", cases=[case])
+    again = run_scenario(load_ssp(archive, fmu_dir), tmp_path / "again")
+    files = [json.loads((tmp_path / folder / "metrics.json").read_text())
+             for folder in ("original", "again")]
+    assert files[0] == files[1]
+    assert f"{case}.status" in files[0] and len(files[0]) > 3  # status, units and metrics
+    assert (tmp_path / "again" / f"{again.scenario.name}.png").is_file()
+    assert _figure_text(again) == _figure_text(original)
+
+
+def test_an_ssp_without_twodofs_annotation_imports_as_before(
+        fmu_dir: Path, pd_archive: Path, tmp_path: Path) -> None:
+    """The same archive without ``org.twodof.scenario``, as another tool may write it.
+
+    The base case, no metrics, every component ``other``, the reference an FMU: and the
+    loop runs like the case in Jacobi order (see the module docstring: 1e-12).
+    """
     path = shipped_scenarios_dir() / "qube_pd_step.toml"
     original = load_scenario(path, fmu_dir, {"simulation.order": "jacobi"}).case("pd")
-    archive = export_ssp(load_scenario(path, fmu_dir), "pd", tmp_path / "pd.ssp").path
+    root = ET.fromstring(_ssd_text(pd_archive))
+    note = root.find("ssd:Annotations", NAMESPACES)
+    assert note is not None
+    root.remove(note)
+    archive = _with_ssd(pd_archive, tmp_path / "pd.ssp",
+                        ET.tostring(root, encoding="UTF-8", xml_declaration=True))
+    assert CASE_ANNOTATION not in _ssd_text(archive)
 
     toml = import_ssp(archive, tmp_path / "imported" / "pd.toml")
     assert toml == tmp_path / "imported" / "pd.toml"
     text = toml.read_text()
     assert text.startswith("# Imported by twodof") and "metrics" in text.splitlines()[1]
     data = tomllib.loads(text)
-    assert data["simulation"]["order"] == "jacobi" and not {"metrics", "cases"} & set(data)
+    assert data["simulation"]["order"] == "jacobi"
+    assert not {"metrics", "cases", "plot", "sources"} & set(data)
+    assert {c["role"] for c in data["fmus"].values()} == {"other"}
+    assert data["fmus"]["r"]["fmu"] == "pd_resources/SignalSource.fmu"
     assert (tmp_path / "imported" / "pd_resources" / "QubeServo2.fmu").is_file()
     imported = load_scenario(toml, fmu_dir)
-    assert imported.case_names == ["base"]
+    assert imported.case_names == ["base"] and imported.cases[0].metrics is None
 
     ours, theirs = Master(original.loop).run(), _run(imported)
     common = [c for c in ours.columns if c in theirs.columns]
@@ -308,6 +445,55 @@ def test_an_exported_case_imports_and_runs_like_the_case_in_jacobi_order(
     assert _max_diff(ours, theirs, common) <= ROUND_TRIP_TOL
     # straight from the archive (temporary extraction), the same run
     assert _max_diff(ours, _run(load_ssp(archive, fmu_dir)), common) <= ROUND_TRIP_TOL
+
+
+_NOTE = (f"pd.ssp: SystemStructure.ssd: ssd:Annotations/ssc:Annotation '{CASE_ANNOTATION}'/"
+         f"twodof:Scenario")
+_METRICS = f"{_NOTE}/twodof:Case 'pd'/twodof:Metrics"
+
+#: id, a replacement in the exported SSD, the whole message
+NOTE_REFUSALS = [
+    ("band_out_of_range", ('band="0.02"', 'band="2"'),
+     f"{_METRICS}/@band = 2.0: must lie in (0, 1)"),
+    ("band_not_a_number", ('band="0.02"', 'band="two"'),
+     f"{_METRICS}/@band = 'two': must be a number (xs:double)"),
+    ("unknown_key", ('band="0.02"', 'bnad="0.02"'),
+     f"{_METRICS}: attribute 'bnad' not supported"),
+    ("reference_not_recorded", ('reference="r"', 'reference="plant.thet"'),
+     f"{_METRICS}/@reference = 'plant.thet': not a recorded signal (recorded: r, "
+     f"controller.u, plant.theta, plant.v_applied)"),
+    ("unknown_role", ('role="plant"', 'role="actuator"'),
+     f"{_NOTE}/twodof:Case 'pd'/twodof:Component 'plant'/@role = 'actuator': unknown role "
+     f"(allowed: controller, plant, other)"),
+    ("source_of_no_component", ('<twodof:Source name="r" />', '<twodof:Source name="s" />'),
+     f"{_NOTE}/twodof:Case 'pd'/twodof:Source 's'/@name = 's': names no component of the "
+     f"SSD (components: controller, plant, r)"),
+    ("plot_unit", ('<twodof:Plot error="false" />',
+                   '<twodof:Plot error="false"><twodof:Unit signal="plant.theta" '
+                   'unit="furlong" /></twodof:Plot>'),
+     f"{_NOTE}/twodof:Plot/twodof:Unit[1]/@unit = 'furlong': unknown display unit "
+     f"'furlong'"),
+    ("newer_version", ('<twodof:Scenario version="1"', '<twodof:Scenario version="2"'),
+     f"{_NOTE}/@version = '2': not supported (twodof reads version 1)"),
+]
+
+
+@pytest.mark.parametrize(("change", "expected"), [r[1:] for r in NOTE_REFUSALS],
+                         ids=[r[0] for r in NOTE_REFUSALS])
+def test_a_broken_annotation_is_one_line_naming_the_file_and_the_key(
+        change: tuple[str, str], expected: str, pd_archive: Path, tmp_path: Path) -> None:
+    ssd = _ssd_text(pd_archive)
+    assert ssd.count(change[0]) == 1, change[0]
+    archive = _with_ssd(pd_archive, tmp_path / "pd.ssp", ssd.replace(*change).encode())
+    for attempt in (lambda: import_ssp(archive, tmp_path / "out" / "loop.toml"),
+                    lambda: load_ssp(archive)):
+        with pytest.raises(ConfigError) as info:
+            attempt()
+        message = str(info.value)
+        assert "\n" not in message
+        assert message.startswith(f"{tmp_path}/{expected}"), message
+    assert not (tmp_path / "out" / "loop.toml").exists()
+    assert not (tmp_path / "out" / "loop_resources").exists()
 
 
 # -- SSPs of other tools ----------------------------------------------------------------

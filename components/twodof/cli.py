@@ -185,8 +185,13 @@ def _import_ssp(args: argparse.Namespace) -> int:
     print(f"  {len(done.components)} FMUs ({', '.join(done.components)}) in "
           f"{', '.join(folders)}, {done.connections} connections, step {done.step:g} s "
           f"({done.step_from}), t = {done.start_time:g} .. {done.stop_time:g} s")
-    print('  order = "jacobi" (SSP tools step all FMUs in parallel); no metrics, base case '
-          'only: add them to the scenario')
+    if done.case is None:
+        print('  order = "jacobi" (SSP tools step all FMUs in parallel); no metrics, base case '
+              'only: add them to the scenario')
+        return 0
+    sources = f"; sources again: {', '.join(done.sources)}" if done.sources else ""
+    print(f'  order = "jacobi" (SSP tools step all FMUs in parallel); case {done.case} with '
+          f"its metrics and figure from twodof's annotation{sources}")
     return 0
 
 

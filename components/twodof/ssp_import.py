@@ -48,6 +48,19 @@ What the scenario gets by default: ``order = "jacobi"`` (SSP tools such as libco
 step every FMU from the outputs of the previous exchange), ``role = "other"`` for every
 component, no metrics and the base case only (a comment at the top of the TOML says so).
 
+twodof's own annotation (``ssd:Annotations/ssc:Annotation type="org.twodof.scenario"`` of
+the SSD, written by :mod:`twodof.ssp`) gives back what the exported case said beyond its
+loop: the case (``[cases.NAME]`` with its description), the scenario's title, description
+and ``[plot]``, the ``[metrics]``, ``[analysis]``, ``paper``, ``record`` and
+``simulation.limits``, each component's ``role`` and ``ports``, and the scenario's sources:
+the SignalSource components it names become ``[sources.NAME]`` again, their shape read from
+the SSD's parameter values (:func:`twodof.ssp.source_spec`), so the reference is a source in
+the unit of the input it drives, as in the original run; an input the export held with a
+constant SignalSource gets its value as a parameter again. Its elements and attributes are
+checked for their form here (``twodof:Metrics/@band`` must be a number); what they mean is
+checked by the scenario loader and reported at the attribute it came from, in one line.
+The order stays ``jacobi``: the SSP's loop is run as the SSP tools run it.
+
 Anything else in the SSD (signal dictionaries, components of other types, an Enumeration
 or Binary connector, a transformation other than linear, a connection to nothing, an
 unknown attribute) is refused with one :class:`~twodof.errors.ConfigError` line naming the
@@ -93,6 +106,14 @@ from twodof.cosim.fmu import FMUDescription, VariableInfo
 from twodof.cosim.units import UnitDimensionError, convert_units
 from twodof.errors import ConfigError, FMULoadError, TwodofError
 from twodof.safe_files import make_directory, write_text
+from twodof.scenario_keys import METRICS, PLOT, Section
+from twodof.ssp import (
+    CASE_ANNOTATION,
+    CASE_ANNOTATION_VERSION,
+    NAMESPACES,
+    SOURCE_FMU,
+    source_spec,
+)
 from twodof.toml_text import toml_key, toml_string, toml_value
 
 __all__ = ["SSD_NAME", "SSP_SUFFIXES", "SspImport", "convert_ssp", "import_ssp", "load_ssp",
@@ -109,6 +130,7 @@ _PREFIXES = {
     "http://ssp-standard.org/SSP1/SystemStructureParameterValues": "ssv",
     "http://ssp-standard.org/SSP1/SystemStructureParameterMapping": "ssm",
     "http://ssp-standard.org/SSP1/SystemStructureSignalDictionary": "ssb",
+    NAMESPACES["twodof"]: "twodof",
 }
 _OSP = "com.opensimulationplatform"
 _OMS = "org.openmodelica"
@@ -121,6 +143,9 @@ _DOUBLE_RE = re.compile(r"[+-]?(\d+(\.\d*)?|\.\d+)([eE][+-]?\d+)?|[+-]?INF|NaN")
 _INT_RE = re.compile(r"[+-]?\d+")
 _INT32 = (-(2**31), 2**31 - 1)
 _NAME_CHAR_RE = re.compile(r"[^A-Za-z0-9_-]")
+#: elements without a name, told apart in messages by their position (``ssd:Connection[2]``)
+_COUNTED = ("ssd:Connection", "ssv:Parameter", "ssm:MappingEntry", "twodof:Record",
+            "twodof:Limit", "twodof:Paper", "twodof:Unit")
 
 #: a connector: ("c", component path, name) or ("s", system path, name)
 _Node = tuple[str, tuple[str, ...], str]
@@ -209,6 +234,35 @@ class _System:
 
 
 @dataclass
+class _Note:
+    """What twodof's own annotation (``org.twodof.scenario``) says beyond the loop.
+
+    Every value is kept with its place, so that a check of the scenario made from it
+    reports the annotation's attribute. ``tables`` holds the scenario tables it gives by
+    their key (``metrics``, ``analysis``, ``paper``, ``plot``, ``plot.units``; top-level
+    ``title``, ``description`` under ``""``).
+    """
+
+    at: _At
+    case: str = "base"
+    description: tuple[str, _At] | None = None  # the case's own
+    roles: dict[str, tuple[str, _At]] = field(default_factory=dict)
+    ports: dict[str, dict[str, tuple[str, _At]]] = field(default_factory=dict)
+    sources: dict[str, _At] = field(default_factory=dict)
+    held: dict[str, _At] = field(default_factory=dict)  # constants of undriven inputs
+    record: list[tuple[str, _At]] = field(default_factory=list)
+    limits: dict[str, tuple[float, _At]] = field(default_factory=dict)
+    tables: dict[str, dict[str, tuple[Any, _At]]] = field(default_factory=dict)
+    places: dict[str, _At] = field(default_factory=dict)  # table -> its element
+
+    def put(self, table: str, key: str, value: Any, at: _At) -> None:
+        """Set ``key`` of scenario table ``table``; refuse a second value for it."""
+        if key in self.tables.setdefault(table, {}):
+            raise at.error(f"a second value for {f'{table}.' if table else ''}{key}")
+        self.tables[table][key] = (value, at)
+
+
+@dataclass
 class _Structure:
     name: str
     description: str
@@ -217,6 +271,7 @@ class _Structure:
     stop: float
     at_experiment: _At
     step: tuple[float, _At] | None
+    note: _Note | None = None
 
 
 # -- the archive or directory ---------------------------------------------------------------
@@ -420,8 +475,8 @@ def _children(element: ET.Element, at: _At, read: Sequence[str],
             continue
         tag = _tag(child)
         counts[tag] = counts.get(tag, 0) + 1
-        label = _label(child) if child.get("name") is not None or tag not in (
-            "ssd:Connection", "ssv:Parameter", "ssm:MappingEntry") else f"{tag}[{counts[tag]}]"
+        label = _label(child) if child.get("name") is not None or tag not in _COUNTED \
+            else f"{tag}[{counts[tag]}]"
         place = at.child(label)
         if tag in ignored:
             continue
@@ -504,6 +559,7 @@ class _Reader:
         system: _System | None = None
         start, stop, step = 0.0, None, None
         at_experiment = at.child("ssd:DefaultExperiment")
+        note = None
         for tag, child, place in _children(root, at, (
                 "ssd:System", "ssd:DefaultExperiment", "ssd:Units", "ssd:Annotations")):
             if tag == "ssd:System":
@@ -511,13 +567,15 @@ class _Reader:
             elif tag == "ssd:DefaultExperiment":
                 start, stop, step = self.experiment(child, place)
                 at_experiment = place
+            elif tag == "ssd:Annotations":
+                note = _NoteReader().annotations(child, place)
         if system is None:
             raise at.error("no ssd:System")
         if stop is None:
             raise at_experiment.error("no stop time: add ssd:DefaultExperiment with a "
                                       "stopTime attribute")
         return _Structure(attrs.get("name", ""), system.description, system, start, stop,
-                          at_experiment, step)
+                          at_experiment, step, note)
 
     def experiment(self, element: ET.Element, at: _At
                    ) -> tuple[float, float | None, tuple[float, _At] | None]:
@@ -885,6 +943,177 @@ def _value(name: str, tag: str, element: ET.Element, at: _At) -> _Value:
                                  "item's integer value as ssv:Integer)", text)
 
 
+# -- twodof's own annotation -----------------------------------------------------------------
+
+#: the TOML types of scenario keys (scenario_keys) that an attribute can hold
+_ATTRIBUTE_TYPES = ("string", "float", "boolean", "array of floats")
+
+
+class _NoteReader:
+    """Reads twodof's annotation of an SSD (:func:`twodof.ssp._case_annotation` writes it).
+
+    Each element and attribute is checked for its form here (known names, numbers,
+    booleans); what the values mean is checked by the scenario loader, which reports the
+    attribute it came from.
+    """
+
+    def annotations(self, element: ET.Element, at: _At) -> _Note | None:
+        """Return the annotation of type ``org.twodof.scenario`` (None: there is none)."""
+        found = None
+        for kind, note, where in _annotations(element, at):
+            if kind != CASE_ANNOTATION:
+                continue  # another tool's: ignored, as SSP says
+            if found is not None:
+                raise where.error(f"a second {CASE_ANNOTATION} annotation")
+            found = self.scenario(note, where)
+        return found
+
+    def scenario(self, note: ET.Element, at: _At) -> _Note:
+        tops = list(_children(note, at, ("twodof:Scenario",)))
+        if len(tops) != 1:
+            raise at.error("must hold one twodof:Scenario element")
+        _, top, place = tops[0]
+        attrs = _attributes(top, place, ("version", "title", "description"))
+        version = _required(attrs, "version", place)
+        if version.strip() != CASE_ANNOTATION_VERSION:
+            raise place.attr("version").error(
+                f"not supported (twodof reads version {CASE_ANNOTATION_VERSION})", version)
+        found = _Note(place)
+        for key in ("title", "description"):
+            if key in attrs:
+                found.put("", key, attrs[key], place.attr(key))
+        cases = 0
+        for tag, child, spot in _children(top, place, ("twodof:Case", "twodof:Plot")):
+            if tag == "twodof:Case":
+                cases += 1
+                if cases > 1:
+                    raise spot.error("a second twodof:Case (an SSP holds one case)")
+                self.case(child, spot, found)
+            else:
+                self.plot(child, spot, found)
+        if not cases:
+            raise place.error("no twodof:Case")
+        return found
+
+    def case(self, element: ET.Element, at: _At, found: _Note) -> None:
+        attrs = _attributes(element, at, ("name", "description"))
+        found.case = _required(attrs, "name", at)
+        found.places["cases"] = at
+        if "description" in attrs:
+            found.description = (attrs["description"], at.attr("description"))
+        read = {"twodof:Component": self.component, "twodof:Source": self.source,
+                "twodof:Held": self.held, "twodof:Record": self.record, "twodof:Limit": self.limit,
+                "twodof:Metrics": self.metrics, "twodof:Analysis": self.analysis,
+                "twodof:Paper": self.paper}
+        for tag, child, place in _children(element, at, tuple(read)):
+            read[tag](child, place, found)
+
+    @staticmethod
+    def component(element: ET.Element, at: _At, found: _Note) -> None:
+        attrs = _attributes(element, at, ("name", "role"))
+        name = _required(attrs, "name", at)
+        if name in found.roles:
+            raise at.error("a second twodof:Component of this name")
+        found.roles[name] = (_required(attrs, "role", at), at.attr("role"))
+        found.places[f"fmus.{name}"] = at
+        ports = found.ports.setdefault(name, {})
+        for _, child, place in _children(element, at, ("twodof:Port",)):
+            port = _attributes(child, place, ("name", "variable"))
+            ports[_required(port, "name", place)] = (_required(port, "variable", place),
+                                                     place.attr("variable"))
+
+    @staticmethod
+    def source(element: ET.Element, at: _At, found: _Note) -> None:
+        name = _required(_attributes(element, at, ("name",)), "name", at)
+        if name in found.sources or name in found.held:
+            raise at.error("a second twodof:Source or twodof:Held of this name")
+        found.sources[name] = at
+
+    @staticmethod
+    def held(element: ET.Element, at: _At, found: _Note) -> None:
+        name = _required(_attributes(element, at, ("name",)), "name", at)
+        if name in found.held or name in found.sources:
+            raise at.error("a second twodof:Source or twodof:Held of this name")
+        found.held[name] = at
+
+    @staticmethod
+    def record(element: ET.Element, at: _At, found: _Note) -> None:
+        signal = _required(_attributes(element, at, ("signal",)), "signal", at)
+        found.record.append((signal, at.attr("signal")))
+
+    @staticmethod
+    def limit(element: ET.Element, at: _At, found: _Note) -> None:
+        attrs = _attributes(element, at, ("signal", "bound"))
+        signal = _required(attrs, "signal", at)
+        if signal in found.limits:
+            raise at.error("a second twodof:Limit of this signal")
+        bound = _double(_required(attrs, "bound", at), at, "bound")
+        found.limits[signal] = (bound, at.attr("bound"))
+
+    def metrics(self, element: ET.Element, at: _At, found: _Note) -> None:
+        if "metrics" in found.tables:
+            raise at.error("a second twodof:Metrics")
+        found.tables["metrics"] = self.keys(element, at, METRICS)
+        found.places["metrics"] = at
+        _children_none(element, at)
+
+    @staticmethod
+    def analysis(element: ET.Element, at: _At, found: _Note) -> None:
+        kind = _required(_attributes(element, at, ("kind",)), "kind", at)
+        found.put("analysis", "kind", kind, at.attr("kind"))
+        found.places["analysis"] = at
+
+    @staticmethod
+    def paper(element: ET.Element, at: _At, found: _Note) -> None:
+        attrs = _attributes(element, at, ("metric", "value"))
+        metric = _required(attrs, "metric", at)
+        found.put("paper", metric, _double(_required(attrs, "value", at), at, "value"),
+                  at.attr("value"))
+
+    def plot(self, element: ET.Element, at: _At, found: _Note) -> None:
+        if "plot" in found.tables:
+            raise at.error("a second twodof:Plot")
+        found.tables["plot"] = self.keys(element, at, PLOT)
+        found.places["plot"] = at
+        signals = []
+        for tag, child, place in _children(element, at, ("twodof:Signal", "twodof:Unit")):
+            if tag == "twodof:Signal":
+                signals.append(_required(_attributes(child, place, ("name",)), "name", place))
+            else:
+                attrs = _attributes(child, place, ("signal", "unit"))
+                found.put("plot.units", _required(attrs, "signal", place),
+                          _required(attrs, "unit", place), place.attr("unit"))
+        if signals:
+            found.put("plot", "components", signals, at)
+
+    @staticmethod
+    def keys(element: ET.Element, at: _At, section: Section) -> dict[str, tuple[Any, _At]]:
+        """Read a scenario table's keys written as attributes, typed as the keys are."""
+        names = [k.name for k in section.keys if k.type in _ATTRIBUTE_TYPES]
+        values: dict[str, tuple[Any, _At]] = {}
+        for name, text in _attributes(element, at, names).items():
+            if name.startswith("{"):
+                continue
+            kind = section.key(name).type
+            place = at.attr(name)
+            if kind == "float":
+                value: Any = _double(text, at, name)
+            elif kind == "boolean":
+                value = _boolean(text, at, name)
+            elif kind == "array of floats":
+                value = [_double(part, at, name) for part in text.split()]
+            else:
+                value = text
+            values[name] = (value, place)
+        return values
+
+
+def _children_none(element: ET.Element, at: _At) -> None:
+    """Refuse any child element (the element says everything in its attributes)."""
+    for _ in _children(element, at, ()):
+        pass
+
+
 # -- flattening into a loop -----------------------------------------------------------------
 
 @dataclass
@@ -912,6 +1141,11 @@ class SspImport:
     origins : dict of str to (str, str)
         Scenario key (``fmus.plant.parameters.Kp``, ``connections[1]``) → (file, element
         path) where the SSP says it: to report a later check's error at its source.
+    case : str or None
+        The case twodof's annotation names (None: an SSP without it, imported as the base
+        case without metrics).
+    sources : list of str
+        SignalSource components made scenario sources again, as the annotation says.
     """
 
     text: str
@@ -925,6 +1159,8 @@ class SspImport:
     fmus: dict[str, Path] = field(default_factory=dict)
     ignored: list[str] = field(default_factory=list)
     origins: dict[str, tuple[str, str]] = field(default_factory=dict)
+    case: str | None = None
+    sources: list[str] = field(default_factory=list)
 
 
 @dataclass
@@ -1187,6 +1423,116 @@ def _conversion(source_desc: FMUDescription, source: VariableInfo,
     return None, total
 
 
+# -- what twodof's annotation gives back ----------------------------------------------------
+
+def _start_value(info: VariableInfo) -> Any:
+    """Return a parameter's start value as the FMU declares it, typed (None: no start)."""
+    if info.start is None:
+        return None
+    if info.type == "Real":
+        return float(info.start)
+    if info.type in ("Integer", "Enumeration"):
+        return int(info.start)
+    if info.type == "Boolean":
+        return str(info.start).strip().lower() in ("true", "1")
+    return info.start
+
+
+def _signal_source(loop: _Loop, name: str, at: _At,
+                   descriptions: Mapping[str, FMUDescription]) -> tuple[_Component,
+                                                                         dict[str, Any]]:
+    """Return the SignalSource component the annotation names, and the source it gives."""
+    by_key = {c.key: c for c in loop.components}
+    comp = by_key.get(name)
+    if comp is None:
+        raise at.attr("name").error(f"names no component of the SSD (components: "
+                                    f"{', '.join(by_key)})", name)
+    desc = descriptions[comp.source]
+    if desc.model_identifier != SOURCE_FMU:
+        raise at.attr("name").error(f"component {name!r} is no {SOURCE_FMU} FMU "
+                                    f"({Path(comp.source).name})", name)
+    values = {v.name: _start_value(v) for v in desc.variables.values()
+              if v.causality == "parameter"}
+    values.update({var: value for var, (value, _) in loop.parameters[name].items()})
+    try:
+        return comp, source_spec(values)
+    except (KeyError, ValueError) as exc:
+        raise comp.at.error(f"the {SOURCE_FMU} parameters give no source: "
+                            f"{one_line(exc)}") from None
+
+
+def _restore_sources(loop: _Loop, note: _Note, descriptions: Mapping[str, FMUDescription]
+                     ) -> dict[str, tuple[dict[str, Any], _At]]:
+    """Turn the SignalSource components the annotation names back into scenario sources.
+
+    Each becomes ``[sources.NAME]`` with the shape its parameter values give (the SSD's,
+    over the FMU's start values), and the connections from its output ``y`` start at the
+    source; the component leaves the loop.
+
+    Returns
+    -------
+    dict of str to (spec, place)
+        Source name → its ``[sources.NAME]`` spec and the component it was.
+    """
+    found: dict[str, tuple[dict[str, Any], _At]] = {}
+    for name, at in note.sources.items():
+        comp, spec = _signal_source(loop, name, at, descriptions)
+        found[name] = (spec, comp.at)
+    loop.components = [c for c in loop.components if c.key not in found]
+    loop.connections = [(_source_end(start, found), end, scale, offset, at)
+                        for start, end, scale, offset, at in loop.connections]
+    return found
+
+
+def _restore_held(loop: _Loop, note: _Note, descriptions: Mapping[str, FMUDescription]
+                  ) -> None:
+    """Give the inputs the annotation's constant SignalSources hold their values again.
+
+    The export connects an input nothing drives to a constant source of the value it runs
+    with; here the input gets that value (through the connection's transformation) as a
+    parameter, and the constant source and its connections leave the loop.
+    """
+    for name, at in note.held.items():
+        comp, spec = _signal_source(loop, name, at, descriptions)
+        if spec["kind"] != "constant":
+            raise at.attr("name").error(f"holds an input, but its {SOURCE_FMU} is a "
+                                        f"{spec['kind']}, not a constant", name)
+        _, place = loop.parameters[name].get("value", (None, comp.at))
+        kept = []
+        for start, end, scale, offset, link in loop.connections:
+            if start != f"{name}.y":
+                kept.append((start, end, scale, offset, link))
+                continue
+            target, _, var = end.partition(".")
+            value = (1.0 if scale is None else scale) * spec["value"] + offset
+            loop.parameters[target][var] = (value, place)
+        loop.connections = kept
+        loop.components = [c for c in loop.components if c.key != name]
+
+
+def _source_end(start: str, sources: Mapping[str, Any]) -> str:
+    """``r`` for ``r.y``, the output of a SignalSource that is source ``r`` again."""
+    name = start.removesuffix(".y")
+    return name if name in sources else start
+
+
+def _apply_note_components(loop: _Loop, note: _Note) -> None:
+    """Check the annotation's components; name the connections' ends by their ports.
+
+    A port's signal is the port (its column, the name the metrics and the figure use), so
+    a connection at a variable that a port names is written at the port.
+    """
+    keys = [c.key for c in loop.components]
+    for name in note.roles:
+        if name not in keys:
+            raise note.places[f"fmus.{name}"].attr("name").error(
+                f"names no component of the SSD (components: {', '.join(keys)})", name)
+    port_of = {f"{comp}.{var}": f"{comp}.{port}" for comp, ports in note.ports.items()
+               for port, (var, _) in ports.items()}
+    loop.connections = [(port_of.get(start, start), port_of.get(end, end), scale, offset, at)
+                        for start, end, scale, offset, at in loop.connections]
+
+
 # -- the scenario text ----------------------------------------------------------------------
 
 def _comment(text: str) -> str:
@@ -1205,21 +1551,79 @@ def _fmu_text(path: Path, base: Path | None) -> str:
 
 def _scenario_text(structure: _Structure, loop: _Loop, fmus: Mapping[str, Path],
                    base: Path | None, step: float, step_from: str, source: Path,
-                   origins: dict[str, tuple[str, str]]) -> str:
-    """Write the flattened loop as a scenario file; fill ``origins``."""
+                   origins: dict[str, tuple[str, str]],
+                   sources: Mapping[str, tuple[dict[str, Any], _At]]) -> str:
+    """Write the flattened loop (and twodof's annotation) as a scenario file; fill ``origins``."""
+    note = structure.note
+    lines = [*_header_lines(structure, source, origins),
+             *_simulation_lines(structure, step, step_from, origins),
+             *_component_lines(loop, fmus, base, note, origins)]
+    for name, (spec, at) in sources.items():
+        origins[f"sources.{name}"] = (at.file, at.where)
+        lines += ["", f"[sources.{toml_key(name)}]  # ssd:Component {name!r} ({SOURCE_FMU})",
+                  *(f"{toml_key(k)} = {_toml_any(v)}" for k, v in spec.items())]
+    for i, (start, end, scale, offset, at) in enumerate(loop.connections):
+        origins[f"connections[{i}]"] = (at.file, at.where)
+        lines += ["", "[[connections]]", f"from = {toml_string(start)}",
+                  f"to = {toml_string(end)}"]
+        if scale is not None:
+            lines.append(f"scale = {toml_value(scale)}")
+        if offset != 0.0:
+            lines.append(f"offset = {toml_value(offset)}")
+    if note is not None:
+        lines += _note_lines(note, structure, origins)
+    text = "\n".join(lines) + "\n"
+    tomllib.loads(text)  # what we write must read back
+    return text
+
+
+def _toml_any(value: Any) -> str:
+    """Write a TOML value, or an array of them."""
+    if isinstance(value, list | tuple):
+        return f"[{', '.join(toml_value(v) for v in value)}]"
+    return toml_value(value)
+
+
+def _origin(origins: dict[str, tuple[str, str]], key: str, at: _At) -> None:
+    origins[key] = (at.file, at.where)
+
+
+def _header_lines(structure: _Structure, source: Path,
+                  origins: dict[str, tuple[str, str]]) -> list[str]:
+    """Write the comment, ``title``, ``description`` and ``record`` at the top."""
     ssd = SSD_NAME if source.suffix.lower() == ".ssp" else source.name
-    lines = [
-        _comment(f"# Imported by twodof {__version__} from the SSP {source.name} ({ssd}: "
-                 f"system {structure.root.name!r})."),
-        "# SSP 1.0 says nothing of metrics or cases: add [metrics] and [cases.NAME] tables",
-        "# here (see the shipped scenarios). Roles are unknown: every component is 'other'.",
-        "",
-        f"title = {toml_string(structure.name or source.stem)}",
-    ]
-    if structure.description:
-        lines.append(f"description = {toml_string(structure.description)}")
-    lines += ["", "[simulation]", f"step = {toml_value(step)}  # {_comment(step_from)}",
-              f"stop_time = {toml_value(structure.stop)}"]
+    note = structure.note
+    lines = [_comment(f"# Imported by twodof {__version__} from the SSP {source.name} ({ssd}: "
+                      f"system {structure.root.name!r}).")]
+    if note is None:
+        lines += ["# SSP 1.0 says nothing of metrics or cases: add [metrics] and [cases.NAME] "
+                  "tables",
+                  "# here (see the shipped scenarios). Roles are unknown: every component is "
+                  "'other'."]
+        top = {"title": structure.name or source.stem, "description": structure.description}
+    else:
+        lines += [f"# The case, its metrics, figure, roles and sources: twodof's annotation "
+                  f"({CASE_ANNOTATION}).",
+                  "# The loop: the SSD (run in the SSP tools' parallel order)."]
+        given = note.tables.get("", {})
+        top = {key: given[key][0] for key in ("title", "description") if key in given}
+        top.setdefault("title", structure.name or source.stem)
+        for key, (_, at) in given.items():
+            _origin(origins, key, at)
+    lines.append("")
+    lines += [f"{key} = {toml_string(value)}" for key, value in top.items() if value]
+    if note is not None and note.record:
+        lines.append(f"record = {_toml_any([signal for signal, _ in note.record])}")
+        for i, (_, at) in enumerate(note.record):
+            _origin(origins, f"record[{i}]", at)
+    return lines
+
+
+def _simulation_lines(structure: _Structure, step: float, step_from: str,
+                      origins: dict[str, tuple[str, str]]) -> list[str]:
+    """Write ``[simulation]``: the SSD's experiment and step, the annotation's limits."""
+    lines = ["", "[simulation]", f"step = {toml_value(step)}  # {_comment(step_from)}",
+             f"stop_time = {toml_value(structure.stop)}"]
     if structure.start != 0.0:
         lines.append(f"start_time = {toml_value(structure.start)}")
     lines.append('order = "jacobi"  # SSP tools step every FMU from the previous exchange')
@@ -1230,6 +1634,19 @@ def _scenario_text(structure: _Structure, loop: _Loop, fmus: Mapping[str, Path],
                                               experiment.attr("startTime").where),
                     "simulation.connections": (structure.root.at.file,
                                                f"{structure.root.at.where}/ssd:Connections")})
+    limits = structure.note.limits if structure.note is not None else {}
+    if limits:
+        lines.append("limits = { " + ", ".join(f"{toml_string(signal)} = {toml_value(bound)}"
+                                               for signal, (bound, _) in limits.items()) + " }")
+        for signal, (_, at) in limits.items():
+            _origin(origins, f"simulation.limits.{signal}", at)
+    return lines
+
+
+def _component_lines(loop: _Loop, fmus: Mapping[str, Path], base: Path | None,
+                     note: _Note | None, origins: dict[str, tuple[str, str]]) -> list[str]:
+    """Write one ``[fmus.NAME]`` table per component: FMU, role, ports, period, values."""
+    lines: list[str] = []
     for comp in loop.components:
         key = f"fmus.{comp.key}"
         origins[key] = (comp.at.file, comp.at.where)
@@ -1237,8 +1654,17 @@ def _scenario_text(structure: _Structure, loop: _Loop, fmus: Mapping[str, Path],
         if len(comp.path) > 2 or comp.key != comp.path[-1]:
             lines.insert(len(lines) - 1,
                          _comment(f"# ssd:Component {'.'.join(comp.path[1:])!r}"))
+        role, role_at = note.roles.get(comp.key, ("other", None)) if note else ("other", None)
         lines += [f"fmu = {toml_string(_fmu_text(fmus[comp.source], base))}",
-                  'role = "other"']
+                  f"role = {toml_string(role)}"]
+        if role_at is not None:
+            _origin(origins, f"{key}.role", role_at)
+        ports = note.ports.get(comp.key, {}) if note else {}
+        if ports:
+            lines.append("ports = { " + ", ".join(f"{toml_key(port)} = {toml_string(var)}"
+                                                  for port, (var, _) in ports.items()) + " }")
+            for port, (_, at) in ports.items():
+                _origin(origins, f"{key}.ports.{port}", at)
         if comp.key in loop.periods:
             period, at = loop.periods[comp.key]
             lines.append(f"period = {toml_value(period)}  # osp:StepSizeHint")
@@ -1249,17 +1675,29 @@ def _scenario_text(structure: _Structure, loop: _Loop, fmus: Mapping[str, Path],
             for name, (value, at) in values.items():
                 lines.append(f"{toml_key(name)} = {toml_value(value)}")
                 origins[f"{key}.parameters.{name}"] = (at.file, at.attr("value").where)
-    for i, (start, end, scale, offset, at) in enumerate(loop.connections):
-        origins[f"connections[{i}]"] = (at.file, at.where)
-        lines += ["", "[[connections]]", f"from = {toml_string(start)}",
-                  f"to = {toml_string(end)}"]
-        if scale is not None:
-            lines.append(f"scale = {toml_value(scale)}")
-        if offset != 0.0:
-            lines.append(f"offset = {toml_value(offset)}")
-    text = "\n".join(lines) + "\n"
-    tomllib.loads(text)  # what we write must read back
-    return text
+    return lines
+
+
+def _note_lines(note: _Note, structure: _Structure,
+                origins: dict[str, tuple[str, str]]) -> list[str]:
+    """Write the annotation's tables (``[metrics]``, ``[plot]`` ...), ``[cases.NAME]``."""
+    lines: list[str] = []
+    for table in ("metrics", "analysis", "paper", "plot", "plot.units"):
+        if table not in note.tables:
+            continue
+        if table in note.places:
+            _origin(origins, table, note.places[table])
+        lines += ["", f"[{table}]"]
+        for key, (value, at) in note.tables[table].items():
+            lines.append(f"{toml_key(key)} = {_toml_any(value)}")
+            _origin(origins, f"{table}.{key}", at)
+    name = toml_key(note.case)
+    _origin(origins, f"cases.{note.case}", note.places.get("cases", note.at))
+    description = note.description[0] if note.description else structure.description
+    lines += ["", f"[cases.{name}]"]
+    if description:
+        lines.append(f"description = {toml_string(description)}")
+    return lines
 
 
 # -- public API -----------------------------------------------------------------------------
@@ -1342,14 +1780,21 @@ def read_ssp(path: Path | str, resources: Path | None, base: Path | None,
         fmus = {m: package.place(m, resources) for m in members}
     finally:
         package.close()
-    loop = _Flattener(structure, _describe(members, fmus, structure)).flatten(h)
+    descriptions = _describe(members, fmus, structure)
+    loop = _Flattener(structure, descriptions).flatten(h)
+    note = structure.note
+    sources = _restore_sources(loop, note, descriptions) if note is not None else {}
+    if note is not None:
+        _restore_held(loop, note, descriptions)
+        _apply_note_components(loop, note)
     origins: dict[str, tuple[str, str]] = {}
-    text = _scenario_text(structure, loop, fmus, base, h, step_from, path, origins)
+    text = _scenario_text(structure, loop, fmus, base, h, step_from, path, origins, sources)
     if step_from != "--step":
         origins["simulation.step"] = (structure.root.at.file, step_from)
     return SspImport(text, path, {c.key: ".".join(c.path[1:]) for c in loop.components},
                      len(loop.connections), h, structure.start, structure.stop, step_from,
-                     fmus, loop.ignored, origins)
+                     fmus, loop.ignored, origins, note.case if note is not None else None,
+                     sorted(sources))
 
 
 def _located(exc: ConfigError, imported: SspImport) -> ConfigError:
