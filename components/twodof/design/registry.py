@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import functools
 import json
+import logging
 import math
 from collections.abc import Callable
 from dataclasses import fields
@@ -21,6 +22,8 @@ from twodof.models.cnf import STRUCTURED_NAMES
 from twodof.models.preview import N_DEN, N_TAPS
 from twodof.models.qube import QubeParameters
 from twodof.models.switching import K_LENGTH, Switching2DOFController
+
+_progress = logging.getLogger("twodof.progress")
 
 __all__ = ["DESIGNS", "apply_design"]
 
@@ -239,4 +242,6 @@ def apply_design(name: str, options: dict[str, Any]) -> dict[str, float]:
 
 @functools.lru_cache(maxsize=128)
 def _cached_design(name: str, options_json: str) -> dict[str, float]:
+    # a line on a terminal (the CLI shows twodof.progress there): some designs take seconds
+    _progress.info("computing design %s %s", name, options_json)
     return DESIGNS[name](**json.loads(options_json))
