@@ -99,7 +99,7 @@ def test_findings_name_each_broken_rule(tmp_path: Path) -> None:
     assert report.path == fmu
     assert report.findings == (
         'needsExecutionTool="true" (PyFMI refuses such FMUs)',
-        "gain (parameter): start 5 outside [0, 1]",
+        "gain (parameter): start 5 outside its range [0, 1]",
         "y_calc (output): output without a start value",
         'y_calc (output): initial="calculated", not "exact"',
         "y_nodeps (output): dependencies not declared in ModelStructure/Outputs",
@@ -276,10 +276,12 @@ def test_format_report_of_qube_servo2_shows_units_and_ranges(
         builtin_reports: dict[str, FMUReport]) -> None:
     text = format_report(builtin_reports["QubeServo2"])
     row = next(line for line in text.splitlines() if line.startswith("v_m "))
-    assert row.split()[:6] == ["v_m", "input", "Real", "V", "0.0", "—"]
+    assert row.split()[:6] == ["v_m", "input", "Real", "V", "0.0", "any"]  # no min, no max
     assert row.endswith("motor voltage command")
-    row = next(line for line in text.splitlines() if line.startswith("encoder_counts "))
-    assert row.split()[:6] == ["encoder_counts", "parameter", "Integer", "—", "2048", "[0,"]
+    rows = {cells[0]: cells for cells in _table_rows(text.splitlines())}
+    assert rows["encoder_counts"][:7] == ["encoder_counts", "parameter", "Integer", "—",
+                                          "2048", "≥", "0"]
+    assert rows["R_m"][5:7] == [">", "0"]  # min="1e-300": strictly positive, as written
     assert "  V        = kg.m2.s-3.A-1" in text
     assert "              canGetAndSetFMUstate                    yes" in text
 

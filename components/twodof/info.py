@@ -30,6 +30,7 @@ import fmpy
 from twodof.cosim.extraction import check_file, escapes_extraction
 from twodof.errors import FMULoadError
 from twodof.fmu.builder import BUILD_INFO_ENTRY
+from twodof.ranges import range_text
 
 __all__ = ["Experiment", "FMUReport", "VariableRow", "describe_fmu",
            "format_report"]
@@ -54,6 +55,9 @@ _CAUSALITY_ORDER = ("parameter", "calculatedParameter", "input", "output", "loca
 
 #: Floating-point variable types (FMI 2.0 ``Real``, FMI 3.0 ``Float32``/``Float64``).
 _REAL_TYPES = frozenset({"Real", "Float32", "Float64"})
+
+#: Types without an order: no range to show or check.
+_UNORDERED = ("Boolean", "String")
 
 #: Exponent attributes of ``<BaseUnit>``, in the order they are written.
 _BASE_UNITS = ("kg", "m", "s", "A", "K", "mol", "cd", "rad")
@@ -468,14 +472,14 @@ def _dependency_findings(row: VariableRow, unknown: Any) -> list[str]:
 
 
 def _range_findings(row: VariableRow, who: str) -> list[str]:
-    if row.type in ("Boolean", "String"):
+    if row.type in _UNORDERED:
         return []
     start = _float_or_none(row.start)
     low, high = _float_or_none(row.min), _float_or_none(row.max)
     if start is None or math.isnan(start):
         return []
     if (low is not None and start < low) or (high is not None and start > high):
-        return [f"{who}: start {row.start} outside {_range_text(row)}"]
+        return [f"{who}: start {row.start} outside its range {_range_text(row)}"]
     return []
 
 
@@ -568,11 +572,16 @@ def _experiment_text(exp: Experiment | None) -> str:
 
 
 def _range_text(row: VariableRow) -> str:
-    if row.min is None and row.max is None:
+    """Return the declared range as a person writes it (:func:`twodof.ranges.range_text`).
+
+    ``—`` for a Boolean or a String; bounds that are not numbers are shown as written.
+    """
+    if row.type in _UNORDERED:
         return _NONE
-    low = "(-∞" if row.min is None else f"[{_short_number(row.min)}"
-    high = "∞)" if row.max is None else f"{_short_number(row.max)}]"
-    return f"{low}, {high}"
+    low, high = _float_or_none(row.min), _float_or_none(row.max)
+    if (low is None and row.min is not None) or (high is None and row.max is not None):
+        return f"[{_short_number(row.min or '−∞')}, {_short_number(row.max or '∞')}]"
+    return range_text(low, high)
 
 
 def _short_number(text: str, width: int = 12) -> str:

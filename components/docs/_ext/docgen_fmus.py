@@ -9,13 +9,12 @@ lists what a host sees, without building an FMU.
 
 from __future__ import annotations
 
-import math
-
 from docgen_rst import heading, list_table, literal, text
 
 from twodof.fmu.builder import BUILTIN_FMUS
 from twodof.models.components import COMPONENTS, interface, native_source, slave_script
 from twodof.models.interface import InterfaceVariable, Parameter, xml_number
+from twodof.ranges import range_text
 
 __all__ = ["fmu_pages", "table_id", "variable_rows"]
 
@@ -27,19 +26,15 @@ def table_id(fmu: str) -> str:
     return f"variables-{fmu.lower()}"
 
 
-def _number(value: float) -> str:
-    if math.isinf(value):
-        return "∞" if value > 0 else "−∞"
-    return xml_number(value)
-
-
 def _range(var: InterfaceVariable, limits: dict[str, tuple[str, str]]) -> str:
-    """Return the declared range of a parameter, or the clipping limits of an input."""
+    """Return a parameter's declared range or an input's clipping limits, as reST.
+
+    ``> 0``, ``[0, 3]``, ``any`` (:func:`twodof.ranges.range_text`); empty for a Boolean
+    and for the variables that are neither.
+    """
     spec = var.spec
-    if isinstance(spec, Parameter) and (spec.minimum is not None or spec.maximum is not None):
-        low = "−∞" if spec.minimum is None else _number(spec.minimum)
-        high = "∞" if spec.maximum is None else _number(spec.maximum)
-        return text(f"[{low}, {high}]")
+    if isinstance(spec, Parameter) and var.type != "Boolean":
+        return text(range_text(spec.minimum, spec.maximum))
     if var.name in limits:
         low_name, high_name = limits[var.name]
         return f"clipped to {literal(low_name)} … {literal(high_name)}"
@@ -88,7 +83,9 @@ def _index_page() -> str:
              ":mod:`twodof.models` when the documentation is built. Both implementations of "
              "a component (pythonfmu and native C99) declare exactly these variables, with "
              "these value references (vr). ``twodof info FMU`` prints the same for any FMU "
-             "file.\n\n")
+             "file. Ranges read as written: ``> 0`` is strictly positive (the model "
+             "description's ``min`` is then a tiny positive number, FMI's bounds being "
+             "inclusive), ``any`` has no bound.\n\n")
     rows = []
     for fmu in BUILTIN_FMUS:
         table = interface(fmu)
