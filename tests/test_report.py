@@ -14,9 +14,9 @@ from pathlib import Path
 
 import pytest
 
-from twodof.claims import CLAIMS
+from twodof.claims import CLAIMS, ClaimResult
 from twodof.cli import main
-from twodof.report import PAPERS, _verdict, write_report
+from twodof.report import CLAIM_COLUMNS, PAPERS, _claims_table, _verdict, write_report
 
 pytestmark = pytest.mark.fmu
 
@@ -33,6 +33,7 @@ class _Parsed(HTMLParser):
         self.ids: set[str] = set()
         self.links: list[str] = []
         self.tables: list[list[int]] = []  # cells per row, per table
+        self.classes: list[str] = []  # the class of each table
         self._row = 0
 
     def handle_starttag(self, tag: str, attrs: list[tuple[str, str | None]]) -> None:
@@ -45,6 +46,7 @@ class _Parsed(HTMLParser):
             self.links.append(str(a.get("href")))
         elif tag == "table":
             self.tables.append([])
+            self.classes.append(str(a.get("class")))
         elif tag == "tr":
             self._row = 0
         elif tag in ("td", "th"):
@@ -81,8 +83,10 @@ def test_every_table_is_complete_and_every_link_resolves(report) -> None:
     _, parsed = report
     for cells in parsed.tables:
         assert cells and len(set(cells[1:] or cells)) == 1, cells
-    metric_tables = [t for t in parsed.tables if t and t[0] == 6]
+    metric_tables = [t for t, c in zip(parsed.tables, parsed.classes, strict=True)
+                     if c == "metrics"]
     assert len(metric_tables) == len(SCENARIOS)
+    assert all(t[0] == 6 for t in metric_tables)
     for href in parsed.links:
         assert href.startswith("#") and href[1:] in parsed.ids, href
 
@@ -106,11 +110,68 @@ def test_every_claim_is_in_the_report_with_its_test_and_holds(report) -> None:
     text, parsed = report
     for seed in PAPERS:
         assert f"claims-{seed}" in parsed.ids  # each paper's claims and errata
-    claim_tables = [t for t in parsed.tables if t and t[0] == 7]
+    claim_tables = [t for t, c in zip(parsed.tables, parsed.classes, strict=True)
+                    if c == "claims"]
     assert sum(len(t) - 1 for t in claim_tables) == len(CLAIMS)
-    for claim in CLAIMS:
-        assert f"<code>{claim.test}</code>" in text
-    assert text.count("<td>holds</td>") == len(CLAIMS)  # none fails, none errs
+    assert all(set(t) == {len(CLAIM_COLUMNS)} for t in claim_tables)
+    for claim in CLAIMS:  # the test that asserts it is the tooltip of its check
+        assert f'<td class="check" title="asserted by {claim.test}">holds</td>' in text
+    assert text.count(">holds</td>") == len(CLAIMS)  # none fails, none errs
+
+
+class _Cells(HTMLParser):
+    """The ``<col>`` widths, and per row the (text, title) of each cell, of one table."""
+
+    def __init__(self) -> None:
+        super().__init__()
+        self.widths: list[str] = []
+        self.rows: list[list[tuple[str, str | None]]] = []
+        self._title: str | None = None
+        self._text: list[str] | None = None
+
+    def handle_starttag(self, tag: str, attrs: list[tuple[str, str | None]]) -> None:
+        a = dict(attrs)
+        if tag == "col":
+            self.widths.append(str(a.get("style")))
+        elif tag == "tr":
+            self.rows.append([])
+        elif tag in ("td", "th"):
+            self._text, self._title = [], a.get("title")
+
+    def handle_data(self, data: str) -> None:
+        if self._text is not None:
+            self._text.append(data)
+
+    def handle_endtag(self, tag: str) -> None:
+        if tag in ("td", "th") and self._text is not None:
+            self.rows[-1].append(("".join(self._text), self._title))
+            self._text = None
+
+
+@pytest.mark.parametrize("status", ["holds", "does not hold"])
+def test_a_claims_table_gives_the_test_a_tooltip_and_the_texts_fixed_widths(
+        status: str) -> None:
+    claim = CLAIMS[0]
+    result = ClaimResult(claim, {}, status == "holds", None, "what the paper prints",
+                         "what twodof computes", "the criterion")
+    parsed = _Cells()
+    parsed.feed("".join(_claims_table([result, result])))
+    # a fixed share of the width per column (the layout is fixed), summing to the page
+    assert [w.removeprefix("width: ").removesuffix("%") for w in parsed.widths] == \
+        [str(w) for _, w in CLAIM_COLUMNS]
+    assert sum(w for _, w in CLAIM_COLUMNS) == 100
+    head, *rows = parsed.rows
+    assert [text for text, _ in head] == [name for name, _ in CLAIM_COLUMNS]
+    for row in rows:
+        texts = [text for text, _ in row]
+        assert texts == [claim.topic, "what the paper prints", "what twodof computes",
+                         claim.verdict, "the criterion", status]
+        # the test's name is no column of its own: only the check's tooltip names it
+        assert row[-1][1] == f"asserted by {claim.test}"
+        assert not any(claim.test in text for text in texts)
+        assert all(title is None for _, title in row[:-1])
+    narrow = min(w for _, w in CLAIM_COLUMNS)
+    assert dict(CLAIM_COLUMNS)["check"] == narrow  # the check column is the narrowest
 
 
 def test_verdicts_compare_with_the_tolerance() -> None:

@@ -60,11 +60,19 @@ HEADLINE = {
 #: Relative difference up to which a computed figure is called "agrees" with the paper.
 AGREES = 0.05
 
+#: Columns of a paper's claims table: heading and share of the width [%]. The test that
+#: asserts a claim is the ``title`` (tooltip) of its check cell, not a column of its own.
+CLAIM_COLUMNS = (("topic", 7), ("the paper", 25), ("twodof", 31), ("verdict", 10),
+                 ("criterion", 22), ("check", 5))
+
 _STYLE = """
 body { font-family: sans-serif; max-width: 70em; margin: 2em auto; color: #222; }
 table { border-collapse: collapse; margin: 0.5em 0 1.5em; font-size: 0.9em; }
 th, td { border: 1px solid #bbb; padding: 0.2em 0.6em; text-align: left; }
 td.num { text-align: right; font-variant-numeric: tabular-nums; }
+table.claims { table-layout: fixed; width: 100%; }
+table.claims td { vertical-align: top; overflow-wrap: break-word; }
+table.claims td.check { cursor: help; }
 img { max-width: 100%; border: 1px solid #ddd; }
 .desc { white-space: pre-wrap; color: #444; }
 """
@@ -213,15 +221,22 @@ def _anchor(text: str) -> str:
 
 
 def _claims_table(results: Sequence[ClaimResult]) -> list[str]:
+    """Lay out a paper's claims in the columns of :data:`CLAIM_COLUMNS`.
+
+    The widths are fixed, so the texts share the page instead of wrapping around a long
+    test name; each check cell names the test that asserts its claim in its ``title``.
+    """
     e = html.escape
-    out = ["<table><thead><tr><th>topic</th><th>the paper</th><th>twodof</th>"
-           "<th>verdict</th><th>criterion</th><th>check</th><th>asserted by</th></tr>"
-           "</thead><tbody>"]
+    cols = "".join(f'<col style="width: {width}%">' for _, width in CLAIM_COLUMNS)
+    head = "".join(f"<th>{e(name)}</th>" for name, _ in CLAIM_COLUMNS)
+    out = [f'<table class="claims"><colgroup>{cols}</colgroup>'
+           f"<thead><tr>{head}</tr></thead><tbody>"]
     for r in results:
         out.append(f"<tr><td>{e(r.claim.topic)}</td><td>{e(r.paper)}</td>"
                    f"<td>{e(r.finding)}</td><td>{e(r.claim.verdict)}</td>"
-                   f"<td>{e(r.criterion)}</td><td>{e(r.status)}</td>"
-                   f"<td><code>{e(r.claim.test)}</code></td></tr>")
+                   f"<td>{e(r.criterion)}</td>"
+                   f'<td class="check" title="asserted by {e(r.claim.test)}">'
+                   f"{e(r.status)}</td></tr>")
     out.append("</tbody></table>")
     return out
 
@@ -263,7 +278,8 @@ def _html(sections: Sequence[ReportSection], command: str, seconds: float,
             out.append(f'<h3 id="{_anchor(s.name)}">{e(s.name)}: {e(s.title)}</h3>')
             out.append(f'<p class="desc">{e(s.description)}</p>')
             out.extend(_figure(caption, png) for caption, png in s.figures)
-            out.append("<table><thead><tr><th>case</th><th>metric</th><th>twodof</th>"
+            out.append('<table class="metrics"><thead><tr><th>case</th><th>metric</th>'
+                       "<th>twodof</th>"
                        "<th>paper</th><th>unit</th><th>verdict</th></tr></thead><tbody>")
             for case, metric, ours, printed, unit, verdict in s.rows:
                 out.append(f"<tr><td>{e(case)}</td><td>{e(metric)}</td>"
@@ -272,10 +288,13 @@ def _html(sections: Sequence[ReportSection], command: str, seconds: float,
             out.append(f"</tbody></table><p>run and figures: {s.seconds:.1f} s</p>")
         own = [r for r in claims if r.claim.seed == paper]
         if own:
+            from twodof.claims.registry import TEST_FILE
+
             held = sum(r.holds for r in own)
             out.append(f'<h3 id="claims-{paper}">Claims and errata</h3>')
             out.append(f"<p>{len(own)} claims of the documentation, evaluated on this run; "
-                       f"{held} hold. Each is asserted by the test named beside it.</p>")
+                       f"{held} hold. Each is asserted by a test of <code>{e(TEST_FILE)}</code>, "
+                       "named in the tooltip of its check.</p>")
             out.extend(_claims_table(own))
     out.append('<h2 id="provenance">Provenance</h2><table><tbody>')
     stamp = datetime.now(UTC).strftime("%Y-%m-%d %H:%M:%S UTC")
