@@ -32,6 +32,8 @@ DOCS = ROOT / "components" / "docs"
 sys.path.insert(0, str(DOCS / "_ext"))
 
 from docgen_api import plan_modules  # noqa: E402  (the generator, from the docs' _ext)
+from docgen_claims import COLUMNS as CLAIM_COLUMNS  # noqa: E402
+from docgen_claims import row_id as claims_row_id  # noqa: E402
 from docgen_claims import table_id as claims_table_id  # noqa: E402
 from docgen_fmus import table_id as fmu_table_id  # noqa: E402
 from docgen_scenario import table_id as keys_table_id  # noqa: E402
@@ -65,6 +67,17 @@ def _table(page: Path, table_id: str) -> list[list[str]]:
         rows.append([" ".join(html.unescape(re.sub(r"<[^>]+>", "", c)).split())
                      for c in cells])
     return rows
+
+
+def _tooltips(page: Path, table_id: str) -> dict[str, list[str]]:
+    """Return the ``abbr`` titles (tooltips) of each row with an id of table ``table_id``."""
+    text = page.read_text(encoding="utf-8")
+    match = re.search(rf'<table[^>]*\bid="{re.escape(table_id)}"[^>]*>(.*?)</table>', text,
+                      re.DOTALL)
+    assert match, f"no table {table_id!r} on {page.name}"
+    return {row: [html.unescape(t) for t in re.findall(r'<abbr title="([^"]*)"', cells)]
+            for row, cells in re.findall(r'<tr[^>]*\bid="([^"]+)"[^>]*>(.*?)</tr>',
+                                         match.group(1), re.DOTALL)}
 
 
 def _plain(rst: str) -> str:
@@ -122,18 +135,26 @@ def test_the_narrative_pages_are_in_the_site(site: Path) -> None:
 def test_every_claim_has_its_row_on_its_seed_page(site: Path, seed: str) -> None:
     page = site / "seeds" / f"seed{seed}.html"
     claims = [c for c in CLAIMS if c.seed == seed]
-    rows = {}
+    header = [name for name, _ in CLAIM_COLUMNS]
+    assert min(CLAIM_COLUMNS, key=lambda c: c[1])[0] == "check"  # the narrowest column
+    rows, tooltips = {}, {}
     for topic in dict.fromkeys(c.topic for c in claims):
-        table = _table(page, claims_table_id(seed, topic))
-        assert table[0] == ["the paper", "twodof", "verdict", "asserted by"]
-        for row in table[1:]:
-            assert len(row) == 4 and all(row), row
-            rows[row[3].split("]", 1)[0] + "]"] = row
+        table_id = claims_table_id(seed, topic)
+        table = _table(page, table_id)
+        assert table[0] == header
+        assert all(len(row) == len(header) and all(row) for row in table[1:]), table_id
+        tooltips.update(_tooltips(page, table_id))
+        rows.update(zip(_tooltips(page, table_id), table[1:], strict=True))
+    assert len(rows) == len(claims)
     for claim in claims:
-        row = rows[claim.test]  # the row names the test that asserts the claim
-        assert row[2] == claim.verdict
+        row = dict(zip(header, rows[claims_row_id(claim.key)], strict=True))
+        assert row["verdict"] == claim.verdict and row["check"] == "holds"
+        # the test that asserts the claim is the check's tooltip, not a column of text
+        assert tooltips[claims_row_id(claim.key)] == [f"asserted by {claim.test}"]
+        assert not any(claim.test in cell for cell in row.values())
         # every template was formatted: no "{name}" or "{name:.3f}" is left
-        assert not re.search(r"\{[A-Za-z_]\w*(:[^{}]*)?\}", row[0] + row[1] + row[3]), row
+        texts = row["the paper"] + row["twodof"] + row["criterion"]
+        assert not re.search(r"\{[A-Za-z_]\w*(:[^{}]*)?\}", texts), row
 
 
 def test_readme_links_lead_to_files() -> None:

@@ -7,9 +7,11 @@ In a Markdown page::
     ```
 
 renders the claims of :mod:`twodof.claims` for seed 002 on that topic as a table — what
-the paper says, what twodof computes, the verdict, the test that asserts it and its
-criterion — evaluated in this build by the same code ``tests/test_claims.py`` runs. So the
-numbers on the seed pages are computed, never typed. A claim whose computation fails or
+the paper says, what twodof computes, the verdict, its criterion and whether it holds —
+evaluated in this build by the same code ``tests/test_claims.py`` runs. So the numbers on
+the seed pages are computed, never typed. The test that asserts a claim is the tooltip of
+its check (an ``abbr`` title), and each row's id is the claim's (:func:`row_id`), so the
+texts get the width and a claim can still be linked to. A claim whose computation fails or
 whose criterion does not hold is a build warning (an error under ``-W``), and so is a claim
 that no directive shows.
 
@@ -31,10 +33,12 @@ from sphinx.environment import BuildEnvironment
 from sphinx.util import logging
 from sphinx.util.docutils import SphinxDirective
 
-__all__ = ["ClaimsDirective", "table_id"]
+__all__ = ["COLUMNS", "ClaimsDirective", "row_id", "table_id"]
 
 _log = logging.getLogger(__name__)
-_COLUMNS = (("the paper", 30), ("twodof", 40), ("verdict", 10), ("asserted by", 30))
+#: Columns of a claims table: heading and relative width.
+COLUMNS = (("the paper", 27), ("twodof", 34), ("verdict", 10), ("criterion", 23),
+           ("check", 6))
 
 
 def table_id(seed: str, topic: str | None) -> str:
@@ -53,19 +57,25 @@ def _evaluated() -> dict[str, Any]:
     return {r.claim.key: r for r in evaluate(CLAIMS, shipped_runs())}
 
 
+def row_id(key: str) -> str:
+    """Return the HTML id of a claim's row (``claim-002-pd-settling``)."""
+    return nodes.make_id(f"claim-{key}")
+
+
 def _paragraph(text: str) -> nodes.paragraph:
     return nodes.paragraph(text, text)
 
 
-def _asserted_by(result: Any) -> list[nodes.Node]:
-    test = result.claim.test
+def _check(result: Any) -> list[nodes.Node]:
+    """Return the claim's status, with the test that asserts it as its tooltip."""
     para = nodes.paragraph()
-    para += nodes.literal(test, test)
-    return [para, _paragraph(result.criterion)]
+    para += nodes.abbreviation(result.status, result.status,
+                               explanation=f"asserted by {result.claim.test}")
+    return [para]
 
 
-def _row(cells: list[list[nodes.Node]]) -> nodes.row:
-    row = nodes.row()
+def _row(cells: list[list[nodes.Node]], ids: list[str] | None = None) -> nodes.row:
+    row = nodes.row(ids=ids or [])
     for content in cells:
         entry = nodes.entry()
         entry.extend(content)
@@ -93,13 +103,15 @@ class ClaimsDirective(SphinxDirective):
             return []
         results = _evaluated()
         shown = self.env.__dict__.setdefault("twodof_claims_shown", {})
-        table = nodes.table(ids=[table_id(seed, topic)], classes=["claims"])
-        group = nodes.tgroup(cols=len(_COLUMNS))
+        # the widths as given (Sphinx lays tables out automatically otherwise), page-wide
+        table = nodes.table(ids=[table_id(seed, topic)], classes=["claims", "colwidths-given"],
+                            width="100%")
+        group = nodes.tgroup(cols=len(COLUMNS))
         table += group
-        for _, width in _COLUMNS:
+        for _, width in COLUMNS:
             group += nodes.colspec(colwidth=width)
         head = nodes.thead()
-        head += _row([[_paragraph(name)] for name, _ in _COLUMNS])
+        head += _row([[_paragraph(name)] for name, _ in COLUMNS])
         group += head
         body = nodes.tbody()
         group += body
@@ -111,7 +123,8 @@ class ClaimsDirective(SphinxDirective):
                              result.status, result.criterion, location=self.get_location())
             lead = f"{claim.topic}: {result.paper}" if topic is None else result.paper
             body += _row([[_paragraph(lead)], [_paragraph(result.finding)],
-                          [_paragraph(claim.verdict)], _asserted_by(result)])
+                          [_paragraph(claim.verdict)], [_paragraph(result.criterion)],
+                          _check(result)], ids=[row_id(claim.key)])
         return [table]
 
 
