@@ -8,6 +8,7 @@ column, every link points at an anchor in the file, and every scenario has its s
 from __future__ import annotations
 
 import base64
+import html
 import re
 from html.parser import HTMLParser
 from pathlib import Path
@@ -16,7 +17,16 @@ import pytest
 
 from twodof.claims import CLAIMS, ClaimResult
 from twodof.cli import main
-from twodof.report import CLAIM_COLUMNS, PAPERS, _claims_table, _verdict, write_report
+from twodof.report import (
+    CLAIM_COLUMNS,
+    PAPERS,
+    _anchor,
+    _claims_table,
+    _number_text,
+    _verdict,
+    write_report,
+)
+from twodof.scenario import load_scenario
 
 pytestmark = pytest.mark.fmu
 
@@ -104,6 +114,32 @@ def test_every_scenario_and_paper_has_its_section(report) -> None:
     # the paper's value beside ours, and a verdict computed from the two
     assert "<td>settling_time</td>" in text and "differs (+" in text and "agrees (" in text
     assert "twodof report --out X" in text  # the provenance names the command
+
+
+def _metric_rows(text: str, scenario: str) -> list[list[str]]:
+    """Return the cell texts of the body rows of ``scenario``'s metrics table."""
+    start = text.index(f'<h3 id="{_anchor(scenario)}">')
+    found = re.search(r'<table class="metrics">(.*?)</table>', text[start:], re.DOTALL)
+    assert found, scenario
+    rows = [[html.unescape(re.sub(r"<[^>]+>", "", cell))
+             for cell in re.findall(r"<td[^>]*>(.*?)</td>", row, re.DOTALL)]
+            for row in re.findall(r"<tr>(.*?)</tr>", found.group(1), re.DOTALL)]
+    return [row for row in rows if row]  # the header row has <th> cells only
+
+
+def test_the_paper_column_holds_every_printed_value_and_only_those(report, fmu_dir) -> None:
+    text, _ = report
+    for path in SCENARIOS:
+        cases = load_scenario(path, fmu_dir).cases
+        printed = {(c.name, metric): value for c in cases for metric, value in c.paper.items()}
+        rows = _metric_rows(text, path.stem)
+        for case, metric, _, paper, _, verdict in rows:
+            value = printed.get((case, metric))
+            # "—" exactly where the scenario's [paper] table gives no value
+            assert paper == ("—" if value is None else _number_text(value)), \
+                (path.stem, case, metric)
+            assert (verdict == "—") == (value is None), (path.stem, case, metric, verdict)
+        assert set(printed) <= {(r[0], r[1]) for r in rows}, path.stem  # each has its row
 
 
 def test_every_claim_is_in_the_report_with_its_test_and_holds(report) -> None:

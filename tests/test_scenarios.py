@@ -4,8 +4,10 @@ from __future__ import annotations
 
 import json
 import os
+import re
 import subprocess
 import sys
+import tomllib
 from pathlib import Path
 
 import numpy as np
@@ -56,6 +58,44 @@ def test_every_scenario_runs(path: Path, fmu_dir: Path, scenario_run) -> None:
                 assert f"{case.name}.{metric}" in result.metric_values
 
 
+#: Where a paper prints a value: a table, a figure, a section or an equation.
+_SOURCE = re.compile(r"#.*\b(Table [IVX\d]+|Figs?\. \d+|Sec\. [IVX]+|eq\. \(\d+\))")
+_PAPER_TABLE = re.compile(r"\[(cases\.[^\]]+\.)?paper\]")
+
+
+@pytest.mark.parametrize("path", SCENARIO_FILES, ids=lambda p: p.stem)
+def test_every_printed_value_names_where_the_paper_prints_it(path: Path) -> None:
+    """Each ``[paper]`` value has a comment, on its line or its table's, naming its source."""
+    text = path.read_text(encoding="utf-8")
+    assert not re.search(r"^\s*paper\s*[=.]", text, re.MULTILINE), "use a [paper] table"
+    cited = in_paper = False
+    for line in text.splitlines():
+        stripped = line.strip()
+        if stripped.startswith("["):
+            in_paper = _PAPER_TABLE.match(stripped) is not None
+            cited = bool(_SOURCE.search(line))
+        elif in_paper and "=" in stripped and not stripped.startswith("#"):
+            assert cited or _SOURCE.search(line), f"{path.name}: {line!r} cites no source"
+
+
+def _printed(name: str, metric: str) -> dict[str, float]:
+    """Case → the ``[paper]`` value of ``metric`` in ``scenarios/<name>.toml``."""
+    data = tomllib.loads((ROOT / "scenarios" / f"{name}.toml").read_text(encoding="utf-8"))
+    return {case: table["paper"][metric] for case, table in data.get("cases", {}).items()
+            if metric in table.get("paper", {})}
+
+
+def test_table2_settling_times_stand_alike_in_every_qube_scenario() -> None:
+    """Table II's T_s is typed into each scenario of its loop: none may differ from it."""
+    table2 = _printed("qube_table2", "settling_time")
+    assert sorted(table2) == ["cnf", "pd", "pd_retuned"]
+    for path in SCENARIO_FILES:
+        if path.stem.startswith("qube_"):
+            printed = _printed(path.stem, "settling_time")
+            assert printed, f"{path.stem}: Table II prints the settling time of its loops"
+            assert set(printed.values()) <= set(table2.values()), (path.stem, printed)
+
+
 def test_qube_pd_step_meets_the_issue_settings(fmu_dir: Path, tmp_path: Path) -> None:
     scenario = load_scenario(ROOT / "scenarios/qube_pd_step.toml", fmu_dir)
     result = run_scenario(scenario, tmp_path)
@@ -89,7 +129,10 @@ def test_cli_run_writes_csv_json_and_plot(fmu_dir: Path, tmp_path: Path) -> None
     # every signal and every metric has its unit; metrics in the units of their signals
     assert units["signals"] == {"time": "s", "r": "rad", "controller.u": "V",
                                 "plant.theta": "rad", "plant.v_applied": "V"}
-    assert set(units["metrics"]) == {k for k in metrics if not k.endswith(".status")}
+    # (a printed value <case>.<metric>.paper is in the unit of its metric)
+    printed = {k for k in metrics if k.endswith(".paper")}
+    assert printed == {"pd.settling_time.paper", "pd_retuned.settling_time.paper"}
+    assert set(units["metrics"]) == {k for k in metrics if not k.endswith(".status")} - printed
     assert [units["metrics"][f"pd.{m}"] for m in ("settling_time", "overshoot", "peak_error",
                                                   "iae", "peak_effort")] == \
         ["s", "1", "rad", "rad.s", "V"]
