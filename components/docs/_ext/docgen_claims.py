@@ -37,7 +37,7 @@ __all__ = ["COLUMNS", "ClaimsDirective", "row_id", "table_id"]
 
 _log = logging.getLogger(__name__)
 #: Columns of a claims table: heading and relative width.
-COLUMNS = (("the paper", 27), ("twodof", 34), ("verdict", 10), ("criterion", 23),
+COLUMNS = (("the paper", 25), ("twodof", 33), ("verdict", 10), ("criterion", 26),
            ("check", 6))
 
 
