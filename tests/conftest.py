@@ -42,6 +42,25 @@ def exclusive(directory: Path) -> Iterator[None]:
             fcntl.flock(lock, fcntl.LOCK_UN)
 
 
+@pytest.fixture(scope="session", autouse=True)
+def design_cache(tmp_path_factory: pytest.TempPathFactory) -> Iterator[Path]:
+    """One design cache for the whole test run, shared by the workers and the CLI they start.
+
+    A design (the arm's synthesized K2 takes seconds) is then computed once per test run,
+    not once per process, and the user's own cache is neither read nor written.
+    """
+    from twodof.design.cache import CACHE_ENV
+
+    directory = shared_dir(tmp_path_factory, "designs")
+    before = os.environ.get(CACHE_ENV)
+    os.environ[CACHE_ENV] = str(directory)
+    yield directory
+    if before is None:
+        os.environ.pop(CACHE_ENV, None)
+    else:
+        os.environ[CACHE_ENV] = before
+
+
 @pytest.fixture(scope="session")
 def fmu_dir(tmp_path_factory: pytest.TempPathFactory) -> Path:
     """Directory holding every FMU that `twodof build --platforms all` writes (both backends).

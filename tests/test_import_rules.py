@@ -20,7 +20,8 @@ PACKAGE = Path(__file__).resolve().parent.parent / "components" / "twodof"
 
 ALLOWED = {
     "models": {"twodof.models"},
-    "design": {"twodof.models", "twodof.design", "twodof.metrics"},
+    # the design cache: where it lives (twodof.locations) and the version it is keyed by
+    "design": {"twodof", "twodof.models", "twodof.design", "twodof.metrics", "twodof.locations"},
     # the wheel's prebuilt FMUs: where they are (twodof.locations imports only the version
     # and the errors)
     "fmu": {"twodof", "twodof.models", "twodof.fmu", "twodof.locations", "twodof.errors"},

@@ -385,6 +385,21 @@ def _design(args: argparse.Namespace) -> int:
     return 0 if result.met else 1
 
 
+def _cache(args: argparse.Namespace) -> int:
+    from twodof.design import cache
+
+    if args.action == "clear":
+        removed = cache.clear()
+        print(f"{cache.cache_dir()}: {removed} cached design{'s' * (removed != 1)} removed")
+        return 0
+    found = cache.info()
+    state = "" if cache.enabled() else f" (off: ${cache.CACHE_ENV})"
+    print(f"designs: {found.directory}{state}")
+    print(f"  {found.files} files, {found.size / 1024:.0f} KiB; {found.current} computed by "
+          f"the code installed now, {found.files - found.current} by other code (never read)")
+    return 0
+
+
 def _fetch(args: argparse.Namespace) -> int:
     from twodof.thirdparty import fetch_thirdparty
 
@@ -687,6 +702,11 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--backend", choices=("native", "python"), default=None,
                    help="controller FMU implementation: native C99 (the default where "
                         "twodof[build] is installed) or python (pythonfmu, else)")
+
+    p = command("cache", _cache, "show or empty the cache of computed designs (a design "
+                "with its options is computed once per machine)", "twodof cache info")
+    p.add_argument("action", choices=("info", "clear"),
+                   help="info: where the cache is and what it holds; clear: empty it")
 
     p = command("fetch", _fetch, "fetch the pinned third-party FMUs",
                 "twodof fetch --dest fmus/thirdparty")

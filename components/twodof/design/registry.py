@@ -16,6 +16,7 @@ from collections.abc import Callable
 from dataclasses import fields
 from typing import Any, cast
 
+from twodof.design import cache as design_cache
 from twodof.design.second_order import SecondOrderModel, pd_pole_placement
 from twodof.models.belt import B_NOMINAL, J_NOMINAL, KT_NOMINAL
 from twodof.models.cnf import STRUCTURED_NAMES
@@ -229,7 +230,8 @@ def apply_design(name: str, options: dict[str, Any]) -> dict[str, float]:
     """Compute the named design; raises KeyError/TypeError/ValueError with a clear text.
 
     Designs are pure functions of their options, so each (name, options) is computed once
-    per process (a sweep that varies the plant reuses its controller's design).
+    per process (a sweep that varies the plant reuses its controller's design) and, through
+    :mod:`twodof.design.cache`, once per machine.
     """
     if name not in DESIGNS:
         raise KeyError(name)
@@ -242,6 +244,12 @@ def apply_design(name: str, options: dict[str, Any]) -> dict[str, float]:
 
 @functools.lru_cache(maxsize=128)
 def _cached_design(name: str, options_json: str) -> dict[str, float]:
+    # once per process from here, once per machine from the disk cache (design.cache)
+    kept = design_cache.load(name, options_json)
+    if kept is not None:
+        return kept
     # a line on a terminal (the CLI shows twodof.progress there): some designs take seconds
     _progress.info("computing design %s %s", name, options_json)
-    return DESIGNS[name](**json.loads(options_json))
+    values = DESIGNS[name](**json.loads(options_json))
+    design_cache.store(name, options_json, dict(values))
+    return values

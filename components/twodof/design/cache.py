@@ -1,0 +1,197 @@
+"""A disk cache of designs: each design with its options is computed once per machine.
+
+A design (:data:`twodof.design.registry.DESIGNS`) is a pure function of its options, but
+some take seconds (the arm's synthesized K2: about 8 s of CPU), and every process that
+loads a scenario used to compute them again. Here each result is kept as one JSON file in
+``<user cache>/<version>/designs/`` (:func:`twodof.locations.user_cache_dir`), keyed by
+
+* the design's name and its options (as canonical JSON), and
+* a digest of the code that computes it: every module of ``twodof/design`` and
+  ``twodof/models`` and ``twodof/metrics.py``, and the versions of numpy, scipy,
+  python-control and slycot,
+
+so an edited design, a changed model or another library version never reads an old
+result. Writes are atomic (a temporary file, then a rename), so processes that compute the
+same design at once (sweep workers, test workers) leave one whole file. The cache only
+saves time: an unreadable, damaged or foreign file is ignored and the design computed, and
+a directory that cannot be written is skipped in silence. ``twodof cache info`` and
+``twodof cache clear`` show and empty it; ``$TWODOF_DESIGN_CACHE`` names another directory
+for it, or turns it off with ``off``.
+"""
+
+from __future__ import annotations
+
+import functools
+import hashlib
+import json
+import os
+import tempfile
+from dataclasses import dataclass
+from importlib import metadata
+from pathlib import Path
+from typing import Any
+
+from twodof import __version__
+from twodof.locations import user_cache_dir
+
+__all__ = ["CACHE_ENV", "CacheInfo", "cache_dir", "clear", "code_digest", "info", "load",
+           "store"]
+
+#: ``$TWODOF_DESIGN_CACHE``: a directory for the cache, or ``off`` (compute every design
+#: afresh and keep nothing).
+CACHE_ENV = "TWODOF_DESIGN_CACHE"
+_OFF = ("off", "0", "no", "false")
+#: The layout of a cache file; a change makes every older file foreign.
+_FORMAT = 1
+_PACKAGE = Path(__file__).resolve().parent.parent
+#: Libraries whose numerics a design's result depends on.
+_LIBRARIES = ("numpy", "scipy", "control", "slycot")
+
+
+def enabled() -> bool:
+    """Whether designs are cached on disk (not ``$TWODOF_DESIGN_CACHE=off``)."""
+    return os.environ.get(CACHE_ENV, "").strip().lower() not in _OFF
+
+
+def cache_dir() -> Path:
+    """Return the directory of the cached designs (created on first store).
+
+    ``$TWODOF_DESIGN_CACHE`` if it names a directory, else ``<user cache>/<version>/designs``.
+    """
+    configured = os.environ.get(CACHE_ENV, "").strip()
+    if configured and configured.lower() not in _OFF:
+        return Path(configured)
+    return user_cache_dir() / __version__ / "designs"
+
+
+@functools.cache
+def code_digest() -> str:
+    """Digest of everything a design's result depends on besides its options.
+
+    Returns
+    -------
+    str
+        SHA-256 (hex) over the cache format, the twodof version, the source of every
+        module of ``twodof/design`` and ``twodof/models`` and of ``twodof/metrics.py``, and
+        the installed versions of numpy, scipy, python-control and slycot.
+    """
+    digest = hashlib.sha256(f"{_FORMAT}\0{__version__}".encode())
+    files = sorted([*(_PACKAGE / "design").glob("*.py"), *(_PACKAGE / "models").glob("*.py"),
+                    _PACKAGE / "metrics.py"])
+    for path in files:
+        digest.update(path.relative_to(_PACKAGE).as_posix().encode() + b"\0"
+                      + path.read_bytes())
+    for library in _LIBRARIES:
+        try:
+            version = metadata.version(library)
+        except metadata.PackageNotFoundError:
+            version = "-"
+        digest.update(f"{library}={version}\0".encode())
+    return digest.hexdigest()
+
+
+def _file(name: str, options_json: str) -> Path:
+    key = hashlib.sha256(f"{name}\0{options_json}\0{code_digest()}".encode()).hexdigest()
+    return cache_dir() / f"{name}-{key[:32]}.json"
+
+
+def load(name: str, options_json: str) -> dict[str, Any] | None:
+    """Return the cached result of design ``name`` with these options, or None.
+
+    Parameters
+    ----------
+    name : str
+        The design's name.
+    options_json : str
+        Its options as canonical JSON (sorted keys), as the registry keys them.
+
+    Returns
+    -------
+    dict or None
+        The parameter values, as the design returned them (JSON keeps ints and floats
+        apart, and a float's digits exactly); None when missing, off, or unreadable.
+    """
+    if not enabled():
+        return None
+    try:
+        record = json.loads(_file(name, options_json).read_text(encoding="utf-8"))
+    except (OSError, ValueError):
+        return None
+    if not (isinstance(record, dict) and record.get("design") == name
+            and record.get("options") == options_json and record.get("code") == code_digest()
+            and isinstance(record.get("values"), dict)):
+        return None
+    return record["values"]
+
+
+def store(name: str, options_json: str, values: dict[str, Any]) -> None:
+    """Keep a design's result (atomically); say nothing when it cannot be kept.
+
+    Parameters
+    ----------
+    name, options_json : str
+        As for :func:`load`.
+    values : dict
+        The parameter values; kept only if JSON spells each exactly (numbers, strings,
+        booleans and lists of them), so a load gives back what the design gave.
+    """
+    if not enabled():
+        return
+    record = {"design": name, "options": options_json, "code": code_digest(),
+              "values": values}
+    try:
+        text = json.dumps(record, sort_keys=True, allow_nan=True)
+        if json.loads(text)["values"] != values:  # a value JSON cannot spell exactly
+            return
+        path = _file(name, options_json)
+        path.parent.mkdir(parents=True, exist_ok=True)
+        fd, tmp = tempfile.mkstemp(prefix=f".{path.stem}.", suffix=".tmp", dir=path.parent)
+        try:
+            with os.fdopen(fd, "w", encoding="utf-8") as f:
+                f.write(text)
+            Path(tmp).replace(path)
+        except BaseException:
+            Path(tmp).unlink(missing_ok=True)
+            raise
+    except (OSError, TypeError, ValueError):
+        return
+
+
+@dataclass(frozen=True)
+class CacheInfo:
+    """What the design cache holds: its directory, and its files' count and bytes."""
+
+    directory: Path
+    files: int
+    size: int
+    current: int
+
+
+def _entries() -> list[Path]:
+    directory = cache_dir()
+    return sorted(directory.glob("*.json")) if directory.is_dir() else []
+
+
+def info() -> CacheInfo:
+    """Return the design cache's directory, file count, size [bytes] and current files."""
+    files = _entries()
+    digest = code_digest()
+    current = 0
+    for path in files:
+        try:
+            current += json.loads(path.read_text(encoding="utf-8")).get("code") == digest
+        except (OSError, ValueError, AttributeError):
+            continue
+    return CacheInfo(cache_dir(), len(files), sum(p.stat().st_size for p in files), current)
+
+
+def clear() -> int:
+    """Remove every cached design; return how many files were removed."""
+    removed = 0
+    for path in _entries():
+        try:
+            path.unlink()
+            removed += 1
+        except FileNotFoundError:
+            continue
+    return removed
