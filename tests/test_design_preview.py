@@ -2,7 +2,7 @@
 
 Where a printed number is reproduced the test checks it at its printed precision; where it
 is not, the computed value is pinned tightly (rel 1e-6) and the paper's value and the
-difference are stated (DESIGN.md §6, "001": the printed G, J and K1 are mutually
+difference are stated (docs/seeds/seed001.md: the printed G, J and K1 are mutually
 inconsistent with eq. (36)).
 """
 

@@ -1,4 +1,4 @@
-"""The layering of DESIGN.md §2, checked on the source: who may import what.
+"""The layering of the package (docs/development.md), checked on the source: who may import what.
 
 models imports nothing of ours; design may import models (and the pure-numerics step
 metrics, which judge a tuned design's simulated response); fmu imports models only (and

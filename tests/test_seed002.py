@@ -109,7 +109,7 @@ def test_table2_reproduces_the_cnf_margins_and_reports_the_paper_beside(results)
     assert table.count("\n| ") == 1 + 10 + 6 + 6  # header, then one row per figure
 
 
-# -- errata of DESIGN.md §6, checked on the monolithic loop (same models/ code) ------------
+# -- the errata of docs/seeds/seed002.md, checked on the monolithic loop (same models/ code) --
 # The loops are the claims' own computations (twodof.claims.seed002), asserted here as well
 # with the bounds this file always had.
 

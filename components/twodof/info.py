@@ -6,9 +6,9 @@
 ``resources/twodof_fmu.json``. It returns an immutable :class:`FMUReport`, which
 :func:`format_report` renders as the text the command prints.
 
-The report also lists *contract findings*: the checks of ``DESIGN.md`` §4 that can be made
-on the description alone (FMI 2.0 co-simulation, units and descriptions on every variable,
-outputs ``initial="exact"`` with a start value and declared ``dependencies``,
+The report also lists *contract findings*: the checks of the FMU contract (docs/fmus.md)
+that can be made on the description alone (FMI 2.0 co-simulation, units and descriptions on
+every variable, outputs ``initial="exact"`` with a start value and declared ``dependencies``,
 ``needsExecutionTool="false"``, parameter start values inside their range). A twodof FMU
 has none; a third-party FMU may have some, which is information, not an error.
 """
@@ -424,7 +424,7 @@ def _archive_findings(names: Iterable[str]) -> list[str]:
 
 
 def _contract_findings(md: Any, variables: tuple[VariableRow, ...]) -> list[str]:
-    """Run the checks of DESIGN.md §4 that the model description allows; one line each."""
+    """Run the FMU contract's checks (docs/fmus.md) the model description allows; a line each."""
     findings = []
     if md.fmiVersion != "2.0":
         findings.append(f"FMI version is {md.fmiVersion}, not 2.0")

@@ -14,7 +14,7 @@ table each on the seed page:
     The co-simulated time responses (``belt_fig12``, ``belt_fig14``, ``belt_fig15``) and,
     for Fig. 15, ‖W_u Ω_DS‖∞ against the switching breakpoint ω_ψ.
 ``errata``
-    DESIGN.md §6, each erratum's numerical consequence.
+    the errata of docs/seeds/seed000.md, each erratum's numerical consequence.
 
 The design figures come from :mod:`twodof.design.belt` and :mod:`twodof.design.belt_analysis`
 directly (no FMU); the shared computations (the designs, :func:`belt_metrics` per parameter

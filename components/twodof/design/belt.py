@@ -1,7 +1,7 @@
 """Seed 000 (Chen & Tsai 2018): H∞ loop-shaping K and PI C for the belt-driven servo.
 
 The design chain of Section V.A, computed rather than typed in, with the printed values kept
-as a variant (DESIGN.md §6, "000"):
+as a variant (the errata of seed 000, docs/seeds/seed000.md):
 
 * nominal plant ``P_n = K_t/(J s + B)`` [rad/s per A], weights ``W_u``, ``W_e``, ``α_e``,
   ``α_u``; eq. (5) evaluated from the printed weights is :func:`shaped_plant_from_weights` —

@@ -1,7 +1,8 @@
 r"""Seed 001 (She, Xin & Ohyama): optimal preview feedforward for the arm robot, eqs. (2)–(37).
 
 Everything is computed from the paper's specification; the printed numbers are module
-constants (``*_PRINTED``) that the tests compare with (DESIGN.md §6, "001").
+constants (``*_PRINTED``) that the tests compare with (the errata of seed 001:
+docs/seeds/seed001.md).
 
 Conventions
 -----------
@@ -13,7 +14,7 @@ Conventions
   ``[c_{-q}, …, c_0, …, c_k]``, i.e. the coefficients of ``z^q, z^{q-1}, …, 1, λ, …, λ^k``;
   equivalently the λ-ascending coefficients of ``z^{-q}``·(the polynomial). Applied to a
   sequence: ``v[i] = Σ_j taps[j] r[i + q − j]``.
-* Feedback sign (the erratum of DESIGN.md): ``u = +K2·[y; x_R] + v`` with
+* Feedback sign (an erratum of seed 001, docs/seeds/seed001.md): ``u = +K2·[y; x_R] + v`` with
   ``x_R[i+1] = A_R x_R[i] + B_R e_R[i]``, ``e_R = r − y``. The printed ``K2`` stabilizes
   the whole α/β box only with this convention, so the local loop is
   ``G = P0/(1 − K2P P0)``, not the printed ``1 +``. ``N_G = N_P D_2K`` and
@@ -417,7 +418,8 @@ def local_loop(K2P: K2Realization | tuple[np.ndarray, np.ndarray], N_P: np.ndarr
     """Return ``N_G, D_G`` of the plant with the local feedback ``u = sign·K2P y + v``.
 
     ``G = P0/(1 − sign·K2P P0)``: ``N_G = N_P D_2K``, ``D_G = D_P D_2K − sign·N_2K N_P``.
-    ``sign = +1`` is the convention under which the printed K2 is stabilizing (DESIGN.md);
+    ``sign = +1`` is the convention under which the printed K2 is stabilizing
+    (docs/seeds/seed001.md);
     ``sign = −1`` is the printed ``G = P0/(1 + K2P P0)`` (unstable local loop).
 
     Parameters

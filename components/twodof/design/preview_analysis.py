@@ -62,7 +62,7 @@ def closed_loop_matrix(alpha: float, beta: float, K2: K2Realization = K2_PRINTED
     tau : float
         Sampling period [s].
     u_sign, e_sign : {+1, −1}
-        Sign conventions (DESIGN.md: +1, +1).
+        Sign conventions (docs/seeds/seed001.md: +1, +1).
 
     Returns
     -------

@@ -17,7 +17,7 @@ outputs ``[v_a; y[i]; x_R[i]]``, ``v_a = [v(t); v_u(t); v_P(t); v_R[i]]``. Read 
     v(t)     = Ψ_A x_P(t) + Ψ_B u_P(t)                  (uncertainty input, w = Γ v)
     v_u(t)   = Q_u^½ u_P(t),  v_P(t) = Q_P^½ x_P(t),  v_R[i] = Q_R^½ x_R[i]
     y[i]     = C_P x_P(iτ)                              (S_τ: ideal sampler)
-    u_P[i]   = +K2(λ) [y[i]; x_R[i]]                    (DESIGN.md, seed-001 erratum)
+    u_P[i]   = +K2(λ) [y[i]; x_R[i]]                    (seed 001 erratum, docs/seeds/seed001.md)
 
 In code the continuous part is ``ẋ = A x + B1 w + B2 u``, ``z = C1 x + D12 u``,
 ``y = C2 x`` (:class:`SampledDataPlant`), the discrete part ``x_R⁺ = A_R x_R − B_R y``,
@@ -38,7 +38,7 @@ Assumptions and ambiguities of eq. (6), and how they are resolved
    ``Q_P = diag{1, 0}`` gives ``v_P = [y(t); 0]`` (the zero row is kept, it changes nothing).
 4. **Sign conventions.** ``e_R = r − y`` gives the ``−B_R S_τ C_P`` of eq. (6); the LFT of
    eq. (5), ``P11 + P12 K2 (I − P22 K2)⁻¹ P21``, is positive feedback ``u = +K2·[y; x_R]``,
-   the convention under which the printed K2 stabilizes (DESIGN.md, seed-001 errata).
+   the convention under which the printed K2 stabilizes (seed 001 errata, docs/seeds/seed001.md).
 5. **Nominal point and the uncertainty box (Section 5).** The paper uses ``β̄ = 52.1`` but
    ``δ_β = (β_M − β_m)/2 = 17.35`` with midpoint 52.05, so ``|Γ| ≤ 1`` covers
    ``β ∈ [34.75, 69.45]`` rather than ``[34.7, 69.4]`` (0.3 % of δ_β). The printed 52.1 is
@@ -48,8 +48,8 @@ Assumptions and ambiguities of eq. (6), and how they are resolved
 6. **D11 = 0.** Eq. (6) has no direct path ``w → v_a``; the lifted ``D̂11`` (the response
    inside one period from zero state) is still a non-zero operator.
 7. **The internal model.** ``A_R`` is the companion matrix of eq. (3) built from φ_R; the
-   default is the full-precision φ_R (DESIGN.md; the 4-decimal eq. (37) has a double root at
-   λ = 1), ``phi=PHI_PRINTED`` takes the printed one.
+   default is the full-precision φ_R (docs/seeds/seed001.md; the 4-decimal eq. (37) has a
+   double root at λ = 1), ``phi=PHI_PRINTED`` takes the printed one.
 8. **Step 2 is γ-dependent.** For H∞ the "equivalent finite-dimensional discrete-time
    time-invariant system" of Step 2 depends on the level γ (Bamieh & Pearson 1992); the
    paper's test "‖P_e ∗ K2‖∞ < 1" is the equivalent plant at γ = 1, valid when

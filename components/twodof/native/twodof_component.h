@@ -60,7 +60,8 @@
  *        const TwodofComponent twodof_component = {
  *            &twodof_interface, sizeof(QubeState), qube_setup, qube_step, qube_check, NULL
  *        };
- * 5. Add the model identifier and file to NATIVE_COMPONENTS in twodof/fmu/native_builder.py.
+ * 5. Register the model identifier in COMPONENTS of twodof/models/components.py; this file's
+ *    name follows from it (snake_name: ArmRobotPlant -> arm_robot_plant.c).
  *
  * Rules: C99, no dynamic allocation, no global mutable data (several instances run in one
  * process), no I/O. Error texts should be the ones the Python model raises, so both
