@@ -64,7 +64,6 @@ from __future__ import annotations
 
 import dataclasses
 import io
-import math
 import os
 import tempfile
 import zipfile
@@ -78,6 +77,7 @@ from twodof import __version__
 from twodof.cosim.master import Component, Master
 from twodof.errors import ConfigError
 from twodof.safe_files import make_directory
+from twodof.ssp_xml import real_text
 
 __all__ = ["CASE_ANNOTATION", "CASE_ANNOTATION_VERSION", "NAMESPACES", "SOURCE_FMU", "SSD_NAME",
            "SspExport", "build_ssd", "export_ssp", "source_parameters", "source_spec"]
@@ -133,20 +133,10 @@ def _sub(parent: ET.Element, prefix: str, tag: str, **attrib: str) -> ET.Element
     return ET.SubElement(parent, _q(prefix, tag), attrib)
 
 
-def _real_text(value: float) -> str:
-    """``xs:double`` text that reads back as the same double."""
-    value = float(value)
-    if math.isnan(value):
-        return "NaN"
-    if math.isinf(value):
-        return "INF" if value > 0 else "-INF"
-    return repr(value)
-
-
 def _value_element(parent: ET.Element, var_type: str, value: Any) -> None:
     """Write one SSV value (``ssv:Real`` etc.) of an FMU variable of type ``var_type``."""
     if var_type == "Real":
-        _sub(parent, "ssv", "Real", value=_real_text(value))
+        _sub(parent, "ssv", "Real", value=real_text(value))
     elif var_type in ("Integer", "Enumeration"):  # FMI 2.0 sets enumerations as integers
         _sub(parent, "ssv", "Integer", value=str(int(value)))
     elif var_type == "Boolean":
@@ -508,7 +498,7 @@ def build_ssd(scenario: Any, case_name: str | None = None
             summary.multirate = True
             note = _sub(_sub(element, "ssd", "Annotations"), "ssc", "Annotation",
                         type=_OSP_ANNOTATION)
-            _sub(note, "osp", "StepSizeHint", value=_real_text(stride * h))
+            _sub(note, "osp", "StepSizeHint", value=real_text(stride * h))
 
     if fmu_links:
         box = _sub(system, "ssd", "Connections")
@@ -523,14 +513,14 @@ def build_ssd(scenario: Any, case_name: str | None = None
             if i in converted:
                 link.set("suppressUnitConversion", "true")
             if factor != 1.0 or offset != 0.0 or i in stated or i in converted:
-                _sub(link, "ssc", "LinearTransformation", factor=_real_text(factor),
-                     offset=_real_text(offset))
+                _sub(link, "ssc", "LinearTransformation", factor=real_text(factor),
+                     offset=real_text(offset))
 
     # OMSimulator imports a system as a fixed-step co-simulation system only with its own
     # annotation (else: "[NewSystem] internal error"); it steps in parallel, like libcosim
     note = _sub(_sub(system, "ssd", "Annotations"), "ssc", "Annotation", type=_OMS_ANNOTATION)
     _sub(_sub(_sub(note, "oms", "Annotations"), "oms", "SimulationInformation"), "oms",
-         "FixedStepMaster", description="oms-ma", stepSize=_real_text(h))
+         "FixedStepMaster", description="oms-ma", stepSize=real_text(h))
 
     if units:
         box = _sub(root, "ssd", "Units")
@@ -539,17 +529,17 @@ def build_ssd(scenario: Any, case_name: str | None = None
             unit = _sub(box, "ssc", "Unit", name=name)
             attrib = {k: str(int(getattr(base, k))) for k in _BASE_UNITS if getattr(base, k)}
             if base.factor != 1.0:
-                attrib["factor"] = _real_text(base.factor)
+                attrib["factor"] = real_text(base.factor)
             if base.offset != 0.0:
-                attrib["offset"] = _real_text(base.offset)
+                attrib["offset"] = real_text(base.offset)
             _sub(unit, "ssc", "BaseUnit", **attrib)
 
-    experiment = _sub(root, "ssd", "DefaultExperiment", startTime=_real_text(t0),
-                      stopTime=_real_text(t1))
+    experiment = _sub(root, "ssd", "DefaultExperiment", startTime=real_text(t0),
+                      stopTime=real_text(t1))
     note = _sub(_sub(experiment, "ssd", "Annotations"), "ssc", "Annotation",
                 type=_OSP_ANNOTATION)
     _sub(_sub(note, "osp", "Algorithm"), "osp", "FixedStepAlgorithm",
-         baseStepSize=_real_text(h))
+         baseStepSize=real_text(h))
     _case_annotation(root, scenario, case, held)
 
     ET.indent(root)
@@ -595,24 +585,24 @@ def _case_annotation(root: ET.Element, scenario: Any, case: Any, held: Sequence[
     for signal in loop.record:
         _sub(element, "twodof", "Record", signal=signal)
     for signal, bound in loop.limits.items():
-        _sub(element, "twodof", "Limit", signal=signal, bound=_real_text(bound))
+        _sub(element, "twodof", "Limit", signal=signal, bound=real_text(bound))
     if case.metrics is not None:
         _metrics_element(element, case.metrics)
     if case.analysis is not None:
         _sub(element, "twodof", "Analysis", kind=case.analysis)
     for metric, value in case.paper.items():
-        _sub(element, "twodof", "Paper", metric=metric, value=_real_text(value))
+        _sub(element, "twodof", "Paper", metric=metric, value=real_text(value))
     _plot_element(top, scenario.plot)
 
 
 def _metrics_element(parent: ET.Element, spec: Any) -> None:
     """``twodof:Metrics``: a case's ``[metrics]`` keys as attributes."""
     element = _sub(parent, "twodof", "Metrics", kind=spec.kind, reference=spec.reference,
-                   output=spec.output, band=_real_text(spec.band), start=_real_text(spec.start))
+                   output=spec.output, band=real_text(spec.band), start=real_text(spec.start))
     if spec.effort is not None:
         element.set("effort", spec.effort)
     if spec.frequencies:
-        element.set("frequencies", " ".join(_real_text(f) for f in spec.frequencies))
+        element.set("frequencies", " ".join(real_text(f) for f in spec.frequencies))
 
 
 def _plot_element(parent: ET.Element, plot: Any) -> None:
@@ -620,7 +610,7 @@ def _plot_element(parent: ET.Element, plot: Any) -> None:
     element = _sub(parent, "twodof", "Plot", error="true" if plot.error else "false")
     for key in ("time_min", "time_max", "error_band"):
         if getattr(plot, key) is not None:
-            element.set(key, _real_text(getattr(plot, key)))
+            element.set(key, real_text(getattr(plot, key)))
     for signal in plot.components:
         _sub(element, "twodof", "Signal", name=signal)
     for signal, unit in plot.units.items():

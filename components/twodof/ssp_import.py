@@ -114,6 +114,7 @@ from twodof.ssp import (
     SOURCE_FMU,
     source_spec,
 )
+from twodof.ssp_xml import SSP_VOCABULARY, At, attributes, boolean, double, required
 from twodof.toml_text import toml_key, toml_string, toml_value
 
 __all__ = ["SSD_NAME", "SSP_SUFFIXES", "SspImport", "convert_ssp", "import_ssp", "load_ssp",
@@ -124,14 +125,6 @@ _log = logging.getLogger("twodof")
 SSD_NAME = "SystemStructure.ssd"
 #: file names the importer reads: an archive, or a bare system structure description
 SSP_SUFFIXES = (".ssp", ".ssd")
-_PREFIXES = {
-    "http://ssp-standard.org/SSP1/SystemStructureDescription": "ssd",
-    "http://ssp-standard.org/SSP1/SystemStructureCommon": "ssc",
-    "http://ssp-standard.org/SSP1/SystemStructureParameterValues": "ssv",
-    "http://ssp-standard.org/SSP1/SystemStructureParameterMapping": "ssm",
-    "http://ssp-standard.org/SSP1/SystemStructureSignalDictionary": "ssb",
-    NAMESPACES["twodof"]: "twodof",
-}
 _OSP = "com.opensimulationplatform"
 _OMS = "org.openmodelica"
 _FMU_TYPE = "application/x-fmu-sharedlibrary"
@@ -139,13 +132,13 @@ _BASE = ("id", "description")
 _TOP_META = ("author", "fileversion", "copyright", "license", "generationTool",
              "generationDateAndTime")
 _VALUE_TYPES = ("Real", "Integer", "Boolean", "String")
-_DOUBLE_RE = re.compile(r"[+-]?(\d+(\.\d*)?|\.\d+)([eE][+-]?\d+)?|[+-]?INF|NaN")
 _INT_RE = re.compile(r"[+-]?\d+")
 _INT32 = (-(2**31), 2**31 - 1)
 _NAME_CHAR_RE = re.compile(r"[^A-Za-z0-9_-]")
-#: elements without a name, told apart in messages by their position (``ssd:Connection[2]``)
-_COUNTED = ("ssd:Connection", "ssv:Parameter", "ssm:MappingEntry", "twodof:Record",
-            "twodof:Limit", "twodof:Paper", "twodof:Unit")
+#: how messages name the SSD's elements: SSP's namespaces and twodof's annotation's
+_NAMES = SSP_VOCABULARY.with_namespace(NAMESPACES["twodof"], "twodof", (
+    "twodof:Record", "twodof:Limit", "twodof:Paper", "twodof:Unit"))
+_tag, _children, _annotations = _NAMES.tag, _NAMES.children, _NAMES.annotations
 
 #: a connector: ("c", component path, name) or ("s", system path, name)
 _Node = tuple[str, tuple[str, ...], str]
@@ -153,35 +146,13 @@ _Node = tuple[str, tuple[str, ...], str]
 
 # -- what an SSD says ----------------------------------------------------------------------
 
-@dataclass(frozen=True)
-class _At:
-    """Where something was written: the file as shown in messages and the element path."""
-
-    file: str
-    where: str
-
-    def error(self, reason: str, value: Any = None) -> ConfigError:
-        """Return a one-line ConfigError at this place."""
-        if value is None:
-            return ConfigError(reason, key=self.where or None, file=self.file)
-        return ConfigError(reason, key=self.where or None, value=value, file=self.file)
-
-    def child(self, label: str) -> _At:
-        """Return the place of a child element."""
-        return _At(self.file, f"{self.where}/{label}" if self.where else label)
-
-    def attr(self, name: str) -> _At:
-        """Return the place of one of the element's attributes (``.../@stepSize``)."""
-        return self.child(f"@{name}")
-
-
 @dataclass
 class _Connector:
     name: str
     kind: str
     type: str | None
     unit: str | None
-    at: _At
+    at: At
 
 
 @dataclass
@@ -192,7 +163,7 @@ class _Value:
     type: str  # Real, Integer, Boolean, String
     value: Any
     unit: str | None
-    at: _At
+    at: At
 
 
 @dataclass
@@ -200,10 +171,10 @@ class _Component:
     name: str
     path: tuple[str, ...]  # system names from the root, then the component's
     source: str  # archive member
-    at: _At
+    at: At
     connectors: dict[str, _Connector] = field(default_factory=dict)
     values: list[_Value] = field(default_factory=list)
-    hint: tuple[float, _At] | None = None
+    hint: tuple[float, At] | None = None
     key: str = ""
 
 
@@ -215,20 +186,20 @@ class _Link:
     offset: float
     transformed: bool
     suppress: bool
-    at: _At
+    at: At
 
 
 @dataclass
 class _System:
     name: str
     path: tuple[str, ...]
-    at: _At
+    at: At
     connectors: dict[str, _Connector] = field(default_factory=dict)
     components: dict[str, _Component] = field(default_factory=dict)
     systems: dict[str, _System] = field(default_factory=dict)
     links: list[_Link] = field(default_factory=list)
     values: list[_Value] = field(default_factory=list)
-    step: tuple[float, _At] | None = None
+    step: tuple[float, At] | None = None
     description: str = ""
     order: list[str] = field(default_factory=list)  # element names as the SSD lists them
 
@@ -243,19 +214,19 @@ class _Note:
     ``title``, ``description`` under ``""``).
     """
 
-    at: _At
+    at: At
     case: str = "base"
-    description: tuple[str, _At] | None = None  # the case's own
-    roles: dict[str, tuple[str, _At]] = field(default_factory=dict)
-    ports: dict[str, dict[str, tuple[str, _At]]] = field(default_factory=dict)
-    sources: dict[str, _At] = field(default_factory=dict)
-    held: dict[str, _At] = field(default_factory=dict)  # constants of undriven inputs
-    record: list[tuple[str, _At]] = field(default_factory=list)
-    limits: dict[str, tuple[float, _At]] = field(default_factory=dict)
-    tables: dict[str, dict[str, tuple[Any, _At]]] = field(default_factory=dict)
-    places: dict[str, _At] = field(default_factory=dict)  # table -> its element
+    description: tuple[str, At] | None = None  # the case's own
+    roles: dict[str, tuple[str, At]] = field(default_factory=dict)
+    ports: dict[str, dict[str, tuple[str, At]]] = field(default_factory=dict)
+    sources: dict[str, At] = field(default_factory=dict)
+    held: dict[str, At] = field(default_factory=dict)  # constants of undriven inputs
+    record: list[tuple[str, At]] = field(default_factory=list)
+    limits: dict[str, tuple[float, At]] = field(default_factory=dict)
+    tables: dict[str, dict[str, tuple[Any, At]]] = field(default_factory=dict)
+    places: dict[str, At] = field(default_factory=dict)  # table -> its element
 
-    def put(self, table: str, key: str, value: Any, at: _At) -> None:
+    def put(self, table: str, key: str, value: Any, at: At) -> None:
         """Set ``key`` of scenario table ``table``; refuse a second value for it."""
         if key in self.tables.setdefault(table, {}):
             raise at.error(f"a second value for {f'{table}.' if table else ''}{key}")
@@ -269,8 +240,8 @@ class _Structure:
     root: _System
     start: float
     stop: float
-    at_experiment: _At
-    step: tuple[float, _At] | None
+    at_experiment: At
+    step: tuple[float, At] | None
     note: _Note | None = None
 
 
@@ -352,7 +323,7 @@ class _Package:
             return str(self.base / member)
         return f"{self.path}: {member}"
 
-    def member(self, uri: str, at: _At, what: str) -> str:
+    def member(self, uri: str, at: At, what: str) -> str:
         """Return the member a relative URI of the SSD names (``resources/PD.fmu``)."""
         text = urllib.parse.unquote(uri.strip())
         scheme = urllib.parse.urlsplit(text).scheme
@@ -426,24 +397,9 @@ def _normal(name: str) -> str:
 
 # -- reading XML ----------------------------------------------------------------------------
 
-def _tag(element: ET.Element) -> str:
-    """``ssd:System`` for an element of an SSP namespace, else the local name."""
-    tag = element.tag if isinstance(element.tag, str) else ""
-    if tag.startswith("{"):
-        uri, _, local = tag[1:].partition("}")
-        prefix = _PREFIXES.get(uri)
-        return f"{prefix}:{local}" if prefix else f"{local} (namespace {uri})"
-    return tag
-
-
 def _local(element: ET.Element) -> str:
     tag = element.tag if isinstance(element.tag, str) else ""
     return tag.rpartition("}")[2]
-
-
-def _label(element: ET.Element) -> str:
-    name = element.get("name")
-    return f"{_tag(element)} {name!r}" if name is not None else _tag(element)
 
 
 def _parse(data: bytes, shown: str) -> ET.Element:
@@ -455,60 +411,7 @@ def _parse(data: bytes, shown: str) -> ET.Element:
         raise ConfigError(f"cannot read the XML: {one_line(exc)}", file=shown) from None
 
 
-def _attributes(element: ET.Element, at: _At, allowed: Sequence[str]) -> Mapping[str, str]:
-    """Return the element's attributes; refuse one SSP 1.0 does not define for it.
-
-    Attributes of other namespaces are extensions and are ignored.
-    """
-    for name in element.attrib:
-        if not name.startswith("{") and name not in allowed:
-            raise at.error(f"attribute {name!r} not supported")
-    return element.attrib
-
-
-def _children(element: ET.Element, at: _At, read: Sequence[str],
-              ignored: Sequence[str] = ()) -> Iterator[tuple[str, ET.Element, _At]]:
-    """Yield the children to read, with their places; refuse any unknown one."""
-    counts: dict[str, int] = {}
-    for child in element:
-        if not isinstance(child.tag, str):  # a comment or processing instruction
-            continue
-        tag = _tag(child)
-        counts[tag] = counts.get(tag, 0) + 1
-        label = _label(child) if child.get("name") is not None or tag not in _COUNTED \
-            else f"{tag}[{counts[tag]}]"
-        place = at.child(label)
-        if tag in ignored:
-            continue
-        if tag not in read:
-            raise place.error("not supported")
-        yield tag, child, place
-
-
-def _required(attrs: Mapping[str, str], name: str, at: _At) -> str:
-    value = attrs.get(name)
-    if value is None or not value.strip():
-        raise at.error(f"attribute {name!r} is required")
-    return value
-
-
-def _double(text: str, at: _At, what: str) -> float:
-    """Read attribute ``what`` of the element at ``at`` as an ``xs:double``."""
-    text = text.strip()
-    if not _DOUBLE_RE.fullmatch(text):
-        raise at.attr(what).error("must be a number (xs:double)", text)
-    return float(text.replace("INF", "inf"))
-
-
-def _boolean(text: str, at: _At, what: str) -> bool:
-    """Read attribute ``what`` of the element at ``at`` as an ``xs:boolean``."""
-    text = text.strip()
-    if text not in ("true", "false", "1", "0"):
-        raise at.attr(what).error("must be true or false", text)
-    return text in ("true", "1")
-
-
-def _integer(text: str, at: _At, what: str) -> int:
+def _integer(text: str, at: At, what: str) -> int:
     """Read attribute ``what`` of the element at ``at`` as an ``xs:int``."""
     text = text.strip()
     if not _INT_RE.fullmatch(text) or not _INT32[0] <= int(text) <= _INT32[1]:
@@ -516,22 +419,14 @@ def _integer(text: str, at: _At, what: str) -> int:
     return int(text)
 
 
-def _transformation(element: ET.Element, at: _At) -> tuple[float, float]:
+def _transformation(element: ET.Element, at: At) -> tuple[float, float]:
     """``(factor, offset)`` of an ``ssc:LinearTransformation``."""
-    attrs = _attributes(element, at, ("factor", "offset"))
-    factor = _double(attrs.get("factor", "1.0"), at, "factor")
-    offset = _double(attrs.get("offset", "0.0"), at, "offset")
+    attrs = attributes(element, at, ("factor", "offset"))
+    factor = double(attrs.get("factor", "1.0"), at, "factor")
+    offset = double(attrs.get("offset", "0.0"), at, "offset")
     if not (math.isfinite(factor) and math.isfinite(offset)):
         raise at.error("factor and offset must be finite", (factor, offset))
     return factor, offset
-
-
-def _annotations(element: ET.Element, at: _At) -> Iterator[tuple[str, ET.Element, _At]]:
-    """Yield ``(type, annotation, place)`` of each ``ssc:Annotation``."""
-    for _, note, place in _children(element, at, ("ssc:Annotation",)):
-        attrs = _attributes(note, place, ("type",))
-        kind = _required(attrs, "type", place)
-        yield kind, note, _At(place.file, f"{place.where} {kind!r}")
 
 
 # -- reading the SSD ------------------------------------------------------------------------
@@ -542,18 +437,18 @@ class _Reader:
     def __init__(self, package: _Package):
         self.package = package
 
-    def document(self, member: str, root_tag: str) -> tuple[ET.Element, _At]:
+    def document(self, member: str, root_tag: str) -> tuple[ET.Element, At]:
         shown = self.package.shown(member)
         root = _parse(self.package.read(member), shown)
-        at = _At(shown, "")
+        at = At(shown, "")
         if _tag(root) != root_tag:
             raise at.error(f"the document is {_tag(root) or 'empty'}, not {root_tag}")
         return root, at
 
     def structure(self) -> _Structure:
         root, at = self.document(self.package.ssd, "ssd:SystemStructureDescription")
-        attrs = _attributes(root, at, ("version", "name", *_BASE, *_TOP_META))
-        version = _required(attrs, "version", at)
+        attrs = attributes(root, at, ("version", "name", *_BASE, *_TOP_META))
+        version = required(attrs, "version", at)
         if version.strip() != "1.0":
             raise at.attr("version").error("not supported (twodof reads SSP 1.0)", version)
         system: _System | None = None
@@ -577,11 +472,11 @@ class _Reader:
         return _Structure(attrs.get("name", ""), system.description, system, start, stop,
                           at_experiment, step, note)
 
-    def experiment(self, element: ET.Element, at: _At
-                   ) -> tuple[float, float | None, tuple[float, _At] | None]:
-        attrs = _attributes(element, at, ("startTime", "stopTime"))
-        start = _double(attrs.get("startTime", "0"), at, "startTime")
-        stop = _double(attrs["stopTime"], at, "stopTime") if "stopTime" in attrs else None
+    def experiment(self, element: ET.Element, at: At
+                   ) -> tuple[float, float | None, tuple[float, At] | None]:
+        attrs = attributes(element, at, ("startTime", "stopTime"))
+        start = double(attrs.get("startTime", "0"), at, "startTime")
+        stop = double(attrs["stopTime"], at, "stopTime") if "stopTime" in attrs else None
         step = None
         for _, child, place in _children(element, at, ("ssd:Annotations",)):
             for kind, note, where in _annotations(child, place):
@@ -589,7 +484,7 @@ class _Reader:
                     step = self.osp_algorithm(note, where)
         return start, stop, step
 
-    def osp_algorithm(self, note: ET.Element, at: _At) -> tuple[float, _At] | None:
+    def osp_algorithm(self, note: ET.Element, at: At) -> tuple[float, At] | None:
         """``osp:Algorithm/osp:FixedStepAlgorithm baseStepSize``, as libcosim reads it."""
         step = None
         for child in note:
@@ -601,16 +496,16 @@ class _Reader:
                 where = place.child(f"osp:{_local(algorithm)}")
                 if _local(algorithm) != "FixedStepAlgorithm":
                     raise where.error("not supported (twodof steps with a fixed step)")
-                attrs = _attributes(algorithm, where, ("baseStepSize", "numWorkerThreads"))
-                value = _double(_required(attrs, "baseStepSize", where), where, "baseStepSize")
+                attrs = attributes(algorithm, where, ("baseStepSize", "numWorkerThreads"))
+                value = double(required(attrs, "baseStepSize", where), where, "baseStepSize")
                 step = (value, where.attr("baseStepSize"))
         return step
 
-    def system(self, element: ET.Element, at: _At, parent: tuple[str, ...]) -> _System:
-        attrs = _attributes(element, at, ("name", *_BASE))
-        system = _System(_required(attrs, "name", at), (*parent, attrs["name"]), at,
+    def system(self, element: ET.Element, at: At, parent: tuple[str, ...]) -> _System:
+        attrs = attributes(element, at, ("name", *_BASE))
+        system = _System(required(attrs, "name", at), (*parent, attrs["name"]), at,
                          description=" ".join(attrs.get("description", "").split()))
-        links: list[tuple[ET.Element, _At]] = []
+        links: list[tuple[ET.Element, At]] = []
         for tag, child, place in _children(
                 element, at, ("ssd:Connectors", "ssd:Elements", "ssd:Connections",
                               "ssd:ParameterBindings", "ssd:Annotations"),
@@ -629,7 +524,7 @@ class _Reader:
         system.links = [self.link(c, p, system) for c, p in links]
         return system
 
-    def oms_step(self, element: ET.Element, at: _At) -> tuple[float, _At] | None:
+    def oms_step(self, element: ET.Element, at: At) -> tuple[float, At] | None:
         """OMSimulator's fixed step of a system (``oms:FixedStepMaster stepSize``).
 
         Names from OpenModelica/OMSimulator ``schema/oms.xsd`` and
@@ -655,16 +550,16 @@ class _Reader:
                                              "Model Exchange FMUs; twodof runs "
                                              "co-simulation FMUs with a fixed step)")
                         if _local(solver) == "FixedStepMaster":
-                            text = _required(solver.attrib, "stepSize", spot)
-                            step = (_double(text, spot, "stepSize"), spot.attr("stepSize"))
+                            text = required(solver.attrib, "stepSize", spot)
+                            step = (double(text, spot, "stepSize"), spot.attr("stepSize"))
         return step
 
-    def connectors(self, element: ET.Element, at: _At) -> dict[str, _Connector]:
+    def connectors(self, element: ET.Element, at: At) -> dict[str, _Connector]:
         found: dict[str, _Connector] = {}
         for _, child, place in _children(element, at, ("ssd:Connector",)):
-            attrs = _attributes(child, place, ("name", "kind", *_BASE))
-            name = _required(attrs, "name", place)
-            kind = _required(attrs, "kind", place)
+            attrs = attributes(child, place, ("name", "kind", *_BASE))
+            name = required(attrs, "name", place)
+            kind = required(attrs, "kind", place)
             if kind not in ("input", "output", "parameter"):
                 raise place.attr("kind").error("not supported (twodof connects inputs, "
                                                "outputs and parameters)", kind)
@@ -674,19 +569,19 @@ class _Reader:
         return found
 
     @staticmethod
-    def connector_type(element: ET.Element, at: _At) -> tuple[str | None, str | None]:
+    def connector_type(element: ET.Element, at: At) -> tuple[str | None, str | None]:
         kind, unit = None, None
         types = tuple(f"ssc:{t}" for t in _VALUE_TYPES)
         for tag, child, place in _children(element, at, (*types, "ssd:Annotations"),
                                            ignored=("ssd:ConnectorGeometry",)):
             if tag in types:
-                attrs = _attributes(child, place, ("unit",) if tag == "ssc:Real" else ())
+                attrs = attributes(child, place, ("unit",) if tag == "ssc:Real" else ())
                 kind, unit = tag.removeprefix("ssc:"), attrs.get("unit")
         return kind, unit
 
-    def elements(self, element: ET.Element, at: _At, system: _System) -> None:
+    def elements(self, element: ET.Element, at: At, system: _System) -> None:
         for tag, child, place in _children(element, at, ("ssd:Component", "ssd:System")):
-            name = _required(child.attrib, "name", place)
+            name = required(child.attrib, "name", place)
             if name in system.components or name in system.systems:
                 raise place.error("a second element of this name in the system")
             if tag == "ssd:System":
@@ -695,8 +590,8 @@ class _Reader:
                 system.components[name] = self.component(child, place, system.path)
             system.order.append(name)
 
-    def component(self, element: ET.Element, at: _At, parent: tuple[str, ...]) -> _Component:
-        attrs = _attributes(element, at, ("name", "type", "source", "implementation", *_BASE))
+    def component(self, element: ET.Element, at: At, parent: tuple[str, ...]) -> _Component:
+        attrs = attributes(element, at, ("name", "type", "source", "implementation", *_BASE))
         kind = attrs.get("type", _FMU_TYPE)
         if kind != _FMU_TYPE:
             raise at.attr("type").error(f"not supported (twodof runs {_FMU_TYPE} components)",
@@ -705,7 +600,7 @@ class _Reader:
         if implementation not in ("any", "CoSimulation"):
             raise at.attr("implementation").error("not supported (twodof runs co-simulation "
                                                   "FMUs)", implementation)
-        source = self.package.member(_required(attrs, "source", at), at, "source")
+        source = self.package.member(required(attrs, "source", at), at, "source")
         component = _Component(attrs["name"], (*parent, attrs["name"]), source, at)
         for tag, child, place in _children(
                 element, at, ("ssd:Connectors", "ssd:ParameterBindings", "ssd:Annotations"),
@@ -719,7 +614,7 @@ class _Reader:
         return component
 
     @staticmethod
-    def step_hint(element: ET.Element, at: _At) -> tuple[float, _At] | None:
+    def step_hint(element: ET.Element, at: At) -> tuple[float, At] | None:
         """Read a component's ``osp:StepSizeHint value`` (its period) [s]."""
         hint = None
         for kind, note, where in _annotations(element, at):
@@ -730,17 +625,17 @@ class _Reader:
                 if _local(child) != "StepSizeHint":
                     raise place.error("not supported (a component's OSP annotation holds "
                                       "osp:StepSizeHint)")
-                text = _required(_attributes(child, place, ("value",)), "value", place)
-                hint = (_double(text, place, "value"), place.attr("value"))
+                text = required(attributes(child, place, ("value",)), "value", place)
+                hint = (double(text, place, "value"), place.attr("value"))
         return hint
 
-    def link(self, element: ET.Element, at: _At, system: _System) -> _Link:
-        attrs = _attributes(element, at, ("startElement", "startConnector", "endElement",
+    def link(self, element: ET.Element, at: At, system: _System) -> _Link:
+        attrs = attributes(element, at, ("startElement", "startConnector", "endElement",
                                           "endConnector", "suppressUnitConversion", *_BASE))
         start = self.end(system, attrs.get("startElement"),
-                         _required(attrs, "startConnector", at), at, "start")
+                         required(attrs, "startConnector", at), at, "start")
         end = self.end(system, attrs.get("endElement"),
-                       _required(attrs, "endConnector", at), at, "end")
+                       required(attrs, "endConnector", at), at, "end")
         factor, offset, transformed = 1.0, 0.0, False
         for tag, child, place in _children(element, at, (
                 "ssc:LinearTransformation", "ssd:Annotations"),
@@ -748,12 +643,12 @@ class _Reader:
             if tag == "ssc:LinearTransformation":
                 factor, offset = _transformation(child, place)
                 transformed = True
-        suppress = _boolean(attrs.get("suppressUnitConversion", "false"), at,
+        suppress = boolean(attrs.get("suppressUnitConversion", "false"), at,
                             "suppressUnitConversion")
         return _Link(start, end, factor, offset, transformed, suppress, at)
 
     @staticmethod
-    def end(system: _System, element: str | None, connector: str, at: _At,
+    def end(system: _System, element: str | None, connector: str, at: At,
             which: str) -> _Node:
         """Resolve one end of a connection to a node; check its kind."""
         if not element:  # the system's own connector
@@ -786,14 +681,14 @@ class _Reader:
 
     # -- parameter values ------------------------------------------------------------------
 
-    def bindings(self, element: ET.Element, at: _At) -> list[_Value]:
+    def bindings(self, element: ET.Element, at: At) -> list[_Value]:
         values: list[_Value] = []
         for _, child, place in _children(element, at, ("ssd:ParameterBinding",)):
             values += self.binding(child, place)
         return values
 
-    def binding(self, element: ET.Element, at: _At) -> list[_Value]:
-        attrs = _attributes(element, at, ("type", "source", "sourceBase", "prefix", *_BASE))
+    def binding(self, element: ET.Element, at: At) -> list[_Value]:
+        attrs = attributes(element, at, ("type", "source", "sourceBase", "prefix", *_BASE))
         kind = attrs.get("type", "application/x-ssp-parameter-set")
         if kind != "application/x-ssp-parameter-set":
             raise at.attr("type").error("not supported (twodof reads SSV parameter sets)",
@@ -802,7 +697,7 @@ class _Reader:
             raise at.attr("sourceBase").error("not supported (twodof resolves sources "
                                               "against the SSD)", attrs["sourceBase"])
         raw: list[_Value] | None = None
-        mapping: dict[str, list[tuple[str, float, float, bool, _At]]] = {}
+        mapping: dict[str, list[tuple[str, float, float, bool, At]]] = {}
         if "source" in attrs:
             member = self.package.member(attrs["source"], at, "source")
             root, place = self.document(member, "ssv:ParameterSet")
@@ -822,7 +717,7 @@ class _Reader:
 
     @staticmethod
     def mapped(values: list[_Value], mapping: Mapping[str, list[tuple[str, float, float,
-                                                                       bool, _At]]]
+                                                                       bool, At]]]
                ) -> Iterator[_Value]:
         """Rename and transform values by the mapping; names it does not mention stay."""
         for value in values:
@@ -837,7 +732,7 @@ class _Reader:
                 number = factor * value.value + offset if transformed else value.value
                 yield replace(value, name=target, value=number)
 
-    def inline_values(self, element: ET.Element, at: _At) -> list[_Value]:
+    def inline_values(self, element: ET.Element, at: At) -> list[_Value]:
         values = None
         for _, child, place in _children(element, at, ("ssv:ParameterSet",)):
             if values is not None:
@@ -847,9 +742,9 @@ class _Reader:
             raise at.error("no ssv:ParameterSet")
         return values
 
-    def parameter_set(self, element: ET.Element, at: _At) -> list[_Value]:
-        attrs = _attributes(element, at, ("version", "name", *_BASE, *_TOP_META))
-        version = _required(attrs, "version", at)
+    def parameter_set(self, element: ET.Element, at: At) -> list[_Value]:
+        attrs = attributes(element, at, ("version", "name", *_BASE, *_TOP_META))
+        version = required(attrs, "version", at)
         if not re.fullmatch(r"1[.][0-9]+(-.*)?", version.strip()):
             raise at.attr("version").error("not supported (twodof reads SSV 1.x)", version)
         values: list[_Value] = []
@@ -861,9 +756,9 @@ class _Reader:
         return values
 
     @staticmethod
-    def parameter(element: ET.Element, at: _At) -> _Value:
-        attrs = _attributes(element, at, ("name", *_BASE))
-        name = _required(attrs, "name", at)
+    def parameter(element: ET.Element, at: At) -> _Value:
+        attrs = attributes(element, at, ("name", *_BASE))
+        name = required(attrs, "name", at)
         found: _Value | None = None
         for tag, child, place in _children(element, at, (
                 "ssv:Real", "ssv:Integer", "ssv:Boolean", "ssv:String", "ssv:Enumeration"),
@@ -875,9 +770,9 @@ class _Reader:
             raise at.error("no value (ssv:Real, ssv:Integer, ssv:Boolean or ssv:String)")
         return found
 
-    def mapping(self, element: ET.Element, at: _At
-                ) -> dict[str, list[tuple[str, float, float, bool, _At]]]:
-        attrs = _attributes(element, at, ("type", "source", "sourceBase", *_BASE))
+    def mapping(self, element: ET.Element, at: At
+                ) -> dict[str, list[tuple[str, float, float, bool, At]]]:
+        attrs = attributes(element, at, ("type", "source", "sourceBase", *_BASE))
         kind = attrs.get("type", "application/x-ssp-parameter-mapping")
         if kind != "application/x-ssp-parameter-mapping":
             raise at.attr("type").error("not supported (twodof reads SSM parameter "
@@ -897,20 +792,20 @@ class _Reader:
         return found
 
     @staticmethod
-    def mapping_entries(element: ET.Element, at: _At
-                        ) -> dict[str, list[tuple[str, float, float, bool, _At]]]:
-        attrs = _attributes(element, at, ("version", *_BASE, *_TOP_META))
-        version = _required(attrs, "version", at)
+    def mapping_entries(element: ET.Element, at: At
+                        ) -> dict[str, list[tuple[str, float, float, bool, At]]]:
+        attrs = attributes(element, at, ("version", *_BASE, *_TOP_META))
+        version = required(attrs, "version", at)
         if not re.fullmatch(r"1[.][0-9]+(-.*)?", version.strip()):
             raise at.attr("version").error("not supported (twodof reads SSM 1.x)", version)
-        entries: dict[str, list[tuple[str, float, float, bool, _At]]] = {}
+        entries: dict[str, list[tuple[str, float, float, bool, At]]] = {}
         for _, child, place in _children(element, at, ("ssm:MappingEntry",),
                                          ignored=("ssm:Annotations",)):
-            entry = _attributes(child, place, ("source", "target", "suppressUnitConversion",
+            entry = attributes(child, place, ("source", "target", "suppressUnitConversion",
                                                *_BASE))
-            source = _required(entry, "source", place)
-            target = _required(entry, "target", place)
-            _boolean(entry.get("suppressUnitConversion", "false"), place,
+            source = required(entry, "source", place)
+            target = required(entry, "target", place)
+            boolean(entry.get("suppressUnitConversion", "false"), place,
                      "suppressUnitConversion")
             factor, offset, transformed = 1.0, 0.0, False
             for _, note, spot in _children(child, place, ("ssc:LinearTransformation",),
@@ -921,20 +816,20 @@ class _Reader:
         return entries
 
 
-def _value(name: str, tag: str, element: ET.Element, at: _At) -> _Value:
+def _value(name: str, tag: str, element: ET.Element, at: At) -> _Value:
     """One ``ssv:Real`` (etc.) value as a Python value."""
     kind = tag.removeprefix("ssv:")
-    attrs = _attributes(element, at, ("value", "unit") if kind == "Real" else
+    attrs = attributes(element, at, ("value", "unit") if kind == "Real" else
                         ("value", "name") if kind == "Enumeration" else ("value",))
     if "value" not in attrs:
         raise at.error("attribute 'value' is required")
     text = attrs["value"]
     if kind == "Real":
-        return _Value(name, kind, _double(text, at, "value"), attrs.get("unit"), at)
+        return _Value(name, kind, double(text, at, "value"), attrs.get("unit"), at)
     if kind == "Integer":
         return _Value(name, kind, _integer(text, at, "value"), None, at)
     if kind == "Boolean":
-        return _Value(name, kind, _boolean(text, at, "value"), None, at)
+        return _Value(name, kind, boolean(text, at, "value"), None, at)
     if kind == "String":
         return _Value(name, kind, text, None, at)
     if _INT_RE.fullmatch(text.strip()):  # an enumeration value that is plainly an integer
@@ -957,7 +852,7 @@ class _NoteReader:
     attribute it came from.
     """
 
-    def annotations(self, element: ET.Element, at: _At) -> _Note | None:
+    def annotations(self, element: ET.Element, at: At) -> _Note | None:
         """Return the annotation of type ``org.twodof.scenario`` (None: there is none)."""
         found = None
         for kind, note, where in _annotations(element, at):
@@ -968,13 +863,13 @@ class _NoteReader:
             found = self.scenario(note, where)
         return found
 
-    def scenario(self, note: ET.Element, at: _At) -> _Note:
+    def scenario(self, note: ET.Element, at: At) -> _Note:
         tops = list(_children(note, at, ("twodof:Scenario",)))
         if len(tops) != 1:
             raise at.error("must hold one twodof:Scenario element")
         _, top, place = tops[0]
-        attrs = _attributes(top, place, ("version", "title", "description"))
-        version = _required(attrs, "version", place)
+        attrs = attributes(top, place, ("version", "title", "description"))
+        version = required(attrs, "version", place)
         if version.strip() != CASE_ANNOTATION_VERSION:
             raise place.attr("version").error(
                 f"not supported (twodof reads version {CASE_ANNOTATION_VERSION})", version)
@@ -995,9 +890,9 @@ class _NoteReader:
             raise place.error("no twodof:Case")
         return found
 
-    def case(self, element: ET.Element, at: _At, found: _Note) -> None:
-        attrs = _attributes(element, at, ("name", "description"))
-        found.case = _required(attrs, "name", at)
+    def case(self, element: ET.Element, at: At, found: _Note) -> None:
+        attrs = attributes(element, at, ("name", "description"))
+        found.case = required(attrs, "name", at)
         found.places["cases"] = at
         if "description" in attrs:
             found.description = (attrs["description"], at.attr("description"))
@@ -1009,48 +904,48 @@ class _NoteReader:
             read[tag](child, place, found)
 
     @staticmethod
-    def component(element: ET.Element, at: _At, found: _Note) -> None:
-        attrs = _attributes(element, at, ("name", "role"))
-        name = _required(attrs, "name", at)
+    def component(element: ET.Element, at: At, found: _Note) -> None:
+        attrs = attributes(element, at, ("name", "role"))
+        name = required(attrs, "name", at)
         if name in found.roles:
             raise at.error("a second twodof:Component of this name")
-        found.roles[name] = (_required(attrs, "role", at), at.attr("role"))
+        found.roles[name] = (required(attrs, "role", at), at.attr("role"))
         found.places[f"fmus.{name}"] = at
         ports = found.ports.setdefault(name, {})
         for _, child, place in _children(element, at, ("twodof:Port",)):
-            port = _attributes(child, place, ("name", "variable"))
-            ports[_required(port, "name", place)] = (_required(port, "variable", place),
+            port = attributes(child, place, ("name", "variable"))
+            ports[required(port, "name", place)] = (required(port, "variable", place),
                                                      place.attr("variable"))
 
     @staticmethod
-    def source(element: ET.Element, at: _At, found: _Note) -> None:
-        name = _required(_attributes(element, at, ("name",)), "name", at)
+    def source(element: ET.Element, at: At, found: _Note) -> None:
+        name = required(attributes(element, at, ("name",)), "name", at)
         if name in found.sources or name in found.held:
             raise at.error("a second twodof:Source or twodof:Held of this name")
         found.sources[name] = at
 
     @staticmethod
-    def held(element: ET.Element, at: _At, found: _Note) -> None:
-        name = _required(_attributes(element, at, ("name",)), "name", at)
+    def held(element: ET.Element, at: At, found: _Note) -> None:
+        name = required(attributes(element, at, ("name",)), "name", at)
         if name in found.held or name in found.sources:
             raise at.error("a second twodof:Source or twodof:Held of this name")
         found.held[name] = at
 
     @staticmethod
-    def record(element: ET.Element, at: _At, found: _Note) -> None:
-        signal = _required(_attributes(element, at, ("signal",)), "signal", at)
+    def record(element: ET.Element, at: At, found: _Note) -> None:
+        signal = required(attributes(element, at, ("signal",)), "signal", at)
         found.record.append((signal, at.attr("signal")))
 
     @staticmethod
-    def limit(element: ET.Element, at: _At, found: _Note) -> None:
-        attrs = _attributes(element, at, ("signal", "bound"))
-        signal = _required(attrs, "signal", at)
+    def limit(element: ET.Element, at: At, found: _Note) -> None:
+        attrs = attributes(element, at, ("signal", "bound"))
+        signal = required(attrs, "signal", at)
         if signal in found.limits:
             raise at.error("a second twodof:Limit of this signal")
-        bound = _double(_required(attrs, "bound", at), at, "bound")
+        bound = double(required(attrs, "bound", at), at, "bound")
         found.limits[signal] = (bound, at.attr("bound"))
 
-    def metrics(self, element: ET.Element, at: _At, found: _Note) -> None:
+    def metrics(self, element: ET.Element, at: At, found: _Note) -> None:
         if "metrics" in found.tables:
             raise at.error("a second twodof:Metrics")
         found.tables["metrics"] = self.keys(element, at, METRICS)
@@ -1058,19 +953,19 @@ class _NoteReader:
         _children_none(element, at)
 
     @staticmethod
-    def analysis(element: ET.Element, at: _At, found: _Note) -> None:
-        kind = _required(_attributes(element, at, ("kind",)), "kind", at)
+    def analysis(element: ET.Element, at: At, found: _Note) -> None:
+        kind = required(attributes(element, at, ("kind",)), "kind", at)
         found.put("analysis", "kind", kind, at.attr("kind"))
         found.places["analysis"] = at
 
     @staticmethod
-    def paper(element: ET.Element, at: _At, found: _Note) -> None:
-        attrs = _attributes(element, at, ("metric", "value"))
-        metric = _required(attrs, "metric", at)
-        found.put("paper", metric, _double(_required(attrs, "value", at), at, "value"),
+    def paper(element: ET.Element, at: At, found: _Note) -> None:
+        attrs = attributes(element, at, ("metric", "value"))
+        metric = required(attrs, "metric", at)
+        found.put("paper", metric, double(required(attrs, "value", at), at, "value"),
                   at.attr("value"))
 
-    def plot(self, element: ET.Element, at: _At, found: _Note) -> None:
+    def plot(self, element: ET.Element, at: At, found: _Note) -> None:
         if "plot" in found.tables:
             raise at.error("a second twodof:Plot")
         found.tables["plot"] = self.keys(element, at, PLOT)
@@ -1078,37 +973,37 @@ class _NoteReader:
         signals = []
         for tag, child, place in _children(element, at, ("twodof:Signal", "twodof:Unit")):
             if tag == "twodof:Signal":
-                signals.append(_required(_attributes(child, place, ("name",)), "name", place))
+                signals.append(required(attributes(child, place, ("name",)), "name", place))
             else:
-                attrs = _attributes(child, place, ("signal", "unit"))
-                found.put("plot.units", _required(attrs, "signal", place),
-                          _required(attrs, "unit", place), place.attr("unit"))
+                attrs = attributes(child, place, ("signal", "unit"))
+                found.put("plot.units", required(attrs, "signal", place),
+                          required(attrs, "unit", place), place.attr("unit"))
         if signals:
             found.put("plot", "components", signals, at)
 
     @staticmethod
-    def keys(element: ET.Element, at: _At, section: Section) -> dict[str, tuple[Any, _At]]:
+    def keys(element: ET.Element, at: At, section: Section) -> dict[str, tuple[Any, At]]:
         """Read a scenario table's keys written as attributes, typed as the keys are."""
         names = [k.name for k in section.keys if k.type in _ATTRIBUTE_TYPES]
-        values: dict[str, tuple[Any, _At]] = {}
-        for name, text in _attributes(element, at, names).items():
+        values: dict[str, tuple[Any, At]] = {}
+        for name, text in attributes(element, at, names).items():
             if name.startswith("{"):
                 continue
             kind = section.key(name).type
             place = at.attr(name)
             if kind == "float":
-                value: Any = _double(text, at, name)
+                value: Any = double(text, at, name)
             elif kind == "boolean":
-                value = _boolean(text, at, name)
+                value = boolean(text, at, name)
             elif kind == "array of floats":
-                value = [_double(part, at, name) for part in text.split()]
+                value = [double(part, at, name) for part in text.split()]
             else:
                 value = text
             values[name] = (value, place)
         return values
 
 
-def _children_none(element: ET.Element, at: _At) -> None:
+def _children_none(element: ET.Element, at: At) -> None:
     """Refuse any child element (the element says everything in its attributes)."""
     for _ in _children(element, at, ()):
         pass
@@ -1168,9 +1063,9 @@ class _Loop:
     """The flattened loop, ready to be written as TOML."""
 
     components: list[_Component]
-    parameters: dict[str, dict[str, tuple[Any, _At]]]
-    connections: list[tuple[str, str, float | None, float, _At]]
-    periods: dict[str, tuple[float, _At]]
+    parameters: dict[str, dict[str, tuple[Any, At]]]
+    connections: list[tuple[str, str, float | None, float, At]]
+    periods: dict[str, tuple[float, At]]
     ignored: list[str]
 
 
@@ -1227,7 +1122,7 @@ class _Flattener:
     def flatten(self, base_step: float) -> _Loop:
         self.collect(self.root)
         connections = self.connections()
-        parameters: dict[str, dict[str, tuple[Any, _At]]] = {c.key: {} for c in self.components}
+        parameters: dict[str, dict[str, tuple[Any, At]]] = {c.key: {} for c in self.components}
         for (key, var), value in self.values.items():
             checked = self.parameter(key, var, value)
             if checked is not None:
@@ -1284,7 +1179,7 @@ class _Flattener:
 
     # -- connections -------------------------------------------------------------------
 
-    def connections(self) -> list[tuple[str, str, float | None, float, _At]]:
+    def connections(self) -> list[tuple[str, str, float | None, float, At]]:
         """Return the FMU-to-FMU connections; give system connectors' values on."""
         for system in self.systems.values():  # also ends that lead nowhere must exist
             for link in system.links:
@@ -1331,7 +1226,7 @@ class _Flattener:
         assert last is not None
         return node, factor, offset, transformed, suppress, last
 
-    def variable(self, comp: _Component, name: str, at: _At, what: str) -> VariableInfo:
+    def variable(self, comp: _Component, name: str, at: At, what: str) -> VariableInfo:
         info = self.desc[comp.key].variables.get(name)
         if info is None:
             raise at.attr(what).error(f"FMU {comp.key!r} ({Path(comp.source).name}) has no "
@@ -1339,8 +1234,8 @@ class _Flattener:
         return info
 
     def signal(self, origin: _Node, target: _Component, info: VariableInfo, factor: float,
-               offset: float, transformed: bool, suppress: bool, at: _At
-               ) -> tuple[str, str, float | None, float, _At]:
+               offset: float, transformed: bool, suppress: bool, at: At
+               ) -> tuple[str, str, float | None, float, At]:
         source = self.by_path[origin[1]]
         out = self.variable(source, origin[2], at, "startConnector")
         for end, what, causality in ((out, "start", "output"), (info, "end", "input")):
@@ -1355,7 +1250,7 @@ class _Flattener:
         return f"{source.key}.{out.name}", f"{target.key}.{info.name}", scale, shift, at
 
     def bound(self, origin: _Node, target: _Component, info: VariableInfo, factor: float,
-              offset: float, transformed: bool, at: _At) -> None:
+              offset: float, transformed: bool, at: At) -> None:
         """Give a component end driven by a system connector that connector's value."""
         value = self.system_values.get((origin[1], origin[2]))
         owner = self.systems[origin[1]]
@@ -1388,7 +1283,7 @@ def _typed(value: _Value, info: VariableInfo, key: str) -> Any:
 
 def _conversion(source_desc: FMUDescription, source: VariableInfo,
                 target_desc: FMUDescription, target: VariableInfo, factor: float,
-                offset: float, transformed: bool, suppress: bool, at: _At
+                offset: float, transformed: bool, suppress: bool, at: At
                 ) -> tuple[float | None, float]:
     """Return the master's ``(scale, offset)`` for an SSP connection's transformation.
 
@@ -1438,7 +1333,7 @@ def _start_value(info: VariableInfo) -> Any:
     return info.start
 
 
-def _signal_source(loop: _Loop, name: str, at: _At,
+def _signal_source(loop: _Loop, name: str, at: At,
                    descriptions: Mapping[str, FMUDescription]) -> tuple[_Component,
                                                                          dict[str, Any]]:
     """Return the SignalSource component the annotation names, and the source it gives."""
@@ -1462,7 +1357,7 @@ def _signal_source(loop: _Loop, name: str, at: _At,
 
 
 def _restore_sources(loop: _Loop, note: _Note, descriptions: Mapping[str, FMUDescription]
-                     ) -> dict[str, tuple[dict[str, Any], _At]]:
+                     ) -> dict[str, tuple[dict[str, Any], At]]:
     """Turn the SignalSource components the annotation names back into scenario sources.
 
     Each becomes ``[sources.NAME]`` with the shape its parameter values give (the SSD's,
@@ -1474,7 +1369,7 @@ def _restore_sources(loop: _Loop, note: _Note, descriptions: Mapping[str, FMUDes
     dict of str to (spec, place)
         Source name → its ``[sources.NAME]`` spec and the component it was.
     """
-    found: dict[str, tuple[dict[str, Any], _At]] = {}
+    found: dict[str, tuple[dict[str, Any], At]] = {}
     for name, at in note.sources.items():
         comp, spec = _signal_source(loop, name, at, descriptions)
         found[name] = (spec, comp.at)
@@ -1552,7 +1447,7 @@ def _fmu_text(path: Path, base: Path | None) -> str:
 def _scenario_text(structure: _Structure, loop: _Loop, fmus: Mapping[str, Path],
                    base: Path | None, step: float, step_from: str, source: Path,
                    origins: dict[str, tuple[str, str]],
-                   sources: Mapping[str, tuple[dict[str, Any], _At]]) -> str:
+                   sources: Mapping[str, tuple[dict[str, Any], At]]) -> str:
     """Write the flattened loop (and twodof's annotation) as a scenario file; fill ``origins``."""
     note = structure.note
     lines = [*_header_lines(structure, source, origins),
@@ -1584,7 +1479,7 @@ def _toml_any(value: Any) -> str:
     return toml_value(value)
 
 
-def _origin(origins: dict[str, tuple[str, str]], key: str, at: _At) -> None:
+def _origin(origins: dict[str, tuple[str, str]], key: str, at: At) -> None:
     origins[key] = (at.file, at.where)
 
 
@@ -1702,7 +1597,7 @@ def _note_lines(note: _Note, structure: _Structure,
 
 # -- public API -----------------------------------------------------------------------------
 
-def _base_step(structure: _Structure, step: float | None) -> tuple[float, str, _At | None]:
+def _base_step(structure: _Structure, step: float | None) -> tuple[float, str, At | None]:
     """Return the base step [s] and where it came from: the caller, OSP or OMSimulator."""
     if step is not None:
         return float(step), "--step", None
