@@ -43,7 +43,8 @@ from twodof.fmu.builder import fmu_file
 from twodof.locations import shipped_scenarios_dir
 from twodof.runner import run_scenario
 from twodof.scenario import load_scenario
-from twodof.ssp import CASE_ANNOTATION, NAMESPACES, SSD_NAME, export_ssp
+from twodof.ssp import NAMESPACES, SSD_NAME, export_ssp
+from twodof.ssp_annotation import CASE_ANNOTATION
 from twodof.ssp_import import import_ssp, load_ssp, read_ssp
 
 pytestmark = pytest.mark.fmu

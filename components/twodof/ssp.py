@@ -35,8 +35,8 @@ it). The sources run at the base step; up to :data:`~twodof.models.signal_source
 sines and :data:`~twodof.models.signal_source.MAX_POINTS` breakpoints fit.
 
 What SSP 1.0 has no place for, twodof says in its own annotation of the SSD
-(:data:`CASE_ANNOTATION`, ``ssd:Annotations`` at the end of the document, which other tools
-ignore as the standard says; :func:`_case_annotation` lists its elements): the case's name
+(``ssd:Annotations`` at the end of the document, which other tools ignore as the standard
+says; :mod:`twodof.ssp_annotation` writes it and lists its elements): the case's name
 and description, the scenario's title, description and ``[plot]``, the case's ``[metrics]``,
 ``[analysis]``, ``paper``, ``record`` and ``simulation.limits``, each component's ``role``
 and ``ports``, and which SignalSource components are the scenario's sources and which hold
@@ -77,10 +77,11 @@ from twodof import __version__
 from twodof.cosim.master import Component, Master
 from twodof.errors import ConfigError
 from twodof.safe_files import make_directory
+from twodof.ssp_annotation import CASE_ANNOTATION, NAMESPACE, PREFIX, write_annotation
 from twodof.ssp_xml import real_text
 
-__all__ = ["CASE_ANNOTATION", "CASE_ANNOTATION_VERSION", "NAMESPACES", "SOURCE_FMU", "SSD_NAME",
-           "SspExport", "build_ssd", "export_ssp", "source_parameters", "source_spec"]
+__all__ = ["NAMESPACES", "SOURCE_FMU", "SSD_NAME", "SspExport", "build_ssd", "export_ssp",
+           "source_parameters", "source_spec"]
 
 #: Namespaces of the SSD, by the prefixes the tools expect literally: libcosim parses the
 #: SSD with boost property_tree, which matches ``ssd:``, ``ssc:``, ``ssv:`` and ``osp:`` as
@@ -91,14 +92,9 @@ NAMESPACES = {
     "ssv": "http://ssp-standard.org/SSP1/SystemStructureParameterValues",
     "osp": "http://opensimulationplatform.com/SSP/OSPAnnotations",
     "oms": "https://raw.githubusercontent.com/OpenModelica/OMSimulator/master/schema/oms.xsd",
-    "twodof": "urn:twodof:ssp:scenario",
+    PREFIX: NAMESPACE,
 }
 SSD_NAME = "SystemStructure.ssd"
-#: ``type`` of twodof's own ``ssc:Annotation`` of the SSD: what the case says beyond the
-#: loop (its name, metrics, figure, roles, ports, sources), which SSP 1.0 has no place for
-CASE_ANNOTATION = "org.twodof.scenario"
-#: ``version`` of its ``twodof:Scenario`` element (a reader refuses a version it does not know)
-CASE_ANNOTATION_VERSION = "1"
 _OSP_ANNOTATION = "com.opensimulationplatform"
 _OMS_ANNOTATION = "org.openmodelica"
 #: The FMU every source of a scenario becomes (twodof.models.signal_source).
@@ -540,81 +536,14 @@ def build_ssd(scenario: Any, case_name: str | None = None
                 type=_OSP_ANNOTATION)
     _sub(_sub(note, "osp", "Algorithm"), "osp", "FixedStepAlgorithm",
          baseStepSize=real_text(h))
-    _case_annotation(root, scenario, case, held)
+    # what SSP 1.0 has no place for: twodof's own annotation, where SSP puts a tool's data
+    note = _sub(_sub(root, "ssd", "Annotations"), "ssc", "Annotation", type=CASE_ANNOTATION)
+    write_annotation(note, scenario, case, held)
 
     ET.indent(root)
     buffer = io.BytesIO()
     ET.ElementTree(root).write(buffer, encoding="UTF-8", xml_declaration=True)
     return buffer.getvalue() + b"\n", resources, summary
-
-
-def _case_annotation(root: ET.Element, scenario: Any, case: Any, held: Sequence[str]
-                     ) -> None:
-    """Annotate the SSD with what the case says beyond its loop (:data:`CASE_ANNOTATION`).
-
-    ``ssd:Annotations/ssc:Annotation type="org.twodof.scenario"`` at the end of the
-    document, as SSP 1.0 places a tool's own data (other tools ignore it), holding one
-    ``twodof:Scenario`` element: the scenario's ``title`` and ``description``, its
-    ``twodof:Plot`` (the ``[plot]`` keys as attributes, ``twodof:Signal name`` for each of
-    ``components``, ``twodof:Unit signal unit`` for each of ``units``), and the
-    ``twodof:Case`` (``name``, ``description``) with each component's ``role`` and ports
-    (``twodof:Component``/``twodof:Port name variable``), the SignalSource components that
-    are the scenario's sources (``twodof:Source name``) and those that hold an input
-    nothing drives (``twodof:Held name``), ``twodof:Record signal``,
-    ``twodof:Limit signal bound`` (``simulation.limits``), ``twodof:Metrics`` (the
-    ``[metrics]`` keys as attributes, ``frequencies`` a list of numbers),
-    ``twodof:Analysis kind`` and ``twodof:Paper metric value``.
-    """
-    note = _sub(_sub(root, "ssd", "Annotations"), "ssc", "Annotation", type=CASE_ANNOTATION)
-    top = _sub(note, "twodof", "Scenario", version=CASE_ANNOTATION_VERSION)
-    for key in ("title", "description"):
-        if getattr(scenario, key):
-            top.set(key, getattr(scenario, key))
-    element = _sub(top, "twodof", "Case", name=case.name)
-    if case.description:
-        element.set("description", case.description)
-    loop = case.loop
-    for comp in loop.components:
-        item = _sub(element, "twodof", "Component", name=comp.name, role=comp.role)
-        for port, variable in _ports(comp).items():
-            _sub(item, "twodof", "Port", name=port, variable=variable)
-    for name in loop.sources:
-        _sub(element, "twodof", "Source", name=name)
-    for name in held:
-        _sub(element, "twodof", "Held", name=name)
-    for signal in loop.record:
-        _sub(element, "twodof", "Record", signal=signal)
-    for signal, bound in loop.limits.items():
-        _sub(element, "twodof", "Limit", signal=signal, bound=real_text(bound))
-    if case.metrics is not None:
-        _metrics_element(element, case.metrics)
-    if case.analysis is not None:
-        _sub(element, "twodof", "Analysis", kind=case.analysis)
-    for metric, value in case.paper.items():
-        _sub(element, "twodof", "Paper", metric=metric, value=real_text(value))
-    _plot_element(top, scenario.plot)
-
-
-def _metrics_element(parent: ET.Element, spec: Any) -> None:
-    """``twodof:Metrics``: a case's ``[metrics]`` keys as attributes."""
-    element = _sub(parent, "twodof", "Metrics", kind=spec.kind, reference=spec.reference,
-                   output=spec.output, band=real_text(spec.band), start=real_text(spec.start))
-    if spec.effort is not None:
-        element.set("effort", spec.effort)
-    if spec.frequencies:
-        element.set("frequencies", " ".join(real_text(f) for f in spec.frequencies))
-
-
-def _plot_element(parent: ET.Element, plot: Any) -> None:
-    """``twodof:Plot``: the scenario's ``[plot]`` keys; its lists as child elements."""
-    element = _sub(parent, "twodof", "Plot", error="true" if plot.error else "false")
-    for key in ("time_min", "time_max", "error_band"):
-        if getattr(plot, key) is not None:
-            element.set(key, real_text(getattr(plot, key)))
-    for signal in plot.components:
-        _sub(element, "twodof", "Signal", name=signal)
-    for signal, unit in plot.units.items():
-        _sub(element, "twodof", "Unit", signal=signal, unit=unit)
 
 
 def export_ssp(scenario: Any, case_name: str | None, path: Path | str) -> SspExport:

@@ -107,13 +107,8 @@ from twodof.cosim.units import UnitDimensionError, convert_units
 from twodof.errors import ConfigError, FMULoadError, TwodofError
 from twodof.safe_files import make_directory, write_text
 from twodof.scenario_keys import METRICS, PLOT, Section
-from twodof.ssp import (
-    CASE_ANNOTATION,
-    CASE_ANNOTATION_VERSION,
-    NAMESPACES,
-    SOURCE_FMU,
-    source_spec,
-)
+from twodof.ssp import SOURCE_FMU, source_spec
+from twodof.ssp_annotation import CASE_ANNOTATION, CASE_ANNOTATION_VERSION, NAMESPACE, PREFIX
 from twodof.ssp_xml import SSP_VOCABULARY, At, attributes, boolean, double, required
 from twodof.toml_text import toml_key, toml_string, toml_value
 
@@ -136,7 +131,7 @@ _INT_RE = re.compile(r"[+-]?\d+")
 _INT32 = (-(2**31), 2**31 - 1)
 _NAME_CHAR_RE = re.compile(r"[^A-Za-z0-9_-]")
 #: how messages name the SSD's elements: SSP's namespaces and twodof's annotation's
-_NAMES = SSP_VOCABULARY.with_namespace(NAMESPACES["twodof"], "twodof", (
+_NAMES = SSP_VOCABULARY.with_namespace(NAMESPACE, PREFIX, (
     "twodof:Record", "twodof:Limit", "twodof:Paper", "twodof:Unit"))
 _tag, _children, _annotations = _NAMES.tag, _NAMES.children, _NAMES.annotations
 
