@@ -49,17 +49,18 @@ step every FMU from the outputs of the previous exchange), ``role = "other"`` fo
 component, no metrics and the base case only (a comment at the top of the TOML says so).
 
 twodof's own annotation (``ssd:Annotations/ssc:Annotation type="org.twodof.scenario"`` of
-the SSD, written by :mod:`twodof.ssp`) gives back what the exported case said beyond its
-loop: the case (``[cases.NAME]`` with its description), the scenario's title, description
-and ``[plot]``, the ``[metrics]``, ``[analysis]``, ``paper``, ``record`` and
-``simulation.limits``, each component's ``role`` and ``ports``, and the scenario's sources:
-the SignalSource components it names become ``[sources.NAME]`` again, their shape read from
-the SSD's parameter values (:func:`twodof.ssp.source_spec`), so the reference is a source in
-the unit of the input it drives, as in the original run; an input the export held with a
-constant SignalSource gets its value as a parameter again. Its elements and attributes are
-checked for their form here (``twodof:Metrics/@band`` must be a number); what they mean is
-checked by the scenario loader and reported at the attribute it came from, in one line.
-The order stays ``jacobi``: the SSP's loop is run as the SSP tools run it.
+the SSD, which :mod:`twodof.ssp_annotation` writes for :mod:`twodof.ssp` and reads back)
+gives back what the exported case said beyond its loop: the case (``[cases.NAME]`` with its
+description), the scenario's title, description and ``[plot]``, the ``[metrics]``,
+``[analysis]``, ``paper``, ``record`` and ``simulation.limits``, each component's ``role``
+and ``ports``, and the scenario's sources: the SignalSource components it names become
+``[sources.NAME]`` again, their shape read from the SSD's parameter values
+(:func:`twodof.ssp.source_spec`), so the reference is a source in the unit of the input it
+drives, as in the original run; an input the export held with a constant SignalSource gets
+its value as a parameter again. Its elements and attributes are checked for their form as
+they are read (``twodof:Metrics/@band`` must be a number); what they mean is checked by the
+scenario loader and reported at the attribute it came from, in one line. The order stays
+``jacobi``: the SSP's loop is run as the SSP tools run it.
 
 Anything else in the SSD (signal dictionaries, components of other types, an Enumeration
 or Binary connector, a transformation other than linear, a connection to nothing, an
@@ -106,10 +107,9 @@ from twodof.cosim.fmu import FMUDescription, VariableInfo
 from twodof.cosim.units import UnitDimensionError, convert_units
 from twodof.errors import ConfigError, FMULoadError, TwodofError
 from twodof.safe_files import make_directory, write_text
-from twodof.scenario_keys import METRICS, PLOT, Section
 from twodof.ssp import SOURCE_FMU, source_spec
-from twodof.ssp_annotation import CASE_ANNOTATION, CASE_ANNOTATION_VERSION, NAMESPACE, PREFIX
-from twodof.ssp_xml import SSP_VOCABULARY, At, attributes, boolean, double, required
+from twodof.ssp_annotation import CASE_ANNOTATION, VOCABULARY, Note, read_annotations
+from twodof.ssp_xml import At, attributes, boolean, double, required
 from twodof.toml_text import toml_key, toml_string, toml_value
 
 __all__ = ["SSD_NAME", "SSP_SUFFIXES", "SspImport", "convert_ssp", "import_ssp", "load_ssp",
@@ -130,10 +130,9 @@ _VALUE_TYPES = ("Real", "Integer", "Boolean", "String")
 _INT_RE = re.compile(r"[+-]?\d+")
 _INT32 = (-(2**31), 2**31 - 1)
 _NAME_CHAR_RE = re.compile(r"[^A-Za-z0-9_-]")
-#: how messages name the SSD's elements: SSP's namespaces and twodof's annotation's
-_NAMES = SSP_VOCABULARY.with_namespace(NAMESPACE, PREFIX, (
-    "twodof:Record", "twodof:Limit", "twodof:Paper", "twodof:Unit"))
-_tag, _children, _annotations = _NAMES.tag, _NAMES.children, _NAMES.annotations
+# the SSD's elements as checks and messages name them: by SSP's and the annotation's prefixes
+_tag, _children = VOCABULARY.tag, VOCABULARY.children
+_annotations = VOCABULARY.annotations
 
 #: a connector: ("c", component path, name) or ("s", system path, name)
 _Node = tuple[str, tuple[str, ...], str]
@@ -200,35 +199,6 @@ class _System:
 
 
 @dataclass
-class _Note:
-    """What twodof's own annotation (``org.twodof.scenario``) says beyond the loop.
-
-    Every value is kept with its place, so that a check of the scenario made from it
-    reports the annotation's attribute. ``tables`` holds the scenario tables it gives by
-    their key (``metrics``, ``analysis``, ``paper``, ``plot``, ``plot.units``; top-level
-    ``title``, ``description`` under ``""``).
-    """
-
-    at: At
-    case: str = "base"
-    description: tuple[str, At] | None = None  # the case's own
-    roles: dict[str, tuple[str, At]] = field(default_factory=dict)
-    ports: dict[str, dict[str, tuple[str, At]]] = field(default_factory=dict)
-    sources: dict[str, At] = field(default_factory=dict)
-    held: dict[str, At] = field(default_factory=dict)  # constants of undriven inputs
-    record: list[tuple[str, At]] = field(default_factory=list)
-    limits: dict[str, tuple[float, At]] = field(default_factory=dict)
-    tables: dict[str, dict[str, tuple[Any, At]]] = field(default_factory=dict)
-    places: dict[str, At] = field(default_factory=dict)  # table -> its element
-
-    def put(self, table: str, key: str, value: Any, at: At) -> None:
-        """Set ``key`` of scenario table ``table``; refuse a second value for it."""
-        if key in self.tables.setdefault(table, {}):
-            raise at.error(f"a second value for {f'{table}.' if table else ''}{key}")
-        self.tables[table][key] = (value, at)
-
-
-@dataclass
 class _Structure:
     name: str
     description: str
@@ -237,7 +207,7 @@ class _Structure:
     stop: float
     at_experiment: At
     step: tuple[float, At] | None
-    note: _Note | None = None
+    note: Note | None = None
 
 
 # -- the archive or directory ---------------------------------------------------------------
@@ -458,7 +428,7 @@ class _Reader:
                 start, stop, step = self.experiment(child, place)
                 at_experiment = place
             elif tag == "ssd:Annotations":
-                note = _NoteReader().annotations(child, place)
+                note = read_annotations(child, place)
         if system is None:
             raise at.error("no ssd:System")
         if stop is None:
@@ -833,177 +803,6 @@ def _value(name: str, tag: str, element: ET.Element, at: At) -> _Value:
                                  "item's integer value as ssv:Integer)", text)
 
 
-# -- twodof's own annotation -----------------------------------------------------------------
-
-#: the TOML types of scenario keys (scenario_keys) that an attribute can hold
-_ATTRIBUTE_TYPES = ("string", "float", "boolean", "array of floats")
-
-
-class _NoteReader:
-    """Reads twodof's annotation of an SSD (:func:`twodof.ssp._case_annotation` writes it).
-
-    Each element and attribute is checked for its form here (known names, numbers,
-    booleans); what the values mean is checked by the scenario loader, which reports the
-    attribute it came from.
-    """
-
-    def annotations(self, element: ET.Element, at: At) -> _Note | None:
-        """Return the annotation of type ``org.twodof.scenario`` (None: there is none)."""
-        found = None
-        for kind, note, where in _annotations(element, at):
-            if kind != CASE_ANNOTATION:
-                continue  # another tool's: ignored, as SSP says
-            if found is not None:
-                raise where.error(f"a second {CASE_ANNOTATION} annotation")
-            found = self.scenario(note, where)
-        return found
-
-    def scenario(self, note: ET.Element, at: At) -> _Note:
-        tops = list(_children(note, at, ("twodof:Scenario",)))
-        if len(tops) != 1:
-            raise at.error("must hold one twodof:Scenario element")
-        _, top, place = tops[0]
-        attrs = attributes(top, place, ("version", "title", "description"))
-        version = required(attrs, "version", place)
-        if version.strip() != CASE_ANNOTATION_VERSION:
-            raise place.attr("version").error(
-                f"not supported (twodof reads version {CASE_ANNOTATION_VERSION})", version)
-        found = _Note(place)
-        for key in ("title", "description"):
-            if key in attrs:
-                found.put("", key, attrs[key], place.attr(key))
-        cases = 0
-        for tag, child, spot in _children(top, place, ("twodof:Case", "twodof:Plot")):
-            if tag == "twodof:Case":
-                cases += 1
-                if cases > 1:
-                    raise spot.error("a second twodof:Case (an SSP holds one case)")
-                self.case(child, spot, found)
-            else:
-                self.plot(child, spot, found)
-        if not cases:
-            raise place.error("no twodof:Case")
-        return found
-
-    def case(self, element: ET.Element, at: At, found: _Note) -> None:
-        attrs = attributes(element, at, ("name", "description"))
-        found.case = required(attrs, "name", at)
-        found.places["cases"] = at
-        if "description" in attrs:
-            found.description = (attrs["description"], at.attr("description"))
-        read = {"twodof:Component": self.component, "twodof:Source": self.source,
-                "twodof:Held": self.held, "twodof:Record": self.record, "twodof:Limit": self.limit,
-                "twodof:Metrics": self.metrics, "twodof:Analysis": self.analysis,
-                "twodof:Paper": self.paper}
-        for tag, child, place in _children(element, at, tuple(read)):
-            read[tag](child, place, found)
-
-    @staticmethod
-    def component(element: ET.Element, at: At, found: _Note) -> None:
-        attrs = attributes(element, at, ("name", "role"))
-        name = required(attrs, "name", at)
-        if name in found.roles:
-            raise at.error("a second twodof:Component of this name")
-        found.roles[name] = (required(attrs, "role", at), at.attr("role"))
-        found.places[f"fmus.{name}"] = at
-        ports = found.ports.setdefault(name, {})
-        for _, child, place in _children(element, at, ("twodof:Port",)):
-            port = attributes(child, place, ("name", "variable"))
-            ports[required(port, "name", place)] = (required(port, "variable", place),
-                                                     place.attr("variable"))
-
-    @staticmethod
-    def source(element: ET.Element, at: At, found: _Note) -> None:
-        name = required(attributes(element, at, ("name",)), "name", at)
-        if name in found.sources or name in found.held:
-            raise at.error("a second twodof:Source or twodof:Held of this name")
-        found.sources[name] = at
-
-    @staticmethod
-    def held(element: ET.Element, at: At, found: _Note) -> None:
-        name = required(attributes(element, at, ("name",)), "name", at)
-        if name in found.held or name in found.sources:
-            raise at.error("a second twodof:Source or twodof:Held of this name")
-        found.held[name] = at
-
-    @staticmethod
-    def record(element: ET.Element, at: At, found: _Note) -> None:
-        signal = required(attributes(element, at, ("signal",)), "signal", at)
-        found.record.append((signal, at.attr("signal")))
-
-    @staticmethod
-    def limit(element: ET.Element, at: At, found: _Note) -> None:
-        attrs = attributes(element, at, ("signal", "bound"))
-        signal = required(attrs, "signal", at)
-        if signal in found.limits:
-            raise at.error("a second twodof:Limit of this signal")
-        bound = double(required(attrs, "bound", at), at, "bound")
-        found.limits[signal] = (bound, at.attr("bound"))
-
-    def metrics(self, element: ET.Element, at: At, found: _Note) -> None:
-        if "metrics" in found.tables:
-            raise at.error("a second twodof:Metrics")
-        found.tables["metrics"] = self.keys(element, at, METRICS)
-        found.places["metrics"] = at
-        _children_none(element, at)
-
-    @staticmethod
-    def analysis(element: ET.Element, at: At, found: _Note) -> None:
-        kind = required(attributes(element, at, ("kind",)), "kind", at)
-        found.put("analysis", "kind", kind, at.attr("kind"))
-        found.places["analysis"] = at
-
-    @staticmethod
-    def paper(element: ET.Element, at: At, found: _Note) -> None:
-        attrs = attributes(element, at, ("metric", "value"))
-        metric = required(attrs, "metric", at)
-        found.put("paper", metric, double(required(attrs, "value", at), at, "value"),
-                  at.attr("value"))
-
-    def plot(self, element: ET.Element, at: At, found: _Note) -> None:
-        if "plot" in found.tables:
-            raise at.error("a second twodof:Plot")
-        found.tables["plot"] = self.keys(element, at, PLOT)
-        found.places["plot"] = at
-        signals = []
-        for tag, child, place in _children(element, at, ("twodof:Signal", "twodof:Unit")):
-            if tag == "twodof:Signal":
-                signals.append(required(attributes(child, place, ("name",)), "name", place))
-            else:
-                attrs = attributes(child, place, ("signal", "unit"))
-                found.put("plot.units", required(attrs, "signal", place),
-                          required(attrs, "unit", place), place.attr("unit"))
-        if signals:
-            found.put("plot", "components", signals, at)
-
-    @staticmethod
-    def keys(element: ET.Element, at: At, section: Section) -> dict[str, tuple[Any, At]]:
-        """Read a scenario table's keys written as attributes, typed as the keys are."""
-        names = [k.name for k in section.keys if k.type in _ATTRIBUTE_TYPES]
-        values: dict[str, tuple[Any, At]] = {}
-        for name, text in attributes(element, at, names).items():
-            if name.startswith("{"):
-                continue
-            kind = section.key(name).type
-            place = at.attr(name)
-            if kind == "float":
-                value: Any = double(text, at, name)
-            elif kind == "boolean":
-                value = boolean(text, at, name)
-            elif kind == "array of floats":
-                value = [double(part, at, name) for part in text.split()]
-            else:
-                value = text
-            values[name] = (value, place)
-        return values
-
-
-def _children_none(element: ET.Element, at: At) -> None:
-    """Refuse any child element (the element says everything in its attributes)."""
-    for _ in _children(element, at, ()):
-        pass
-
-
 # -- flattening into a loop -----------------------------------------------------------------
 
 @dataclass
@@ -1331,16 +1130,16 @@ def _start_value(info: VariableInfo) -> Any:
 def _signal_source(loop: _Loop, name: str, at: At,
                    descriptions: Mapping[str, FMUDescription]) -> tuple[_Component,
                                                                          dict[str, Any]]:
-    """Return the SignalSource component the annotation names, and the source it gives."""
+    """Return the SignalSource component the annotation names (at ``at``), and its source."""
     by_key = {c.key: c for c in loop.components}
     comp = by_key.get(name)
     if comp is None:
-        raise at.attr("name").error(f"names no component of the SSD (components: "
-                                    f"{', '.join(by_key)})", name)
+        raise at.error(f"names no component of the SSD (components: {', '.join(by_key)})",
+                       name)
     desc = descriptions[comp.source]
     if desc.model_identifier != SOURCE_FMU:
-        raise at.attr("name").error(f"component {name!r} is no {SOURCE_FMU} FMU "
-                                    f"({Path(comp.source).name})", name)
+        raise at.error(f"component {name!r} is no {SOURCE_FMU} FMU "
+                       f"({Path(comp.source).name})", name)
     values = {v.name: _start_value(v) for v in desc.variables.values()
               if v.causality == "parameter"}
     values.update({var: value for var, (value, _) in loop.parameters[name].items()})
@@ -1351,7 +1150,7 @@ def _signal_source(loop: _Loop, name: str, at: At,
                             f"{one_line(exc)}") from None
 
 
-def _restore_sources(loop: _Loop, note: _Note, descriptions: Mapping[str, FMUDescription]
+def _restore_sources(loop: _Loop, note: Note, descriptions: Mapping[str, FMUDescription]
                      ) -> dict[str, tuple[dict[str, Any], At]]:
     """Turn the SignalSource components the annotation names back into scenario sources.
 
@@ -1374,7 +1173,7 @@ def _restore_sources(loop: _Loop, note: _Note, descriptions: Mapping[str, FMUDes
     return found
 
 
-def _restore_held(loop: _Loop, note: _Note, descriptions: Mapping[str, FMUDescription]
+def _restore_held(loop: _Loop, note: Note, descriptions: Mapping[str, FMUDescription]
                   ) -> None:
     """Give the inputs the annotation's constant SignalSources hold their values again.
 
@@ -1385,8 +1184,8 @@ def _restore_held(loop: _Loop, note: _Note, descriptions: Mapping[str, FMUDescri
     for name, at in note.held.items():
         comp, spec = _signal_source(loop, name, at, descriptions)
         if spec["kind"] != "constant":
-            raise at.attr("name").error(f"holds an input, but its {SOURCE_FMU} is a "
-                                        f"{spec['kind']}, not a constant", name)
+            raise at.error(f"holds an input, but its {SOURCE_FMU} is a {spec['kind']}, "
+                           f"not a constant", name)
         _, place = loop.parameters[name].get("value", (None, comp.at))
         kept = []
         for start, end, scale, offset, link in loop.connections:
@@ -1406,17 +1205,17 @@ def _source_end(start: str, sources: Mapping[str, Any]) -> str:
     return name if name in sources else start
 
 
-def _apply_note_components(loop: _Loop, note: _Note) -> None:
+def _apply_note_components(loop: _Loop, note: Note) -> None:
     """Check the annotation's components; name the connections' ends by their ports.
 
     A port's signal is the port (its column, the name the metrics and the figure use), so
     a connection at a variable that a port names is written at the port.
     """
     keys = [c.key for c in loop.components]
-    for name in note.roles:
+    for name, at in note.components.items():
         if name not in keys:
-            raise note.places[f"fmus.{name}"].attr("name").error(
-                f"names no component of the SSD (components: {', '.join(keys)})", name)
+            raise at.error(f"names no component of the SSD (components: {', '.join(keys)})",
+                           name)
     port_of = {f"{comp}.{var}": f"{comp}.{port}" for comp, ports in note.ports.items()
                for port, (var, _) in ports.items()}
     loop.connections = [(port_of.get(start, start), port_of.get(end, end), scale, offset, at)
@@ -1534,7 +1333,7 @@ def _simulation_lines(structure: _Structure, step: float, step_from: str,
 
 
 def _component_lines(loop: _Loop, fmus: Mapping[str, Path], base: Path | None,
-                     note: _Note | None, origins: dict[str, tuple[str, str]]) -> list[str]:
+                     note: Note | None, origins: dict[str, tuple[str, str]]) -> list[str]:
     """Write one ``[fmus.NAME]`` table per component: FMU, role, ports, period, values."""
     lines: list[str] = []
     for comp in loop.components:
@@ -1568,7 +1367,7 @@ def _component_lines(loop: _Loop, fmus: Mapping[str, Path], base: Path | None,
     return lines
 
 
-def _note_lines(note: _Note, structure: _Structure,
+def _note_lines(note: Note, structure: _Structure,
                 origins: dict[str, tuple[str, str]]) -> list[str]:
     """Write the annotation's tables (``[metrics]``, ``[plot]`` ...), ``[cases.NAME]``."""
     lines: list[str] = []
