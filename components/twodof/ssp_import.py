@@ -49,17 +49,18 @@ step every FMU from the outputs of the previous exchange), ``role = "other"`` fo
 component, no metrics and the base case only (a comment at the top of the TOML says so).
 
 twodof's own annotation (``ssd:Annotations/ssc:Annotation type="org.twodof.scenario"`` of
-the SSD, written by :mod:`twodof.ssp`) gives back what the exported case said beyond its
-loop: the case (``[cases.NAME]`` with its description), the scenario's title, description
-and ``[plot]``, the ``[metrics]``, ``[analysis]``, ``paper``, ``record`` and
-``simulation.limits``, each component's ``role`` and ``ports``, and the scenario's sources:
-the SignalSource components it names become ``[sources.NAME]`` again, their shape read from
-the SSD's parameter values (:func:`twodof.ssp.source_spec`), so the reference is a source in
-the unit of the input it drives, as in the original run; an input the export held with a
-constant SignalSource gets its value as a parameter again. Its elements and attributes are
-checked for their form here (``twodof:Metrics/@band`` must be a number); what they mean is
-checked by the scenario loader and reported at the attribute it came from, in one line.
-The order stays ``jacobi``: the SSP's loop is run as the SSP tools run it.
+the SSD, which :mod:`twodof.ssp_annotation` writes for :mod:`twodof.ssp` and reads back)
+gives back what the exported case said beyond its loop: the case (``[cases.NAME]`` with its
+description), the scenario's title, description and ``[plot]``, the ``[metrics]``,
+``[analysis]``, ``paper``, ``record`` and ``simulation.limits``, each component's ``role``
+and ``ports``, and the scenario's sources: the SignalSource components it names become
+``[sources.NAME]`` again, their shape read from the SSD's parameter values
+(:func:`twodof.ssp.source_spec`), so the reference is a source in the unit of the input it
+drives, as in the original run; an input the export held with a constant SignalSource gets
+its value as a parameter again. Its elements and attributes are checked for their form as
+they are read (``twodof:Metrics/@band`` must be a number); what they mean is checked by the
+scenario loader and reported at the attribute it came from, in one line. The order stays
+``jacobi``: the SSP's loop is run as the SSP tools run it.
 
 Anything else in the SSD (signal dictionaries, components of other types, an Enumeration
 or Binary connector, a transformation other than linear, a connection to nothing, an
@@ -106,14 +107,9 @@ from twodof.cosim.fmu import FMUDescription, VariableInfo
 from twodof.cosim.units import UnitDimensionError, convert_units
 from twodof.errors import ConfigError, FMULoadError, TwodofError
 from twodof.safe_files import make_directory, write_text
-from twodof.scenario_keys import METRICS, PLOT, Section
-from twodof.ssp import (
-    CASE_ANNOTATION,
-    CASE_ANNOTATION_VERSION,
-    NAMESPACES,
-    SOURCE_FMU,
-    source_spec,
-)
+from twodof.ssp import SOURCE_FMU, source_spec
+from twodof.ssp_annotation import CASE_ANNOTATION, VOCABULARY, Note, read_annotations
+from twodof.ssp_xml import At, attributes, boolean, double, required
 from twodof.toml_text import toml_key, toml_string, toml_value
 
 __all__ = ["SSD_NAME", "SSP_SUFFIXES", "SspImport", "convert_ssp", "import_ssp", "load_ssp",
@@ -124,14 +120,6 @@ _log = logging.getLogger("twodof")
 SSD_NAME = "SystemStructure.ssd"
 #: file names the importer reads: an archive, or a bare system structure description
 SSP_SUFFIXES = (".ssp", ".ssd")
-_PREFIXES = {
-    "http://ssp-standard.org/SSP1/SystemStructureDescription": "ssd",
-    "http://ssp-standard.org/SSP1/SystemStructureCommon": "ssc",
-    "http://ssp-standard.org/SSP1/SystemStructureParameterValues": "ssv",
-    "http://ssp-standard.org/SSP1/SystemStructureParameterMapping": "ssm",
-    "http://ssp-standard.org/SSP1/SystemStructureSignalDictionary": "ssb",
-    NAMESPACES["twodof"]: "twodof",
-}
 _OSP = "com.opensimulationplatform"
 _OMS = "org.openmodelica"
 _FMU_TYPE = "application/x-fmu-sharedlibrary"
@@ -139,13 +127,12 @@ _BASE = ("id", "description")
 _TOP_META = ("author", "fileversion", "copyright", "license", "generationTool",
              "generationDateAndTime")
 _VALUE_TYPES = ("Real", "Integer", "Boolean", "String")
-_DOUBLE_RE = re.compile(r"[+-]?(\d+(\.\d*)?|\.\d+)([eE][+-]?\d+)?|[+-]?INF|NaN")
 _INT_RE = re.compile(r"[+-]?\d+")
 _INT32 = (-(2**31), 2**31 - 1)
 _NAME_CHAR_RE = re.compile(r"[^A-Za-z0-9_-]")
-#: elements without a name, told apart in messages by their position (``ssd:Connection[2]``)
-_COUNTED = ("ssd:Connection", "ssv:Parameter", "ssm:MappingEntry", "twodof:Record",
-            "twodof:Limit", "twodof:Paper", "twodof:Unit")
+# the SSD's elements as checks and messages name them: by SSP's and the annotation's prefixes
+_tag, _children = VOCABULARY.tag, VOCABULARY.children
+_annotations = VOCABULARY.annotations
 
 #: a connector: ("c", component path, name) or ("s", system path, name)
 _Node = tuple[str, tuple[str, ...], str]
@@ -153,35 +140,13 @@ _Node = tuple[str, tuple[str, ...], str]
 
 # -- what an SSD says ----------------------------------------------------------------------
 
-@dataclass(frozen=True)
-class _At:
-    """Where something was written: the file as shown in messages and the element path."""
-
-    file: str
-    where: str
-
-    def error(self, reason: str, value: Any = None) -> ConfigError:
-        """Return a one-line ConfigError at this place."""
-        if value is None:
-            return ConfigError(reason, key=self.where or None, file=self.file)
-        return ConfigError(reason, key=self.where or None, value=value, file=self.file)
-
-    def child(self, label: str) -> _At:
-        """Return the place of a child element."""
-        return _At(self.file, f"{self.where}/{label}" if self.where else label)
-
-    def attr(self, name: str) -> _At:
-        """Return the place of one of the element's attributes (``.../@stepSize``)."""
-        return self.child(f"@{name}")
-
-
 @dataclass
 class _Connector:
     name: str
     kind: str
     type: str | None
     unit: str | None
-    at: _At
+    at: At
 
 
 @dataclass
@@ -192,7 +157,7 @@ class _Value:
     type: str  # Real, Integer, Boolean, String
     value: Any
     unit: str | None
-    at: _At
+    at: At
 
 
 @dataclass
@@ -200,10 +165,10 @@ class _Component:
     name: str
     path: tuple[str, ...]  # system names from the root, then the component's
     source: str  # archive member
-    at: _At
+    at: At
     connectors: dict[str, _Connector] = field(default_factory=dict)
     values: list[_Value] = field(default_factory=list)
-    hint: tuple[float, _At] | None = None
+    hint: tuple[float, At] | None = None
     key: str = ""
 
 
@@ -215,51 +180,22 @@ class _Link:
     offset: float
     transformed: bool
     suppress: bool
-    at: _At
+    at: At
 
 
 @dataclass
 class _System:
     name: str
     path: tuple[str, ...]
-    at: _At
+    at: At
     connectors: dict[str, _Connector] = field(default_factory=dict)
     components: dict[str, _Component] = field(default_factory=dict)
     systems: dict[str, _System] = field(default_factory=dict)
     links: list[_Link] = field(default_factory=list)
     values: list[_Value] = field(default_factory=list)
-    step: tuple[float, _At] | None = None
+    step: tuple[float, At] | None = None
     description: str = ""
     order: list[str] = field(default_factory=list)  # element names as the SSD lists them
-
-
-@dataclass
-class _Note:
-    """What twodof's own annotation (``org.twodof.scenario``) says beyond the loop.
-
-    Every value is kept with its place, so that a check of the scenario made from it
-    reports the annotation's attribute. ``tables`` holds the scenario tables it gives by
-    their key (``metrics``, ``analysis``, ``paper``, ``plot``, ``plot.units``; top-level
-    ``title``, ``description`` under ``""``).
-    """
-
-    at: _At
-    case: str = "base"
-    description: tuple[str, _At] | None = None  # the case's own
-    roles: dict[str, tuple[str, _At]] = field(default_factory=dict)
-    ports: dict[str, dict[str, tuple[str, _At]]] = field(default_factory=dict)
-    sources: dict[str, _At] = field(default_factory=dict)
-    held: dict[str, _At] = field(default_factory=dict)  # constants of undriven inputs
-    record: list[tuple[str, _At]] = field(default_factory=list)
-    limits: dict[str, tuple[float, _At]] = field(default_factory=dict)
-    tables: dict[str, dict[str, tuple[Any, _At]]] = field(default_factory=dict)
-    places: dict[str, _At] = field(default_factory=dict)  # table -> its element
-
-    def put(self, table: str, key: str, value: Any, at: _At) -> None:
-        """Set ``key`` of scenario table ``table``; refuse a second value for it."""
-        if key in self.tables.setdefault(table, {}):
-            raise at.error(f"a second value for {f'{table}.' if table else ''}{key}")
-        self.tables[table][key] = (value, at)
 
 
 @dataclass
@@ -269,9 +205,9 @@ class _Structure:
     root: _System
     start: float
     stop: float
-    at_experiment: _At
-    step: tuple[float, _At] | None
-    note: _Note | None = None
+    at_experiment: At
+    step: tuple[float, At] | None
+    note: Note | None = None
 
 
 # -- the archive or directory ---------------------------------------------------------------
@@ -352,7 +288,7 @@ class _Package:
             return str(self.base / member)
         return f"{self.path}: {member}"
 
-    def member(self, uri: str, at: _At, what: str) -> str:
+    def member(self, uri: str, at: At, what: str) -> str:
         """Return the member a relative URI of the SSD names (``resources/PD.fmu``)."""
         text = urllib.parse.unquote(uri.strip())
         scheme = urllib.parse.urlsplit(text).scheme
@@ -426,24 +362,9 @@ def _normal(name: str) -> str:
 
 # -- reading XML ----------------------------------------------------------------------------
 
-def _tag(element: ET.Element) -> str:
-    """``ssd:System`` for an element of an SSP namespace, else the local name."""
-    tag = element.tag if isinstance(element.tag, str) else ""
-    if tag.startswith("{"):
-        uri, _, local = tag[1:].partition("}")
-        prefix = _PREFIXES.get(uri)
-        return f"{prefix}:{local}" if prefix else f"{local} (namespace {uri})"
-    return tag
-
-
 def _local(element: ET.Element) -> str:
     tag = element.tag if isinstance(element.tag, str) else ""
     return tag.rpartition("}")[2]
-
-
-def _label(element: ET.Element) -> str:
-    name = element.get("name")
-    return f"{_tag(element)} {name!r}" if name is not None else _tag(element)
 
 
 def _parse(data: bytes, shown: str) -> ET.Element:
@@ -455,60 +376,7 @@ def _parse(data: bytes, shown: str) -> ET.Element:
         raise ConfigError(f"cannot read the XML: {one_line(exc)}", file=shown) from None
 
 
-def _attributes(element: ET.Element, at: _At, allowed: Sequence[str]) -> Mapping[str, str]:
-    """Return the element's attributes; refuse one SSP 1.0 does not define for it.
-
-    Attributes of other namespaces are extensions and are ignored.
-    """
-    for name in element.attrib:
-        if not name.startswith("{") and name not in allowed:
-            raise at.error(f"attribute {name!r} not supported")
-    return element.attrib
-
-
-def _children(element: ET.Element, at: _At, read: Sequence[str],
-              ignored: Sequence[str] = ()) -> Iterator[tuple[str, ET.Element, _At]]:
-    """Yield the children to read, with their places; refuse any unknown one."""
-    counts: dict[str, int] = {}
-    for child in element:
-        if not isinstance(child.tag, str):  # a comment or processing instruction
-            continue
-        tag = _tag(child)
-        counts[tag] = counts.get(tag, 0) + 1
-        label = _label(child) if child.get("name") is not None or tag not in _COUNTED \
-            else f"{tag}[{counts[tag]}]"
-        place = at.child(label)
-        if tag in ignored:
-            continue
-        if tag not in read:
-            raise place.error("not supported")
-        yield tag, child, place
-
-
-def _required(attrs: Mapping[str, str], name: str, at: _At) -> str:
-    value = attrs.get(name)
-    if value is None or not value.strip():
-        raise at.error(f"attribute {name!r} is required")
-    return value
-
-
-def _double(text: str, at: _At, what: str) -> float:
-    """Read attribute ``what`` of the element at ``at`` as an ``xs:double``."""
-    text = text.strip()
-    if not _DOUBLE_RE.fullmatch(text):
-        raise at.attr(what).error("must be a number (xs:double)", text)
-    return float(text.replace("INF", "inf"))
-
-
-def _boolean(text: str, at: _At, what: str) -> bool:
-    """Read attribute ``what`` of the element at ``at`` as an ``xs:boolean``."""
-    text = text.strip()
-    if text not in ("true", "false", "1", "0"):
-        raise at.attr(what).error("must be true or false", text)
-    return text in ("true", "1")
-
-
-def _integer(text: str, at: _At, what: str) -> int:
+def _integer(text: str, at: At, what: str) -> int:
     """Read attribute ``what`` of the element at ``at`` as an ``xs:int``."""
     text = text.strip()
     if not _INT_RE.fullmatch(text) or not _INT32[0] <= int(text) <= _INT32[1]:
@@ -516,22 +384,14 @@ def _integer(text: str, at: _At, what: str) -> int:
     return int(text)
 
 
-def _transformation(element: ET.Element, at: _At) -> tuple[float, float]:
+def _transformation(element: ET.Element, at: At) -> tuple[float, float]:
     """``(factor, offset)`` of an ``ssc:LinearTransformation``."""
-    attrs = _attributes(element, at, ("factor", "offset"))
-    factor = _double(attrs.get("factor", "1.0"), at, "factor")
-    offset = _double(attrs.get("offset", "0.0"), at, "offset")
+    attrs = attributes(element, at, ("factor", "offset"))
+    factor = double(attrs.get("factor", "1.0"), at, "factor")
+    offset = double(attrs.get("offset", "0.0"), at, "offset")
     if not (math.isfinite(factor) and math.isfinite(offset)):
         raise at.error("factor and offset must be finite", (factor, offset))
     return factor, offset
-
-
-def _annotations(element: ET.Element, at: _At) -> Iterator[tuple[str, ET.Element, _At]]:
-    """Yield ``(type, annotation, place)`` of each ``ssc:Annotation``."""
-    for _, note, place in _children(element, at, ("ssc:Annotation",)):
-        attrs = _attributes(note, place, ("type",))
-        kind = _required(attrs, "type", place)
-        yield kind, note, _At(place.file, f"{place.where} {kind!r}")
 
 
 # -- reading the SSD ------------------------------------------------------------------------
@@ -542,18 +402,18 @@ class _Reader:
     def __init__(self, package: _Package):
         self.package = package
 
-    def document(self, member: str, root_tag: str) -> tuple[ET.Element, _At]:
+    def document(self, member: str, root_tag: str) -> tuple[ET.Element, At]:
         shown = self.package.shown(member)
         root = _parse(self.package.read(member), shown)
-        at = _At(shown, "")
+        at = At(shown, "")
         if _tag(root) != root_tag:
             raise at.error(f"the document is {_tag(root) or 'empty'}, not {root_tag}")
         return root, at
 
     def structure(self) -> _Structure:
         root, at = self.document(self.package.ssd, "ssd:SystemStructureDescription")
-        attrs = _attributes(root, at, ("version", "name", *_BASE, *_TOP_META))
-        version = _required(attrs, "version", at)
+        attrs = attributes(root, at, ("version", "name", *_BASE, *_TOP_META))
+        version = required(attrs, "version", at)
         if version.strip() != "1.0":
             raise at.attr("version").error("not supported (twodof reads SSP 1.0)", version)
         system: _System | None = None
@@ -568,7 +428,7 @@ class _Reader:
                 start, stop, step = self.experiment(child, place)
                 at_experiment = place
             elif tag == "ssd:Annotations":
-                note = _NoteReader().annotations(child, place)
+                note = read_annotations(child, place)
         if system is None:
             raise at.error("no ssd:System")
         if stop is None:
@@ -577,11 +437,11 @@ class _Reader:
         return _Structure(attrs.get("name", ""), system.description, system, start, stop,
                           at_experiment, step, note)
 
-    def experiment(self, element: ET.Element, at: _At
-                   ) -> tuple[float, float | None, tuple[float, _At] | None]:
-        attrs = _attributes(element, at, ("startTime", "stopTime"))
-        start = _double(attrs.get("startTime", "0"), at, "startTime")
-        stop = _double(attrs["stopTime"], at, "stopTime") if "stopTime" in attrs else None
+    def experiment(self, element: ET.Element, at: At
+                   ) -> tuple[float, float | None, tuple[float, At] | None]:
+        attrs = attributes(element, at, ("startTime", "stopTime"))
+        start = double(attrs.get("startTime", "0"), at, "startTime")
+        stop = double(attrs["stopTime"], at, "stopTime") if "stopTime" in attrs else None
         step = None
         for _, child, place in _children(element, at, ("ssd:Annotations",)):
             for kind, note, where in _annotations(child, place):
@@ -589,7 +449,7 @@ class _Reader:
                     step = self.osp_algorithm(note, where)
         return start, stop, step
 
-    def osp_algorithm(self, note: ET.Element, at: _At) -> tuple[float, _At] | None:
+    def osp_algorithm(self, note: ET.Element, at: At) -> tuple[float, At] | None:
         """``osp:Algorithm/osp:FixedStepAlgorithm baseStepSize``, as libcosim reads it."""
         step = None
         for child in note:
@@ -601,16 +461,16 @@ class _Reader:
                 where = place.child(f"osp:{_local(algorithm)}")
                 if _local(algorithm) != "FixedStepAlgorithm":
                     raise where.error("not supported (twodof steps with a fixed step)")
-                attrs = _attributes(algorithm, where, ("baseStepSize", "numWorkerThreads"))
-                value = _double(_required(attrs, "baseStepSize", where), where, "baseStepSize")
+                attrs = attributes(algorithm, where, ("baseStepSize", "numWorkerThreads"))
+                value = double(required(attrs, "baseStepSize", where), where, "baseStepSize")
                 step = (value, where.attr("baseStepSize"))
         return step
 
-    def system(self, element: ET.Element, at: _At, parent: tuple[str, ...]) -> _System:
-        attrs = _attributes(element, at, ("name", *_BASE))
-        system = _System(_required(attrs, "name", at), (*parent, attrs["name"]), at,
+    def system(self, element: ET.Element, at: At, parent: tuple[str, ...]) -> _System:
+        attrs = attributes(element, at, ("name", *_BASE))
+        system = _System(required(attrs, "name", at), (*parent, attrs["name"]), at,
                          description=" ".join(attrs.get("description", "").split()))
-        links: list[tuple[ET.Element, _At]] = []
+        links: list[tuple[ET.Element, At]] = []
         for tag, child, place in _children(
                 element, at, ("ssd:Connectors", "ssd:Elements", "ssd:Connections",
                               "ssd:ParameterBindings", "ssd:Annotations"),
@@ -629,7 +489,7 @@ class _Reader:
         system.links = [self.link(c, p, system) for c, p in links]
         return system
 
-    def oms_step(self, element: ET.Element, at: _At) -> tuple[float, _At] | None:
+    def oms_step(self, element: ET.Element, at: At) -> tuple[float, At] | None:
         """OMSimulator's fixed step of a system (``oms:FixedStepMaster stepSize``).
 
         Names from OpenModelica/OMSimulator ``schema/oms.xsd`` and
@@ -655,16 +515,16 @@ class _Reader:
                                              "Model Exchange FMUs; twodof runs "
                                              "co-simulation FMUs with a fixed step)")
                         if _local(solver) == "FixedStepMaster":
-                            text = _required(solver.attrib, "stepSize", spot)
-                            step = (_double(text, spot, "stepSize"), spot.attr("stepSize"))
+                            text = required(solver.attrib, "stepSize", spot)
+                            step = (double(text, spot, "stepSize"), spot.attr("stepSize"))
         return step
 
-    def connectors(self, element: ET.Element, at: _At) -> dict[str, _Connector]:
+    def connectors(self, element: ET.Element, at: At) -> dict[str, _Connector]:
         found: dict[str, _Connector] = {}
         for _, child, place in _children(element, at, ("ssd:Connector",)):
-            attrs = _attributes(child, place, ("name", "kind", *_BASE))
-            name = _required(attrs, "name", place)
-            kind = _required(attrs, "kind", place)
+            attrs = attributes(child, place, ("name", "kind", *_BASE))
+            name = required(attrs, "name", place)
+            kind = required(attrs, "kind", place)
             if kind not in ("input", "output", "parameter"):
                 raise place.attr("kind").error("not supported (twodof connects inputs, "
                                                "outputs and parameters)", kind)
@@ -674,19 +534,19 @@ class _Reader:
         return found
 
     @staticmethod
-    def connector_type(element: ET.Element, at: _At) -> tuple[str | None, str | None]:
+    def connector_type(element: ET.Element, at: At) -> tuple[str | None, str | None]:
         kind, unit = None, None
         types = tuple(f"ssc:{t}" for t in _VALUE_TYPES)
         for tag, child, place in _children(element, at, (*types, "ssd:Annotations"),
                                            ignored=("ssd:ConnectorGeometry",)):
             if tag in types:
-                attrs = _attributes(child, place, ("unit",) if tag == "ssc:Real" else ())
+                attrs = attributes(child, place, ("unit",) if tag == "ssc:Real" else ())
                 kind, unit = tag.removeprefix("ssc:"), attrs.get("unit")
         return kind, unit
 
-    def elements(self, element: ET.Element, at: _At, system: _System) -> None:
+    def elements(self, element: ET.Element, at: At, system: _System) -> None:
         for tag, child, place in _children(element, at, ("ssd:Component", "ssd:System")):
-            name = _required(child.attrib, "name", place)
+            name = required(child.attrib, "name", place)
             if name in system.components or name in system.systems:
                 raise place.error("a second element of this name in the system")
             if tag == "ssd:System":
@@ -695,8 +555,8 @@ class _Reader:
                 system.components[name] = self.component(child, place, system.path)
             system.order.append(name)
 
-    def component(self, element: ET.Element, at: _At, parent: tuple[str, ...]) -> _Component:
-        attrs = _attributes(element, at, ("name", "type", "source", "implementation", *_BASE))
+    def component(self, element: ET.Element, at: At, parent: tuple[str, ...]) -> _Component:
+        attrs = attributes(element, at, ("name", "type", "source", "implementation", *_BASE))
         kind = attrs.get("type", _FMU_TYPE)
         if kind != _FMU_TYPE:
             raise at.attr("type").error(f"not supported (twodof runs {_FMU_TYPE} components)",
@@ -705,7 +565,7 @@ class _Reader:
         if implementation not in ("any", "CoSimulation"):
             raise at.attr("implementation").error("not supported (twodof runs co-simulation "
                                                   "FMUs)", implementation)
-        source = self.package.member(_required(attrs, "source", at), at, "source")
+        source = self.package.member(required(attrs, "source", at), at, "source")
         component = _Component(attrs["name"], (*parent, attrs["name"]), source, at)
         for tag, child, place in _children(
                 element, at, ("ssd:Connectors", "ssd:ParameterBindings", "ssd:Annotations"),
@@ -719,7 +579,7 @@ class _Reader:
         return component
 
     @staticmethod
-    def step_hint(element: ET.Element, at: _At) -> tuple[float, _At] | None:
+    def step_hint(element: ET.Element, at: At) -> tuple[float, At] | None:
         """Read a component's ``osp:StepSizeHint value`` (its period) [s]."""
         hint = None
         for kind, note, where in _annotations(element, at):
@@ -730,17 +590,17 @@ class _Reader:
                 if _local(child) != "StepSizeHint":
                     raise place.error("not supported (a component's OSP annotation holds "
                                       "osp:StepSizeHint)")
-                text = _required(_attributes(child, place, ("value",)), "value", place)
-                hint = (_double(text, place, "value"), place.attr("value"))
+                text = required(attributes(child, place, ("value",)), "value", place)
+                hint = (double(text, place, "value"), place.attr("value"))
         return hint
 
-    def link(self, element: ET.Element, at: _At, system: _System) -> _Link:
-        attrs = _attributes(element, at, ("startElement", "startConnector", "endElement",
+    def link(self, element: ET.Element, at: At, system: _System) -> _Link:
+        attrs = attributes(element, at, ("startElement", "startConnector", "endElement",
                                           "endConnector", "suppressUnitConversion", *_BASE))
         start = self.end(system, attrs.get("startElement"),
-                         _required(attrs, "startConnector", at), at, "start")
+                         required(attrs, "startConnector", at), at, "start")
         end = self.end(system, attrs.get("endElement"),
-                       _required(attrs, "endConnector", at), at, "end")
+                       required(attrs, "endConnector", at), at, "end")
         factor, offset, transformed = 1.0, 0.0, False
         for tag, child, place in _children(element, at, (
                 "ssc:LinearTransformation", "ssd:Annotations"),
@@ -748,12 +608,12 @@ class _Reader:
             if tag == "ssc:LinearTransformation":
                 factor, offset = _transformation(child, place)
                 transformed = True
-        suppress = _boolean(attrs.get("suppressUnitConversion", "false"), at,
+        suppress = boolean(attrs.get("suppressUnitConversion", "false"), at,
                             "suppressUnitConversion")
         return _Link(start, end, factor, offset, transformed, suppress, at)
 
     @staticmethod
-    def end(system: _System, element: str | None, connector: str, at: _At,
+    def end(system: _System, element: str | None, connector: str, at: At,
             which: str) -> _Node:
         """Resolve one end of a connection to a node; check its kind."""
         if not element:  # the system's own connector
@@ -786,14 +646,14 @@ class _Reader:
 
     # -- parameter values ------------------------------------------------------------------
 
-    def bindings(self, element: ET.Element, at: _At) -> list[_Value]:
+    def bindings(self, element: ET.Element, at: At) -> list[_Value]:
         values: list[_Value] = []
         for _, child, place in _children(element, at, ("ssd:ParameterBinding",)):
             values += self.binding(child, place)
         return values
 
-    def binding(self, element: ET.Element, at: _At) -> list[_Value]:
-        attrs = _attributes(element, at, ("type", "source", "sourceBase", "prefix", *_BASE))
+    def binding(self, element: ET.Element, at: At) -> list[_Value]:
+        attrs = attributes(element, at, ("type", "source", "sourceBase", "prefix", *_BASE))
         kind = attrs.get("type", "application/x-ssp-parameter-set")
         if kind != "application/x-ssp-parameter-set":
             raise at.attr("type").error("not supported (twodof reads SSV parameter sets)",
@@ -802,7 +662,7 @@ class _Reader:
             raise at.attr("sourceBase").error("not supported (twodof resolves sources "
                                               "against the SSD)", attrs["sourceBase"])
         raw: list[_Value] | None = None
-        mapping: dict[str, list[tuple[str, float, float, bool, _At]]] = {}
+        mapping: dict[str, list[tuple[str, float, float, bool, At]]] = {}
         if "source" in attrs:
             member = self.package.member(attrs["source"], at, "source")
             root, place = self.document(member, "ssv:ParameterSet")
@@ -822,7 +682,7 @@ class _Reader:
 
     @staticmethod
     def mapped(values: list[_Value], mapping: Mapping[str, list[tuple[str, float, float,
-                                                                       bool, _At]]]
+                                                                       bool, At]]]
                ) -> Iterator[_Value]:
         """Rename and transform values by the mapping; names it does not mention stay."""
         for value in values:
@@ -837,7 +697,7 @@ class _Reader:
                 number = factor * value.value + offset if transformed else value.value
                 yield replace(value, name=target, value=number)
 
-    def inline_values(self, element: ET.Element, at: _At) -> list[_Value]:
+    def inline_values(self, element: ET.Element, at: At) -> list[_Value]:
         values = None
         for _, child, place in _children(element, at, ("ssv:ParameterSet",)):
             if values is not None:
@@ -847,9 +707,9 @@ class _Reader:
             raise at.error("no ssv:ParameterSet")
         return values
 
-    def parameter_set(self, element: ET.Element, at: _At) -> list[_Value]:
-        attrs = _attributes(element, at, ("version", "name", *_BASE, *_TOP_META))
-        version = _required(attrs, "version", at)
+    def parameter_set(self, element: ET.Element, at: At) -> list[_Value]:
+        attrs = attributes(element, at, ("version", "name", *_BASE, *_TOP_META))
+        version = required(attrs, "version", at)
         if not re.fullmatch(r"1[.][0-9]+(-.*)?", version.strip()):
             raise at.attr("version").error("not supported (twodof reads SSV 1.x)", version)
         values: list[_Value] = []
@@ -861,9 +721,9 @@ class _Reader:
         return values
 
     @staticmethod
-    def parameter(element: ET.Element, at: _At) -> _Value:
-        attrs = _attributes(element, at, ("name", *_BASE))
-        name = _required(attrs, "name", at)
+    def parameter(element: ET.Element, at: At) -> _Value:
+        attrs = attributes(element, at, ("name", *_BASE))
+        name = required(attrs, "name", at)
         found: _Value | None = None
         for tag, child, place in _children(element, at, (
                 "ssv:Real", "ssv:Integer", "ssv:Boolean", "ssv:String", "ssv:Enumeration"),
@@ -875,9 +735,9 @@ class _Reader:
             raise at.error("no value (ssv:Real, ssv:Integer, ssv:Boolean or ssv:String)")
         return found
 
-    def mapping(self, element: ET.Element, at: _At
-                ) -> dict[str, list[tuple[str, float, float, bool, _At]]]:
-        attrs = _attributes(element, at, ("type", "source", "sourceBase", *_BASE))
+    def mapping(self, element: ET.Element, at: At
+                ) -> dict[str, list[tuple[str, float, float, bool, At]]]:
+        attrs = attributes(element, at, ("type", "source", "sourceBase", *_BASE))
         kind = attrs.get("type", "application/x-ssp-parameter-mapping")
         if kind != "application/x-ssp-parameter-mapping":
             raise at.attr("type").error("not supported (twodof reads SSM parameter "
@@ -897,20 +757,20 @@ class _Reader:
         return found
 
     @staticmethod
-    def mapping_entries(element: ET.Element, at: _At
-                        ) -> dict[str, list[tuple[str, float, float, bool, _At]]]:
-        attrs = _attributes(element, at, ("version", *_BASE, *_TOP_META))
-        version = _required(attrs, "version", at)
+    def mapping_entries(element: ET.Element, at: At
+                        ) -> dict[str, list[tuple[str, float, float, bool, At]]]:
+        attrs = attributes(element, at, ("version", *_BASE, *_TOP_META))
+        version = required(attrs, "version", at)
         if not re.fullmatch(r"1[.][0-9]+(-.*)?", version.strip()):
             raise at.attr("version").error("not supported (twodof reads SSM 1.x)", version)
-        entries: dict[str, list[tuple[str, float, float, bool, _At]]] = {}
+        entries: dict[str, list[tuple[str, float, float, bool, At]]] = {}
         for _, child, place in _children(element, at, ("ssm:MappingEntry",),
                                          ignored=("ssm:Annotations",)):
-            entry = _attributes(child, place, ("source", "target", "suppressUnitConversion",
+            entry = attributes(child, place, ("source", "target", "suppressUnitConversion",
                                                *_BASE))
-            source = _required(entry, "source", place)
-            target = _required(entry, "target", place)
-            _boolean(entry.get("suppressUnitConversion", "false"), place,
+            source = required(entry, "source", place)
+            target = required(entry, "target", place)
+            boolean(entry.get("suppressUnitConversion", "false"), place,
                      "suppressUnitConversion")
             factor, offset, transformed = 1.0, 0.0, False
             for _, note, spot in _children(child, place, ("ssc:LinearTransformation",),
@@ -921,197 +781,26 @@ class _Reader:
         return entries
 
 
-def _value(name: str, tag: str, element: ET.Element, at: _At) -> _Value:
+def _value(name: str, tag: str, element: ET.Element, at: At) -> _Value:
     """One ``ssv:Real`` (etc.) value as a Python value."""
     kind = tag.removeprefix("ssv:")
-    attrs = _attributes(element, at, ("value", "unit") if kind == "Real" else
+    attrs = attributes(element, at, ("value", "unit") if kind == "Real" else
                         ("value", "name") if kind == "Enumeration" else ("value",))
     if "value" not in attrs:
         raise at.error("attribute 'value' is required")
     text = attrs["value"]
     if kind == "Real":
-        return _Value(name, kind, _double(text, at, "value"), attrs.get("unit"), at)
+        return _Value(name, kind, double(text, at, "value"), attrs.get("unit"), at)
     if kind == "Integer":
         return _Value(name, kind, _integer(text, at, "value"), None, at)
     if kind == "Boolean":
-        return _Value(name, kind, _boolean(text, at, "value"), None, at)
+        return _Value(name, kind, boolean(text, at, "value"), None, at)
     if kind == "String":
         return _Value(name, kind, text, None, at)
     if _INT_RE.fullmatch(text.strip()):  # an enumeration value that is plainly an integer
         return _Value(name, "Integer", _integer(text, at, "value"), None, at)
     raise at.attr("value").error("an Enumeration value by name is not supported (give the "
                                  "item's integer value as ssv:Integer)", text)
-
-
-# -- twodof's own annotation -----------------------------------------------------------------
-
-#: the TOML types of scenario keys (scenario_keys) that an attribute can hold
-_ATTRIBUTE_TYPES = ("string", "float", "boolean", "array of floats")
-
-
-class _NoteReader:
-    """Reads twodof's annotation of an SSD (:func:`twodof.ssp._case_annotation` writes it).
-
-    Each element and attribute is checked for its form here (known names, numbers,
-    booleans); what the values mean is checked by the scenario loader, which reports the
-    attribute it came from.
-    """
-
-    def annotations(self, element: ET.Element, at: _At) -> _Note | None:
-        """Return the annotation of type ``org.twodof.scenario`` (None: there is none)."""
-        found = None
-        for kind, note, where in _annotations(element, at):
-            if kind != CASE_ANNOTATION:
-                continue  # another tool's: ignored, as SSP says
-            if found is not None:
-                raise where.error(f"a second {CASE_ANNOTATION} annotation")
-            found = self.scenario(note, where)
-        return found
-
-    def scenario(self, note: ET.Element, at: _At) -> _Note:
-        tops = list(_children(note, at, ("twodof:Scenario",)))
-        if len(tops) != 1:
-            raise at.error("must hold one twodof:Scenario element")
-        _, top, place = tops[0]
-        attrs = _attributes(top, place, ("version", "title", "description"))
-        version = _required(attrs, "version", place)
-        if version.strip() != CASE_ANNOTATION_VERSION:
-            raise place.attr("version").error(
-                f"not supported (twodof reads version {CASE_ANNOTATION_VERSION})", version)
-        found = _Note(place)
-        for key in ("title", "description"):
-            if key in attrs:
-                found.put("", key, attrs[key], place.attr(key))
-        cases = 0
-        for tag, child, spot in _children(top, place, ("twodof:Case", "twodof:Plot")):
-            if tag == "twodof:Case":
-                cases += 1
-                if cases > 1:
-                    raise spot.error("a second twodof:Case (an SSP holds one case)")
-                self.case(child, spot, found)
-            else:
-                self.plot(child, spot, found)
-        if not cases:
-            raise place.error("no twodof:Case")
-        return found
-
-    def case(self, element: ET.Element, at: _At, found: _Note) -> None:
-        attrs = _attributes(element, at, ("name", "description"))
-        found.case = _required(attrs, "name", at)
-        found.places["cases"] = at
-        if "description" in attrs:
-            found.description = (attrs["description"], at.attr("description"))
-        read = {"twodof:Component": self.component, "twodof:Source": self.source,
-                "twodof:Held": self.held, "twodof:Record": self.record, "twodof:Limit": self.limit,
-                "twodof:Metrics": self.metrics, "twodof:Analysis": self.analysis,
-                "twodof:Paper": self.paper}
-        for tag, child, place in _children(element, at, tuple(read)):
-            read[tag](child, place, found)
-
-    @staticmethod
-    def component(element: ET.Element, at: _At, found: _Note) -> None:
-        attrs = _attributes(element, at, ("name", "role"))
-        name = _required(attrs, "name", at)
-        if name in found.roles:
-            raise at.error("a second twodof:Component of this name")
-        found.roles[name] = (_required(attrs, "role", at), at.attr("role"))
-        found.places[f"fmus.{name}"] = at
-        ports = found.ports.setdefault(name, {})
-        for _, child, place in _children(element, at, ("twodof:Port",)):
-            port = _attributes(child, place, ("name", "variable"))
-            ports[_required(port, "name", place)] = (_required(port, "variable", place),
-                                                     place.attr("variable"))
-
-    @staticmethod
-    def source(element: ET.Element, at: _At, found: _Note) -> None:
-        name = _required(_attributes(element, at, ("name",)), "name", at)
-        if name in found.sources or name in found.held:
-            raise at.error("a second twodof:Source or twodof:Held of this name")
-        found.sources[name] = at
-
-    @staticmethod
-    def held(element: ET.Element, at: _At, found: _Note) -> None:
-        name = _required(_attributes(element, at, ("name",)), "name", at)
-        if name in found.held or name in found.sources:
-            raise at.error("a second twodof:Source or twodof:Held of this name")
-        found.held[name] = at
-
-    @staticmethod
-    def record(element: ET.Element, at: _At, found: _Note) -> None:
-        signal = _required(_attributes(element, at, ("signal",)), "signal", at)
-        found.record.append((signal, at.attr("signal")))
-
-    @staticmethod
-    def limit(element: ET.Element, at: _At, found: _Note) -> None:
-        attrs = _attributes(element, at, ("signal", "bound"))
-        signal = _required(attrs, "signal", at)
-        if signal in found.limits:
-            raise at.error("a second twodof:Limit of this signal")
-        bound = _double(_required(attrs, "bound", at), at, "bound")
-        found.limits[signal] = (bound, at.attr("bound"))
-
-    def metrics(self, element: ET.Element, at: _At, found: _Note) -> None:
-        if "metrics" in found.tables:
-            raise at.error("a second twodof:Metrics")
-        found.tables["metrics"] = self.keys(element, at, METRICS)
-        found.places["metrics"] = at
-        _children_none(element, at)
-
-    @staticmethod
-    def analysis(element: ET.Element, at: _At, found: _Note) -> None:
-        kind = _required(_attributes(element, at, ("kind",)), "kind", at)
-        found.put("analysis", "kind", kind, at.attr("kind"))
-        found.places["analysis"] = at
-
-    @staticmethod
-    def paper(element: ET.Element, at: _At, found: _Note) -> None:
-        attrs = _attributes(element, at, ("metric", "value"))
-        metric = _required(attrs, "metric", at)
-        found.put("paper", metric, _double(_required(attrs, "value", at), at, "value"),
-                  at.attr("value"))
-
-    def plot(self, element: ET.Element, at: _At, found: _Note) -> None:
-        if "plot" in found.tables:
-            raise at.error("a second twodof:Plot")
-        found.tables["plot"] = self.keys(element, at, PLOT)
-        found.places["plot"] = at
-        signals = []
-        for tag, child, place in _children(element, at, ("twodof:Signal", "twodof:Unit")):
-            if tag == "twodof:Signal":
-                signals.append(_required(_attributes(child, place, ("name",)), "name", place))
-            else:
-                attrs = _attributes(child, place, ("signal", "unit"))
-                found.put("plot.units", _required(attrs, "signal", place),
-                          _required(attrs, "unit", place), place.attr("unit"))
-        if signals:
-            found.put("plot", "components", signals, at)
-
-    @staticmethod
-    def keys(element: ET.Element, at: _At, section: Section) -> dict[str, tuple[Any, _At]]:
-        """Read a scenario table's keys written as attributes, typed as the keys are."""
-        names = [k.name for k in section.keys if k.type in _ATTRIBUTE_TYPES]
-        values: dict[str, tuple[Any, _At]] = {}
-        for name, text in _attributes(element, at, names).items():
-            if name.startswith("{"):
-                continue
-            kind = section.key(name).type
-            place = at.attr(name)
-            if kind == "float":
-                value: Any = _double(text, at, name)
-            elif kind == "boolean":
-                value = _boolean(text, at, name)
-            elif kind == "array of floats":
-                value = [_double(part, at, name) for part in text.split()]
-            else:
-                value = text
-            values[name] = (value, place)
-        return values
-
-
-def _children_none(element: ET.Element, at: _At) -> None:
-    """Refuse any child element (the element says everything in its attributes)."""
-    for _ in _children(element, at, ()):
-        pass
 
 
 # -- flattening into a loop -----------------------------------------------------------------
@@ -1168,9 +857,9 @@ class _Loop:
     """The flattened loop, ready to be written as TOML."""
 
     components: list[_Component]
-    parameters: dict[str, dict[str, tuple[Any, _At]]]
-    connections: list[tuple[str, str, float | None, float, _At]]
-    periods: dict[str, tuple[float, _At]]
+    parameters: dict[str, dict[str, tuple[Any, At]]]
+    connections: list[tuple[str, str, float | None, float, At]]
+    periods: dict[str, tuple[float, At]]
     ignored: list[str]
 
 
@@ -1227,7 +916,7 @@ class _Flattener:
     def flatten(self, base_step: float) -> _Loop:
         self.collect(self.root)
         connections = self.connections()
-        parameters: dict[str, dict[str, tuple[Any, _At]]] = {c.key: {} for c in self.components}
+        parameters: dict[str, dict[str, tuple[Any, At]]] = {c.key: {} for c in self.components}
         for (key, var), value in self.values.items():
             checked = self.parameter(key, var, value)
             if checked is not None:
@@ -1284,7 +973,7 @@ class _Flattener:
 
     # -- connections -------------------------------------------------------------------
 
-    def connections(self) -> list[tuple[str, str, float | None, float, _At]]:
+    def connections(self) -> list[tuple[str, str, float | None, float, At]]:
         """Return the FMU-to-FMU connections; give system connectors' values on."""
         for system in self.systems.values():  # also ends that lead nowhere must exist
             for link in system.links:
@@ -1331,7 +1020,7 @@ class _Flattener:
         assert last is not None
         return node, factor, offset, transformed, suppress, last
 
-    def variable(self, comp: _Component, name: str, at: _At, what: str) -> VariableInfo:
+    def variable(self, comp: _Component, name: str, at: At, what: str) -> VariableInfo:
         info = self.desc[comp.key].variables.get(name)
         if info is None:
             raise at.attr(what).error(f"FMU {comp.key!r} ({Path(comp.source).name}) has no "
@@ -1339,8 +1028,8 @@ class _Flattener:
         return info
 
     def signal(self, origin: _Node, target: _Component, info: VariableInfo, factor: float,
-               offset: float, transformed: bool, suppress: bool, at: _At
-               ) -> tuple[str, str, float | None, float, _At]:
+               offset: float, transformed: bool, suppress: bool, at: At
+               ) -> tuple[str, str, float | None, float, At]:
         source = self.by_path[origin[1]]
         out = self.variable(source, origin[2], at, "startConnector")
         for end, what, causality in ((out, "start", "output"), (info, "end", "input")):
@@ -1355,7 +1044,7 @@ class _Flattener:
         return f"{source.key}.{out.name}", f"{target.key}.{info.name}", scale, shift, at
 
     def bound(self, origin: _Node, target: _Component, info: VariableInfo, factor: float,
-              offset: float, transformed: bool, at: _At) -> None:
+              offset: float, transformed: bool, at: At) -> None:
         """Give a component end driven by a system connector that connector's value."""
         value = self.system_values.get((origin[1], origin[2]))
         owner = self.systems[origin[1]]
@@ -1388,7 +1077,7 @@ def _typed(value: _Value, info: VariableInfo, key: str) -> Any:
 
 def _conversion(source_desc: FMUDescription, source: VariableInfo,
                 target_desc: FMUDescription, target: VariableInfo, factor: float,
-                offset: float, transformed: bool, suppress: bool, at: _At
+                offset: float, transformed: bool, suppress: bool, at: At
                 ) -> tuple[float | None, float]:
     """Return the master's ``(scale, offset)`` for an SSP connection's transformation.
 
@@ -1438,19 +1127,19 @@ def _start_value(info: VariableInfo) -> Any:
     return info.start
 
 
-def _signal_source(loop: _Loop, name: str, at: _At,
+def _signal_source(loop: _Loop, name: str, at: At,
                    descriptions: Mapping[str, FMUDescription]) -> tuple[_Component,
                                                                          dict[str, Any]]:
-    """Return the SignalSource component the annotation names, and the source it gives."""
+    """Return the SignalSource component the annotation names (at ``at``), and its source."""
     by_key = {c.key: c for c in loop.components}
     comp = by_key.get(name)
     if comp is None:
-        raise at.attr("name").error(f"names no component of the SSD (components: "
-                                    f"{', '.join(by_key)})", name)
+        raise at.error(f"names no component of the SSD (components: {', '.join(by_key)})",
+                       name)
     desc = descriptions[comp.source]
     if desc.model_identifier != SOURCE_FMU:
-        raise at.attr("name").error(f"component {name!r} is no {SOURCE_FMU} FMU "
-                                    f"({Path(comp.source).name})", name)
+        raise at.error(f"component {name!r} is no {SOURCE_FMU} FMU "
+                       f"({Path(comp.source).name})", name)
     values = {v.name: _start_value(v) for v in desc.variables.values()
               if v.causality == "parameter"}
     values.update({var: value for var, (value, _) in loop.parameters[name].items()})
@@ -1461,8 +1150,8 @@ def _signal_source(loop: _Loop, name: str, at: _At,
                             f"{one_line(exc)}") from None
 
 
-def _restore_sources(loop: _Loop, note: _Note, descriptions: Mapping[str, FMUDescription]
-                     ) -> dict[str, tuple[dict[str, Any], _At]]:
+def _restore_sources(loop: _Loop, note: Note, descriptions: Mapping[str, FMUDescription]
+                     ) -> dict[str, tuple[dict[str, Any], At]]:
     """Turn the SignalSource components the annotation names back into scenario sources.
 
     Each becomes ``[sources.NAME]`` with the shape its parameter values give (the SSD's,
@@ -1474,7 +1163,7 @@ def _restore_sources(loop: _Loop, note: _Note, descriptions: Mapping[str, FMUDes
     dict of str to (spec, place)
         Source name → its ``[sources.NAME]`` spec and the component it was.
     """
-    found: dict[str, tuple[dict[str, Any], _At]] = {}
+    found: dict[str, tuple[dict[str, Any], At]] = {}
     for name, at in note.sources.items():
         comp, spec = _signal_source(loop, name, at, descriptions)
         found[name] = (spec, comp.at)
@@ -1484,7 +1173,7 @@ def _restore_sources(loop: _Loop, note: _Note, descriptions: Mapping[str, FMUDes
     return found
 
 
-def _restore_held(loop: _Loop, note: _Note, descriptions: Mapping[str, FMUDescription]
+def _restore_held(loop: _Loop, note: Note, descriptions: Mapping[str, FMUDescription]
                   ) -> None:
     """Give the inputs the annotation's constant SignalSources hold their values again.
 
@@ -1495,8 +1184,8 @@ def _restore_held(loop: _Loop, note: _Note, descriptions: Mapping[str, FMUDescri
     for name, at in note.held.items():
         comp, spec = _signal_source(loop, name, at, descriptions)
         if spec["kind"] != "constant":
-            raise at.attr("name").error(f"holds an input, but its {SOURCE_FMU} is a "
-                                        f"{spec['kind']}, not a constant", name)
+            raise at.error(f"holds an input, but its {SOURCE_FMU} is a {spec['kind']}, "
+                           f"not a constant", name)
         _, place = loop.parameters[name].get("value", (None, comp.at))
         kept = []
         for start, end, scale, offset, link in loop.connections:
@@ -1516,17 +1205,17 @@ def _source_end(start: str, sources: Mapping[str, Any]) -> str:
     return name if name in sources else start
 
 
-def _apply_note_components(loop: _Loop, note: _Note) -> None:
+def _apply_note_components(loop: _Loop, note: Note) -> None:
     """Check the annotation's components; name the connections' ends by their ports.
 
     A port's signal is the port (its column, the name the metrics and the figure use), so
     a connection at a variable that a port names is written at the port.
     """
     keys = [c.key for c in loop.components]
-    for name in note.roles:
+    for name, at in note.components.items():
         if name not in keys:
-            raise note.places[f"fmus.{name}"].attr("name").error(
-                f"names no component of the SSD (components: {', '.join(keys)})", name)
+            raise at.error(f"names no component of the SSD (components: {', '.join(keys)})",
+                           name)
     port_of = {f"{comp}.{var}": f"{comp}.{port}" for comp, ports in note.ports.items()
                for port, (var, _) in ports.items()}
     loop.connections = [(port_of.get(start, start), port_of.get(end, end), scale, offset, at)
@@ -1552,7 +1241,7 @@ def _fmu_text(path: Path, base: Path | None) -> str:
 def _scenario_text(structure: _Structure, loop: _Loop, fmus: Mapping[str, Path],
                    base: Path | None, step: float, step_from: str, source: Path,
                    origins: dict[str, tuple[str, str]],
-                   sources: Mapping[str, tuple[dict[str, Any], _At]]) -> str:
+                   sources: Mapping[str, tuple[dict[str, Any], At]]) -> str:
     """Write the flattened loop (and twodof's annotation) as a scenario file; fill ``origins``."""
     note = structure.note
     lines = [*_header_lines(structure, source, origins),
@@ -1584,7 +1273,7 @@ def _toml_any(value: Any) -> str:
     return toml_value(value)
 
 
-def _origin(origins: dict[str, tuple[str, str]], key: str, at: _At) -> None:
+def _origin(origins: dict[str, tuple[str, str]], key: str, at: At) -> None:
     origins[key] = (at.file, at.where)
 
 
@@ -1644,7 +1333,7 @@ def _simulation_lines(structure: _Structure, step: float, step_from: str,
 
 
 def _component_lines(loop: _Loop, fmus: Mapping[str, Path], base: Path | None,
-                     note: _Note | None, origins: dict[str, tuple[str, str]]) -> list[str]:
+                     note: Note | None, origins: dict[str, tuple[str, str]]) -> list[str]:
     """Write one ``[fmus.NAME]`` table per component: FMU, role, ports, period, values."""
     lines: list[str] = []
     for comp in loop.components:
@@ -1678,7 +1367,7 @@ def _component_lines(loop: _Loop, fmus: Mapping[str, Path], base: Path | None,
     return lines
 
 
-def _note_lines(note: _Note, structure: _Structure,
+def _note_lines(note: Note, structure: _Structure,
                 origins: dict[str, tuple[str, str]]) -> list[str]:
     """Write the annotation's tables (``[metrics]``, ``[plot]`` ...), ``[cases.NAME]``."""
     lines: list[str] = []
@@ -1702,7 +1391,7 @@ def _note_lines(note: _Note, structure: _Structure,
 
 # -- public API -----------------------------------------------------------------------------
 
-def _base_step(structure: _Structure, step: float | None) -> tuple[float, str, _At | None]:
+def _base_step(structure: _Structure, step: float | None) -> tuple[float, str, At | None]:
     """Return the base step [s] and where it came from: the caller, OSP or OMSimulator."""
     if step is not None:
         return float(step), "--step", None
