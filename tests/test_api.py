@@ -55,7 +55,10 @@ def test_load_and_run_with_overrides_give_metrics_with_units(fmu_dir: Path) -> N
     assert units == {"settling_time": "s", "rise_time": "s", "overshoot": "1",
                      "peak_error": "rad", "rms_error": "rad", "iae": "rad.s",
                      "peak_effort": "V", "final_error": "rad"}
-    assert table["paper"].isna().all()  # qube_pd_step gives no printed values
+    # the paper prints the PD's settling time (Table II) and nothing else of this case
+    printed = table.dropna(subset=["paper"])
+    assert printed["metric"].tolist() == ["settling_time"]
+    assert printed["paper"].tolist() == [scenario.case("pd").paper["settling_time"]]
     series = result.timeseries
     assert list(series.columns[:2]) == ["case", "time"]
     assert series.attrs["units"]["plant.theta"] == "rad"

@@ -47,10 +47,20 @@ def _long_scenario(tmp_path: Path, stop: float = 60.0, backend: str = "python") 
     return path
 
 
+def _interruptible() -> None:
+    """Give the child Python's own SIGINT handling, whatever the test run inherited.
+
+    A test run started in the background of a non-interactive shell (``cmd &``, as CI
+    scripts may) ignores SIGINT, and so would its children: Ctrl-C would never arrive.
+    """
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
 def _twodof(*args: str, fmu_dir: Path) -> subprocess.Popen:
     env = {**os.environ, "TWODOF_FMU_DIR": str(fmu_dir)}
     return subprocess.Popen([sys.executable, "-m", "twodof", *args], env=env,
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            preexec_fn=_interruptible)
 
 
 def _rows_are_clean(csv: Path) -> pd.DataFrame:

@@ -146,11 +146,13 @@ def test_a_nan_output_is_an_error_naming_the_input_that_received_it(fmu_dir: Pat
 
 
 def test_a_run_that_hangs_is_stopped_at_its_timeout(fmu_dir: Path, tmp_path: Path) -> None:
-    path = _scenario_file(tmp_path, fmu_dir, "sleep_at_step = 20, sleep_seconds = 1.5")
+    # the clock starts before the FMUs are instantiated: 2 s leave that and the 20 steps
+    # before the hang ample time on a loaded machine, and the 4 s hang is over it whatever
+    path = _scenario_file(tmp_path, fmu_dir, "sleep_at_step = 20, sleep_seconds = 4.0")
     out = tmp_path / "out"
-    proc = _cli("run", str(path), "--out", str(out), "--timeout", "0.5", fmu_dir=fmu_dir)
+    proc = _cli("run", str(path), "--out", str(out), "--timeout", "2", fmu_dir=fmu_dir)
     assert proc.returncode == 1
-    assert "timed out: still running after 0.5 s" in proc.stderr
+    assert "timed out: still running after 2 s" in proc.stderr
     assert len(error_lines(proc.stderr)) == 1
     metrics = json.loads((out / "metrics.json").read_text())
     assert metrics["base.status"] == "timeout"
@@ -167,10 +169,11 @@ def test_a_run_that_hangs_is_stopped_at_its_timeout(fmu_dir: Path, tmp_path: Pat
 def test_a_sweep_records_a_timeout_and_goes_on(fmu_dir: Path, tmp_path: Path) -> None:
     from twodof.sweep import parse_vary, run_sweep
 
-    path = _scenario_file(tmp_path, fmu_dir, "sleep_seconds = 0.6")
+    # 2 s: ample for a whole run on a loaded machine, well below the 4 s hang of the second
+    path = _scenario_file(tmp_path, fmu_dir, "sleep_seconds = 4.0")
     result = run_sweep(path, [parse_vary("sensor.sleep_at_step=-1,3")], workers=1,
                        out_dir=tmp_path / "sweep", fmu_dir=fmu_dir, progress=False,
-                       timeout=0.3)
+                       timeout=2.0)
     assert result.table["status"].tolist() == ["completed", "timeout"]
     assert "timed out" in result.table["error"].iloc[1]
 
