@@ -380,17 +380,20 @@ class _Reader:
 
     @staticmethod
     def source(element: ET.Element, at: At, found: Note) -> None:
-        name = required(attributes(element, at, _SOURCE.attributes), _Attr.NAME, at)
-        if name in found.sources or name in found.held:
-            raise at.error(f"a second {_SOURCE.tag} or {_HELD.tag} of this name")
-        found.sources[name] = at.attr(_Attr.NAME)
+        _Reader._signal_component(element, at, found, found.sources, _SOURCE)
 
     @staticmethod
     def held(element: ET.Element, at: At, found: Note) -> None:
-        name = required(attributes(element, at, _HELD.attributes), _Attr.NAME, at)
-        if name in found.held or name in found.sources:
+        _Reader._signal_component(element, at, found, found.held, _HELD)
+
+    @staticmethod
+    def _signal_component(element: ET.Element, at: At, found: Note, into: dict[str, Any],
+                          spec: Any) -> None:
+        """Read a source or held input: a SignalSource component named once among both."""
+        name = required(attributes(element, at, spec.attributes), _Attr.NAME, at)
+        if name in found.sources or name in found.held:
             raise at.error(f"a second {_SOURCE.tag} or {_HELD.tag} of this name")
-        found.held[name] = at.attr(_Attr.NAME)
+        into[name] = at.attr(_Attr.NAME)
 
     @staticmethod
     def record(element: ET.Element, at: At, found: Note) -> None:
