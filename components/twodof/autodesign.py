@@ -461,9 +461,10 @@ def _version() -> str:
 
 def _measure(scenario: Path, out: Path, fmu_dir: Path | None, fu: float) -> dict[str, float]:
     """Run the scenario on the plant FMU; its settling time, overshoot [%], peak input."""
-    from twodof.api import run
+    from twodof.runner import run_scenario
+    from twodof.scenario import load_scenario
 
-    result = run(scenario, out=out, progress=False, fmus=fmu_dir)
+    result = run_scenario(load_scenario(scenario, fmu_dir), out, progress=False)
     values = {row.metric: float(row.value) for row in result.metrics.itertuples()}
     return {"settling_time": values["settling_time"],
             "overshoot": 100.0 * values["overshoot"],

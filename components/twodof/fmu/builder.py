@@ -11,7 +11,6 @@ from __future__ import annotations
 
 import functools
 import hashlib
-import io
 import json
 import logging
 import os
@@ -31,6 +30,8 @@ from twodof.locations import prebuilt_dir
 from twodof.models.components import COMPONENTS, slave_script, snake_name
 from twodof.models.interface import Interface
 
+from .archive import BUILD_INFO_ENTRY, write_fmu_archive, write_fmu_archive_bytes
+
 __all__ = ["BACKENDS", "BUILD_INFO_ENTRY", "BUILTIN_FMUS", "DEFAULT_BACKEND", "build_all",
            "build_fmu", "ensure_fmu", "fmu_file", "is_current", "runtime_files", "shipped_fmu",
            "write_fmu_archive", "write_fmu_archive_bytes"]
@@ -43,10 +44,6 @@ SLAVES_DIR = Path(__file__).resolve().parent / "slaves"
 #: Built-in FMUs: model identifier → slave script (named by :mod:`twodof.models.components`).
 BUILTIN_FMUS: dict[str, str] = {name: slave_script(name) for name in COMPONENTS}
 
-#: Where every built FMU records what it was built from (model, version, runtime hash).
-BUILD_INFO_ENTRY = "resources/twodof_fmu.json"
-
-_FIXED_DATE = (2020, 1, 1, 0, 0, 0)
 _GUID_RE = re.compile(rb'guid="[^"]*"')
 
 
@@ -122,31 +119,6 @@ def _repack(raw_fmu: Path, dest: Path, build_info: dict[str, str]) -> str:
         b'guid=""', f'guid="{guid}"'.encode(), 1)
     write_fmu_archive(entries, dest)
     return guid
-
-
-def write_fmu_archive(entries: dict[str, bytes], dest: Path) -> None:
-    """Write ``entries`` (archive name → content) as the FMU ``dest``, reproducibly.
-
-    Entries are written in sorted order, deflated, with a fixed timestamp and mode 0644, so
-    the same entries always give the same bytes. The file appears atomically.
-
-    Parameters
-    ----------
-    entries : dict of str to bytes
-        The archive's files, by path inside the archive.
-    dest : Path
-        The ``.fmu`` file to write (its directory must exist).
-    """
-    buffer = io.BytesIO()
-    with zipfile.ZipFile(buffer, "w", zipfile.ZIP_DEFLATED) as zf:
-        for name in sorted(entries):
-            info = zipfile.ZipInfo(name, date_time=_FIXED_DATE)
-            info.compress_type = zipfile.ZIP_DEFLATED
-            info.external_attr = 0o644 << 16
-            zf.writestr(info, entries[name])
-    # a unique temporary name, then an atomic rename: processes building the same FMU at
-    # once (sweep workers) write identical bytes and never see a half-written file
-    write_fmu_archive_bytes(buffer.getvalue(), dest)
 
 
 def build_fmu(name: str, dest_dir: Path | str) -> Path:
@@ -466,23 +438,3 @@ def build_all(dest_dir: Path | str, backend: str = "all", targets: Sequence[str]
         made = {job: make(*job) for job in jobs if job[1] != "native"}
         made.update({job: future.result() for job, future in pending.items()})
     return [made[job][0] for job in jobs]
-
-
-def _file_mode() -> int:
-    """Mode of a new file under the user's umask (what ``open`` would give, not 0600)."""
-    mask = os.umask(0o022)
-    os.umask(mask)
-    return 0o666 & ~mask
-
-
-def write_fmu_archive_bytes(data: bytes, dest: Path) -> None:
-    """Write an FMU's bytes to ``dest`` atomically (a unique temporary name, then rename)."""
-    fd, tmp = tempfile.mkstemp(prefix=f".{dest.stem}.", suffix=".fmu.tmp", dir=dest.parent)
-    try:
-        with os.fdopen(fd, "wb") as f:
-            f.write(data)
-        Path(tmp).chmod(_file_mode())
-        Path(tmp).replace(dest)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise

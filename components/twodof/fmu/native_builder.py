@@ -11,7 +11,7 @@ The build is reproducible: the GUID is a UUID-5 over the sources, the generated 
 the model description (computed before compiling, since the binaries embed it and check it in
 ``fmi2Instantiate``), the compilers run on relative paths without debug information, and the
 archive is written with sorted entries and fixed timestamps
-(:func:`twodof.fmu.builder.write_fmu_archive`).
+(:func:`twodof.fmu.archive.write_fmu_archive`).
 
 Binaries are compiled with ``zig cc`` from the ``ziglang`` package (``python -m ziglang cc``)
 for Linux (glibc 2.17 and later), Windows (x86_64, UCRT) and macOS (x86_64). The C sources go
@@ -41,7 +41,7 @@ from .. import __version__
 from ..models.components import COMPONENTS, native_source, snake_name
 from ..models.components import interface as component_interface
 from ..models.interface import Interface, InterfaceVariable, Parameter
-from .builder import BUILD_INFO_ENTRY, write_fmu_archive
+from .archive import BUILD_INFO_ENTRY, write_fmu_archive
 from .model_description import model_description
 
 __all__ = [
