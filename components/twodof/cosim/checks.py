@@ -186,7 +186,7 @@ class CheckedLoop:
             for i, conn in enumerate(loop.connections)]
         self._check_algebraic_loops()
         self.record_columns = self._record_columns()
-        self._limit_columns = self._check_limits()
+        self.limit_columns = self._check_limits()
         # warnings last: a loop that fails a check gets its one error line and nothing else
         self._warn_unitless()
         self._warn_unconnected()

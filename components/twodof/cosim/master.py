@@ -34,7 +34,7 @@ import pandas as pd
 
 from twodof.cosim import interrupts
 from twodof.cosim.checks import CheckedLoop, available_memory
-from twodof.cosim.fmu import FMUInstance
+from twodof.cosim.fmu import FMUDescription, FMUInstance
 from twodof.cosim.loop import (
     LIMIT_CHECK_TICKS,
     ORDERS,
@@ -87,13 +87,15 @@ class _Slot:
 
 
 
-class Master(CheckedLoop):
+class Master:
     """Check a :class:`Loop` and run it.
 
-    All checks happen in the constructor (:class:`~twodof.cosim.checks.CheckedLoop`), before
-    any FMU is instantiated: FMU files, variable names, causalities, types, periods and
-    parameter values. Errors are :class:`ConfigError` naming the key and value, or
-    :class:`FMULoadError` for an unusable FMU file.
+    All checks happen in the constructor, before any FMU is instantiated: a
+    :class:`~twodof.cosim.checks.CheckedLoop` (:attr:`checks`) reads the FMU files, variable
+    names, causalities, types, periods and parameter values, and the master runs what it
+    checked. Errors are :class:`ConfigError` naming the key and value, or
+    :class:`FMULoadError` for an unusable FMU file. What the checks found is offered here
+    too (:attr:`loop`, :attr:`step`, :attr:`n_ticks`, :attr:`descriptions`, …).
 
     With a ``pool`` (:class:`~twodof.cosim.pool.InstancePool`) the FMUs stay extracted and
     their instances loaded after the run, and the next master on the same pool resets and
@@ -109,10 +111,77 @@ class Master(CheckedLoop):
 
     def __init__(self, loop: Loop, pool: InstancePool | None = None,
                  engine: str | None = None):
-        super().__init__(loop, pool, engine)
+        self.checks = CheckedLoop(loop, pool, engine)
         self.engine_used: str | None = None
         self.partial_results: pd.DataFrame | None = None
         self.divergence: Divergence | None = None
+
+    # -- what the checks found ------------------------------------------------------------
+
+    @property
+    def loop(self) -> Loop:
+        """The loop as given."""
+        return self.checks.loop
+
+    @property
+    def pool(self) -> InstancePool | None:
+        """The instance pool the run takes its FMUs from, if any."""
+        return self.checks.pool
+
+    @property
+    def engine(self) -> str:
+        """Who steps the ticks, as checked (:data:`twodof.cosim.kernel.ENGINES`)."""
+        return self.checks.engine
+
+    @property
+    def step(self) -> float:
+        """The base step [s]."""
+        return self.checks.step
+
+    @property
+    def n_ticks(self) -> int:
+        """The number of base steps from start to stop time."""
+        return self.checks.n_ticks
+
+    @property
+    def descriptions(self) -> dict[str, FMUDescription]:
+        """Each component's model description, by component name."""
+        return self.checks.descriptions
+
+    @property
+    def strides(self) -> dict[str, int]:
+        """Each component's period in base steps, by component name."""
+        return self.checks.strides
+
+    @property
+    def connections(self) -> list[Connection]:
+        """The checked connections (ports resolved, conversions derived)."""
+        return self.checks.connections
+
+    @property
+    def record_columns(self) -> list[str]:
+        """The recorded signals, in the results' column order."""
+        return self.checks.record_columns
+
+    def parameter_values(self, name: str) -> dict[str, Any]:
+        """Return the values component ``name`` runs with (:meth:`CheckedLoop.parameter_values`)."""
+        return self.checks.parameter_values(name)
+
+    def real_name(self, comp: str, var: str) -> str:
+        """Return the FMU's own name of ``var`` (a port or a variable name) in ``comp``."""
+        return self.checks.real_name(comp, var)
+
+    def check_parameter(self, component: str, name: str, value: Any, key: str) -> None:
+        """Check one parameter value as the loop's own are checked (ConfigError if not)."""
+        self.checks.check_parameter(component, name, value, key)
+
+    def record_bytes(self) -> int:
+        """Return the memory a run allocates for its results [bytes]."""
+        return self.checks.record_bytes()
+
+    def check_record_fits(self) -> None:
+        """Refuse a run whose records would not fit in the available memory."""
+        self.checks.check_record_fits()
 
     # -- running -------------------------------------------------------------------------
 
@@ -210,7 +279,7 @@ class Master(CheckedLoop):
             # a second Ctrl-C inside a pythonfmu FMU's code comes back as its fmi2Fatal: it
             # is the user's interrupt, not the FMU's failure
             interrupted = isinstance(exc, KeyboardInterrupt) or interrupts.requested()
-            if isinstance(exc, FMUCallError) and not interrupted and self._limit_columns:
+            if isinstance(exc, FMUCallError) and not interrupted and self.checks.limit_columns:
                 # a loop that left its bounds before an FMU failed (e.g. on an infinite
                 # input) has diverged: report that, with the rows up to the crossing
                 bad = self._first_divergent(rec, rec.base, k + 1)
@@ -351,7 +420,7 @@ class Master(CheckedLoop):
         k = 0
         while k < n:
             interrupts.check()
-            if self._limit_columns and k - checked >= LIMIT_CHECK_TICKS:
+            if self.checks.limit_columns and k - checked >= LIMIT_CHECK_TICKS:
                 bad = self._first_divergent(rec, checked, k)
                 if bad is not None:
                     return bad
@@ -397,7 +466,7 @@ class Master(CheckedLoop):
             if s.deferred and s.n_out and n and not n % s.stride:
                 values_np[s.first:s.first + s.n_out] = s.pending
         rec.rows[n - rec.base] = values_np
-        if self._limit_columns:
+        if self.checks.limit_columns:
             bad = self._first_divergent(rec, checked, n + 1)
             if bad is not None:
                 return bad
@@ -417,7 +486,7 @@ class Master(CheckedLoop):
         for k in range(n):
             if not k % LIMIT_CHECK_TICKS:
                 interrupts.check()
-            if self._limit_columns and k - checked >= LIMIT_CHECK_TICKS:
+            if self.checks.limit_columns and k - checked >= LIMIT_CHECK_TICKS:
                 bad = self._first_divergent(rec, checked, k)
                 if bad is not None:
                     return bad
@@ -461,7 +530,7 @@ class Master(CheckedLoop):
         """Tick of the first bound violation in rows ``[start, stop)`` (sets divergence)."""
         first: tuple[int, int, float] | None = None
         lo, hi = start - rec.base, stop - rec.base
-        for col, bound in self._limit_columns:
+        for col, bound in self.checks.limit_columns:
             block = rec.rows[lo:hi, col]
             bad = np.flatnonzero(~(np.abs(block) <= bound))  # NaN counts as a violation
             if bad.size and (first is None or start + bad[0] < first[0]):
