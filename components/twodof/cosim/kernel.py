@@ -32,16 +32,13 @@ from pathlib import Path
 from typing import Any
 
 from twodof import __version__
+from twodof.cosim.names import ENGINES
 from twodof.locations import prebuilt_dir, user_cache_dir
 
 __all__ = ["ENGINES", "KERNEL_SOURCES", "KERNEL_TARGETS", "CompiledTicks",
            "KernelUnavailableError", "build_kernel", "host_target", "kernel_name", "load_kernel"]
 
 _log = logging.getLogger("twodof")
-
-#: How the master steps its ticks: ``auto`` (compiled where available, else Python),
-#: ``compiled`` (fail in one line if unavailable) or ``python`` (the reference loop).
-ENGINES = ("auto", "compiled", "python")
 
 #: The kernel's C sources (package data).
 KERNEL_SOURCES = Path(__file__).resolve().parent.parent / "native" / "kernel"

@@ -31,6 +31,7 @@ from twodof.models.components import COMPONENTS, slave_script, snake_name
 from twodof.models.interface import Interface
 
 from .archive import BUILD_INFO_ENTRY, write_fmu_archive, write_fmu_archive_bytes
+from .names import BACKENDS
 
 __all__ = ["BACKENDS", "BUILD_INFO_ENTRY", "BUILTIN_FMUS", "DEFAULT_BACKEND", "build_all",
            "build_fmu", "ensure_fmu", "fmu_file", "is_current", "runtime_files", "shipped_fmu",
@@ -218,9 +219,6 @@ def _build_info(path: Path) -> dict[str, str] | None:
     return info if isinstance(info, dict) else None
 
 
-#: The two implementations of every built-in FMU: native C99 (what non-Python hosts use)
-#: and pythonfmu (the readable reference). They share one interface table.
-BACKENDS = ("native", "python")
 #: The backend scenarios use unless they say otherwise.
 DEFAULT_BACKEND = "native"
 
