@@ -34,11 +34,11 @@ from scipy.linalg import expm
 from scipy.optimize import least_squares
 from scipy.signal import lfilter
 
+from twodof.design.names import STRUCTURES
+
 __all__ = ["STRUCTURES", "IdentificationError", "PlantModel", "fit_structure",
            "identify_structure", "simulate_model"]
 
-#: Structures from the simplest (fewest parameters) to the most general.
-STRUCTURES: tuple[str, ...] = ("integrator", "first_order", "integrator_lag", "second_order")
 _ORDER = {"integrator": 1, "first_order": 1, "integrator_lag": 2, "second_order": 2}
 _INTEGRATING = {"integrator", "integrator_lag"}
 #: a simpler structure is kept if its output error is at most this factor of the best one's
@@ -87,7 +87,7 @@ class PlantModel:
     Attributes
     ----------
     structure : str
-        One of :data:`STRUCTURES`.
+        One of :data:`~twodof.design.names.STRUCTURES`.
     a0 : float
         [1/s] (first order) or [1/s²] (second order); 0 for an integrating structure.
     a1 : float
@@ -334,7 +334,7 @@ def fit_structure(structure: str, t: ArrayLike, u: ArrayLike, y: ArrayLike, *,
     Parameters
     ----------
     structure : str
-        One of :data:`STRUCTURES`.
+        One of :data:`~twodof.design.names.STRUCTURES`.
     t : array_like, shape (N,)
         [s] Uniform sample times.
     u : array_like, shape (N,)

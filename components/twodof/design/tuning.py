@@ -24,6 +24,7 @@ from dataclasses import dataclass, fields
 import numpy as np
 
 from twodof.design.identification import PlantModel
+from twodof.design.names import CONTROLLERS
 from twodof.design.second_order import SecondOrderModel, pd_pole_placement
 from twodof.metrics import step_metrics
 from twodof.models.linear import ZOHStepper
@@ -40,9 +41,6 @@ __all__ = [
     "tune_controller",
 ]
 
-#: controller kind → FMU it is baked into
-CONTROLLERS: dict[str, str] = {"pd": "PDController", "linear": "CNFController",
-                               "cnf": "CNFController"}
 #: a candidate must settle within this fraction of the requested settling time
 SETTLING_MARGIN = 0.8
 #: ... and overshoot at most this fraction of the requested overshoot
