@@ -18,6 +18,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 import pandas as pd
 
+from twodof.names import FIGURE_FORMATS
 from twodof.quantities import Quantity
 
 if TYPE_CHECKING:
@@ -26,9 +27,6 @@ if TYPE_CHECKING:
 
 __all__ = ["FIGURE_FORMATS", "frequency_response_figure", "new_figure", "nyquist_figure",
            "save_figure", "step_response_figure"]
-
-#: File formats a figure can be written in (``twodof run --format``).
-FIGURE_FORMATS = ("png", "svg", "pdf")
 
 
 def new_figure(**subplots: Any) -> tuple[Figure, Any]:

@@ -29,6 +29,7 @@ from typing import TYPE_CHECKING, Any
 
 from twodof import __version__
 from twodof.errors import ConfigError
+from twodof.names import PAPERS
 
 if TYPE_CHECKING:
     from matplotlib.figure import Figure
@@ -41,15 +42,6 @@ __all__ = ["PAPERS", "REPORT_FILE", "ReportSection", "scenario_overrides", "writ
 #: The report's file name inside ``--out``.
 REPORT_FILE = "report.html"
 
-#: Seed → the paper it reproduces (shown as the section heading).
-PAPERS = {
-    "000": "Chen & Tsai — belt-driven servo: H∞ loop shaping, double-loop, reference "
-           "feedforward and dynamic switching",
-    "001": "She, Xin & Ohyama — DC-motor arm robot: optimal preview tracking with a "
-           "sampled-data H∞ feedback",
-    "002": "Pyrhönen, Koivisto & Vilkko — QUBE-Servo 2: composite nonlinear feedback "
-           "against PD",
-}
 OTHER = "other"  # scenarios that reproduce no paper (third-party plants)
 
 #: Metrics listed for every case, by metric kind (those a paper prints are added).
