@@ -32,7 +32,7 @@ from twodof.cosim.units import UnitDimensionError, convert_units
 from twodof.design.identification import STRUCTURES, IdentificationError
 from twodof.design.tuning import CONTROLLERS, Spec, TunedController, TuningError, tune_controller
 from twodof.errors import ConfigError, TwodofError
-from twodof.fmu.builder import BUILTIN_FMUS, ensure_fmu
+from twodof.fmu.builder import BACKENDS, BUILTIN_FMUS, ensure_fmu
 from twodof.identify import Identified, identify_model
 from twodof.locations import default_fmu_dir
 from twodof.thirdparty import fmu_path
@@ -43,10 +43,6 @@ _log = logging.getLogger("twodof")
 _progress = logging.getLogger("twodof.progress")
 
 __all__ = ["DesignResult", "design_controller"]
-
-#: A design is "met" on the plant FMU when every measured figure is within the request:
-#: the tuning already kept a margin (SETTLING_MARGIN, OVERSHOOT_MARGIN) for model error.
-_BACKENDS = ("native", "python")
 
 
 @dataclass(frozen=True)
@@ -77,7 +73,12 @@ class DesignResult:
 
     @property
     def met(self) -> bool:
-        """Whether every measured figure is within the request."""
+        """Whether every measured figure is within the request.
+
+        The tuning already kept a margin for model error
+        (:data:`~twodof.design.tuning.SETTLING_MARGIN`,
+        :data:`~twodof.design.tuning.OVERSHOOT_MARGIN`): this is the plant FMU's verdict.
+        """
         return bool(self.measured) and all(
             math.isfinite(self.measured[k]) and self.measured[k] <= self.requested[k]
             for k in ("settling_time", "overshoot", "peak_effort"))
@@ -184,8 +185,8 @@ def design_controller(plant: str | Path, input_name: str, output_name: str,
                           key="--controller", value=controller)
     if backend is None:
         backend = _default_backend()
-    if backend not in _BACKENDS:
-        raise ConfigError(f"unknown backend (known: {', '.join(_BACKENDS)})",
+    if backend not in BACKENDS:
+        raise ConfigError(f"unknown backend (known: {', '.join(BACKENDS)})",
                           key="--backend", value=backend)
     settling_s = _positive(settling, "--settling")
     assert settling_s is not None
