@@ -25,7 +25,15 @@ from twodof.errors import ConfigError, FMUCallError, FMULoadError, RunTimeoutErr
 from twodof.locations import SSP_INPUTS, default_fmu_dir, find_scenario, shipped_scenarios_dir
 
 if TYPE_CHECKING:
+    from typing import TypeAlias
+
     from twodof.scenario import Scenario
+
+    #: The commands of the twodof parser (what ``add_subparsers`` returns).
+    _Commands: TypeAlias = argparse._SubParsersAction[argparse.ArgumentParser]
+
+#: What runs a command: the parsed options in, the exit status out.
+_Handler = Callable[[argparse.Namespace], int]
 
 __all__ = ["PROGRESS_LOGGER", "main", "parse_settings"]
 
@@ -56,6 +64,9 @@ into the FMU directory for this machine (needs pip install 'twodof[build]').
 #: The help of every --fmus option: the one resolution order (twodof.fmu.builder.ensure_fmu).
 _FMUS_HELP = ("directory of built-in FMUs; a current FMU there is used, else the wheel's "
               "own, else one is built there (default: $TWODOF_FMU_DIR, else the user cache)")
+#: The help of --backend where it chooses the built-in FMUs of a scenario.
+_BACKEND_HELP = ("implementation of the built-in FMUs: native (C99, the default) or python "
+                 "(the pythonfmu reference); overrides the scenario's simulation.backend")
 
 
 def _scenario(args: argparse.Namespace) -> Scenario:
@@ -478,62 +489,193 @@ def _fmu_argument(value: str, fmu_dir: str | None, backend: str | None = None) -
 
 
 def _parser() -> argparse.ArgumentParser:
-    # --debug is accepted before and after the subcommand: every subparser inherits it
-    # with SUPPRESS, so a value given at the top is not reset by the subcommand's default
-    common = argparse.ArgumentParser(add_help=False)
-    common.add_argument("--debug", action="store_true", default=argparse.SUPPRESS,
-                        help="show tracebacks on errors")
+    """Build the ``twodof`` parser: the shared options, then each command in help order."""
+    common = _common_options()
     parser = argparse.ArgumentParser(
         prog="twodof", description=_DESCRIPTION, epilog=_EXAMPLES,
         formatter_class=argparse.RawDescriptionHelpFormatter, parents=[common])
     parser.add_argument("--version", action="version", version=f"twodof {__version__}")
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
+    for add in (_add_build, _add_run, _add_report, _add_claims, _add_check, _add_sweep,
+                _add_export_ssp, _add_import_ssp, _add_info, _add_identify, _add_design,
+                _add_cache, _add_fetch, _add_list):
+        add(sub, common)
+    return parser
 
-    def command(name: str, func: Callable[[argparse.Namespace], int], text: str,
-                example: str) -> argparse.ArgumentParser:
-        p = sub.add_parser(name, help=text, description=text, parents=[common],
-                           epilog=f"example:\n  {example}",
-                           formatter_class=argparse.RawDescriptionHelpFormatter)
-        p.set_defaults(func=func)
-        return p
 
-    def backend_argument(p: argparse.ArgumentParser) -> None:
-        p.add_argument("--backend", choices=("native", "python"), default=None,
-                       help="implementation of the built-in FMUs: native (C99, the default) "
-                            "or python (the pythonfmu reference); overrides the scenario's "
-                            "simulation.backend")
+# -- the parts of the parser: options shared by several commands ---------------------------
 
-    def scenario_argument(p: argparse.ArgumentParser, ssp: bool = False) -> None:
-        p.add_argument("scenario", help="scenario file (.toml), a shipped scenario's name"
-                       + (", or an SSP archive (.ssp, .ssd)" if ssp else ""))
-        if ssp:
-            step_argument(p)
-        p.add_argument("--fmus", default=None, help=_FMUS_HELP)
-        backend_argument(p)
+def _common_options() -> argparse.ArgumentParser:
+    """Return the parent parser of the options every command takes (``--debug``).
 
-    def set_argument(p: argparse.ArgumentParser, report: bool = False) -> None:
-        p.add_argument("--set", action="append", metavar="NAME=VALUE", default=None,
-                       help="override a component parameter (controller.Kp=7.5) or a "
-                            "scenario key (simulation.stop_time=0.5), checked as the "
-                            "scenario file's; repeatable"
-                            + ("; SCENARIO:NAME=VALUE sets it in one scenario only"
-                               if report else ""))
+    ``--debug`` is accepted before and after the subcommand: every subparser inherits it
+    with ``SUPPRESS`` as its default, so a value given at the top is not reset by the
+    subcommand's default.
 
-    def step_argument(p: argparse.ArgumentParser) -> None:
-        p.add_argument("--step", type=float, default=None,
-                       help="base step [s] of an SSP whose SSD states none (OSP "
-                            "baseStepSize, OMSimulator stepSize); overrides the SSD's")
+    Returns
+    -------
+    argparse.ArgumentParser
+        A parser without help, to pass as ``parents=[...]``.
+    """
+    common = argparse.ArgumentParser(add_help=False)
+    common.add_argument("--debug", action="store_true", default=argparse.SUPPRESS,
+                        help="show tracebacks on errors")
+    return common
 
-    def engine_argument(p: argparse.ArgumentParser) -> None:
-        p.add_argument("--engine", choices=("auto", "compiled", "python"), default=None,
-                       help="who steps the ticks: the compiled loop (auto: where it can be "
-                            "built) or the Python reference loop, with the same results; "
-                            "overrides the scenario's simulation.engine")
 
-    p = command("build", _build, "put every built-in FMU, current, into an FMU directory: "
-                "kept if current, copied from the wheel where it carries them, else "
-                "compiled (pip install 'twodof[build]')",
-                "twodof build --dest fmus --platforms all")
+def _command(sub: _Commands, common: argparse.ArgumentParser, name: str, func: _Handler,
+             text: str, example: str) -> argparse.ArgumentParser:
+    """Add the parser of one command, which runs ``func``.
+
+    Parameters
+    ----------
+    sub : argparse._SubParsersAction
+        The commands of the ``twodof`` parser.
+    common : argparse.ArgumentParser
+        The options every command takes (:func:`_common_options`).
+    name : str
+        The command (``run``).
+    func : callable
+        Runs the command on the parsed options and returns the exit status.
+    text : str
+        What the command does: its line in ``twodof --help`` and its description.
+    example : str
+        One command line, shown at the end of the command's help.
+
+    Returns
+    -------
+    argparse.ArgumentParser
+        The command's parser, for its arguments.
+    """
+    p = sub.add_parser(name, help=text, description=text, parents=[common],
+                       epilog=f"example:\n  {example}",
+                       formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.set_defaults(func=func)
+    return p
+
+
+def _fmus_argument(p: argparse.ArgumentParser) -> None:
+    """Add ``--fmus DIR``, the directory of the built-in FMUs."""
+    p.add_argument("--fmus", default=None, help=_FMUS_HELP)
+
+
+def _backend_argument(p: argparse.ArgumentParser, text: str = _BACKEND_HELP) -> None:
+    """Add ``--backend``, one of the implementations of the built-in FMUs.
+
+    Parameters
+    ----------
+    p : argparse.ArgumentParser
+        The command's parser.
+    text : str, optional
+        The help: what the backend is chosen for (default: the built-in FMUs of a
+        scenario).
+    """
+    p.add_argument("--backend", choices=("native", "python"), default=None, help=text)
+
+
+def _scenario_arguments(p: argparse.ArgumentParser, ssp: bool = False) -> None:
+    """Add the scenario (a file or a shipped name), then ``--fmus`` and ``--backend``.
+
+    Parameters
+    ----------
+    p : argparse.ArgumentParser
+        The command's parser.
+    ssp : bool, optional
+        Whether the command also takes an SSP archive in place of a scenario (and so
+        ``--step`` for one whose SSD states no step).
+    """
+    p.add_argument("scenario", help="scenario file (.toml), a shipped scenario's name"
+                   + (", or an SSP archive (.ssp, .ssd)" if ssp else ""))
+    if ssp:
+        _step_argument(p)
+    _fmus_argument(p)
+    _backend_argument(p)
+
+
+def _set_argument(p: argparse.ArgumentParser, report: bool = False) -> None:
+    """Add ``--set NAME=VALUE`` (repeatable), read by :func:`parse_settings`.
+
+    Parameters
+    ----------
+    p : argparse.ArgumentParser
+        The command's parser.
+    report : bool, optional
+        Whether the command runs several scenarios (``report``), so that a setting can
+        name the one it is for.
+    """
+    p.add_argument("--set", action="append", metavar="NAME=VALUE", default=None,
+                   help="override a component parameter (controller.Kp=7.5) or a "
+                        "scenario key (simulation.stop_time=0.5), checked as the "
+                        "scenario file's; repeatable"
+                        + ("; SCENARIO:NAME=VALUE sets it in one scenario only"
+                           if report else ""))
+
+
+def _step_argument(p: argparse.ArgumentParser) -> None:
+    """Add ``--step``, the base step of an SSP archive whose SSD states none."""
+    p.add_argument("--step", type=float, default=None,
+                   help="base step [s] of an SSP whose SSD states none (OSP "
+                        "baseStepSize, OMSimulator stepSize); overrides the SSD's")
+
+
+def _engine_argument(p: argparse.ArgumentParser) -> None:
+    """Add ``--engine``, who steps the ticks."""
+    p.add_argument("--engine", choices=("auto", "compiled", "python"), default=None,
+                   help="who steps the ticks: the compiled loop (auto: where it can be "
+                        "built) or the Python reference loop, with the same results; "
+                        "overrides the scenario's simulation.engine")
+
+
+def _test_arguments(p: argparse.ArgumentParser, required: bool) -> None:
+    """Add the plant FMU and the test that identifies it (``identify`` and ``design``).
+
+    Parameters
+    ----------
+    p : argparse.ArgumentParser
+        The command's parser.
+    required : bool
+        Whether the test's amplitude and period must be given (``identify``; ``design``
+        chooses them from the plant and the specs, and its test's duration too).
+    """
+    p.add_argument("fmu", help="the plant FMU: any FMI 2.0 co-simulation FMU file, a "
+                               "built-in FMU name or thirdparty:NAME")
+    p.add_argument("--input", required=True, help="the plant's input (actuator)")
+    p.add_argument("--output", required=True, help="the plant's measured output")
+    p.add_argument("--test", choices=("step", "pulse", "chirp"), default="step",
+                   help="test signal (pulse: up at 10 %%, back at 50 %% of the test)")
+    p.add_argument("--amplitude", type=float, required=required, default=None,
+                   help="test signal height, in the input's unit")
+    p.add_argument("--duration", type=float, default=2.0 if required else None,
+                   help="test length [s]")
+    p.add_argument("--period", type=float, required=required, default=None,
+                   help="communication step of the test [s]")
+    p.add_argument("--structure", action="append", default=None,
+                   choices=("integrator", "first_order", "integrator_lag", "second_order"),
+                   help="model structure to consider (repeatable; default all, the "
+                        "simplest that explains the response is chosen)")
+    p.add_argument("--max-delay", type=float, default=0.0,
+                   help="largest input dead time searched [s] (default 0: none)")
+    p.add_argument("--min-fit", type=float, default=95.0,
+                   help="smallest acceptable fit [%%] (default 95)")
+    _fmus_argument(p)
+
+
+# -- the parts of the parser: one function per command, in the order of twodof --help ------
+# Each adds its command to ``sub``, the commands of the twodof parser, with ``common``, the
+# options every command takes, as a parent (:func:`_command`).
+
+def _add_build(sub: _Commands, common: argparse.ArgumentParser) -> None:
+    """Add ``twodof build``: every built-in FMU, current, into an FMU directory.
+
+    Parameters
+    ----------
+    sub, common
+        The commands of the parser and the options every one takes (:func:`_command`).
+    """
+    p = _command(sub, common, "build", _build, "put every built-in FMU, current, into an "
+                 "FMU directory: kept if current, copied from the wheel where it carries "
+                 "them, else compiled (pip install 'twodof[build]')",
+                 "twodof build --dest fmus --platforms all")
     p.add_argument("--dest", default=None,
                    help="output directory (default: $TWODOF_FMU_DIR or the user cache); "
                         "native FMUs go to its native/ folder")
@@ -546,11 +688,20 @@ def _parser() -> argparse.ArgumentParser:
                    help="compile every FMU, even where a current one exists")
     p.add_argument("--quiet", action="store_true", help="no progress lines")
 
-    p = command("run", _run, "run a scenario and write its results",
-                "twodof run qube_pd_step --case pd --out runs/pd")
-    scenario_argument(p, ssp=True)
-    engine_argument(p)
-    set_argument(p)
+
+def _add_run(sub: _Commands, common: argparse.ArgumentParser) -> None:
+    """Add ``twodof run``: run a scenario (or an SSP archive) and write its results.
+
+    Parameters
+    ----------
+    sub, common
+        The commands of the parser and the options every one takes (:func:`_command`).
+    """
+    p = _command(sub, common, "run", _run, "run a scenario and write its results",
+                 "twodof run qube_pd_step --case pd --out runs/pd")
+    _scenario_arguments(p, ssp=True)
+    _engine_argument(p)
+    _set_argument(p)
     p.add_argument("--out", default=None, help="output directory (default: runs/NAME); a "
                    "previous run there is replaced whole")
     p.add_argument("--case", action="append", help="run only this case (repeatable)")
@@ -564,36 +715,72 @@ def _parser() -> argparse.ArgumentParser:
                         "FMU call that never returns, and an FMU crash ends only its case")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
 
-    p = command("report", _report, "run every shipped scenario and write one "
-                "self-contained HTML report (figures inline, paper values beside ours)",
-                "twodof report --out runs/report")
+
+def _add_report(sub: _Commands, common: argparse.ArgumentParser) -> None:
+    """Add ``twodof report``: every shipped scenario (or those named) in one HTML file.
+
+    Parameters
+    ----------
+    sub, common
+        The commands of the parser and the options every one takes (:func:`_command`).
+    """
+    p = _command(sub, common, "report", _report, "run every shipped scenario and write one "
+                 "self-contained HTML report (figures inline, paper values beside ours)",
+                 "twodof report --out runs/report")
     p.add_argument("--out", default=None, help="output directory (default: runs/report); "
                    "its report.html is replaced")
     p.add_argument("--scenario", action="append", default=None, metavar="NAME",
                    help="report only this scenario (a shipped name or a file; repeatable; "
                         "default every shipped scenario)")
-    p.add_argument("--fmus", default=None, help=_FMUS_HELP)
-    set_argument(p, report=True)
+    _fmus_argument(p)
+    _set_argument(p, report=True)
     p.add_argument("--quiet", action="store_true", help="no progress lines")
 
-    p = command("claims", _claims, "compute every claim of the documentation about the "
-                "papers and check its criterion (exit 1 when one does not hold)",
-                "twodof claims --seed 002")
+
+def _add_claims(sub: _Commands, common: argparse.ArgumentParser) -> None:
+    """Add ``twodof claims``: the documentation's claims about the papers, checked.
+
+    Parameters
+    ----------
+    sub, common
+        The commands of the parser and the options every one takes (:func:`_command`).
+    """
+    p = _command(sub, common, "claims", _claims, "compute every claim of the documentation "
+                 "about the papers and check its criterion (exit 1 when one does not hold)",
+                 "twodof claims --seed 002")
     p.add_argument("--paper", "--seed", dest="paper", choices=("000", "001", "002"),
                    default=None, help="only this paper's claims (its seed number)")
-    p.add_argument("--fmus", default=None, help=_FMUS_HELP)
+    _fmus_argument(p)
     p.add_argument("--quiet", action="store_true",
                    help="one line per claim, no progress lines")
 
-    p = command("check", _check, "check a scenario without running it",
-                "twodof check qube_fig3")
-    scenario_argument(p, ssp=True)
-    engine_argument(p)
-    set_argument(p)
 
-    p = command("sweep", _sweep, "run a case over a grid or Monte Carlo sample",
-                "twodof sweep qube_fig5 --case cnf_nominal "
-                '--vary "plant.m_d=0.0265:0.0795:11"')
+def _add_check(sub: _Commands, common: argparse.ArgumentParser) -> None:
+    """Add ``twodof check``: check a scenario (or an SSP archive) without running it.
+
+    Parameters
+    ----------
+    sub, common
+        The commands of the parser and the options every one takes (:func:`_command`).
+    """
+    p = _command(sub, common, "check", _check, "check a scenario without running it",
+                 "twodof check qube_fig3")
+    _scenario_arguments(p, ssp=True)
+    _engine_argument(p)
+    _set_argument(p)
+
+
+def _add_sweep(sub: _Commands, common: argparse.ArgumentParser) -> None:
+    """Add ``twodof sweep``: one case over a grid or a Monte Carlo sample.
+
+    Parameters
+    ----------
+    sub, common
+        The commands of the parser and the options every one takes (:func:`_command`).
+    """
+    p = _command(sub, common, "sweep", _sweep, "run a case over a grid or Monte Carlo sample",
+                 "twodof sweep qube_fig5 --case cnf_nominal "
+                 '--vary "plant.m_d=0.0265:0.0795:11"')
     p.add_argument("scenario", help="scenario file (.toml) or a shipped scenario's name")
     p.add_argument("--vary", action="append", required=True, metavar="NAME=SPEC",
                    help="COMPONENT.PARAMETER (or a dotted key) = lo:hi:n | a,b,c | "
@@ -616,73 +803,93 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--isolate", action="store_true",
                    help="run each run in a child process: --timeout then also stops an FMU "
                         "call that never returns, and an FMU crash fails only its run")
-    p.add_argument("--fmus", default=None, help=_FMUS_HELP)
-    backend_argument(p)
-    engine_argument(p)
+    _fmus_argument(p)
+    _backend_argument(p)
+    _engine_argument(p)
 
-    p = command("export-ssp", _export_ssp, "write one case of a scenario as an SSP 1.0 "
-                "archive", "twodof export-ssp qube_pd_step --case pd -o loop.ssp")
-    scenario_argument(p)
-    set_argument(p)
+
+def _add_export_ssp(sub: _Commands, common: argparse.ArgumentParser) -> None:
+    """Add ``twodof export-ssp``: one case of a scenario as an SSP 1.0 archive.
+
+    Parameters
+    ----------
+    sub, common
+        The commands of the parser and the options every one takes (:func:`_command`).
+    """
+    p = _command(sub, common, "export-ssp", _export_ssp, "write one case of a scenario as "
+                 "an SSP 1.0 archive", "twodof export-ssp qube_pd_step --case pd -o loop.ssp")
+    _scenario_arguments(p)
+    _set_argument(p)
     p.add_argument("--case", default=None,
                    help="the case to export (required when the scenario has several)")
     p.add_argument("-o", "--out", required=True, help="the archive to write (.ssp)")
 
-    p = command("import-ssp", _import_ssp, "turn an SSP 1.0 archive of any tool into a "
-                "scenario, its FMUs extracted beside it",
-                "twodof import-ssp loop.ssp -o loop.toml")
+
+def _add_import_ssp(sub: _Commands, common: argparse.ArgumentParser) -> None:
+    """Add ``twodof import-ssp``: an SSP 1.0 archive of any tool as a scenario.
+
+    Parameters
+    ----------
+    sub, common
+        The commands of the parser and the options every one takes (:func:`_command`).
+    """
+    p = _command(sub, common, "import-ssp", _import_ssp, "turn an SSP 1.0 archive of any "
+                 "tool into a scenario, its FMUs extracted beside it",
+                 "twodof import-ssp loop.ssp -o loop.toml")
     p.add_argument("ssp", help="the SSP archive (.ssp), or a .ssd file beside its resources")
     p.add_argument("-o", "--out", required=True, help="the scenario file to write (.toml)")
     p.add_argument("--resources", default=None, help="directory for the FMUs (default: "
                    "NAME_resources beside the scenario)")
-    step_argument(p)
+    _step_argument(p)
 
-    p = command("info", _info, "describe an FMU: variables, units, ranges, platforms, "
-                "capabilities, and our contract checks", "twodof info QubeServo2")
+
+def _add_info(sub: _Commands, common: argparse.ArgumentParser) -> None:
+    """Add ``twodof info``: an FMU's variables, capabilities and contract checks.
+
+    Parameters
+    ----------
+    sub, common
+        The commands of the parser and the options every one takes (:func:`_command`).
+    """
+    p = _command(sub, common, "info", _info, "describe an FMU: variables, units, ranges, "
+                 "platforms, capabilities, and our contract checks", "twodof info QubeServo2")
     p.add_argument("fmu", help="an .fmu file, a built-in FMU name or thirdparty:NAME")
-    p.add_argument("--fmus", default=None, help=_FMUS_HELP)
-    p.add_argument("--backend", choices=("native", "python"), default=None,
-                   help="for a built-in FMU name: which implementation to describe, native "
-                        "(C99, the default) or python (the pythonfmu reference)")
+    _fmus_argument(p)
+    _backend_argument(p, "for a built-in FMU name: which implementation to describe, "
+                         "native (C99, the default) or python (the pythonfmu reference)")
 
-    def test_arguments(p: argparse.ArgumentParser, required: bool) -> None:
-        p.add_argument("fmu", help="the plant FMU: any FMI 2.0 co-simulation FMU file, a "
-                                   "built-in FMU name or thirdparty:NAME")
-        p.add_argument("--input", required=True, help="the plant's input (actuator)")
-        p.add_argument("--output", required=True, help="the plant's measured output")
-        p.add_argument("--test", choices=("step", "pulse", "chirp"), default="step",
-                       help="test signal (pulse: up at 10 %%, back at 50 %% of the test)")
-        p.add_argument("--amplitude", type=float, required=required, default=None,
-                       help="test signal height, in the input's unit")
-        p.add_argument("--duration", type=float, default=2.0 if required else None,
-                       help="test length [s]")
-        p.add_argument("--period", type=float, required=required, default=None,
-                       help="communication step of the test [s]")
-        p.add_argument("--structure", action="append", default=None,
-                       choices=("integrator", "first_order", "integrator_lag",
-                                "second_order"),
-                       help="model structure to consider (repeatable; default all, the "
-                            "simplest that explains the response is chosen)")
-        p.add_argument("--max-delay", type=float, default=0.0,
-                       help="largest input dead time searched [s] (default 0: none)")
-        p.add_argument("--min-fit", type=float, default=95.0,
-                       help="smallest acceptable fit [%%] (default 95)")
-        p.add_argument("--fmus", default=None, help=_FMUS_HELP)
 
-    p = command("identify", _identify, "fit a low-order model to a plant FMU's test "
-                "response, in the plant's and in SI units",
-                "twodof identify thirdparty:Mass_Damper --input f --output y "
-                "--amplitude 100 --period 1e-4")
-    test_arguments(p, required=True)
+def _add_identify(sub: _Commands, common: argparse.ArgumentParser) -> None:
+    """Add ``twodof identify``: a low-order model fitted to a plant FMU's test response.
+
+    Parameters
+    ----------
+    sub, common
+        The commands of the parser and the options every one takes (:func:`_command`).
+    """
+    p = _command(sub, common, "identify", _identify, "fit a low-order model to a plant "
+                 "FMU's test response, in the plant's and in SI units",
+                 "twodof identify thirdparty:Mass_Damper --input f --output y "
+                 "--amplitude 100 --period 1e-4")
+    _test_arguments(p, required=True)
     p.add_argument("--step-time", type=float, default=None,
                    help="when the step comes [s] (default 10 %% of the test)")
 
-    p = command("design", _design, "identify a plant FMU, tune a PD, linear or CNF "
-                "controller for settling time and overshoot, write the controller FMU and "
-                "a scenario, and check them on the plant",
-                "twodof design plant.fmu --input V --output angle --controller cnf "
-                "--settling 0.3 --overshoot 2 --limit 10 --reference 30")
-    test_arguments(p, required=False)
+
+def _add_design(sub: _Commands, common: argparse.ArgumentParser) -> None:
+    """Add ``twodof design``: identify a plant FMU, tune a controller, write and check it.
+
+    Parameters
+    ----------
+    sub, common
+        The commands of the parser and the options every one takes (:func:`_command`).
+    """
+    p = _command(sub, common, "design", _design, "identify a plant FMU, tune a PD, linear "
+                 "or CNF controller for settling time and overshoot, write the controller "
+                 "FMU and a scenario, and check them on the plant",
+                 "twodof design plant.fmu --input V --output angle --controller cnf "
+                 "--settling 0.3 --overshoot 2 --limit 10 --reference 30")
+    _test_arguments(p, required=False)
     p.add_argument("--controller", choices=("pd", "linear", "cnf"), default="pd",
                    help="controller to tune (default pd)")
     p.add_argument("--settling", type=float, required=True,
@@ -699,25 +906,51 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--name", default=None, help="model identifier of the controller FMU")
     p.add_argument("--out", default=".", help="directory for the FMU, the scenario and "
                                               "the closed-loop run (default .)")
-    p.add_argument("--backend", choices=("native", "python"), default=None,
-                   help="controller FMU implementation: native C99 (the default where "
-                        "twodof[build] is installed) or python (pythonfmu, else)")
+    _backend_argument(p, "controller FMU implementation: native C99 (the default where "
+                         "twodof[build] is installed) or python (pythonfmu, else)")
 
-    p = command("cache", _cache, "show or empty the cache of computed designs (a design "
-                "with its options is computed once per machine)", "twodof cache info")
+
+def _add_cache(sub: _Commands, common: argparse.ArgumentParser) -> None:
+    """Add ``twodof cache``: show or empty the cache of computed designs.
+
+    Parameters
+    ----------
+    sub, common
+        The commands of the parser and the options every one takes (:func:`_command`).
+    """
+    p = _command(sub, common, "cache", _cache, "show or empty the cache of computed designs "
+                 "(a design with its options is computed once per machine)",
+                 "twodof cache info")
     p.add_argument("action", choices=("info", "clear"),
                    help="info: where the cache is and what it holds; clear: empty it")
 
-    p = command("fetch", _fetch, "fetch the pinned third-party FMUs",
-                "twodof fetch --dest fmus/thirdparty")
+
+def _add_fetch(sub: _Commands, common: argparse.ArgumentParser) -> None:
+    """Add ``twodof fetch``: the pinned third-party FMUs.
+
+    Parameters
+    ----------
+    sub, common
+        The commands of the parser and the options every one takes (:func:`_command`).
+    """
+    p = _command(sub, common, "fetch", _fetch, "fetch the pinned third-party FMUs",
+                 "twodof fetch --dest fmus/thirdparty")
     p.add_argument("--dest", default=None,
                    help="target directory (default: thirdparty/ in the FMU directory)")
 
-    p = command("list", _list, "list the shipped scenarios (and those of a directory)",
-                "twodof list scenarios")
+
+def _add_list(sub: _Commands, common: argparse.ArgumentParser) -> None:
+    """Add ``twodof list``: the shipped scenarios, and those of a directory.
+
+    Parameters
+    ----------
+    sub, common
+        The commands of the parser and the options every one takes (:func:`_command`).
+    """
+    p = _command(sub, common, "list", _list, "list the shipped scenarios (and those of a "
+                 "directory)", "twodof list scenarios")
     p.add_argument("directory", nargs="?", default=None,
                    help="also list the scenario files (*.toml) of this directory")
-    return parser
 
 
 class _StderrHandler(logging.StreamHandler):
