@@ -21,8 +21,12 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from twodof import __version__
+from twodof.cosim.names import ENGINES
+from twodof.design.names import CONTROLLERS, STRUCTURES
 from twodof.errors import ConfigError, FMUCallError, FMULoadError, RunTimeoutError, TwodofError
+from twodof.fmu.names import BACKENDS
 from twodof.locations import SSP_INPUTS, default_fmu_dir, find_scenario, shipped_scenarios_dir
+from twodof.names import FIGURE_FORMATS, PAPERS, TESTS
 
 if TYPE_CHECKING:
     from typing import TypeAlias
@@ -570,7 +574,7 @@ def _backend_argument(p: argparse.ArgumentParser, text: str = _BACKEND_HELP) -> 
         The help: what the backend is chosen for (default: the built-in FMUs of a
         scenario).
     """
-    p.add_argument("--backend", choices=("native", "python"), default=None, help=text)
+    p.add_argument("--backend", choices=BACKENDS, default=None, help=text)
 
 
 def _scenario_arguments(p: argparse.ArgumentParser, ssp: bool = False) -> None:
@@ -619,8 +623,8 @@ def _step_argument(p: argparse.ArgumentParser) -> None:
 
 
 def _engine_argument(p: argparse.ArgumentParser) -> None:
-    """Add ``--engine``, who steps the ticks."""
-    p.add_argument("--engine", choices=("auto", "compiled", "python"), default=None,
+    """Add ``--engine``, who steps the ticks (:data:`twodof.cosim.names.ENGINES`)."""
+    p.add_argument("--engine", choices=ENGINES, default=None,
                    help="who steps the ticks: the compiled loop (auto: where it can be "
                         "built) or the Python reference loop, with the same results; "
                         "overrides the scenario's simulation.engine")
@@ -641,7 +645,7 @@ def _test_arguments(p: argparse.ArgumentParser, required: bool) -> None:
                                "built-in FMU name or thirdparty:NAME")
     p.add_argument("--input", required=True, help="the plant's input (actuator)")
     p.add_argument("--output", required=True, help="the plant's measured output")
-    p.add_argument("--test", choices=("step", "pulse", "chirp"), default="step",
+    p.add_argument("--test", choices=TESTS, default="step",
                    help="test signal (pulse: up at 10 %%, back at 50 %% of the test)")
     p.add_argument("--amplitude", type=float, required=required, default=None,
                    help="test signal height, in the input's unit")
@@ -649,8 +653,7 @@ def _test_arguments(p: argparse.ArgumentParser, required: bool) -> None:
                    help="test length [s]")
     p.add_argument("--period", type=float, required=required, default=None,
                    help="communication step of the test [s]")
-    p.add_argument("--structure", action="append", default=None,
-                   choices=("integrator", "first_order", "integrator_lag", "second_order"),
+    p.add_argument("--structure", action="append", default=None, choices=STRUCTURES,
                    help="model structure to consider (repeatable; default all, the "
                         "simplest that explains the response is chosen)")
     p.add_argument("--max-delay", type=float, default=0.0,
@@ -679,7 +682,7 @@ def _add_build(sub: _Commands, common: argparse.ArgumentParser) -> None:
     p.add_argument("--dest", default=None,
                    help="output directory (default: $TWODOF_FMU_DIR or the user cache); "
                         "native FMUs go to its native/ folder")
-    p.add_argument("--backend", choices=("all", "native", "python"), default="all",
+    p.add_argument("--backend", choices=("all", *BACKENDS), default="all",
                    help="which implementations to build (default: all)")
     p.add_argument("--platforms", default="host",
                    help="binaries of the native FMUs: host (this machine's, the default), "
@@ -708,7 +711,7 @@ def _add_run(sub: _Commands, common: argparse.ArgumentParser) -> None:
     p.add_argument("--timeout", type=float, default=None,
                    help="wall-clock limit per case [s]; a case over it is stopped "
                         "and recorded as timeout")
-    p.add_argument("--format", action="append", choices=("png", "svg", "pdf"),
+    p.add_argument("--format", action="append", choices=FIGURE_FORMATS,
                    help="figure format (repeatable; default png)")
     p.add_argument("--isolate", action="store_true",
                    help="run each case in a child process: --timeout then also stops an "
@@ -748,7 +751,7 @@ def _add_claims(sub: _Commands, common: argparse.ArgumentParser) -> None:
     p = _command(sub, common, "claims", _claims, "compute every claim of the documentation "
                  "about the papers and check its criterion (exit 1 when one does not hold)",
                  "twodof claims --seed 002")
-    p.add_argument("--paper", "--seed", dest="paper", choices=("000", "001", "002"),
+    p.add_argument("--paper", "--seed", dest="paper", choices=tuple(PAPERS),
                    default=None, help="only this paper's claims (its seed number)")
     _fmus_argument(p)
     p.add_argument("--quiet", action="store_true",
@@ -890,7 +893,7 @@ def _add_design(sub: _Commands, common: argparse.ArgumentParser) -> None:
                  "twodof design plant.fmu --input V --output angle --controller cnf "
                  "--settling 0.3 --overshoot 2 --limit 10 --reference 30")
     _test_arguments(p, required=False)
-    p.add_argument("--controller", choices=("pd", "linear", "cnf"), default="pd",
+    p.add_argument("--controller", choices=tuple(CONTROLLERS), default="pd",
                    help="controller to tune (default pd)")
     p.add_argument("--settling", type=float, required=True,
                    help="2 %% settling time of the reference step [s]")
