@@ -1,10 +1,13 @@
 """Command-line settings: ``--set NAME=VALUE`` on run, check, export-ssp and report.
 
-Also the design command on a built-in FMU name, with the limits its table declares.
+Also the design command on a built-in FMU name, with the limits its table declares, and the
+parser itself: its choices are the registries', and building it (as every command does,
+``twodof list`` and ``--help`` too) loads none of the modules that define them.
 """
 
 from __future__ import annotations
 
+import argparse
 import json
 import math
 import os
@@ -105,3 +108,48 @@ def test_design_takes_a_builtin_plant_by_name_and_its_declared_limit(
     metrics = json.loads(next((tmp_path / "d").glob("*/metrics.json")).read_text())
     efforts = [v for k, v in metrics.items() if k.endswith("peak_effort")]
     assert efforts and max(efforts) <= 15.0 + 1e-9  # the declared ±15 V held
+
+
+def _option(parser: argparse.ArgumentParser, command: str, dest: str) -> argparse.Action:
+    (commands,) = [a for a in parser._actions if isinstance(a, argparse._SubParsersAction)]
+    return next(a for a in commands.choices[command]._actions if a.dest == dest)
+
+
+def test_the_parser_offers_the_registries_names() -> None:
+    from twodof.claims import CLAIMS
+    from twodof.cli import _parser
+    from twodof.cosim.kernel import ENGINES
+    from twodof.design.identification import STRUCTURES
+    from twodof.design.tuning import CONTROLLERS
+    from twodof.fmu.builder import BACKENDS
+    from twodof.identify import TESTS
+    from twodof.plotting import FIGURE_FORMATS
+
+    parser = _parser()
+    expected = {
+        ("build", "backend"): ("all", *BACKENDS), ("run", "backend"): BACKENDS,
+        ("sweep", "backend"): BACKENDS, ("info", "backend"): BACKENDS,
+        ("design", "backend"): BACKENDS, ("run", "engine"): ENGINES,
+        ("check", "engine"): ENGINES, ("sweep", "engine"): ENGINES,
+        ("identify", "structure"): STRUCTURES, ("design", "structure"): STRUCTURES,
+        ("identify", "test"): TESTS, ("design", "controller"): tuple(CONTROLLERS),
+        ("run", "format"): FIGURE_FORMATS,
+        ("claims", "paper"): tuple(sorted({c.seed for c in CLAIMS})),
+    }
+    for (command, dest), names in expected.items():
+        assert tuple(_option(parser, command, dest).choices or ()) == names, (command, dest)
+
+
+def test_building_the_parser_and_listing_load_no_numerical_stack() -> None:
+    heavy = ("numpy", "scipy", "pandas", "matplotlib", "twodof.fmu.builder",
+             "twodof.cosim.kernel", "twodof.claims", "twodof.report", "twodof.plotting")
+    code = ("import contextlib, io, sys\n"
+            "from twodof.cli import _parser, main\n"
+            "_parser()\n"
+            "with contextlib.redirect_stdout(io.StringIO()):\n"
+            "    status = main(['list'])\n"
+            f"print(status, sorted(m for m in {heavy!r} if m in sys.modules))\n")
+    proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                          check=False)
+    assert proc.returncode == 0, proc.stderr
+    assert proc.stdout.split() == ["0", "[]"], proc.stdout
