@@ -21,14 +21,16 @@ PACKAGE = Path(__file__).resolve().parent.parent / "components" / "twodof"
 ALLOWED = {
     "models": {"twodof.models"},
     # the design cache: where it lives (twodof.locations) and the version it is keyed by
-    "design": {"twodof", "twodof.models", "twodof.design", "twodof.metrics", "twodof.locations"},
+    "design": {"twodof", "twodof.models", "twodof.design", "twodof.metrics", "twodof.locations",
+               "twodof.choices"},
     # the wheel's prebuilt FMUs: where they are (twodof.locations imports only the version
     # and the errors)
-    "fmu": {"twodof", "twodof.models", "twodof.fmu", "twodof.locations", "twodof.errors"},
+    "fmu": {"twodof", "twodof.models", "twodof.fmu", "twodof.locations", "twodof.errors",
+            "twodof.choices"},
     # the kernel's cache path: the version and the user cache directory (twodof.locations
     # imports nothing but the version); the source shapes (twodof.models.signal_source)
     "cosim": {"twodof.cosim", "twodof.errors", "twodof", "twodof.locations",
-              "twodof.models"},
+              "twodof.models", "twodof.choices"},
 }
 FORBIDDEN_AT_FMU_RUN_TIME = {"control", "scipy", "fmpy", "pandas", "matplotlib", "slycot"}
 

@@ -21,12 +21,9 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from twodof import __version__
-from twodof.cosim.names import ENGINES
-from twodof.design.names import CONTROLLERS, STRUCTURES
+from twodof.choices import BACKENDS, CONTROLLERS, ENGINES, FIGURE_FORMATS, PAPERS, STRUCTURES, TESTS
 from twodof.errors import ConfigError, FMUCallError, FMULoadError, RunTimeoutError, TwodofError
-from twodof.fmu.names import BACKENDS
 from twodof.locations import SSP_INPUTS, default_fmu_dir, find_scenario, shipped_scenarios_dir
-from twodof.names import FIGURE_FORMATS, PAPERS, TESTS
 
 if TYPE_CHECKING:
     from typing import TypeAlias
@@ -623,7 +620,7 @@ def _step_argument(p: argparse.ArgumentParser) -> None:
 
 
 def _engine_argument(p: argparse.ArgumentParser) -> None:
-    """Add ``--engine``, who steps the ticks (:data:`twodof.cosim.names.ENGINES`)."""
+    """Add ``--engine``, who steps the ticks (:data:`twodof.choices.ENGINES`)."""
     p.add_argument("--engine", choices=ENGINES, default=None,
                    help="who steps the ticks: the compiled loop (auto: where it can be "
                         "built) or the Python reference loop, with the same results; "

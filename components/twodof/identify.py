@@ -19,13 +19,13 @@ from typing import Any
 
 import numpy as np
 
+from twodof.choices import TESTS
 from twodof.cosim.master import Component, Connection, Loop, Master
 from twodof.cosim.signals import Source, Step, Table
 from twodof.cosim.units import UnitDefinition
 from twodof.design.identification import STRUCTURES, PlantModel, identify_structure
 from twodof.design.second_order import SecondOrderModel, fit_second_order
 from twodof.errors import ConfigError, did_you_mean
-from twodof.names import TESTS
 
 __all__ = ["MAX_SAMPLES", "MIN_SAMPLES", "TESTS", "Identified", "TestResponse",
            "check_test_settings", "identify_model", "identify_plant", "run_test"]
@@ -244,7 +244,7 @@ def identify_model(fmu: Path | str, input_name: str, output_name: str, *,
     fmu, input_name, output_name, test, amplitude, duration, period, parameters, step_time
         As for :func:`run_test`.
     structures : sequence of str
-        Candidate structures (:data:`twodof.design.names.STRUCTURES`).
+        Candidate structures (:data:`twodof.choices.STRUCTURES`).
     max_delay : float
         [s] Largest input dead time searched.
     min_fit : float

@@ -18,7 +18,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 import pandas as pd
 
-from twodof.names import FIGURE_FORMATS
+from twodof.choices import FIGURE_FORMATS
 from twodof.quantities import Quantity
 
 if TYPE_CHECKING:

@@ -28,8 +28,8 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from twodof import __version__
+from twodof.choices import PAPERS
 from twodof.errors import ConfigError
-from twodof.names import PAPERS
 
 if TYPE_CHECKING:
     from matplotlib.figure import Figure

@@ -18,9 +18,9 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import TYPE_CHECKING
 
+from twodof.choices import PAPERS
 from twodof.claims import seed000, seed001, seed002
 from twodof.claims.registry import VERDICTS, Claim, ClaimResult, Runs, evaluate
-from twodof.names import PAPERS
 
 if TYPE_CHECKING:
     from twodof.result import Result
@@ -38,10 +38,10 @@ def _unique(claims: tuple[Claim, ...]) -> None:
         if claim.key in seen:
             raise ValueError(f"claim key {claim.key!r} is defined twice")
         if claim.seed not in PAPERS:
-            raise ValueError(f"claim {claim.key!r} is about no paper of twodof.names.PAPERS")
+            raise ValueError(f"claim {claim.key!r} is about no paper of twodof.choices.PAPERS")
         seen.add(claim.key)
     if unclaimed := sorted(set(PAPERS) - {claim.seed for claim in claims}):
-        raise ValueError(f"no claims about seed {', '.join(unclaimed)} of twodof.names.PAPERS")
+        raise ValueError(f"no claims about seed {', '.join(unclaimed)} of twodof.choices.PAPERS")
 
 
 _unique(CLAIMS)

@@ -32,7 +32,7 @@ from pathlib import Path
 from typing import Any
 
 from twodof import __version__
-from twodof.cosim.names import ENGINES
+from twodof.choices import ENGINES
 from twodof.locations import prebuilt_dir, user_cache_dir
 
 __all__ = ["ENGINES", "KERNEL_SOURCES", "KERNEL_TARGETS", "CompiledTicks",

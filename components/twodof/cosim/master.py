@@ -102,7 +102,7 @@ class Master:
     reuses them (sweeps); without one each run loads and frees its own.
 
     ``engine`` (default: the loop's :attr:`Loop.engine`) chooses who steps the ticks
-    (:data:`twodof.cosim.names.ENGINES`): ``auto`` runs blocks of ticks in the compiled
+    (:data:`twodof.choices.ENGINES`): ``auto`` runs blocks of ticks in the compiled
     loop where it can be built and falls back to the Python loop otherwise; ``compiled``
     insists (a :class:`ConfigError` here if it is unavailable); ``python`` runs the
     reference loop. Both give the same results to the bit; :attr:`engine_used` says which

@@ -34,7 +34,7 @@ from scipy.linalg import expm
 from scipy.optimize import least_squares
 from scipy.signal import lfilter
 
-from twodof.design.names import STRUCTURES
+from twodof.choices import STRUCTURES
 
 __all__ = ["STRUCTURES", "IdentificationError", "PlantModel", "fit_structure",
            "identify_structure", "simulate_model"]
@@ -87,7 +87,7 @@ class PlantModel:
     Attributes
     ----------
     structure : str
-        One of :data:`~twodof.design.names.STRUCTURES`.
+        One of :data:`~twodof.choices.STRUCTURES`.
     a0 : float
         [1/s] (first order) or [1/s²] (second order); 0 for an integrating structure.
     a1 : float
@@ -334,7 +334,7 @@ def fit_structure(structure: str, t: ArrayLike, u: ArrayLike, y: ArrayLike, *,
     Parameters
     ----------
     structure : str
-        One of :data:`~twodof.design.names.STRUCTURES`.
+        One of :data:`~twodof.choices.STRUCTURES`.
     t : array_like, shape (N,)
         [s] Uniform sample times.
     u : array_like, shape (N,)

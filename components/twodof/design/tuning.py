@@ -23,8 +23,8 @@ from dataclasses import dataclass, fields
 
 import numpy as np
 
+from twodof.choices import CONTROLLERS
 from twodof.design.identification import PlantModel
-from twodof.design.names import CONTROLLERS
 from twodof.design.second_order import SecondOrderModel, pd_pole_placement
 from twodof.metrics import step_metrics
 from twodof.models.linear import ZOHStepper

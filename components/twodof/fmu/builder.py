@@ -26,12 +26,12 @@ from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
 from twodof import __version__
+from twodof.choices import BACKENDS
 from twodof.locations import prebuilt_dir
 from twodof.models.components import COMPONENTS, slave_script, snake_name
 from twodof.models.interface import Interface
 
 from .archive import BUILD_INFO_ENTRY, write_fmu_archive, write_fmu_archive_bytes
-from .names import BACKENDS
 
 __all__ = ["BACKENDS", "BUILD_INFO_ENTRY", "BUILTIN_FMUS", "DEFAULT_BACKEND", "build_all",
            "build_fmu", "ensure_fmu", "fmu_file", "is_current", "runtime_files", "shipped_fmu",

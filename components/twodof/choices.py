@@ -1,0 +1,53 @@
+"""The names a user chooses between, in one module that imports nothing.
+
+Every registry of choices lives here, one source per fact: the FMU backends
+(:mod:`twodof.fmu.builder`), the tick-loop engines (:mod:`twodof.cosim.kernel`), the model
+structures of identification (:mod:`twodof.design.identification`), the controller kinds
+of tuning (:mod:`twodof.design.tuning`), the test signals (:mod:`twodof.identify`), the
+figure formats (:mod:`twodof.plotting`) and the papers (:mod:`twodof.claims`,
+:mod:`twodof.report`). Those modules import numpy, scipy, pandas or matplotlib; the
+command line offers these names as the choices of its options and must not (``twodof list``
+and ``twodof --help`` start in the time Python itself takes). Every layer may import this
+module (``tests/test_import_rules.py``): it imports nothing.
+"""
+
+from __future__ import annotations
+
+__all__ = ["BACKENDS", "CONTROLLERS", "ENGINES", "FIGURE_FORMATS", "PAPERS", "STRUCTURES",
+           "TESTS"]
+
+#: The two implementations of every built-in FMU: native C99 (what non-Python hosts use)
+#: and pythonfmu (the readable reference). They share one interface table.
+BACKENDS: tuple[str, ...] = ("native", "python")
+
+
+#: How the master steps its ticks: ``auto`` (compiled where available, else Python),
+#: ``compiled`` (fail in one line if unavailable) or ``python`` (the reference loop).
+ENGINES: tuple[str, ...] = ("auto", "compiled", "python")
+
+
+#: Model structures of the identification, from the simplest (fewest parameters) to the
+#: most general.
+STRUCTURES: tuple[str, ...] = ("integrator", "first_order", "integrator_lag", "second_order")
+
+#: controller kind → FMU it is baked into
+CONTROLLERS: dict[str, str] = {"pd": "PDController", "linear": "CNFController",
+                               "cnf": "CNFController"}
+
+
+#: Test signals :func:`twodof.identify.run_test` applies.
+TESTS: tuple[str, ...] = ("step", "pulse", "chirp")
+
+#: File formats a figure can be written in (``twodof run --format``).
+FIGURE_FORMATS: tuple[str, ...] = ("png", "svg", "pdf")
+
+#: Seed → the paper it reproduces (the claims of :mod:`twodof.claims` are about these; the
+#: report's section headings).
+PAPERS: dict[str, str] = {
+    "000": "Chen & Tsai — belt-driven servo: H∞ loop shaping, double-loop, reference "
+           "feedforward and dynamic switching",
+    "001": "She, Xin & Ohyama — DC-motor arm robot: optimal preview tracking with a "
+           "sampled-data H∞ feedback",
+    "002": "Pyrhönen, Koivisto & Vilkko — QUBE-Servo 2: composite nonlinear feedback "
+           "against PD",
+}
