@@ -42,6 +42,24 @@ def exclusive(directory: Path) -> Iterator[None]:
             fcntl.flock(lock, fcntl.LOCK_UN)
 
 
+def once(tmp_path_factory: pytest.TempPathFactory, name: str,
+         make: Callable[[Path], object]) -> Path:
+    """Make a directory's content once per test run, whichever xdist worker asks first.
+
+    ``make(directory)`` fills the shared directory ``name`` under a lock; the other workers
+    wait for it and reuse what it made (a module fixture is otherwise made once per worker
+    that runs one of the module's tests). A ``make`` that fails leaves no mark, so the next
+    asker tries again and sees the same error.
+    """
+    directory = shared_dir(tmp_path_factory, name)
+    done = directory / ".made"
+    with exclusive(directory):
+        if not done.exists():
+            make(directory)
+            done.touch()
+    return directory
+
+
 @pytest.fixture(scope="session", autouse=True)
 def design_cache(tmp_path_factory: pytest.TempPathFactory) -> Iterator[Path]:
     """One design cache for the whole test run, shared by the workers and the CLI they start.

@@ -22,6 +22,7 @@ from pathlib import Path
 
 import pytest
 
+from conftest import once
 from twodof.claims import CLAIMS
 from twodof.fmu.builder import BUILTIN_FMUS
 from twodof.models.components import interface
@@ -46,13 +47,15 @@ def site(tmp_path_factory: pytest.TempPathFactory, fmu_dir: Path) -> Path:
     """Build the site once into a fresh directory; fail with Sphinx's own messages."""
     if importlib.util.find_spec("sphinx") is None:  # installed by the [test] extra
         pytest.fail(f"sphinx is not installed for {sys.executable} (pip install -e '.[docs]')")
-    out = tmp_path_factory.mktemp("site")
-    proc = subprocess.run([sys.executable, "-m", "sphinx", "-W", "--keep-going", "-b", "html",
-                           str(DOCS), str(out)], cwd=ROOT, capture_output=True, text=True,
-                          timeout=BUILD_TIMEOUT, check=False,
-                          env={**os.environ, "TWODOF_FMU_DIR": str(fmu_dir)})
-    assert proc.returncode == 0, proc.stderr[-8000:] or proc.stdout[-4000:]
-    return out
+    def build(directory: Path) -> None:
+        out = directory / "html"
+        proc = subprocess.run([sys.executable, "-m", "sphinx", "-W", "--keep-going", "-b",
+                               "html", str(DOCS), str(out)], cwd=ROOT, capture_output=True,
+                              text=True, timeout=BUILD_TIMEOUT, check=False,
+                              env={**os.environ, "TWODOF_FMU_DIR": str(fmu_dir)})
+        assert proc.returncode == 0, proc.stderr[-8000:] or proc.stdout[-4000:]
+
+    return once(tmp_path_factory, "site", build) / "html"
 
 
 def _table(page: Path, table_id: str) -> list[list[str]]:

@@ -15,6 +15,7 @@ from pathlib import Path
 
 import pytest
 
+from conftest import once
 from twodof.claims import CLAIMS, ClaimResult
 from twodof.cli import main
 from twodof.report import (
@@ -70,8 +71,10 @@ class _Parsed(HTMLParser):
 @pytest.fixture(scope="module")
 def report(fmu_dir: Path, thirdparty: Path, tmp_path_factory: pytest.TempPathFactory
            ) -> tuple[str, _Parsed]:
-    path = write_report(tmp_path_factory.mktemp("report"), fmu_dir=fmu_dir,
-                        command="twodof report --out X")
+    def make(directory: Path) -> None:
+        write_report(directory / "out", fmu_dir=fmu_dir, command="twodof report --out X")
+
+    path = once(tmp_path_factory, "report", make) / "out" / "report.html"
     text = path.read_text(encoding="utf-8")
     parsed = _Parsed()
     parsed.feed(text)

@@ -20,6 +20,7 @@ from pathlib import Path
 
 import pytest
 
+from conftest import once
 from twodof.cosim.kernel import KERNEL_TARGETS, kernel_name
 from twodof.fmu.builder import BACKENDS, BUILTIN_FMUS, fmu_file
 
@@ -27,6 +28,8 @@ ROOT = Path(__file__).resolve().parent.parent
 PACKAGE = ROOT / "components" / "twodof"
 
 pytestmark = pytest.mark.fmu
+
+_BIN = "Scripts" if os.name == "nt" else "bin"
 
 
 def _run(*args: str | Path, cwd: Path, env: dict[str, str] | None = None,
@@ -42,13 +45,14 @@ def _run(*args: str | Path, cwd: Path, env: dict[str, str] | None = None,
 @pytest.fixture(scope="module")
 def wheel(fmu_dir: Path, tmp_path_factory: pytest.TempPathFactory) -> Path:
     """Build the wheel of this tree, its prebuilt FMUs taken from the session's build."""
-    base = tmp_path_factory.mktemp("wheel")
-    env = {**os.environ, "TWODOF_WHEEL_REUSE": str(fmu_dir)}
-    # no build isolation: the toolchain the backend asks for is this environment's (the
-    # test extra holds it), so no second copy of zig is installed for the test
-    _run(sys.executable, "-m", "pip", "wheel", "--quiet", "--no-deps", "--no-build-isolation",
-         "-w", base / "dist", ROOT, cwd=base, env=env)
-    (found,) = (base / "dist").glob("twodof-*.whl")
+    def build(base: Path) -> None:
+        env = {**os.environ, "TWODOF_WHEEL_REUSE": str(fmu_dir)}
+        # no build isolation: the toolchain the backend asks for is this environment's (the
+        # test extra holds it), so no second copy of zig is installed for the test
+        _run(sys.executable, "-m", "pip", "wheel", "--quiet", "--no-deps",
+             "--no-build-isolation", "-w", base / "dist", ROOT, cwd=base, env=env)
+
+    (found,) = (once(tmp_path_factory, "wheel", build) / "dist").glob("twodof-*.whl")
     return found
 
 
@@ -98,11 +102,12 @@ def test_the_prebuilt_native_fmus_carry_three_platforms(wheel: Path, tmp_path: P
 @pytest.fixture(scope="module")
 def installed(wheel: Path, tmp_path_factory: pytest.TempPathFactory) -> Path:
     """Install the wheel in a fresh venv (no system packages, so no compiler)."""
-    base = tmp_path_factory.mktemp("venv")
-    venv.create(base / "venv", with_pip=True)
-    bindir = base / "venv" / ("Scripts" if os.name == "nt" else "bin")
-    _run(bindir / "python", "-m", "pip", "install", "--quiet", wheel, cwd=base)
-    return bindir
+    def install(base: Path) -> None:
+        venv.create(base / "venv", with_pip=True)
+        _run(base / "venv" / _BIN / "python", "-m", "pip", "install", "--quiet", wheel,
+             cwd=base)
+
+    return once(tmp_path_factory, "venv", install) / "venv" / _BIN
 
 
 @pytest.fixture
