@@ -665,13 +665,7 @@ def _test_arguments(p: argparse.ArgumentParser, required: bool) -> None:
 # options every command takes, as a parent (:func:`_command`).
 
 def _add_build(sub: _Commands, common: argparse.ArgumentParser) -> None:
-    """Add ``twodof build``: every built-in FMU, current, into an FMU directory.
-
-    Parameters
-    ----------
-    sub, common
-        The commands of the parser and the options every one takes (:func:`_command`).
-    """
+    """Add ``twodof build``: every built-in FMU, current, into an FMU directory."""
     p = _command(sub, common, "build", _build, "put every built-in FMU, current, into an "
                  "FMU directory: kept if current, copied from the wheel where it carries "
                  "them, else compiled (pip install 'twodof[build]')",
@@ -690,13 +684,7 @@ def _add_build(sub: _Commands, common: argparse.ArgumentParser) -> None:
 
 
 def _add_run(sub: _Commands, common: argparse.ArgumentParser) -> None:
-    """Add ``twodof run``: run a scenario (or an SSP archive) and write its results.
-
-    Parameters
-    ----------
-    sub, common
-        The commands of the parser and the options every one takes (:func:`_command`).
-    """
+    """Add ``twodof run``: run a scenario (or an SSP archive) and write its results."""
     p = _command(sub, common, "run", _run, "run a scenario and write its results",
                  "twodof run qube_pd_step --case pd --out runs/pd")
     _scenario_arguments(p, ssp=True)
@@ -717,13 +705,7 @@ def _add_run(sub: _Commands, common: argparse.ArgumentParser) -> None:
 
 
 def _add_report(sub: _Commands, common: argparse.ArgumentParser) -> None:
-    """Add ``twodof report``: every shipped scenario (or those named) in one HTML file.
-
-    Parameters
-    ----------
-    sub, common
-        The commands of the parser and the options every one takes (:func:`_command`).
-    """
+    """Add ``twodof report``: every shipped scenario (or those named) in one HTML file."""
     p = _command(sub, common, "report", _report, "run every shipped scenario and write one "
                  "self-contained HTML report (figures inline, paper values beside ours)",
                  "twodof report --out runs/report")
@@ -738,13 +720,7 @@ def _add_report(sub: _Commands, common: argparse.ArgumentParser) -> None:
 
 
 def _add_claims(sub: _Commands, common: argparse.ArgumentParser) -> None:
-    """Add ``twodof claims``: the documentation's claims about the papers, checked.
-
-    Parameters
-    ----------
-    sub, common
-        The commands of the parser and the options every one takes (:func:`_command`).
-    """
+    """Add ``twodof claims``: the documentation's claims about the papers, checked."""
     p = _command(sub, common, "claims", _claims, "compute every claim of the documentation "
                  "about the papers and check its criterion (exit 1 when one does not hold)",
                  "twodof claims --seed 002")
@@ -756,13 +732,7 @@ def _add_claims(sub: _Commands, common: argparse.ArgumentParser) -> None:
 
 
 def _add_check(sub: _Commands, common: argparse.ArgumentParser) -> None:
-    """Add ``twodof check``: check a scenario (or an SSP archive) without running it.
-
-    Parameters
-    ----------
-    sub, common
-        The commands of the parser and the options every one takes (:func:`_command`).
-    """
+    """Add ``twodof check``: check a scenario (or an SSP archive) without running it."""
     p = _command(sub, common, "check", _check, "check a scenario without running it",
                  "twodof check qube_fig3")
     _scenario_arguments(p, ssp=True)
@@ -771,13 +741,7 @@ def _add_check(sub: _Commands, common: argparse.ArgumentParser) -> None:
 
 
 def _add_sweep(sub: _Commands, common: argparse.ArgumentParser) -> None:
-    """Add ``twodof sweep``: one case over a grid or a Monte Carlo sample.
-
-    Parameters
-    ----------
-    sub, common
-        The commands of the parser and the options every one takes (:func:`_command`).
-    """
+    """Add ``twodof sweep``: one case over a grid or a Monte Carlo sample."""
     p = _command(sub, common, "sweep", _sweep, "run a case over a grid or Monte Carlo sample",
                  "twodof sweep qube_fig5 --case cnf_nominal "
                  '--vary "plant.m_d=0.0265:0.0795:11"')
@@ -809,13 +773,7 @@ def _add_sweep(sub: _Commands, common: argparse.ArgumentParser) -> None:
 
 
 def _add_export_ssp(sub: _Commands, common: argparse.ArgumentParser) -> None:
-    """Add ``twodof export-ssp``: one case of a scenario as an SSP 1.0 archive.
-
-    Parameters
-    ----------
-    sub, common
-        The commands of the parser and the options every one takes (:func:`_command`).
-    """
+    """Add ``twodof export-ssp``: one case of a scenario as an SSP 1.0 archive."""
     p = _command(sub, common, "export-ssp", _export_ssp, "write one case of a scenario as "
                  "an SSP 1.0 archive", "twodof export-ssp qube_pd_step --case pd -o loop.ssp")
     _scenario_arguments(p)
@@ -826,13 +784,7 @@ def _add_export_ssp(sub: _Commands, common: argparse.ArgumentParser) -> None:
 
 
 def _add_import_ssp(sub: _Commands, common: argparse.ArgumentParser) -> None:
-    """Add ``twodof import-ssp``: an SSP 1.0 archive of any tool as a scenario.
-
-    Parameters
-    ----------
-    sub, common
-        The commands of the parser and the options every one takes (:func:`_command`).
-    """
+    """Add ``twodof import-ssp``: an SSP 1.0 archive of any tool as a scenario."""
     p = _command(sub, common, "import-ssp", _import_ssp, "turn an SSP 1.0 archive of any "
                  "tool into a scenario, its FMUs extracted beside it",
                  "twodof import-ssp loop.ssp -o loop.toml")
@@ -844,13 +796,7 @@ def _add_import_ssp(sub: _Commands, common: argparse.ArgumentParser) -> None:
 
 
 def _add_info(sub: _Commands, common: argparse.ArgumentParser) -> None:
-    """Add ``twodof info``: an FMU's variables, capabilities and contract checks.
-
-    Parameters
-    ----------
-    sub, common
-        The commands of the parser and the options every one takes (:func:`_command`).
-    """
+    """Add ``twodof info``: an FMU's variables, capabilities and contract checks."""
     p = _command(sub, common, "info", _info, "describe an FMU: variables, units, ranges, "
                  "platforms, capabilities, and our contract checks", "twodof info QubeServo2")
     p.add_argument("fmu", help="an .fmu file, a built-in FMU name or thirdparty:NAME")
@@ -860,13 +806,7 @@ def _add_info(sub: _Commands, common: argparse.ArgumentParser) -> None:
 
 
 def _add_identify(sub: _Commands, common: argparse.ArgumentParser) -> None:
-    """Add ``twodof identify``: a low-order model fitted to a plant FMU's test response.
-
-    Parameters
-    ----------
-    sub, common
-        The commands of the parser and the options every one takes (:func:`_command`).
-    """
+    """Add ``twodof identify``: a low-order model fitted to a plant FMU's test response."""
     p = _command(sub, common, "identify", _identify, "fit a low-order model to a plant "
                  "FMU's test response, in the plant's and in SI units",
                  "twodof identify thirdparty:Mass_Damper --input f --output y "
@@ -877,13 +817,7 @@ def _add_identify(sub: _Commands, common: argparse.ArgumentParser) -> None:
 
 
 def _add_design(sub: _Commands, common: argparse.ArgumentParser) -> None:
-    """Add ``twodof design``: identify a plant FMU, tune a controller, write and check it.
-
-    Parameters
-    ----------
-    sub, common
-        The commands of the parser and the options every one takes (:func:`_command`).
-    """
+    """Add ``twodof design``: identify a plant FMU, tune a controller, write and check it."""
     p = _command(sub, common, "design", _design, "identify a plant FMU, tune a PD, linear "
                  "or CNF controller for settling time and overshoot, write the controller "
                  "FMU and a scenario, and check them on the plant",
@@ -911,13 +845,7 @@ def _add_design(sub: _Commands, common: argparse.ArgumentParser) -> None:
 
 
 def _add_cache(sub: _Commands, common: argparse.ArgumentParser) -> None:
-    """Add ``twodof cache``: show or empty the cache of computed designs.
-
-    Parameters
-    ----------
-    sub, common
-        The commands of the parser and the options every one takes (:func:`_command`).
-    """
+    """Add ``twodof cache``: show or empty the cache of computed designs."""
     p = _command(sub, common, "cache", _cache, "show or empty the cache of computed designs "
                  "(a design with its options is computed once per machine)",
                  "twodof cache info")
@@ -926,13 +854,7 @@ def _add_cache(sub: _Commands, common: argparse.ArgumentParser) -> None:
 
 
 def _add_fetch(sub: _Commands, common: argparse.ArgumentParser) -> None:
-    """Add ``twodof fetch``: the pinned third-party FMUs.
-
-    Parameters
-    ----------
-    sub, common
-        The commands of the parser and the options every one takes (:func:`_command`).
-    """
+    """Add ``twodof fetch``: the pinned third-party FMUs."""
     p = _command(sub, common, "fetch", _fetch, "fetch the pinned third-party FMUs",
                  "twodof fetch --dest fmus/thirdparty")
     p.add_argument("--dest", default=None,
@@ -940,13 +862,7 @@ def _add_fetch(sub: _Commands, common: argparse.ArgumentParser) -> None:
 
 
 def _add_list(sub: _Commands, common: argparse.ArgumentParser) -> None:
-    """Add ``twodof list``: the shipped scenarios, and those of a directory.
-
-    Parameters
-    ----------
-    sub, common
-        The commands of the parser and the options every one takes (:func:`_command`).
-    """
+    """Add ``twodof list``: the shipped scenarios, and those of a directory."""
     p = _command(sub, common, "list", _list, "list the shipped scenarios (and those of a "
                  "directory)", "twodof list scenarios")
     p.add_argument("directory", nargs="?", default=None,
