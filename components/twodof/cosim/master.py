@@ -130,7 +130,7 @@ class Master:
 
     @property
     def engine(self) -> str:
-        """Who steps the ticks, as checked (:data:`twodof.cosim.kernel.ENGINES`)."""
+        """Who steps the ticks, as checked (:data:`twodof.choices.ENGINES`)."""
         return self.checks.engine
 
     @property
@@ -415,12 +415,13 @@ class Master:
         """
         t0, h, n = rec.t0, rec.h, rec.n
         checked = 0
+        limited = bool(self.checks.limit_columns)
         deadline = self._deadline
         sink_every = self._sink_every if self._sink is not None else 0
         k = 0
         while k < n:
             interrupts.check()
-            if self.checks.limit_columns and k - checked >= LIMIT_CHECK_TICKS:
+            if limited and k - checked >= LIMIT_CHECK_TICKS:
                 bad = self._first_divergent(rec, checked, k)
                 if bad is not None:
                     return bad
@@ -480,13 +481,14 @@ class Master:
         single_rate = all(s.stride == 1 for s in slots)
         deferred = [s for s in slots if s.deferred and s.n_out]
         checked = 0  # rows before this one passed the divergence check
+        limited = bool(self.checks.limit_columns)  # once, not per tick
         deadline = self._deadline
         sink_every = self._sink_every if self._sink is not None else 0
         last_check = time.monotonic()
         for k in range(n):
             if not k % LIMIT_CHECK_TICKS:
                 interrupts.check()
-            if self.checks.limit_columns and k - checked >= LIMIT_CHECK_TICKS:
+            if limited and k - checked >= LIMIT_CHECK_TICKS:
                 bad = self._first_divergent(rec, checked, k)
                 if bad is not None:
                     return bad
