@@ -248,9 +248,9 @@ def design_controller(plant: str | Path, input_name: str, output_name: str,
 
 def _default_backend() -> str:
     """Native where it can be compiled (``twodof[build]``), else pythonfmu, and say which."""
-    import importlib.util
+    from twodof.fmu.native_builder import compiler_installed
 
-    if importlib.util.find_spec("ziglang") is not None:
+    if compiler_installed():
         return "native"
     _log.info(
         "writing a pythonfmu controller FMU: a native one needs the compiler of "

@@ -53,6 +53,7 @@ __all__ = [
     "TARGETS",
     "NativeBuildError",
     "build_native_fmu",
+    "compiler_installed",
     "host_targets",
     "interface_header",
     "native_interface",
@@ -154,7 +155,7 @@ def targets_of(platforms: str | Sequence[str] | None) -> tuple[str, ...]:
 
 
 #: What a build compiles when it is not told: this machine's platform alone (``--platforms``
-#: adds the others; the wheel carries all three, :mod:`twodof.fmu.prebuilt`).
+#: adds the others; the wheel carries all three, :func:`twodof.locations.prebuilt_dir`).
 DEFAULT_TARGETS: tuple[str, ...] = host_targets() or tuple(TARGETS)
 
 #: Flags of every compile. No FMA contraction: the results must not depend on the compiler.
@@ -453,9 +454,14 @@ def _first_error_line(text: str) -> str:
     return lines[0] if lines else "no output"
 
 
+def compiler_installed() -> bool:
+    """Whether native FMUs can be compiled here: the build extra's ``ziglang`` is installed."""
+    return importlib.util.find_spec("ziglang") is not None
+
+
 def zig_version() -> str:
     """Return the version of the ``ziglang`` toolchain (``python -m ziglang version``)."""
-    if importlib.util.find_spec("ziglang") is None:
+    if not compiler_installed():
         raise NativeBuildError(BUILD_EXTRA_MISSING)
     proc = subprocess.run([sys.executable, "-m", "ziglang", "version"], capture_output=True,
                           text=True, check=False)
