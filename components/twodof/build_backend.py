@@ -160,13 +160,9 @@ def add_to_wheel(wheel: Path, root: Path, prefix: str) -> None:
         for info, data in old:
             if info.filename != record:
                 zf.writestr(info, data)
-        for name, data in added:
+        for name, data in [*added, (record, ("\n".join(lines) + "\n").encode())]:
             entry = zipfile.ZipInfo(name, date_time=(2020, 1, 1, 0, 0, 0))
             entry.compress_type = zipfile.ZIP_DEFLATED
             entry.external_attr = 0o644 << 16
-            zf.writestr(entry, data)
-        entry = zipfile.ZipInfo(record, date_time=(2020, 1, 1, 0, 0, 0))
-        entry.compress_type = zipfile.ZIP_DEFLATED
-        entry.external_attr = 0o644 << 16
-        zf.writestr(entry, "\n".join(lines) + "\n")
+            zf.writestr(entry, data)  # RECORD last, as a wheel has it
     tmp.replace(wheel)
