@@ -57,7 +57,7 @@ from typing import Any
 from twodof import scenario_keys as keys
 from twodof.cosim.master import Component, Connection, Loop
 from twodof.cosim.signals import Source, source_from_spec
-from twodof.design.registry import DESIGNS, apply_design
+from twodof.design.registry import apply_design, design_names
 from twodof.errors import ConfigError, did_you_mean
 from twodof.fmu.builder import BACKENDS, BUILTIN_FMUS, DEFAULT_BACKEND, ensure_fmu
 from twodof.locations import default_fmu_dir
@@ -315,9 +315,10 @@ def _design(spec: Any, key: str) -> dict[str, Any]:
         return {}
     options = dict(_table(spec, key)) if not isinstance(spec, str) else {"name": spec}
     name = options.pop("name", None)
-    if name not in DESIGNS:
-        hint = did_you_mean(str(name), list(DESIGNS))
-        raise ConfigError(f"unknown design (designs: {', '.join(DESIGNS)}){hint}",
+    names = design_names()
+    if name not in names:
+        hint = did_you_mean(str(name), list(names))
+        raise ConfigError(f"unknown design (designs: {', '.join(names)}){hint}",
                           key=f"{key}.name" if not isinstance(spec, str) else key, value=name)
     try:
         return apply_design(name, options)

@@ -26,7 +26,7 @@ from twodof.models.switching import K_LENGTH, Switching2DOFController
 
 _progress = logging.getLogger("twodof.progress")
 
-__all__ = ["DESIGNS", "apply_design"]
+__all__ = ["DESIGNS", "apply_design", "design_names"]
 
 _PLANT_FIELDS = tuple(f.name for f in fields(QubeParameters))
 
@@ -224,6 +224,11 @@ DESIGNS: dict[str, Callable[..., dict[str, float]]] = {"qube_cnf": qube_cnf,
                                                         "arm_preview": arm_preview,
                                                         "cnf_model": cnf_model,
                                                         "pd_model": pd_model}
+
+
+def design_names() -> tuple[str, ...]:
+    """The names a scenario's ``design = { name = ... }`` may give, in registration order."""
+    return tuple(DESIGNS)
 
 
 def apply_design(name: str, options: dict[str, Any]) -> dict[str, float]:
