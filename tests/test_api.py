@@ -101,17 +101,17 @@ def test_import_forces_no_backend_and_loads_no_heavy_module() -> None:
 def test_belt_design_needs_no_slycot() -> None:
     # the runtime designs use our own H-infinity norm: block slycot and compare with it
     code = ("import sys; sys.modules['slycot'] = None\n"
-            "from twodof.design.registry import apply_design\n"
+            "from twodof.studies.catalog import apply_design\n"
             "v = apply_design('belt_2dof', {})\n"
-            "from twodof.design.belt import design_belt\n"
+            "from twodof.studies.belt.hinf_design import design_belt\n"
             "d = design_belt('corrected')\n"
             "print(repr(d.cost_K_inf), repr(v['C_P']))\n")
     proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                           check=False)
     assert proc.returncode == 0, proc.stderr
     cost, c_p = map(float, proc.stdout.split())
-    from twodof.design.belt import design_belt
     from twodof.design.loop_shaping import ncf_cost
+    from twodof.studies.belt.hinf_design import design_belt
 
     pytest.importorskip("slycot")
     import control

@@ -12,7 +12,7 @@ import string
 
 import pytest
 
-from twodof.claims import CLAIMS, VERDICTS, Claim, claims_of, evaluate
+from twodof.claims import VERDICTS, Claim, all_claims, claims_of, evaluate
 from twodof.locations import shipped_scenarios
 from twodof.result import Result
 
@@ -21,7 +21,8 @@ def _marks(claim: Claim) -> list[pytest.MarkDecorator]:
     return [pytest.mark.fmu] if claim.scenarios else []
 
 
-@pytest.mark.parametrize("claim", [pytest.param(c, id=c.key, marks=_marks(c)) for c in CLAIMS])
+@pytest.mark.parametrize("claim", [pytest.param(c, id=c.key, marks=_marks(c))
+                                   for c in all_claims()])
 def test_claim(claim: Claim, request: pytest.FixtureRequest) -> None:
     def runs(name: str) -> Result:
         assert name in claim.scenarios, f"{claim.key} reads {name!r}, not in its scenarios"
@@ -35,7 +36,7 @@ def test_claim(claim: Claim, request: pytest.FixtureRequest) -> None:
 
 def test_every_claim_reads_only_shipped_scenarios_and_formats_only_its_values() -> None:
     shipped = {p.stem for p in shipped_scenarios()}
-    for claim in CLAIMS:
+    for claim in all_claims():
         assert set(claim.scenarios) <= shipped, claim.key
         for template in (claim.paper, claim.finding, claim.criterion):
             fields = [f for _, f, _, _ in string.Formatter().parse(template) if f]
@@ -43,12 +44,12 @@ def test_every_claim_reads_only_shipped_scenarios_and_formats_only_its_values() 
 
 
 def test_every_paper_has_claims_of_every_verdict_it_needs() -> None:
-    for seed in ("000", "001", "002"):
-        verdicts = {c.verdict for c in claims_of(seed)}
-        assert {"reproduced", "erratum"} <= verdicts, seed
-    assert {c.verdict for c in CLAIMS} <= set(VERDICTS)
+    for study in ("arm", "belt", "qube"):
+        verdicts = {c.verdict for c in claims_of(study)}
+        assert {"reproduced", "erratum"} <= verdicts, study
+    assert {c.verdict for c in all_claims()} <= set(VERDICTS)
 
 
 def test_an_unknown_topic_is_refused_with_the_topics_there_are() -> None:
     with pytest.raises(KeyError, match="its topics"):
-        claims_of("002", "Table IX")
+        claims_of("qube", "Table IX")

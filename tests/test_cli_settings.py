@@ -116,7 +116,6 @@ def _option(parser: argparse.ArgumentParser, command: str, dest: str) -> argpars
 
 
 def test_the_parser_offers_the_registries_names() -> None:
-    from twodof.claims import CLAIMS
     from twodof.cli import _parser
     from twodof.cosim.kernel import ENGINES
     from twodof.design.identification import STRUCTURES
@@ -134,7 +133,6 @@ def test_the_parser_offers_the_registries_names() -> None:
         ("identify", "structure"): STRUCTURES, ("design", "structure"): STRUCTURES,
         ("identify", "test"): TESTS, ("design", "controller"): tuple(CONTROLLERS),
         ("run", "format"): FIGURE_FORMATS,
-        ("claims", "paper"): tuple(sorted({c.seed for c in CLAIMS})),
     }
     for (command, dest), names in expected.items():
         assert tuple(_option(parser, command, dest).choices or ()) == names, (command, dest)

@@ -15,24 +15,6 @@ import numpy as np
 import pytest
 import slycot
 
-from twodof.design.belt import (
-    CS_PRINTED,
-    K_INF_PRINTED,
-    K_PRINTED,
-    PS_PRINTED,
-    STRUCTURES,
-    WU,
-    design_belt,
-    nominal_plant,
-    plant_tf,
-    shaped_plant_from_weights,
-    shaped_plant_realization,
-)
-from twodof.design.belt_analysis import (
-    belt_metrics,
-    structure_interconnection,
-    structure_responses,
-)
 from twodof.design.loop_shaping import (
     bandwidth,
     crossing_frequency,
@@ -45,6 +27,24 @@ from twodof.design.loop_shaping import (
     normalized_left_coprime,
 )
 from twodof.models.belt import belt_variant
+from twodof.studies.belt.hinf_design import (
+    CS_PRINTED,
+    K_INF_PRINTED,
+    K_PRINTED,
+    PS_PRINTED,
+    STRUCTURES,
+    WU,
+    design_belt,
+    nominal_plant,
+    plant_tf,
+    shaped_plant_from_weights,
+    shaped_plant_realization,
+)
+from twodof.studies.belt.loop_analysis import (
+    belt_metrics,
+    structure_interconnection,
+    structure_responses,
+)
 
 W = np.logspace(-2, 5, 1401)  # 200 points per decade
 

@@ -11,6 +11,7 @@ from pathlib import Path
 import pytest
 
 from twodof.design import cache, registry
+from twodof.studies import catalog
 
 
 @pytest.fixture
@@ -38,40 +39,43 @@ def counting(monkeypatch: pytest.MonkeyPatch) -> list[dict]:
 
 def test_a_design_is_computed_once_then_read_back_exactly(own_cache: Path,
                                                           counting: list[dict]) -> None:
-    first = registry.apply_design("counting", {"gain": 2.5})
+    first = catalog.apply_design("counting", {"gain": 2.5})
     registry._cached_design.cache_clear()  # a new process: only the disk remembers
-    second = registry.apply_design("counting", {"gain": 2.5})
+    second = catalog.apply_design("counting", {"gain": 2.5})
     assert len(counting) == 1
     assert second == first
     assert [type(v) for v in second.values()] == [type(v) for v in first.values()]
     assert second["tiny"] == 5e-324 and second["third"] == 1 / 3  # every digit kept
     assert cache.info().files == cache.info().current == 1
-    registry.apply_design("counting", {"gain": 2.0})  # other options: another entry
+    catalog.apply_design("counting", {"gain": 2.0})  # other options: another entry
     assert len(counting) == 2 and cache.info().files == 2
 
 
 def test_other_code_or_a_damaged_file_is_never_read(own_cache: Path, counting: list[dict],
                                                     monkeypatch: pytest.MonkeyPatch) -> None:
-    registry.apply_design("counting", {})
+    catalog.apply_design("counting", {})
     (entry,) = own_cache.glob("counting-*.json")
     entry.write_text(entry.read_text()[:-10])  # torn
     registry._cached_design.cache_clear()
-    registry.apply_design("counting", {})
+    catalog.apply_design("counting", {})
     assert len(counting) == 2  # recomputed, and rewritten whole
     assert json.loads(entry.read_text())["values"]["n"] == 3
-    monkeypatch.setattr(cache, "code_digest", lambda: "edited design code")
+    monkeypatch.setattr(cache, "code_digest", lambda source=None: "edited design code")
     registry._cached_design.cache_clear()
-    registry.apply_design("counting", {})
+    catalog.apply_design("counting", {})
     assert len(counting) == 3
     assert cache.info().current == 1 and cache.info().files == 2
 
 
-def test_the_digest_covers_the_design_and_model_code() -> None:
+def test_the_digest_covers_the_design_and_model_code_and_the_designs_folder() -> None:
     digest = cache.code_digest()
     assert len(digest) == 64
     package = Path(cache.__file__).resolve().parent.parent
-    assert (package / "design" / "k2_synthesis.py").is_file()
     assert (package / "models" / "preview.py").is_file()
+    # a study's design is keyed by its folder's code too (the arm's K2 synthesis)
+    arm = package / "studies" / "arm"
+    assert (arm / "k2_synthesis.py").is_file()
+    assert cache.code_digest(arm) not in (digest, cache.code_digest(package / "studies" / "qube"))
 
 
 def test_off_keeps_nothing(tmp_path: Path, monkeypatch: pytest.MonkeyPatch,
@@ -79,9 +83,9 @@ def test_off_keeps_nothing(tmp_path: Path, monkeypatch: pytest.MonkeyPatch,
     monkeypatch.setenv(cache.CACHE_ENV, "off")
     monkeypatch.setattr(cache, "cache_dir", lambda: tmp_path / "never")
     registry._cached_design.cache_clear()
-    registry.apply_design("counting", {})
+    catalog.apply_design("counting", {})
     registry._cached_design.cache_clear()
-    registry.apply_design("counting", {})
+    catalog.apply_design("counting", {})
     assert len(counting) == 2 and not (tmp_path / "never").exists()
 
 
@@ -93,7 +97,7 @@ def test_a_second_process_loads_arm_fig5_without_synthesis(fmu_dir: Path, tmp_pa
                            text=True, check=False)
     assert first.returncode == 0, first.stderr
     # the second process cannot synthesize: loading must not need it
-    forbid = ("import twodof.design.k2_synthesis as k\n"
+    forbid = ("import twodof.studies.arm.k2_synthesis as k\n"
               "def refuse(*a, **k2): raise SystemExit('synthesis was called')\n"
               "k.synthesized_k2 = refuse\n" + load)
     second = subprocess.run([sys.executable, "-c", forbid], env=env, capture_output=True,

@@ -2,7 +2,7 @@
 
 Where a printed number is reproduced the test checks it at its printed precision; where it
 is not, the computed value is pinned tightly (rel 1e-6) and the paper's value and the
-difference are stated (docs/seeds/seed001.md: the printed G, J and K1 are mutually
+difference are stated (docs/studies/arm.md: the printed G, J and K1 are mutually
 inconsistent with eq. (36)).
 """
 
@@ -12,7 +12,12 @@ import control
 import numpy as np
 import pytest
 
-from twodof.design.preview import (
+from twodof.studies.arm.preview_analysis import (
+    simulate_linear_loop,
+    spectral_radius,
+    spectral_radius_grid,
+)
+from twodof.studies.arm.preview_design import (
     ALPHA_BOX,
     ALPHA_NOMINAL,
     BETA_BOX,
@@ -47,11 +52,6 @@ from twodof.design.preview import (
     reference_samples,
     transient_sequences,
     zoh_plant,
-)
-from twodof.design.preview_analysis import (
-    simulate_linear_loop,
-    spectral_radius,
-    spectral_radius_grid,
 )
 
 P = np.polynomial.polynomial

@@ -1,6 +1,6 @@
 """Tier 1: continuous-time frequency-domain figures of Table II of seed 002.
 
-Loops are cut at the plant input (``twodof.design.qube_analysis``). What reproduces, each
+Loops are cut at the plant input (``twodof.studies.qube.loop_margins``). What reproduces, each
 compared at the printed precision:
 
 * GM = ∞ for all four controllers (the printed PD/retuned-PD "8" is the erratum for ∞).
@@ -35,7 +35,8 @@ import numpy as np
 import pytest
 
 from twodof.design.cnf import design_cnf
-from twodof.design.qube_analysis import (
+from twodof.models.qube import QubeParameters
+from twodof.studies.qube.loop_margins import (
     FREQUENCY_GRID,
     cnf_loop,
     cnf_r_to_y,
@@ -45,7 +46,6 @@ from twodof.design.qube_analysis import (
     plant_tf,
     table2,
 )
-from twodof.models.qube import QubeParameters
 
 BETA = 0.16
 PD_GAINS = ((6.10, 0.25, 100.0), (7.5, 0.23, 150.0))

@@ -4,7 +4,7 @@ One build (``python3 -m sphinx -W --keep-going -b html components/docs OUT``, as
 would run it) for the module; then the generated FMU reference names every variable of every
 built-in FMU in its row, the scenario reference every key of every section of
 :mod:`twodof.scenario_keys` with its type, default and meaning, and the API index every
-module of the package that is not left out, and each seed page a claims table row per claim
+module of the package that is not left out, and each study page a claims table row per claim
 (computed in the build: the FMUs come from the session's ``fmu_dir``). README's relative
 links all lead to files.
 """
@@ -23,7 +23,7 @@ from pathlib import Path
 import pytest
 
 from conftest import once
-from twodof.claims import CLAIMS
+from twodof.claims import all_claims
 from twodof.fmu.builder import BUILTIN_FMUS
 from twodof.models.components import interface
 from twodof.scenario_keys import SECTIONS, SOURCE_KIND, source_sections
@@ -129,20 +129,20 @@ def test_every_module_not_left_out_has_an_api_page(site: Path) -> None:
 
 
 def test_the_narrative_pages_are_in_the_site(site: Path) -> None:
-    for name in ("timing", "tools", "scenarios", "install", "seeds/seed002", "seeds/seed000",
-                 "seeds/seed001"):
+    for name in ("timing", "tools", "scenarios", "install", "studies/qube", "studies/belt",
+                 "studies/arm", "add_component", "add_study"):
         assert (site / f"{name}.html").is_file(), name
 
 
-@pytest.mark.parametrize("seed", ["000", "001", "002"])
-def test_every_claim_has_its_row_on_its_seed_page(site: Path, seed: str) -> None:
-    page = site / "seeds" / f"seed{seed}.html"
-    claims = [c for c in CLAIMS if c.seed == seed]
+@pytest.mark.parametrize("study", ["arm", "belt", "qube"])
+def test_every_claim_has_its_row_on_its_study_page(site: Path, study: str) -> None:
+    page = site / "studies" / f"{study}.html"
+    claims = [c for c in all_claims() if c.study == study]
     header = [name for name, _ in CLAIM_COLUMNS]
     assert min(CLAIM_COLUMNS, key=lambda c: c[1])[0] == "check"  # the narrowest column
     rows, tooltips = {}, {}
     for topic in dict.fromkeys(c.topic for c in claims):
-        table_id = claims_table_id(seed, topic)
+        table_id = claims_table_id(study, topic)
         table = _table(page, table_id)
         assert table[0] == header
         assert all(len(row) == len(header) and all(row) for row in table[1:]), table_id

@@ -12,11 +12,11 @@ from pathlib import Path
 
 import pytest
 
-from twodof.design.belt import design_belt
-from twodof.design.registry import apply_design
 from twodof.fmu.builder import BUILTIN_FMUS
 from twodof.models import belt, components, preview, qube, switching
 from twodof.models.interface import Interface, Local, Output, Parameter
+from twodof.studies.belt.hinf_design import design_belt
+from twodof.studies.catalog import apply_design
 
 ROOT = Path(__file__).resolve().parent.parent
 COMPONENTS = ROOT / "components" / "twodof"

@@ -13,9 +13,9 @@ import math
 import numpy as np
 import pytest
 
-from twodof.design import k2_synthesis as ks
-from twodof.design import preview as pv
-from twodof.design import sampled_data as sd
+from twodof.studies.arm import k2_synthesis as ks
+from twodof.studies.arm import preview_design as pv
+from twodof.studies.arm import sampled_data as sd
 
 
 @pytest.fixture(scope="module")

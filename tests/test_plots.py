@@ -130,7 +130,7 @@ def test_the_printed_settling_times_are_marked_beside_ours(scenario_run) -> None
 
 
 def test_the_design_figures_have_units_and_the_papers_values_drawn() -> None:
-    from twodof.design_figures import OMEGA_R_PRINTED, belt_design_figures
+    from twodof.studies.belt.figures import OMEGA_R_PRINTED, belt_design_figures
 
     figures = dict(belt_design_figures())
     assert len(figures) == 5
@@ -144,8 +144,8 @@ def test_the_design_figures_have_units_and_the_papers_values_drawn() -> None:
 
 
 def test_omega_psi_sweep_rises_from_reference_feedforward_to_double_loop() -> None:
-    from twodof.design.belt import design_belt
-    from twodof.design.belt_analysis import belt_metrics, robust_stability_vs_omega_psi
+    from twodof.studies.belt.hinf_design import design_belt
+    from twodof.studies.belt.loop_analysis import belt_metrics, robust_stability_vs_omega_psi
 
     design = design_belt()
     m = belt_metrics(design)

@@ -16,11 +16,10 @@ from pathlib import Path
 import pytest
 
 from conftest import once
-from twodof.claims import CLAIMS, ClaimResult
+from twodof.claims import ClaimResult, all_claims
 from twodof.cli import main
 from twodof.report import (
     CLAIM_COLUMNS,
-    PAPERS,
     _anchor,
     _claims_table,
     _number_text,
@@ -32,6 +31,8 @@ from twodof.scenario import load_scenario
 pytestmark = pytest.mark.fmu
 
 ROOT = Path(__file__).resolve().parent.parent
+STUDIES = ("arm", "belt", "qube")
+CLAIMS = all_claims()
 SCENARIOS = sorted((ROOT / "scenarios").glob("*.toml"))
 
 
@@ -108,9 +109,9 @@ def test_every_scenario_and_paper_has_its_section(report) -> None:
     text, parsed = report
     for path in SCENARIOS:
         assert re.sub(r"[^a-z0-9]+", "-", path.stem.lower()) in parsed.ids
-    for seed in PAPERS:
-        assert f"paper-{seed}" in parsed.ids
-    assert "design-000" in parsed.ids
+    for study in STUDIES:
+        assert f"study-{study}" in parsed.ids
+    assert "design-belt" in parsed.ids
     for figure in ("Fig. 2", "Fig. 8", "Fig. 9", "Fig. 10", "Fig. 15 (robustness)",
                    "Nyquist plots (Fig. 4)"):
         assert figure in text
@@ -147,8 +148,8 @@ def test_the_paper_column_holds_every_printed_value_and_only_those(report, fmu_d
 
 def test_every_claim_is_in_the_report_with_its_test_and_holds(report) -> None:
     text, parsed = report
-    for seed in PAPERS:
-        assert f"claims-{seed}" in parsed.ids  # each paper's claims and errata
+    for study in STUDIES:
+        assert f"claims-{study}" in parsed.ids  # each study's claims and errata
     claim_tables = [t for t, c in zip(parsed.tables, parsed.classes, strict=True)
                     if c == "claims"]
     assert sum(len(t) - 1 for t in claim_tables) == len(CLAIMS)

@@ -16,7 +16,8 @@ import numpy as np
 import pytest
 from scipy.linalg import expm
 
-from twodof.design.preview import (
+from twodof.studies.arm.preview_analysis import spectral_radius
+from twodof.studies.arm.preview_design import (
     ALPHA_BOX,
     ALPHA_NOMINAL,
     BETA_BOX,
@@ -25,8 +26,7 @@ from twodof.design.preview import (
     TAU,
     K2Realization,
 )
-from twodof.design.preview_analysis import spectral_radius
-from twodof.design.sampled_data import (
+from twodof.studies.arm.sampled_data import (
     FAST_SAMPLING_N,
     SampledDataError,
     SampledDataPlant,

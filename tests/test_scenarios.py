@@ -276,8 +276,8 @@ zeta = 0.8
 omega_f = 300.0
 ''')
 
-    from twodof.design.registry import apply_design
     from twodof.scenario import load_scenario
+    from twodof.studies.catalog import apply_design
 
     with twodof_warnings() as messages:
         first = load_scenario(path, fmu_dir)

@@ -7,9 +7,9 @@ import math
 import numpy as np
 import pytest
 
-from twodof.design.belt import design_belt
-from twodof.design.registry import apply_design
 from twodof.fmu.slaves.twodof_switching2dof_controller import Switching2DOFController
+from twodof.studies.belt.hinf_design import design_belt
+from twodof.studies.catalog import apply_design
 
 SPEED_QUANTUM = 2 * math.pi / 2**20 / 1e-4  # rad/s: one encoder count per 10 kHz sample
 TDOF = ("double_loop", "reference_feedforward", "dynamic_switching")

@@ -4,12 +4,12 @@ from __future__ import annotations
 
 import pytest
 
-from twodof.design import k2_comparison
-from twodof.design import preview as pv
-from twodof.design.k2_synthesis import synthesized_k2
 from twodof.design.registry import arm_preview
 from twodof.fmu.slaves.twodof_preview_controller import PreviewController
 from twodof.models.arm import encoder_resolution
+from twodof.studies.arm import k2_comparison
+from twodof.studies.arm import preview_design as pv
+from twodof.studies.arm.k2_synthesis import synthesized_k2
 
 COUNT_X4 = encoder_resolution(16, 64.8, 4)  # 1.515 mrad
 

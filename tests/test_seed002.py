@@ -109,19 +109,19 @@ def test_table2_reproduces_the_cnf_margins_and_reports_the_paper_beside(results)
     assert table.count("\n| ") == 1 + 10 + 6 + 6  # header, then one row per figure
 
 
-# -- the errata of docs/seeds/seed002.md, checked on the monolithic loop (same models/ code) --
-# The loops are the claims' own computations (twodof.claims.seed002), asserted here as well
+# -- the errata of docs/studies/qube.md, checked on the monolithic loop (same models/ code) --
+# The loops are the claims' own computations (twodof.studies.qube.claims), asserted here as well
 # with the bounds this file always had.
 
 def test_a_zoh_observer_more_than_doubles_the_settling_time_at_500_hz() -> None:
-    from twodof.claims.seed002 import _held_theta
+    from twodof.studies.qube.claims import _held_theta
 
     v = _held_theta(_no_runs)
     assert v["held"] > 2 * v["ramp"]  # measured 145.7 ms vs 59.9 ms
 
 
 def test_eq31_as_printed_applies_the_feedforward_twice() -> None:
-    from twodof.claims.seed002 import _eq31_printed
+    from twodof.studies.qube.claims import _eq31_printed
 
     # printed: -K[(x_hat) - x_d] + Gf Rs r = -K x_hat + (K Rd + Rs) r_f, and K Rd = Rs here
     v = _eq31_printed(_no_runs)
@@ -130,7 +130,7 @@ def test_eq31_as_printed_applies_the_feedforward_twice() -> None:
 
 
 def test_recalibrated_rs_with_x_d_leaves_an_offset() -> None:
-    from twodof.claims.seed002 import _recalibrated_rs
+    from twodof.studies.qube.claims import _recalibrated_rs
 
     v = _recalibrated_rs(_no_runs)
     # the simulated y/2 against the final-value formula (1.0316), both as offsets in %
@@ -145,7 +145,7 @@ def _no_runs(name: str) -> ScenarioResult:
 def test_fig4_nyquist_curves_stay_outside_the_margin_circle_and_match_table2(results) -> None:
     result, directory = results["qube_table2"]
     m = result.metric_values
-    curves = {(case, label): data for case, loops in result.nyquist.items()
+    curves = {(case, label): data for case, loops in result.analyses.items()
               for label, data in loops.items()}
     assert set(curves) == {("cnf", "ρ = 0"), ("cnf", "ρ = −β"), ("pd", "PD"),
                            ("pd_retuned", "PD")}

@@ -182,7 +182,7 @@ def test_every_command_runs_from_the_wheel(installed: Path,
     _run(twodof, "import-ssp", work / "loop.ssp", "-o", work / "loop.toml", cwd=work, env=env)
     _run(twodof, "run", work / "loop.toml", "--out", work / "ssp_run", "--quiet", cwd=work,
          env=env)
-    claims = _run(twodof, "claims", "--paper", "002", "--quiet", cwd=work, env=env).stdout
+    claims = _run(twodof, "claims", "--study", "qube", "--quiet", cwd=work, env=env).stdout
     assert claims.splitlines()[-1].endswith("claims hold")
     _run(twodof, "report", "--scenario", "qube_pd_step", "--out", work / "report", "--quiet",
          cwd=work, env=env)

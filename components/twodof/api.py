@@ -33,7 +33,7 @@ def load(scenario: str | Path, fmus: str | Path | None = None,
     Parameters
     ----------
     scenario : str or Path
-        A ``.toml`` file, or the name of a shipped scenario (``"qube_pd_step"``).
+        A ``.toml`` file, or the name of a shipped scenario (``twodof list``).
     fmus : str or Path, optional
         Directory of built-in FMUs (default ``$TWODOF_FMU_DIR`` or the user cache).
     overrides : mapping, optional

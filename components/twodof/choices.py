@@ -3,9 +3,9 @@
 Every registry of choices lives here, one source per fact: the FMU backends
 (:mod:`twodof.fmu.builder`), the tick-loop engines (:mod:`twodof.cosim.kernel`), the model
 structures of identification (:mod:`twodof.design.identification`), the controller kinds
-of tuning (:mod:`twodof.design.tuning`), the test signals (:mod:`twodof.identify`), the
-figure formats (:mod:`twodof.plotting`) and the papers (:mod:`twodof.claims`,
-:mod:`twodof.report`). Those modules import numpy, scipy, pandas or matplotlib; the
+of tuning (:mod:`twodof.design.tuning`), the test signals (:mod:`twodof.identify`) and the
+figure formats (:mod:`twodof.plotting`). (The studies and what they add are found at run
+time: :mod:`twodof.studies.discovery`.) Those modules import numpy, scipy, pandas or matplotlib; the
 command line offers these names as the choices of its options and must not (``twodof list``
 and ``twodof --help`` start in the time Python itself takes). Every layer may import this
 module (``tests/test_import_rules.py``): it imports nothing.
@@ -13,8 +13,7 @@ module (``tests/test_import_rules.py``): it imports nothing.
 
 from __future__ import annotations
 
-__all__ = ["BACKENDS", "CONTROLLERS", "ENGINES", "FIGURE_FORMATS", "PAPERS", "STRUCTURES",
-           "TESTS"]
+__all__ = ["BACKENDS", "CONTROLLERS", "ENGINES", "FIGURE_FORMATS", "STRUCTURES", "TESTS"]
 
 #: The two implementations of every built-in FMU: native C99 (what non-Python hosts use)
 #: and pythonfmu (the readable reference). They share one interface table.
@@ -40,14 +39,3 @@ TESTS: tuple[str, ...] = ("step", "pulse", "chirp")
 
 #: File formats a figure can be written in (``twodof run --format``).
 FIGURE_FORMATS: tuple[str, ...] = ("png", "svg", "pdf")
-
-#: Seed → the paper it reproduces (the claims of :mod:`twodof.claims` are about these; the
-#: report's section headings).
-PAPERS: dict[str, str] = {
-    "000": "Chen & Tsai — belt-driven servo: H∞ loop shaping, double-loop, reference "
-           "feedforward and dynamic switching",
-    "001": "She, Xin & Ohyama — DC-motor arm robot: optimal preview tracking with a "
-           "sampled-data H∞ feedback",
-    "002": "Pyrhönen, Koivisto & Vilkko — QUBE-Servo 2: composite nonlinear feedback "
-           "against PD",
-}

@@ -21,7 +21,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from twodof import __version__
-from twodof.choices import BACKENDS, CONTROLLERS, ENGINES, FIGURE_FORMATS, PAPERS, STRUCTURES, TESTS
+from twodof.choices import BACKENDS, CONTROLLERS, ENGINES, FIGURE_FORMATS, STRUCTURES, TESTS
 from twodof.errors import ConfigError, FMUCallError, FMULoadError, RunTimeoutError, TwodofError
 from twodof.locations import SSP_INPUTS, default_fmu_dir, find_scenario, shipped_scenarios_dir
 
@@ -39,23 +39,23 @@ _Handler = Callable[[argparse.Namespace], int]
 __all__ = ["PROGRESS_LOGGER", "main", "parse_settings"]
 
 _DESCRIPTION = ("FMI co-simulation of two-degree-of-freedom servo loops: run the shipped "
-                "paper scenarios or your own, check, sweep, design and export them.")
+                "studies' scenarios or your own, check, sweep, design and export them.")
 
 _EXAMPLES = """\
-examples:
-  (every name below is shipped with twodof: none needs a source checkout)
-  twodof list                                   the shipped scenarios
-  twodof run qube_pd_step                       run one into runs/qube_pd_step
-  twodof run belt_fig12 --case sdof --out runs/sdof --format svg
-  twodof run qube_pd_step --set controller.Kp=7.5 --set simulation.stop_time=0.5
-  twodof check qube_fig3                        check a scenario against its FMUs
+examples (NAME: a scenario file, or a shipped scenario's name from `twodof list`;
+CASE: one of its cases; COMPONENT.PARAMETER: a parameter of one of its FMUs):
+  twodof list                                   the studies and the shipped scenarios
+  twodof run NAME                               run one into runs/NAME
+  twodof run NAME --case CASE --out runs/CASE --format svg
+  twodof run NAME --set COMPONENT.PARAMETER=7.5 --set simulation.stop_time=0.5
+  twodof check NAME                             check a scenario, offline, no FMU built
   twodof info QubeServo2                        a built-in FMU's variables and checks
-  twodof sweep qube_fig5 --case cnf_nominal --vary "plant.m_d=0.0265:0.0795:11"
-  twodof export-ssp qube_pd_step --case pd -o loop.ssp
+  twodof sweep NAME --case CASE --vary "COMPONENT.PARAMETER=0.02:0.08:11"
+  twodof export-ssp NAME --case CASE -o loop.ssp
   twodof run loop.ssp                           run an SSP archive made by any tool
   twodof import-ssp loop.ssp -o loop.toml       turn it into a scenario (FMUs beside it)
-  twodof report --out runs/report               every paper scenario in one HTML file
-  twodof claims --paper 002                     the claims about one paper, checked
+  twodof report --out runs/report               every shipped scenario in one HTML file
+  twodof claims --study STUDY                   one study's documented claims, checked
 
 Built-in FMUs, for every command: a current one in the FMU directory (--fmus DIR, else
 $TWODOF_FMU_DIR, else the user cache), else the one the wheel carries, else one built
@@ -230,11 +230,17 @@ def _progress_line(text: str) -> None:
 
 
 def _claims(args: argparse.Namespace) -> int:
-    from twodof.claims import CLAIMS, claims_of, evaluate, shipped_runs
+    from twodof.claims import all_claims, claims_of, evaluate, shipped_runs
     from twodof.safe_files import make_directory
+    from twodof.studies.discovery import find_study
 
     fmus = make_directory(args.fmus, "--fmus", what="the FMU directory") if args.fmus else None
-    claims = CLAIMS if args.paper is None else claims_of(args.paper)
+    if args.study is not None:
+        try:
+            find_study(args.study)
+        except KeyError as exc:
+            raise ConfigError(str(exc.args[0]), key="--study", value=args.study) from None
+    claims = all_claims() if args.study is None else claims_of(args.study)
     runs = shipped_runs(fmus, progress=None if args.quiet else _progress_line)
     results = evaluate(claims, runs)
     key_width = max(len(r.claim.key) for r in results) + 2
@@ -464,8 +470,14 @@ def _list_directory(directory: Path, heading: str) -> None:
 def _list(args: argparse.Namespace) -> int:
     # the directory is checked before anything is printed: a mistake is the only output
     directory = None if args.directory is None else _scenario_directory(args.directory)
+    from twodof.locations import study_scenarios
+    from twodof.studies.discovery import study_names
+
     shipped = shipped_scenarios_dir()
+    print(f"studies: {', '.join(study_names()) or 'none'} (a scenario NAME_* is study NAME's)")
     _list_directory(shipped, f"shipped ({shipped}; run one by name: twodof run NAME):")
+    for own in sorted({p.parent for p in study_scenarios()}):
+        _list_directory(own, f"of studies ({own}; run one by name):")
     if directory is not None and directory.resolve() != shipped.resolve():
         _list_directory(directory, f"in {directory}:")
     return 0
@@ -686,7 +698,7 @@ def _add_build(sub: _Commands, common: argparse.ArgumentParser) -> None:
 def _add_run(sub: _Commands, common: argparse.ArgumentParser) -> None:
     """Add ``twodof run``: run a scenario (or an SSP archive) and write its results."""
     p = _command(sub, common, "run", _run, "run a scenario and write its results",
-                 "twodof run qube_pd_step --case pd --out runs/pd")
+                 "twodof run NAME --case CASE --out runs/CASE")
     _scenario_arguments(p, ssp=True)
     _engine_argument(p)
     _set_argument(p)
@@ -720,12 +732,12 @@ def _add_report(sub: _Commands, common: argparse.ArgumentParser) -> None:
 
 
 def _add_claims(sub: _Commands, common: argparse.ArgumentParser) -> None:
-    """Add ``twodof claims``: the documentation's claims about the papers, checked."""
-    p = _command(sub, common, "claims", _claims, "compute every claim of the documentation "
-                 "about the papers and check its criterion (exit 1 when one does not hold)",
-                 "twodof claims --seed 002")
-    p.add_argument("--paper", "--seed", dest="paper", choices=tuple(PAPERS),
-                   default=None, help="only this paper's claims (its seed number)")
+    """Add ``twodof claims``: the studies' documented claims, checked."""
+    p = _command(sub, common, "claims", _claims, "compute every claim of the studies' "
+                 "documentation and check its criterion (exit 1 when one does not hold)",
+                 "twodof claims --study NAME")
+    p.add_argument("--study", default=None, metavar="NAME",
+                   help="only this study's claims (`twodof list` names the studies)")
     _fmus_argument(p)
     p.add_argument("--quiet", action="store_true",
                    help="one line per claim, no progress lines")
@@ -734,7 +746,7 @@ def _add_claims(sub: _Commands, common: argparse.ArgumentParser) -> None:
 def _add_check(sub: _Commands, common: argparse.ArgumentParser) -> None:
     """Add ``twodof check``: check a scenario (or an SSP archive) without running it."""
     p = _command(sub, common, "check", _check, "check a scenario without running it",
-                 "twodof check qube_fig3")
+                 "twodof check NAME")
     _scenario_arguments(p, ssp=True)
     _engine_argument(p)
     _set_argument(p)
@@ -743,8 +755,7 @@ def _add_check(sub: _Commands, common: argparse.ArgumentParser) -> None:
 def _add_sweep(sub: _Commands, common: argparse.ArgumentParser) -> None:
     """Add ``twodof sweep``: one case over a grid or a Monte Carlo sample."""
     p = _command(sub, common, "sweep", _sweep, "run a case over a grid or Monte Carlo sample",
-                 "twodof sweep qube_fig5 --case cnf_nominal "
-                 '--vary "plant.m_d=0.0265:0.0795:11"')
+                 'twodof sweep NAME --case CASE --vary "COMPONENT.PARAMETER=0.02:0.08:11"')
     p.add_argument("scenario", help="scenario file (.toml) or a shipped scenario's name")
     p.add_argument("--vary", action="append", required=True, metavar="NAME=SPEC",
                    help="COMPONENT.PARAMETER (or a dotted key) = lo:hi:n | a,b,c | "
@@ -775,7 +786,7 @@ def _add_sweep(sub: _Commands, common: argparse.ArgumentParser) -> None:
 def _add_export_ssp(sub: _Commands, common: argparse.ArgumentParser) -> None:
     """Add ``twodof export-ssp``: one case of a scenario as an SSP 1.0 archive."""
     p = _command(sub, common, "export-ssp", _export_ssp, "write one case of a scenario as "
-                 "an SSP 1.0 archive", "twodof export-ssp qube_pd_step --case pd -o loop.ssp")
+                 "an SSP 1.0 archive", "twodof export-ssp NAME --case CASE -o loop.ssp")
     _scenario_arguments(p)
     _set_argument(p)
     p.add_argument("--case", default=None,

@@ -2,7 +2,7 @@ r"""Where twodof finds and keeps things: shipped scenarios, built FMUs, third-pa
 
 * **Shipped scenarios** are package data (``twodof/scenarios/*.toml`` in a wheel; the
   repository's ``scenarios/`` in a source checkout or an editable install). A scenario
-  can be named by its stem: ``twodof run qube_pd_step``.
+  can be named by its stem: ``twodof run NAME``.
 * **Built-in FMUs** come from one resolution order, the same for every command: the FMU
   directory (``--fmus DIR`` if given, else ``$TWODOF_FMU_DIR``, else the user cache
   directory ``$XDG_CACHE_HOME/twodof/<version>/fmus``, by default ``~/.cache/...`` on
@@ -25,7 +25,8 @@ from twodof import __version__
 from twodof.errors import ConfigError
 
 __all__ = ["PREBUILT_NAME", "SCENARIO_SUFFIX", "SSP_INPUTS", "default_fmu_dir", "find_scenario",
-           "prebuilt_dir", "shipped_scenarios", "shipped_scenarios_dir", "user_cache_dir"]
+           "known_scenarios", "prebuilt_dir", "shipped_scenarios", "shipped_scenarios_dir",
+           "study_scenarios", "user_cache_dir"]
 
 SCENARIO_SUFFIX = ".toml"
 #: What ``twodof run`` and ``check`` also read in place of a scenario (twodof.ssp_import).
@@ -105,13 +106,35 @@ def shipped_scenarios() -> list[Path]:
     return sorted(shipped_scenarios_dir().glob(f"*{SCENARIO_SUFFIX}"))
 
 
+def study_scenarios() -> list[Path]:
+    """List the scenario files of the studies that bring their own, sorted by name.
+
+    Studies outside twodof keep their scenarios in their own folder
+    (:attr:`twodof.studies.plugin.Study.scenario_dir`); only a study's own (``<name>_*``)
+    count. Loads the studies only when one is registered from outside twodof.
+    """
+    from twodof.studies.discovery import external_study_names, studies
+
+    if not external_study_names():
+        return []
+    return sorted((path for study in studies().values() if study.scenario_dir is not None
+                   for path in study.scenario_dir.glob(f"*{SCENARIO_SUFFIX}")
+                   if study.owns(path.stem)), key=lambda p: p.stem)
+
+
+def known_scenarios() -> list[Path]:
+    """List the shipped scenarios and the studies' own (:func:`study_scenarios`), by name."""
+    return sorted([*shipped_scenarios(), *study_scenarios()], key=lambda p: p.stem)
+
+
 def find_scenario(name: str | Path, *, ssp: bool = False) -> Path:
-    """Resolve a scenario argument: an existing file, else a shipped scenario's name.
+    """Resolve a scenario argument: an existing file, else a known scenario's name.
 
     Parameters
     ----------
     name : str or Path
-        A path to a ``.toml`` file, or the stem of a shipped scenario (``qube_pd_step``).
+        A path to a ``.toml`` file, or the stem of a shipped scenario (``twodof list``) or
+        of a study's own (:func:`study_scenarios`).
     ssp : bool
         Also accept an existing SSP archive (``.ssp``) or system structure file (``.ssd``),
         which :mod:`twodof.ssp_import` reads (``twodof run`` and ``check`` do).
@@ -143,10 +166,13 @@ def find_scenario(name: str | Path, *, ssp: bool = False) -> Path:
         shipped = shipped_scenarios_dir() / f"{path.name}{SCENARIO_SUFFIX}"
         if shipped.is_file():
             return shipped
+        for own in study_scenarios():
+            if own.stem == path.name:
+                return own
     if path.exists():
         raise ConfigError("is not a file (a scenario is a .toml file)", file=str(path))
     _check_link(path)
-    names = [p.stem for p in shipped_scenarios()]
+    names = [p.stem for p in known_scenarios()]
     close = difflib.get_close_matches(path.stem, names, n=1)
     hint = f"; did you mean {close[0]!r}?" if close else \
         f" (shipped: {', '.join(names)})"

@@ -25,7 +25,6 @@ from types import TracebackType
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
-import pandas as pd
 
 from twodof.errors import ConfigError, ResultWriteError
 from twodof.safe_files import (
@@ -42,8 +41,8 @@ if TYPE_CHECKING:
     from twodof.cosim.master import Master
     from twodof.result import Result
 
-__all__ = ["MARKER", "OutputDirectory", "TimeseriesWriter", "frequency_figure", "json_value",
-           "nyquist_result_figure", "write_results"]
+__all__ = ["MARKER", "OutputDirectory", "TimeseriesWriter", "analysis_figures", "json_value",
+           "write_results"]
 
 #: Written into every output directory; a directory holding it may be replaced whole.
 MARKER = ".twodof-run"
@@ -203,81 +202,49 @@ def _paper_table(result: Result) -> str:
     return "\n".join(lines) + "\n"
 
 
-def frequency_figure(result: Result) -> Figure:
-    """Draw the Fig. 11-like magnitude plots of a result's loop analyses (``[analysis]``).
-
-    Parameters
-    ----------
-    result : Result
-        A result whose cases have belt-loop analyses (``result.analyses`` not empty).
-
-    Returns
-    -------
-    matplotlib.figure.Figure
-        |T|, |S| and |Ω| per structure, with the co-simulated gains as markers.
-    """
-    from twodof.plotting import frequency_response_figure
-
-    analyses, metrics = result.analyses, result.metric_values
-    first = next(iter(analyses.values()))
-    markers = {}
-    for case in analyses:
-        w = [metrics.get(f"{case}.frequency[{i}]") for i in range(1, 64)]
-        gains = [metrics.get(f"{case}.gain[{i}]") for i in range(1, 64)]
-        points = [(f, g) for f, g in zip(w, gains, strict=True) if f is not None]
-        if points:
-            markers[f"{case} (co-simulated)"] = (np.array([p[0] for p in points]),
-                                                 np.array([p[1] for p in points]))
-    return frequency_response_figure(
-        first.frequency,
-        {"tracking |T|": {c: a.T for c, a in analyses.items()},
-         "disturbance |S|": {c: a.S for c, a in analyses.items()},
-         "robust stability |Omega|": {c: a.Omega for c, a in analyses.items()}},
-        title=result.scenario.title or result.scenario.name,
-        bounds={"robust stability |Omega|": ("1/|Wu|", first.inverse_Wu)},
-        markers={"tracking |T|": markers})
+def _analyses_by_kind(result: Result) -> dict[str, dict[str, Any]]:
+    """``[analysis] kind`` → case → its data, for the cases of ``result`` that have one."""
+    by_kind: dict[str, dict[str, Any]] = {}
+    for case in result.cases:
+        if case.analysis is not None and case.name in result.analyses:
+            by_kind.setdefault(case.analysis, {})[case.name] = result.analyses[case.name]
+    return by_kind
 
 
-def nyquist_result_figure(result: Result) -> Figure:
-    """Draw seed 002's Fig. 4 from a result's loop analyses (``kind = "qube_loop"``).
-
-    Parameters
-    ----------
-    result : Result
-        A result with Nyquist data (``result.nyquist`` not empty).
+def analysis_figures(result: Result) -> list[tuple[str, str, Figure]]:
+    """Draw the figures of the analysis kinds of a result's cases (``[analysis]``).
 
     Returns
     -------
-    matplotlib.figure.Figure
-        One curve per loop of every case (``case`` or ``case, ρ = 0`` …).
+    list of (str, str, Figure)
+        File-name suffix, caption and figure (:data:`twodof.studies.plugin.AnalysisFigure`).
     """
-    from twodof.plotting import nyquist_figure
+    from twodof.studies.catalog import analysis_kinds
 
-    curves = {}
-    for case, loops in result.nyquist.items():
-        for label, data in loops.items():
-            curves[case if len(loops) == 1 else f"{case}, {label}"] = data
-    title = (f"{result.scenario.title or result.scenario.name}: Nyquist plots of the loops "
-             "at the plant input, r = 0 (seed 002, Fig. 4)")
-    return nyquist_figure(curves, title=title)
+    kinds = analysis_kinds()
+    figures: list[tuple[str, str, Figure]] = []
+    for kind, data in _analyses_by_kind(result).items():
+        if kinds[kind].figures is not None:
+            figures += kinds[kind].figures(result, data)
+    return figures
 
 
-def _write_frequency_responses(result: Result, out_dir: Path, formats: Sequence[str]
-                               ) -> list[Path]:
-    """``frequency_response.csv`` (long format) and a Fig. 11-like figure of the analyses."""
+def _write_analyses(result: Result, out_dir: Path, formats: Sequence[str]) -> list[Path]:
+    """Write the tables (CSV) and figures of the result's analyses (:func:`analysis_figures`)."""
     from twodof.plotting import save_figure
+    from twodof.studies.catalog import analysis_kinds
 
-    rows = []
-    for case, a in result.analyses.items():
-        rows.append(pd.DataFrame({"case": case, "structure": a.structure,
-                                  "frequency": a.frequency, "abs_T": np.abs(a.T),
-                                  "abs_S": np.abs(a.S), "abs_Omega": np.abs(a.Omega),
-                                  "inverse_abs_Wu": a.inverse_Wu}))
-    csv = out_dir / "frequency_response.csv"
-    pd.concat(rows, ignore_index=True).to_csv(csv, index=False, float_format="%.17g")
-    fig = frequency_figure(result)
-    name = f"{result.scenario.name}_frequency"
-    return [csv, *(save_figure(fig, out_dir / f"{name}.{fmt}") for fmt in formats)]
+    kinds = analysis_kinds()
+    files = []
+    for kind, data in _analyses_by_kind(result).items():
+        tables = kinds[kind].tables
+        for name, table in (tables(result, data) if tables is not None else {}).items():
+            table.to_csv(out_dir / name, index=False, float_format="%.17g")
+            files.append(out_dir / name)
+    for suffix, _, fig in analysis_figures(result):
+        files += [save_figure(fig, out_dir / f"{result.scenario.name}_{suffix}.{fmt}")
+                  for fmt in formats]
+    return files
 
 
 def _write_parquet(result: Result, path: Path) -> Path | None:
@@ -374,11 +341,7 @@ def write_results(result: Result, out_dir: Path, formats: Sequence[str] = ("png"
         files.append(out_dir / "table.md")
         files[-1].write_text(_paper_table(result))
     if result.analyses:
-        files += _write_frequency_responses(result, out_dir, formats)
-    if result.nyquist:
-        fig = nyquist_result_figure(result)
-        files += [save_figure(fig, out_dir / f"{result.scenario.name}_nyquist.{fmt}")
-                  for fmt in formats]
+        files += _write_analyses(result, out_dir, formats)
     if result.frames and any(c.metrics is not None for c in result.cases):
         fig = result.plot()
         files += [save_figure(fig, out_dir / f"{result.scenario.name}.{fmt}")

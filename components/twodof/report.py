@@ -1,11 +1,11 @@
 """``twodof report``: run every shipped scenario and write one self-contained HTML report.
 
-Per paper (the seed a scenario's title names, ``(seed 001, Fig. 5)``): the design figures
-(:mod:`twodof.design_figures`), then each scenario's description, its figures inline (PNG
-as ``data:`` URIs), and a table of its figures with the paper's printed value beside ours
-where the scenario states one (``[paper]`` tables) and the relative difference; then the
-paper's claims and errata (:mod:`twodof.claims`), each evaluated on this run's results with
-its verdict, whether its criterion holds, and the test that asserts it. A last section
+Per study (:mod:`twodof.studies`; a scenario ``NAME_*`` is study ``NAME``'s): the study's
+design figures, then each scenario's description, its figures inline (PNG as ``data:``
+URIs), and a table of its figures with the paper's printed value beside ours where the
+scenario states one (``[paper]`` tables) and the relative difference; then the study's
+claims and errata (:mod:`twodof.claims`), each evaluated on this run's results with its
+verdict, whether its criterion holds, and the test that asserts it. A last section
 gives the versions, the platform, the command and the wall time that produced it. Nothing
 is fetched: the file opens offline.
 """
@@ -28,7 +28,6 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from twodof import __version__
-from twodof.choices import PAPERS
 from twodof.errors import ConfigError
 
 if TYPE_CHECKING:
@@ -36,13 +35,14 @@ if TYPE_CHECKING:
 
     from twodof.claims import ClaimResult
     from twodof.result import Result
+    from twodof.studies.plugin import Study
 
-__all__ = ["PAPERS", "REPORT_FILE", "ReportSection", "scenario_overrides", "write_report"]
+__all__ = ["REPORT_FILE", "ReportSection", "scenario_overrides", "write_report"]
 
 #: The report's file name inside ``--out``.
 REPORT_FILE = "report.html"
 
-OTHER = "other"  # scenarios that reproduce no paper (third-party plants)
+OTHER = "other"  # scenarios of no study (third-party plants)
 
 #: Metrics listed for every case, by metric kind (those a paper prints are added).
 HEADLINE = {
@@ -77,8 +77,8 @@ class ReportSection:
 
     Attributes
     ----------
-    paper : str
-        Seed (``"001"``) or :data:`OTHER`.
+    study : str
+        The study's name or :data:`OTHER`.
     name : str
         Scenario name (file stem).
     title, description : str
@@ -91,7 +91,7 @@ class ReportSection:
         Wall time of the run and its figures [s].
     """
 
-    paper: str
+    study: str
     name: str
     title: str
     description: str
@@ -109,9 +109,11 @@ def _png(fig: Figure) -> bytes:
     return buffer.getvalue()
 
 
-def _paper_of(title: str) -> str:
-    found = re.search(r"seed (\d{3})", title)
-    return found.group(1) if found and found.group(1) in PAPERS else OTHER
+def _study_of(scenario: str) -> str:
+    from twodof.studies.discovery import study_of
+
+    study = study_of(scenario)
+    return OTHER if study is None else study.name
 
 
 def _number_text(value: object) -> str:
@@ -175,7 +177,7 @@ def scenario_overrides(overrides: Mapping[str, Any], scenario: str) -> dict[str,
     Parameters
     ----------
     overrides : mapping
-        Name → value; a name ``belt_fig12:plant.encoder_counts`` applies to that scenario
+        Name → value; a name ``SCENARIO:plant.encoder_counts`` applies to that scenario
         only, a name without a prefix (``simulation.engine``) to every scenario.
     scenario : str
         The scenario's name (its file's stem).
@@ -190,7 +192,7 @@ def scenario_overrides(overrides: Mapping[str, Any], scenario: str) -> dict[str,
 
 def _section(path: Path, fmu_dir: Path | None, overrides: Mapping[str, Any]
              ) -> tuple[ReportSection, Result]:
-    from twodof.output import frequency_figure, nyquist_result_figure
+    from twodof.output import analysis_figures
     from twodof.runner import run_scenario
     from twodof.scenario import load_scenario
 
@@ -201,12 +203,9 @@ def _section(path: Path, fmu_dir: Path | None, overrides: Mapping[str, Any]
     figures = []
     if any(c.metrics is not None for c in result.cases):
         figures.append((f"{title}: time responses", _png(result.plot())))
-    if result.analyses:
-        figures.append((f"{title}: frequency responses of the designs",
-                        _png(frequency_figure(result))))
-    if result.nyquist:
-        figures.append((f"{title}: Nyquist plots (Fig. 4)", _png(nyquist_result_figure(result))))
-    return ReportSection(paper=_paper_of(title), name=path.stem, title=title,
+    figures += [(f"{title}: {caption}", _png(fig)) for _, caption, fig in
+                analysis_figures(result)]
+    return ReportSection(study=_study_of(path.stem), name=path.stem, title=title,
                          description=result.scenario.description.strip(),
                          figures=tuple(figures), rows=tuple(_rows(result)),
                          seconds=time.perf_counter() - start), result
@@ -255,13 +254,64 @@ def _claims_table(results: Sequence[ClaimResult]) -> list[str]:
     return out
 
 
+def _contents(parts: Sequence[str], headings: Mapping[str, str],
+              sections: Sequence[ReportSection], designs: Mapping[str, Sequence[Any]],
+              claims: Sequence[ClaimResult]) -> list[str]:
+    """Lay out the table of contents: per study its design, scenarios and claims."""
+    e = html.escape
+    out = ['<nav><h2 id="contents">Contents</h2><ul>']
+    for part in parts:
+        out.append(f'<li><a href="#study-{part}">{e(headings[part])}</a><ul>')
+        if designs.get(part):
+            out.append(f'<li><a href="#design-{part}">the design</a></li>')
+        for s in sections:
+            if s.study == part:
+                out.append(f'<li><a href="#{_anchor(s.name)}">{e(s.name)}</a></li>')
+        if any(r.claim.study == part for r in claims):
+            out.append(f'<li><a href="#claims-{part}">claims and errata</a></li>')
+        out.append("</ul></li>")
+    out.append('<li><a href="#provenance">Provenance</a></li></ul></nav>')
+    return out
+
+
+def _scenario_section(s: ReportSection) -> list[str]:
+    """Lay out one scenario: heading, description, figures and its table of figures."""
+    e = html.escape
+    out = [f'<h3 id="{_anchor(s.name)}">{e(s.name)}: {e(s.title)}</h3>',
+           f'<p class="desc">{e(s.description)}</p>',
+           *(_figure(caption, png) for caption, png in s.figures),
+           '<table class="metrics"><thead><tr><th>case</th><th>metric</th><th>twodof</th>'
+           "<th>paper</th><th>unit</th><th>verdict</th></tr></thead><tbody>"]
+    for case, metric, ours, printed, unit, verdict in s.rows:
+        out.append(f"<tr><td>{e(case)}</td><td>{e(metric)}</td>"
+                   f'<td class="num">{e(ours)}</td><td class="num">{e(printed)}</td>'
+                   f"<td>{e(unit)}</td><td>{e(verdict)}</td></tr>")
+    out.append(f"</tbody></table><p>run and figures: {s.seconds:.1f} s</p>")
+    return out
+
+
+def _claims_section(part: str, own: Sequence[ClaimResult]) -> list[str]:
+    """Lay out a study's claims: how many hold, and their table."""
+    from twodof.claims.registry import TEST_FILE
+
+    held = sum(r.holds for r in own)
+    return [f'<h3 id="claims-{part}">Claims and errata</h3>',
+            f"<p>{len(own)} claims of the documentation, evaluated on this run; {held} hold. "
+            f"Each is asserted by a test of <code>{html.escape(TEST_FILE)}</code>, named in "
+            "the tooltip of its check.</p>", *_claims_table(own)]
+
+
 def _html(sections: Sequence[ReportSection], command: str, seconds: float,
           designs: dict[str, list[tuple[str, bytes]]] | None = None,
-          claims: Sequence[ClaimResult] = ()) -> str:
+          claims: Sequence[ClaimResult] = (),
+          studies: Mapping[str, Study] | None = None) -> str:
     e = html.escape
     designs = designs or {}
-    papers = [p for p in (*PAPERS, OTHER)
-              if any(s.paper == p for s in sections) or p in designs]
+    studies = studies or {}
+    headings = {name: study.title for name, study in studies.items()} | {
+        OTHER: "Other scenarios"}
+    parts = [p for p in (*studies, OTHER)
+             if any(s.study == p for s in sections) or p in designs]
     out = ["<!DOCTYPE html>", '<html lang="en"><head><meta charset="utf-8">',
            f"<title>twodof {e(__version__)}: reproduction report</title>",
            f"<style>{_STYLE}</style></head><body>",
@@ -269,47 +319,19 @@ def _html(sections: Sequence[ReportSection], command: str, seconds: float,
            f"<p>{len(sections)} scenarios, {sum(len(s.figures) for s in sections)} figures, "
            f"run in {seconds:.1f} s. Every number below was computed by this run; the "
            "paper's printed values stand beside them where a scenario states one.</p>",
-           '<nav><h2 id="contents">Contents</h2><ul>']
-    for paper in papers:
-        heading = f"Seed {paper}: {PAPERS[paper]}" if paper in PAPERS else "Other scenarios"
-        out.append(f'<li><a href="#paper-{paper}">{e(heading)}</a><ul>')
-        if designs.get(paper):
-            out.append(f'<li><a href="#design-{paper}">the design</a></li>')
-        for s in sections:
-            if s.paper == paper:
-                out.append(f'<li><a href="#{_anchor(s.name)}">{e(s.name)}</a></li>')
-        if any(r.claim.seed == paper for r in claims):
-            out.append(f'<li><a href="#claims-{paper}">claims and errata</a></li>')
-        out.append("</ul></li>")
-    out.append('<li><a href="#provenance">Provenance</a></li></ul></nav>')
-    for paper in papers:
-        heading = f"Seed {paper}: {PAPERS[paper]}" if paper in PAPERS else "Other scenarios"
-        out.append(f'<h2 id="paper-{paper}">{e(heading)}</h2>')
-        if designs.get(paper):
-            out.append(f'<h3 id="design-{paper}">The design</h3>')
-            out.extend(_figure(caption, png) for caption, png in designs[paper])
-        for s in (s for s in sections if s.paper == paper):
-            out.append(f'<h3 id="{_anchor(s.name)}">{e(s.name)}: {e(s.title)}</h3>')
-            out.append(f'<p class="desc">{e(s.description)}</p>')
-            out.extend(_figure(caption, png) for caption, png in s.figures)
-            out.append('<table class="metrics"><thead><tr><th>case</th><th>metric</th>'
-                       "<th>twodof</th>"
-                       "<th>paper</th><th>unit</th><th>verdict</th></tr></thead><tbody>")
-            for case, metric, ours, printed, unit, verdict in s.rows:
-                out.append(f"<tr><td>{e(case)}</td><td>{e(metric)}</td>"
-                           f'<td class="num">{e(ours)}</td><td class="num">{e(printed)}</td>'
-                           f"<td>{e(unit)}</td><td>{e(verdict)}</td></tr>")
-            out.append(f"</tbody></table><p>run and figures: {s.seconds:.1f} s</p>")
-        own = [r for r in claims if r.claim.seed == paper]
+           *_contents(parts, headings, sections, designs, claims)]
+    for part in parts:
+        out.append(f'<h2 id="study-{part}">{e(headings[part])}</h2>')
+        if part in studies and studies[part].reference:
+            out.append(f'<p class="desc">{e(studies[part].reference)}</p>')
+        if designs.get(part):
+            out.append(f'<h3 id="design-{part}">The design</h3>')
+            out.extend(_figure(caption, png) for caption, png in designs[part])
+        for s in (s for s in sections if s.study == part):
+            out.extend(_scenario_section(s))
+        own = [r for r in claims if r.claim.study == part]
         if own:
-            from twodof.claims.registry import TEST_FILE
-
-            held = sum(r.holds for r in own)
-            out.append(f'<h3 id="claims-{paper}">Claims and errata</h3>')
-            out.append(f"<p>{len(own)} claims of the documentation, evaluated on this run; "
-                       f"{held} hold. Each is asserted by a test of <code>{e(TEST_FILE)}</code>, "
-                       "named in the tooltip of its check.</p>")
-            out.extend(_claims_table(own))
+            out.extend(_claims_section(part, own))
     out.append('<h2 id="provenance">Provenance</h2><table><tbody>')
     stamp = datetime.now(UTC).strftime("%Y-%m-%d %H:%M:%S UTC")
     for key, value in [*_versions(), ("command", command), ("date", stamp),
@@ -331,7 +353,8 @@ def write_report(out_dir: Path, scenarios: Sequence[Path] | None = None,
     out_dir : Path
         Directory for the report (created; an existing ``report.html`` is replaced).
     scenarios : sequence of Path, optional
-        Scenario files; default every shipped one.
+        Scenario files; default every shipped one and every study's own
+        (:func:`twodof.locations.known_scenarios`).
     fmu_dir : Path, optional
         Directory of built-in FMUs (the resolution order of
         :func:`twodof.fmu.builder.ensure_fmu`).
@@ -348,11 +371,10 @@ def write_report(out_dir: Path, scenarios: Sequence[Path] | None = None,
     Path
         The report file.
     """
-    from twodof.locations import shipped_scenarios_dir
+    from twodof.locations import known_scenarios
     from twodof.safe_files import make_directory
 
-    paths = (sorted(shipped_scenarios_dir().glob("*.toml")) if scenarios is None
-             else [Path(p) for p in scenarios])
+    paths = known_scenarios() if scenarios is None else [Path(p) for p in scenarios]
     overrides = dict(overrides or {})
     unknown = sorted({n.rpartition(":")[0] for n in overrides if ":" in n}
                      - {p.stem for p in paths})
@@ -368,17 +390,18 @@ def write_report(out_dir: Path, scenarios: Sequence[Path] | None = None,
             progress(f"[{number}/{len(paths)}] running {path.stem}")
         section, results[path.stem] = _section(path, fmu_dir, overrides)
         sections.append(section)
-    from twodof.claims import CLAIMS, evaluate
-    from twodof.design_figures import design_figures
+    from twodof.claims import all_claims, evaluate
+    from twodof.studies.discovery import studies
 
-    designs = {paper: [(caption, _png(fig)) for caption, fig in figures]
-               for paper, figures in design_figures().items()}
+    known = studies()
+    designs = {name: [(caption, _png(fig)) for caption, fig in study.figures()]
+               for name, study in known.items() if study.figures is not None}
     if progress is not None:
         progress("evaluating the claims")
     # the claims whose scenarios this report ran (all of them for the shipped set)
-    claims = evaluate([c for c in CLAIMS if set(c.scenarios) <= set(results)],
+    claims = evaluate([c for c in all_claims() if set(c.scenarios) <= set(results)],
                       results.__getitem__)
-    text = _html(sections, command, time.perf_counter() - start, designs, claims)
+    text = _html(sections, command, time.perf_counter() - start, designs, claims, known)
     target = out_dir / REPORT_FILE
     partial = target.with_name(f".{REPORT_FILE}.partial")
     partial.write_text(text, encoding="utf-8")

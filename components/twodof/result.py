@@ -54,10 +54,8 @@ class Result:
     metric_units : dict of str to str or None
         ``"<case>.<metric>" → unit``.
     analyses : dict
-        Frequency analyses by case (``[analysis] kind = "belt_loop"``).
-    nyquist : dict
-        Per case, loop label → :class:`~twodof.design.frequency.NyquistData`
-        (``[analysis] kind = "qube_loop"``).
+        Per case with an ``[analysis]``: what its kind computed besides metrics
+        (:attr:`twodof.studies.plugin.CaseAnalysis.data`).
     files : list of Path
         Files written (empty until saved).
     """
@@ -69,7 +67,6 @@ class Result:
     quantities: dict[str, dict[str, Quantity]] = dataclasses.field(default_factory=dict)
     metric_units: dict[str, str | None] = dataclasses.field(default_factory=dict)
     analyses: dict[str, Any] = dataclasses.field(default_factory=dict)
-    nyquist: dict[str, dict[str, Any]] = dataclasses.field(default_factory=dict)
     files: list[Path] = dataclasses.field(default_factory=list)
 
     @property

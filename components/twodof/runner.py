@@ -174,19 +174,15 @@ class _Progress:
 
 
 def _case_metrics_with_analysis(case: Case, frame: Any, master: Master,
-                                analyses: dict[str, Any],
-                                nyquist: dict[str, Any]) -> dict[str, float]:
+                                analyses: dict[str, Any]) -> dict[str, float]:
+    """Compute the case's metrics and its ``[analysis]`` (whose data goes to ``analyses``)."""
     computed = case_metrics(case, frame, diverged=master.divergence is not None)
-    if case.analysis is not None:  # the synthesis stack (python-control) only when asked
-        from twodof.analysis import belt_loop_analysis, qube_loop_metrics, qube_loop_nyquist
+    if case.analysis is not None:  # the study's analysis kind (twodof.studies.plugin)
+        from twodof.studies.catalog import analysis_kinds
 
-        if case.analysis == "qube_loop":
-            computed.update(qube_loop_metrics(master))
-            nyquist[case.name] = qube_loop_nyquist(master)
-        elif case.analysis == "belt_loop":
-            frequencies = case.metrics.frequencies if case.metrics is not None else ()
-            analyses[case.name] = belt_loop_analysis(master, frequencies)
-            computed.update(analyses[case.name].metrics)
+        outcome = analysis_kinds()[case.analysis].analyse(master, case)
+        computed.update(outcome.metrics)
+        analyses[case.name] = outcome.data
     return computed
 
 
@@ -364,8 +360,7 @@ def _run_case(result: Result, case: Case, master: Master, timeout: float | None,
     else:
         metrics[f"{case.name}.status"] = "completed"
     source: Any = result.frames[case.name] if stream is None else stream.columns()
-    computed = _case_metrics_with_analysis(case, source, master, result.analyses,
-                                           result.nyquist)
+    computed = _case_metrics_with_analysis(case, source, master, result.analyses)
     for key, value in computed.items():
         metrics[f"{case.name}.{key}"] = json_value(value)
     result.metric_units.update(_metric_units(case, computed, result.quantities[case.name],

@@ -57,12 +57,12 @@ from typing import Any
 from twodof import scenario_keys as keys
 from twodof.cosim.master import Component, Connection, Loop
 from twodof.cosim.signals import Source, source_from_spec
-from twodof.design.registry import apply_design, design_names
 from twodof.errors import ConfigError, did_you_mean
 from twodof.fmu.builder import BACKENDS, BUILTIN_FMUS, DEFAULT_BACKEND, ensure_fmu
 from twodof.locations import default_fmu_dir
 from twodof.scenario_file import read_toml
-from twodof.scenario_keys import ANALYSES, METRIC_KINDS
+from twodof.scenario_keys import METRIC_KINDS
+from twodof.studies.catalog import analysis_kinds, apply_design, design_names
 from twodof.thirdparty import THIRDPARTY_PREFIX, thirdparty_fmu
 
 _log = logging.getLogger("twodof")
@@ -401,8 +401,11 @@ def _analysis(data: Mapping[str, Any]) -> str | None:
         return None
     spec = _table(data["analysis"], "analysis")
     _unknown_keys(spec, _ANALYSIS_KEYS, "analysis.")
-    if spec.get("kind") not in ANALYSES:
-        raise ConfigError(f"unknown analysis (analyses: {', '.join(ANALYSES)})",
+    kinds = analysis_kinds()
+    if spec.get("kind") not in kinds:
+        hint = did_you_mean(str(spec.get("kind")), list(kinds))
+        raise ConfigError(f"unknown analysis (analyses the studies add: "
+                          f"{', '.join(kinds) or 'none'}){hint}",
                           key="analysis.kind", value=spec.get("kind"))
     return str(spec["kind"])
 

@@ -26,7 +26,7 @@ from twodof.cosim.signals import SOURCE_KINDS, Table
 from twodof.fmu.builder import BACKENDS, DEFAULT_BACKEND
 from twodof.toml_text import toml_value
 
-__all__ = ["ANALYSES", "ANALYSIS", "CASES", "CONNECTIONS", "FMUS", "METRICS", "METRIC_KINDS",
+__all__ = ["ANALYSIS", "CASES", "CONNECTIONS", "FMUS", "METRICS", "METRIC_KINDS",
            "PLOT", "REQUIRED", "SECTIONS", "SIMULATION", "SOURCE_KIND", "TOP", "Key", "Section",
            "source_sections"]
 
@@ -43,8 +43,6 @@ REQUIRED: Final[Any] = _Required()
 
 #: ``[metrics] kind``: which figures a case reports.
 METRIC_KINDS: Final = ("step", "tracking", "frequency_response")
-#: ``[analysis] kind``: the paper-specific analyses.
-ANALYSES: Final = ("qube_loop", "belt_loop")
 
 
 def _choices(names: typing.Iterable[str]) -> str:
@@ -153,7 +151,7 @@ TOP = Section("Top level", "The base loop: a complete loop of its own, and what 
         "as ``COMPONENT.VARIABLE``.", []),
     Key("metrics", "table", "Which figures of which signals each case reports: see "
         "``[metrics]``.", None, "none: no metrics"),
-    Key("analysis", "table", "A paper's design analysis added to the results: see "
+    Key("analysis", "table", "A study's loop analysis added to the results: see "
         "``[analysis]``.", None, "none"),
     Key("paper", "table of floats", "The paper's printed value of each metric "
         "(``metric = value``, in the metric's SI unit), written beside the computed one as "
@@ -236,11 +234,12 @@ METRICS = Section("[metrics]", "Which figures each case reports, from which reco
         None, "required (frequency_response)"),
 ))
 
-ANALYSIS = Section("[analysis]", "A paper's loop analysis, computed with the run and "
+ANALYSIS = Section("[analysis]", "A study's loop analysis, computed with the run and "
                    "written with its results.", (
-    Key("kind", "string", f"{_choices(ANALYSES)}: seed 002's frequency figures (margins, "
-        "bandwidths of the CNF and PD loops), or seed 000's design figures (written as "
-        "``frequency_response.csv`` and a Fig. 11-like plot)."),
+    Key("kind", "string", "An analysis kind a study adds "
+        "(:attr:`twodof.studies.plugin.Study.analyses`; the scenario reference lists "
+        "them): it reads the case's FMUs and the parameters they ran with, adds its "
+        "figures to the case's metrics, and writes its tables and plots."),
 ))
 
 PLOT = Section("[plot]", "Figure options of the scenario (top level only).", (

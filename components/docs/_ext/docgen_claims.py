@@ -1,15 +1,16 @@
-"""The ``claims`` directive: a table of a paper's claims, computed at build time.
+"""The ``claims`` directive: a table of a study's claims, computed at build time.
 
 In a Markdown page::
 
-    ```{claims} 002
+    ```{claims} qube
     :topic: Table II
     ```
 
-renders the claims of :mod:`twodof.claims` for seed 002 on that topic as a table — what
+renders the claims of study ``qube`` (:func:`twodof.claims.claims_of`) on that topic as a
+table — what
 the paper says, what twodof computes, the verdict, its criterion and whether it holds —
 evaluated in this build by the same code ``tests/test_claims.py`` runs. So the numbers on
-the seed pages are computed, never typed. The test that asserts a claim is the tooltip of
+the study pages are computed, never typed. The test that asserts a claim is the tooltip of
 its check (an ``abbr`` title), and each row's id is the claim's (:func:`row_id`), so the
 texts get the width and a claim can still be linked to. A claim whose computation fails or
 whose criterion does not hold is a build warning (an error under ``-W``), and so is a claim
@@ -41,24 +42,25 @@ COLUMNS = (("the paper", 25), ("twodof", 33), ("verdict", 10), ("criterion", 26)
            ("check", 6))
 
 
-def table_id(seed: str, topic: str | None) -> str:
-    """Return the HTML id of a claims table (``claims-002-table-ii``)."""
+def table_id(study: str, topic: str | None) -> str:
+    """Return the HTML id of a claims table (``claims-qube-table-ii``)."""
     slug = re.sub(r"[^a-z0-9]+", "-", (topic or "all").lower()).strip("-")
-    return f"claims-{seed}-{slug}"
+    return f"claims-{study}-{slug}"
 
 
 @functools.cache
 def _evaluated() -> dict[str, Any]:
     """Every claim evaluated once: key → ClaimResult."""
-    from twodof.claims import CLAIMS, evaluate, shipped_runs
+    from twodof.claims import all_claims, evaluate, shipped_runs
 
+    claims = all_claims()
     _log.info("twodof: evaluating %d claims (co-simulating the scenarios they read)",
-              len(CLAIMS))
-    return {r.claim.key: r for r in evaluate(CLAIMS, shipped_runs())}
+              len(claims))
+    return {r.claim.key: r for r in evaluate(claims, shipped_runs())}
 
 
 def row_id(key: str) -> str:
-    """Return the HTML id of a claim's row (``claim-002-pd-settling``)."""
+    """Return the HTML id of a claim's row (``claim-qube-pd-settling``)."""
     return nodes.make_id(f"claim-{key}")
 
 
@@ -84,7 +86,7 @@ def _row(cells: list[list[nodes.Node]], ids: list[str] | None = None) -> nodes.r
 
 
 class ClaimsDirective(SphinxDirective):
-    """``claims SEED`` with ``:topic:`` (optional): the claims table of one paper."""
+    """``claims STUDY`` with ``:topic:`` (optional): the claims table of one study."""
 
     required_arguments = 1
     optional_arguments = 0
@@ -95,16 +97,16 @@ class ClaimsDirective(SphinxDirective):
         """Evaluate (once per build) and return the table."""
         from twodof.claims import claims_of
 
-        seed, topic = self.arguments[0], self.options.get("topic")
+        study, topic = self.arguments[0], self.options.get("topic")
         try:
-            claims = claims_of(seed, topic)
+            claims = claims_of(study, topic)
         except KeyError as exc:
             _log.warning("claims: %s", exc.args[0], location=self.get_location())
             return []
         results = _evaluated()
         shown = self.env.__dict__.setdefault("twodof_claims_shown", {})
         # the widths as given (Sphinx lays tables out automatically otherwise), page-wide
-        table = nodes.table(ids=[table_id(seed, topic)], classes=["claims", "colwidths-given"],
+        table = nodes.table(ids=[table_id(study, topic)], classes=["claims", "colwidths-given"],
                             width="100%")
         group = nodes.tgroup(cols=len(COLUMNS))
         table += group
@@ -141,13 +143,13 @@ def _purge(app: Sphinx, env: BuildEnvironment, docname: str) -> None:
 
 
 def _every_claim_shown(app: Sphinx, env: BuildEnvironment) -> None:
-    from twodof.claims import CLAIMS
+    from twodof.claims import all_claims
 
     shown = env.__dict__.get("twodof_claims_shown", {})
-    for claim in CLAIMS:
+    for claim in all_claims():
         if claim.key not in shown:
-            _log.warning("claim %s is shown by no claims directive (topic %r of seed %s)",
-                         claim.key, claim.topic, claim.seed)
+            _log.warning("claim %s is shown by no claims directive (topic %r of study %s)",
+                         claim.key, claim.topic, claim.study)
 
 
 def setup_claims(app: Sphinx) -> None:

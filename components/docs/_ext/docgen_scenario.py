@@ -1,8 +1,9 @@
 """Scenario-file reference, generated from :mod:`twodof.scenario_keys`.
 
 The loader accepts exactly the keys of those sections and takes its defaults from them, so
-this page says what the loader does. The designs a component's ``design`` may name are
-listed from :data:`twodof.design.registry.DESIGNS` with their options.
+this page says what the loader does. The designs a component's ``design`` may name and the
+``[analysis]`` kinds are listed from :mod:`twodof.studies.catalog` (twodof's own and every
+study's), with their options.
 """
 
 from __future__ import annotations
@@ -11,8 +12,9 @@ import inspect
 
 from docgen_rst import heading, list_table, literal, text
 
-from twodof.design.registry import DESIGNS
 from twodof.scenario_keys import SECTIONS, SOURCE_KIND, Key, Section, source_sections
+from twodof.studies.catalog import analysis_kinds, design_functions
+from twodof.studies.discovery import studies
 
 __all__ = ["HEADER", "key_row", "scenario_page", "table_id"]
 
@@ -44,9 +46,16 @@ def _table(section: Section, name: str) -> str:
                       widths=(14, 14, 16, 56))
 
 
+def _owners(pick: str) -> dict[str, str]:
+    """Name → the study that adds it (``designs`` or ``analyses`` of each study)."""
+    return {name: study.name for study in studies().values()
+            for name in getattr(study, pick)}
+
+
 def _designs() -> str:
     rows = []
-    for name, function in DESIGNS.items():
+    owners = _owners("designs")
+    for name, function in design_functions().items():
         options = []
         for parameter in inspect.signature(function).parameters.values():
             if parameter.kind is parameter.VAR_KEYWORD:
@@ -56,10 +65,18 @@ def _designs() -> str:
             else:
                 options.append(f"{parameter.name} = {parameter.default!r}")
         summary = (inspect.getdoc(function) or "").split("\n")[0]
-        rows.append((literal(name), ", ".join(literal(o) for o in options) or "none",
-                     text(summary)))
-    return list_table(("design", "options (default)", "what it computes"), rows, "designs",
-                      widths=(14, 46, 40))
+        rows.append((literal(name), text(owners.get(name, "twodof")),
+                     ", ".join(literal(o) for o in options) or "none", text(summary)))
+    return list_table(("design", "from", "options (default)", "what it computes"), rows,
+                      "designs", widths=(14, 8, 42, 36))
+
+
+def _analyses() -> str:
+    owners = _owners("analyses")
+    rows = [(literal(name), text(owners[name]), text(kind.description))
+            for name, kind in analysis_kinds().items()]
+    return list_table(("kind", "from", "what it computes"), rows, "analysis-kinds",
+                      widths=(14, 8, 78))
 
 
 def scenario_page() -> str:
@@ -89,4 +106,8 @@ def scenario_page() -> str:
              "name; the design computes parameter values, and the component's ``parameters`` "
              "are applied over them.\n\n")
     page += _designs()
+    page += heading("Analysis kinds", 1)
+    page += ("What ``[analysis] kind = \"KIND\"`` may name: each is a study's "
+             "(:attr:`twodof.studies.plugin.Study.analyses`).\n\n")
+    page += _analyses()
     return page

@@ -43,8 +43,9 @@ def _autodoc_signatures(app: Sphinx) -> None:
     that cannot be introspected) and parses the whole docstring for it; twodof's
     docstrings carry no signature line, and autodoc introspects the real one. The handler
     also gives a module constant that happens to be callable (a python-control transfer
-    function, ``twodof.design.belt.WU``) a call signature, which Sphinx 9.0 cannot store for
-    data ("error while formatting signature"), and it costs about a fifth of the build.
+    function, ``twodof.studies.belt.hinf_design.WU``) a call signature, which Sphinx 9.0
+    cannot store for data ("error while formatting signature"), and it costs about a fifth
+    of the build.
     """
     from numpydoc.numpydoc import mangle_signature
 

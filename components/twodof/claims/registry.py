@@ -1,6 +1,6 @@
 """The claim record, its evaluation and its text: one place for every reproduction claim.
 
-A :class:`Claim` is one statement of the documentation about a paper — a figure reproduced,
+A :class:`Claim` is one statement of a study's documentation — a figure reproduced,
 a figure not reproduced, an erratum confirmed, or a finding the paper does not make. It
 carries the function that computes its figures, the criterion that makes its verdict true,
 and the templates its text is written from. ``tests/test_claims.py`` evaluates every claim
@@ -44,7 +44,7 @@ class Claim:
     Attributes
     ----------
     key : str
-        Unique, ``<seed>.<name>`` (``"002.pd_settling"``); the test's id.
+        Unique, ``<study>.<name>`` (``"qube.pd_settling"``); the test's id.
     topic : str
         Where in the paper (``"Table II"``, ``"eq. (31)"``, ``"Fig. 5"``).
     paper : str
@@ -77,17 +77,18 @@ class Claim:
 
     def __post_init__(self) -> None:
         """Check the key and the verdict (a typo must not reach a table)."""
-        seed, _, name = self.key.partition(".")
-        if not (len(seed) == 3 and seed.isdigit() and name.replace("_", "").isalnum()):
-            raise ValueError(f"claim key {self.key!r} is not '<seed>.<name>' "
-                             "(three digits, a dot, letters, digits and underscores)")
+        study, _, name = self.key.partition(".")
+        if not (study.isalnum() and study[:1].isalpha() and study.islower()
+                and name.replace("_", "").isalnum()):
+            raise ValueError(f"claim key {self.key!r} is not '<study>.<name>' (a study name, "
+                             "a dot, letters, digits and underscores)")
         if self.verdict not in VERDICTS:
             raise ValueError(f"claim {self.key}: verdict {self.verdict!r} is not one of "
                              f"{', '.join(VERDICTS)}")
 
     @property
-    def seed(self) -> str:
-        """The paper's seed number (``"002"``)."""
+    def study(self) -> str:
+        """The name of the study the claim is about (the key's prefix)."""
         return self.key.split(".", 1)[0]
 
     @property

@@ -45,7 +45,7 @@ from twodof.cosim.loop import (
     Loop,
 )
 from twodof.cosim.pool import InstancePool
-from twodof.errors import FMUCallError, RunTimeoutError
+from twodof.errors import ConfigError, FMUCallError, RunTimeoutError
 
 _log = logging.getLogger("twodof")
 
@@ -166,6 +166,31 @@ class Master:
     def parameter_values(self, name: str) -> dict[str, Any]:
         """Return the values component ``name`` runs with (:meth:`CheckedLoop.parameter_values`)."""
         return self.checks.parameter_values(name)
+
+    def component_of(self, role: str, model_identifiers: tuple[str, ...], key: str,
+                     value: object = None) -> str:
+        """Return the first component of ``role`` whose FMU is one of ``model_identifiers``.
+
+        Parameters
+        ----------
+        role : str
+            ``"plant"``, ``"controller"`` … (:data:`twodof.cosim.loop.ROLES`).
+        model_identifiers : tuple of str
+            Accepted FMU model identifiers (``("QubeServo2",)``).
+        key, value : str, object
+            The scenario key (and its value) that asked, for the error.
+
+        Raises
+        ------
+        ConfigError
+            No such component, naming ``key`` and ``value``.
+        """
+        for comp in self.loop.components:
+            if (comp.role == role
+                    and self.descriptions[comp.name].model_identifier in model_identifiers):
+                return comp.name
+        raise ConfigError(f"needs a {role} FMU among {', '.join(model_identifiers)}",
+                          key=key, value=value)
 
     def real_name(self, comp: str, var: str) -> str:
         """Return the FMU's own name of ``var`` (a port or a variable name) in ``comp``."""

@@ -1,14 +1,14 @@
 """A disk cache of designs: each design with its options is computed once per machine.
 
-A design (:data:`twodof.design.registry.DESIGNS`) is a pure function of its options, but
+A named design (:mod:`twodof.design.registry`, or a study's) is a pure function of its options, but
 some take seconds (the arm's synthesized K2: about 8 s of CPU), and every process that
 loads a scenario used to compute them again. Here each result is kept as one JSON file in
 ``<user cache>/<version>/designs/`` (:func:`twodof.locations.user_cache_dir`), keyed by
 
 * the design's name and its options (as canonical JSON), and
 * a digest of the code that computes it: every module of ``twodof/design`` and
-  ``twodof/models`` and ``twodof/metrics.py``, and the versions of numpy, scipy,
-  python-control and slycot,
+  ``twodof/models``, ``twodof/metrics.py``, every module of the folder that defines the
+  design (a study's folder), and the versions of numpy, scipy, python-control and slycot,
 
 so an edited design, a changed model or another library version never reads an old
 result. Writes are atomic (a temporary file, then a rename), so processes that compute the
@@ -65,22 +65,32 @@ def cache_dir() -> Path:
 
 
 @functools.cache
-def code_digest() -> str:
+def code_digest(source: Path | None = None) -> str:
     """Digest of everything a design's result depends on besides its options.
+
+    Parameters
+    ----------
+    source : Path, optional
+        The folder of the module that defines the design; its ``*.py`` files (and those
+        of its subfolders) count too.
 
     Returns
     -------
     str
         SHA-256 (hex) over the cache format, the twodof version, the source of every
-        module of ``twodof/design`` and ``twodof/models`` and of ``twodof/metrics.py``, and
-        the installed versions of numpy, scipy, python-control and slycot.
+        module of ``twodof/design`` and ``twodof/models``, of ``twodof/metrics.py`` and of
+        ``source``, and the installed versions of numpy, scipy, python-control and slycot.
     """
     digest = hashlib.sha256(f"{_FORMAT}\0{__version__}".encode())
-    files = sorted([*(_PACKAGE / "design").glob("*.py"), *(_PACKAGE / "models").glob("*.py"),
-                    _PACKAGE / "metrics.py"])
-    for path in files:
-        digest.update(path.relative_to(_PACKAGE).as_posix().encode() + b"\0"
-                      + path.read_bytes())
+    files = [*(_PACKAGE / "design").glob("*.py"), *(_PACKAGE / "models").glob("*.py"),
+             _PACKAGE / "metrics.py"]
+    if source is not None:
+        files += source.rglob("*.py")
+    for path in sorted(set(files)):
+        # named relative to twodof (or to the design's folder), so that every install of
+        # one version shares the cache
+        root = _PACKAGE if path.is_relative_to(_PACKAGE) else (source or path.parent)
+        digest.update(path.relative_to(root).as_posix().encode() + b"\0" + path.read_bytes())
     for library in _LIBRARIES:
         try:
             version = metadata.version(library)
@@ -90,12 +100,13 @@ def code_digest() -> str:
     return digest.hexdigest()
 
 
-def _file(name: str, options_json: str) -> Path:
-    key = hashlib.sha256(f"{name}\0{options_json}\0{code_digest()}".encode()).hexdigest()
+def _file(name: str, options_json: str, source: Path | None) -> Path:
+    key = hashlib.sha256(f"{name}\0{options_json}\0{code_digest(source)}".encode()
+                         ).hexdigest()
     return cache_dir() / f"{name}-{key[:32]}.json"
 
 
-def load(name: str, options_json: str) -> dict[str, Any] | None:
+def load(name: str, options_json: str, source: Path | None = None) -> dict[str, Any] | None:
     """Return the cached result of design ``name`` with these options, or None.
 
     Parameters
@@ -104,6 +115,8 @@ def load(name: str, options_json: str) -> dict[str, Any] | None:
         The design's name.
     options_json : str
         Its options as canonical JSON (sorted keys), as the registry keys them.
+    source : Path, optional
+        The folder of the module that defines it (:func:`code_digest`).
 
     Returns
     -------
@@ -114,22 +127,25 @@ def load(name: str, options_json: str) -> dict[str, Any] | None:
     if not enabled():
         return None
     try:
-        record = json.loads(_file(name, options_json).read_text(encoding="utf-8"))
+        record = json.loads(_file(name, options_json, source).read_text(encoding="utf-8"))
     except (OSError, ValueError):
         return None
     if not (isinstance(record, dict) and record.get("design") == name
-            and record.get("options") == options_json and record.get("code") == code_digest()
+            and record.get("options") == options_json and record.get("code") == code_digest(source)
             and isinstance(record.get("values"), dict)):
         return None
     return record["values"]
 
 
-def store(name: str, options_json: str, values: dict[str, Any]) -> None:
+def store(name: str, options_json: str, values: dict[str, Any],
+          source: Path | None = None) -> None:
     """Keep a design's result (atomically); say nothing when it cannot be kept.
 
     Parameters
     ----------
     name, options_json : str
+        As for :func:`load`.
+    source : Path, optional
         As for :func:`load`.
     values : dict
         The parameter values; kept only if JSON spells each exactly (numbers, strings,
@@ -137,13 +153,13 @@ def store(name: str, options_json: str, values: dict[str, Any]) -> None:
     """
     if not enabled():
         return
-    record = {"design": name, "options": options_json, "code": code_digest(),
-              "values": values}
+    record = {"design": name, "options": options_json, "code": code_digest(source),
+              "source": None if source is None else str(source), "values": values}
     try:
         text = json.dumps(record, sort_keys=True, allow_nan=True)
         if json.loads(text)["values"] != values:  # a value JSON cannot spell exactly
             return
-        path = _file(name, options_json)
+        path = _file(name, options_json, source)
         path.parent.mkdir(parents=True, exist_ok=True)
         fd, tmp = tempfile.mkstemp(prefix=f".{path.stem}.", suffix=".tmp", dir=path.parent)
         try:
@@ -175,11 +191,13 @@ def _entries() -> list[Path]:
 def info() -> CacheInfo:
     """Return the design cache's directory, file count, size [bytes] and current files."""
     files = _entries()
-    digest = code_digest()
     current = 0
     for path in files:
         try:
-            current += json.loads(path.read_text(encoding="utf-8")).get("code") == digest
+            record = json.loads(path.read_text(encoding="utf-8"))
+            source = record.get("source")
+            folder = Path(source) if isinstance(source, str) and Path(source).is_dir() else None
+            current += record.get("code") == code_digest(folder)
         except (OSError, ValueError, AttributeError):
             continue
     return CacheInfo(cache_dir(), len(files), sum(p.stat().st_size for p in files), current)

@@ -1,4 +1,4 @@
-"""Reduced-order 2DOF composite nonlinear feedback design for the QUBE-Servo 2 (seed 002).
+"""Reduced-order 2DOF composite nonlinear feedback design (Pyrhönen, Koivisto & Vilkko).
 
 Everything is computed from Table I and the stated requirements of Section III.B — nothing
 is typed in from the paper's results; the tests compare with the printed values:
@@ -82,7 +82,7 @@ class CNFDesign:
 
 
 def design_cnf(params: QubeParameters | None = None, **options: Any) -> CNFDesign:
-    """Compute the reduced-order 2DOF CNF design of seed 002.
+    """Compute the reduced-order 2DOF CNF design of a QUBE-Servo 2 (Pyrhönen et al.).
 
     Parameters
     ----------
@@ -163,7 +163,7 @@ def design_cnf_model(
     C : ndarray, shape (1, 2)
         Output matrix, ``[1, 0]``.
     poles : pair of complex
-        Desired closed-loop poles [rad/s] of ``A − BK`` (seed 002: −15 ± 35j).
+        Desired closed-loop poles [rad/s] of ``A − BK`` (Pyrhönen et al.: −15 ± 35j).
     Q : pair of float
         Diagonal of the Lyapunov weight ``Q``.
     L_R : float

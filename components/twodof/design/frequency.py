@@ -1,8 +1,7 @@
 """Frequency responses of LTI systems and the figures read off them: the one home of each.
 
 Every frequency-domain figure of the three papers is computed here; the per-paper analysis
-modules (:mod:`twodof.design.belt_analysis`, :mod:`twodof.design.qube_analysis`,
-:mod:`twodof.design.preview_analysis`, :mod:`twodof.design.sampled_data`) form their loops and
+modules (those of :mod:`twodof.studies`) form their loops and
 call these functions. Frequencies are angular, in rad/s, throughout.
 
 Layout
@@ -16,7 +15,7 @@ Responses
     discrete at ``z = e^{jωΔt}``) or a complex array passed through;
     :func:`state_space_response` — MIMO ``C (xI − A)⁻¹ B + D`` from matrices at given complex
     points, shape (k, p, m); :func:`control_response` — python-control's own evaluation
-    ``sys(jω)`` (what the margin and bandwidth refinements of seed 002 use);
+    ``sys(jω)`` (what the margin and bandwidth refinements of Pyrhönen et al. use);
     :func:`discretized_response` — a continuous system discretized by ``control.c2d`` and
     evaluated at ``z = e^{jωT}``.
 Bandwidth
@@ -43,15 +42,15 @@ The bandwidth of a closed loop ``T`` is the **first** frequency of an increasing
 ``|T(0)|·10^(−drop_db/20)`` (``drop_db=3`` gives MATLAB's ``bandwidth``: factor 0.70795
 against 0.70711). The callers differ in three details, each an option of :func:`bandwidth`:
 
-* the reference ``|T(0)|``: the first sample (default), a given value (seed 000's design
+* the reference ``|T(0)|``: the first sample (default), a given value (Chen & Tsai's design
   figures take ``|T|`` three decades below the grid), or the DC gain of the system
-  (:func:`system_bandwidth`, seed 002);
+  (:func:`system_bandwidth`, Pyrhönen et al.);
 * the refinement between the bracketing samples: ``"interpolate"`` (linear in
-  ``log|T|`` against ``log ω``), ``"brent"`` (root of ``|T| − level`` in ``log ω``, seed 000),
+  ``log|T|`` against ``log ω``), ``"brent"`` (root of ``|T| − level`` in ``log ω``, Chen & Tsai),
   ``"brent_linear"`` (root in ``ω``, bracket ``[0, w[0]]`` when the first sample is already
-  below; seed 002) or ``"grid"`` (the first sample below, no refinement; the seed-000 case
+  below; Pyrhönen et al.) or ``"grid"`` (the first sample below, no refinement; the Chen & Tsai case
   analysis);
-* the value when ``|T|`` never drops that low: ``nan`` (default) or ``inf`` (seed 002).
+* the value when ``|T|`` never drops that low: ``nan`` (default) or ``inf`` (Pyrhönen et al.).
 
 Gain margin and spurious crossings
 ----------------------------------
@@ -408,7 +407,7 @@ def dc_gain(sys: Any) -> float:
 
 
 def system_bandwidth(H: Any, w: np.ndarray, drop_db: float | None = None) -> float:
-    """Bandwidth of a python-control system, referenced to its DC gain (seed 002).
+    """Bandwidth of a python-control system, referenced to its DC gain (Pyrhönen et al.).
 
     Parameters
     ----------
@@ -714,9 +713,9 @@ def state_space_hinf_norm(A: np.ndarray, B: np.ndarray, C: np.ndarray, D: np.nda
 
     ``ab13dd`` (Bruinsma–Steinbuch two-step algorithm, run with equilibration) alone can stop
     short of the maximum: by ~1e-7 (relative) on flat peaks, and by 4e-4 on the near-flat
-    responses that an H∞ optimization leaves (measured on the synthesized K2 of seed 001:
-    1.25231 at 25.9 rad/s against 1.25275 at 98.3 rad/s). So the gain is also evaluated on
-    a grid (:func:`unit_circle_grid` for discrete systems, :func:`pole_grid` for continuous
+    responses that an H∞ optimization leaves (measured on the synthesized K2 of She, Xin &
+    Ohyama's arm: 1.25231 at 25.9 rad/s against 1.25275 at 98.3 rad/s). So the gain is also
+    evaluated on a grid (:func:`unit_circle_grid` for discrete systems, :func:`pole_grid` for continuous
     ones; 2048 points, or 256 when both the inputs and the outputs number more than 4, as in
     fast sampling, where each point costs an eigenvalue problem), and the best of the two
     candidates is polished by a local 1-D maximization of ``σ_max`` over the neighbouring

@@ -18,7 +18,7 @@ With ``R = I + D Dᵀ`` and ``S = I + Dᵀ D``:
 * ``γ_opt = sqrt(1 + λ_max(X Z))``, the largest achievable stability margin is ``1/γ_opt``.
 
 Sign convention: every controller returned here is for **negative feedback**
-``u = K (r − y)`` (closed loop ``1 + P K``), the convention of the seed-000 paper. The textbook
+``u = K (r − y)`` (closed loop ``1 + P K``), the convention of Chen & Tsai. The textbook
 central controller is written for positive feedback ``u = K₊ y``; ``K = −K₊``.
 
 The frequency tools once defined here (:func:`frequency_response`, :func:`hinf_norm`,

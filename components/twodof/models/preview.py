@@ -12,7 +12,7 @@ reference ``r_q[i] = r[i + q]`` (a source with lead time q·τ)::
 
 ``A_R`` is the companion matrix of ``φ_R(λ) = 1 + φ_1 λ + … + φ_L λ^L`` (last row
 ``−φ_L … −φ_1``), ``B_R = [0 … 0 1]ᵀ``. The sign convention ``u = +K2 [y; x_R]`` is the one
-under which the printed K2 stabilizes the α/β box (docs/seeds/seed001.md). ``F(λ) = λ^{-q} ·
+under which the printed K2 stabilizes the α/β box (docs/studies/arm.md). ``F(λ) = λ^{-q} ·
 (c_0 + c_1 λ + …)/(1 + d_1 λ + …)`` is the improper preview feedforward: with ``r_q`` as its
 input it is causal. Samples of ``r`` before the first call count as zero, so a run that
 should see the whole reference starts ``q`` samples before the reference does.

@@ -191,7 +191,7 @@ class Switching2DOFController:
 K_LENGTH = 5
 
 # Start values: the "corrected" design K = (Ps/Pn) K_inf, C by pole placement, computed by
-# twodof.design.belt.design_belt(); a test keeps them equal.
+# twodof.studies.belt.hinf_design.design_belt(); a test keeps them equal.
 _K_NUM = (0.024787924528301888, 71.83320564528303, 14035.665844015091, 132506.26261621134,
           33612.95806695849)
 _K_DEN = (1.0, 1395.26, 65018.7, 16810.56, 0.0)

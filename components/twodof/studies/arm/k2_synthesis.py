@@ -2,7 +2,7 @@ r"""Seed 001, Section 3: synthesis of the feedback controller K2 for the sampled
 
 The problem is the one of eq. (5): find a discrete ``K2`` on ``[y; x_R]`` that stabilizes the
 sampled-data generalized plant ``P_S`` of eq. (6) and makes ``‖P_S ∗ K2‖∞`` small (the paper
-asks for < 1). By Steps 1–3 (:mod:`twodof.design.sampled_data`) this is the discrete H∞
+asks for < 1). By Steps 1–3 (:mod:`twodof.studies.arm.sampled_data`) this is the discrete H∞
 problem for the equivalent plant ``P_e(γ)``, whose matrices depend on the level γ.
 
 Full order: a γ-iteration on slycot's ``sb10dd``
@@ -34,7 +34,7 @@ at the start's value: scaling ``x_K`` changes ``b`` and ``c`` but not the contro
    spectral radius ≤ 1 − margin, by SLSQP. The epigraph turns the non-smooth max into
    smooth constraints, which is why this converges where a direct Nelder–Mead or BFGS on
    ``‖·‖∞`` stalls (tried: BFGS stopped at 1.37, Nelder–Mead needed ~60 s to reach 1.28).
-3. Evaluate the result **exactly** (:func:`~twodof.design.sampled_data.lifted_norm`,
+3. Evaluate the result **exactly** (:func:`~twodof.studies.arm.sampled_data.lifted_norm`,
    bisection on γ with ``ab13dd`` checked on a grid), add its peak to the grid and repeat
    from 1. Each run is confined to a trust region (every parameter moves by at most
    ``r·max(|x₀|, 1)``): ``r = 1`` at first, quartered after a run that does not lower the
@@ -82,8 +82,8 @@ import slycot  # type: ignore[import-untyped]
 from scipy.optimize import minimize
 
 from twodof.design.frequency import discrete_hinf_norm, max_singular_values
-from twodof.design.preview import K2_PRINTED, K2Realization
-from twodof.design.sampled_data import (
+from twodof.studies.arm.preview_design import K2_PRINTED, K2Realization
+from twodof.studies.arm.sampled_data import (
     DiscretePlant,
     SampledDataError,
     SampledDataPlant,
@@ -220,7 +220,7 @@ def full_order_level(plant: SampledDataPlant | None = None, epsilon: float = 1e-
     Parameters
     ----------
     plant : SampledDataPlant, optional
-        Default :func:`~twodof.design.sampled_data.generalized_plant` ``("full")``.
+        Default :func:`~twodof.studies.arm.sampled_data.generalized_plant` ``("full")``.
     epsilon : float
         Regularization ε > 0.
     gamma_max : float
@@ -432,7 +432,7 @@ def channel_breakdown(K2: K2Realization | Sequence[np.ndarray],
     K2 : K2Realization or (A_K, B_K, C_K, D_K)
         Controller.
     **plant_options
-        Passed to :func:`~twodof.design.sampled_data.generalized_plant`.
+        Passed to :func:`~twodof.studies.arm.sampled_data.generalized_plant`.
 
     Returns
     -------
@@ -486,7 +486,7 @@ def weight_tradeoff(qs: Sequence[float] = (1.0, 0.1, 0.01, 1e-3, 1e-4),
     qs : sequence of float
         Weights ``q > 0`` (q = 1 is the paper's ``Q_R = I``).
     **plant_options
-        Passed to :func:`~twodof.design.sampled_data.generalized_plant` (not ``Q_R``).
+        Passed to :func:`~twodof.studies.arm.sampled_data.generalized_plant` (not ``Q_R``).
 
     Returns
     -------

@@ -1,7 +1,7 @@
 """Seed 000 (Chen & Tsai 2018): H∞ loop-shaping K and PI C for the belt-driven servo.
 
 The design chain of Section V.A, computed rather than typed in, with the printed values kept
-as a variant (the errata of seed 000, docs/seeds/seed000.md):
+as a variant (the errata of seed 000, docs/studies/belt.md):
 
 * nominal plant ``P_n = K_t/(J s + B)`` [rad/s per A], weights ``W_u``, ``W_e``, ``α_e``,
   ``α_u``; eq. (5) evaluated from the printed weights is :func:`shaped_plant_from_weights` —
@@ -29,11 +29,11 @@ Parameter sets of :func:`design_belt`:
 Sign convention throughout: negative feedback, ``u = K (r − y)``, loops ``1 + P K``.
 
 Module layout for seed 000: this module is the design; the loop analysis of the four
-structures (:func:`~twodof.design.belt_analysis.structure_responses`,
-:func:`~twodof.design.belt_analysis.loop_responses`,
-:func:`~twodof.design.belt_analysis.structure_interconnection`,
-:func:`~twodof.design.belt_analysis.belt_metrics` and the per-case analysis) is
-:mod:`twodof.design.belt_analysis`; the frequency tools are :mod:`twodof.design.frequency`.
+structures (:func:`~twodof.studies.belt.loop_analysis.structure_responses`,
+:func:`~twodof.studies.belt.loop_analysis.loop_responses`,
+:func:`~twodof.studies.belt.loop_analysis.structure_interconnection`,
+:func:`~twodof.studies.belt.loop_analysis.belt_metrics` and the per-case analysis) is
+:mod:`twodof.studies.belt.loop_analysis`; the frequency tools are :mod:`twodof.design.frequency`.
 """
 
 from __future__ import annotations

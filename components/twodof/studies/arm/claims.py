@@ -7,13 +7,13 @@ printed ones, the synthesis of K2 (full order, first order, the weight on ``x_R`
 scaled small-gain test, the whole design chain for both K2), the co-simulated scenarios
 ``arm_fig5``, ``arm_fadein``, ``arm_no_preview`` and ``arm_k2``, and the errata.
 
-The design figures come from :mod:`twodof.design.preview`,
-:mod:`~twodof.design.preview_analysis`, :mod:`~twodof.design.sampled_data`,
-:mod:`~twodof.design.k2_synthesis` and :mod:`~twodof.design.k2_comparison` directly (no
+The design figures come from :mod:`twodof.studies.arm.preview_design`,
+:mod:`~twodof.studies.arm.preview_analysis`, :mod:`~twodof.studies.arm.sampled_data`,
+:mod:`~twodof.studies.arm.k2_synthesis` and :mod:`~twodof.studies.arm.k2_comparison` directly (no
 FMU). The expensive computations are cached in this module and shared by the claims that
 read them: the printed K2's sampled-data norms with fast sampling (N = 10 … 80), the whole
-chain of :func:`~twodof.design.k2_comparison.compare_k2` (which synthesizes the first-order
-K2 once, :func:`~twodof.design.k2_synthesis.synthesized_k2`), the regularized full-order
+chain of :func:`~twodof.studies.arm.k2_comparison.compare_k2` (which synthesizes the first-order
+K2 once, :func:`~twodof.studies.arm.k2_synthesis.synthesized_k2`), the regularized full-order
 levels and the α/β grids.
 
 Two findings of the synthesis are left to ``tests/test_k2_synthesis.py`` and not claimed
@@ -37,15 +37,15 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from twodof.claims.registry import Claim, Runs, Values, relative_difference
-from twodof.design import preview as pv
-from twodof.design import preview_analysis as pa
 from twodof.models.arm import encoder_resolution
+from twodof.studies.arm import preview_analysis as pa
+from twodof.studies.arm import preview_design as pv
 
 if TYPE_CHECKING:
-    from twodof.design.k2_comparison import K2Figures
-    from twodof.design.k2_synthesis import FullOrderLevel
-    from twodof.design.sampled_data import SampledDataNorms
     from twodof.result import Result
+    from twodof.studies.arm.k2_comparison import K2Figures
+    from twodof.studies.arm.k2_synthesis import FullOrderLevel
+    from twodof.studies.arm.sampled_data import SampledDataNorms
 
 __all__ = ["CLAIMS"]
 
@@ -91,7 +91,7 @@ def _box(u_sign: int = 1, e_sign: int = 1) -> tuple[np.ndarray, np.ndarray, np.n
 @functools.cache
 def _norms() -> SampledDataNorms:
     """Return the printed K2's condition (4) and eq. (5) (exact lifting, fast sampling)."""
-    from twodof.design.sampled_data import sampled_data_norm
+    from twodof.studies.arm.sampled_data import sampled_data_norm
 
     return sampled_data_norm(pv.K2_PRINTED)
 
@@ -99,7 +99,7 @@ def _norms() -> SampledDataNorms:
 @functools.cache
 def _comparison() -> dict[str, K2Figures]:
     """Return the whole seed-001 chain for the printed and the synthesized K2."""
-    from twodof.design.k2_comparison import compare_k2
+    from twodof.studies.arm.k2_comparison import compare_k2
 
     return compare_k2()
 
@@ -107,7 +107,7 @@ def _comparison() -> dict[str, K2Figures]:
 @functools.cache
 def _full_order() -> tuple[FullOrderLevel, ...]:
     """Regularized full-order levels for ε = 1e-3 … 1e-6 (the paper's weights)."""
-    from twodof.design.k2_synthesis import full_order_levels
+    from twodof.studies.arm.k2_synthesis import full_order_levels
 
     return tuple(full_order_levels())
 
@@ -115,8 +115,8 @@ def _full_order() -> tuple[FullOrderLevel, ...]:
 @functools.cache
 def _weight_level(q: float) -> float:
     """Full-order level (ε = 1e-6) with the internal-model weight ``Q_R = q·I``."""
-    from twodof.design.k2_synthesis import full_order_level
-    from twodof.design.sampled_data import generalized_plant
+    from twodof.studies.arm.k2_synthesis import full_order_level
+    from twodof.studies.arm.sampled_data import generalized_plant
 
     L = len(pv.internal_model(pv.OMEGAS, pv.TAU)) - 1
     return full_order_level(generalized_plant("full", Q_R=q * np.eye(L)), 1e-6).gamma
@@ -181,7 +181,7 @@ def _cancellation(runs: Runs) -> dict[str, float]:
 
 _DESIGN = (
     Claim(
-        key="001.injection_dg_k1", topic="design",
+        key="arm.injection_dg_k1", topic="design",
         paper="Eq. (8): y = N_G·K1·r, G = N_G/D_G the local loop of K2P and the plant; the "
               "paper does not say where K1's output enters the loop",
         verdict="beyond the paper", compute=_injection,
@@ -197,7 +197,7 @@ _DESIGN = (
                                  v["k1_preview_late"]) < 1e-9),
     ),
     Claim(
-        key="001.feedforward_cancellation", topic="design",
+        key="arm.feedforward_cancellation", topic="design",
         paper="K2P = {k2p:.1f} V/rad on y (the printed K2); the feedforward is v = F·r",
         verdict="beyond the paper", compute=_cancellation, scenarios=("arm_fig5",),
         finding="F = D_G·K1 carries the cancellation of K2P's gain on y: in arm_fig5 "
@@ -258,7 +258,7 @@ def _box_stability(runs: Runs) -> dict[str, float]:
 
 _CONDITION4 = (
     Claim(
-        key="001.condition4_printed_k2", topic="condition (4)",
+        key="arm.condition4_printed_k2", topic="condition (4)",
         paper="The printed K2 satisfies the small-gain condition (4), ‖w → v‖ < 1, which "
               "proves robust stability over the α/β box",
         verdict="not reproduced", compute=_condition4,
@@ -270,7 +270,7 @@ _CONDITION4 = (
         holds=lambda v: v["gamma"] > 1.1 and v["fast_rel"] < 1e-4,
     ),
     Claim(
-        key="001.condition4_at_samples", topic="condition (4)",
+        key="arm.condition4_at_samples", topic="condition (4)",
         paper="Condition (4) on the sampled-data loop (the paper gives no discrete-time "
               "figure)",
         verdict="beyond the paper", compute=_at_samples,
@@ -282,7 +282,7 @@ _CONDITION4 = (
         holds=lambda v: 1.1 < v["samples"] < v["exact"],
     ),
     Claim(
-        key="001.eq5_printed_k2", topic="condition (4)",
+        key="arm.eq5_printed_k2", topic="condition (4)",
         paper="K2 solves the sampled-data H∞ problem of eq. (5): ‖P_S ∗ K2‖∞ < 1",
         verdict="not reproduced", compute=_eq5_printed,
         finding="‖P_S ∗ K2‖ (the full channel w → v_a, exact lifting) is {gamma:.3f}, peak "
@@ -292,7 +292,7 @@ _CONDITION4 = (
         holds=lambda v: v["gamma"] > 1.1 and v["fast_rel"] < 1e-4,
     ),
     Claim(
-        key="001.fast_sampling_convergence", topic="condition (4)",
+        key="arm.fast_sampling_convergence", topic="condition (4)",
         paper="Steps 1–3 (lifting to the equivalent discrete plant P_e); no check of it",
         verdict="beyond the paper", compute=_fast_sampling,
         finding="Fast sampling (N = {n_min:.0f} … {n_max:.0f}) converges to the exact lifted "
@@ -308,7 +308,7 @@ _CONDITION4 = (
                             for c in ("robust", "full")),
     ),
     Claim(
-        key="001.box_stability", topic="condition (4)",
+        key="arm.box_stability", topic="condition (4)",
         paper="The printed K2 stabilizes the arm for every α ∈ [4.17, 8.33], "
               "β ∈ [34.7, 69.4]",
         verdict="reproduced", compute=_box_stability,
@@ -449,7 +449,7 @@ def _monotone(runs: Runs) -> dict[str, float]:
 
 _J_AND_K1 = (
     Claim(
-        key="001.internal_model", topic="J and K1",
+        key="arm.internal_model", topic="J and K1",
         paper="Eq. (37): φ_R = 1 − 3.9966λ + 5.9932λ² − 3.9966λ³ + λ⁴",
         verdict="reproduced", compute=_internal_model,
         finding="φ_R from the two reference frequencies at full precision: 1 − "
@@ -460,7 +460,7 @@ _J_AND_K1 = (
                                  ((1, -3.9966), (2, 5.9932), (3, -3.9966), (4, 1.0)))),
     ),
     Claim(
-        key="001.internal_model_residual", topic="J and K1",
+        key="arm.internal_model_residual", topic="J and K1",
         paper="1/φ_R generates the reference: φ_R·r = 0 on the samples (eq. 2)",
         verdict="beyond the paper", compute=_residual,
         finding="Full-precision φ_R leaves a residual of {full:.1e} rad on the sampled "
@@ -471,7 +471,7 @@ _J_AND_K1 = (
         holds=lambda v: v["full"] < 1e-12 * v["r_max"] and v["printed"] > 1e6 * v["full"],
     ),
     Claim(
-        key="001.theorem2_minimizer", topic="J and K1",
+        key="arm.theorem2_minimizer", topic="J and K1",
         paper="Theorem 2: k̃ = F1⁻¹F2 minimizes J of eq. (26); J_min by eq. (35)",
         verdict="reproduced", compute=_minimizer,
         finding="With eq. (30)'s sign corrected, the minimizer equals a least-squares solve "
@@ -482,7 +482,7 @@ _J_AND_K1 = (
         holds=lambda v: v["ls"] < 1e-12 and v["seq"] < 1e-10,
     ),
     Claim(
-        key="001.j_m", topic="J and K1",
+        key="arm.j_m", topic="J and K1",
         paper="J_M = {paper:.0f} (ρ = 1)",
         verdict="not reproduced", compute=_j_value("J_M"),
         finding="From eq. (36) at full precision {plant:.2f} ({d_plant:+.1%}); from the "
@@ -490,7 +490,7 @@ _J_AND_K1 = (
         criterion=_J_CRITERION, holds=_j_holds,
     ),
     Claim(
-        key="001.j_min_4_0", topic="J and K1",
+        key="arm.j_min_4_0", topic="J and K1",
         paper="J_min = {paper:.1f} for p = 4, q = 0",
         verdict="not reproduced", compute=_j_value("40"),
         finding="From eq. (36) {plant:.2f} ({d_plant:+.1%}); from the printed G "
@@ -498,7 +498,7 @@ _J_AND_K1 = (
         criterion=_J_CRITERION, holds=_j_holds,
     ),
     Claim(
-        key="001.j_min_4_4", topic="J and K1",
+        key="arm.j_min_4_4", topic="J and K1",
         paper="J_min = {paper:.3f} for p = 4, q = 4",
         verdict="not reproduced", compute=_j_value("44"),
         finding="From eq. (36) {plant:.4f} ({d_plant:+.1%}); from the printed G "
@@ -506,7 +506,7 @@ _J_AND_K1 = (
         criterion=_J_CRITERION, holds=_j_holds,
     ),
     Claim(
-        key="001.k1_coefficients", topic="J and K1",
+        key="arm.k1_coefficients", topic="J and K1",
         paper="K1 numerator (p = q = 4), z⁴ … z¹: 12.82, −15.57, −4.591, 301.0",
         verdict="not reproduced", compute=_k1_coefficients,
         finding="From eq. (36): {p0:.2f}, {p1:.2f}, {p2:.3f}, {p3:.2f}; from the printed G: "
@@ -517,7 +517,7 @@ _J_AND_K1 = (
         holds=lambda v: min(v["p_worst"], v["g_worst"]) > 0.10,
     ),
     Claim(
-        key="001.k1_denominator", topic="J and K1",
+        key="arm.k1_denominator", topic="J and K1",
         paper="K1 = N_K1/(1 + 0.7548λ)",
         verdict="reproduced", compute=_k1_denominator,
         finding="Denominator 1 + {den1:.4f}λ, equal to D_2K = 1 + {d2k1:.4f}λ (the common "
@@ -527,7 +527,7 @@ _J_AND_K1 = (
         holds=lambda v: v["den_len"] == 2 and v["dev"] < 1e-12 and v["den1"] > 0,
     ),
     Claim(
-        key="001.printed_g_gain", topic="J and K1",
+        key="arm.printed_g_gain", topic="J and K1",
         paper="G(λ) = 0.01λ(2.009λ² + 4.713λ + 2.717)/(λ³ + 2.730λ² + 2.806λ + 11.74), the "
               "local loop of eq. (36) with the printed K2P",
         verdict="not reproduced", compute=_printed_g,
@@ -542,7 +542,7 @@ _J_AND_K1 = (
         holds=lambda v: v["misfit_1"] > 0.05 and v["misfit_k"] < 2e-3,
     ),
     Claim(
-        key="001.printed_k1_reference_gain", topic="J and K1",
+        key="arm.printed_k1_reference_gain", topic="J and K1",
         paper="K1 makes y = N_G·K1·r track r: N_G·K1 = 1 at the reference frequencies "
               "(eq. 8, deadbeat)",
         verdict="not reproduced", compute=_reference_gain,
@@ -556,7 +556,7 @@ _J_AND_K1 = (
                          and v["ours"] < 1e-12),
     ),
     Claim(
-        key="001.j_min_monotone", topic="J and K1",
+        key="arm.j_min_monotone", topic="J and K1",
         paper="J_min decreases as p and q increase; increasing q is much more efficient than "
               "increasing p",
         verdict="reproduced", compute=_monotone,
@@ -598,7 +598,7 @@ def _unreachable(runs: Runs) -> dict[str, float]:
 
 
 def _balance(runs: Runs) -> dict[str, float]:
-    from twodof.design.k2_synthesis import channel_breakdown, synthesized_k2
+    from twodof.studies.arm.k2_synthesis import channel_breakdown, synthesized_k2
 
     parts = channel_breakdown(synthesized_k2())
     return {"v": parts["v"], "v_R": parts["v_R"], "v_u": parts["v_u"], "v_P": parts["v_P"],
@@ -685,7 +685,7 @@ def _k2_fadein(runs: Runs) -> dict[str, float]:
 
 _K2_SYNTHESIS = (
     Claim(
-        key="001.full_order_levels", topic="K2 synthesis",
+        key="arm.full_order_levels", topic="K2 synthesis",
         paper="Section 3: K2 from the discrete H∞ problem for P_e (no full-order figure "
               "printed)",
         verdict="beyond the paper", compute=_levels,
@@ -699,7 +699,7 @@ _K2_SYNTHESIS = (
                          and v["last_step"] < 1e-3),
     ),
     Claim(
-        key="001.first_order_optimum", topic="K2 synthesis",
+        key="arm.first_order_optimum", topic="K2 synthesis",
         paper="Theorem 1: a K2 of order n_P − 1 = 1 suffices (the printed K2 has one state)",
         verdict="reproduced", compute=_first_order,
         finding="The first-order search from the printed K2 ({start:.4f}) ends at "
@@ -710,7 +710,7 @@ _K2_SYNTHESIS = (
         holds=lambda v: v["rel"] < 1e-4,
     ),
     Claim(
-        key="001.eq5_target_unreachable", topic="K2 synthesis",
+        key="arm.eq5_target_unreachable", topic="K2 synthesis",
         paper="‖P_S ∗ K2‖∞ < 1 is achieved with Q_u = 1, Q_P = diag{{1, 0}}, Q_R = I",
         verdict="not reproduced", compute=_unreachable,
         finding="With the paper's weights no controller reaches 1: the full-order optimum is "
@@ -720,7 +720,7 @@ _K2_SYNTHESIS = (
         holds=lambda v: v["last_step"] < 1e-3 and min(v["full"], v["first"]) > 1.2,
     ),
     Claim(
-        key="001.block_balance", topic="K2 synthesis",
+        key="arm.block_balance", topic="K2 synthesis",
         paper="Eq. (5) stacks v (condition 4), v_u, v_P and v_R = Q_R^½ x_R in one norm",
         verdict="beyond the paper", compute=_balance,
         finding="At the optimum the condition-(4) block ({v:.3f}) and the internal-model "
@@ -732,7 +732,7 @@ _K2_SYNTHESIS = (
                          and max(v["v_u"], v["v_P"]) < 0.1 * v["full"]),
     ),
     Claim(
-        key="001.weight_tradeoff", topic="K2 synthesis",
+        key="arm.weight_tradeoff", topic="K2 synthesis",
         paper="Q_R = I on the internal-model state x_R",
         verdict="beyond the paper", compute=_tradeoff,
         finding="The weight on x_R is what keeps γ above 1: with Q_R = q·I the full-order "
@@ -744,7 +744,7 @@ _K2_SYNTHESIS = (
                          and v["q0"] > 1.0 > v["q1"]),
     ),
     Claim(
-        key="001.scaled_small_gain", topic="K2 synthesis",
+        key="arm.scaled_small_gain", topic="K2 synthesis",
         paper="Robust stability by condition (4), the unscaled small-gain test",
         verdict="beyond the paper", compute=_scaled,
         finding="Γ is diagonal, so ‖D (w → v) D⁻¹‖ < 1 with D = diag{{d, 1}} proves "
@@ -756,7 +756,7 @@ _K2_SYNTHESIS = (
         holds=lambda v: v["s_gamma"] < 0.95 and v["p_gamma"] > 1.05,
     ),
     Claim(
-        key="001.k2_norms_compared", topic="K2 synthesis",
+        key="arm.k2_norms_compared", topic="K2 synthesis",
         paper="‖P_S ∗ K2‖ < 1 (eq. 5) and ‖w → v‖ < 1 (condition 4)",
         verdict="beyond the paper", compute=_norms_compared,
         finding="‖P_S ∗ K2‖: printed {p_full:.4f} ({p_full_w:.0f} rad/s), synthesized "
@@ -768,7 +768,7 @@ _K2_SYNTHESIS = (
                          and 1.0 < v["s_rob"] < v["p_rob"]),
     ),
     Claim(
-        key="001.k2_spectral_radius", topic="K2 synthesis",
+        key="arm.k2_spectral_radius", topic="K2 synthesis",
         paper="K2 stabilizes the whole α/β box",
         verdict="beyond the paper", compute=_radius_compared,
         finding="Spectral radius nominal / worst on the 21 × 21 box: printed {p_nom:.4f} / "
@@ -780,7 +780,7 @@ _K2_SYNTHESIS = (
                          and (v["s_a"], v["s_b"]) == (pv.ALPHA_BOX[1], pv.BETA_BOX[0])),
     ),
     Claim(
-        key="001.k2_synthesized", topic="K2 synthesis",
+        key="arm.k2_synthesized", topic="K2 synthesis",
         paper="Printed K2: A, C, B[y], D[y] = −0.7548, 81.48, 9.065, −613.5",
         verdict="beyond the paper", compute=_synthesized,
         finding="Synthesized first-order K2: A, C, B[y], D[y] = {a:.4f}, {c:.2f}, {by:.3f}, "
@@ -792,7 +792,7 @@ _K2_SYNTHESIS = (
         holds=lambda v: -1.0 < v["a"] < -0.5 and v["c"] == 81.48 and v["den_dev"] < 1e-12,
     ),
     Claim(
-        key="001.k2_tracking_design", topic="K2 synthesis",
+        key="arm.k2_tracking_design", topic="K2 synthesis",
         paper="J_M; J_min (4, 0); J_min (4, 4) = 3929; 949.5; 7.201 and K1 numerator "
               "12.82, −15.57, −4.591, 301.0 (printed K2)",
         verdict="beyond the paper", compute=_tracking_design,
@@ -805,7 +805,7 @@ _K2_SYNTHESIS = (
         holds=lambda v: v["s_j44"] > 2 * v["p_j44"] and v["s_j40"] < v["p_j40"],
     ),
     Claim(
-        key="001.k2_linear_loop", topic="K2 synthesis",
+        key="arm.k2_linear_loop", topic="K2 synthesis",
         paper="Fig. 5 is simulated with the printed K2 only",
         verdict="beyond the paper", compute=_k2_loop, scenarios=("arm_k2",),
         finding="arm_k2 (linear loop), max |e| in 2 s; |e| after 2 s; peak u — nominal: "
@@ -826,7 +826,7 @@ _K2_SYNTHESIS = (
                                  for s in ("", "_heaviest"))),
     ),
     Claim(
-        key="001.k2_fadein", topic="K2 synthesis",
+        key="arm.k2_fadein", topic="K2 synthesis",
         paper="The experiment uses ±5 V and the 16-cycle encoder (no synthesized K2)",
         verdict="beyond the paper", compute=_k2_fadein, scenarios=("arm_fadein",),
         finding="arm_fadein (±5 V, x4 encoder), |e| after 2 s nominal / heaviest: printed "
@@ -893,7 +893,7 @@ def _preview(runs: Runs) -> dict[str, float]:
 
 _COSIM = (
     Claim(
-        key="001.fig5_linear_loop", topic="co-simulation",
+        key="arm.fig5_linear_loop", topic="co-simulation",
         paper="Fig. 5 (a simulation): the arm tracks r(t) = sin(2πt/2.41) + sin(4πt/2.41) at "
               "the nominal plant and the heaviest load; the internal model removes the error "
               "at the sampling points",
@@ -909,7 +909,7 @@ _COSIM = (
                          and v["late"] < 1e-8 and v["late5"] < 1e-9),
     ),
     Claim(
-        key="001.fadein", topic="co-simulation",
+        key="arm.fadein", topic="co-simulation",
         paper="The amplifier gives ±5 V; the encoder has 16 cycles per motor turn behind the "
               "64.8:1 gear",
         verdict="beyond the paper", compute=_fadein, scenarios=("arm_fadein",),
@@ -923,7 +923,7 @@ _COSIM = (
                          and max(v["nominal"], v["heaviest"]) < 2 * v["count"]),
     ),
     Claim(
-        key="001.dead_zone", topic="co-simulation",
+        key="arm.dead_zone", topic="co-simulation",
         paper="The experiment shows a marked dead zone of the amplifier (its width is not "
               "given)",
         verdict="beyond the paper", compute=_dead_zone, scenarios=("arm_fadein",),
@@ -938,7 +938,7 @@ _COSIM = (
                          and max(v["nominal"], v["heaviest"]) < 50.0),
     ),
     Claim(
-        key="001.preview_benefit", topic="co-simulation",
+        key="arm.preview_benefit", topic="co-simulation",
         paper="Preview improves the tracking transient: J_min falls from 949.5 (q = 0) to "
               "7.201 (q = 4), p = 4",
         verdict="reproduced", compute=_preview, scenarios=("arm_no_preview",),
@@ -1024,7 +1024,7 @@ def _cold_start(runs: Runs) -> dict[str, float]:
 
 _ERRATA = (
     Claim(
-        key="001.erratum_sign_convention", topic="errata",
+        key="arm.erratum_sign_convention", topic="errata",
         paper="u = K2·[y; x_R] with e_R = r − y; the signs are not stated consistently",
         verdict="erratum", compute=_signs,
         finding="u = +K2·[y; x_R], e_R = r − y stabilizes the whole box (max spectral radius "
@@ -1035,7 +1035,7 @@ _ERRATA = (
         holds=lambda v: v["ours"] < 1.0 < v["least"],
     ),
     Claim(
-        key="001.erratum_local_loop", topic="errata",
+        key="arm.erratum_local_loop", topic="errata",
         paper="G = P0/(1 + K2P·P0)",
         verdict="erratum", compute=_local_loop_sign,
         finding="With the stabilizing convention G = P0/(1 − K2P·P0): its λ-roots lie outside "
@@ -1047,18 +1047,18 @@ _ERRATA = (
         holds=lambda v: min(v["minus"], v["printed"]) > 1.0 > v["plus"],
     ),
     Claim(
-        key="001.erratum_eq30", topic="errata",
+        key="arm.erratum_eq30", topic="errata",
         paper="Eq. (30): F2 = [Θᵀ −ρΞᵀ][E*; −ρΔU*]",
         verdict="erratum", compute=_eq30,
         finding="With the printed sign J ends at {printed_40:.0f} (p, q = 4, 0) and "
                 "{printed_44:.0f} (4, 4), far above J_min = {jmin_40:.1f} and {jmin_44:.3f} "
                 "(even above J_M = {j_m:.0f}); +ρΔU* gives the minimizer",
         criterion="the printed sign's J exceeds 2·J_min + 1 for both designs (it is not the "
-                  "minimizer; the corrected one is checked in 001.theorem2_minimizer)",
+                  "minimizer; the corrected one is checked in arm.theorem2_minimizer)",
         holds=lambda v: all(v[f"printed_{k}"] > 2 * v[f"jmin_{k}"] + 1 for k in ("40", "44")),
     ),
     Claim(
-        key="001.erratum_eq37", topic="errata",
+        key="arm.erratum_eq37", topic="errata",
         paper="Eq. (37): φ_R = 1 − 3.9966λ + 5.9932λ² − 3.9966λ³ + λ⁴ (4 decimals)",
         verdict="erratum", compute=_eq37,
         finding="The 4-decimal φ_R has a split double root at λ = 1 (1 ∓ {split:.1e}) "
@@ -1072,7 +1072,7 @@ _ERRATA = (
                          and v["printed"] > 1e6 * v["full"]),
     ),
     Claim(
-        key="001.erratum_printed_g_j_k1", topic="errata",
+        key="arm.erratum_printed_g_j_k1", topic="errata",
         paper="G, J and K1 are printed as computed from eq. (36) (α = 6.25, β = 52.1)",
         verdict="erratum", compute=_inconsistent,
         finding="Each matches a plant weaker than eq. (36) in gain: the printed G by "
@@ -1089,7 +1089,7 @@ _ERRATA = (
                          and abs(v["printed_k1_g"] - 1) > 0.01),
     ),
     Claim(
-        key="001.erratum_cold_start", topic="errata",
+        key="arm.erratum_cold_start", topic="errata",
         paper="Both sines start at t = 0 and the amplifier gives ±5 V",
         verdict="erratum", compute=_cold_start, scenarios=("arm_fig5",),
         finding="From the cold start the first samples ask for {u:.1f} V (printed K1: "

@@ -8,15 +8,16 @@ table each on the seed page:
     twodof adds (the two-mass belts against W_u, the encoder's speed quantum).
 ``Fig. 11``
     The figures printed beside Fig. 11 (bandwidths, ‖W_u Ω‖∞, ω_R) for the three parameter
-    sets of :func:`~twodof.design.belt.design_belt`, and the co-simulated sine gains of
+    sets of :func:`~twodof.studies.belt.hinf_design.design_belt`, and the co-simulated sine gains of
     ``belt_fig11`` against |T|.
 ``Fig. 12``, ``Fig. 14``, ``Fig. 15``
     The co-simulated time responses (``belt_fig12``, ``belt_fig14``, ``belt_fig15``) and,
     for Fig. 15, ‖W_u Ω_DS‖∞ against the switching breakpoint ω_ψ.
 ``errata``
-    the errata of docs/seeds/seed000.md, each erratum's numerical consequence.
+    the errata of docs/studies/belt.md, each erratum's numerical consequence.
 
-The design figures come from :mod:`twodof.design.belt` and :mod:`twodof.design.belt_analysis`
+The design figures come from :mod:`twodof.studies.belt.hinf_design` and
+:mod:`twodof.studies.belt.loop_analysis`
 directly (no FMU); the shared computations (the designs, :func:`belt_metrics` per parameter
 set) are cached, so all claims share one of each. The printed numbers are the paper's,
 written out in the ``paper`` templates; the analysis modules are imported on first use.
@@ -34,12 +35,12 @@ from twodof.claims.registry import Claim, Runs, Values, relative_difference
 from twodof.models.belt import B_NOMINAL, J_NOMINAL, KT_NOMINAL
 
 if TYPE_CHECKING:
-    from twodof.design.belt import BeltDesign
     from twodof.result import Result
+    from twodof.studies.belt.hinf_design import BeltDesign
 
 __all__ = ["CLAIMS"]
 
-#: Parameter sets of :func:`~twodof.design.belt.design_belt`.
+#: Parameter sets of :func:`~twodof.studies.belt.hinf_design.design_belt`.
 _SETS = ("corrected", "printed", "central")
 #: The TDOF structures (the co-simulated cases of that name).
 _TDOF = ("double_loop", "reference_feedforward", "dynamic_switching")
@@ -97,7 +98,7 @@ def _fig12_setting(runs: Runs) -> dict[str, float]:
 
 @functools.cache
 def _design(parameter_set: str) -> BeltDesign:
-    from twodof.design.belt import design_belt
+    from twodof.studies.belt.hinf_design import design_belt
 
     return design_belt(parameter_set)
 
@@ -105,15 +106,15 @@ def _design(parameter_set: str) -> BeltDesign:
 @functools.cache
 def _plants() -> Mapping[str, Any]:
     """Return the tight and loose belts' transfer functions current → motor speed."""
-    from twodof.design.belt import plant_tf
     from twodof.models.belt import belt_variant
+    from twodof.studies.belt.hinf_design import plant_tf
 
     return {name: plant_tf(belt_variant(name)) for name in ("tight", "loose")}
 
 
 @functools.cache
 def _metrics(parameter_set: str) -> Mapping[str, float]:
-    from twodof.design.belt_analysis import belt_metrics
+    from twodof.studies.belt.loop_analysis import belt_metrics
 
     return belt_metrics(_design(parameter_set), dict(_plants()))
 
@@ -123,7 +124,7 @@ def _reduced_metrics() -> Mapping[str, float]:
     """:func:`belt_metrics` of the corrected design with K replaced by ``K_reduced``."""
     import dataclasses
 
-    from twodof.design.belt_analysis import belt_metrics
+    from twodof.studies.belt.loop_analysis import belt_metrics
 
     d = _design("corrected")
     return belt_metrics(dataclasses.replace(d, K=d.K_reduced), dict(_plants()))
@@ -132,7 +133,7 @@ def _reduced_metrics() -> Mapping[str, float]:
 @functools.cache
 def _omega_ds_curve() -> tuple[float, ...]:
     """‖W_u Ω_DS‖∞ at the low limit, ``belt_fig15``'s breakpoints and the high limit."""
-    from twodof.design.belt_analysis import robust_stability_vs_omega_psi
+    from twodof.studies.belt.loop_analysis import robust_stability_vs_omega_psi
 
     lo, hi = _OMEGA_PSI_LIMITS
     values = robust_stability_vs_omega_psi(_design("corrected"), (lo, *_OMEGA_PSI, hi))
@@ -170,7 +171,7 @@ def _coprime_holds(v: Values) -> bool:
 
 
 def _pi_gains(runs: Runs) -> Values:
-    from twodof.design.belt import pi_pole_placement
+    from twodof.studies.belt.hinf_design import pi_pole_placement
 
     cp46, ci46 = pi_pole_placement(J=J_NOMINAL)
     cp53, ci53 = pi_pole_placement(J=_J_TABLE1)
@@ -181,9 +182,9 @@ def _pi_gains(runs: Runs) -> Values:
 def _belts(runs: Runs) -> Values:
     import numpy as np
 
-    from twodof.design.belt import WU, nominal_plant
     from twodof.design.frequency import crossing_frequency, frequency_response
     from twodof.models.belt import belt_variant
+    from twodof.studies.belt.hinf_design import WU, nominal_plant
 
     out: dict[str, float] = {"nyquist": math.pi / _fig12_setting(runs)["period"]}
     w = _grid(-2, 6, 8001)  # 1000 points per decade
@@ -405,7 +406,7 @@ def _pn_inertia(runs: Runs) -> Values:
 def _shaped_plant(runs: Runs) -> Values:
     import control
 
-    from twodof.design.belt import shaped_plant_from_weights
+    from twodof.studies.belt.hinf_design import shaped_plant_from_weights
 
     ps5 = shaped_plant_from_weights()
     gain = float(control.tfdata(ps5)[0][0][0][0])
@@ -422,8 +423,8 @@ def _shaped_plant_holds(v: Values) -> bool:
 def _k_gain(runs: Runs) -> Values:
     import numpy as np
 
-    from twodof.design.belt import K_INF_PRINTED
     from twodof.design.frequency import frequency_response
+    from twodof.studies.belt.hinf_design import K_INF_PRINTED
 
     d = _design("corrected")
     w = _grid(-2, 5, 1401)
@@ -510,8 +511,8 @@ def _eq20(runs: Runs) -> Values:
 
 
 def _cs_realization(runs: Runs) -> Values:
-    from twodof.design.belt import CS_PRINTED, shaped_plant_realization
     from twodof.design.loop_shaping import normalized_left_coprime
+    from twodof.studies.belt.hinf_design import CS_PRINTED, shaped_plant_realization
 
     out = {"zero": CS_PRINTED[1] / CS_PRINTED[0], "c2": CS_PRINTED[1]}
     for label, c2 in (("used", CS_PRINTED[1]), ("510", 510.0)):
@@ -541,14 +542,14 @@ def _reduced_k_holds(v: Values) -> bool:
 CLAIMS: tuple[Claim, ...] = (
     # ---------------------------------------------------------------- design
     Claim(
-        key="000.gamma_opt", topic="design", verdict="reproduced",
+        key="belt.gamma_opt", topic="design", verdict="reproduced",
         paper="γ_opt ≤ 2.44 (the design uses γ_o = 2.44)",
         compute=_gamma_opt,
         finding="γ_opt = {gamma_opt:.4f} (two Riccati equations on the printed P_s)",
         criterion="γ_opt ≤ 2.44, the paper's statement (γ_o = 2.44 is then achievable)",
         holds=lambda v: v["gamma_opt"] <= 2.44),
     Claim(
-        key="000.coprime_factors", topic="design", verdict="reproduced",
+        key="belt.coprime_factors", topic="design", verdict="reproduced",
         paper="A_s + H C_s = [−2.77, −502.34; 0.85, −29.27], H = [−0.99; −0.06], "
               "W_d = M̃_s = s (s + 0.26)/(s² + 32.04 s + 509.9)",
         compute=_coprime_factors,
@@ -559,7 +560,7 @@ CLAIMS: tuple[Claim, ...] = (
                   "cut the digit off)",
         holds=_coprime_holds),
     Claim(
-        key="000.pi_gains", topic="design", verdict="not reproduced",
+        key="belt.pi_gains", topic="design", verdict="not reproduced",
         paper="C_P = 0.45, C_I = 18.25 by pole placement (ω_C = 10 Hz, ξ_C = 0.86)",
         compute=_pi_gains,
         finding="C_P = {cp46:.4f}, C_I = {ci46:.3f} with P_n's J = {J:.4f}; "
@@ -569,7 +570,7 @@ CLAIMS: tuple[Claim, ...] = (
         holds=lambda v: all(v[f"cp{j}"] > 1.5 * 0.45 and v[f"ci{j}"] > 1.5 * 18.25
                             for j in ("46", "53"))),
     Claim(
-        key="000.belts_inside_wu", topic="design", verdict="beyond the paper",
+        key="belt.belts_inside_wu", topic="design", verdict="beyond the paper",
         paper="Fig. 2 draws the tight and loose belts (measured); eq. (1) bounds them by "
               "|P/P_n − 1| < |W_u|",
         compute=_belts,
@@ -584,7 +585,7 @@ CLAIMS: tuple[Claim, ...] = (
                          and v["cross_e6"] * 1e6 > 10 * v["nyquist"]),
         scenarios=("belt_fig12",)),
     Claim(
-        key="000.encoder_quantum", topic="design", verdict="beyond the paper",
+        key="belt.encoder_quantum", topic="design", verdict="beyond the paper",
         paper="— (the TDOF tracking error stays within 0.2 % of 1000 rpm, Fig. 12)",
         compute=_encoder,
         finding="2²⁰ counts/rev at 10 kHz: speed quantum {q:.3f} rad/s ({q_rpm:.2f} rpm); "
@@ -596,7 +597,7 @@ CLAIMS: tuple[Claim, ...] = (
         scenarios=("belt_fig12",)),
     # ---------------------------------------------------------------- Fig. 11
     Claim(
-        key="000.tdof_bandwidth", topic="Fig. 11", verdict="reproduced",
+        key="belt.tdof_bandwidth", topic="Fig. 11", verdict="reproduced",
         paper="TDOF tracking bandwidth 142.04 rad/s",
         compute=lambda runs: _per_set("bandwidth_tdof_3db"),
         finding="{corrected:.3f} rad/s corrected, {printed:.2f} with the printed K and C, "
@@ -606,7 +607,7 @@ CLAIMS: tuple[Claim, ...] = (
         holds=lambda v: _rounds_to(v["corrected"], 142.04, 2)
         and _rounds_to(v["central"], 142.04, 2)),
     Claim(
-        key="000.sdof_bandwidth", topic="Fig. 11", verdict="not reproduced",
+        key="belt.sdof_bandwidth", topic="Fig. 11", verdict="not reproduced",
         paper="SDOF tracking bandwidth 34.51 rad/s",
         compute=_sdof_bandwidth,
         finding="{corrected:.2f} rad/s corrected ({rel:+.1%}), {printed:.2f} with the printed "
@@ -616,7 +617,7 @@ CLAIMS: tuple[Claim, ...] = (
                   "definitions",
         holds=lambda v: all(abs(relative_difference(v[k], 34.51)) > 0.05 for k in _SETS)),
     Claim(
-        key="000.hinf_omega_k", topic="Fig. 11", verdict="reproduced",
+        key="belt.hinf_omega_k", topic="Fig. 11", verdict="reproduced",
         paper="‖W_u Ω_K‖∞ = 0.24",
         compute=lambda runs: _per_set("hinf_Wu_Omega_K"),
         finding="{corrected:.4f} corrected, {printed:.4f} with the printed K, {central:.4f} "
@@ -626,7 +627,7 @@ CLAIMS: tuple[Claim, ...] = (
         holds=lambda v: _rounds_to(v["corrected"], 0.24, 2)
         and _rounds_to(v["central"], 0.24, 2)),
     Claim(
-        key="000.hinf_omega_ck", topic="Fig. 11", verdict="reproduced",
+        key="belt.hinf_omega_ck", topic="Fig. 11", verdict="reproduced",
         paper="‖W_u Ω_CK‖∞ = 0.89",
         compute=lambda runs: _per_set("hinf_Wu_Omega_CK"),
         finding="{corrected:.4f} corrected, {printed:.4f} with the printed K and C, "
@@ -634,7 +635,7 @@ CLAIMS: tuple[Claim, ...] = (
         criterion="the corrected design within 0.005 of 0.89, the printed precision",
         holds=lambda v: _rounds_to(v["corrected"], 0.89, 2)),
     Claim(
-        key="000.hinf_omega_ds", topic="Fig. 11", verdict="beyond the paper",
+        key="belt.hinf_omega_ds", topic="Fig. 11", verdict="beyond the paper",
         paper="— (‖W_u Ω_DS‖∞ of dynamic switching, ω_ψ = 32 rad/s, is not printed)",
         compute=lambda runs: _per_set("hinf_Wu_Omega_DS"),
         finding="{corrected:.4f} corrected, {printed:.4f} with the printed K and C, "
@@ -643,7 +644,7 @@ CLAIMS: tuple[Claim, ...] = (
                   "against every |P/P_n − 1| < |W_u|",
         holds=lambda v: all(v[k] < 1 for k in _SETS)),
     Claim(
-        key="000.omega_r", topic="Fig. 11", verdict="not reproduced",
+        key="belt.omega_r", topic="Fig. 11", verdict="not reproduced",
         paper="ω_R = 155.8 rad/s (read off Fig. 8 for the measured belts; ε not given)",
         compute=_omega_r,
         finding="ε = 0.1: tight {corrected_tight:.1f}, loose {corrected_loose:.1f} rad/s "
@@ -653,7 +654,7 @@ CLAIMS: tuple[Claim, ...] = (
                   "tight): our belts are models, the paper's were measured",
         holds=_omega_r_holds),
     Claim(
-        key="000.sine_gains", topic="Fig. 11", verdict="beyond the paper",
+        key="belt.sine_gains", topic="Fig. 11", verdict="beyond the paper",
         paper="— (Fig. 11 is computed, not measured)",
         compute=_sine_gains,
         finding="{n:.0f} co-simulated gains (five sines, {cases:.0f} cases, 10 kHz) equal |T| "
@@ -666,7 +667,7 @@ CLAIMS: tuple[Claim, ...] = (
         scenarios=("belt_fig11",)),
     # ---------------------------------------------------------------- Fig. 12
     Claim(
-        key="000.fig12_tracking", topic="Fig. 12", verdict="reproduced",
+        key="belt.fig12_tracking", topic="Fig. 12", verdict="reproduced",
         paper="1000 rpm s-curve: the TDOF structures track within 0.2 % (SDOF worse)",
         compute=_fig12_tracking,
         finding="peak tracking error, measured (exact speed): SDOF {sdof:.2f} "
@@ -679,7 +680,7 @@ CLAIMS: tuple[Claim, ...] = (
                   "measured one, and below a tenth of SDOF's",
         holds=_fig12_tracking_holds, scenarios=("belt_fig12",)),
     Claim(
-        key="000.fig12_sampling", topic="Fig. 12", verdict="beyond the paper",
+        key="belt.fig12_sampling", topic="Fig. 12", verdict="beyond the paper",
         paper="—",
         compute=_fig12_rates,
         finding="dynamic switching, peak error measured (exact speed): 10 kHz {peak_10k:.3f} "
@@ -694,7 +695,7 @@ CLAIMS: tuple[Claim, ...] = (
         scenarios=("belt_fig12",)),
     # ---------------------------------------------------------------- Fig. 14
     Claim(
-        key="000.fig14_peaks", topic="Fig. 14", verdict="reproduced",
+        key="belt.fig14_peaks", topic="Fig. 14", verdict="reproduced",
         paper="1.6 N·m load step: the double loop rejects it best, reference feedforward "
               "worst, dynamic switching in between",
         compute=_fig14_peaks,
@@ -705,7 +706,7 @@ CLAIMS: tuple[Claim, ...] = (
                   "than ten speed quanta ({q:.3f} rad/s each): not quantization",
         holds=_fig14_peaks_holds, scenarios=("belt_fig14",)),
     Claim(
-        key="000.fig14_sdof_equals_rff", topic="Fig. 14", verdict="reproduced",
+        key="belt.fig14_sdof_equals_rff", topic="Fig. 14", verdict="reproduced",
         paper="SDOF and reference feedforward reject the disturbance alike (both S = "
               "1/(1 + P K))",
         compute=_fig14_sdof_rff,
@@ -718,7 +719,7 @@ CLAIMS: tuple[Claim, ...] = (
         holds=lambda v: v["counts"] <= 1 + 1e-6 and v["peak_counts"] <= 1 + 1e-6,
         scenarios=("belt_fig14",)),
     Claim(
-        key="000.fig14_double_loop_oscillation", topic="Fig. 14", verdict="reproduced",
+        key="belt.fig14_double_loop_oscillation", topic="Fig. 14", verdict="reproduced",
         paper="the oscillation appearing in the double loop's output response indicates the "
               "lower relative stability of the control system",
         compute=_oscillation,
@@ -733,7 +734,7 @@ CLAIMS: tuple[Claim, ...] = (
                   "count) are the largest of the four structures",
         holds=_fig14_oscillation_holds, scenarios=("belt_fig14", "belt_fig15")),
     Claim(
-        key="000.fig14_switching_oscillation", topic="Fig. 14", verdict="not reproduced",
+        key="belt.fig14_switching_oscillation", topic="Fig. 14", verdict="not reproduced",
         paper="dynamic switching: without an obvious oscillation appearing in the output "
               "response",
         compute=_oscillation,
@@ -746,7 +747,7 @@ CLAIMS: tuple[Claim, ...] = (
         scenarios=("belt_fig14", "belt_fig15")),
     # ---------------------------------------------------------------- Fig. 15
     Claim(
-        key="000.fig15_oscillation", topic="Fig. 15", verdict="not reproduced",
+        key="belt.fig15_oscillation", topic="Fig. 15", verdict="not reproduced",
         paper="a higher cut-off frequency of ψ leads to a better disturbance rejection with "
               "degradation in robust stability, where an obvious oscillation exists in the "
               "output response",
@@ -754,7 +755,7 @@ CLAIMS: tuple[Claim, ...] = (
         finding="the relative undershoot of the recovery does not grow with ω_ψ: "
                 "{psi_10_under_pct:.0f} %, {psi_32_under_pct:.0f} %, {psi_100_under_pct:.0f} %, "
                 "{psi_300_under_pct:.0f} % at ω_ψ = 10, 32, 100, 300 rad/s (the robustness "
-                "measure does: 000.fig15_robustness)",
+                "measure does: belt.fig15_robustness)",
         criterion="the undershoot at ω_ψ = 300 rad/s within 5 percentage points of that at "
                   "10 rad/s, and all four within 10 points of each other",
         holds=lambda v: abs(v["psi_300_under"] - v["psi_10_under"]) < 0.05
@@ -762,7 +763,7 @@ CLAIMS: tuple[Claim, ...] = (
         - min(v[f"psi_{w:.0f}_under"] for w in _OMEGA_PSI) < 0.1,
         scenarios=("belt_fig14", "belt_fig15")),
     Claim(
-        key="000.fig15_peaks", topic="Fig. 15", verdict="reproduced",
+        key="belt.fig15_peaks", topic="Fig. 15", verdict="reproduced",
         paper="a higher switching breakpoint ω_ψ rejects the load better",
         compute=_fig15_peaks,
         finding="peak error after the load step: ω_ψ = 10 → {p10:.2f} rad/s, 32 → {p32:.2f}, "
@@ -771,7 +772,7 @@ CLAIMS: tuple[Claim, ...] = (
                   "({q:.3f} rad/s each)",
         holds=_fig15_peaks_holds, scenarios=("belt_fig15",)),
     Claim(
-        key="000.fig15_between", topic="Fig. 15", verdict="reproduced",
+        key="belt.fig15_between", topic="Fig. 15", verdict="reproduced",
         paper="the dynamic switching structure lies between the double loop and the "
               "reference feedforward",
         compute=_fig15_between,
@@ -785,7 +786,7 @@ CLAIMS: tuple[Claim, ...] = (
                          and v["same_32"] <= 1e-9),
         scenarios=("belt_fig14", "belt_fig15")),
     Claim(
-        key="000.fig15_robustness", topic="Fig. 15", verdict="reproduced",
+        key="belt.fig15_robustness", topic="Fig. 15", verdict="reproduced",
         paper="the better rejection costs robust stability (higher ω_ψ, closer to the "
               "double loop)",
         compute=_fig15_robustness,
@@ -798,7 +799,7 @@ CLAIMS: tuple[Claim, ...] = (
         holds=_fig15_robustness_holds),
     # ---------------------------------------------------------------- errata
     Claim(
-        key="000.pn_inertia", topic="errata", verdict="erratum",
+        key="belt.pn_inertia", topic="errata", verdict="erratum",
         paper="Table 1: J = {J53:.4f} kg·m²; Section V.A: P_n = {Kt:.2f}/({J:.4f} s + "
               "{B:.4f}) and P_s with the pole 0.26",
         compute=_pn_inertia,
@@ -809,7 +810,7 @@ CLAIMS: tuple[Claim, ...] = (
         holds=lambda v: _rounds_to(v["pole46"], 0.26, 2) and not _rounds_to(v["pole53"],
                                                                             0.26, 2)),
     Claim(
-        key="000.shaped_plant_weights", topic="errata", verdict="erratum",
+        key="belt.shaped_plant_weights", topic="errata", verdict="erratum",
         paper="eq. (5): P_s = α_e⁻¹ α_u W_e P_n W_u⁻¹ = 2.55 (s + 200)/(s (s + 0.26))",
         compute=_shaped_plant,
         finding="eq. (5) from the printed W_u, W_e gives {gain:.5f} (s + {zero:.0f})/"
@@ -820,7 +821,7 @@ CLAIMS: tuple[Claim, ...] = (
                   "rounding, the printed weights cannot produce the printed P_s",
         holds=_shaped_plant_holds),
     Claim(
-        key="000.cs_realization", topic="errata", verdict="erratum",
+        key="belt.cs_realization", topic="errata", verdict="erratum",
         paper="A_s + H C_s entry (1, 2) = −502.34, for P_s = 2.55 (s + 200)/(s (s + 0.26)), "
               "i.e. C_s = [2.55, 510]",
         compute=_cs_realization,
@@ -831,7 +832,7 @@ CLAIMS: tuple[Claim, ...] = (
         holds=lambda v: _rounds_to(v["a12_used"], -502.34, 2)
         and not _rounds_to(v["a12_510"], -502.34, 2)),
     Claim(
-        key="000.k_gain", topic="errata", verdict="erratum",
+        key="belt.k_gain", topic="errata", verdict="erratum",
         paper="K = (P_s/P_n) K∞ = 0.01 (s + 9.67)(s + 200)(s + 2688)/(s (s + 48)(s + 1347))",
         compute=_k_gain,
         finding="(P_s/P_n) K∞ has the gain {gain:.6f} (= 2.55 J/K_t · 1.12 = {formula:.6f}); "
@@ -842,7 +843,7 @@ CLAIMS: tuple[Claim, ...] = (
         holds=lambda v: (v["gain"] > 2 * 0.01 and v["product_error"] <= 1e-9
                          and abs(relative_difference(v["gain"], v["formula"])) <= 1e-12)),
     Claim(
-        key="000.k_inf_not_central", topic="errata", verdict="erratum",
+        key="belt.k_inf_not_central", topic="errata", verdict="erratum",
         paper="K∞ = 1.12 (s + 9.67)(s + 2688)/((s + 48)(s + 1347)), satisfying eq. (7) "
               "with γ_o = 2.44",
         compute=_central,
@@ -856,7 +857,7 @@ CLAIMS: tuple[Claim, ...] = (
         holds=lambda v: (v["num_degree"] < v["den_degree"]
                          and v["cost_central"] <= 2.44 < v["cost_printed"])),
     Claim(
-        key="000.pi_formula", topic="errata", verdict="erratum",
+        key="belt.pi_formula", topic="errata", verdict="erratum",
         paper="C_P = 0.45, C_I = 18.25, with TDOF bandwidth 142.04 rad/s and ‖W_u Ω_CK‖∞ = "
               "0.89",
         compute=_pi_formula,
@@ -867,7 +868,7 @@ CLAIMS: tuple[Claim, ...] = (
                   "from the formula's C, not from the printed one",
         holds=_pi_formula_holds),
     Claim(
-        key="000.bandwidth_definition", topic="errata", verdict="erratum",
+        key="belt.bandwidth_definition", topic="errata", verdict="erratum",
         paper="TDOF bandwidth 142.04 rad/s (no level stated)",
         compute=_bandwidth_definition,
         finding="−3 dB below |T(0)| (MATLAB's bandwidth): {db3:.3f} rad/s; at |T(0)|/√2: "
@@ -877,7 +878,7 @@ CLAIMS: tuple[Claim, ...] = (
         holds=lambda v: _rounds_to(v["db3"], 142.04, 2) and not _rounds_to(v["half"], 142.04,
                                                                           2)),
     Claim(
-        key="000.sdof_k_gain", topic="errata", verdict="beyond the paper",
+        key="belt.sdof_k_gain", topic="errata", verdict="beyond the paper",
         paper="SDOF bandwidth 34.51 rad/s with K's gain 0.01",
         compute=_sdof_k_gain,
         finding="the corrected K scaled to gain {gain:.5f} gives 34.51 rad/s at −3 dB "
@@ -887,7 +888,7 @@ CLAIMS: tuple[Claim, ...] = (
                   "the corrected gain: neither K of the paper explains 34.51",
         holds=_sdof_k_gain_holds),
     Claim(
-        key="000.eq20_bound", topic="errata", verdict="not reproduced",
+        key="belt.eq20_bound", topic="errata", verdict="not reproduced",
         paper="eq. (20): |1 + P_n C/((1 + P_n C) P_n K)| > 1 if ω ≥ 461.8 rad/s (Fig. 10)",
         compute=_eq20,
         finding="it exceeds 1 at every ω ≥ {bound:.1f} rad/s (Fig. 10); from 461.8 rad/s on "
@@ -896,7 +897,7 @@ CLAIMS: tuple[Claim, ...] = (
                   "true) and from a frequency more than ten times lower (it is not tight)",
         holds=lambda v: v["min_above"] > 1 and v["bound"] < 461.8 / 10),
     Claim(
-        key="000.reduced_k", topic="errata", verdict="beyond the paper",
+        key="belt.reduced_k", topic="errata", verdict="beyond the paper",
         paper="K third order (the dipole (s + B/J)/(s + 0.26) cancelled)",
         compute=_reduced_k,
         finding="the exact K = (P_s/P_n) K∞ leaves a slow, weakly excited closed-loop pole "

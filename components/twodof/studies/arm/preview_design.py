@@ -2,7 +2,7 @@ r"""Seed 001 (She, Xin & Ohyama): optimal preview feedforward for the arm robot,
 
 Everything is computed from the paper's specification; the printed numbers are module
 constants (``*_PRINTED``) that the tests compare with (the errata of seed 001:
-docs/seeds/seed001.md).
+docs/studies/arm.md).
 
 Conventions
 -----------
@@ -14,7 +14,7 @@ Conventions
   ``[c_{-q}, …, c_0, …, c_k]``, i.e. the coefficients of ``z^q, z^{q-1}, …, 1, λ, …, λ^k``;
   equivalently the λ-ascending coefficients of ``z^{-q}``·(the polynomial). Applied to a
   sequence: ``v[i] = Σ_j taps[j] r[i + q − j]``.
-* Feedback sign (an erratum of seed 001, docs/seeds/seed001.md): ``u = +K2·[y; x_R] + v`` with
+* Feedback sign (an erratum of seed 001, docs/studies/arm.md): ``u = +K2·[y; x_R] + v`` with
   ``x_R[i+1] = A_R x_R[i] + B_R e_R[i]``, ``e_R = r − y``. The printed ``K2`` stabilizes
   the whole α/β box only with this convention, so the local loop is
   ``G = P0/(1 − K2P P0)``, not the printed ``1 +``. ``N_G = N_P D_2K`` and
@@ -47,10 +47,11 @@ Findings (reproduced here, the tests pin them)
 Module layout for seed 001
 --------------------------
 This module is the design chain (internal model, local loop, Theorem 2, the feedforward
-filters). The analysis of the resulting loop is :mod:`twodof.design.preview_analysis`
+filters). The analysis of the resulting loop is :mod:`twodof.studies.arm.preview_analysis`
 (closed-loop matrix and spectral radius over the α/β box, the linear sampled-data loop
 simulation), the sampled-data H∞ analysis
-:mod:`twodof.design.sampled_data` and the synthesis of K2 :mod:`twodof.design.k2_synthesis`.
+:mod:`twodof.studies.arm.sampled_data` and the synthesis of K2
+:mod:`twodof.studies.arm.k2_synthesis`.
 """
 
 from __future__ import annotations
@@ -113,7 +114,7 @@ TAU = 0.01
 #: Nominal plant of Section 5 as printed: α [1/s], β [1/s²]. The midpoint of the box is
 #: (6.25, 52.05); the paper rounds β̄ to 52.1 and K2 was designed for its nominal plant, so
 #: 52.1 is used (β̄ = 52.05 instead changes J_M by 0.3 % and J_min(4, 4) by 1.1 %, far
-#: below the paper's inconsistencies; the J claims of twodof.claims.seed001 allow for it).
+#: below the paper's inconsistencies; the J claims of twodof.studies.arm.claims allow for it).
 ALPHA_NOMINAL, BETA_NOMINAL = 6.25, 52.1
 #: Parameter box [α_m, α_M] [1/s] and [β_m, β_M] [1/s²].
 ALPHA_BOX = (4.17, 8.33)
@@ -419,7 +420,7 @@ def local_loop(K2P: K2Realization | tuple[np.ndarray, np.ndarray], N_P: np.ndarr
 
     ``G = P0/(1 − sign·K2P P0)``: ``N_G = N_P D_2K``, ``D_G = D_P D_2K − sign·N_2K N_P``.
     ``sign = +1`` is the convention under which the printed K2 is stabilizing
-    (docs/seeds/seed001.md);
+    (docs/studies/arm.md);
     ``sign = −1`` is the printed ``G = P0/(1 + K2P P0)`` (unstable local loop).
 
     Parameters

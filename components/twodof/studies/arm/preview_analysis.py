@@ -1,6 +1,7 @@
 """Seed 001 (She, Xin & Ohyama): analysis of the arm robot's loop with the preview design.
 
-The design chain is :mod:`twodof.design.preview` (conventions, polynomials in ``λ = z⁻¹``,
+The design chain is :mod:`twodof.studies.arm.preview_design` (conventions, polynomials in
+``λ = z⁻¹``,
 the sign erratum ``u = +K2·[y; x_R] + v``); this module analyses the loop it gives:
 
 * :func:`closed_loop_matrix` / :func:`spectral_radius` — the sampled closed loop of the state
@@ -10,8 +11,9 @@ the sign erratum ``u = +K2·[y; x_R] + v``); this module analyses the loop it gi
   the preview feedforward (pure numpy, exact ZOH plant, no saturation).
 
 The sampled-data H∞ analysis of the same loop (lifting, fast sampling) is
-:mod:`twodof.design.sampled_data`, with the norms of :mod:`twodof.design.frequency`. These
-names were defined in :mod:`twodof.design.preview` before and are still importable from there.
+:mod:`twodof.studies.arm.sampled_data`, with the norms of :mod:`twodof.design.frequency`. These
+names were defined in :mod:`twodof.studies.arm.preview_design` before and are still
+importable from there.
 """
 
 from __future__ import annotations
@@ -20,7 +22,8 @@ from typing import NamedTuple
 
 import numpy as np
 
-from twodof.design.preview import (
+from twodof.models.linear import zoh_discretize
+from twodof.studies.arm.preview_design import (
     ALPHA_BOX,
     BETA_BOX,
     K2_PRINTED,
@@ -32,7 +35,6 @@ from twodof.design.preview import (
     internal_model_realization,
     plant_matrices,
 )
-from twodof.models.linear import zoh_discretize
 
 __all__ = [
     "LoopResponse",
@@ -62,7 +64,7 @@ def closed_loop_matrix(alpha: float, beta: float, K2: K2Realization = K2_PRINTED
     tau : float
         Sampling period [s].
     u_sign, e_sign : {+1, −1}
-        Sign conventions (docs/seeds/seed001.md: +1, +1).
+        Sign conventions (docs/studies/arm.md: +1, +1).
 
     Returns
     -------

@@ -1,6 +1,7 @@
 """Seed 000 (Chen & Tsai 2018): loop analysis of the belt servo's four control structures.
 
-The design chain (K∞, K, C) is :mod:`twodof.design.belt`; this module analyses loops built from
+The design chain (K∞, K, C) is :mod:`twodof.studies.belt.hinf_design`; this module
+analyses loops built from
 a design and a plant, with the frequency tools of :mod:`twodof.design.frequency`:
 
 * :func:`structure_responses` / :func:`loop_responses` — ``T``, ``S`` and ``Ω`` of the four
@@ -30,14 +31,6 @@ from typing import Any, cast
 import control
 import numpy as np
 
-from twodof.design.belt import (
-    STRUCTURES,
-    WU,
-    BeltDesign,
-    design_belt,
-    nominal_plant,
-    plant_tf,
-)
 from twodof.design.frequency import (
     bandwidth,
     crossing_frequency,
@@ -48,6 +41,14 @@ from twodof.design.frequency import (
 )
 from twodof.models.belt import BeltParameters
 from twodof.models.switching import K_LENGTH
+from twodof.studies.belt.hinf_design import (
+    STRUCTURES,
+    WU,
+    BeltDesign,
+    design_belt,
+    nominal_plant,
+    plant_tf,
+)
 
 __all__ = [
     "BELT_GRID",
@@ -353,7 +354,7 @@ def case_analysis(plant: BeltParameters, controller: Mapping[str, float], period
         The ``Switching2DOFController``'s parameters by FMU name: ``K.num[i]``, ``K.den[i]``
         (``i = 1 … K_LENGTH``), ``C_P`` [A·s/rad], ``C_I`` [A/rad], ``J_n`` [kg·m²], ``B_n``
         [N·m·s/rad], ``Kt_n`` [N·m/A], ``omega_psi`` [rad/s] and ``structure`` (an index of
-        :data:`~twodof.design.belt.STRUCTURES`).
+        :data:`~twodof.studies.belt.hinf_design.STRUCTURES`).
     period : float
         [s] The controller's sampling period (for the sampled-data gains).
     frequencies : sequence of float

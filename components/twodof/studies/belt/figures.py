@@ -1,6 +1,7 @@
 """The design figures of the papers, drawn from the designs twodof computes (no co-simulation).
 
-Seed 000 (Chen & Tsai), all from :func:`twodof.design.belt.design_belt` and the belt models:
+Seed 000 (Chen & Tsai), all from :func:`twodof.studies.belt.hinf_design.design_belt` and
+the belt models:
 
 * Fig. 2 — the plant magnitude of the tight and loose belts beside the nominal model P_n;
 * Fig. 8 — the inner loop ``P_K`` with the tight and loose belts, our ω_R and the paper's;
@@ -41,14 +42,14 @@ def belt_design_figures() -> list[tuple[str, Figure]]:
     list of (str, Figure)
         Caption and figure, in the paper's order.
     """
-    from twodof.design.belt import design_belt, plant_tf
-    from twodof.design.belt_analysis import (
+    from twodof.models.belt import belt_variant
+    from twodof.plotting import frequency_response_figure, new_figure
+    from twodof.studies.belt.hinf_design import design_belt, plant_tf
+    from twodof.studies.belt.loop_analysis import (
         belt_metrics,
         design_curves,
         robust_stability_vs_omega_psi,
     )
-    from twodof.models.belt import belt_variant
-    from twodof.plotting import frequency_response_figure, new_figure
 
     design = design_belt()
     plants = {name: plant_tf(belt_variant(name)) for name in ("tight", "loose")}

@@ -14,10 +14,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from twodof.design import preview as pv
-from twodof.design import preview_analysis as pa
-from twodof.design.k2_synthesis import synthesized_k2
-from twodof.design.sampled_data import (
+from twodof.studies.arm import preview_analysis as pa
+from twodof.studies.arm import preview_design as pv
+from twodof.studies.arm.k2_synthesis import synthesized_k2
+from twodof.studies.arm.sampled_data import (
     NormResult,
     generalized_plant,
     intersample_norm,

@@ -1,6 +1,6 @@
 """Claims about seed 002: the QUBE-Servo 2, 2DOF CNF against PD (Pyrhönen et al.).
 
-The design figures come from :mod:`twodof.design.cnf` and :mod:`twodof.design.qube_analysis`;
+The design figures come from :mod:`twodof.design.cnf` and :mod:`twodof.studies.qube.loop_margins`;
 the time responses from the co-simulated scenarios (``qube_table2``, ``qube_fig3``,
 ``qube_fig5``, ``qube_fig6_7``), whose ``[paper]`` tables give the printed values they are
 compared with; a few numerical experiments (the sample rate, a held θ in the observer,
@@ -46,7 +46,7 @@ def _design() -> CNFDesign:
 
 @functools.cache
 def _table2() -> dict[str, dict[str, float]]:
-    from twodof.design.qube_analysis import table2
+    from twodof.studies.qube.loop_margins import table2
 
     return table2()
 
@@ -189,7 +189,7 @@ def _pd_unfiltered(_: Runs) -> Values:
     import control
 
     from twodof.design.frequency import phase_margin
-    from twodof.design.qube_analysis import plant_tf
+    from twodof.studies.qube.loop_margins import plant_tf
 
     out: dict[str, float] = {}
     plant = control.ss2tf(plant_tf())
@@ -257,7 +257,7 @@ def _fig4(runs: Runs) -> Values:
     result = runs("qube_table2")
     m = result.metric_values
     out: dict[str, float] = {"encirclements": 0.0, "worst_gap": 0.0}
-    for case, loops in result.nyquist.items():
+    for case, loops in result.analyses.items():
         for label, data in loops.items():
             suffix = {"ρ = 0": "_initial", "ρ = −β": "_final"}.get(label, "")
             name = f"{case}{suffix}"
@@ -283,7 +283,7 @@ def _fig6_7(runs: Runs) -> Values:
 
 def _claim(key: str, topic: str, paper: str, verdict: Any, compute: Any, finding: str,
            criterion: str, holds: Any, scenarios: tuple[str, ...] = ()) -> Claim:
-    return Claim(f"002.{key}", topic, paper, verdict, compute, finding, criterion, holds,
+    return Claim(f"qube.{key}", topic, paper, verdict, compute, finding, criterion, holds,
                  scenarios)
 
 

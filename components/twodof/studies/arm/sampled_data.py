@@ -5,7 +5,7 @@ The generalized plant ``P_S`` of eq. (6), its split into a continuous and a disc
 system (Step 2) and the equivalent discrete generalized plant ``P_e(λ)`` (Step 3); an
 independent **fast-sampling** approximation; and the sampled-data H∞ norm of the closed
 loop ``P_S ∗ K2`` for a given ``K2`` (the small-gain condition (4) and the full channel of
-eq. (5)). Synthesis of ``K2`` is in :mod:`twodof.design.k2_synthesis`.
+eq. (5)). Synthesis of ``K2`` is in :mod:`twodof.studies.arm.k2_synthesis`.
 
 The generalized plant of eq. (6)
 --------------------------------
@@ -17,7 +17,7 @@ outputs ``[v_a; y[i]; x_R[i]]``, ``v_a = [v(t); v_u(t); v_P(t); v_R[i]]``. Read 
     v(t)     = Ψ_A x_P(t) + Ψ_B u_P(t)                  (uncertainty input, w = Γ v)
     v_u(t)   = Q_u^½ u_P(t),  v_P(t) = Q_P^½ x_P(t),  v_R[i] = Q_R^½ x_R[i]
     y[i]     = C_P x_P(iτ)                              (S_τ: ideal sampler)
-    u_P[i]   = +K2(λ) [y[i]; x_R[i]]                    (seed 001 erratum, docs/seeds/seed001.md)
+    u_P[i]   = +K2(λ) [y[i]; x_R[i]]                    (seed 001 erratum, docs/studies/arm.md)
 
 In code the continuous part is ``ẋ = A x + B1 w + B2 u``, ``z = C1 x + D12 u``,
 ``y = C2 x`` (:class:`SampledDataPlant`), the discrete part ``x_R⁺ = A_R x_R − B_R y``,
@@ -38,7 +38,7 @@ Assumptions and ambiguities of eq. (6), and how they are resolved
    ``Q_P = diag{1, 0}`` gives ``v_P = [y(t); 0]`` (the zero row is kept, it changes nothing).
 4. **Sign conventions.** ``e_R = r − y`` gives the ``−B_R S_τ C_P`` of eq. (6); the LFT of
    eq. (5), ``P11 + P12 K2 (I − P22 K2)⁻¹ P21``, is positive feedback ``u = +K2·[y; x_R]``,
-   the convention under which the printed K2 stabilizes (seed 001 errata, docs/seeds/seed001.md).
+   the convention under which the printed K2 stabilizes (seed 001 errata, docs/studies/arm.md).
 5. **Nominal point and the uncertainty box (Section 5).** The paper uses ``β̄ = 52.1`` but
    ``δ_β = (β_M − β_m)/2 = 17.35`` with midpoint 52.05, so ``|Γ| ≤ 1`` covers
    ``β ∈ [34.75, 69.45]`` rather than ``[34.7, 69.4]`` (0.3 % of δ_β). The printed 52.1 is
@@ -48,7 +48,7 @@ Assumptions and ambiguities of eq. (6), and how they are resolved
 6. **D11 = 0.** Eq. (6) has no direct path ``w → v_a``; the lifted ``D̂11`` (the response
    inside one period from zero state) is still a non-zero operator.
 7. **The internal model.** ``A_R`` is the companion matrix of eq. (3) built from φ_R; the
-   default is the full-precision φ_R (docs/seeds/seed001.md; the 4-decimal eq. (37) has a
+   default is the full-precision φ_R (docs/studies/arm.md; the 4-decimal eq. (37) has a
    double root at λ = 1), ``phi=PHI_PRINTED`` takes the printed one.
 8. **Step 2 is γ-dependent.** For H∞ the "equivalent finite-dimensional discrete-time
    time-invariant system" of Step 2 depends on the level γ (Bamieh & Pearson 1992); the
@@ -142,7 +142,7 @@ from twodof.design.frequency import (
     discrete_hinf_norm,
     max_singular_values,
 )
-from twodof.design.preview import (
+from twodof.studies.arm.preview_design import (
     ALPHA_BOX,
     ALPHA_NOMINAL,
     BETA_BOX,
