@@ -715,9 +715,10 @@ def state_space_hinf_norm(A: np.ndarray, B: np.ndarray, C: np.ndarray, D: np.nda
     short of the maximum: by ~1e-7 (relative) on flat peaks, and by 4e-4 on the near-flat
     responses that an H∞ optimization leaves (measured on the synthesized K2 of She, Xin &
     Ohyama's arm: 1.25231 at 25.9 rad/s against 1.25275 at 98.3 rad/s). So the gain is also
-    evaluated on a grid (:func:`unit_circle_grid` for discrete systems, :func:`pole_grid` for continuous
-    ones; 2048 points, or 256 when both the inputs and the outputs number more than 4, as in
-    fast sampling, where each point costs an eigenvalue problem), and the best of the two
+    evaluated on a grid (:func:`unit_circle_grid` for discrete systems, :func:`pole_grid` for
+    continuous ones; 2048 points, or 256 when both the inputs and the outputs number more
+    than 4, as in fast sampling, where each point costs an eigenvalue problem), and the best
+    of the two
     candidates is polished by a local 1-D maximization of ``σ_max`` over the neighbouring
     grid interval (±0.01 rad/sample or ±1 % around ab13dd's own peak). All candidates are
     gains at a frequency, so the largest is the best estimate.
