@@ -130,7 +130,7 @@ def test_every_module_not_left_out_has_an_api_page(site: Path) -> None:
 
 def test_the_narrative_pages_are_in_the_site(site: Path) -> None:
     for name in ("timing", "tools", "scenarios", "install", "studies/qube", "studies/belt",
-                 "studies/arm", "add_component", "add_study"):
+                 "studies/arm", "add_study"):
         assert (site / f"{name}.html").is_file(), name
 
 

@@ -31,6 +31,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
+from twodof.errors import ConfigError
+
 if TYPE_CHECKING:
     from matplotlib.figure import Figure
 
@@ -46,8 +48,11 @@ __all__ = ["STUDY_NAME", "AnalysisKind", "CaseAnalysis", "Study", "StudyError"]
 STUDY_NAME = re.compile(r"[a-z][a-z0-9]*")
 
 
-class StudyError(ValueError):
-    """A study that cannot be registered: a bad name, a clash, a scenario outside it."""
+class StudyError(ConfigError):
+    """A study that cannot be registered: a bad name, a clash, a broken folder or package.
+
+    A configuration error (the command line exits with status 2 and prints it in one line).
+    """
 
 
 @dataclass(frozen=True)
