@@ -33,7 +33,7 @@ def _page_files() -> dict[str, str]:
 
 @pytest.fixture
 def toy(tmp_path: Path) -> Path:
-    """The page's files written under ``tmp_path``; returns the study's folder."""
+    """Write the page's files under ``tmp_path``; return the study's folder."""
     for name, text in _page_files().items():
         (tmp_path / name).parent.mkdir(parents=True, exist_ok=True)
         (tmp_path / name).write_text(text, encoding="utf-8")

@@ -109,3 +109,38 @@ def test_a_second_process_loads_arm_fig5_without_synthesis(fmu_dir: Path, tmp_pa
     cleared = subprocess.run([sys.executable, "-m", "twodof", "cache", "clear"], env=env,
                              capture_output=True, text=True, check=True).stdout
     assert "removed" in cleared and not list((tmp_path / "designs").glob("*.json"))
+
+
+@pytest.mark.fmu
+def test_a_loop_analysis_is_computed_once_for_its_inputs(own_cache: Path, fmu_dir: Path,
+                                                         monkeypatch: pytest.MonkeyPatch
+                                                         ) -> None:
+    import dataclasses
+
+    from twodof.locations import find_scenario
+    from twodof.runner import run_scenario
+    from twodof.scenario import load_scenario
+
+    kinds = catalog.analysis_kinds()
+    calls: list[str] = []
+
+    def counting(master, case):  # the qube study's analysis, counted
+        calls.append(case.name)
+        return kinds["qube_loop"].analyse(master, case)
+
+    counted = {**kinds, "qube_loop": dataclasses.replace(kinds["qube_loop"], analyse=counting)}
+    monkeypatch.setattr(catalog, "analysis_kinds", lambda: counted)
+    scenario = load_scenario(find_scenario("qube_table2"), fmu_dir)
+    first = run_scenario(scenario, cases=["pd"], progress=False)
+    second = run_scenario(scenario, cases=["pd"], progress=False)
+    assert calls == ["pd"]  # the second run read the analysis back
+    assert second.metric_values == first.metric_values
+    assert second.analyses["pd"].keys() == first.analyses["pd"].keys()
+    assert len(list(own_cache.glob("analysis.qube_loop-*.pickle"))) == 1
+    # other inputs (a parameter the analysis reads): computed again, kept beside
+    heavier = scenario.with_overrides({"plant.m_d": 0.06})  # the disc: 0.053 kg nominal
+    third = run_scenario(heavier, cases=["pd"], progress=False)
+    assert calls == ["pd", "pd"]
+    assert third.metric_values["pd.gain_margin"] != first.metric_values["pd.gain_margin"] or \
+        third.metric_values["pd.phase_margin_deg"] != first.metric_values["pd.phase_margin_deg"]
+    assert len(list(own_cache.glob("analysis.qube_loop-*.pickle"))) == 2

@@ -408,11 +408,11 @@ def _cache(args: argparse.Namespace) -> int:
 
     if args.action == "clear":
         removed = cache.clear()
-        print(f"{cache.cache_dir()}: {removed} cached design{'s' * (removed != 1)} removed")
+        print(f"{cache.cache_dir()}: {removed} cached result{'s' * (removed != 1)} removed")
         return 0
     found = cache.info()
     state = "" if cache.enabled() else f" (off: ${cache.CACHE_ENV})"
-    print(f"designs: {found.directory}{state}")
+    print(f"designs and analyses: {found.directory}{state}")
     print(f"  {found.files} files, {found.size / 1024:.0f} KiB; {found.current} computed by "
           f"the code installed now, {found.files - found.current} by other code (never read)")
     return 0
@@ -856,9 +856,9 @@ def _add_design(sub: _Commands, common: argparse.ArgumentParser) -> None:
 
 
 def _add_cache(sub: _Commands, common: argparse.ArgumentParser) -> None:
-    """Add ``twodof cache``: show or empty the cache of computed designs."""
+    """Add ``twodof cache``: show or empty the cache of computed designs and analyses."""
     p = _command(sub, common, "cache", _cache, "show or empty the cache of computed designs "
-                 "(a design with its options is computed once per machine)",
+                 "and loop analyses (each is computed once per machine for its inputs)",
                  "twodof cache info")
     p.add_argument("action", choices=("info", "clear"),
                    help="info: where the cache is and what it holds; clear: empty it")

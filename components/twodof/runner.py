@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import dataclasses
+import json
 import sys
 from collections.abc import Callable, Sequence
 from pathlib import Path
@@ -178,12 +180,41 @@ def _case_metrics_with_analysis(case: Case, frame: Any, master: Master,
     """Compute the case's metrics and its ``[analysis]`` (whose data goes to ``analyses``)."""
     computed = case_metrics(case, frame, diverged=master.divergence is not None)
     if case.analysis is not None:  # the study's analysis kind (twodof.studies.plugin)
-        from twodof.studies.catalog import analysis_kinds
-
-        outcome = analysis_kinds()[case.analysis].analyse(master, case)
+        outcome = _analysis(case.analysis, master, case)
         computed.update(outcome.metrics)
         analyses[case.name] = outcome.data
     return computed
+
+
+def _analysis_inputs(master: Master, case: Case) -> str:
+    """Spell what an analysis reads as canonical JSON: its cache key (AnalysisKind.cache)."""
+    components = [{"name": c.name, "role": c.role,
+                   "fmu": master.descriptions[c.name].model_identifier,
+                   "parameters": master.parameter_values(c.name),
+                   "stride": master.strides[c.name]} for c in master.loop.components]
+    metrics = dataclasses.asdict(case.metrics) if case.metrics is not None else None
+    return json.dumps({"step": master.step, "components": components, "metrics": metrics},
+                      sort_keys=True, allow_nan=True, default=repr)
+
+
+def _analysis(kind_name: str, master: Master, case: Case) -> Any:
+    """Run the case's analysis, or read its result back from the disk cache."""
+    import inspect
+
+    from twodof.design import cache
+    from twodof.studies.catalog import analysis_kinds
+
+    kind = analysis_kinds()[kind_name]
+    if not kind.cache:
+        return kind.analyse(master, case)
+    name, key = f"analysis.{kind_name}", _analysis_inputs(master, case)
+    source = Path(inspect.getfile(kind.analyse)).resolve().parent
+    kept = cache.load_object(name, key, source)
+    if kept is not None:
+        return kept
+    outcome = kind.analyse(master, case)
+    cache.store_object(name, key, outcome, source)
+    return outcome
 
 
 def _metric_units(case: Case, computed: dict[str, Any], quantities: dict[str, Quantity],

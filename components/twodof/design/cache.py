@@ -1,4 +1,4 @@
-"""A disk cache of designs: each design with its options is computed once per machine.
+"""A disk cache of designs and analyses: each is computed once per machine for its inputs.
 
 A named design (:mod:`twodof.design.registry`, or a study's) is a pure function of its options, but
 some take seconds (the arm's synthesized K2: about 8 s of CPU), and every process that
@@ -12,7 +12,14 @@ loads a scenario used to compute them again. Here each result is kept as one JSO
 
 so an edited design, a changed model or another library version never reads an old
 result. Writes are atomic (a temporary file, then a rename), so processes that compute the
-same design at once (sweep workers, test workers) leave one whole file. The cache only
+same design at once (sweep workers, test workers) leave one whole file.
+
+A study's loop analysis (``[analysis] kind``, :class:`twodof.studies.plugin.AnalysisKind`)
+is kept the same way (:func:`load_object`, :func:`store_object`), keyed by the case's
+components, their parameter values and periods (the inputs it reads) and the code of the
+study's folder, as a pickle of its result: its figures hold complex arrays that JSON cannot
+spell. Only twodof writes these files, and a file is read only under the name its inputs
+and the current code give, so an older result is never unpickled. The cache only
 saves time: an unreadable, damaged or foreign file is ignored and the design computed, and
 a directory that cannot be written is skipped in silence. ``twodof cache info`` and
 ``twodof cache clear`` show and empty it; ``$TWODOF_DESIGN_CACHE`` names another directory
@@ -25,6 +32,7 @@ import functools
 import hashlib
 import json
 import os
+import pickle
 import tempfile
 from dataclasses import dataclass
 from importlib import metadata
@@ -35,7 +43,7 @@ from twodof import __version__
 from twodof.locations import user_cache_dir
 
 __all__ = ["CACHE_ENV", "CacheInfo", "cache_dir", "clear", "code_digest", "info", "load",
-           "store"]
+           "load_object", "store", "store_object"]
 
 #: ``$TWODOF_DESIGN_CACHE``: a directory for the cache, or ``off`` (compute every design
 #: afresh and keep nothing).
@@ -100,10 +108,22 @@ def code_digest(source: Path | None = None) -> str:
     return digest.hexdigest()
 
 
-def _file(name: str, options_json: str, source: Path | None) -> Path:
+def _file(name: str, options_json: str, source: Path | None, suffix: str = ".json") -> Path:
     key = hashlib.sha256(f"{name}\0{options_json}\0{code_digest(source)}".encode()
                          ).hexdigest()
-    return cache_dir() / f"{name}-{key[:32]}.json"
+    return cache_dir() / f"{name}-{key[:32]}{suffix}"
+
+
+def _write_atomically(path: Path, data: bytes) -> None:
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.stem}.", suffix=".tmp", dir=path.parent)
+    try:
+        with os.fdopen(fd, "wb") as f:
+            f.write(data)
+        Path(tmp).replace(path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
 
 
 def load(name: str, options_json: str, source: Path | None = None) -> dict[str, Any] | None:
@@ -159,17 +179,45 @@ def store(name: str, options_json: str, values: dict[str, Any],
         text = json.dumps(record, sort_keys=True, allow_nan=True)
         if json.loads(text)["values"] != values:  # a value JSON cannot spell exactly
             return
-        path = _file(name, options_json, source)
-        path.parent.mkdir(parents=True, exist_ok=True)
-        fd, tmp = tempfile.mkstemp(prefix=f".{path.stem}.", suffix=".tmp", dir=path.parent)
-        try:
-            with os.fdopen(fd, "w", encoding="utf-8") as f:
-                f.write(text)
-            Path(tmp).replace(path)
-        except BaseException:
-            Path(tmp).unlink(missing_ok=True)
-            raise
+        _write_atomically(_file(name, options_json, source), text.encode("utf-8"))
     except (OSError, TypeError, ValueError):
+        return
+
+
+def load_object(name: str, key_json: str, source: Path | None = None) -> Any | None:
+    """Return a kept analysis result, or None (missing, off, unreadable, or other code).
+
+    Parameters
+    ----------
+    name : str
+        What computed it (``analysis.<kind>``).
+    key_json : str
+        Its inputs as canonical JSON.
+    source : Path, optional
+        The folder of the code that computed it (:func:`code_digest`).
+    """
+    if not enabled():
+        return None
+    try:
+        header, value = pickle.loads(_file(name, key_json, source, ".pickle").read_bytes())
+    except Exception:  # missing, torn, or of classes that no longer load: compute again
+        return None
+    if header != {"name": name, "key": key_json, "code": code_digest(source),
+                  "source": None if source is None else str(source)}:
+        return None
+    return value
+
+
+def store_object(name: str, key_json: str, value: Any, source: Path | None = None) -> None:
+    """Keep an analysis result (atomically, pickled); say nothing when it cannot be kept."""
+    if not enabled():
+        return
+    header = {"name": name, "key": key_json, "code": code_digest(source),
+              "source": None if source is None else str(source)}
+    try:
+        data = pickle.dumps((header, value), protocol=pickle.HIGHEST_PROTOCOL)
+        _write_atomically(_file(name, key_json, source, ".pickle"), data)
+    except (OSError, pickle.PicklingError, TypeError, AttributeError):
         return
 
 
@@ -185,7 +233,16 @@ class CacheInfo:
 
 def _entries() -> list[Path]:
     directory = cache_dir()
-    return sorted(directory.glob("*.json")) if directory.is_dir() else []
+    if not directory.is_dir():
+        return []
+    return sorted([*directory.glob("*.json"), *directory.glob("*.pickle")])
+
+
+def _header(path: Path) -> dict[str, Any]:
+    if path.suffix == ".pickle":
+        header, _ = pickle.loads(path.read_bytes())
+        return dict(header)
+    return dict(json.loads(path.read_text(encoding="utf-8")))
 
 
 def info() -> CacheInfo:
@@ -194,11 +251,11 @@ def info() -> CacheInfo:
     current = 0
     for path in files:
         try:
-            record = json.loads(path.read_text(encoding="utf-8"))
+            record = _header(path)
             source = record.get("source")
             folder = Path(source) if isinstance(source, str) and Path(source).is_dir() else None
             current += record.get("code") == code_digest(folder)
-        except (OSError, ValueError, AttributeError):
+        except Exception:  # unreadable: not current
             continue
     return CacheInfo(cache_dir(), len(files), sum(p.stat().st_size for p in files), current)
 

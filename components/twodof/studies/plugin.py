@@ -94,12 +94,19 @@ class AnalysisKind:
         ``figures(result, data) -> [AnalysisFigure, ...]`` over the same data.
     description : str
         One line for the scenario-file reference.
+    cache : bool
+        Whether ``analyse`` is a function of the case's components (their FMUs' model
+        identifiers, the parameter values they run with and their periods), the tick and
+        the case's ``[metrics]`` only; then twodof keeps its result on disk, keyed by these
+        and by the code of the analysis's folder (:mod:`twodof.design.cache`), and a second
+        run of the same case reads it back.
     """
 
     analyse: Callable[[Master, Case], CaseAnalysis]
     tables: Callable[[Result, Mapping[str, Any]], Mapping[str, Any]] | None = None
     figures: Callable[[Result, Mapping[str, Any]], Sequence[AnalysisFigure]] | None = None
     description: str = ""
+    cache: bool = True
 
 
 @dataclass(frozen=True)
