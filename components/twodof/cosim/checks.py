@@ -14,12 +14,13 @@ import dataclasses
 import logging
 import math
 import os
+from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
 from twodof.cosim.extraction import resolve_fmu_path
 from twodof.cosim.fmu import FMUDescription
-from twodof.cosim.loop import ORDERS, ROLES, Component, Connection, Loop
+from twodof.cosim.loop import ORDERS, ROLES, Component, Connection, FMUReference, Loop
 from twodof.cosim.pool import InstancePool
 from twodof.cosim.units import UnitDimensionError, convert_units
 from twodof.errors import ConfigError, FMULoadError, did_you_mean
@@ -87,6 +88,16 @@ def _short(value: Any) -> Any:
     return value
 
 
+def _pending(comp: Component) -> str:
+    """Say what a component still waits for: its FMU located, its design applied."""
+    pending = []
+    if isinstance(comp.fmu, FMUReference):
+        pending.append(f"FMU {comp.fmu.name!r} not located")
+    if comp.design is not None:
+        pending.append(f"design {comp.design.name!r} not applied")
+    return ", ".join(pending)
+
+
 def _find_cycle(edges: dict[str, list[str]]) -> list[str] | None:
     """Return one cycle of the directed graph ``edges`` (iterative DFS), or None."""
     state: dict[str, int] = {}  # 1: on the current path, 2: done
@@ -125,6 +136,11 @@ class CheckedLoop:
         Where FMU descriptions are read from (read once per file), if a sweep shares one.
     engine : str, optional
         Who will step the ticks (default: :attr:`Loop.engine`), checked here.
+    described : mapping of str to FMUDescription, optional
+        For a check without the FMUs (``twodof check`` offline): the descriptions of the
+        components whose FMU is still a :class:`~twodof.cosim.loop.FMUReference`, by
+        component name; designs not yet applied are let through (their values are not
+        checked). Without it every component must be resolved, as a run needs.
 
     Attributes
     ----------
@@ -139,9 +155,11 @@ class CheckedLoop:
     """
 
     def __init__(self, loop: Loop, pool: InstancePool | None = None,
-                 engine: str | None = None):
+                 engine: str | None = None,
+                 described: Mapping[str, FMUDescription] | None = None):
         self.loop = loop
         self.pool = pool
+        self._described = described
         self.engine = self._check_engine(loop.engine if engine is None else engine)
         k = loop.key_prefix
         self.step = _positive(loop.step, f"{k}step", "base step")
@@ -242,17 +260,7 @@ class CheckedLoop:
                 raise ConfigError(f"unknown role (allowed: {', '.join(ROLES)})"
                                   f"{did_you_mean(str(comp.role), ROLES)}", key=f"{key}.role",
                                   value=comp.role)
-            try:
-                path = resolve_fmu_path(comp.fmu)  # a symlink loop is refused here
-            except FMULoadError as exc:
-                raise ConfigError(str(exc), key=f"{key}.fmu", value=str(comp.fmu)) from None
-            if path not in by_path:
-                try:
-                    by_path[path] = (self.pool.description(path) if self.pool is not None
-                                     else FMUDescription(path))
-                except FMULoadError as exc:
-                    raise ConfigError(str(exc), key=f"{key}.fmu", value=str(comp.fmu)) from None
-            desc = by_path[path]
+            desc = self._description(comp, key, by_path)
             self.descriptions[comp.name] = desc
             period = self.step if comp.period is None else _positive(
                 comp.period, f"{key}.period", "period")
@@ -264,6 +272,27 @@ class CheckedLoop:
             self._check_ports(comp, desc, key)
             for name, value in comp.parameters.items():
                 self._check_value(comp, desc, name, value, f"{key}.parameters.{name}")
+
+    def _description(self, comp: Component, key: str,
+                     by_path: dict[Path, FMUDescription]) -> FMUDescription:
+        """Read the component's FMU description (once per file), refusing an unresolved one."""
+        fmu, described = comp.fmu, self._described
+        if isinstance(fmu, FMUReference) and described is not None and comp.name in described:
+            return described[comp.name]
+        if isinstance(fmu, FMUReference) or (comp.design is not None and described is None):
+            raise ConfigError(f"not resolved ({_pending(comp)}): resolve the scenario before "
+                              f"running it (twodof.resolve.resolve_scenario)", key=key)
+        try:
+            path = resolve_fmu_path(fmu)  # a symlink loop is refused here
+        except FMULoadError as exc:
+            raise ConfigError(str(exc), key=f"{key}.fmu", value=str(fmu)) from None
+        if path not in by_path:
+            try:
+                by_path[path] = (self.pool.description(path) if self.pool is not None
+                                 else FMUDescription(path))
+            except FMULoadError as exc:
+                raise ConfigError(str(exc), key=f"{key}.fmu", value=str(fmu)) from None
+        return by_path[path]
 
     def _check_ports(self, comp: Component, desc: FMUDescription, key: str) -> None:
         ports = dict(comp.ports)

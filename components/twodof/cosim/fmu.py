@@ -13,6 +13,7 @@ slaves are kept apart in the one interpreter by :mod:`twodof.cosim.pythonfmu_mod
 
 import ctypes
 import hashlib
+import io
 import math
 import re
 import sys
@@ -141,8 +142,61 @@ class FMUDescription:
             raise FMULoadError(f"{self.path}: cannot read the archive: {one_line(exc)}"
                                ) from exc
         self._digest = hashlib.sha256(description_xml).digest()
+        self._describe(str(self.path), names)
+        #: the module pythonfmu imports for the slave (None: not a pythonfmu FMU)
+        self.python_module: str | None = (None if slave_module is None
+                                          else self._check_slave_module(slave_module, names))
+        #: False for a description of an FMU not built yet (:meth:`unbuilt`)
+        self.built = True
+        self._unzipdir: Path | None = None
+        self._provided: set[str] | None = None
+        self._digests: dict[str, bytes] = {}
+        #: set when an instance returned fmi2Fatal: FMI 2.0 then forbids any further call
+        #: to any instance of this FMU
+        self.fatal = False
+
+    @classmethod
+    def unbuilt(cls, path: Path, description_xml: bytes) -> "FMUDescription":
+        """Describe an FMU that is not built yet, from its ``modelDescription.xml``.
+
+        For the checks of a loop without its FMUs (``twodof check`` offline) only: it has
+        no archive, so it can be neither extracted nor instantiated, and its binaries are
+        not checked.
+
+        Parameters
+        ----------
+        path : Path
+            Where the FMU will be, named in messages.
+        description_xml : bytes
+            Its model description.
+
+        Returns
+        -------
+        FMUDescription
+            Variables, units and model structure, checked as a file's are.
+        """
+        self = cls.__new__(cls)
+        self.path = Path(path)
+        self._digest = hashlib.sha256(description_xml).digest()
+        archive = io.BytesIO()  # fmpy reads a model description from an archive
+        with zipfile.ZipFile(archive, "w") as zf:
+            zf.writestr("modelDescription.xml", description_xml)
+        self._describe(archive, None)
+        self.python_module = None
+        self.built = False
+        self._unzipdir = None
+        self._provided = None
+        self._digests = {}
+        self.fatal = False
+        return self
+
+    def _describe(self, source: Any, names: list[str] | None) -> None:
+        """Read and check the model description: FMI 2.0 co-simulation, names, variables.
+
+        ``names`` are the archive's entries, for the check of the binary (None: not built).
+        """
         try:
-            md = fmpy.read_model_description(str(self.path), validate=False)
+            md = fmpy.read_model_description(source, validate=False)
         except Exception as exc:  # fmpy raises bare Exceptions with useful text
             raise FMULoadError(f"{self.path}: cannot read modelDescription.xml: {exc}") from exc
         if md.fmiVersion != "2.0":
@@ -152,7 +206,8 @@ class FMUDescription:
                                f"(Model Exchange only)")
         self.model_description = md
         self.model_identifier: str = md.coSimulation.modelIdentifier
-        self._check_model_identifier(names)
+        if names is not None:
+            self._check_model_identifier(names)
         self.guid: str = md.guid
         self._check_variables(md.modelVariables)
         self.variables: dict[str, VariableInfo] = {
@@ -163,15 +218,6 @@ class FMUDescription:
         }
         #: the units the FMU defines, by name (deg, rpm, ...)
         self.units: dict[str, UnitDefinition] = unit_definitions(md.unitDefinitions)
-        #: the module pythonfmu imports for the slave (None: not a pythonfmu FMU)
-        self.python_module: str | None = (None if slave_module is None
-                                          else self._check_slave_module(slave_module, names))
-        self._unzipdir: Path | None = None
-        self._provided: set[str] | None = None
-        self._digests: dict[str, bytes] = {}
-        #: set when an instance returned fmi2Fatal: FMI 2.0 then forbids any further call
-        #: to any instance of this FMU
-        self.fatal = False
 
     def _check_model_identifier(self, names: list[str]) -> None:
         """Refuse an identifier that is not a plain file name, or has no binary here."""
@@ -246,6 +292,9 @@ class FMUDescription:
         FMULoadError
             If the archive is refused or cannot be extracted; nothing of it is left.
         """
+        if not self.built:
+            raise FMULoadError(f"{self.path} is not built yet (described from its interface "
+                               f"table only): resolve the scenario first")
         if self._unzipdir is None:
             target = new_extraction_dir()
             try:

@@ -13,12 +13,59 @@ from pathlib import Path
 from typing import Any
 
 from twodof.cosim.signals import Source
+from twodof.errors import ConfigError
 
-__all__ = ["LIMIT_CHECK_TICKS", "ORDERS", "ROLES", "Component", "Connection", "Divergence",
-           "Loop"]
+__all__ = ["LIMIT_CHECK_TICKS", "ORDERS", "ROLES", "Component", "Connection", "DesignSpec",
+           "Divergence", "FMUReference", "Loop"]
 
 ROLES = ("controller", "plant", "other")
 ORDERS = ("gauss-seidel", "jacobi")
+
+
+@dataclass(frozen=True)
+class FMUReference:
+    """An FMU a scenario names but that is not located yet: a resolve step makes it a file.
+
+    Loading a scenario only reads it (:func:`twodof.scenario.load_scenario`);
+    :func:`twodof.resolve.resolve_scenario` then finds, builds or fetches the file. A
+    master refuses a component whose ``fmu`` is still a reference.
+
+    Parameters
+    ----------
+    name : str
+        As the scenario writes it: a built-in FMU name (``QubeServo2``) or
+        ``thirdparty:NAME``.
+    backend : str
+        Implementation of a built-in FMU (``native`` or ``python``).
+    fmu_dir : Path
+        The FMU directory it is looked up in, built into or fetched into.
+    """
+
+    name: str
+    backend: str
+    fmu_dir: Path
+
+    def __str__(self) -> str:
+        return self.name
+
+
+@dataclass(frozen=True)
+class DesignSpec:
+    """A named parameter design not computed yet: a resolve step applies it.
+
+    Parameters
+    ----------
+    name : str
+        The design (:func:`twodof.design.registry.design_names`).
+    options : mapping
+        Its keyword options, as the scenario gives them.
+    key : str
+        Where it was declared (``fmus.controller.design``), for error messages.
+    """
+
+    name: str
+    options: Mapping[str, Any] = field(default_factory=dict)
+    key: str = ""
 
 
 @dataclass(frozen=True)
@@ -29,8 +76,8 @@ class Component:
     ----------
     name : str
         Instance name, used as the prefix of its signals (``plant.theta``).
-    fmu : Path
-        The ``.fmu`` file.
+    fmu : Path or FMUReference
+        The ``.fmu`` file, or (a loaded, not yet resolved scenario) the FMU it names.
     role : str
         ``controller``, ``plant`` or ``other``; fixes the Gauss–Seidel order.
     period : float or None
@@ -44,15 +91,33 @@ class Component:
         Port name → the FMU's variable name, for FMUs whose names differ from the loop's
         (``{"theta": "y"}`` lets connections say ``plant.theta`` for the FMU's ``y``; an
         output's column is named by its port).
+    design : DesignSpec or None
+        A design whose values are still to be computed and put under ``parameters``
+        (which win where both set a variable); ``None`` once resolved, or without one.
     """
 
     name: str
-    fmu: Path
+    fmu: Path | FMUReference
     role: str = "plant"
     period: float | None = None
     parameters: Mapping[str, Any] = field(default_factory=dict)
     key: str = ""
     ports: Mapping[str, str] = field(default_factory=dict)
+    design: DesignSpec | None = None
+
+    @property
+    def resolved(self) -> bool:
+        """Whether the component is ready to run: an FMU file, and no design pending."""
+        return not isinstance(self.fmu, FMUReference) and self.design is None
+
+    @property
+    def file(self) -> Path:
+        """The FMU file of a resolved component (ConfigError naming the key if unresolved)."""
+        if isinstance(self.fmu, FMUReference):
+            raise ConfigError(f"FMU {self.fmu.name!r} is not located yet: resolve the "
+                              f"scenario first (twodof.resolve.resolve_scenario)",
+                              key=f"{self.key or self.name}.fmu", value=self.fmu.name)
+        return Path(self.fmu)
 
 
 @dataclass(frozen=True)
