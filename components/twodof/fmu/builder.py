@@ -24,18 +24,21 @@ import zipfile
 from collections.abc import Callable, Sequence
 from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
+from xml.etree.ElementTree import tostring
 
 from twodof import __version__
 from twodof.choices import BACKENDS
 from twodof.locations import prebuilt_dir
 from twodof.models.components import COMPONENTS, slave_script, snake_name
+from twodof.models.components import interface as component_interface
 from twodof.models.interface import Interface
 
 from .archive import BUILD_INFO_ENTRY, write_fmu_archive, write_fmu_archive_bytes
+from .model_description import model_description
 
 __all__ = ["BACKENDS", "BUILD_INFO_ENTRY", "BUILTIN_FMUS", "DEFAULT_BACKEND", "build_all",
-           "build_fmu", "ensure_fmu", "fmu_file", "is_current", "runtime_files", "shipped_fmu",
-           "write_fmu_archive", "write_fmu_archive_bytes"]
+           "build_fmu", "builtin_description", "ensure_fmu", "fmu_file", "is_current",
+           "runtime_files", "shipped_fmu", "write_fmu_archive", "write_fmu_archive_bytes"]
 
 _log = logging.getLogger("twodof")
 
@@ -207,6 +210,37 @@ def _build_script(script: Path, name: str, dest_dir: Path) -> Path:
                                   "script": staged_script.name,
                                   "runtime_package": runtime.name})
     return dest
+
+
+def builtin_description(name: str) -> bytes:
+    """Return the ``modelDescription.xml`` of the built-in FMU ``name``, without building it.
+
+    Both backends write it from the component's interface table
+    (:func:`twodof.fmu.model_description.model_description`), so the variables, value
+    references, causalities, units, ranges, start values and model structure are those
+    of either backend's file; only ``generationTool``, the GUID and the log categories
+    differ, which no check of a loop reads.
+
+    Parameters
+    ----------
+    name : str
+        A key of :data:`BUILTIN_FMUS`.
+
+    Returns
+    -------
+    bytes
+        The UTF-8 XML (what :meth:`twodof.cosim.fmu.FMUDescription.unbuilt` reads).
+
+    Raises
+    ------
+    KeyError
+        If ``name`` is not a built-in FMU.
+    """
+    if name not in BUILTIN_FMUS:
+        raise KeyError(f"unknown built-in FMU {name!r} (known: {', '.join(BUILTIN_FMUS)})")
+    root = model_description(component_interface(name),
+                             generation_tool=f"twodof {__version__} (described, not built)")
+    return tostring(root, "UTF-8")
 
 
 def _build_info(path: Path) -> dict[str, str] | None:
