@@ -29,6 +29,7 @@ def rss_mib() -> float:
 
 def main() -> None:
     from twodof.cosim.master import Master
+    from twodof.resolve import resolve_case
     from twodof.scenario import load_case
 
     fmus = str(ROOT / "fmus")
@@ -38,7 +39,8 @@ def main() -> None:
         data = tomllib.loads(path.read_text())
         case = next(iter(data.get("cases", {})), None)
         stop = float(data["simulation"]["stop_time"]) * 10
-        loaded = load_case(path, case, {"simulation.stop_time": stop}, fmus)
+        loaded = resolve_case(load_case(path, case, {"simulation.stop_time": stop}, fmus),
+                              path)
         sizes, rss = [], []
         for _ in range(3):
             master = Master(loaded.loop)

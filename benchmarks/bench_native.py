@@ -46,6 +46,7 @@ from types import ModuleType
 from twodof.cosim.master import Loop
 from twodof.fmu.builder import build_fmu
 from twodof.fmu.native_builder import build_native_fmu
+from twodof.resolve import resolve_scenario
 from twodof.scenario import load_scenario
 
 HERE = Path(__file__).resolve().parent
@@ -74,7 +75,7 @@ def build_loops(tmp: Path) -> dict[str, Loop]:
     for name in ("PDController", "QubeServo2"):
         build_fmu(name, python_dir)
         build_native_fmu(name, native_dir, targets=["x86_64-linux-gnu.2.17"])
-    scenario = load_scenario(SCENARIO, fmu_dir=python_dir, backend="python")
+    scenario = resolve_scenario(load_scenario(SCENARIO, fmu_dir=python_dir, backend="python"))
     loop = {case.name: case for case in scenario.cases}[CASE].loop
     native = dataclasses.replace(loop, components=[
         dataclasses.replace(c, fmu=native_dir / Path(c.fmu).name) for c in loop.components])
@@ -99,8 +100,8 @@ def belt_table(tmp: Path, repeat: int) -> None:
     for name in ("Switching2DOFController", "BeltServoPlant"):
         build_fmu(name, python_dir)
         build_native_fmu(name, native_dir, targets=["x86_64-linux-gnu.2.17"])
-    scenario = load_scenario(HERE.parent / "scenarios" / "belt_fig14.toml", fmu_dir=python_dir,
-                             backend="python")
+    scenario = resolve_scenario(load_scenario(HERE.parent / "scenarios" / "belt_fig14.toml",
+                                              fmu_dir=python_dir, backend="python"))
     loop = {case.name: case for case in scenario.cases}["dynamic_switching"].loop
     loops = {"native": dataclasses.replace(loop, components=[
         dataclasses.replace(c, fmu=native_dir / Path(c.fmu).name) for c in loop.components]),

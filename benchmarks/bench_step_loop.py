@@ -68,6 +68,7 @@ from twodof.models.loop import simulate_loop
 from twodof.models.pd import PDController, PDGains
 from twodof.models.qube import QubeParameters, QubeServo2
 from twodof.models.saturation import counts_resolution
+from twodof.resolve import resolve_scenario
 from twodof.scenario import load_scenario
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -111,7 +112,7 @@ def load_loop(backend: str = "python") -> Loop:
     them; ``benchmarks/bench_native.py`` compares the native ones) or the native ones.
     """
     fmu_dir = Path(os.environ.get("TWODOF_FMU_DIR", ROOT / "fmus"))
-    scenario = load_scenario(SCENARIO, fmu_dir=fmu_dir, backend=backend)
+    scenario = resolve_scenario(load_scenario(SCENARIO, fmu_dir=fmu_dir, backend=backend))
     cases = {case.name: case for case in scenario.cases}
     return cases[CASE].loop
 

@@ -29,12 +29,13 @@ def main() -> None:
 
     from twodof.cosim.master import Master
     from twodof.cosim.pool import InstancePool
+    from twodof.resolve import resolve_case
     from twodof.scenario import load_case
     from twodof.sweep import parse_vary, run_sweep
 
     scenario = ROOT / "scenarios" / "qube_fig5.toml"
     vary = [parse_vary(f"plant.m_d=0.0265:0.0795:{args.runs}")]
-    case = load_case(scenario, "cnf_nominal", {}, args.fmus)
+    case = resolve_case(load_case(scenario, "cnf_nominal", {}, args.fmus), scenario)
     n = 20
     t = time.perf_counter()
     for _ in range(n):

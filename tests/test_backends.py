@@ -18,6 +18,7 @@ import pandas as pd
 import pytest
 
 from twodof.cosim.master import Master
+from twodof.resolve import resolve_scenario
 from twodof.scenario import load_scenario
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -27,7 +28,7 @@ pytestmark = pytest.mark.fmu
 
 
 def _run(path: Path, fmu_dir: Path, backend: str) -> dict[str, pd.DataFrame]:
-    scenario = load_scenario(path, fmu_dir, backend=backend)
+    scenario = resolve_scenario(load_scenario(path, fmu_dir, backend=backend))
     frames = {}
     for case in scenario.cases:
         master = Master(case.loop)

@@ -85,14 +85,16 @@ def test_off_keeps_nothing(tmp_path: Path, monkeypatch: pytest.MonkeyPatch,
     assert len(counting) == 2 and not (tmp_path / "never").exists()
 
 
-def test_a_second_process_loads_arm_fig5_without_synthesis(fmu_dir: Path, tmp_path: Path) -> None:
+def test_a_second_process_resolves_arm_fig5_without_synthesis(fmu_dir: Path,
+                                                              tmp_path: Path) -> None:
     env = {**os.environ, cache.CACHE_ENV: str(tmp_path / "designs"),
            "TWODOF_FMU_DIR": str(fmu_dir)}
-    load = "import twodof; twodof.load('arm_fig5')"
+    load = ("import twodof\nfrom twodof.resolve import resolve_scenario\n"
+            "resolve_scenario(twodof.load('arm_fig5'))")
     first = subprocess.run([sys.executable, "-c", load], env=env, capture_output=True,
                            text=True, check=False)
     assert first.returncode == 0, first.stderr
-    # the second process cannot synthesize: loading must not need it
+    # the second process cannot synthesize: resolving must not need it (the disk cache)
     forbid = ("import twodof.design.k2_synthesis as k\n"
               "def refuse(*a, **k2): raise SystemExit('synthesis was called')\n"
               "k.synthesized_k2 = refuse\n" + load)

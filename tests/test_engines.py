@@ -25,6 +25,7 @@ from twodof.cosim import kernel
 from twodof.cosim.master import Loop, Master
 from twodof.errors import ConfigError, FMUCallError, RunTimeoutError
 from twodof.fmu.builder import fmu_file
+from twodof.resolve import resolve_scenario
 from twodof.scenario import load_scenario
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -51,7 +52,7 @@ def _assert_identical(a: pd.DataFrame, b: pd.DataFrame, where: str) -> None:
 @pytest.mark.parametrize("path", SCENARIOS, ids=lambda p: p.stem)
 def test_every_shipped_case_is_identical_in_both_loops(path: Path, fmu_dir: Path,
                                                        thirdparty: Path) -> None:
-    for case in load_scenario(path, fmu_dir).cases:
+    for case in resolve_scenario(load_scenario(path, fmu_dir)).cases:
         a, b, python, compiled = _both(case.loop)
         _assert_identical(a, b, f"{path.stem}.{case.name}")
         assert python.divergence == compiled.divergence  # a diverging case stops alike
@@ -61,8 +62,8 @@ def test_pythonfmu_fmus_multi_rate_and_jacobi_are_identical_in_both_loops(
         fmu_dir: Path) -> None:
     # the belt at 10 kHz with a 1 kHz controller would be long: the QUBE loop at 500 Hz
     # with the controller at a third of the rate, on pythonfmu FMUs, in both orders
-    scenario = load_scenario(ROOT / "scenarios" / "qube_pd_step.toml", fmu_dir,
-                             backend="python")
+    scenario = resolve_scenario(load_scenario(ROOT / "scenarios" / "qube_pd_step.toml",
+                                              fmu_dir, backend="python"))
     loop = scenario.cases[0].loop
     slow = [dataclasses.replace(c, period=3 * loop.step) if c.role == "controller" else c
             for c in loop.components]
@@ -147,7 +148,7 @@ def test_a_scenario_chooses_its_engine_and_a_typo_is_one_line(fmu_dir: Path,
     text = (ROOT / "scenarios" / "qube_pd_step.toml").read_text()
     path = tmp_path / "s.toml"
     path.write_text(text.replace("[simulation]\n", '[simulation]\nengine = "python"\n', 1))
-    scenario = load_scenario(path, fmu_dir)
+    scenario = resolve_scenario(load_scenario(path, fmu_dir))
     assert {case.loop.engine for case in scenario.cases} == {"python"}
     master = Master(scenario.cases[0].loop)
     master.run()
@@ -185,7 +186,8 @@ def test_a_streamed_run_gives_the_same_rows_block_by_block(name: str, engine: st
                                                            thirdparty: Path) -> None:
     # arm_fig5 has diverging cases (the stop row must be the same), belt_fig14 runs 56 001
     # rows (55 blocks of 1024 here), the third-party loop is multi-rate
-    for case in load_scenario(ROOT / "scenarios" / f"{name}.toml", fmu_dir).cases:
+    for case in resolve_scenario(load_scenario(ROOT / "scenarios" / f"{name}.toml",
+                                               fmu_dir)).cases:
         kept = Master(case.loop, engine=engine)
         whole = kept.run()
         got: list[np.ndarray] = []
@@ -255,10 +257,10 @@ def test_a_scenario_lists_its_order_and_a_wrong_one_names_the_key(fmu_dir: Path,
     text = path.read_text()
     path.write_text(text.replace("[simulation]\n",
                                  '[simulation]\norder = ["controller", "sensor", "plant"]\n'))
-    case = load_scenario(path, fmu_dir).cases[0]
+    case = resolve_scenario(load_scenario(path, fmu_dir)).cases[0]
     assert case.loop.order == ("controller", "sensor", "plant")
     assert len(Master(case.loop).run()) == 101
     path.write_text(text.replace("[simulation]\n", '[simulation]\norder = ["controller"]\n'))
     with pytest.raises(ConfigError) as info:
-        Master(load_scenario(path, fmu_dir).cases[0].loop)
+        Master(resolve_scenario(load_scenario(path, fmu_dir)).cases[0].loop)
     assert info.value.key == "simulation.order" and "leaves out plant, sensor" in str(info.value)

@@ -179,6 +179,7 @@ def test_a_record_larger_than_memory_is_refused_before_anything_runs(fmu_dir: Pa
                                                                     tmp_path: Path) -> None:
     # 1e9 s at 2 ms: 5e11 rows; the check reads the model descriptions only
     from twodof.cosim.master import available_memory
+    from twodof.resolve import resolve_scenario
     from twodof.runner import check_scenario
     from twodof.scenario import load_scenario
 
@@ -188,7 +189,7 @@ def test_a_record_larger_than_memory_is_refused_before_anything_runs(fmu_dir: Pa
     path.write_text(text.replace("stop_time = 0.6", "stop_time = 1e9", 1))
     assert available_memory() is not None  # Linux: MemAvailable
     with pytest.raises(ConfigError) as info:
-        check_scenario(load_scenario(path, fmu_dir))
+        check_scenario(resolve_scenario(load_scenario(path, fmu_dir)))
     text = str(info.value)
     assert info.value.key == "simulation.stop_time" and "\n" not in text
     assert "500000000001 rows x" in text and "TiB of memory" in text and "available" in text

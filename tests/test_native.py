@@ -47,6 +47,7 @@ from twodof.fmu.native_builder import (
     NativeBuildError,
     build_native_fmu,
 )
+from twodof.resolve import resolve_scenario
 from twodof.scenario import load_scenario
 
 pytestmark = pytest.mark.fmu
@@ -231,7 +232,7 @@ def test_guids_differ_between_components(native: NativeFMUs) -> None:
 
 
 def _cases(fmu_dir: Path) -> dict[str, Loop]:
-    scenario = load_scenario(SCENARIO, fmu_dir)
+    scenario = resolve_scenario(load_scenario(SCENARIO, fmu_dir))
     return {case.name: dataclasses.replace(case.loop, record=(*case.loop.record, *EXTRA_RECORD))
             for case in scenario.cases}
 

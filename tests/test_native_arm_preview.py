@@ -30,6 +30,7 @@ from native_harness import Slave, fmi_status
 from slave_helpers import start_slave
 from twodof.cosim.master import Loop, Master
 from twodof.models.arm import encoder_resolution
+from twodof.resolve import resolve_scenario
 from twodof.scenario import load_scenario
 
 pytestmark = pytest.mark.fmu
@@ -115,7 +116,8 @@ def test_the_scenarios_have_exactly_the_cases_compared_here(fmu_dir: Path) -> No
                          ids=[f"{s}-{c}" for s, cases in CASES.items() for c in cases])
 def test_native_loop_equals_the_pythonfmu_loop(fmu_dir: Path, native_dir: Path, scenario: str,
                                                case: str) -> None:
-    loaded = load_scenario(SCENARIOS / f"{scenario}.toml", fmu_dir).case(case).loop
+    loaded = resolve_scenario(load_scenario(SCENARIOS / f"{scenario}.toml", fmu_dir)
+                              ).case(case).loop
     loop = dataclasses.replace(loaded, record=(*loaded.record, *EXTRA_RECORD))
     reference, native = Master(loop), Master(_native(loop, native_dir))
     python, ours = reference.run(), native.run()

@@ -28,6 +28,7 @@ from fmpy.validation import validate_fmu
 from native_harness import Slave, fmi_status
 from slave_helpers import make_slave, start_slave
 from twodof.cosim.master import Loop, Master
+from twodof.resolve import resolve_scenario
 from twodof.scenario import load_scenario
 
 pytestmark = pytest.mark.fmu
@@ -73,7 +74,8 @@ def _shortened(loop: Loop, stop: float = SHORT, move_load: bool = True) -> Loop:
 def _scenario(name: str, fmu_dir: Path) -> dict[str, Loop]:
     """Load the cases of ``scenarios/<name>.toml``, on the pythonfmu FMUs of ``fmu_dir``."""
     return {case.name: _pythonfmu(case.loop, fmu_dir)
-            for case in load_scenario(SCENARIOS / f"{name}.toml", fmu_dir).cases}
+            for case in resolve_scenario(load_scenario(SCENARIOS / f"{name}.toml",
+                                                       fmu_dir)).cases}
 
 
 def _pythonfmu(loop: Loop, fmu_dir: Path) -> Loop:

@@ -38,6 +38,7 @@ from twodof.cosim.master import Loop, Master
 from twodof.cosim.pool import InstancePool
 from twodof.errors import FMUCallError, RunTimeoutError
 from twodof.fmu.native_builder import native_interface
+from twodof.resolve import resolve_scenario
 from twodof.scenario import Scenario, load_scenario
 
 pytestmark = pytest.mark.fmu
@@ -146,7 +147,7 @@ def scenarios() -> dict[str, Scenario]:
 
 def _scenario(scenarios: dict[str, Scenario], name: str, fmu_dir: Path) -> Scenario:
     if name not in scenarios:
-        scenarios[name] = load_scenario(SCENARIOS / f"{name}.toml", fmu_dir)
+        scenarios[name] = resolve_scenario(load_scenario(SCENARIOS / f"{name}.toml", fmu_dir))
     return scenarios[name]
 
 

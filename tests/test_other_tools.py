@@ -62,6 +62,7 @@ from twodof.cli import main
 from twodof.cosim.master import Component, Connection, Loop, Master
 from twodof.cosim.signals import Constant
 from twodof.fmu.builder import BACKENDS, BUILTIN_FMUS, fmu_file
+from twodof.resolve import resolve_scenario
 from twodof.scenario import load_scenario
 from twodof.ssp import NAMESPACES, SSD_NAME, export_ssp
 
@@ -355,7 +356,7 @@ def scenario(request: pytest.FixtureRequest, fmu_dir: Path,
     """Load the SSP test loop on the native FMUs and on the pythonfmu ones."""
     path = tmp_path_factory.mktemp("ssp_scenario") / "qube_pd_const.toml"
     path.write_text(SCENARIO, encoding="utf-8")
-    return load_scenario(path, fmu_dir, backend=request.param)
+    return resolve_scenario(load_scenario(path, fmu_dir, backend=request.param))
 
 
 @pytest.fixture(scope="module")
@@ -518,7 +519,7 @@ def test_a_source_that_changes_exports_as_a_signal_source(fmu_dir: Path,
     path = tmp_path / "late_step.toml"
     path.write_text(SOURCES.replace("{time}", "0.1").replace(
         "stop_time = 0.5", 'stop_time = 0.5\norder = "jacobi"'), encoding="utf-8")
-    scenario = load_scenario(path, fmu_dir)
+    scenario = resolve_scenario(load_scenario(path, fmu_dir))
     done = export_ssp(scenario, None, tmp_path / "x.ssp")
     assert done.sources == ["r"] and done.held_inputs == {}
     log_output_level(CosimLogLevel.WARNING)
@@ -547,7 +548,7 @@ def test_fmpy_simulate_ssp_runs_the_export(fmu_dir: Path, tmp_path: Path) -> Non
     path = tmp_path / "late_step.toml"
     path.write_text(SOURCES.replace("{time}", "0.1").replace(
         "stop_time = 0.5", 'stop_time = 0.5\norder = "jacobi"'), encoding="utf-8")
-    scenario = load_scenario(path, fmu_dir)
+    scenario = resolve_scenario(load_scenario(path, fmu_dir))
     archive = export_ssp(scenario, None, tmp_path / "x.ssp").path
     ssd = read_ssd(str(archive))
     values = [SimpleNamespace(name=f"{c.name}.{p.name}", value=p.value)

@@ -163,6 +163,7 @@ def test_omega_psi_sweep_rises_from_reference_feedforward_to_double_loop() -> No
 def test_plot_units_that_do_not_convert_are_refused_before_the_run(fmu_dir: Path,
                                                                    tmp_path: Path) -> None:
     from twodof.errors import ConfigError
+    from twodof.resolve import resolve_scenario
     from twodof.runner import check_scenario
     from twodof.scenario import load_scenario
 
@@ -176,7 +177,7 @@ def test_plot_units_that_do_not_convert_are_refused_before_the_run(fmu_dir: Path
         path.write_text(text.replace("[simulation]", f"plot = {{ units = {units} }}\n\n"
                                                      "[simulation]", 1))
         with pytest.raises(ConfigError) as caught:
-            check_scenario(load_scenario(path, fmu_dir))
+            check_scenario(resolve_scenario(load_scenario(path, fmu_dir)))
         assert message in str(caught.value)
 
 

@@ -277,11 +277,14 @@ omega_f = 300.0
 ''')
 
     from twodof.design.registry import apply_design
+    from twodof.resolve import resolve_scenario
     from twodof.scenario import load_scenario
 
     with twodof_warnings() as messages:
-        first = load_scenario(path, fmu_dir)
-        load_scenario(path, fmu_dir)  # again: no second warning
+        loaded = load_scenario(path, fmu_dir)  # loading computes no design: no warning yet
+        assert not [m for m in messages if "override" in m]
+        first = resolve_scenario(loaded)
+        resolve_scenario(load_scenario(path, fmu_dir))  # again: no second warning
     designed = apply_design("pd_model", {"a0": 0.0, "a1": -10.0, "b": 20.0, "omega_n": 30.0,
                                          "zeta": 0.8, "omega_f": 300.0})
     case = next(c for c in first.cases if c.name == "designed")

@@ -27,6 +27,7 @@ import pytest
 from libcosim_host import run_observed
 from twodof.cosim.master import Master
 from twodof.locations import shipped_scenarios
+from twodof.resolve import resolve_scenario
 from twodof.scenario import Scenario, load_scenario
 from twodof.ssp import export_ssp
 
@@ -63,8 +64,8 @@ def exported(fmu_dir: Path, thirdparty: Path, tmp_path_factory: pytest.TempPathF
 
 def _exported_scenario(path: Path, fmu_dir: Path) -> Scenario:
     """Load a shipped scenario as it is exported here: Jacobi order, cut to ``STOP``."""
-    return load_scenario(path, fmu_dir).with_overrides(
-        {"simulation.order": "jacobi", "simulation.stop_time": STOP})
+    return resolve_scenario(load_scenario(path, fmu_dir).with_overrides(
+        {"simulation.order": "jacobi", "simulation.stop_time": STOP}))
 
 
 def _real_name(master: Master, column: str) -> str:
@@ -299,7 +300,7 @@ to = "controller.y"
 from = "controller.u"
 to = "plant.V"
 """, encoding="utf-8")
-    scenario = load_scenario(path, fmu_dir)
+    scenario = resolve_scenario(load_scenario(path, fmu_dir))
     archive = export_ssp(scenario, None, directory / "deg.ssp").path
     with zipfile.ZipFile(archive) as zf:
         root = etree.fromstring(zf.read(SSD_NAME))

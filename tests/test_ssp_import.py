@@ -41,6 +41,7 @@ from twodof.cosim.master import Master
 from twodof.errors import ConfigError
 from twodof.fmu.builder import fmu_file
 from twodof.locations import shipped_scenarios_dir
+from twodof.resolve import resolve_scenario
 from twodof.runner import run_scenario
 from twodof.scenario import load_scenario
 from twodof.ssp import NAMESPACES, SSD_NAME, export_ssp
@@ -418,7 +419,8 @@ def test_an_ssp_without_twodofs_annotation_imports_as_before(
     loop runs like the case in Jacobi order (see the module docstring: 1e-12).
     """
     path = shipped_scenarios_dir() / "qube_pd_step.toml"
-    original = load_scenario(path, fmu_dir, {"simulation.order": "jacobi"}).case("pd")
+    original = resolve_scenario(load_scenario(path, fmu_dir, {"simulation.order": "jacobi"})
+                                ).case("pd")
     root = ET.fromstring(_ssd_text(pd_archive))
     note = root.find("ssd:Annotations", NAMESPACES)
     assert note is not None

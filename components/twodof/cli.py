@@ -251,9 +251,10 @@ def _claims(args: argparse.Namespace) -> int:
 
 
 def _check(args: argparse.Namespace) -> int:
+    from twodof.resolve import resolve_scenario
     from twodof.runner import check_scenario
 
-    scenario = _scenario(args)
+    scenario = resolve_scenario(_scenario(args))  # build, fetch and design, as a run does
     for case, master in zip(scenario.cases, check_scenario(scenario), strict=True):
         print(f"{scenario.name}.{case.name}: ok ({len(case.loop.components)} FMUs, "
               f"{master.n_ticks} steps of {master.step:g} s, {_order_text(case.loop.order)})")
@@ -306,9 +307,11 @@ def _nominal(scenario: Path, case: str | None, names: list[str], fmu_dir: str | 
              ) -> dict[str, float]:
     """Value of each varied parameter in the case as written (or the FMU's start value)."""
     from twodof.cosim.master import Master
+    from twodof.resolve import resolve_case
     from twodof.scenario import load_case
 
-    master = Master(load_case(scenario, case, {}, fmu_dir).loop)  # checks only, runs nothing
+    loaded = resolve_case(load_case(scenario, case, {}, fmu_dir), scenario)
+    master = Master(loaded.loop)  # checks only, runs nothing
     nominal: dict[str, float] = {}
     for name in names:
         comp, _, var = name.partition(".")

@@ -22,21 +22,25 @@ from twodof.metrics import (
 )
 from twodof.output import OutputDirectory, TimeseriesWriter, json_value, write_results
 from twodof.quantities import Quantity, metric_unit, signal_quantities
+from twodof.resolve import resolve_scenario
 from twodof.result import Result, ScenarioResult
 from twodof.scenario import Case, Scenario
 from twodof.streaming import STREAM_BYTES, StreamedCase
 
-__all__ = ["Result", "ScenarioResult", "case_metrics", "check_scenario", "run_scenario"]
+__all__ = ["Result", "ScenarioResult", "case_metrics", "check_case", "check_scenario",
+           "run_scenario"]
 
 
 def check_scenario(scenario: Scenario, cases: Sequence[Case] | None = None,
                    streaming: bool = False) -> list[Master]:
     """Check the base loop, then each case, against the FMUs; return one master per case.
 
-    Errors of the base loop are reported without a case name, so a mistake shared by all
-    cases is reported once, where it was written. Unless ``streaming`` (results go to a
-    directory, where a large case streams), a case whose rows would not fit in memory is
-    refused here too.
+    The scenario must be resolved (:func:`twodof.resolve.resolve_scenario`): a master
+    refuses a component whose FMU is not located or whose design is not applied. Errors
+    of the base loop are reported without a case name, so a mistake shared by all cases is
+    reported once, where it was written. Unless ``streaming`` (results go to a directory,
+    where a large case streams), a case whose rows would not fit in memory is refused
+    here too.
     """
     if scenario.base not in scenario.cases:
         _master(scenario, scenario.base, streaming)
@@ -44,25 +48,56 @@ def check_scenario(scenario: Scenario, cases: Sequence[Case] | None = None,
 
 
 def _master(scenario: Scenario, case: Case, streaming: bool = False) -> Master:
-    try:
-        master = Master(case.loop)
-        if not streaming:
-            master.check_record_fits()
-        if case.metrics is not None:
-            for role in ("reference", "output", "effort"):
-                name = getattr(case.metrics, role)
-                if name is not None and name not in master.record_columns:
-                    raise ConfigError(f"not a recorded signal (recorded: "
-                                      f"{', '.join(master.record_columns)})",
-                                      key=f"metrics.{role}", value=name)
-        _check_plot_units(scenario, master)
-    except ConfigError as exc:  # the loop's keys are the scenario's (Loop.key_prefix)
-        prefix = "" if case is scenario.base else f"(case {case.name}) "
-        raise exc.in_file(str(scenario.path), prefix) from None
+    master: Master = check_case(scenario, case, lambda: Master(case.loop), streaming)
     return master
 
 
-def _check_plot_units(scenario: Scenario, master: Master) -> None:
+def check_case(scenario: Scenario, case: Case, check: Callable[[], Any],
+               streaming: bool = False) -> Any:
+    """Check one case of a scenario: its loop, the size of its record, its signal names.
+
+    Parameters
+    ----------
+    scenario : Scenario
+        The scenario (its file is named in errors, its ``[plot] units`` checked).
+    case : Case
+        The case, or the scenario's base loop (errors then name no case).
+    check : callable
+        Checks the loop and returns what checked it: a :class:`Master`, or a
+        :class:`~twodof.cosim.checks.CheckedLoop` (a check without the FMUs).
+    streaming : bool
+        Whether the results go to a directory (a large case streams); else a record that
+        would not fit in memory is refused.
+
+    Returns
+    -------
+    Master or CheckedLoop
+        What ``check`` returned.
+
+    Raises
+    ------
+    ConfigError
+        One line naming the file, the case and the key.
+    """
+    try:
+        checked = check()
+        if not streaming:
+            checked.check_record_fits()
+        if case.metrics is not None:
+            for role in ("reference", "output", "effort"):
+                name = getattr(case.metrics, role)
+                if name is not None and name not in checked.record_columns:
+                    raise ConfigError(f"not a recorded signal (recorded: "
+                                      f"{', '.join(checked.record_columns)})",
+                                      key=f"metrics.{role}", value=name)
+        _check_plot_units(scenario, checked)
+    except ConfigError as exc:  # the loop's keys are the scenario's (Loop.key_prefix)
+        prefix = "" if case is scenario.base else f"(case {case.name}) "
+        raise exc.in_file(str(scenario.path), prefix) from None
+    return checked
+
+
+def _check_plot_units(scenario: Scenario, master: Any) -> None:
     """Refuse ``[plot] units`` that name no recorded signal or do not convert (before a run)."""
     from twodof.plot_style import convert
 
@@ -214,7 +249,9 @@ def run_scenario(scenario: Scenario, out_dir: Path | str | None = None,
     Parameters
     ----------
     scenario : Scenario
-        A loaded scenario (:func:`twodof.scenario.load_scenario`).
+        A loaded scenario (:func:`twodof.scenario.load_scenario`), resolved here first
+        (:func:`twodof.resolve.resolve_scenario`: FMUs located or built, designs
+        computed) unless it is already.
     out_dir : Path or str, optional
         Output directory (see :mod:`twodof.output` for the files); a previous run there is
         replaced whole, a non-empty directory of other files is refused.
@@ -243,11 +280,14 @@ def run_scenario(scenario: Scenario, out_dir: Path | str | None = None,
 
     Raises
     ------
+    ConfigError
+        The scenario cannot be resolved, or a check refuses it, before anything runs.
     FMUCallError, RunTimeoutError
         A case failed or exceeded ``timeout``: the cases before it and its rows up to its
         last good communication point are kept (and written), its status and error
         recorded, and the error propagates with ``results`` set.
     """
+    scenario = resolve_scenario(scenario)  # the one place a run resolves (a no-op if done)
     with interrupts.deferred():  # Ctrl-C stops between steps, never inside a write
         return _run_scenario(scenario, out_dir, cases, timeout, progress, formats,
                              stream_bytes, isolate)

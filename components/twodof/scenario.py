@@ -36,10 +36,14 @@ A scenario describes one base loop and optional named cases that override parts 
     [cases.pd.fmus.controller.parameters]   # a case: a partial scenario merged in
     Kp = 6.10
 
-Built-in FMU names resolve to ``<fmu_dir>/<name>.fmu``, built there when missing or stale
-(``fmu_dir``: see :func:`twodof.locations.default_fmu_dir`); ``thirdparty:NAME`` names a
-pinned third-party FMU, fetched into ``<fmu_dir>/thirdparty`` when missing (see
-:mod:`twodof.thirdparty`); any other path resolves relative to the scenario file.
+Loading only reads and checks: it builds, fetches and computes nothing. A built-in FMU
+name and ``thirdparty:NAME`` stay references (:class:`~twodof.cosim.loop.FMUReference`),
+a ``design`` stays a :class:`~twodof.cosim.loop.DesignSpec` beside the explicit
+``parameters``; :func:`twodof.resolve.resolve_scenario` then locates or builds the built-in
+FMUs (``<fmu_dir>/<name>.fmu``, ``fmu_dir``: see :func:`twodof.locations.default_fmu_dir`),
+fetches the pinned third-party ones into ``<fmu_dir>/thirdparty`` (see
+:mod:`twodof.thirdparty`) and computes the designs. Any other path resolves relative to
+the scenario file as it is read.
 """
 
 from __future__ import annotations
@@ -47,7 +51,6 @@ from __future__ import annotations
 import copy
 import difflib
 import functools
-import logging
 import math
 from collections.abc import Mapping
 from dataclasses import dataclass, field
@@ -55,17 +58,15 @@ from pathlib import Path
 from typing import Any
 
 from twodof import scenario_keys as keys
-from twodof.cosim.master import Component, Connection, Loop
+from twodof.cosim.loop import Component, Connection, DesignSpec, FMUReference, Loop
 from twodof.cosim.signals import Source, source_from_spec
-from twodof.design.registry import apply_design, design_names
+from twodof.design.registry import design_names
 from twodof.errors import ConfigError, did_you_mean
-from twodof.fmu.builder import BACKENDS, BUILTIN_FMUS, DEFAULT_BACKEND, ensure_fmu
+from twodof.fmu.builder import BACKENDS, BUILTIN_FMUS, DEFAULT_BACKEND
 from twodof.locations import default_fmu_dir
 from twodof.scenario_file import read_toml
 from twodof.scenario_keys import ANALYSES, METRIC_KINDS
-from twodof.thirdparty import THIRDPARTY_PREFIX, thirdparty_fmu
-
-_log = logging.getLogger("twodof")
+from twodof.thirdparty import THIRDPARTY_PREFIX, pinned_thirdparty
 
 __all__ = ["Case", "MetricsSpec", "PlotSpec", "Scenario", "default_fmu_dir", "load_case",
            "load_scenario", "override_path"]
@@ -118,7 +119,7 @@ class PlotSpec:
 
 @dataclass(frozen=True)
 class Case:
-    """One runnable variant of a scenario."""
+    """One runnable variant of a scenario (runnable once resolved: :attr:`resolved`)."""
 
     name: str
     description: str
@@ -127,10 +128,19 @@ class Case:
     analysis: str | None = None
     paper: Mapping[str, float] = field(default_factory=dict)
 
+    @property
+    def resolved(self) -> bool:
+        """Whether every component has its FMU file and no design pending."""
+        return all(c.resolved for c in self.loop.components)
+
 
 @dataclass(frozen=True)
 class Scenario:
-    """A loaded scenario file: its cases, ready to run."""
+    """A loaded scenario file: its cases, checked; ready to run once resolved.
+
+    :func:`load_scenario` gives it with its FMUs and designs unresolved;
+    :func:`twodof.resolve.resolve_scenario` returns it ready to run (:attr:`resolved`).
+    """
 
     name: str
     title: str
@@ -142,6 +152,11 @@ class Scenario:
     fmu_dir: Path | None = None
     overrides: Mapping[str, Any] = field(default_factory=dict)
     backend: str | None = None
+
+    @property
+    def resolved(self) -> bool:
+        """Whether the base loop and every case are ready to run (FMU files, designs applied)."""
+        return self.base.resolved and all(c.resolved for c in self.cases)
 
     @property
     def case_names(self) -> list[str]:
@@ -170,7 +185,8 @@ class Scenario:
         Returns
         -------
         Scenario
-            A new scenario, checked like the file.
+            A new scenario, checked like the file and, like any loaded one, not resolved
+            (:func:`twodof.resolve.resolve_scenario`; running it resolves it).
         """
         return load_scenario(self.path, self.fmu_dir, {**self.overrides, **overrides},
                              backend=self.backend)
@@ -223,17 +239,18 @@ def _number(table: Mapping[str, Any], name: str, key: str, default: Any = None) 
     return float(value)
 
 
-def _resolve_fmu(value: Any, key: str, base_dir: Path, fmu_dir: Path,
-                 backend: str = DEFAULT_BACKEND) -> Path:
+def _fmu_reference(value: Any, key: str, base_dir: Path, fmu_dir: Path,
+                   backend: str = DEFAULT_BACKEND) -> Path | FMUReference:
+    """Check an ``fmu`` value: a path (relative to the scenario), else a reference to resolve."""
     if not isinstance(value, str) or not value:
         raise ConfigError("must be a built-in FMU name, thirdparty:NAME or a path to a .fmu "
                           "file", key=key, value=value)
     if value.startswith(THIRDPARTY_PREFIX):
         try:
-            return thirdparty_fmu(value.removeprefix(THIRDPARTY_PREFIX), fmu_dir)
-        except (KeyError, RuntimeError, OSError) as exc:
-            reason = exc.args[0] if isinstance(exc, KeyError) else str(exc)
-            raise ConfigError(reason, key=key, value=value) from None
+            pinned_thirdparty(value.removeprefix(THIRDPARTY_PREFIX))
+        except KeyError as exc:
+            raise ConfigError(exc.args[0], key=key, value=value) from None
+        return FMUReference(value, backend, fmu_dir)
     if value.endswith(".fmu") or "/" in value or "\\" in value:
         path = Path(value)
         return path if path.is_absolute() else base_dir / path
@@ -241,11 +258,7 @@ def _resolve_fmu(value: Any, key: str, base_dir: Path, fmu_dir: Path,
         hint = did_you_mean(value, list(BUILTIN_FMUS))
         raise ConfigError(f"unknown built-in FMU (built-in: {', '.join(BUILTIN_FMUS)}){hint}",
                           key=key, value=value)
-    try:
-        return ensure_fmu(value, fmu_dir, backend)
-    except OSError as exc:
-        raise ConfigError(f"cannot build {value}.fmu into {fmu_dir}: "
-                          f"{exc.strerror or exc}", key=key, value=value) from None
+    return FMUReference(value, backend, fmu_dir)
 
 
 def _components(data: Mapping[str, Any], base_dir: Path, fmu_dir: Path,
@@ -263,10 +276,8 @@ def _components(data: Mapping[str, Any], base_dir: Path, fmu_dir: Path,
         period = spec.get("period")
         if period is not None:
             period = _number(spec, "period", where)
-        designed = _design(spec.get("design"), f"{where}design")
-        explicit = _table(spec.get("parameters", {}), f"{where}parameters")
-        _warn_overridden(f"fmus.{name}", spec.get("design"), designed, explicit, base_dir)
-        parameters = {**designed, **explicit}
+        design = _design_spec(spec.get("design"), f"{where}design")
+        parameters = _table(spec.get("parameters", {}), f"{where}parameters")
         ports = _table(spec.get("ports", {}), f"{where}ports")
         for port, real in ports.items():
             if not isinstance(real, str):
@@ -274,45 +285,25 @@ def _components(data: Mapping[str, Any], base_dir: Path, fmu_dir: Path,
                                   value=real)
         components.append(Component(
             name=name,
-            fmu=_resolve_fmu(spec["fmu"], f"{where}fmu", base_dir, fmu_dir, backend),
+            fmu=_fmu_reference(spec["fmu"], f"{where}fmu", base_dir, fmu_dir, backend),
             role=spec.get("role", keys.FMUS.default("role")),
             period=period,
             parameters=dict(parameters),
             key=f"fmus.{name}",
             ports=dict(ports),
+            design=design,
         ))
     return components
 
 
-#: Override warnings already given in this process, by scenario directory and text (a
-#: sweep loads a case per run).
-_WARNED: set[tuple[str, str]] = set()
+def _design_spec(spec: Any, key: str) -> DesignSpec | None:
+    """Check a ``design``: ``"name"`` or ``{ name = "...", option = ... }`` (not computed).
 
-
-def _warn_overridden(key: str, design: Any, designed: Mapping[str, Any],
-                     explicit: Mapping[str, Any], where: Path) -> None:
-    """Warn once when ``parameters`` set variables that the component's ``design`` sets too.
-
-    The explicit value wins (a design gives a starting point that a case may adjust), but a
-    case that inherits ``parameters`` from the base table and brings its own ``design``
-    would otherwise silently run the old values.
+    The name must be a registered design; its options are checked by the design itself,
+    when the scenario is resolved (:func:`twodof.resolve.resolve_scenario`).
     """
-    both = [name for name in explicit if name in designed and explicit[name] != designed[name]]
-    if not both:
-        return
-    name = design if isinstance(design, str) else dict(design).get("name")
-    changes = ", ".join(f"{n} = {explicit[n]!r} (design: {designed[n]!r})" for n in both)
-    message = (f"{key}: parameters override what design {name!r} computes: {changes}; "
-               f"the parameters win (drop them to run the design's values)")
-    if (str(where), message) not in _WARNED:
-        _WARNED.add((str(where), message))
-        _log.warning("%s", message)
-
-
-def _design(spec: Any, key: str) -> dict[str, Any]:
-    """Parameter values of a named design: ``"name"`` or ``{ name = "...", option = ... }``."""
     if spec is None:
-        return {}
+        return None
     options = dict(_table(spec, key)) if not isinstance(spec, str) else {"name": spec}
     name = options.pop("name", None)
     names = design_names()
@@ -320,10 +311,7 @@ def _design(spec: Any, key: str) -> dict[str, Any]:
         hint = did_you_mean(str(name), list(names))
         raise ConfigError(f"unknown design (designs: {', '.join(names)}){hint}",
                           key=f"{key}.name" if not isinstance(spec, str) else key, value=name)
-    try:
-        return apply_design(name, options)
-    except (TypeError, ValueError) as exc:
-        raise ConfigError(f"design {name!r}: {exc}", key=key, value=dict(options)) from None
+    return DesignSpec(str(name), options, key)
 
 
 def _sources(data: Mapping[str, Any]) -> dict[str, Source]:
@@ -519,14 +507,20 @@ def _case(name: str, data: Mapping[str, Any], base_dir: Path, fmu_dir: Path,
 def load_scenario(path: Path | str, fmu_dir: Path | str | None = None,
                   overrides: Mapping[str, Any] | None = None,
                   backend: str | None = None) -> Scenario:
-    """Read and check a scenario file.
+    """Read and check a scenario file; build, fetch and compute nothing.
+
+    Everything that needs no FMU file is checked here: keys, values, built-in FMU names,
+    pinned third-party names and design names. The FMU references and designs are
+    resolved by :func:`twodof.resolve.resolve_scenario` (which running does), and the
+    loops checked against the FMUs then (:func:`twodof.runner.check_scenario`).
 
     Parameters
     ----------
     path : Path or str
         The ``.toml`` file.
     fmu_dir : Path or str, optional
-        Directory of built-in FMUs (default :func:`default_fmu_dir`).
+        Directory of built-in FMUs (default :func:`default_fmu_dir`) the references name;
+        nothing is read from it here.
     overrides : mapping, optional
         ``name → value`` (see :func:`override_path`), applied to the base loop and, after
         its own table, to every case.
@@ -537,7 +531,10 @@ def load_scenario(path: Path | str, fmu_dir: Path | str | None = None,
     Returns
     -------
     Scenario
-        The scenario with one :class:`Case` per ``[cases.*]`` table (or one case ``base``).
+        The scenario with one :class:`Case` per ``[cases.*]`` table (or one case ``base``),
+        not resolved: built-in and third-party FMUs are
+        :class:`~twodof.cosim.loop.FMUReference`, designs
+        :class:`~twodof.cosim.loop.DesignSpec` beside the explicit parameters.
 
     Raises
     ------
@@ -678,13 +675,14 @@ def load_case(path: Path | str, case: str | None = None,
     Returns
     -------
     Case
-        The case, its loop checked like any scenario's.
+        The case, its loop checked like any scenario's; not resolved
+        (:func:`twodof.resolve.resolve_case`).
 
     Notes
     -----
-    The whole file is checked (every case, every design) once per process and file
-    version; later calls for the same file compute only this case with its overrides, so
-    a sweep's runs pay for their own case and nothing else.
+    The whole file is checked (every case) once per process and file version; later calls
+    for the same file read only this case with its overrides, so a sweep's runs pay for
+    their own case and nothing else.
     """
     path = Path(path)
     stat = path.stat() if path.is_file() else None

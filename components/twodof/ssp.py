@@ -76,6 +76,7 @@ from xml.etree import ElementTree as ET
 from twodof import __version__
 from twodof.cosim.master import Component, Master
 from twodof.errors import ConfigError
+from twodof.resolve import resolve_scenario
 from twodof.safe_files import make_directory
 from twodof.ssp_annotation import CASE_ANNOTATION, NAMESPACE, PREFIX, write_annotation
 from twodof.ssp_xml import real_text
@@ -349,7 +350,8 @@ def build_ssd(scenario: Any, case_name: str | None = None
     Parameters
     ----------
     scenario : twodof.scenario.Scenario
-        A loaded scenario.
+        A loaded scenario, resolved here first (:func:`twodof.resolve.resolve_scenario`:
+        the SSD's FMU files are the ones a run uses).
     case_name : str, optional
         The case; may be omitted when the scenario has one case only.
 
@@ -369,6 +371,8 @@ def build_ssd(scenario: Any, case_name: str | None = None
         breakpoints than the SignalSource FMU holds.
     """
     case = _pick_case(scenario, case_name)
+    scenario = resolve_scenario(scenario)  # a no-op for one already resolved
+    case = _pick_case(scenario, case.name)
     loop = case.loop
     shown = str(scenario.path)
     where = "" if case is scenario.base else f"(case {case.name}) "  # as load_scenario says
@@ -447,7 +451,7 @@ def build_ssd(scenario: Any, case_name: str | None = None
     from twodof.cosim.fmu import FMUDescription
 
     elements_of: list[tuple[str, Path, FMUDescription, Mapping[str, Any], int]] = [
-        (c.name, Path(c.fmu), master.descriptions[c.name], c.parameters,
+        (c.name, c.file, master.descriptions[c.name], c.parameters,
          master.strides[c.name]) for c in loop.components]
     if source_fmu is not None:
         source_desc = FMUDescription(source_fmu)
@@ -552,7 +556,7 @@ def export_ssp(scenario: Any, case_name: str | None, path: Path | str) -> SspExp
     Parameters
     ----------
     scenario : twodof.scenario.Scenario
-        A loaded scenario.
+        A loaded scenario (resolved by :func:`build_ssd`).
     case_name : str or None
         The case to export; ``None`` when the scenario has a single case.
     path : Path or str

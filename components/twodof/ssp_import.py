@@ -1501,12 +1501,13 @@ def _located(exc: ConfigError, imported: SspImport) -> ConfigError:
 
 def _check(toml: Path, imported: SspImport, fmu_dir: Path | str | None,
            overrides: Mapping[str, Any] | None, backend: str | None) -> Any:
-    """Load the generated scenario and run every check of a run on it."""
+    """Load and resolve the generated scenario and run every check of a run on it."""
+    from twodof.resolve import resolve_scenario
     from twodof.runner import check_scenario
     from twodof.scenario import load_scenario
 
     try:
-        scenario = load_scenario(toml, fmu_dir, overrides, backend=backend)
+        scenario = resolve_scenario(load_scenario(toml, fmu_dir, overrides, backend=backend))
         check_scenario(scenario)
     except ConfigError as exc:
         raise _located(exc, imported) from None
@@ -1665,7 +1666,8 @@ def load_ssp(path: Path | str, fmu_dir: Path | str | None = None,
     Returns
     -------
     Scenario
-        One case, ``base``; ``name`` is the SSP's stem, every check of a run passed.
+        One case, ``base``; ``name`` is the SSP's stem, resolved (its FMUs are the
+        extracted files), every check of a run passed.
 
     Raises
     ------

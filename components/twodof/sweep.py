@@ -1,11 +1,12 @@
 """Parameter sweeps and Monte Carlo runs of a scenario case, on local cores or a Dask cluster.
 
 A sweep is a list of *runs*; each run is one scenario case with overrides applied
-(:func:`twodof.scenario.load_case`) and gives one row: the run index, the overrides, the
-status (``completed``, ``diverged`` or ``failed``), the error text and every metric of the
-case. Runs are planned in the client from the ``--vary`` specifications and the seed, so the
-same seed gives the same runs whatever executes them, and each run is deterministic, so the
-table is the same for one process, a local process pool or a ``dask.distributed`` cluster.
+(:func:`twodof.scenario.load_case`, then :func:`twodof.resolve.resolve_case`) and gives one
+row: the run index, the overrides, the status (``completed``, ``diverged`` or ``failed``),
+the error text and every metric of the case. Runs are planned in the client from the
+``--vary`` specifications and the seed, so the same seed gives the same runs whatever
+executes them, and each run is deterministic, so the table is the same for one process, a
+local process pool or a ``dask.distributed`` cluster.
 
 Workers receive the scenario path, the case and the overrides — never FMU instances — and
 keep one :class:`~twodof.cosim.pool.InstancePool` per thread: each FMU file is extracted once
@@ -216,14 +217,15 @@ def run_one(task: Mapping[str, Any]) -> dict[str, Any]:
     and the metrics.
     """
     from twodof.cosim.master import Master
+    from twodof.resolve import resolve_case
     from twodof.runner import case_metrics
     from twodof.scenario import load_case
 
     row: dict[str, Any] = {"run": int(task["run"]), **task["overrides"],
                            "status": "completed", "error": ""}
     try:
-        case = load_case(task["scenario"], task["case"], task["overrides"], task["fmu_dir"],
-                         task.get("backend"))
+        case = resolve_case(load_case(task["scenario"], task["case"], task["overrides"],
+                                      task["fmu_dir"], task.get("backend")), task["scenario"])
         if task.get("isolate"):
             from twodof.cosim.isolated import run_isolated
 
@@ -477,17 +479,21 @@ def run_sweep(scenario: Path | str, variations: Sequence[Variation], *,
         The table (sorted by run), the files written, how many runs were skipped on resume
         and how many failed or diverged.
     """
+    from twodof.resolve import resolve_case
     from twodof.scenario import default_fmu_dir, load_case
 
     scenario = Path(scenario).resolve()
     fmu = str(Path(fmu_dir if fmu_dir is not None else default_fmu_dir()).resolve())
-    base = load_case(scenario, case, {}, fmu, backend)  # the base case must be valid first
+    # the base case must be valid first, and resolved once here: its FMUs built or fetched
+    # and its designs computed before any worker needs them
+    base = resolve_case(load_case(scenario, case, {}, fmu, backend), scenario)
     if engine is not None:
         from twodof.cosim.master import Master
 
         Master(base.loop, engine=engine)  # checks only: a bad engine fails here, once
     planned = plan_runs(variations, samples, seed)
-    _check_planned(planned, load_case(scenario, case, planned[0], fmu, backend))
+    _check_planned(planned, resolve_case(load_case(scenario, case, planned[0], fmu, backend),
+                                         scenario))
     names = [v.name for v in variations]
     out = Path(out_dir) if out_dir is not None else None
     if resume and out is None:
