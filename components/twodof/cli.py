@@ -48,7 +48,8 @@ examples:
   twodof run qube_pd_step                       run one into runs/qube_pd_step
   twodof run belt_fig12 --case sdof --out runs/sdof --format svg
   twodof run qube_pd_step --set controller.Kp=7.5 --set simulation.stop_time=0.5
-  twodof check qube_fig3                        check a scenario against its FMUs
+  twodof check qube_fig3                        check a scenario, offline (nothing built)
+  twodof check qube_fig3 --resolve              ... against its built FMUs and designs
   twodof info QubeServo2                        a built-in FMU's variables and checks
   twodof sweep qube_fig5 --case cnf_nominal --vary "plant.m_d=0.0265:0.0795:11"
   twodof export-ssp qube_pd_step --case pd -o loop.ssp
@@ -251,14 +252,31 @@ def _claims(args: argparse.Namespace) -> int:
 
 
 def _check(args: argparse.Namespace) -> int:
-    from twodof.resolve import resolve_scenario
-    from twodof.runner import check_scenario
+    scenario = _scenario(args)
+    if args.resolve:  # build, fetch and design, then check against the real FMUs
+        from twodof.resolve import resolve_scenario
+        from twodof.runner import check_scenario
 
-    scenario = resolve_scenario(_scenario(args))  # build, fetch and design, as a run does
-    for case, master in zip(scenario.cases, check_scenario(scenario), strict=True):
-        print(f"{scenario.name}.{case.name}: ok ({len(case.loop.components)} FMUs, "
-              f"{master.n_ticks} steps of {master.step:g} s, {_order_text(case.loop.order)})")
+        scenario = resolve_scenario(scenario)
+        for case, master in zip(scenario.cases, check_scenario(scenario), strict=True):
+            _checked_line(scenario, case, master)
+        return 0
+    from twodof.offline_check import check_offline
+
+    for found in check_offline(scenario):
+        if found.checked is None:
+            print(f"{scenario.name}.{found.case.name}: read, not checked against its FMUs "
+                  f"({'; '.join(found.missing)}: not fetched; twodof check --resolve "
+                  f"fetches and checks it)")
+        else:
+            _checked_line(scenario, found.case, found.checked)
     return 0
+
+
+def _checked_line(scenario: Scenario, case: Any, checked: Any) -> None:
+    """Print ``NAME.CASE: ok (N FMUs, T steps of H s, ORDER)`` for a checked case."""
+    print(f"{scenario.name}.{case.name}: ok ({len(case.loop.components)} FMUs, "
+          f"{checked.n_ticks} steps of {checked.step:g} s, {_order_text(case.loop.order)})")
 
 
 def _export_ssp(args: argparse.Namespace) -> int:
@@ -736,11 +754,17 @@ def _add_claims(sub: _Commands, common: argparse.ArgumentParser) -> None:
 
 def _add_check(sub: _Commands, common: argparse.ArgumentParser) -> None:
     """Add ``twodof check``: check a scenario (or an SSP archive) without running it."""
-    p = _command(sub, common, "check", _check, "check a scenario without running it",
+    p = _command(sub, common, "check", _check, "check a scenario without running it: "
+                 "fast and offline, built-in FMUs checked by their interface tables "
+                 "(nothing built, fetched or designed); --resolve checks the real FMUs",
                  "twodof check qube_fig3")
     _scenario_arguments(p, ssp=True)
     _engine_argument(p)
     _set_argument(p)
+    p.add_argument("--resolve", action="store_true",
+                   help="first build or locate the built-in FMUs, fetch the third-party "
+                        "ones and compute the designs (as a run does), then check the "
+                        "scenario against those FMUs and the designs' values")
 
 
 def _add_sweep(sub: _Commands, common: argparse.ArgumentParser) -> None:
