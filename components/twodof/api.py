@@ -9,8 +9,10 @@
 ... # doctest: +SKIP
 >>> fig = result.plot()                             # axes with quantities and units
 
-Built-in FMUs are built on first use into the FMU directory (see
-:mod:`twodof.locations`).
+``load`` only reads and checks; ``run`` resolves the scenario first
+(:func:`twodof.resolve.resolve_scenario`): built-in FMUs located, or built on first use
+into the FMU directory (see :mod:`twodof.locations`), third-party ones fetched, designs
+computed.
 """
 
 from __future__ import annotations
@@ -29,6 +31,10 @@ __all__ = ["design_controller", "load", "run"]
 def load(scenario: str | Path, fmus: str | Path | None = None,
          overrides: Mapping[str, Any] | None = None, backend: str | None = None) -> Scenario:
     """Load and check a scenario, to inspect or modify its cases before running.
+
+    Nothing is built, fetched or computed: the FMUs stay references and the designs
+    specifications until the scenario is resolved (:func:`twodof.resolve.resolve_scenario`,
+    which :func:`run` calls).
 
     Parameters
     ----------
