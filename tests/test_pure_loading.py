@@ -20,6 +20,7 @@ import twodof
 from log_capture import twodof_warnings
 from twodof import thirdparty
 from twodof.cli import main
+from twodof.cosim import kernel
 from twodof.cosim.fmu import FMUDescription
 from twodof.cosim.loop import Component, DesignSpec, FMUReference
 from twodof.cosim.master import Master
@@ -51,6 +52,7 @@ def _refuse(what: str):
 def offline(monkeypatch: pytest.MonkeyPatch, tmp_path: Path) -> Iterator[Path]:
     """Block compiling, design synthesis and the network; give an empty FMU directory."""
     for module, names in ((native_builder, ("build_native_fmu", "_compile", "zig_version")),
+                          (kernel, ("load_kernel", "_compile")),
                           (builder, ("ensure_fmu", "build_fmu", "build_all", "_build",
                                      "_build_script", "shipped_fmu")),
                           (registry, ("apply_design", "_cached_design")),
@@ -238,6 +240,15 @@ def test_check_is_offline_and_fast_on_an_empty_fmu_directory(
     cases = load_scenario(ROOT / "scenarios" / f"{name}.toml", offline).case_names
     assert [line.split(":")[0] for line in out] == [f"{name}.{c}" for c in cases]
     assert all(": ok (2 FMUs, " in line for line in out)
+
+
+def test_check_offline_builds_no_compiled_loop_either(
+        offline: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    assert main(["check", "qube_pd_step", "--fmus", str(offline), "--engine", "compiled"]) == 0
+    assert capsys.readouterr().out.count(": ok (2 FMUs, 300 steps of 0.002 s") == 2
+    assert main(["check", "qube_pd_step", "--fmus", str(offline), "--set",
+                 "simulation.engine=compild"]) == 2
+    assert "simulation.engine = 'compild': must be one of" in capsys.readouterr().err
 
 
 def test_check_says_which_third_party_fmu_it_could_not_read_offline(

@@ -14,7 +14,8 @@ computed) is checked as a run checks it (:class:`~twodof.cosim.checks.CheckedLoo
 
 What needs the FMUs themselves is left to ``twodof check --resolve`` and to a run: the
 values a ``design`` computes (the explicit parameters are checked), the binaries for this
-platform, and building or fetching them at all.
+platform, whether the compiled tick loop builds (``engine = "compiled"``), and building or
+fetching them at all.
 """
 
 from __future__ import annotations

@@ -140,7 +140,8 @@ class CheckedLoop:
         For a check without the FMUs (``twodof check`` offline): the descriptions of the
         components whose FMU is still a :class:`~twodof.cosim.loop.FMUReference`, by
         component name; designs not yet applied are let through (their values are not
-        checked). Without it every component must be resolved, as a run needs.
+        checked), and ``engine = "compiled"`` is not built to see that it loads. Without
+        it every component must be resolved, as a run needs.
 
     Attributes
     ----------
@@ -238,7 +239,7 @@ class CheckedLoop:
             raise ConfigError(f"unknown engine (allowed: {', '.join(ENGINES)})"
                               f"{did_you_mean(str(engine), ENGINES)}",
                               key=f"{self.loop.key_prefix}engine", value=engine)
-        if engine == "compiled":
+        if engine == "compiled" and self._described is None:  # offline: compile nothing
             try:
                 load_kernel()
             except KernelUnavailableError as exc:
