@@ -116,7 +116,7 @@ def test_a_loaded_component_carries_its_reference_design_and_explicit_parameters
     ('fmu = "QubeServo2"', 'fmu = "thirdparty:Mass_Dampr"', "fmus.plant.fmu = "
      "'thirdparty:Mass_Dampr': no pinned third-party FMU 'Mass_Dampr' (pinned: Mass_Damper"),
     ('fmu = "PDController"', 'fmu = "PDController"\ndesign = "pd_modl"',
-     "fmus.controller.design = 'pd_modl': unknown design (designs: qube_cnf, "),
+     "fmus.controller.design = 'pd_modl': unknown design (designs: cnf_model, pd_model, "),
 ])
 def test_what_needs_no_fmu_is_still_checked_at_load(old: str, new: str, message: str,
                                                     offline: Path, tmp_path: Path) -> None:
