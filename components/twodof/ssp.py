@@ -70,7 +70,7 @@ import zipfile
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 from xml.etree import ElementTree as ET
 
 from twodof import __version__
@@ -79,6 +79,9 @@ from twodof.errors import ConfigError
 from twodof.safe_files import make_directory
 from twodof.ssp_annotation import CASE_ANNOTATION, NAMESPACE, PREFIX, write_annotation
 from twodof.ssp_xml import real_text
+
+if TYPE_CHECKING:
+    from twodof.cosim.fmu import FMUDescription
 
 __all__ = ["NAMESPACES", "SOURCE_FMU", "SSD_NAME", "SspExport", "build_ssd", "export_ssp",
            "source_parameters", "source_spec"]
@@ -342,9 +345,61 @@ def _source_units(master: Master, links: Sequence[tuple[str, str, str, str, floa
     return units
 
 
+#: One connection of the SSD: source component and connector, target component and
+#: connector, and the linear transformation's factor and offset.
+_Link = tuple[str, str, str, str, float, float]
+
+
+@dataclass
+class _Wiring:
+    """What connects the components of an SSD, the SignalSource components included.
+
+    Attributes
+    ----------
+    ports : dict of str to mapping of str to str
+        Each FMU component's ports: scenario name → the FMU's own variable name.
+    sources : dict of str to dict
+        SignalSource component → its parameter values (:func:`source_parameters`).
+    links : list of _Link
+        Every ``ssd:Connection``, in the master's connection order, then the held inputs.
+    stated : set of int
+        Indices in ``links`` of connections between units of different dimensions.
+    converted : set of int
+        Indices in ``links`` of connections between different units of one dimension.
+    held : list of str
+        The SignalSource components that hold an input nothing drives.
+    held_inputs : dict of str to float
+        That input (``component.variable``) → its value.
+    """
+
+    ports: dict[str, Mapping[str, str]]
+    sources: dict[str, dict[str, Any]] = field(default_factory=dict)
+    links: list[_Link] = field(default_factory=list)
+    stated: set[int] = field(default_factory=set)
+    converted: set[int] = field(default_factory=set)
+    held: list[str] = field(default_factory=list)
+    held_inputs: dict[str, float] = field(default_factory=dict)
+
+
+@dataclass(frozen=True)
+class _Element:
+    """One ``ssd:Component`` to write: an FMU instance of the loop or a SignalSource."""
+
+    name: str
+    fmu: Path
+    description: FMUDescription
+    parameters: Mapping[str, Any]
+    stride: int  # period in base steps
+
+
 def build_ssd(scenario: Any, case_name: str | None = None
               ) -> tuple[bytes, dict[str, Path], SspExport]:
     """Build ``SystemStructure.ssd`` for one case of a scenario.
+
+    The case's loop is checked as a run checks it, its connections and sources wired
+    (:func:`_wiring`), and the document written: the components with their connectors,
+    parameter sets and step-size hints, the connections, the system's OMSimulator
+    annotation, the units, the default experiment and twodof's own annotation.
 
     Parameters
     ----------
@@ -370,66 +425,141 @@ def build_ssd(scenario: Any, case_name: str | None = None
     """
     case = _pick_case(scenario, case_name)
     loop = case.loop
-    shown = str(scenario.path)
     where = "" if case is scenario.base else f"(case {case.name}) "  # as load_scenario says
-    try:
-        master = Master(loop)  # every check of a run, without instantiating anything
-    except ConfigError as exc:
-        raise exc.in_file(shown, where) from None
+    master = _checked_master(loop, str(scenario.path), where)
     h, t0 = master.step, float(loop.start_time)
     t1 = t0 + master.n_ticks * h
-
-    # every source becomes a SignalSource component of the same name, stepped at the base
-    # step: in the tools' parallel (Jacobi) exchange its output at t_k is r(t_k), what the
-    # master's source gives there
-    real_name: dict[str, Mapping[str, str]] = {c.name: _ports(c) for c in loop.components}
+    wiring = _wiring(master, loop, str(scenario.path), where)
     summary = SspExport(Path(), case.name, [c.name for c in loop.components],
-                        step=h, start_time=t0, stop_time=t1, order=loop.order)
-    sources: dict[str, dict[str, Any]] = {}
-    fmu_links = []
-    stated: set[int] = set()  # links between units of different dimensions
-    converted: set[int] = set()  # links between different units of one dimension
+                        connections=len(wiring.links), sources=sorted(wiring.sources),
+                        held_inputs=wiring.held_inputs, step=h, start_time=t0,
+                        stop_time=t1, order=loop.order,
+                        multirate=any(master.strides[c.name] != 1 for c in loop.components))
+    source_fmu = _source_fmu(scenario) if wiring.sources else None
+    source_units = _source_units(master, wiring.links, wiring.sources)
+
+    root, system = _ssd_root(scenario, case)
+    elements = _elements(master, loop, wiring, source_fmu)
+    members, resources = _archive_members(elements)
+    units: dict[str, Any] = {}
+    box = _sub(system, "ssd", "Elements")
+    for element, member in zip(elements, members, strict=True):
+        _write_component(box, element, member, wiring.ports.get(element.name, {}),
+                         source_units.get(element.name, (None, None)), case.name, h, units)
+    _write_connections(system, wiring)
+    _write_oms_annotation(system, h)
+    _write_units(root, units)
+    _write_default_experiment(root, t0, t1, h)
+    # what SSP 1.0 has no place for: twodof's own annotation, where SSP puts a tool's data
+    note = _sub(_sub(root, "ssd", "Annotations"), "ssc", "Annotation", type=CASE_ANNOTATION)
+    write_annotation(note, scenario, case, wiring.held)
+    return _document(root), resources, summary
+
+
+def _checked_master(loop: Any, shown: str, where: str) -> Master:
+    """Return the loop's master, after every check of a run, without instantiating anything.
+
+    Raises
+    ------
+    ConfigError
+        The loop's error, naming the scenario file ``shown`` and the case prefix ``where``.
+    """
+    try:
+        return Master(loop)
+    except ConfigError as exc:
+        raise exc.in_file(shown, where) from None
+
+
+def _wiring(master: Master, loop: Any, shown: str, where: str) -> _Wiring:
+    """Wire the case's loop as the SSD connects it.
+
+    Every source becomes a SignalSource component of the same name, stepped at the base
+    step: in the tools' parallel (Jacobi) exchange its output at t_k is r(t_k), what the
+    master's source gives there. A source that drives nothing is kept too (a metric's
+    reference: the arm's unshifted r), and an input nothing drives gets a constant source
+    of the value it runs with, so that every input of the SSP is connected (fmpy's
+    ``simulate_ssp`` needs it).
+
+    Parameters
+    ----------
+    master : Master
+        The checked master of ``loop`` (its connections carry the unit conversions).
+    loop : twodof.cosim.master.Loop
+        The case's loop.
+    shown, where : str
+        The scenario file and case prefix, for messages.
+
+    Raises
+    ------
+    ConfigError
+        A source with more sines or breakpoints than the SignalSource FMU holds.
+    """
+    wiring = _Wiring({c.name: _ports(c) for c in loop.components})
+    driven = _link_connections(master, loop, wiring, shown, where)
+    for name, source in loop.sources.items():
+        if name not in wiring.sources:
+            wiring.sources[name] = source_parameters(name, source, shown, where)
+    _hold_undriven_inputs(master, loop, wiring, driven)
+    return wiring
+
+
+def _link_connections(master: Master, loop: Any, wiring: _Wiring, shown: str, where: str
+                      ) -> set[tuple[str, str]]:
+    """Add a link per connection of the master (unit conversions applied) to ``wiring``.
+
+    Returns
+    -------
+    set of (str, str)
+        The inputs the connections drive: (component, the FMU's variable name).
+    """
     driven: set[tuple[str, str]] = set()
-    for conn in master.connections:  # unit conversions applied, written as transformations
+    for conn in master.connections:
         comp, port = _split(conn.target)
-        var = real_name[comp].get(port, port)
+        var = wiring.ports[comp].get(port, port)
         driven.add((comp, var))
         factor, offset = _transform(conn)
         if conn.source in loop.sources:
-            if conn.source not in sources:
-                sources[conn.source] = source_parameters(
+            if conn.source not in wiring.sources:
+                wiring.sources[conn.source] = source_parameters(
                     conn.source, loop.sources[conn.source], shown, where)
-            fmu_links.append((conn.source, "y", comp, var, factor, offset))
+            wiring.links.append((conn.source, "y", comp, var, factor, offset))
         else:
             src_comp, src_port = _split(conn.source)
-            src_var = real_name[src_comp].get(src_port, src_port)
+            src_var = wiring.ports[src_comp].get(src_port, src_port)
             differ = _units_differ(master, src_comp, src_var, comp, var)
             if differ is not None:
-                (stated if differ == "dimension" else converted).add(len(fmu_links))
-            fmu_links.append((src_comp, src_var, comp, var, factor, offset))
-    for name, source in loop.sources.items():  # a source that drives nothing is kept too
-        if name not in sources:  # (a metric's reference: the arm's unshifted r)
-            sources[name] = source_parameters(name, source, shown, where)
-    # an input nothing drives gets a constant source of the value it runs with, so that
-    # every input of the SSP is connected (fmpy's simulate_ssp needs it)
-    held: list[str] = []
+                (wiring.stated if differ == "dimension" else wiring.converted).add(
+                    len(wiring.links))
+            wiring.links.append((src_comp, src_var, comp, var, factor, offset))
+    return driven
+
+
+def _hold_undriven_inputs(master: Master, loop: Any, wiring: _Wiring,
+                          driven: set[tuple[str, str]]) -> None:
+    """Give each Real input nothing drives a constant SignalSource of the value it runs with.
+
+    The source is named ``<component>_<input>`` (numbered if that name is taken).
+    """
     for comp in loop.components:
         runs_with = master.parameter_values(comp.name)
         for info in master.descriptions[comp.name].variables.values():
             if info.causality != "input" or info.type != "Real" or \
                     (comp.name, info.name) in driven:
                 continue
-            name = _free_name(f"{comp.name}_{info.name}", {*sources, *real_name})
+            name = _free_name(f"{comp.name}_{info.name}", {*wiring.sources, *wiring.ports})
             value = float(runs_with.get(info.name, info.start or 0.0))
-            sources[name] = {"kind": 5, "value": value}
-            fmu_links.append((name, "y", comp.name, info.name, 1.0, 0.0))
-            summary.held_inputs[f"{comp.name}.{info.name}"] = value
-            held.append(name)
-    summary.sources = sorted(sources)
-    summary.connections = len(fmu_links)
-    source_fmu = _source_fmu(scenario) if sources else None
-    source_units = _source_units(master, fmu_links, sources)
+            wiring.sources[name] = {"kind": 5, "value": value}
+            wiring.links.append((name, "y", comp.name, info.name, 1.0, 0.0))
+            wiring.held_inputs[f"{comp.name}.{info.name}"] = value
+            wiring.held.append(name)
 
+
+def _ssd_root(scenario: Any, case: Any) -> tuple[ET.Element, ET.Element]:
+    """Start the document: the ``ssd:SystemStructureDescription`` and its ``ssd:System``.
+
+    The system is named after the case and described by the case's description, else
+    the scenario's title (whitespace collapsed to single spaces).
+    """
     for prefix, uri in NAMESPACES.items():
         ET.register_namespace(prefix, uri)
     root = ET.Element(_q("ssd", "SystemStructureDescription"), {
@@ -439,111 +569,186 @@ def build_ssd(scenario: Any, case_name: str | None = None
     system = _sub(root, "ssd", "System", name=case.name)
     if title:
         system.set("description", " ".join(title.split()))
-    elements = _sub(system, "ssd", "Elements")
+    return root, system
 
-    resources: dict[str, Path] = {}
-    members: dict[Path, str] = {}
-    units: dict[str, Any] = {}
+
+def _elements(master: Master, loop: Any, wiring: _Wiring, source_fmu: Path | None
+              ) -> list[_Element]:
+    """Return the components to write: the loop's FMU instances, then the SignalSources."""
     from twodof.cosim.fmu import FMUDescription
 
-    elements_of: list[tuple[str, Path, FMUDescription, Mapping[str, Any], int]] = [
-        (c.name, Path(c.fmu), master.descriptions[c.name], c.parameters,
-         master.strides[c.name]) for c in loop.components]
+    elements = [_Element(c.name, Path(c.fmu), master.descriptions[c.name], c.parameters,
+                         master.strides[c.name]) for c in loop.components]
     if source_fmu is not None:
         source_desc = FMUDescription(source_fmu)
-        elements_of += [(name, source_fmu, source_desc, values, 1)
-                        for name, values in sources.items()]
-    for comp_name, fmu_path, desc, parameters, stride in elements_of:
-        fmu = Path(fmu_path).resolve()
+        elements += [_Element(name, source_fmu, source_desc, values, 1)
+                     for name, values in wiring.sources.items()]
+    return elements
+
+
+def _archive_members(elements: Sequence[_Element]) -> tuple[list[str], dict[str, Path]]:
+    """Name each component's FMU in the archive: ``resources/<FMU file name>``.
+
+    An FMU file used by several components is stored once; another FMU file of the same
+    name is stored as ``resources/<stem>_<component>.fmu``.
+
+    Returns
+    -------
+    members : list of str
+        The archive member of each element's FMU, in the order of ``elements``.
+    resources : dict of str to Path
+        Archive member → the FMU file stored there.
+    """
+    members: dict[Path, str] = {}
+    resources: dict[str, Path] = {}
+    for element in elements:
+        fmu = element.fmu.resolve()
         if fmu not in members:
             member = f"resources/{fmu.name}"
-            if member in resources:  # another FMU file of the same name
-                member = f"resources/{fmu.stem}_{comp_name}.fmu"
+            if member in resources:
+                member = f"resources/{fmu.stem}_{element.name}.fmu"
             members[fmu] = member
             resources[member] = fmu
-        element = _sub(elements, "ssd", "Component", name=comp_name, source=members[fmu],
-                       type="application/x-fmu-sharedlibrary", implementation="CoSimulation")
-        md_units = {u.name: u for u in desc.model_description.unitDefinitions}
-        connectors = [v for v in desc.variables.values()
-                      if v.causality in ("input", "output") and v.type in _CONNECTOR_TYPES]
-        if connectors:
-            box = _sub(element, "ssd", "Connectors")
-            for info in connectors:
-                connector = _sub(box, "ssd", "Connector", name=info.name, kind=info.causality)
-                typed = _sub(connector, "ssc", info.type)
-                # SSP states a connector's unit where the FMU declares none: a source's
-                # output is in the unit of what it drives (rad for the reference r)
-                declared, definition = (info.unit, md_units.get(info.unit or "")) \
-                    if info.unit else source_units.get(comp_name, (None, None))
-                if info.type == "Real" and declared:
-                    typed.set("unit", declared)
-                    if definition is not None:
-                        units.setdefault(declared, definition)
-        ports = real_name.get(comp_name, {})
-        values = {ports.get(name, name): value for name, value in parameters.items()}
-        if values:
-            binding = _sub(_sub(element, "ssd", "ParameterBindings"), "ssd",
-                           "ParameterBinding")
-            pset = _sub(_sub(binding, "ssd", "ParameterValues"), "ssv", "ParameterSet",
-                        version="1.0", name=case.name)
-            listed = _sub(pset, "ssv", "Parameters")
-            for name, value in values.items():
-                _value_element(_sub(listed, "ssv", "Parameter", name=name),
-                               desc.variables[name].type, value)
-        if stride != 1:
-            summary.multirate = True
-            note = _sub(_sub(element, "ssd", "Annotations"), "ssc", "Annotation",
-                        type=_OSP_ANNOTATION)
-            _sub(note, "osp", "StepSizeHint", value=real_text(stride * h))
+    return [members[element.fmu.resolve()] for element in elements], resources
 
-    if fmu_links:
-        box = _sub(system, "ssd", "Connections")
-        for i, (src_comp, src_var, dst_comp, dst_var, factor, offset) in enumerate(fmu_links):
-            link = _sub(box, "ssd", "Connection", startElement=src_comp,
-                        startConnector=src_var, endElement=dst_comp, endConnector=dst_var)
-            # a conversion between different dimensions (V -> N) is stated even as factor 1:
-            # without it the two units do not connect. Between units of one dimension
-            # (deg -> rad) the transformation is the master's whole conversion, so the
-            # tool's own is suppressed: right for the tools that convert units and for
-            # those that do not (libcosim, ecos)
-            if i in converted:
-                link.set("suppressUnitConversion", "true")
-            if factor != 1.0 or offset != 0.0 or i in stated or i in converted:
-                _sub(link, "ssc", "LinearTransformation", factor=real_text(factor),
-                     offset=real_text(offset))
 
-    # OMSimulator imports a system as a fixed-step co-simulation system only with its own
-    # annotation (else: "[NewSystem] internal error"); it steps in parallel, like libcosim
+def _write_component(elements: ET.Element, element: _Element, member: str,
+                     ports: Mapping[str, str], source_unit: tuple[str | None, Any],
+                     case_name: str, h: float, units: dict[str, Any]) -> None:
+    """Write one ``ssd:Component``: its connectors, parameter set and step-size hint.
+
+    Parameters
+    ----------
+    elements : Element
+        The system's ``ssd:Elements``.
+    element : _Element
+        The component.
+    member : str
+        The archive member of its FMU.
+    ports : mapping of str to str
+        Its ports: scenario name → the FMU's variable name.
+    source_unit : (str or None, unit definition or None)
+        The unit of a SignalSource's output (:func:`_source_units`), else ``(None, None)``.
+    case_name : str
+        The name of its parameter set.
+    h : float
+        [s] The base step.
+    units : dict of str to unit definition
+        The units the connectors use, completed here for ``ssd:Units``.
+    """
+    component = _sub(elements, "ssd", "Component", name=element.name, source=member,
+                     type="application/x-fmu-sharedlibrary", implementation="CoSimulation")
+    _write_connectors(component, element.description, source_unit, units)
+    values = {ports.get(name, name): value for name, value in element.parameters.items()}
+    if values:
+        _write_parameter_set(component, element.description, values, case_name)
+    if element.stride != 1:
+        note = _sub(_sub(component, "ssd", "Annotations"), "ssc", "Annotation",
+                    type=_OSP_ANNOTATION)
+        _sub(note, "osp", "StepSizeHint", value=real_text(element.stride * h))
+
+
+def _write_connectors(component: ET.Element, desc: FMUDescription,
+                      source_unit: tuple[str | None, Any], units: dict[str, Any]) -> None:
+    """Write a component's ``ssd:Connectors``: its inputs and outputs, with their units.
+
+    SSP states a connector's unit where the FMU declares none: a source's output is in the
+    unit of what it drives (``source_unit``; rad for the reference r). Each unit used is
+    added to ``units`` with the FMU's definition of it.
+    """
+    md_units = {u.name: u for u in desc.model_description.unitDefinitions}
+    connectors = [v for v in desc.variables.values()
+                  if v.causality in ("input", "output") and v.type in _CONNECTOR_TYPES]
+    if not connectors:
+        return
+    box = _sub(component, "ssd", "Connectors")
+    for info in connectors:
+        connector = _sub(box, "ssd", "Connector", name=info.name, kind=info.causality)
+        typed = _sub(connector, "ssc", info.type)
+        declared, definition = (info.unit, md_units.get(info.unit or "")) \
+            if info.unit else source_unit
+        if info.type == "Real" and declared:
+            typed.set("unit", declared)
+            if definition is not None:
+                units.setdefault(declared, definition)
+
+
+def _write_parameter_set(component: ET.Element, desc: FMUDescription,
+                         values: Mapping[str, Any], case_name: str) -> None:
+    """Write a component's parameter values as an inline SSV set named after the case."""
+    binding = _sub(_sub(component, "ssd", "ParameterBindings"), "ssd", "ParameterBinding")
+    pset = _sub(_sub(binding, "ssd", "ParameterValues"), "ssv", "ParameterSet",
+                version="1.0", name=case_name)
+    listed = _sub(pset, "ssv", "Parameters")
+    for name, value in values.items():
+        _value_element(_sub(listed, "ssv", "Parameter", name=name),
+                       desc.variables[name].type, value)
+
+
+def _write_connections(system: ET.Element, wiring: _Wiring) -> None:
+    """Write ``ssd:Connections``, each with its ``ssc:LinearTransformation`` if it has one.
+
+    A conversion between different dimensions (V -> N) is stated even as factor 1: without
+    it the two units do not connect. Between units of one dimension (deg -> rad) the
+    transformation is the master's whole conversion, so the tool's own is suppressed:
+    right for the tools that convert units and for those that do not (libcosim, ecos).
+    """
+    if not wiring.links:
+        return
+    box = _sub(system, "ssd", "Connections")
+    for i, (src_comp, src_var, dst_comp, dst_var, factor, offset) in enumerate(wiring.links):
+        link = _sub(box, "ssd", "Connection", startElement=src_comp,
+                    startConnector=src_var, endElement=dst_comp, endConnector=dst_var)
+        if i in wiring.converted:
+            link.set("suppressUnitConversion", "true")
+        if factor != 1.0 or offset != 0.0 or i in wiring.stated or i in wiring.converted:
+            _sub(link, "ssc", "LinearTransformation", factor=real_text(factor),
+                 offset=real_text(offset))
+
+
+def _write_oms_annotation(system: ET.Element, h: float) -> None:
+    """Write the system's ``oms:FixedStepMaster`` annotation with the base step ``h`` [s].
+
+    OMSimulator imports a system as a fixed-step co-simulation system only with its own
+    annotation (else: "[NewSystem] internal error"); it steps in parallel, like libcosim.
+    """
     note = _sub(_sub(system, "ssd", "Annotations"), "ssc", "Annotation", type=_OMS_ANNOTATION)
     _sub(_sub(_sub(note, "oms", "Annotations"), "oms", "SimulationInformation"), "oms",
          "FixedStepMaster", description="oms-ma", stepSize=real_text(h))
 
-    if units:
-        box = _sub(root, "ssd", "Units")
-        for name in sorted(units):
-            base = units[name].baseUnit
-            unit = _sub(box, "ssc", "Unit", name=name)
-            attrib = {k: str(int(getattr(base, k))) for k in _BASE_UNITS if getattr(base, k)}
-            if base.factor != 1.0:
-                attrib["factor"] = real_text(base.factor)
-            if base.offset != 0.0:
-                attrib["offset"] = real_text(base.offset)
-            _sub(unit, "ssc", "BaseUnit", **attrib)
 
+def _write_units(root: ET.Element, units: Mapping[str, Any]) -> None:
+    """Write ``ssd:Units``: each unit by name, with its SI base-unit exponents, factor, offset."""
+    if not units:
+        return
+    box = _sub(root, "ssd", "Units")
+    for name in sorted(units):
+        base = units[name].baseUnit
+        unit = _sub(box, "ssc", "Unit", name=name)
+        attrib = {k: str(int(getattr(base, k))) for k in _BASE_UNITS if getattr(base, k)}
+        if base.factor != 1.0:
+            attrib["factor"] = real_text(base.factor)
+        if base.offset != 0.0:
+            attrib["offset"] = real_text(base.offset)
+        _sub(unit, "ssc", "BaseUnit", **attrib)
+
+
+def _write_default_experiment(root: ET.Element, t0: float, t1: float, h: float) -> None:
+    """Write ``ssd:DefaultExperiment``: ``t0`` to ``t1`` [s], OSP's base step ``h`` [s]."""
     experiment = _sub(root, "ssd", "DefaultExperiment", startTime=real_text(t0),
                       stopTime=real_text(t1))
     note = _sub(_sub(experiment, "ssd", "Annotations"), "ssc", "Annotation",
                 type=_OSP_ANNOTATION)
     _sub(_sub(note, "osp", "Algorithm"), "osp", "FixedStepAlgorithm",
          baseStepSize=real_text(h))
-    # what SSP 1.0 has no place for: twodof's own annotation, where SSP puts a tool's data
-    note = _sub(_sub(root, "ssd", "Annotations"), "ssc", "Annotation", type=CASE_ANNOTATION)
-    write_annotation(note, scenario, case, held)
 
+
+def _document(root: ET.Element) -> bytes:
+    """Return the document as indented UTF-8 XML with its declaration and a final newline."""
     ET.indent(root)
     buffer = io.BytesIO()
     ET.ElementTree(root).write(buffer, encoding="UTF-8", xml_declaration=True)
-    return buffer.getvalue() + b"\n", resources, summary
+    return buffer.getvalue() + b"\n"
 
 
 def export_ssp(scenario: Any, case_name: str | None, path: Path | str) -> SspExport:
