@@ -12,6 +12,7 @@ from __future__ import annotations
 import math
 import textwrap
 from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
@@ -92,6 +93,46 @@ class _Panel:
             self.ax.plot([t], [shown], "x", color=color, ms=8, mew=2, clip_on=False)
 
 
+@dataclass(frozen=True)
+class _Signals:
+    """What a time-response figure draws, in which panels and in which units.
+
+    Attributes
+    ----------
+    output, reference : str
+        Column names of the controlled output and its reference (drawn in ``y_unit``).
+    effort : str or None
+        Column name of the control effort (drawn in ``u_unit``), None for no effort panel.
+    error : bool
+        Whether a panel shows the tracking error (in ``y_unit``).
+    y_unit, u_unit : str or None
+        Units the output and the effort are drawn in.
+    y_factor, u_factor : float
+        Their conversion factors from the signals' own units (1 without a display unit).
+    parts : mapping of str to (str or None, float)
+        Each further signal some case recorded → the unit it is drawn in and its factor.
+    part_panels : mapping of str to list of str
+        Panel key (``parts0``, ``parts1``, ...) → its further signals: one panel per unit.
+    """
+
+    output: str
+    reference: str
+    effort: str | None
+    error: bool
+    y_unit: str | None
+    y_factor: float
+    u_unit: str | None
+    u_factor: float
+    parts: Mapping[str, tuple[str | None, float]]
+    part_panels: Mapping[str, list[str]]
+
+    @property
+    def panels(self) -> list[str]:
+        """The panels from top to bottom: ``y``, then ``e``, ``u`` and the parts if drawn."""
+        return ["y", *(["e"] if self.error else []), *(["u"] if self.effort else []),
+                *self.part_panels]
+
+
 def step_response_figure(
     frames: Mapping[str, pd.DataFrame],
     *,
@@ -156,120 +197,240 @@ def step_response_figure(
     matplotlib.figure.Figure
         The figure (write it with :func:`save_figure`).
     """
-    from twodof.plot_style import COINCIDE_FRACTION, LINE_STYLES, coinciding, convert, families
-
-    units = dict(display_units or {})
     diverged = dict(diverged or {})
+    signals = _signals(frames, output, reference, effort, components, error, quantities,
+                       dict(display_units or {}))
+    fig, axes, panel = _response_axes(signals.panels)
+    first = next(iter(frames.values()))
+    panel["y"].ax.plot(first["time"], signals.y_factor * first[reference], "k--", lw=1,
+                       label=f"reference {reference}")
+    colours, styles = _case_styles(list(frames))
+    times = {case: _draw_case(panel, signals, case, frame, colours[case], styles[case],
+                              diverged)
+             for case, frame in frames.items()}
+    if band is not None and band > 0:
+        _draw_settling_band(panel["y"].ax, _final(first, signals), band)
+    if error and error_band:
+        _draw_error_band(panel["e"].ax, _final(first, signals), error_band)
+    if settling and band is not None and band > 0:
+        _mark_settling(panel["y"].ax, first, reference, signals.y_factor, band,
+                       {c: (v, colours[c]) for c, v in settling.items() if c in colours})
+    _label_panels(panel, signals, quantities)
+    for a in axes[:, 0]:
+        a.grid(True, alpha=0.3)
+    _set_time_window(axes[:, 0], first, time_min, time_max)
+    for p in panel.values():
+        p.fit(bool(diverged))
+        p.mark_ends()
+    _caption_coinciding(fig, panel, signals, times, axes[-1, 0].get_xlim())
+    fig.suptitle(textwrap.fill(title, 110), fontsize=10)
+    return fig
+
+
+def _signals(frames: Mapping[str, pd.DataFrame], output: str, reference: str,
+             effort: str | None, components: Sequence[str], error: bool,
+             quantities: Mapping[str, Quantity] | None, units: Mapping[str, str]) -> _Signals:
+    """Choose the panels and the units to draw in (see :func:`step_response_figure`).
+
+    Only the further signals some case recorded are drawn, one panel per unit among them
+    (Fig. 13: u_ref, u_fb in A, y_ref in rad/s).
+    """
+    from twodof.plot_style import convert
+
     y_unit, y_factor = convert(_unit(quantities, output), units.get(output))
     u_unit, u_factor = (convert(_unit(quantities, effort), units.get(effort)) if effort
                         else (None, 1.0))
     shown = [c for c in components if any(c in f for f in frames.values())]
     parts = {c: convert(_unit(quantities, c), units.get(c)) for c in shown}
-    # one panel per unit among the extra signals (Fig. 13: u_ref, u_fb in A, y_ref in rad/s)
     groups: dict[str | None, list[str]] = {}
     for name in shown:
         groups.setdefault(parts[name][0], []).append(name)
-    part_panels = {f"parts{i}": names for i, names in enumerate(groups.values())}
-    panels = ["y", *(["e"] if error else []), *(["u"] if effort else []), *part_panels]
+    return _Signals(output, reference, effort, error, y_unit, y_factor, u_unit, u_factor,
+                    parts, {f"parts{i}": names for i, names in enumerate(groups.values())})
+
+
+def _response_axes(panels: Sequence[str]) -> tuple[Figure, np.ndarray, dict[str, _Panel]]:
+    """Create the figure's column of panels sharing the time axis, the first one taller.
+
+    Returns
+    -------
+    fig : Figure
+        The figure, 10 in wide and 3 + 1.6 in per panel high.
+    axes : ndarray of Axes, shape (n_panels, 1)
+        Its axes from top to bottom.
+    panel : dict of str to _Panel
+        Panel key (``y``, ``e``, ``u``, ``parts0`` ...) → its panel.
+    """
     ratios = [3] + [2] * (len(panels) - 1)
     fig, axes = new_figure(nrows=len(panels), ncols=1, sharex=True,
                            figsize=(10, 3 + 1.6 * len(panels)), layout="constrained",
                            gridspec_kw={"height_ratios": ratios}, squeeze=False)
-    panel = {name: _Panel(axes[i, 0]) for i, name in enumerate(panels)}
-    ax = {name: p.ax for name, p in panel.items()}
-    first = next(iter(frames.values()))
-    ax["y"].plot(first["time"], y_factor * first[reference], "k--", lw=1,
-                 label=f"reference {reference}")
-    kinds = families(list(frames))
+    return fig, axes, {name: _Panel(axes[i, 0]) for i, name in enumerate(panels)}
+
+
+def _case_styles(cases: Sequence[str]) -> tuple[dict[str, str], dict[str, str]]:
+    """Give each case its family's colour and its variant's line style.
+
+    Returns
+    -------
+    colours : dict of str to str
+        Case → colour (``C0`` ... ``C9``, one per family in order of appearance).
+    styles : dict of str to str
+        Case → line style: solid for a case without a variant, else one per variant.
+    """
+    from twodof.plot_style import LINE_STYLES, families
+
+    kinds = families(list(cases))
     palette: dict[str, str] = {}
     variants: list[str] = []
-    times: dict[str, np.ndarray] = {}
     for family, variant in kinds.values():
         palette.setdefault(family, f"C{len(palette) % 10}")
         if variant is not None and variant not in variants:
             variants.append(variant)
-    for case, frame in frames.items():
-        family, variant = kinds[case]
-        color = palette[family]
-        ls = LINE_STYLES[(variants.index(variant) + 1) % len(LINE_STYLES)] if variant else "-"
-        gone = case in diverged
-        label = f"{case} (diverged at {diverged[case]:.3g} s)" if gone else case
-        t = times[case] = frame["time"].to_numpy()
-        drawn = {"y": y_factor * frame[output].to_numpy()}
-        ax["y"].plot(t, drawn["y"], ls=ls, lw=1.4, color=color, label=label)
-        if error:
-            drawn["e"] = y_factor * (frame[reference] - frame[output]).to_numpy()
-            ax["e"].plot(t, drawn["e"], ls=ls, lw=1.0, color=color)
-        # a sampled signal recorded at t_k holds over [t_{k-1}, t_k): draw it as steps
-        if effort:
-            drawn["u"] = u_factor * frame[effort].to_numpy()
-            ax["u"].step(t, drawn["u"], where="pre", lw=1.0, color=color, ls=ls)
-        for key, names in part_panels.items():
-            for style, name in zip(LINE_STYLES, names, strict=False):
-                if name in frame and not gone:  # parts of a diverged run tell nothing more
-                    values = parts[name][1] * frame[name].to_numpy()
-                    ax[key].step(t, values, where="pre", ls=style, lw=1.0, color=color)
-                    panel[key].kept.append(values)
-        for name, values in drawn.items():
-            panel[name].curves[case] = values
-            if gone:
-                panel[name].ends.append((float(t[-1]), float(values[-1]), color))
-            else:
-                panel[name].kept.append(values)
-    if band is not None and band > 0:
-        final = y_factor * float(first[reference].iloc[-1])
-        half = band * abs(final)
-        ax["y"].axhspan(final - half, final + half, color="0.85", zorder=0,
-                        label=f"±{100 * band:g} % settling band")
-    if error and error_band:
-        final = y_factor * float(first[reference].iloc[-1])
-        half = error_band * abs(final)
-        ax["e"].axhspan(-half, half, color="0.85", zorder=0)
-        ax["e"].plot([], [], lw=6, color="0.85",
-                     label=f"±{100 * error_band:g} % of the final reference (paper)")
-        ax["e"].legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=7,
-                       borderaxespad=0.0)
-    if settling and band is not None and band > 0:
-        _mark_settling(ax["y"], first, reference, y_factor, band,
-                       {c: (v, palette[kinds[c][0]]) for c, v in settling.items() if c in kinds})
-    ax["y"].set_ylabel(_label(quantities, output,
-                              y_unit if y_unit != _unit(quantities, output) else None))
-    if error:
-        ax["e"].set_ylabel(f"tracking error\n{reference} − {output.rpartition('.')[2]} "
-                           f"{_unit_text(y_unit)}".strip())
-    if effort:
-        ax["u"].set_ylabel(_label(quantities, effort,
-                                  u_unit if u_unit != _unit(quantities, effort) else None))
-    for key, names in part_panels.items():
-        if len(names) == 1:
-            only = names[0]
-            unit = parts[only][0]
-            ax[key].set_ylabel(_label(quantities, only,
-                                      unit if unit != _unit(quantities, only) else None))
-        else:
-            ax[key].set_ylabel(f"control parts\n{_unit_text(parts[names[0]][0])}".strip())
-        # line style names the part; the colour is the case's, as in the first panel
+    colours = {case: palette[family] for case, (family, _) in kinds.items()}
+    styles = {case: LINE_STYLES[(variants.index(variant) + 1) % len(LINE_STYLES)]
+              if variant else "-" for case, (_, variant) in kinds.items()}
+    return colours, styles
+
+
+def _draw_case(panel: Mapping[str, _Panel], signals: _Signals, case: str,
+               frame: pd.DataFrame, color: str, ls: str, diverged: Mapping[str, float]
+               ) -> np.ndarray:
+    """Draw one case in every panel and note its curves for the limits and the caption.
+
+    A sampled signal recorded at t_k holds over [t_{k-1}, t_k): the effort and the parts
+    are drawn as steps. The parts of a run in ``diverged`` (case → time [s] it stopped)
+    are not drawn: they tell nothing more.
+
+    Returns
+    -------
+    ndarray, shape (n,)
+        The case's times [s].
+    """
+    from twodof.plot_style import LINE_STYLES
+
+    gone = case in diverged
+    label = f"{case} (diverged at {diverged[case]:.3g} s)" if gone else case
+    t = frame["time"].to_numpy()
+    drawn = {"y": signals.y_factor * frame[signals.output].to_numpy()}
+    panel["y"].ax.plot(t, drawn["y"], ls=ls, lw=1.4, color=color, label=label)
+    if signals.error:
+        drawn["e"] = signals.y_factor * (frame[signals.reference]
+                                         - frame[signals.output]).to_numpy()
+        panel["e"].ax.plot(t, drawn["e"], ls=ls, lw=1.0, color=color)
+    if signals.effort:
+        drawn["u"] = signals.u_factor * frame[signals.effort].to_numpy()
+        panel["u"].ax.step(t, drawn["u"], where="pre", lw=1.0, color=color, ls=ls)
+    for key, names in signals.part_panels.items():
         for style, name in zip(LINE_STYLES, names, strict=False):
-            ax[key].plot([], [], ls=style, color="0.3", lw=1.0, label=name)
-        ax[key].legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=7,
-                       borderaxespad=0.0, title="colours: cases above", title_fontsize=7)
-    ax["y"].legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=7,
-                   borderaxespad=0.0)
-    for a in axes[:, 0]:
-        a.grid(True, alpha=0.3)
-    axes[-1, 0].set_xlabel("time [s]")
-    if time_max is not None or time_min is not None:
-        axes[-1, 0].set_xlim(first["time"].iloc[0] if time_min is None else time_min,
-                             first["time"].iloc[-1] if time_max is None else time_max)
-        if time_min is not None:  # rescale the y axes to the visible window
-            for a in axes[:, 0]:
-                _fit_y_to_window(a, *axes[-1, 0].get_xlim())
-    for p in panel.values():
-        p.fit(bool(diverged))
-        p.mark_ends()
+            if name in frame and not gone:
+                values = signals.parts[name][1] * frame[name].to_numpy()
+                panel[key].ax.step(t, values, where="pre", ls=style, lw=1.0, color=color)
+                panel[key].kept.append(values)
+    for name, values in drawn.items():
+        panel[name].curves[case] = values
+        if gone:
+            panel[name].ends.append((float(t[-1]), float(values[-1]), color))
+        else:
+            panel[name].kept.append(values)
+    return t
+
+
+def _final(frame: pd.DataFrame, signals: _Signals) -> float:
+    """Return the reference's last value in ``frame``, in the unit the output is drawn in."""
+    return signals.y_factor * float(frame[signals.reference].iloc[-1])
+
+
+def _draw_settling_band(ax: Axes, final: float, band: float) -> None:
+    """Shade ``final ± band·|final|`` (the drawn final reference, ``band`` relative)."""
+    half = band * abs(final)
+    ax.axhspan(final - half, final + half, color="0.85", zorder=0,
+               label=f"±{100 * band:g} % settling band")
+
+
+def _draw_error_band(ax: Axes, final: float, error_band: float) -> None:
+    """Shade the paper's error tolerance ``±error_band·|final|`` and give it a legend."""
+    half = error_band * abs(final)
+    ax.axhspan(-half, half, color="0.85", zorder=0)
+    ax.plot([], [], lw=6, color="0.85",
+            label=f"±{100 * error_band:g} % of the final reference (paper)")
+    ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=7, borderaxespad=0.0)
+
+
+def _label_panels(panel: Mapping[str, _Panel], signals: _Signals,
+                  quantities: Mapping[str, Quantity] | None) -> None:
+    """Name each panel's quantity and unit, and give the parts and the output legends.
+
+    A display unit is named where it differs from the signal's own; a parts panel of
+    several signals is labelled "control parts" and its legend tells them by line style.
+    """
+    output, effort = signals.output, signals.effort
+    panel["y"].ax.set_ylabel(_label(quantities, output, signals.y_unit
+                                    if signals.y_unit != _unit(quantities, output) else None))
+    if signals.error:
+        panel["e"].ax.set_ylabel(f"tracking error\n{signals.reference} − "
+                                 f"{output.rpartition('.')[2]} "
+                                 f"{_unit_text(signals.y_unit)}".strip())
+    if effort:
+        panel["u"].ax.set_ylabel(_label(quantities, effort, signals.u_unit
+                                        if signals.u_unit != _unit(quantities, effort)
+                                        else None))
+    for key, names in signals.part_panels.items():
+        _label_parts(panel[key].ax, names, signals.parts, quantities)
+    panel["y"].ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=7,
+                         borderaxespad=0.0)
+
+
+def _label_parts(ax: Axes, names: Sequence[str],
+                 parts: Mapping[str, tuple[str | None, float]],
+                 quantities: Mapping[str, Quantity] | None) -> None:
+    """Label a parts panel and give it a legend: line style names the part, colour the case."""
+    from twodof.plot_style import LINE_STYLES
+
+    if len(names) == 1:
+        only = names[0]
+        unit = parts[only][0]
+        ax.set_ylabel(_label(quantities, only, unit if unit != _unit(quantities, only)
+                             else None))
+    else:
+        ax.set_ylabel(f"control parts\n{_unit_text(parts[names[0]][0])}".strip())
+    for style, name in zip(LINE_STYLES, names, strict=False):
+        ax.plot([], [], ls=style, color="0.3", lw=1.0, label=name)
+    ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=7,
+              borderaxespad=0.0, title="colours: cases above", title_fontsize=7)
+
+
+def _set_time_window(axes: np.ndarray, frame: pd.DataFrame, time_min: float | None,
+                     time_max: float | None) -> None:
+    """Label the time axis and limit it to ``[time_min, time_max]`` [s] where given.
+
+    ``axes`` (shape (n_panels,)) share the time axis, labelled on the last one. The first
+    or last time of ``frame`` stands for an end not given; with a ``time_min`` the y axes
+    are rescaled to what the window shows.
+    """
+    bottom = axes[-1]
+    bottom.set_xlabel("time [s]")
+    if time_max is None and time_min is None:
+        return
+    bottom.set_xlim(frame["time"].iloc[0] if time_min is None else time_min,
+                    frame["time"].iloc[-1] if time_max is None else time_max)
+    if time_min is not None:
+        for a in axes:
+            _fit_y_to_window(a, *bottom.get_xlim())
+
+
+def _caption_coinciding(fig: Figure, panel: Mapping[str, _Panel], signals: _Signals,
+                        times: Mapping[str, np.ndarray], window: tuple[float, float]) -> None:
+    """Name the output and effort curves that coincide within the visible time ``window``.
+
+    Curves coincide or not where they are seen: each is compared between the window's
+    ends [s] only. No caption when none coincide.
+    """
+    from twodof.plot_style import COINCIDE_FRACTION, coinciding
+
+    lo, hi = window
     notes = []
-    lo, hi = axes[-1, 0].get_xlim()  # curves coincide or not where they are seen
-    for name, what in (("y", output), ("u", effort)):
+    for name, what in (("y", signals.output), ("u", signals.effort)):
         if name in panel:
             seen = {c: v[(times[c] >= lo) & (times[c] <= hi)]
                     for c, v in panel[name].curves.items()}
@@ -279,8 +440,6 @@ def step_response_figure(
         fig.supxlabel(f"curves that coincide (within {100 * COINCIDE_FRACTION:g} % of the "
                       "panel's range): "
                       + "; ".join(notes), fontsize=7, wrap=True)
-    fig.suptitle(textwrap.fill(title, 110), fontsize=10)
-    return fig
 
 
 def _mark_settling(ax: Axes, frame: pd.DataFrame, reference: str, factor: float, band: float,
