@@ -432,6 +432,10 @@ def run_sweep(scenario: Path | str, variations: Sequence[Variation], *,
               on_row: Callable[[dict[str, Any]], None] | None = None) -> SweepResult:
     """Run a sweep and write its table.
 
+    The base case and every planned run are checked first; then, holding ``out_dir``'s
+    lock, the runs not done yet are handed to the executor and each finished row is
+    logged (:class:`_Rows`); the table is written at the end, also after an interruption.
+
     Parameters
     ----------
     scenario : Path or str
@@ -483,85 +487,190 @@ def run_sweep(scenario: Path | str, variations: Sequence[Variation], *,
     fmu = str(Path(fmu_dir if fmu_dir is not None else default_fmu_dir()).resolve())
     base = load_case(scenario, case, {}, fmu, backend)  # the base case must be valid first
     if engine is not None:
-        from twodof.cosim.master import Master
-
-        Master(base.loop, engine=engine)  # checks only: a bad engine fails here, once
+        _check_engine(base, engine)
     planned = plan_runs(variations, samples, seed)
     _check_planned(planned, load_case(scenario, case, planned[0], fmu, backend))
     names = [v.name for v in variations]
-    out = Path(out_dir) if out_dir is not None else None
-    if resume and out is None:
-        raise ConfigError("--resume needs --out (the directory of the interrupted sweep)",
-                          key="--resume")
-    log: Path | None = None
-    done: dict[int, dict[str, Any]] = {}
-    if out is not None:
-        make_directory(out, "--out")
+    out = _out_directory(out_dir, resume)
     # one sweep at a time into one directory (the lock goes with the process)
     with DirectoryLock(out, "--out") if out is not None else contextlib.nullcontext():
-        if out is not None:
-            log = out / "runs.jsonl"
-            if resume:
-                done = _read_done(log)
-                for index, row in done.items():
-                    if index >= len(planned) or any(
-                            not _same(row.get(n), planned[index][n]) for n in names):
-                        raise ConfigError("the sweep in this directory was planned "
-                                          "differently (other --vary, --samples or --seed)",
-                                          key="--resume", value=str(out))
-            elif log.exists():
-                log.unlink()
+        done = _start_log(out, resume, planned, names)
         tasks = [{"run": i, "scenario": str(scenario), "case": case, "overrides": o,
                   "fmu_dir": fmu, "timeout": timeout, "backend": backend, "engine": engine,
                   "isolate": isolate}
                  for i, o in enumerate(planned)
                  if i not in done]
         workers = workers or os.cpu_count() or 1
-        kind = executor or ("dask" if scheduler else "single" if workers == 1
-                            else "processes")
-        if kind == "dask" and importlib.util.find_spec("distributed") is None:
-            raise ConfigError("needs dask.distributed: pip install 'twodof[cluster]'",
-                              key="--scheduler", value=scheduler)
+        kind = _executor_kind(executor, scheduler, workers)
         units = _column_units(base, names)
-        run = {"single": _single, "processes": _processes, "dask": _dask}[kind]
-        rows = dict(done)
-        failed = sum(r["status"] != "completed" for r in done.values())
-        files: list[Path] = []
-        bar = None
-        if progress:
-            from tqdm import tqdm
-
-            bar = tqdm(total=len(planned), initial=len(done), unit="run", desc=scenario.stem,
-                       dynamic_ncols=True)
-        last_write = time.monotonic()
+        run = _EXECUTORS[kind]
+        bar = _progress_bar(len(planned), len(done), scenario.stem) if progress else None
+        rows = _Rows(out, names, units, done)
         try:
             for row in run(tasks, workers, scheduler):
-                rows[row["run"]] = row
-                failed += row["status"] != "completed"
-                if log is not None and out is not None:
-                    append_block(log, json.dumps(row, default=_json_default) + "\n")
-                    if time.monotonic() - last_write > 1.0:
-                        _write_table(_table(rows.values(), names), out, units)
-                        last_write = time.monotonic()
+                rows.add(row)
                 if on_row is not None:
                     on_row(row)
                 if bar is not None:
                     bar.update(1)
-                    bar.set_postfix(failed=failed)
+                    bar.set_postfix(failed=rows.failed)
         finally:
             if bar is not None:
                 bar.close()
-            table = _table(rows.values(), names)
-            if out is not None and rows:
-                failing = sys.exc_info()[1]
-                try:
-                    files = _write_table(table, out, units)
-                except OSError as exc:  # a full or read-only disk; runs.jsonl has the rows
-                    if failing is None:
-                        raise (exc if isinstance(exc, ResultWriteError) else
-                               ResultWriteError(out, exc.strerror or str(exc))) from None
-        return SweepResult(table, files, len(done), failed,
+            table = rows.finish(failing=sys.exc_info()[1])
+        return SweepResult(table, rows.files, len(done), rows.failed,
                            {c: units(c) for c in table.columns})
+
+
+def _check_engine(base: Any, engine: str) -> None:
+    """Check the base case's loop with ``engine``: a bad engine fails here, once."""
+    from twodof.cosim.master import Master
+
+    Master(base.loop, engine=engine)  # checks only
+
+
+def _out_directory(out_dir: Path | str | None, resume: bool) -> Path | None:
+    """Return the sweep's output directory, made if missing (None: the sweep writes nothing).
+
+    Raises
+    ------
+    ConfigError
+        ``resume`` without a directory, or a directory that cannot be made.
+    """
+    out = Path(out_dir) if out_dir is not None else None
+    if resume and out is None:
+        raise ConfigError("--resume needs --out (the directory of the interrupted sweep)",
+                          key="--resume")
+    if out is not None:
+        make_directory(out, "--out")
+    return out
+
+
+def _start_log(out: Path | None, resume: bool, planned: Sequence[Mapping[str, Any]],
+               names: Sequence[str]) -> dict[int, dict[str, Any]]:
+    """Start the sweep's ``runs.jsonl`` in ``out``: resume it, or remove a previous sweep's.
+
+    Returns
+    -------
+    dict of int to dict
+        Run index → its row, for the runs a resumed sweep has done (else empty).
+
+    Raises
+    ------
+    ConfigError
+        A resumed log whose runs were planned otherwise (other ``--vary``, ``--samples`` or
+        ``--seed``: their overrides differ from ``planned``), or a log line without a run.
+    """
+    if out is None:
+        return {}
+    log = out / "runs.jsonl"
+    if not resume:
+        if log.exists():
+            log.unlink()
+        return {}
+    done = _read_done(log)
+    for index, row in done.items():
+        if index >= len(planned) or any(
+                not _same(row.get(n), planned[index][n]) for n in names):
+            raise ConfigError("the sweep in this directory was planned "
+                              "differently (other --vary, --samples or --seed)",
+                              key="--resume", value=str(out))
+    return done
+
+
+#: The executors by name: each runs tasks and yields their rows as they finish.
+_EXECUTORS: dict[str, Callable[[list[dict[str, Any]], int, str | None],
+                               Iterable[dict[str, Any]]]] = {
+    "single": _single, "processes": _processes, "dask": _dask}
+
+
+def _executor_kind(executor: str | None, scheduler: str | None, workers: int) -> str:
+    """Choose the executor: the one forced, else dask with a scheduler, single for 1 worker.
+
+    Raises
+    ------
+    ConfigError
+        Dask is chosen but ``dask.distributed`` is not installed.
+    """
+    kind = executor or ("dask" if scheduler else "single" if workers == 1 else "processes")
+    if kind == "dask" and importlib.util.find_spec("distributed") is None:
+        raise ConfigError("needs dask.distributed: pip install 'twodof[cluster]'",
+                          key="--scheduler", value=scheduler)
+    return kind
+
+
+def _progress_bar(total: int, initial: int, name: str) -> Any:
+    """Return a tqdm bar on stderr for ``total`` runs, ``initial`` of them done already."""
+    from tqdm import tqdm
+
+    return tqdm(total=total, initial=initial, unit="run", desc=name, dynamic_ncols=True)
+
+
+class _Rows:
+    """The rows of a sweep as its runs finish, logged and tabulated on the way.
+
+    With an output directory, each row is appended to ``runs.jsonl`` at once and the table
+    rewritten at most once a second, so an interrupted sweep keeps what it finished.
+
+    Parameters
+    ----------
+    out : Path or None
+        The output directory (None: rows are kept in memory only).
+    names : sequence of str
+        The varied names, the table's first columns after ``run``.
+    units : callable
+        Column → its unit (:func:`_column_units`).
+    done : mapping of int to dict
+        Rows of a resumed sweep's runs, by run index.
+    """
+
+    def __init__(self, out: Path | None, names: Sequence[str],
+                 units: Callable[[str], str | None],
+                 done: Mapping[int, dict[str, Any]]) -> None:
+        self.out = out
+        self.names = list(names)
+        self.units = units
+        self.rows = dict(done)
+        #: Runs that did not complete (failed, diverged or timed out), resumed ones included.
+        self.failed = sum(r["status"] != "completed" for r in done.values())
+        #: The table's files, once :meth:`finish` wrote them.
+        self.files: list[Path] = []
+        self._last_write = time.monotonic()
+
+    def add(self, row: dict[str, Any]) -> None:
+        """Keep a finished run's row: log it and rewrite the table if a second has passed."""
+        self.rows[row["run"]] = row
+        self.failed += row["status"] != "completed"
+        if self.out is not None:
+            append_block(self.out / "runs.jsonl",
+                         json.dumps(row, default=_json_default) + "\n")
+            if time.monotonic() - self._last_write > 1.0:
+                _write_table(_table(self.rows.values(), self.names), self.out, self.units)
+                self._last_write = time.monotonic()
+
+    def finish(self, failing: BaseException | None) -> pd.DataFrame:
+        """Return the table sorted by run, and write it where the rows are logged.
+
+        Parameters
+        ----------
+        failing : BaseException or None
+            What stops the sweep, if anything: then an unwritable table is left to
+            ``runs.jsonl`` (which has the rows) rather than raised over it.
+
+        Raises
+        ------
+        ResultWriteError
+            The table cannot be written (a full or read-only disk) and nothing else failed.
+        """
+        table = _table(self.rows.values(), self.names)
+        if self.out is not None and self.rows:
+            try:
+                self.files = _write_table(table, self.out, self.units)
+            except OSError as exc:
+                if failing is None:
+                    raise (exc if isinstance(exc, ResultWriteError) else
+                           ResultWriteError(self.out, exc.strerror or str(exc))) from None
+        return table
 
 
 def _check_planned(planned: Sequence[Mapping[str, Any]], first: Any) -> None:
