@@ -227,7 +227,7 @@ DESIGNS: dict[str, Callable[..., dict[str, float]]] = {"qube_cnf": qube_cnf,
 
 
 def design_names() -> tuple[str, ...]:
-    """The names a scenario's ``design = { name = ... }`` may give, in registration order."""
+    """Return the names a scenario's ``design = { name = ... }`` may give, in registration order."""
     return tuple(DESIGNS)
 
 
