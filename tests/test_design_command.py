@@ -159,6 +159,30 @@ def test_a_tuned_controller_fmu_is_the_same_in_both_backends(motor: Path, tmp_pa
     pd.testing.assert_frame_equal(runs["native"], runs["python"], check_exact=True)
 
 
+def test_the_api_sorts_its_keyword_arguments_into_the_groups_of_a_design() -> None:
+    from twodof.api import _design_arguments
+    from twodof.autodesign import DesignOutput, DesignSpec, IdentificationTest
+
+    spec, test, output, parameters = _design_arguments(
+        {"settling": 0.3, "overshoot": 2.0, "limit": 10.0, "reference": 30.0, "rate": 500.0,
+         "test": "chirp", "amplitude": 1.5, "duration": 2.0, "period": 1e-3,
+         "structures": ["integrator_lag"], "max_delay": 0.01, "min_fit": 90.0,
+         "name": "PD_x", "out": "tuned", "backend": "python", "targets": ["t"],
+         "fmu_dir": "fmus", "run": False, "parameters": {"J": 1.0}})
+    assert spec == DesignSpec(0.3, 2.0, 10.0, 30.0, 500.0)
+    assert test == IdentificationTest("chirp", 1.5, 2.0, 1e-3, ["integrator_lag"], 0.01, 90.0)
+    assert output == DesignOutput("PD_x", "tuned", "python", ["t"], "fmus", False)
+    assert parameters == {"J": 1.0}
+    # the defaults are the groups' own
+    assert _design_arguments({"settling": 1.0}) == (DesignSpec(1.0), IdentificationTest(),
+                                                    DesignOutput(), None)
+    with pytest.raises(TypeError, match="unexpected keyword argument 'settle'"):
+        _design_arguments({"settle": 1.0})
+    with pytest.raises(TypeError, match="missing 1 required keyword-only argument: "
+                                        "'settling'"):
+        _design_arguments({"overshoot": 1.0})
+
+
 def test_design_errors_are_one_line(motor: Path, tmp_path: Path, fmu_dir: Path) -> None:
     base = ["design", str(motor), "--input", "V", "--controller", "pd", "--settling", "0.3",
             "--limit", "10", "--reference", "30", "--out", str(tmp_path)]

@@ -15,13 +15,17 @@ Built-in FMUs are built on first use into the FMU directory (see
 
 from __future__ import annotations
 
+import dataclasses
 from collections.abc import Mapping, Sequence
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from twodof.locations import find_scenario
 from twodof.result import Result
 from twodof.scenario import Scenario, load_scenario
+
+if TYPE_CHECKING:
+    from twodof.autodesign import DesignOutput, DesignResult, DesignSpec, IdentificationTest
 
 __all__ = ["design_controller", "load", "run"]
 
@@ -116,7 +120,7 @@ def run(scenario: str | Path | Scenario, cases: Sequence[str] | None = None,
 
 
 def design_controller(plant: str | Path, input_name: str, output_name: str,
-                      controller: str = "pd", **options: Any) -> Any:
+                      controller: str = "pd", **options: Any) -> DesignResult:
     """Tune a controller FMU for a plant FMU: ``twodof design`` from Python.
 
     >>> result = twodof.design_controller("plant.fmu", "V", "angle", "cnf", settling=0.3,
@@ -124,12 +128,85 @@ def design_controller(plant: str | Path, input_name: str, output_name: str,
     ...                                   out="tuned")  # doctest: +SKIP
     >>> result.met, result.measured["settling_time"], result.controller_fmu  # doctest: +SKIP
 
-    See :func:`twodof.autodesign.design_controller` for the options (``settling``,
-    ``overshoot``, ``rate``, ``limit``, ``reference``, ``name``, ``out``, ``backend``, the
-    identification test) and :class:`twodof.autodesign.DesignResult` for the result: the
-    identified model in plant and SI units, the design, the written FMU and scenario, and
-    the figures requested and measured on the plant FMU.
+    Parameters
+    ----------
+    plant : str or Path
+        The plant FMU (any FMI 2.0 co-simulation FMU, ``thirdparty:NAME`` or a built-in
+        FMU's name).
+    input_name, output_name : str
+        The plant's actuating input and controlled output.
+    controller : {"pd", "linear", "cnf"}
+        The controller to tune (default pd).
+    **options
+        Keyword arguments, each a field of one of the groups that
+        :func:`twodof.autodesign.design_controller` takes:
+
+        * the specification (:class:`~twodof.autodesign.DesignSpec`): ``settling`` [s]
+          (required), ``overshoot`` [%], ``limit`` (plant input unit), ``reference``
+          (plant output unit), ``rate`` [Hz];
+        * the identification test (:class:`~twodof.autodesign.IdentificationTest`):
+          ``test``, ``amplitude``, ``duration`` [s], ``period`` [s], ``structures``,
+          ``max_delay`` [s], ``min_fit`` [%];
+        * the output (:class:`~twodof.autodesign.DesignOutput`): ``name``, ``out``,
+          ``backend``, ``targets``, ``fmu_dir``, ``run``;
+        * ``parameters``: parameters of the plant FMU.
+
+    Returns
+    -------
+    DesignResult
+        The identified model in plant and SI units, the design, the written FMU and
+        scenario, and the figures requested and measured on the plant FMU
+        (:class:`twodof.autodesign.DesignResult`).
+
+    Raises
+    ------
+    TypeError
+        An unknown keyword argument, or no ``settling``.
+    ConfigError, TwodofError
+        As :func:`twodof.autodesign.design_controller`.
     """
     from twodof.autodesign import design_controller as design
 
-    return design(plant, input_name, output_name, controller, **options)
+    spec, test, output, parameters = _design_arguments(options)
+    return design(plant, input_name, output_name, controller, spec, test=test,
+                  output=output, parameters=parameters)
+
+
+def _design_arguments(options: Mapping[str, Any]
+                      ) -> tuple[DesignSpec, IdentificationTest, DesignOutput,
+                                 Mapping[str, Any] | None]:
+    """Sort :func:`design_controller`'s keyword arguments into the groups of a design.
+
+    Returns
+    -------
+    spec : DesignSpec
+    test : IdentificationTest
+    output : DesignOutput
+    parameters : mapping or None
+        The plant FMU's parameters.
+
+    Raises
+    ------
+    TypeError
+        A keyword that no group has, or no ``settling`` (as Python says it for a function's
+        own arguments).
+    """
+    from twodof.autodesign import DesignOutput, DesignSpec, IdentificationTest
+
+    groups = (DesignSpec, IdentificationTest, DesignOutput)
+    names: dict[type, set[str]] = {g: {f.name for f in dataclasses.fields(g)} for g in groups}
+    known = set().union(*names.values(), {"parameters"})
+    unknown = [k for k in options if k not in known]
+    if unknown:
+        raise TypeError(f"design_controller() got an unexpected keyword argument "
+                        f"{unknown[0]!r}")
+    if "settling" not in options:
+        raise TypeError("design_controller() missing 1 required keyword-only argument: "
+                        "'settling'")
+
+    def fields_of(group: type) -> dict[str, Any]:
+        return {k: v for k, v in options.items() if k in names[group]}
+
+    return (DesignSpec(**fields_of(DesignSpec)),
+            IdentificationTest(**fields_of(IdentificationTest)),
+            DesignOutput(**fields_of(DesignOutput)), options.get("parameters"))

@@ -19,6 +19,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import logging
 import math
 import os
@@ -42,7 +43,8 @@ _log = logging.getLogger("twodof")
 #: The phases of a design, shown on a terminal (twodof.cli.PROGRESS_LOGGER).
 _progress = logging.getLogger("twodof.progress")
 
-__all__ = ["DesignResult", "design_controller"]
+__all__ = ["DesignOutput", "DesignResult", "DesignSpec", "IdentificationTest",
+           "design_controller"]
 
 
 @dataclass(frozen=True)
@@ -89,6 +91,101 @@ class DesignResult:
                 for k in ("settling_time", "overshoot", "peak_effort") if k in self.measured}
 
 
+@dataclass(frozen=True)
+class DesignSpec:
+    """What the closed loop must do, in the plant's own units.
+
+    Attributes
+    ----------
+    settling : float
+        [s] Requested 2 % settling time of the reference step.
+    overshoot : float
+        [%] Largest overshoot allowed (default 5).
+    limit : float, optional
+        ``|u| <= limit`` in the plant's input unit (default: the input's declared range,
+        else none).
+    reference : float, optional
+        Reference step from where the plant starts, in the plant's output unit (default:
+        half the output excursion of the identification test).
+    rate : float
+        [Hz] Controller sample rate (default 1000).
+    """
+
+    settling: float
+    overshoot: float = 5.0
+    limit: float | None = None
+    reference: float | None = None
+    rate: float = 1000.0
+
+
+@dataclass(frozen=True)
+class IdentificationTest:
+    """The test of the plant alone that identifies its model.
+
+    Its fields go to :func:`twodof.identify.identify_model`; a None is given the default
+    said here, chosen from the plant and the specification.
+
+    Attributes
+    ----------
+    test : {"step", "pulse", "chirp"}
+        The test signal (default step).
+    amplitude : float, optional
+        Height of the test signal in the plant's input unit (default 20 % of the limit,
+        or 1 without one).
+    duration : float, optional
+        [s] Length of the test (default twice the settling time, at least 500 steps).
+    period : float, optional
+        [s] Communication step of the test (default the plant's default step size, or the
+        controller period; shortened to divide the controller period).
+    structures : sequence of str
+        Model structures to consider (:data:`~twodof.choices.STRUCTURES`, default all):
+        the simplest that explains the response is chosen.
+    max_delay : float
+        [s] Largest input dead time searched (default 0: none).
+    min_fit : float
+        [%] Smallest acceptable fit (default 95): a poorer one is refused.
+    """
+
+    test: str = "step"
+    amplitude: float | None = None
+    duration: float | None = None
+    period: float | None = None
+    structures: Sequence[str] = STRUCTURES
+    max_delay: float = 0.0
+    min_fit: float = 95.0
+
+
+@dataclass(frozen=True)
+class DesignOutput:
+    """What a design writes, where, and whether it checks it on the plant FMU.
+
+    Attributes
+    ----------
+    name : str, optional
+        Model identifier of the controller FMU (default ``PD_for_<plant>``,
+        ``Linear_for_<plant>``, ``Cnf_for_<plant>``).
+    out : str or Path
+        Directory for ``<name>.fmu``, ``<name>.toml`` and the closed-loop run ``<name>/``
+        (default the current directory).
+    backend : {"native", "python"}, optional
+        The controller FMU's implementation (default native where ``twodof[build]``'s
+        compiler is installed, else python, said in a log line).
+    targets : sequence of str, optional
+        zig targets of a native FMU (default all: linux64, win64, darwin64).
+    fmu_dir : str or Path, optional
+        FMU directory (for ``thirdparty:`` and built-in plants).
+    run : bool
+        Run the scenario on the plant FMU and measure (default True).
+    """
+
+    name: str | None = None
+    out: str | Path = "."
+    backend: str | None = None
+    targets: Sequence[str] | None = None
+    fmu_dir: str | Path | None = None
+    run: bool = True
+
+
 def _positive(value: float | None, key: str, allow_zero: bool = False) -> float | None:
     if value is None:
         return None
@@ -114,59 +211,32 @@ def _plant_period(description: FMUDescription, period: float | None, T: float) -
     return T / math.ceil(T / period - 1e-9)
 
 
-def design_controller(plant: str | Path, input_name: str, output_name: str,
-                      controller: str = "pd", *, settling: float, overshoot: float = 5.0,
-                      rate: float = 1000.0, limit: float | None = None,
-                      reference: float | None = None, name: str | None = None,
-                      out: str | Path = ".", backend: str | None = None, test: str = "step",
-                      amplitude: float | None = None, duration: float | None = None,
-                      period: float | None = None, structures: Sequence[str] = STRUCTURES,
-                      max_delay: float = 0.0, min_fit: float = 95.0,
-                      parameters: Mapping[str, Any] | None = None,
-                      fmu_dir: str | Path | None = None, run: bool = True,
-                      targets: Sequence[str] | None = None) -> DesignResult:
+def design_controller(plant: str | Path, input_name: str, output_name: str, controller: str,
+                      spec: DesignSpec, *, test: IdentificationTest | None = None,
+                      output: DesignOutput | None = None,
+                      parameters: Mapping[str, Any] | None = None) -> DesignResult:
     """Identify ``plant``, tune a controller, write its FMU and a scenario, and check it.
 
     Parameters
     ----------
     plant : str or Path
-        The plant FMU (any FMI 2.0 co-simulation FMU, or ``thirdparty:NAME``).
+        The plant FMU (any FMI 2.0 co-simulation FMU, ``thirdparty:NAME`` or a built-in
+        FMU's name).
     input_name, output_name : str
         The plant's actuating input and controlled output.
     controller : {"pd", "linear", "cnf"}
         PD with set-point weight (``PDController``), linear 2DOF state feedback with
         observer (``CNFController`` with β = 0) or CNF (β, α chosen for this plant).
-    settling : float
-        [s] Requested 2 % settling time of the reference step.
-    overshoot : float
-        [%] Largest overshoot allowed.
-    rate : float
-        [Hz] Controller sample rate.
-    limit : float, optional
-        ``|u| <= limit`` in the plant's input unit (default: the input's declared range,
-        else none).
-    reference : float, optional
-        Reference step from where the plant starts, in the plant's output unit (default:
-        half the output excursion of the identification test).
-    name : str, optional
-        Model identifier of the controller FMU (default ``PD_for_<plant>`` etc.).
-    out : str or Path
-        Directory for ``<name>.fmu``, ``<name>.toml`` and the closed-loop run ``<name>/``.
-    backend : {"native", "python"}, optional
-        The controller FMU's implementation (default native where ``twodof[build]``'s
-        compiler is installed, else python, said in a log line).
-    test, amplitude, duration, period, structures, max_delay, min_fit
-        The identification (:func:`twodof.identify.identify_model`): default a step of
-        20 % of the limit (or 1) lasting twice the settling time (at least 500 steps), at
-        the plant's default step size (or the controller period).
+    spec : DesignSpec
+        Settling time [s], overshoot [%], input limit, reference step and sample rate [Hz].
+    test : IdentificationTest, optional
+        The identification test (default :class:`IdentificationTest`'s: a step of 20 % of
+        the limit lasting twice the settling time).
+    output : DesignOutput, optional
+        The controller FMU's name and implementation, where the files go, and whether the
+        loop is run on the plant FMU (default :class:`DesignOutput`'s).
     parameters : mapping, optional
         Parameters of the plant FMU (for the test and in the scenario).
-    fmu_dir : str or Path, optional
-        FMU directory (for ``thirdparty:`` plants).
-    run : bool
-        Run the scenario on the plant FMU and measure (default True).
-    targets : sequence of str, optional
-        zig targets of a native FMU (default all: linux64, win64, darwin64).
 
     Returns
     -------
@@ -180,6 +250,55 @@ def design_controller(plant: str | Path, input_name: str, output_name: str,
     TwodofError
         A poor fit, no design meeting the specs, or a build failure (one line).
     """
+    test = test if test is not None else IdentificationTest()
+    output = output if output is not None else DesignOutput()
+    backend = _checked_backend(controller, output.backend)
+    spec = _checked_spec(spec, test)
+    fmu_dir = Path(output.fmu_dir) if output.fmu_dir is not None else None
+    path = plant_fmu(str(plant), fmu_dir)
+    description = FMUDescription(path)
+    T = 1.0 / spec.rate
+    h = _plant_period(description, _positive(test.period, "--period"), T)
+    u_limit = spec.limit if spec.limit is not None else _declared_limit(description,
+                                                                         input_name)
+    identified = _identify(path, input_name, output_name, test, spec.settling, u_limit, h,
+                           parameters)
+    response = identified.response
+    y0 = float(response.y[0])
+    step = spec.reference if spec.reference is not None else 0.5 * float(response.y.max()
+                                                                         - response.y.min())
+    fy, oy, fu = _unit_factors(identified)
+    tuning = Spec(settling=spec.settling, overshoot=spec.overshoot, limit=fu * u_limit,
+                  step=fy * step, rate=spec.rate)
+    _progress.info("tuning a %s controller on the identified %s model (fit %.2f %%)",
+                   controller, identified.model.structure, identified.model.fit)
+    tuned = tune_controller(identified.si, controller, tuning, fy * y0 + oy)
+    fmu_name = output.name or _default_name(controller, description)
+    _progress.info("writing the %s controller FMU %s.fmu", backend, fmu_name)
+    out_dir = Path(output.out)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    controller_fmu = _bake(tuned, fmu_name, out_dir, backend, description, identified,
+                           output.targets)
+    scenario = _write_scenario(out_dir / f"{fmu_name}.toml", plant, path, input_name,
+                               output_name, controller_fmu, description, identified, tuned,
+                               tuning, y0 + step, h, T, parameters)
+    requested = {"settling_time": spec.settling, "overshoot": spec.overshoot,
+                 "peak_effort": u_limit, "reference": float(step)}
+    measured: dict[str, float] = {}
+    if output.run:
+        _progress.info("checking the closed loop on the plant FMU: %s", scenario.name)
+        measured = _measure(scenario, out_dir / fmu_name, fmu_dir, fu)
+    return DesignResult(identified, tuned, controller_fmu, scenario, requested, measured)
+
+
+def _checked_backend(controller: str, backend: str | None) -> str:
+    """Check the controller kind, and return the controller FMU's backend (chosen if None).
+
+    Raises
+    ------
+    ConfigError
+        An unknown controller or backend.
+    """
     if controller not in CONTROLLERS:
         raise ConfigError(f"unknown controller (known: {', '.join(CONTROLLERS)})",
                           key="--controller", value=controller)
@@ -188,62 +307,59 @@ def design_controller(plant: str | Path, input_name: str, output_name: str,
     if backend not in BACKENDS:
         raise ConfigError(f"unknown backend (known: {', '.join(BACKENDS)})",
                           key="--backend", value=backend)
-    settling_s = _positive(settling, "--settling")
-    assert settling_s is not None
-    overshoot_pc = _positive(overshoot, "--overshoot", allow_zero=True)
-    rate_hz = _positive(rate, "--rate")
-    assert overshoot_pc is not None and rate_hz is not None
-    limit = _positive(limit, "--limit")
-    for key, value in (("--amplitude", amplitude), ("--reference", reference)):
+    return backend
+
+
+def _checked_spec(spec: DesignSpec, test: IdentificationTest) -> DesignSpec:
+    """Return ``spec`` with its figures as floats, after checking them and the test's amplitude.
+
+    Raises
+    ------
+    ConfigError
+        Settling time or rate not > 0, overshoot not >= 0, limit given but not > 0, or an
+        amplitude or reference that is given but zero or not finite (named as the options
+        of ``twodof design``).
+    """
+    settling = _positive(spec.settling, "--settling")
+    overshoot = _positive(spec.overshoot, "--overshoot", allow_zero=True)
+    rate = _positive(spec.rate, "--rate")
+    assert settling is not None and overshoot is not None and rate is not None
+    limit = _positive(spec.limit, "--limit")
+    for key, value in (("--amplitude", test.amplitude), ("--reference", spec.reference)):
         if value is not None and not (isinstance(value, int | float) and math.isfinite(value)
                                       and value != 0):
             raise ConfigError("must be a finite, non-zero number", key=key, value=value)
-    fmu_dir = Path(fmu_dir) if fmu_dir is not None else None
-    path = plant_fmu(str(plant), fmu_dir)
-    description = FMUDescription(path)
-    T = 1.0 / rate_hz
-    h = _plant_period(description, _positive(period, "--period"), T)
-    declared = _declared_limit(description, input_name)
-    test_limit = limit if limit is not None else declared
-    _progress.info("identifying %s: %s test of %s, measuring %s", path.name, test, input_name,
-              output_name)
-    identified = identify_model(
-        path, input_name, output_name, test=test,
-        amplitude=amplitude if amplitude is not None else (
-            0.2 * test_limit if math.isfinite(test_limit) else 1.0),
-        duration=_positive(duration, "--duration") or max(2.0 * settling_s, 500 * h),
-        period=h,
-        structures=structures, max_delay=max_delay, min_fit=min_fit, parameters=parameters)
+    return dataclasses.replace(spec, settling=settling, overshoot=overshoot, limit=limit,
+                               rate=rate)
+
+
+def _identify(path: Path, input_name: str, output_name: str, test: IdentificationTest,
+              settling: float, u_limit: float, h: float,
+              parameters: Mapping[str, Any] | None) -> Identified:
+    """Run the identification test on the plant FMU at ``path`` and fit its model.
+
+    The test's defaults: an amplitude of 20 % of ``u_limit`` (1 when it is infinite), a
+    duration of twice the ``settling`` time [s] but at least 500 steps of ``h`` [s], the
+    plant's communication step.
+    """
+    _progress.info("identifying %s: %s test of %s, measuring %s", path.name, test.test,
+                   input_name, output_name)
+    return identify_model(
+        path, input_name, output_name, test=test.test,
+        amplitude=test.amplitude if test.amplitude is not None else (
+            0.2 * u_limit if math.isfinite(u_limit) else 1.0),
+        duration=_positive(test.duration, "--duration") or max(2.0 * settling, 500 * h),
+        period=h, structures=test.structures, max_delay=test.max_delay,
+        min_fit=test.min_fit, parameters=parameters)
+
+
+def _unit_factors(identified: Identified) -> tuple[float, float, float]:
+    """Return ``(fy, oy, fu)``: y_SI = fy·y + oy and u_SI = fu·u (1, 0, 1 without units)."""
     response = identified.response
-    u_limit = test_limit
-    y0 = float(response.y[0])
-    step = reference if reference is not None else 0.5 * float(response.y.max()
-                                                               - response.y.min())
     fy = response.output_unit.factor if response.output_unit else 1.0
     oy = response.output_unit.offset if response.output_unit else 0.0
     fu = response.input_unit.factor if response.input_unit else 1.0
-    spec = Spec(settling=settling_s, overshoot=overshoot_pc, limit=fu * u_limit,
-                step=fy * step, rate=rate_hz)
-    _progress.info("tuning a %s controller on the identified %s model (fit %.2f %%)", controller,
-              identified.model.structure, identified.model.fit)
-    tuned = tune_controller(identified.si, controller, spec, fy * y0 + oy)
-    _progress.info("writing the %s controller FMU %s.fmu", backend,
-              name or _default_name(controller, description))
-    out_dir = Path(out)
-    out_dir.mkdir(parents=True, exist_ok=True)
-    fmu_name = name or _default_name(controller, description)
-    controller_fmu = _bake(tuned, fmu_name, out_dir, backend, description, identified,
-                           targets)
-    scenario = _write_scenario(out_dir / f"{fmu_name}.toml", plant, path, input_name,
-                               output_name, controller_fmu, description, identified, tuned,
-                               spec, y0 + step, h, T, parameters)
-    requested = {"settling_time": settling_s, "overshoot": overshoot_pc,
-                 "peak_effort": u_limit, "reference": float(step)}
-    measured: dict[str, float] = {}
-    if run:
-        _progress.info("checking the closed loop on the plant FMU: %s", scenario.name)
-        measured = _measure(scenario, out_dir / fmu_name, fmu_dir, fu)
-    return DesignResult(identified, tuned, controller_fmu, scenario, requested, measured)
+    return fy, oy, fu
 
 
 def _default_backend() -> str:
@@ -362,9 +478,7 @@ def _write_scenario(path: Path, plant_ref: str | Path, plant_path: Path, input_n
     """Write the closed-loop scenario: controller FMU, plant FMU, reference, metrics."""
     controller = FMUDescription(controller_fmu)
     response, model, si = identified.response, identified.model, identified.si
-    fy = response.output_unit.factor if response.output_unit else 1.0
-    oy = response.output_unit.offset if response.output_unit else 0.0
-    fu = response.input_unit.factor if response.input_unit else 1.0
+    fy, oy, fu = _unit_factors(identified)
     datum_offset = oy - si.y_eq  # controller input = fy y + oy - y_eq(SI)
     ref = str(plant_ref)
     if not ref.startswith("thirdparty:") and ref not in BUILTIN_FMUS:

@@ -380,16 +380,26 @@ def _identify(args: argparse.Namespace) -> int:
 
 
 def _design(args: argparse.Namespace) -> int:
-    from twodof.autodesign import DESIGN_ERRORS, describe, design_controller
+    from twodof.autodesign import (
+        DESIGN_ERRORS,
+        DesignOutput,
+        DesignSpec,
+        IdentificationTest,
+        describe,
+        design_controller,
+    )
 
+    spec = DesignSpec(settling=args.settling, overshoot=args.overshoot, limit=args.limit,
+                      reference=args.reference, rate=args.rate)
+    test = IdentificationTest(test=args.test, amplitude=args.amplitude,
+                              duration=args.duration, period=args.period,
+                              max_delay=args.max_delay, min_fit=args.min_fit,
+                              **({"structures": args.structure} if args.structure else {}))
+    output = DesignOutput(name=args.name, out=args.out, backend=args.backend,
+                          fmu_dir=args.fmus)
     try:
-        result = design_controller(
-            args.fmu, args.input, args.output, args.controller, settling=args.settling,
-            overshoot=args.overshoot, rate=args.rate, limit=args.limit,
-            reference=args.reference, name=args.name, out=args.out, backend=args.backend,
-            test=args.test, amplitude=args.amplitude, duration=args.duration,
-            period=args.period, max_delay=args.max_delay, min_fit=args.min_fit,
-            fmu_dir=args.fmus, **({"structures": args.structure} if args.structure else {}))
+        result = design_controller(args.fmu, args.input, args.output, args.controller, spec,
+                                   test=test, output=output)
     except DESIGN_ERRORS as exc:
         raise TwodofError(f"cannot design for {args.fmu}: {exc}") from None
     for line in describe(result):
