@@ -18,7 +18,8 @@ What does not reproduce (computed vs printed):
   (+13.0°); S_m 0.71 vs 0.63 (+0.08) and 1.00 vs 0.87 (+0.13); BW (G_f·T) 59.9 vs 63.1 rad/s
   (−3.2) and 229.3 vs 125.3 rad/s (+104.0).
 * CNF r → y bandwidth (ρ frozen, either cut): 53.5 vs 63.1 rad/s and 8.5 vs 125.3 rad/s,
-  confirming DESIGN §6 that the paper's BW is not the r → y bandwidth.
+  confirming the erratum ``002.cnf_bandwidth_definition`` (docs/seeds/seed002.md): the
+  paper's BW is not the r → y bandwidth.
 * PD (6.10, 0.25, 100): PM 49.1 vs 66.5° (−17.4°); S_m 0.68 vs 0.77 (−0.09). The bandwidth of
   T = L/(1 + L) is 106.2 rad/s (not 25.7).
 * Retuned PD (7.5, 0.23, 150): PM 52.9 vs 78.3° (−25.4°); S_m 0.74 vs 0.83 (−0.09); BW r → y

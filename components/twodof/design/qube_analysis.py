@@ -231,7 +231,8 @@ def pd_loop(Kp: float, Kd: float, omega_f: float,
 def cnf_r_to_y(design: CNFDesign, rho: float) -> control.StateSpace:
     """Build the closed loop from ``r`` to angle ``y`` of the CNF law with ``ρ`` frozen.
 
-    The linearization of (31) with the working erratum of DESIGN §6::
+    The linearization of (31) with its erratum applied, the feedforward once
+    (``002.eq31_feedforward_twice`` of docs/seeds/seed002.md)::
 
         u = −K_eff x̂ + R_s G_f(s) r − ρ K_n x_d,   x_d = R_d G_f(s) r,
         R_d = −(A − B K)⁻¹ B R_s,

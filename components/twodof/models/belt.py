@@ -16,7 +16,7 @@ with ``d`` [N·m] the load torque, acting on the load. The encoder sits on the m
 measured outputs are ``θ_m`` and ``ω_m``. With ``J_m = J_l = 0.0023`` kg·m² the total inertia
 is the nominal ``J``; the belt resonance ``sqrt(k J / (J_m J_l))`` is 100 Hz (tight) and 60 Hz
 (loose) with the same belt damping, chosen so that ``|P/P_n − 1| < |W_u|`` (eq. 1) on every
-frequency a 10 kHz loop can see (tests/test_models_belt.py checks it on a dense grid). The
+frequency a 10 kHz loop can see (tests/test_design_belt.py checks it on a dense grid). The
 rigid model is the limit ``k → ∞``: ``J = J_m + J_l``, ``B = B_m + B_l``, ``d`` on the same mass.
 """
 

@@ -1,6 +1,7 @@
 """Discrete reduced-order 2DOF composite nonlinear feedback law (seed 002, eqs. 10–17, 31).
 
-The law, with the feedforward applied once (eq. 31 as printed applies it twice, DESIGN §6)::
+The law, with the feedforward applied once (eq. 31 as printed applies it twice: the erratum
+``002.eq31_feedforward_twice`` of docs/seeds/seed002.md)::
 
     x̂   = [y, x_v + L_R y]                          estimate of [θ, ω]
     r_f = G_f(s) r,   G_f(s) = (T_z s + 1)/(T_p s + 1)   filtered reference
@@ -16,7 +17,8 @@ Discretization (sample period T = the communication step):
   between samples, so it enters as a first-order (linear) interpolation between ``y_k`` and
   ``y_{k+1}`` — the update from ``t_k`` to ``t_{k+1}`` is done when ``y_{k+1}`` arrives, so it
   stays causal. Treating ``θ`` as held (plain ZOH) lags it by ``T/2`` and biases the speed
-  estimate during the move (DESIGN §5 found the settling time roughly doubles at 500 Hz);
+  estimate during the move (at 500 Hz a held θ more than doubles the settling time: the
+  claim ``002.observer_ramp`` of docs/seeds/seed002.md);
   the linear interpolation has an error of order ``T² θ''``.
 * Set-point filter: zero-order hold, which is exact for the sampled-and-held reference a
   digital controller receives.

@@ -9,7 +9,8 @@
  *                         NaN/inf input checks, FMU state get/set/serialize;
  *   <component>_interface.h
  *                         GENERATED at build time by twodof.fmu.native_builder from the
- *                         component's Python interface table (twodof.models.interface): value
+ *                         component's Python interface table (INTERFACE in its module of
+ *                         twodof.models, a twodof.models.interface.Interface): value
  *                         references VR_<name>, input indices IN_<name>, and the tables below
  *                         (never edit or commit it: C and Python cannot drift);
  *   <component>.c         the model equations only, through the API of this header.
@@ -22,7 +23,8 @@
  * 2. Declare the model state as ONE plain struct: no pointers, fixed sizes (the layer copies
  *    it with memcpy for fmi2GetFMUstate and serializes its bytes). It starts all zero after
  *    fmi2Instantiate and fmi2Reset.
- * 3. Write two functions (return TWODOF_OK, or twodof_fail(error, "...") on failure):
+ * 3. Write three functions, and a fourth where needed (each returns TWODOF_OK, or
+ *    twodof_fail(error, "...") on failure):
  *
  *    setup(state, values, error)
  *        Called by fmi2ExitInitializationMode once the layer has checked every parameter
@@ -60,8 +62,11 @@
  *        const TwodofComponent twodof_component = {
  *            &twodof_interface, sizeof(QubeState), qube_setup, qube_step, qube_check, NULL
  *        };
- * 5. Register the model identifier in COMPONENTS of twodof/models/components.py; this file's
- *    name follows from it (snake_name: ArmRobotPlant -> arm_robot_plant.c).
+ * 5. Register the model identifier in COMPONENTS of twodof/models/components.py, with the
+ *    module of twodof.models that holds the component's Python model and INTERFACE table
+ *    (its pythonfmu slave is twodof/fmu/slaves/twodof_<snake>.py). This file's name follows
+ *    from it (native_source: ArmRobotPlant -> arm_robot_plant.c), and so does
+ *    NATIVE_COMPONENTS of twodof/fmu/native_builder.py.
  *
  * Rules: C99, no dynamic allocation, no global mutable data (several instances run in one
  * process), no I/O. Error texts should be the ones the Python model raises, so both
