@@ -59,7 +59,7 @@ def test_other_code_or_a_damaged_file_is_never_read(own_cache: Path, counting: l
     registry._cached_design.cache_clear()
     catalog.apply_design("counting", {})
     assert len(counting) == 2  # recomputed, and rewritten whole
-    assert json.loads(entry.read_text())["values"]["n"] == 3
+    assert dict(json.loads(entry.read_text())["values"])["n"] == 3
     monkeypatch.setattr(cache, "code_digest", lambda source=None: "edited design code")
     registry._cached_design.cache_clear()
     catalog.apply_design("counting", {})
@@ -146,3 +146,15 @@ def test_a_loop_analysis_is_computed_once_for_its_inputs(own_cache: Path, fmu_di
     assert third.metric_values["pd.gain_margin"] != first.metric_values["pd.gain_margin"] or \
         third.metric_values["pd.phase_margin_deg"] != first.metric_values["pd.phase_margin_deg"]
     assert len(list(own_cache.glob("analysis.qube_loop-*.pickle"))) == 2
+
+
+def test_a_design_read_back_keeps_the_order_of_its_values(own_cache: Path,
+                                                          monkeypatch: pytest.MonkeyPatch
+                                                          ) -> None:
+    # the order is the design's (an exported SSD lists the parameters in it), not sorted
+    monkeypatch.setitem(registry.DESIGNS, "ordered",
+                        lambda: {"zeta": 1.0, "alpha": 2.0, "K.num[10]": 3.0, "K.num[2]": 4.0})
+    first = catalog.apply_design("ordered", {})
+    registry._cached_design.cache_clear()
+    second = catalog.apply_design("ordered", {})
+    assert list(second) == list(first) == ["zeta", "alpha", "K.num[10]", "K.num[2]"]

@@ -50,7 +50,7 @@ __all__ = ["CACHE_ENV", "CacheInfo", "cache_dir", "clear", "code_digest", "info"
 CACHE_ENV = "TWODOF_DESIGN_CACHE"
 _OFF = ("off", "0", "no", "false")
 #: The layout of a cache file; a change makes every older file foreign.
-_FORMAT = 1
+_FORMAT = 2  # 2: values as [name, value] pairs, in the design's order
 _PACKAGE = Path(__file__).resolve().parent.parent
 #: Libraries whose numerics a design's result depends on.
 _LIBRARIES = ("numpy", "scipy", "control", "slycot")
@@ -152,9 +152,12 @@ def load(name: str, options_json: str, source: Path | None = None) -> dict[str, 
         return None
     if not (isinstance(record, dict) and record.get("design") == name
             and record.get("options") == options_json and record.get("code") == code_digest(source)
-            and isinstance(record.get("values"), dict)):
+            and isinstance(record.get("values"), list)):
         return None
-    return record["values"]
+    try:  # in the order the design gave them (an SSD lists parameters in that order)
+        return {str(name): value for name, value in record["values"]}
+    except (TypeError, ValueError):
+        return None
 
 
 def store(name: str, options_json: str, values: dict[str, Any],
@@ -174,10 +177,12 @@ def store(name: str, options_json: str, values: dict[str, Any],
     if not enabled():
         return
     record = {"design": name, "options": options_json, "code": code_digest(source),
-              "source": None if source is None else str(source), "values": values}
+              "source": None if source is None else str(source),
+              "values": [[name, value] for name, value in values.items()]}
     try:
         text = json.dumps(record, sort_keys=True, allow_nan=True)
-        if json.loads(text)["values"] != values:  # a value JSON cannot spell exactly
+        kept = {name: value for name, value in json.loads(text)["values"]}
+        if kept != values or list(kept) != list(values):  # a value JSON cannot spell exactly
             return
         _write_atomically(_file(name, options_json, source), text.encode("utf-8"))
     except (OSError, TypeError, ValueError):
