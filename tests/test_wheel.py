@@ -104,8 +104,10 @@ def installed(wheel: Path, tmp_path_factory: pytest.TempPathFactory) -> Path:
     """Install the wheel in a fresh venv (no system packages, so no compiler)."""
     def install(base: Path) -> None:
         venv.create(base / "venv", with_pip=True)
+        # without PYTHONPATH: a source tree on it would make pip skip twodof as installed
+        env = {k: v for k, v in os.environ.items() if k != "PYTHONPATH"}
         _run(base / "venv" / _BIN / "python", "-m", "pip", "install", "--quiet", wheel,
-             cwd=base)
+             cwd=base, env=env)
 
     return once(tmp_path_factory, "venv", install) / "venv" / _BIN
 
