@@ -20,6 +20,8 @@ from twodof.cosim.master import Component, Connection, Loop, Master
 from twodof.cosim.signals import Constant
 from twodof.cosim.units import UnitDefinition, UnitDimensionError, convert_units
 from twodof.errors import ConfigError
+from twodof.fmu import units
+from twodof.fmu.units import UNITS, unit_definition
 
 DEG = UnitDefinition("deg", (0, 0, 0, 0, 0, 0, 0, 1), math.pi / 180)
 RAD = UnitDefinition("rad", (0, 0, 0, 0, 0, 0, 0, 1))
@@ -54,6 +56,28 @@ def test_different_dimensions_and_unknown_units() -> None:
     assert convert_units(None, RAD) is None
     assert convert_units(DEG, None) is None
 
+
+
+def test_a_composed_unit_name_reads_as_the_table_writes_it(
+        monkeypatch: pytest.MonkeyPatch) -> None:
+    # every unit of the table, read from its name alone, has the table's exponents: the
+    # same rule reads a name no table lists (a registered component's rad/V)
+    table = dict(UNITS)
+    for name, unit in table.items():
+        assert unit_definition(name) is unit
+    monkeypatch.setattr(units, "UNITS", {})
+    for name, unit in table.items():
+        assert unit_definition(name).base == unit.base, name
+    assert unit_definition("rad/V").base == {"kg": -1, "m": -2, "s": 3, "A": 1, "rad": 1}
+    assert list(unit_definition("rad.m/V").base) == ["kg", "m", "s", "A", "rad"]  # FMI order
+    assert unit_definition("W.s/J").base == {}
+
+
+@pytest.mark.parametrize("name", ["", "furlong", "rad/", "V//s", "m^2", "rad/(V.s2", "1/1"])
+def test_a_unit_name_that_is_no_product_of_si_units_is_one_line(name: str) -> None:
+    with pytest.raises(ValueError, match=rf"^unit {re.escape(repr(name))} is not a product of "
+                                         r"SI units \(kg, .*\) such as 'rad/V'"):
+        unit_definition(name)
 
 # -- tier 3: the master applies, refuses and warns ----------------------------------------------
 

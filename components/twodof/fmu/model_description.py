@@ -15,7 +15,7 @@ from xml.etree.ElementTree import Element, SubElement, tostring
 
 from .. import __version__ as twodof_version
 from ..models.interface import Interface, InterfaceVariable, Parameter, xml_number
-from .units import UNITS
+from .units import unit_definition
 
 __all__ = ["LOG_CATEGORIES", "model_description"]
 
@@ -100,8 +100,9 @@ def _write_units(root: Element, variables: Sequence[InterfaceVariable]) -> None:
     node = SubElement(root, "UnitDefinitions")
     for name in used:
         unit = SubElement(node, "Unit", {"name": name})
-        SubElement(unit, "BaseUnit", {k: str(e) for k, e in UNITS[name].base.items()})
-        for display, factor in UNITS[name].display:
+        definition = unit_definition(name)
+        SubElement(unit, "BaseUnit", {k: str(e) for k, e in definition.base.items()})
+        for display, factor in definition.display:
             SubElement(unit, "DisplayUnit", {"name": display, "factor": repr(factor)})
 
 

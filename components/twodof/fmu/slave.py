@@ -79,7 +79,7 @@ from ..models.saturation import check_limits, counts_resolution, quantize, satur
 from . import slave_state
 from .model_description import model_description
 from .slave_state import same, shown
-from .units import UNITS
+from .units import unit_definition
 
 __all__ = [
     "Derived",
@@ -197,9 +197,11 @@ class TwodofSlave(Fmi2Slave):
 
     def _add(self, variable: InterfaceVariable) -> None:
         spec = variable.spec
-        if spec.unit and spec.unit not in UNITS:
-            raise ValueError(f"{type(self).__name__}: unit {spec.unit!r} of {spec.name!r} "
-                             f"is not in twodof.fmu.units.UNITS")
+        if spec.unit:
+            try:
+                unit_definition(spec.unit)
+            except ValueError as exc:
+                raise ValueError(f"{type(self).__name__}: {spec.name}: {exc}") from None
         var = _Var(variable)
         self._vars.append(var)
         self._by_name[spec.name] = var

@@ -30,7 +30,8 @@ class VariableSpec:
     name : str
         FMI variable name (structured names such as ``K.num[1]`` are allowed).
     unit : str
-        Unit name from :data:`twodof.fmu.units.UNITS`; ``"1"`` for dimensionless, ``""``
+        Unit name: one of :data:`twodof.fmu.units.UNITS` or a product of SI units such as
+        ``rad/V`` (:func:`twodof.fmu.units.unit_definition`); ``"1"`` for dimensionless, ``""``
         for a signal of any unit (no unit declared: a pass-through block).
     description : str
         One line shown by FMI tools.
