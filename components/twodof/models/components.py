@@ -16,6 +16,12 @@ advances it over ``[t, t + h)`` and returns nothing; its outputs are attributes 
 its interface table (a plant's the state at ``t + h``, a controller's ``u`` the command held
 over the step).
 
+A component of one's own is registered from outside the package instead
+(:mod:`twodof.fmu.registry`: a folder with its model file, its C file and a
+``component.toml``; docs, "How to add a component"). Its model class has, beyond this
+convention, ``from_parameters(p)``, ``get_state()`` and ``set_state(state)``, so that its
+pythonfmu FMU needs no slave script of its own (:mod:`twodof.fmu.component_model`).
+
 This module imports nothing heavy: it is part of the FMU run time.
 """
 

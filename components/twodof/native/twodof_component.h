@@ -61,7 +61,9 @@
  *            &twodof_interface, sizeof(QubeState), qube_setup, qube_step, qube_check, NULL
  *        };
  * 5. Register the model identifier in COMPONENTS of twodof/models/components.py; this file's
- *    name follows from it (snake_name: ArmRobotPlant -> arm_robot_plant.c).
+ *    name follows from it (snake_name: ArmRobotPlant -> arm_robot_plant.c). A component of
+ *    your own, outside the package, is registered by the component.toml of its folder
+ *    instead (twodof.fmu.registry; docs/add_component.md).
  *
  * Rules: C99, no dynamic allocation, no global mutable data (several instances run in one
  * process), no I/O. Error texts should be the ones the Python model raises, so both
