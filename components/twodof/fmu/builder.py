@@ -5,6 +5,12 @@ it the FMU runtime of twodof (the package ``__init__``, :mod:`twodof.models` and
 base), so an FMU runs with nothing installed but Python and numpy. The archive is then
 re-packed in sorted order with fixed timestamps, and the GUID is a UUID-5 of the whole
 content, so two builds of the same sources give byte-identical FMUs.
+
+A built-in component's script is its hand-written slave (``twodof/fmu/slaves``). A component
+registered from outside twodof (:mod:`twodof.fmu.registry`) has none: its script is written
+here, a subclass of the generic :class:`twodof.fmu.model_slave.ModelSlave`, and its model
+file goes into the FMU's copy of the run time as ``registered/<snake name>.py``, so the FMU
+needs nothing of the folder it was registered from.
 """
 
 from __future__ import annotations
@@ -32,10 +38,12 @@ from twodof.models.components import COMPONENTS, slave_script, snake_name
 from twodof.models.interface import Interface
 
 from .archive import BUILD_INFO_ENTRY, write_fmu_archive, write_fmu_archive_bytes
+from .component_model import bundled_source, model_module
+from .registry import Component, component, component_names
 
 __all__ = ["BACKENDS", "BUILD_INFO_ENTRY", "BUILTIN_FMUS", "DEFAULT_BACKEND", "build_all",
-           "build_fmu", "ensure_fmu", "fmu_file", "is_current", "runtime_files", "shipped_fmu",
-           "write_fmu_archive", "write_fmu_archive_bytes"]
+           "build_fmu", "ensure_fmu", "fmu_file", "fmu_names", "is_current", "runtime_files",
+           "shipped_fmu", "write_fmu_archive", "write_fmu_archive_bytes"]
 
 _log = logging.getLogger("twodof")
 
@@ -43,7 +51,12 @@ PACKAGE_DIR = Path(__file__).resolve().parent.parent
 SLAVES_DIR = Path(__file__).resolve().parent / "slaves"
 
 #: Built-in FMUs: model identifier → slave script (named by :mod:`twodof.models.components`).
+#: :func:`fmu_names` adds the components registered from outside twodof.
 BUILTIN_FMUS: dict[str, str] = {name: slave_script(name) for name in COMPONENTS}
+
+#: The subpackage of an FMU's run-time copy that holds a registered component's model file.
+REGISTERED_PACKAGE = "registered"
+_REGISTERED_INIT = '"""The model file of the registered component this FMU runs."""\n'
 
 _GUID_RE = re.compile(rb'guid="[^"]*"')
 
@@ -56,48 +69,110 @@ def runtime_files() -> list[Path]:
     list of Path
         ``twodof/__init__.py``, ``twodof/models/*.py`` (the interface tables among them)
         and of ``twodof/fmu/`` the package ``__init__``, ``model_description.py``,
-        ``slave.py``, ``slave_state.py`` and ``units.py``.
+        ``slave.py``, ``model_slave.py`` (the generic slave of a registered component),
+        ``slave_state.py`` and ``units.py``.
     """
     root = PACKAGE_DIR.parent
     files = [PACKAGE_DIR / "__init__.py", *sorted((PACKAGE_DIR / "models").glob("*.py"))]
     files += [PACKAGE_DIR / "fmu" / name
-              for name in ("__init__.py", "model_description.py", "slave.py", "slave_state.py",
-                           "units.py")]
+              for name in ("__init__.py", "model_description.py", "slave.py", "model_slave.py",
+                           "slave_state.py", "units.py")]
     return [f.relative_to(root) for f in files]
 
 
 @functools.cache
-def _runtime_hash(script: Path) -> str:
-    """Hash of the run-time code and ``script`` (cached: sources do not change in a run)."""
-    digest = hashlib.sha256()
+def _runtime_bytes() -> bytes:
+    """Return the run-time files as the source hash reads them (cached: fixed in a run)."""
     root = PACKAGE_DIR.parent
-    own = script.relative_to(root) if script.is_relative_to(root) else None
-    for rel in runtime_files():
-        digest.update(rel.as_posix().encode() + b"\0" + (root / rel).read_bytes())
-    name = own.as_posix() if own is not None else script.name  # a generated script
-    digest.update(name.encode() + b"\0" + script.read_bytes())
+    return b"".join(rel.as_posix().encode() + b"\0" + (root / rel).read_bytes()
+                    for rel in runtime_files())
+
+
+
+def _bundled_files(item: Component | None) -> dict[str, bytes]:
+    """Return a registered component's files in the run-time copy, as the user wrote them."""
+    if item is None:
+        return {}
+    return {f"{REGISTERED_PACKAGE}/__init__.py": _REGISTERED_INIT.encode(),
+            f"{REGISTERED_PACKAGE}/{snake_name(item.name)}.py": item.model.read_bytes()}
+
+
+def _source_tag(script_name: str, script: str, item: Component | None = None) -> str:
+    """Return the hash of the run-time code, the script and a registered model file."""
+    digest = hashlib.sha256(_runtime_bytes())
+    digest.update(script_name.encode() + b"\0" + script.encode())
+    for rel, data in _bundled_files(item).items():
+        digest.update(rel.encode() + b"\0" + data)
     return digest.hexdigest()[:10]
 
 
-def _stage(script: Path, staging: Path) -> tuple[Path, Path]:
+def _generated_script(item: Component) -> str:
+    """Write the pythonfmu script of a registered component: the generic slave, named for it.
+
+    pythonfmu 0.7 runs the script's text again in the module's namespace for every instance
+    (``findClass`` in its C wrapper) and then releases a reference to that namespace it does
+    not own. The functions each run defines hold one (a hand-written slave's methods, which
+    the wrapper leaks with the class); a class without methods holds none, so the script
+    keeps one per run itself, else the second instance in a process frees the namespace.
+    """
+    return (f'"""pythonfmu FMU of the registered component {item.name} (written by '
+            f'twodof.fmu.builder)."""\n\n'
+            "from __future__ import annotations\n\n"
+            "from twodof.fmu.model_slave import ModelSlave\n"
+            f"from twodof.{REGISTERED_PACKAGE} import {snake_name(item.name)} as model\n\n"
+            "# pythonfmu 0.7 runs this file again for each instance, then drops a reference to\n"
+            "# its namespace that it does not own: one is kept here for each run\n"
+            'globals().setdefault("_runs", []).append(globals())\n\n\n'
+            f"class {item.name}(ModelSlave):\n"
+            f'    """{item.name} through the generic wrapper of its model class."""\n\n'
+            "    table = model.INTERFACE\n"
+            f"    model_class = model.{item.name}\n")
+
+
+def _python_sources(name: str) -> tuple[str, str, Component | None]:
+    """Return the script of FMU ``name`` (its name in the hash, its text), and its component.
+
+    The component is None for a built-in FMU, whose script is its hand-written slave.
+
+    Raises
+    ------
+    KeyError
+        No component has that name.
+    """
+    item = component(name)
+    if item.slave is not None:
+        return (item.slave.relative_to(PACKAGE_DIR.parent).as_posix(),
+                item.slave.read_text(encoding="utf-8"), None)
+    return slave_script(name), _generated_script(item), item
+
+
+def _stage(script_name: str, script: str, staging: Path,
+           item: Component | None = None) -> tuple[Path, Path]:
     """Copy the runtime as package ``twodof_rt_<hash>`` and the script as ``<stem>_<hash>.py``.
 
     The runtime uses relative imports only, so it works under any package name; the
-    script's ``from twodof.`` imports are pointed at the embedded copy. A name unique to
-    the content keeps FMUs of different builds apart when several run in one process
-    (Python caches modules by name; pythonfmu imports every FMU into one interpreter).
+    script's ``from twodof.`` imports are pointed at the embedded copy, and so are those of
+    a registered component's model file, copied into it as ``registered/<snake name>.py``.
+    A name unique to the content keeps FMUs of different builds apart when several run in
+    one process (Python caches modules by name; pythonfmu imports every FMU into one
+    interpreter).
     """
-    tag = _runtime_hash(script)
+    tag = _source_tag(script_name, script, item)
     package = f"twodof_rt_{tag}"
     root = PACKAGE_DIR.parent
     for rel in runtime_files():
         target = staging / package / rel.relative_to("twodof")
         target.parent.mkdir(parents=True, exist_ok=True)
         shutil.copyfile(root / rel, target)
-    text = script.read_text()
-    text = re.sub(r"^from twodof\.", f"from {package}.", text, flags=re.MULTILINE)
-    staged_script = staging / f"{script.stem}_{tag}.py"
-    staged_script.write_text(text)
+    if item is not None:  # its imports of twodof pointed at the copy, as the script's
+        folder = staging / package / REGISTERED_PACKAGE
+        folder.mkdir()
+        (folder / "__init__.py").write_text(_REGISTERED_INIT)
+        (folder / f"{snake_name(item.name)}.py").write_text(bundled_source(item, package),
+                                                             encoding="utf-8")
+    text = re.sub(r"^from twodof\.", f"from {package}.", script, flags=re.MULTILINE)
+    staged_script = staging / f"{Path(script_name).stem}_{tag}.py"
+    staged_script.write_text(text, encoding="utf-8")
     return staged_script, staging / package
 
 
@@ -122,13 +197,27 @@ def _repack(raw_fmu: Path, dest: Path, build_info: dict[str, str]) -> str:
     return guid
 
 
+def fmu_names() -> list[str]:
+    """Return the name of every FMU twodof builds: the built-in ones, then the registered ones.
+
+    Computed when asked (:func:`twodof.fmu.registry.component_names`): a component folder
+    added to ``$TWODOF_COMPONENT_PATH`` is seen by the next call.
+
+    Raises
+    ------
+    twodof.fmu.registry.ComponentError
+        A registration that cannot be used (one line naming it).
+    """
+    return component_names()
+
+
 def build_fmu(name: str, dest_dir: Path | str) -> Path:
-    """Build the built-in FMU ``name`` into ``dest_dir``.
+    """Build the pythonfmu FMU of the component ``name`` into ``dest_dir``.
 
     Parameters
     ----------
     name : str
-        A key of :data:`BUILTIN_FMUS` (the FMU's model identifier).
+        A key of :data:`BUILTIN_FMUS` or a registered component (:func:`fmu_names`).
     dest_dir : Path or str
         Output directory, created if needed. The FMU is written as ``<name>.fmu``.
 
@@ -140,11 +229,12 @@ def build_fmu(name: str, dest_dir: Path | str) -> Path:
     Raises
     ------
     KeyError
-        If ``name`` is not a built-in FMU.
+        If no component has that name.
+    twodof.fmu.registry.ComponentError
+        A registered component whose files cannot be used (one line naming the file).
     """
-    if name not in BUILTIN_FMUS:
-        raise KeyError(f"unknown built-in FMU {name!r} (known: {', '.join(BUILTIN_FMUS)})")
-    return _build_script(SLAVES_DIR / BUILTIN_FMUS[name], name, Path(dest_dir))
+    script_name, script, item = _python_sources(name)
+    return _build_script(script_name, script, name, Path(dest_dir), item)
 
 
 def build_tuned_fmu(component: str, table: Interface, dest_dir: Path | str) -> Path:
@@ -177,20 +267,24 @@ def build_tuned_fmu(component: str, table: Interface, dest_dir: Path | str) -> P
         f'    """{component} with tuned start values (written by twodof design)."""\n\n'
         f"    table = {component}.table.with_starts(\n"
         f"        {table.name!r}, {values!r},\n        {table.description!r})\n")
-    with tempfile.TemporaryDirectory(prefix="twodof_tuned_") as tmp:
-        script = Path(tmp) / f"twodof_{snake_name(table.name)}.py"
-        script.write_text(text)
-        return _build_script(script, table.name, Path(dest_dir))
+    return _build_script(f"twodof_{snake_name(table.name)}.py", text, table.name,
+                         Path(dest_dir))
 
 
-def _build_script(script: Path, name: str, dest_dir: Path) -> Path:
-    """Build the pythonfmu FMU of a slave script as ``dest_dir/<name>.fmu``."""
+def _build_script(script_name: str, script: str, name: str, dest_dir: Path,
+                  item: Component | None = None) -> Path:
+    """Build the pythonfmu FMU of a slave script as ``dest_dir/<name>.fmu``.
+
+    ``script_name`` names the script in the source hash (a built-in slave's path in the
+    package, else a file name); ``item`` is the registered component whose model file the
+    FMU bundles.
+    """
     from pythonfmu.builder import FmuBuilder  # only building needs pythonfmu's builder
 
     dest_dir.mkdir(parents=True, exist_ok=True)
     with tempfile.TemporaryDirectory(prefix="twodof_build_") as tmp:
         tmp_path = Path(tmp)
-        staged_script, runtime = _stage(script, tmp_path / "stage")
+        staged_script, runtime = _stage(script_name, script, tmp_path / "stage", item)
         try:
             raw = FmuBuilder.build_FMU(staged_script, dest=tmp_path / "raw",
                                        project_files=[runtime])
@@ -237,14 +331,14 @@ def fmu_file(name: str, fmu_dir: Path | str, backend: str = DEFAULT_BACKEND) -> 
 
 def is_current(path: Path | str, name: str, backend: str = DEFAULT_BACKEND,
                targets: Sequence[str] | None = None) -> bool:
-    """Whether ``path`` is the built-in FMU ``name`` built from the sources installed now.
+    """Whether ``path`` is the FMU ``name`` built from the sources installed now.
 
     Parameters
     ----------
     path : Path or str
         An FMU file (it may be missing).
     name : str
-        A key of :data:`BUILTIN_FMUS`.
+        A key of :data:`BUILTIN_FMUS` or a registered component (:func:`fmu_names`).
     backend : {"python", "native"}
         Which implementation the file must be.
     targets : sequence of str, optional
@@ -256,8 +350,16 @@ def is_current(path: Path | str, name: str, backend: str = DEFAULT_BACKEND,
     bool
         True if the file's build record names this model, this twodof version, this
         backend, and the hash of the code it would be built from today (the run-time code
-        and slave script, or the C sources with the generated header), and, for a native
-        FMU, binaries for ``targets``.
+        and slave script, or the C sources with the generated header; a registered
+        component's model and C files among them), and, for a native FMU, binaries for
+        ``targets``.
+
+    Raises
+    ------
+    KeyError
+        If no component has that name.
+    twodof.fmu.registry.ComponentError
+        A registered component whose files cannot be used.
     """
     try:
         stat = Path(path).stat()
@@ -267,29 +369,36 @@ def is_current(path: Path | str, name: str, backend: str = DEFAULT_BACKEND,
         from twodof.fmu.native_builder import DEFAULT_TARGETS
 
         targets = DEFAULT_TARGETS
-    # a sweep resolves its FMUs for every run: judge each file version once
+    # a sweep resolves its FMUs for every run: judge each file version once (and each
+    # version of a registered component's files)
     return _is_current(str(path), name, backend, tuple(targets or ()), stat.st_ino,
-                       stat.st_size, stat.st_mtime_ns)
+                       stat.st_size, stat.st_mtime_ns, component(name).stamp())
 
 
 @functools.lru_cache(maxsize=256)
 def _is_current(path: str, name: str, backend: str, targets: tuple[str, ...], inode: int,
-                size: int, mtime_ns: int) -> bool:
+                size: int, mtime_ns: int, sources: tuple[tuple[str, int, int], ...]) -> bool:
     info = _build_info(Path(path))
     if info is None or info.get("model") != name or info.get("twodof_version") != __version__:
         return False
     if backend == "native":
         built = info.get("targets")
         return (info.get("backend") == "native"
-                and info.get("sources_sha256") == _native_digest(name)
+                and info.get("sources_sha256") == _native_digest(name, sources)
                 and isinstance(built, dict) and set(targets) <= set(built.values()))
-    tag = _runtime_hash(SLAVES_DIR / BUILTIN_FMUS[name])
+    tag = _python_tag(name, sources)
     return info.get("backend", "python") == "python" and \
         info.get("runtime_package") == f"twodof_rt_{tag}"
 
 
-@functools.cache
-def _native_digest(name: str) -> str:
+@functools.lru_cache(maxsize=64)
+def _python_tag(name: str, sources: tuple[tuple[str, int, int], ...]) -> str:
+    """Source hash of the pythonfmu FMU ``name`` (``sources``: its files' version, a key)."""
+    return _source_tag(*_python_sources(name))
+
+
+@functools.lru_cache(maxsize=64)
+def _native_digest(name: str, sources: tuple[tuple[str, int, int], ...]) -> str:
     from twodof.fmu.native_builder import sources_digest
 
     return sources_digest(name)
@@ -310,17 +419,18 @@ def shipped_fmu(name: str, backend: str = DEFAULT_BACKEND) -> Path | None:
     Path or None
         The file inside the installed package (:func:`twodof.locations.prebuilt_dir`,
         used in place, never written) when it was built from the sources installed now and
-        holds this machine's binaries; None in a source checkout.
+        holds this machine's binaries; None in a source checkout, and for a registered
+        component (a wheel carries twodof's own FMUs).
     """
     directory = prebuilt_dir()
-    if directory is None:
+    if directory is None or name not in BUILTIN_FMUS:
         return None
     path = fmu_file(name, directory, backend)
     return path if is_current(path, name, backend) else None
 
 
 def ensure_fmu(name: str, dest_dir: Path | str, backend: str = DEFAULT_BACKEND) -> Path:
-    """Return the built-in FMU ``name``: the FMU directory's, else the wheel's, else built.
+    """Return the FMU ``name``: the FMU directory's, else the wheel's, else built.
 
     The one resolution order of every command: a current FMU in ``dest_dir`` (``--fmus``,
     else ``$TWODOF_FMU_DIR``, else the user cache), else the current one the wheel carries
@@ -330,7 +440,7 @@ def ensure_fmu(name: str, dest_dir: Path | str, backend: str = DEFAULT_BACKEND) 
     Parameters
     ----------
     name : str
-        A key of :data:`BUILTIN_FMUS`.
+        A key of :data:`BUILTIN_FMUS` or a registered component (:func:`fmu_names`).
     dest_dir : Path or str
         The FMU directory (see :func:`twodof.locations.default_fmu_dir`).
     backend : {"python", "native"}
@@ -347,6 +457,8 @@ def ensure_fmu(name: str, dest_dir: Path | str, backend: str = DEFAULT_BACKEND) 
         It must be built and the directory cannot be created or written.
     twodof.fmu.native_builder.NativeBuildError
         It must be built and the compiler is missing (the message names the extra).
+    twodof.fmu.registry.ComponentError
+        A registered component whose files cannot be used (one line naming the file).
     """
     dest = fmu_file(name, dest_dir, backend)
     if is_current(dest, name, backend):
@@ -370,8 +482,9 @@ def _build(name: str, fmu_dir: Path | str, backend: str,
 
 def build_all(dest_dir: Path | str, backend: str = "all", targets: Sequence[str] | None = None,
               *, reuse: Sequence[Path | str] = (), force: bool = False,
-              progress: Callable[[str, str], None] | None = None) -> list[Path]:
-    """Make ``dest_dir`` hold every built-in FMU, current; return their paths in catalog order.
+              progress: Callable[[str, str], None] | None = None,
+              names: Sequence[str] | None = None) -> list[Path]:
+    """Make ``dest_dir`` hold every FMU, current; return their paths in catalog order.
 
     An FMU already current there is kept; one current in a ``reuse`` directory or in the
     wheel (:func:`twodof.locations.prebuilt_dir`) is copied; the rest are built
@@ -393,6 +506,15 @@ def build_all(dest_dir: Path | str, backend: str = "all", targets: Sequence[str]
         Called as ``progress(path, how)`` as each FMU is done (native ones build side by
         side, so in the order they finish), ``how`` one of ``"kept"``, ``"copied from DIR"``
         or ``"built"``.
+    names : sequence of str, optional
+        The components (default: :func:`fmu_names`, the built-in and the registered ones).
+
+    Raises
+    ------
+    KeyError
+        A name no component has.
+    twodof.fmu.registry.ComponentError
+        A registered component whose files cannot be used, before anything is built.
     """
     chosen = BACKENDS if backend == "all" else (backend,)
     if any(b not in BACKENDS for b in chosen):
@@ -401,6 +523,11 @@ def build_all(dest_dir: Path | str, backend: str = "all", targets: Sequence[str]
         from twodof.fmu.native_builder import DEFAULT_TARGETS
 
         targets = DEFAULT_TARGETS
+    names = fmu_names() if names is None else list(names)
+    for name in names:  # every registration checked (and imported) before any build starts
+        item = component(name)
+        if not item.builtin:
+            model_module(item)
     sources = [Path(d) for d in reuse]
     shipped = prebuilt_dir()
     if shipped is not None:
@@ -427,7 +554,7 @@ def build_all(dest_dir: Path | str, backend: str = "all", targets: Sequence[str]
                 return dest, f"copied from {source}"
         return _build(name, dest_dir, b, targets), "built"
 
-    jobs = [(name, b) for b in chosen for name in BUILTIN_FMUS]
+    jobs = [(name, b) for b in chosen for name in names]
     # native builds are zig processes: run them side by side; pythonfmu builds import the
     # slave scripts into this interpreter, so they stay one at a time
     native = [job for job in jobs if job[1] == "native"]

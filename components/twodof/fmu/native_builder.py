@@ -16,6 +16,10 @@ archive is written with sorted entries and fixed timestamps
 Binaries are compiled with ``zig cc`` from the ``ziglang`` package (``python -m ziglang cc``)
 for Linux (glibc 2.17 and later), Windows (x86_64, UCRT) and macOS (x86_64). The C sources go
 into ``sources/`` with ``<SourceFiles>``, so ``fmpy compile`` can rebuild the FMU elsewhere.
+
+A component registered from outside twodof (:mod:`twodof.fmu.registry`) is built the same
+way: its own C file, from its folder, beside the shared layer, and the header generated from
+the ``INTERFACE`` of its model file.
 """
 
 from __future__ import annotations
@@ -39,10 +43,11 @@ from xml.etree.ElementTree import tostring
 
 from .. import __version__
 from ..models.components import COMPONENTS, native_source, snake_name
-from ..models.components import interface as component_interface
 from ..models.interface import Interface, InterfaceVariable, Parameter
 from .archive import BUILD_INFO_ENTRY, write_fmu_archive
+from .component_model import component_interface
 from .model_description import model_description
+from .registry import component, components
 
 __all__ = [
     "DEFAULT_TARGETS",
@@ -56,6 +61,7 @@ __all__ = [
     "compiler_installed",
     "host_targets",
     "interface_header",
+    "native_components",
     "native_interface",
     "native_sources",
     "sources_digest",
@@ -67,8 +73,20 @@ __all__ = [
 NATIVE_DIR = Path(__file__).resolve().parent.parent / "native"
 
 #: Native components: model identifier → its C file under :data:`NATIVE_DIR` (every built-in
-#: component has one; named by :mod:`twodof.models.components`).
+#: component has one; named by :mod:`twodof.models.components`). :func:`native_components`
+#: adds the registered ones.
 NATIVE_COMPONENTS: dict[str, str] = {name: native_source(name) for name in COMPONENTS}
+
+
+def native_components() -> dict[str, Path]:
+    """Every component with a native FMU, by name: its C file, built-in ones first.
+
+    Raises
+    ------
+    twodof.fmu.registry.ComponentError
+        A registration that cannot be used (one line naming it).
+    """
+    return {name: item.native for name, item in components().items()}
 
 #: The shared part of every native FMU, relative to :data:`NATIVE_DIR`.
 _LAYER_FILES = (
@@ -197,26 +215,26 @@ class NativeBuildError(RuntimeError):
 
 
 def native_interface(name: str) -> Interface:
-    """Return the interface table of the built-in component ``name``.
+    """Return the interface table of the component ``name``, built in or registered.
 
     Parameters
     ----------
     name : str
-        A key of :data:`NATIVE_COMPONENTS` (the model identifier).
+        A key of :func:`native_components` (the model identifier).
 
     Returns
     -------
     Interface
-        The table beside its model (:func:`twodof.models.components.interface`), the one
-        its pythonfmu slave declares too.
+        The table beside its model (:func:`twodof.fmu.component_model.component_interface`),
+        the one its pythonfmu slave declares too.
 
     Raises
     ------
     KeyError
         If ``name`` has no native component.
+    twodof.fmu.registry.ComponentError
+        A registered component whose model file cannot be used.
     """
-    if name not in NATIVE_COMPONENTS:
-        raise KeyError(f"no native component {name!r} (native: {', '.join(NATIVE_COMPONENTS)})")
     return component_interface(name)
 
 
@@ -389,7 +407,7 @@ def native_sources(name: str, guid: str = _GUID_PLACEHOLDER,
     Parameters
     ----------
     name : str
-        A key of :data:`NATIVE_COMPONENTS`.
+        A key of :func:`native_components`.
     guid : str
         GUID written into the generated header (empty: the placeholder hashed for the GUID).
     interface : Interface, optional
@@ -402,8 +420,9 @@ def native_sources(name: str, guid: str = _GUID_PLACEHOLDER,
         One flat folder: the FMI layer, the numerics, the component file, its generated
         header and the FMI 2.0 headers (every include resolves in that one folder).
     """
-    files = {Path(rel).name: (NATIVE_DIR / rel).read_bytes()
-             for rel in (*_LAYER_FILES, NATIVE_COMPONENTS[name])}
+    files = {Path(rel).name: (NATIVE_DIR / rel).read_bytes() for rel in _LAYER_FILES}
+    own = component(name).native  # under NATIVE_DIR, or in a registered component's folder
+    files[own.name] = own.read_bytes()
     files.update(_fmi2_headers())
     files[_header_name(name)] = interface_header(interface or native_interface(name),
                                                  _header_name(name), guid).encode()
@@ -502,12 +521,12 @@ def _compile(name: str, target: str, src: Path, work: Path) -> bytes:
 def build_native_fmu(name: str, dest_dir: Path | str,
                      targets: Sequence[str] = DEFAULT_TARGETS,
                      interface: Interface | None = None) -> Path:
-    """Build the native FMU of the built-in component ``name`` into ``dest_dir``.
+    """Build the native FMU of the component ``name`` into ``dest_dir``.
 
     Parameters
     ----------
     name : str
-        A key of :data:`NATIVE_COMPONENTS` (the model identifier).
+        A key of :func:`native_components` (the model identifier), built in or registered.
     dest_dir : Path or str
         Output directory, created if needed; the FMU is written as ``<name>.fmu``.
     targets : sequence of str
