@@ -32,7 +32,7 @@ from twodof.cosim.units import UnitDimensionError, convert_units
 from twodof.design.identification import STRUCTURES, IdentificationError
 from twodof.design.tuning import CONTROLLERS, Spec, TunedController, TuningError, tune_controller
 from twodof.errors import ConfigError, TwodofError
-from twodof.fmu.builder import BACKENDS, BUILTIN_FMUS, ensure_fmu
+from twodof.fmu.builder import BACKENDS, BUILTIN_FMUS, ensure_fmu, fmu_names
 from twodof.identify import Identified, identify_model
 from twodof.locations import default_fmu_dir
 from twodof.thirdparty import fmu_path
@@ -259,12 +259,12 @@ def _default_backend() -> str:
 
 
 def plant_fmu(plant: str, fmu_dir: Path | None) -> Path:
-    """Resolve the plant argument: a file, ``thirdparty:NAME`` or a built-in FMU's name.
+    """Resolve the plant argument: a file, ``thirdparty:NAME`` or a component's name.
 
-    A built-in name takes the native FMU by the resolution order of every command
-    (:func:`twodof.fmu.builder.ensure_fmu`).
+    A built-in or registered component's name takes the native FMU by the resolution order
+    of every command (:func:`twodof.fmu.builder.ensure_fmu`).
     """
-    if plant in BUILTIN_FMUS:
+    if plant in BUILTIN_FMUS or plant in fmu_names():  # built in, or registered
         return ensure_fmu(plant, fmu_dir if fmu_dir is not None else default_fmu_dir())
     return fmu_path(plant, fmu_dir)
 
@@ -288,12 +288,12 @@ def _declared_limit(description: FMUDescription, input_name: str) -> float:
 
 def _limit_parameters(description: FMUDescription, input_name: str) -> list[float]:
     """Start values of the parameters that saturate a twodof component's input (else none)."""
-    from twodof.models.components import COMPONENTS
-    from twodof.models.components import interface as component_interface
+    from twodof.fmu.component_model import component_interface
 
-    if description.model_identifier not in COMPONENTS:
+    identifier = description.model_identifier
+    if identifier not in BUILTIN_FMUS and identifier not in fmu_names():  # registered?
         return []
-    table = component_interface(description.model_identifier)
+    table = component_interface(identifier)
     port = next((i for i in table.inputs if i.name == input_name), None)
     if port is None or port.limits is None:
         return []
@@ -367,7 +367,7 @@ def _write_scenario(path: Path, plant_ref: str | Path, plant_path: Path, input_n
     fu = response.input_unit.factor if response.input_unit else 1.0
     datum_offset = oy - si.y_eq  # controller input = fy y + oy - y_eq(SI)
     ref = str(plant_ref)
-    if not ref.startswith("thirdparty:") and ref not in BUILTIN_FMUS:
+    if not ref.startswith("thirdparty:") and ref not in BUILTIN_FMUS and ref not in fmu_names():
         try:
             ref = os.path.relpath(plant_path.resolve(), path.parent.resolve())
         except ValueError:  # another drive

@@ -114,15 +114,16 @@ def bake(dest: Path, *, reuse: Path | None = None,
         Every file written.
     """
     from twodof.cosim.kernel import KERNEL_TARGETS, build_kernel
-    from twodof.fmu.builder import build_all
+    from twodof.fmu.builder import BUILTIN_FMUS, build_all
     from twodof.fmu.native_builder import TARGETS
 
     def say(path: str, how: str) -> None:
         if progress is not None:
             progress(f"{Path(path).relative_to(dest).as_posix()}: {how}")
 
+    # twodof's own FMUs only: a component registered where the wheel is built is not ours
     files = build_all(dest, "all", tuple(TARGETS), reuse=[reuse] if reuse else [],
-                      progress=say)
+                      progress=say, names=list(BUILTIN_FMUS))
     for target in KERNEL_TARGETS:
         files.append(build_kernel(target, dest / "kernel" / target))
         say(str(files[-1]), "built")

@@ -134,7 +134,7 @@ def _order_text(order: str | Sequence[str]) -> str:
 def _build(args: argparse.Namespace) -> int:
     import time
 
-    from twodof.fmu.builder import BUILTIN_FMUS, build_all
+    from twodof.fmu.builder import build_all, fmu_names
     from twodof.fmu.native_builder import NativeBuildError, targets_of
     from twodof.safe_files import make_directory
 
@@ -144,7 +144,8 @@ def _build(args: argparse.Namespace) -> int:
         raise ConfigError(str(exc), key="--platforms", value=args.platforms) from None
     dest = Path(args.dest) if args.dest else default_fmu_dir()
     make_directory(dest, "--dest", what="the FMU directory")
-    total = len(BUILTIN_FMUS) * (2 if args.backend == "all" else 1)
+    names = fmu_names()  # the built-in components, then the registered ones
+    total = len(names) * (2 if args.backend == "all" else 1)
     done: dict[str, str] = {}
     start = [time.perf_counter()]
 
@@ -157,7 +158,8 @@ def _build(args: argparse.Namespace) -> int:
             start[0] = now
 
     try:
-        paths = build_all(dest, args.backend, targets, force=args.force, progress=say)
+        paths = build_all(dest, args.backend, targets, force=args.force, progress=say,
+                          names=names)
     except NativeBuildError as exc:
         raise TwodofError(str(exc)) from None
     except OSError as exc:
@@ -491,13 +493,17 @@ def _info(args: argparse.Namespace) -> int:
 
 
 def _fmu_argument(value: str, fmu_dir: str | None, backend: str | None = None) -> Path:
-    """Resolve an FMU path, a built-in name (built on demand) or ``thirdparty:NAME``."""
-    from twodof.fmu.builder import BUILTIN_FMUS, DEFAULT_BACKEND, ensure_fmu
+    """Resolve an FMU path, a component's name (built on demand) or ``thirdparty:NAME``."""
+    from twodof.fmu.builder import BUILTIN_FMUS, DEFAULT_BACKEND, ensure_fmu, fmu_names
+    from twodof.fmu.native_builder import NativeBuildError
     from twodof.thirdparty import fmu_path
 
     directory = Path(fmu_dir) if fmu_dir else default_fmu_dir()
-    if value in BUILTIN_FMUS:
-        return ensure_fmu(value, directory, backend or DEFAULT_BACKEND)
+    if value in BUILTIN_FMUS or value in fmu_names():  # a registered one (how to add one)
+        try:
+            return ensure_fmu(value, directory, backend or DEFAULT_BACKEND)
+        except NativeBuildError as exc:  # a registered component's C file, say
+            raise TwodofError(str(exc)) from None
     return fmu_path(value, directory)
 
 
@@ -677,10 +683,11 @@ def _test_arguments(p: argparse.ArgumentParser, required: bool) -> None:
 # options every command takes, as a parent (:func:`_command`).
 
 def _add_build(sub: _Commands, common: argparse.ArgumentParser) -> None:
-    """Add ``twodof build``: every built-in FMU, current, into an FMU directory."""
-    p = _command(sub, common, "build", _build, "put every built-in FMU, current, into an "
-                 "FMU directory: kept if current, copied from the wheel where it carries "
-                 "them, else compiled (pip install 'twodof[build]')",
+    """Add ``twodof build``: every FMU, built in or registered, current, into an FMU directory."""
+    p = _command(sub, common, "build", _build, "put every FMU (the built-in ones and those of "
+                 "components registered on $TWODOF_COMPONENT_PATH or by entry points), "
+                 "current, into an FMU directory: kept if current, copied from the wheel "
+                 "where it carries them, else compiled (pip install 'twodof[build]')",
                  "twodof build --dest fmus --platforms all")
     p.add_argument("--dest", default=None,
                    help="output directory (default: $TWODOF_FMU_DIR or the user cache); "

@@ -58,7 +58,8 @@ from twodof import scenario_keys as keys
 from twodof.cosim.master import Component, Connection, Loop
 from twodof.cosim.signals import Source, source_from_spec
 from twodof.errors import ConfigError, did_you_mean
-from twodof.fmu.builder import BACKENDS, BUILTIN_FMUS, DEFAULT_BACKEND, ensure_fmu
+from twodof.fmu.builder import BACKENDS, BUILTIN_FMUS, DEFAULT_BACKEND, ensure_fmu, fmu_names
+from twodof.fmu.registry import ComponentError
 from twodof.locations import default_fmu_dir
 from twodof.scenario_file import read_toml
 from twodof.scenario_keys import METRIC_KINDS
@@ -237,12 +238,21 @@ def _resolve_fmu(value: Any, key: str, base_dir: Path, fmu_dir: Path,
     if value.endswith(".fmu") or "/" in value or "\\" in value:
         path = Path(value)
         return path if path.is_absolute() else base_dir / path
-    if value not in BUILTIN_FMUS:
-        hint = did_you_mean(value, list(BUILTIN_FMUS))
-        raise ConfigError(f"unknown built-in FMU (built-in: {', '.join(BUILTIN_FMUS)}){hint}",
-                          key=key, value=value)
+    from twodof.fmu.native_builder import NativeBuildError
+
     try:
+        # a built-in name reads no registration: a broken one only stops what names it
+        if value not in BUILTIN_FMUS and value not in fmu_names():
+            registered = [name for name in fmu_names() if name not in BUILTIN_FMUS]
+            listed = f"built-in: {', '.join(BUILTIN_FMUS)}" + (
+                f"; registered: {', '.join(registered)}" if registered else "")
+            hint = did_you_mean(value, [*BUILTIN_FMUS, *registered])
+            raise ConfigError(f"unknown built-in FMU ({listed}){hint}", key=key, value=value)
         return ensure_fmu(value, fmu_dir, backend)
+    except ComponentError as exc:  # a registered component's files: the reason names them
+        raise ConfigError(exc.reason, key=key, value=value) from None
+    except NativeBuildError as exc:  # a registered component's C file that does not compile
+        raise ConfigError(f"cannot build it: {exc}", key=key, value=value) from None
     except OSError as exc:
         raise ConfigError(f"cannot build {value}.fmu into {fmu_dir}: "
                           f"{exc.strerror or exc}", key=key, value=value) from None

@@ -187,7 +187,8 @@ SIMULATION = Section("[simulation]", "The time grid ``t_k = start_time + k·step
 
 FMUS = Section("[fmus.NAME]", "One FMU instance; ``NAME`` prefixes its signals "
                "(``plant.theta``).", (
-    Key("fmu", "string", "A built-in FMU's name (see the FMU reference), "
+    Key("fmu", "string", "A built-in FMU's name (see the FMU reference) or a registered "
+        "component's (see how to add a component), "
         "``thirdparty:NAME`` for a pinned third-party FMU, or a path to any ``.fmu`` "
         "(relative to the scenario file)."),
     Key("role", "string", f"{_choices(ROLES)}: the place in the Gauss–Seidel order.",
