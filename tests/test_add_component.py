@@ -28,6 +28,8 @@ import pytest
 from conftest import once
 from native_harness import Slave
 from twodof.fmu.builder import BUILTIN_FMUS
+from twodof.fmu.component_model import bundled_source, model_class, model_module
+from twodof.fmu.registry import Component, ComponentError
 
 pytestmark = pytest.mark.fmu
 
@@ -339,3 +341,45 @@ def test_a_broken_registration_stops_only_what_names_it(user: Path, tmp_path: Pa
     ok = _twodof("check", "qube_pd_step", "--fmus", str(user / "fmus"), cwd=tmp_path,
                  path=str(folder))
     assert ok.returncode == 0, ok.stderr
+
+
+def _registered(tmp_path: Path, model: str) -> Component:
+    """Register a component whose model file is ``model`` (the page's C file beside it)."""
+    files = page_files()
+    folder = tmp_path / "component"
+    folder.mkdir()
+    (folder / "lag.py").write_text(model)
+    (folder / "lag.c").write_text(files[f"{FOLDER}/{FOLDER}.c"])
+    return Component(NAME, folder / "lag.py", folder / "lag.c", None, f"folder {folder}")
+
+
+def test_the_bundled_model_file_imports_the_fmus_copy_of_twodof(tmp_path: Path) -> None:
+    text = page_files()[f"{FOLDER}/{FOLDER}.py"].replace(
+        "from twodof.models.linear import ZOHStepper\n",
+        "from twodof.models.linear import ZOHStepper; from twodof.models import saturation\n"
+        "\n\ndef _late() -> object:\n    from twodof.models.saturation import saturate\n"
+        "    return saturate\n")
+    item = _registered(tmp_path, text)
+    assert model_class(item).__name__ == NAME  # imported in-process, as it is written
+    bundled = bundled_source(item, "twodof_rt_0123456789")
+    assert "from twodof." not in bundled
+    assert ("from twodof_rt_0123456789.models.linear import ZOHStepper; "
+            "from twodof_rt_0123456789.models import saturation\n") in bundled
+    assert "    from twodof_rt_0123456789.models.saturation import saturate\n" in bundled
+
+
+@pytest.mark.parametrize(("line", "reason"), [
+    ("import twodof.models.linear\n", "imports twodof.models.linear; a model file imports of "
+                                      "twodof only twodof.models, as from twodof.models.X"),
+    ("from twodof.fmu.slave import TwodofSlave\n", "imports twodof.fmu.slave; "),
+    ("from . import helpers\n", "a relative import; "),
+    ("import pandas\n", "imports pandas; an FMU runs with Python and numpy only"),
+])
+def test_a_model_file_imports_only_what_an_fmu_carries(tmp_path: Path, line: str,
+                                                       reason: str) -> None:
+    text = page_files()[f"{FOLDER}/{FOLDER}.py"].replace("import numpy as np\n",
+                                                        f"import numpy as np\n{line}")
+    item = _registered(tmp_path, text)
+    with pytest.raises(ComponentError, match=rf"^{re.escape(str(item.model))}: line 8: "
+                                             rf"{re.escape(reason)}"):
+        model_module(item)
