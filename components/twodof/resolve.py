@@ -149,8 +149,18 @@ def _locate(ref: FMUReference, key: str, say: Progress) -> Path:
     """Return the file a reference names: a pinned third-party FMU, else a built-in one."""
     if ref.name.startswith(thirdparty.THIRDPARTY_PREFIX):
         return _thirdparty(ref, key, say)
+    from twodof.fmu.native_builder import NativeBuildError
+    from twodof.fmu.registry import ComponentError
+
     try:
         return builder.ensure_fmu(ref.name, ref.fmu_dir, ref.backend)
+    except ComponentError as exc:  # a registered component's files: the reason names them
+        raise ConfigError(exc.reason, key=key, value=ref.name) from None
+    except NativeBuildError as exc:
+        if ref.name in builder.BUILTIN_FMUS:  # no compiler for twodof's own: said as such
+            raise
+        # a registered component's C file that does not compile
+        raise ConfigError(f"cannot build it: {exc}", key=key, value=ref.name) from None
     except OSError as exc:
         raise ConfigError(f"cannot build {ref.name}.fmu into {ref.fmu_dir}: "
                           f"{exc.strerror or exc}", key=key, value=ref.name) from None

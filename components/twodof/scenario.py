@@ -61,7 +61,8 @@ from twodof import scenario_keys as keys
 from twodof.cosim.loop import Component, Connection, DesignSpec, FMUReference, Loop
 from twodof.cosim.signals import Source, source_from_spec
 from twodof.errors import ConfigError, did_you_mean
-from twodof.fmu.builder import BACKENDS, BUILTIN_FMUS, DEFAULT_BACKEND
+from twodof.fmu.builder import BACKENDS, BUILTIN_FMUS, DEFAULT_BACKEND, fmu_names
+from twodof.fmu.registry import ComponentError
 from twodof.locations import default_fmu_dir
 from twodof.scenario_file import read_toml
 from twodof.scenario_keys import METRIC_KINDS
@@ -254,10 +255,16 @@ def _fmu_reference(value: Any, key: str, base_dir: Path, fmu_dir: Path,
     if value.endswith(".fmu") or "/" in value or "\\" in value:
         path = Path(value)
         return path if path.is_absolute() else base_dir / path
-    if value not in BUILTIN_FMUS:
-        hint = did_you_mean(value, list(BUILTIN_FMUS))
-        raise ConfigError(f"unknown built-in FMU (built-in: {', '.join(BUILTIN_FMUS)}){hint}",
-                          key=key, value=value)
+    try:
+        # a built-in name reads no registration: a broken one only stops what names it
+        if value not in BUILTIN_FMUS and value not in fmu_names():
+            registered = [name for name in fmu_names() if name not in BUILTIN_FMUS]
+            listed = f"built-in: {', '.join(BUILTIN_FMUS)}" + (
+                f"; registered: {', '.join(registered)}" if registered else "")
+            hint = did_you_mean(value, [*BUILTIN_FMUS, *registered])
+            raise ConfigError(f"unknown built-in FMU ({listed}){hint}", key=key, value=value)
+    except ComponentError as exc:  # a registered component's files: the reason names them
+        raise ConfigError(exc.reason, key=key, value=value) from None
     return FMUReference(value, backend, fmu_dir)
 
 

@@ -67,6 +67,8 @@
  *    (its pythonfmu slave is twodof/fmu/slaves/twodof_<snake>.py). This file's name follows
  *    from it (native_source: ArmRobotPlant -> arm_robot_plant.c), and so does
  *    NATIVE_COMPONENTS of twodof/fmu/native_builder.py.
+ *    A component of your own, outside the package, is registered by the component.toml of
+ *    its folder instead (twodof.fmu.registry; docs/add_component.md).
  *
  * Rules: C99, no dynamic allocation, no global mutable data (several instances run in one
  * process), no I/O. Error texts should be the ones the Python model raises, so both
