@@ -21,8 +21,8 @@ import statistics
 import time
 
 import twodof
+from twodof.app.sweep import parse_vary, run_sweep
 from twodof.cosim.isolated import BLOCK_ROWS
-from twodof.sweep import parse_vary, run_sweep
 
 
 def _times(scenario: object, case: str, repeat: int, isolate: bool) -> tuple[list[float], object]:

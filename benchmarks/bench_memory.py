@@ -29,8 +29,8 @@ def rss_mib() -> float:
 
 def main() -> None:
     from twodof.cosim.master import Master
-    from twodof.resolve import resolve_case
-    from twodof.scenario import load_case
+    from twodof.scenario.loading import load_case
+    from twodof.scenario.resolve import resolve_case
 
     fmus = str(ROOT / "fmus")
     print(f"{'scenario/case':<28} {'steps':>8} {'results MiB':>11}  RSS after runs 1-3 [MiB]")

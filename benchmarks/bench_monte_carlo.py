@@ -36,9 +36,9 @@ def main(argv: list[str] | None = None) -> int:
 
     from distributed import LocalCluster
 
+    from twodof.app.sweep import parse_vary, run_sweep
     from twodof.locations import default_fmu_dir
     from twodof.models.qube import INTERFACE
-    from twodof.sweep import parse_vary, run_sweep
 
     fmus = args.fmus or str(default_fmu_dir())
     nominal = {p.name: float(p.start) for p in INTERFACE.parameters}

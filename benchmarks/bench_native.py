@@ -46,8 +46,8 @@ from types import ModuleType
 from twodof.cosim.master import Loop
 from twodof.fmu.builder import build_fmu
 from twodof.fmu.native_builder import build_native_fmu
-from twodof.resolve import resolve_scenario
-from twodof.scenario import load_scenario
+from twodof.scenario.loading import load_scenario
+from twodof.scenario.resolve import resolve_scenario
 
 HERE = Path(__file__).resolve().parent
 SCENARIO = HERE.parent / "scenarios" / "qube_pd_step.toml"

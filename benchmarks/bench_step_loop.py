@@ -18,7 +18,7 @@ loop of ``scenarios/qube_pd_step.toml``, case ``pd`` (PD controller + QUBE-Servo
     The same FMI calls made directly on ``fmu.dll.fmi2SetReal/fmi2DoStep/fmi2GetReal``
     with pre-allocated ctypes arrays (argument types bound as in ``twodof.cosim.fmu``).
 ``monolithic``
-    :func:`twodof.models.loop.simulate_loop` with :class:`~twodof.models.qube.QubeServo2`
+    :func:`twodof.models.monolithic_loop.simulate_loop` with :class:`~twodof.models.qube.QubeServo2`
     and :class:`~twodof.models.pd.PDController`: the same models, no FMI.
 
 Only the stepping loop is timed for the bare loops (instances are created and initialized
@@ -27,7 +27,7 @@ the monolithic loop. Repetitions are interleaved (every method once per round), 
 drift of the machine's speed affects all methods alike; ratios are formed from the best
 times. Before timing, one run of each is compared sample by sample: row ``k``
 holds ``theta`` and ``u`` as they stand at ``t_k = k·h`` in every run (the master's recording
-convention, which :class:`~twodof.models.loop.LoopTrace` shares), and the largest
+convention, which :class:`~twodof.models.monolithic_loop.LoopTrace` shares), and the largest
 differences are printed. The script exits with status 1 if any trajectory differs by more
 than 1e-9 from the master's; timings never affect the exit status.
 
@@ -64,12 +64,12 @@ from fmpy.fmi2 import FMU2Slave
 
 from twodof.cosim.master import Component, Loop, Master
 from twodof.errors import ConfigError
-from twodof.models.loop import simulate_loop
+from twodof.models.monolithic_loop import simulate_loop
 from twodof.models.pd import PDController, PDGains
 from twodof.models.qube import QubeParameters, QubeServo2
 from twodof.models.saturation import counts_resolution
-from twodof.resolve import resolve_scenario
-from twodof.scenario import load_scenario
+from twodof.scenario.loading import load_scenario
+from twodof.scenario.resolve import resolve_scenario
 
 ROOT = Path(__file__).resolve().parents[1]
 SCENARIO = ROOT / "scenarios" / "qube_pd_step.toml"

@@ -5,7 +5,7 @@ the stop time set for ``--steps`` steps (default 10^8), runs ``python -m twodof 
 on it in a child process, and samples the child's resident set size (``VmRSS`` from /proc)
 every ``--every`` seconds. Printed: RSS over time, its peak, the wall time, and the sizes of
 the files written. Such a case is streamed (its record exceeds
-``twodof.streaming.STREAM_BYTES``): rows go to ``timeseries.csv`` block by block, the step
+``twodof.results.streaming.STREAM_BYTES``): rows go to ``timeseries.csv`` block by block, the step
 metrics are computed from disk in blocks, and the parquet file is converted from the CSV in
 blocks, so the RSS should stay flat.
 

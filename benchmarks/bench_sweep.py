@@ -27,11 +27,11 @@ def main() -> None:
 
     from distributed import LocalCluster
 
+    from twodof.app.sweep import parse_vary, run_sweep
     from twodof.cosim.master import Master
     from twodof.cosim.pool import InstancePool
-    from twodof.resolve import resolve_case
-    from twodof.scenario import load_case
-    from twodof.sweep import parse_vary, run_sweep
+    from twodof.scenario.loading import load_case
+    from twodof.scenario.resolve import resolve_case
 
     scenario = ROOT / "scenarios" / "qube_fig5.toml"
     vary = [parse_vary(f"plant.m_d=0.0265:0.0795:{args.runs}")]

@@ -14,9 +14,9 @@ import pytest
 
 from twodof.fmu.builder import BACKENDS, build_all, fmu_file
 from twodof.fmu.native_builder import TARGETS
-from twodof.runner import ScenarioResult, run_scenario
-from twodof.scenario import load_scenario
-from twodof.thirdparty import fetch_thirdparty, thirdparty_dir
+from twodof.scenario.loading import load_scenario
+from twodof.scenario.runner import ScenarioResult, run_scenario
+from twodof.scenario.thirdparty import fetch_thirdparty, thirdparty_dir
 
 ROOT = Path(__file__).resolve().parent.parent
 SCENARIOS = ROOT / "scenarios"

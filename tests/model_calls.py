@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from twodof.models.loop import Controller
+from twodof.models.monolithic_loop import Controller
 
 
 def sample(controller: Controller, r: float, y: float, h: float) -> float:

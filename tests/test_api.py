@@ -88,7 +88,8 @@ def test_plot_labels_axes_with_quantity_and_unit(fmu_dir: Path) -> None:
 
 def test_import_forces_no_backend_and_loads_no_heavy_module() -> None:
     # (pyarrow is not in the list: pandas itself imports it where it is installed)
-    code = ("import sys, twodof, twodof.runner, twodof.plotting, twodof.scenario, twodof.cli\n"
+    code = ("import sys, twodof, twodof.scenario.runner, twodof.plotting.figures, "
+            "twodof.scenario.loading, twodof.app.cli\n"
             "heavy = [m for m in ('control', 'scipy.signal', 'matplotlib', 'dask', "
             "'distributed', 'slycot') if m in sys.modules]\n"
             "print(heavy)\n")

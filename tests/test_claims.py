@@ -14,7 +14,7 @@ import pytest
 
 from twodof.claims import VERDICTS, Claim, all_claims, claims_of, evaluate
 from twodof.locations import shipped_scenarios
-from twodof.result import Result
+from twodof.results.run_result import Result
 
 
 def _marks(claim: Claim) -> list[pytest.MarkDecorator]:

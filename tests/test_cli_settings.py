@@ -18,9 +18,9 @@ from pathlib import Path
 
 import pytest
 
-from twodof.cli import main, parse_settings
+from twodof.app.cli import main, parse_settings
+from twodof.app.report import scenario_overrides
 from twodof.errors import ConfigError
-from twodof.report import scenario_overrides
 
 pytestmark = pytest.mark.fmu
 
@@ -90,7 +90,7 @@ def test_export_ssp_carries_a_set_parameter(fmu_dir: Path, tmp_path: Path) -> No
 
 def test_design_takes_a_builtin_plant_by_name_and_its_declared_limit(
         fmu_dir: Path, tmp_path: Path) -> None:
-    from twodof.autodesign import _declared_limit, plant_fmu
+    from twodof.app.autodesign import _declared_limit, plant_fmu
     from twodof.cosim.fmu import FMUDescription
 
     path = plant_fmu("QubeServo2", fmu_dir)
@@ -116,13 +116,13 @@ def _option(parser: argparse.ArgumentParser, command: str, dest: str) -> argpars
 
 
 def test_the_parser_offers_the_registries_names() -> None:
-    from twodof.cli import _parser
+    from twodof.app.cli import _parser
+    from twodof.app.identify import TESTS
     from twodof.cosim.kernel import ENGINES
     from twodof.design.identification import STRUCTURES
     from twodof.design.tuning import CONTROLLERS
     from twodof.fmu.builder import BACKENDS
-    from twodof.identify import TESTS
-    from twodof.plotting import FIGURE_FORMATS
+    from twodof.plotting.figures import FIGURE_FORMATS
 
     parser = _parser()
     expected = {
@@ -140,9 +140,9 @@ def test_the_parser_offers_the_registries_names() -> None:
 
 def test_building_the_parser_and_listing_load_no_numerical_stack() -> None:
     heavy = ("numpy", "scipy", "pandas", "matplotlib", "twodof.fmu.builder",
-             "twodof.cosim.kernel", "twodof.claims", "twodof.report", "twodof.plotting")
+             "twodof.cosim.kernel", "twodof.claims", "twodof.app.report", "twodof.plotting.figures")
     code = ("import contextlib, io, sys\n"
-            "from twodof.cli import _parser, main\n"
+            "from twodof.app.cli import _parser, main\n"
             "_parser()\n"
             "with contextlib.redirect_stdout(io.StringIO()):\n"
             "    status = main(['list'])\n"

@@ -13,10 +13,10 @@ from scipy.integrate import quad
 from model_calls import sample
 from twodof.cosim.master import Component, Connection, Loop, Master
 from twodof.cosim.signals import Step
-from twodof.design.cnf import cnf_gains
+from twodof.design.cnf_design import cnf_gains
 from twodof.fmu.slaves import twodof_cnf_controller as cnf_slave
 from twodof.models.cnf import STRUCTURED_NAMES, CNFController, CNFGains
-from twodof.models.loop import simulate_loop
+from twodof.models.monolithic_loop import simulate_loop
 from twodof.models.qube import QubeServo2
 from twodof.studies.qube.designs import qube_cnf
 

@@ -2,7 +2,7 @@
 
 The cases are data (``tests/corpus/commands.toml``: the command line, the exit code and
 the line expected); this file makes the placeholders they name and runs each through
-:func:`twodof.cli.main` in this process. An exception escaping ``main`` (what a user would
+:func:`twodof.app.cli.main` in this process. An exception escaping ``main`` (what a user would
 see as a traceback) fails the case. The scenario-file corpus runs through ``run``,
 ``check``, ``export-ssp`` and ``sweep`` in ``tests/test_reliability.py``;
 ``tests/corpus/count.py`` prints how many cases each command has in both.
@@ -94,7 +94,7 @@ def _fill(text: str, places: dict[str, str]) -> str:
 def test_command_case(case: dict[str, Any], places: dict[str, str], tmp_path: Path,
                       capsys: pytest.CaptureFixture[str],
                       monkeypatch: pytest.MonkeyPatch) -> None:
-    from twodof.cli import main
+    from twodof.app.cli import main
 
     if case.get("linux") and not sys.platform.startswith("linux"):
         pytest.skip("needs Linux (/sys refuses new directories)")

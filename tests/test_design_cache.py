@@ -10,7 +10,8 @@ from pathlib import Path
 
 import pytest
 
-from twodof.design import cache, registry
+from twodof.design import cache
+from twodof.design import named_designs as registry
 from twodof.studies import catalog
 
 
@@ -93,7 +94,7 @@ def test_a_second_process_resolves_arm_fig5_without_synthesis(fmu_dir: Path,
                                                               tmp_path: Path) -> None:
     env = {**os.environ, cache.CACHE_ENV: str(tmp_path / "designs"),
            "TWODOF_FMU_DIR": str(fmu_dir)}
-    load = ("import twodof\nfrom twodof.resolve import resolve_scenario\n"
+    load = ("import twodof\nfrom twodof.scenario.resolve import resolve_scenario\n"
             "resolve_scenario(twodof.load('arm_fig5'))")
     first = subprocess.run([sys.executable, "-c", load], env=env, capture_output=True,
                            text=True, check=False)
@@ -120,8 +121,8 @@ def test_a_loop_analysis_is_computed_once_for_its_inputs(own_cache: Path, fmu_di
     import dataclasses
 
     from twodof.locations import find_scenario
-    from twodof.runner import run_scenario
-    from twodof.scenario import load_scenario
+    from twodof.scenario.loading import load_scenario
+    from twodof.scenario.runner import run_scenario
 
     kinds = catalog.analysis_kinds()
     calls: list[str] = []

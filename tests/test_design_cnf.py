@@ -10,7 +10,7 @@ import math
 import numpy as np
 import pytest
 
-from twodof.design.cnf import design_cnf
+from twodof.design.cnf_design import design_cnf
 
 
 @pytest.fixture(scope="module")

@@ -160,8 +160,8 @@ def test_a_tuned_controller_fmu_is_the_same_in_both_backends(motor: Path, tmp_pa
 
 
 def test_the_api_sorts_its_keyword_arguments_into_the_groups_of_a_design() -> None:
-    from twodof.api import _design_arguments
-    from twodof.autodesign import DesignOutput, DesignSpec, IdentificationTest
+    from twodof.app.api import _design_arguments
+    from twodof.app.autodesign import DesignOutput, DesignSpec, IdentificationTest
 
     spec, test, output, parameters = _design_arguments(
         {"settling": 0.3, "overshoot": 2.0, "limit": 10.0, "reference": 30.0, "rate": 500.0,

@@ -35,7 +35,7 @@ import control
 import numpy as np
 import pytest
 
-from twodof.design.cnf import design_cnf
+from twodof.design.cnf_design import design_cnf
 from twodof.models.qube import QubeParameters
 from twodof.studies.qube.loop_margins import (
     FREQUENCY_GRID,

@@ -3,7 +3,7 @@
 One build (``python3 -m sphinx -W --keep-going -b html components/docs OUT``, as a reader
 would run it) for the module; then the generated FMU reference names every variable of every
 built-in FMU in its row, the scenario reference every key of every section of
-:mod:`twodof.scenario_keys` with its type, default and meaning, and the API index every
+:mod:`twodof.scenario.keys` with its type, default and meaning, and the API index every
 module of the package that is not left out, and each study page a claims table row per claim
 (computed in the build: the FMUs come from the session's ``fmu_dir``). README's relative
 links all lead to files.
@@ -26,7 +26,7 @@ from conftest import once
 from twodof.claims import all_claims
 from twodof.fmu.builder import BUILTIN_FMUS
 from twodof.models.components import interface
-from twodof.scenario_keys import SECTIONS, SOURCE_KIND, source_sections
+from twodof.scenario.keys import SECTIONS, SOURCE_KIND, source_sections
 
 ROOT = Path(__file__).resolve().parent.parent
 DOCS = ROOT / "components" / "docs"
@@ -120,7 +120,7 @@ def test_every_module_not_left_out_has_an_api_page(site: Path) -> None:
     left_out = runpy.run_path(str(DOCS / "conf.py"))["api_left_out"]
     plan = plan_modules("twodof", left_out)
     assert plan.problems == ()
-    assert "twodof.scenario" in plan.documented and "twodof.__main__" in plan.left_out
+    assert "twodof.scenario.loading" in plan.documented and "twodof.__main__" in plan.left_out
     listed = [r[0] for r in _table(site / "_generated" / "api" / "index.html", "api-modules")]
     assert listed[1:] == list(plan.documented)
     for name in plan.documented:

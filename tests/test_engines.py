@@ -25,8 +25,8 @@ from twodof.cosim import kernel
 from twodof.cosim.master import Loop, Master
 from twodof.errors import ConfigError, FMUCallError, RunTimeoutError
 from twodof.fmu.builder import fmu_file
-from twodof.resolve import resolve_scenario
-from twodof.scenario import load_scenario
+from twodof.scenario.loading import load_scenario
+from twodof.scenario.resolve import resolve_scenario
 
 ROOT = Path(__file__).resolve().parent.parent
 SCENARIOS = sorted((ROOT / "scenarios").glob("*.toml"))

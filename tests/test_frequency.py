@@ -343,7 +343,7 @@ def test_winding_number_of_circles() -> None:
 
 def test_the_seed_002_loops_nyquist_data_carries_table_2s_stability_margin() -> None:
     # the data Fig. 4 will plot: the same evaluation and refinement as loop_metrics
-    from twodof.design.cnf import design_cnf
+    from twodof.design.cnf_design import design_cnf
     from twodof.studies.qube.loop_margins import FREQUENCY_GRID, cnf_loop, loop_metrics, nyquist
 
     L = cnf_loop(design_cnf(), 0.0)

@@ -30,7 +30,7 @@ import pandas as pd
 import pytest
 
 from twodof.errors import ConfigError, ResultWriteError
-from twodof.safe_files import DirectoryLock, append_block, read_jsonl
+from twodof.results.safe_files import DirectoryLock, append_block, read_jsonl
 
 ROOT = Path(__file__).resolve().parent.parent
 SCENARIO = ROOT / "scenarios" / "qube_pd_step.toml"
@@ -121,7 +121,7 @@ def test_two_runs_into_one_directory_the_second_is_refused(fmu_dir: Path,
 
 
 def test_a_lock_dies_with_its_holder(tmp_path: Path) -> None:
-    code = ("import sys, time; from pathlib import Path; from twodof.safe_files import "
+    code = ("import sys, time; from pathlib import Path; from twodof.results.safe_files import "
             "DirectoryLock; DirectoryLock(Path(sys.argv[1])).acquire(); print('held', "
             "flush=True); time.sleep(60)")
     holder = subprocess.Popen([sys.executable, "-c", code, str(tmp_path / "d")],
@@ -137,9 +137,9 @@ def test_a_lock_dies_with_its_holder(tmp_path: Path) -> None:
 
 def test_a_full_disk_keeps_every_complete_block(fmu_dir: Path, tmp_path: Path,
                                                 monkeypatch: pytest.MonkeyPatch) -> None:
-    import twodof.safe_files as safe_files
-    from twodof.runner import run_scenario
-    from twodof.scenario import load_scenario
+    import twodof.results.safe_files as safe_files
+    from twodof.scenario.loading import load_scenario
+    from twodof.scenario.runner import run_scenario
 
     budget = {"bytes": 3_000_000}  # the disk fills up in the middle of the first case
     real_write = os.write
@@ -168,7 +168,7 @@ def test_a_full_disk_keeps_every_complete_block(fmu_dir: Path, tmp_path: Path,
 
 def test_a_read_only_directory_is_one_line(tmp_path: Path,
                                            monkeypatch: pytest.MonkeyPatch) -> None:
-    import twodof.safe_files as safe_files
+    import twodof.results.safe_files as safe_files
 
     def refuse(*args: object, **kwargs: object) -> int:
         raise OSError(errno.EROFS, os.strerror(errno.EROFS))
@@ -365,7 +365,7 @@ def test_ctrl_c_stops_a_sweep_without_tracebacks(fmu_dir: Path, tmp_path: Path) 
 def test_a_full_disk_while_streaming_is_one_line(tmp_path: Path) -> None:
     import numpy as np
 
-    from twodof.streaming import StreamedCase
+    from twodof.results.streaming import StreamedCase
 
     stream = StreamedCase("c", ["plant.y", "r"], ["plant.y", "r"], 10, tmp_path)
     stream.sink(np.arange(3.0), np.ones((3, 2)))

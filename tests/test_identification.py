@@ -13,7 +13,7 @@ import math
 import numpy as np
 import pytest
 
-from twodof.cosim.units import UnitDefinition
+from twodof.cosim.unit_conversion import UnitDefinition
 from twodof.design.identification import (
     IdentificationError,
     PlantModel,

@@ -18,20 +18,39 @@ from twodof.fmu.builder import runtime_files
 
 PACKAGE = Path(__file__).resolve().parent.parent / "components" / "twodof"
 
+#: What each subpackage may import of ours when it runs (imports for the type checker
+#: aside), from the bottom up: the root modules (errors, choices, quantities, locations),
+#: the components (models), the FMUs and the master, plotting, results, the design methods,
+#: the study interface, the scenario model, claims, SSP, the studies, the application.
+ROOT = {"twodof", "twodof.errors", "twodof.choices", "twodof.quantities", "twodof.locations"}
 ALLOWED = {
     "models": {"twodof.models"},
-    # the design cache: where it lives (twodof.locations) and the version it is keyed by
-    "design": {"twodof", "twodof.models", "twodof.design", "twodof.metrics", "twodof.locations",
-               "twodof.choices"},
     # the wheel's prebuilt FMUs: where they are (twodof.locations imports only the version
     # and the errors)
-    "fmu": {"twodof", "twodof.models", "twodof.fmu", "twodof.locations", "twodof.errors",
-            "twodof.choices"},
-    # the kernel's cache path: the version and the user cache directory (twodof.locations
-    # imports nothing but the version); the source shapes (twodof.models.signal_source)
-    "cosim": {"twodof.cosim", "twodof.errors", "twodof", "twodof.locations",
-              "twodof.models", "twodof.choices"},
+    "fmu": {*ROOT, "twodof.models", "twodof.fmu"},
+    # the kernel's cache path: the version and the user cache directory; the source shapes
+    # (twodof.models.signal_source)
+    "cosim": {*ROOT, "twodof.cosim", "twodof.models"},
+    "plotting": {*ROOT, "twodof.plotting"},
+    # a result draws its figures (plotting) and its output directory checks its FMUs' units
+    "results": {*ROOT, "twodof.results", "twodof.plotting", "twodof.cosim"},
+    # the step metrics judge a tuned design's simulated response; the design cache lives in
+    # the user cache (twodof.locations) and is keyed by the version
+    "design": {*ROOT, "twodof.models", "twodof.design", "twodof.results.metrics"},
+    # the study interface: its discovery and records import nothing heavier than the errors;
+    # the catalog merges the studies' designs with twodof's own
+    "studies": {*ROOT, "twodof.studies", "twodof.design"},
+    "scenario": {*ROOT, "twodof.scenario", "twodof.models", "twodof.fmu", "twodof.cosim",
+                 "twodof.plotting", "twodof.results", "twodof.design", "twodof.studies"},
+    "claims": {*ROOT, "twodof.claims", "twodof.scenario", "twodof.studies", "twodof.results"},
+    "ssp": {*ROOT, "twodof.ssp", "twodof.models", "twodof.fmu", "twodof.cosim",
+            "twodof.results", "twodof.scenario"},
 }
+#: What a study (``twodof/studies/<name>/``) may import: anything but the application, and
+#: no other study.
+STUDY_ALLOWED = {*ROOT, "twodof.models", "twodof.fmu", "twodof.cosim", "twodof.plotting",
+                 "twodof.results", "twodof.design", "twodof.studies", "twodof.scenario",
+                 "twodof.claims"}
 FORBIDDEN_AT_FMU_RUN_TIME = {"control", "scipy", "fmpy", "pandas", "matplotlib", "slycot"}
 
 
@@ -61,17 +80,52 @@ def _ours(name: str) -> str | None:
     return ".".join(parts[:2]) if len(parts) > 1 else "twodof"
 
 
+def _allowed(name: str, allowed: set[str]) -> bool:
+    """Whether ``name`` (a module of ours) is ``allowed`` or inside an allowed package."""
+    return any(name == a or name.startswith(f"{a}.") for a in allowed)
+
+
+def _layer_files(layer: str) -> list[Path]:
+    files = sorted((PACKAGE / layer).rglob("*.py"))
+    if layer == "studies":  # the interface only; the studies themselves: below
+        files = [p for p in files if p.parent == PACKAGE / "studies"]
+    return files
+
+
 @pytest.mark.parametrize("layer", sorted(ALLOWED))
 def test_layer_imports_only_what_it_may(layer: str) -> None:
-    files = sorted((PACKAGE / layer).rglob("*.py"))
-    if layer == "design" and not files:
-        pytest.skip("design/ has no modules yet")
+    files = _layer_files(layer)
     assert files
+    modules = {_module_name(p) for p in PACKAGE.rglob("*.py")}
     for path in files:
-        for name in _imports(path):
-            ours = _ours(name)
-            if ours is not None:
-                assert ours in ALLOWED[layer], f"{path.relative_to(PACKAGE)} imports {name}"
+        for name in _runtime_imports(path, modules):
+            assert _allowed(name, ALLOWED[layer]), f"{path.relative_to(PACKAGE)} imports {name}"
+
+
+def test_a_study_imports_neither_the_application_nor_another_study() -> None:
+    modules = {_module_name(p) for p in PACKAGE.rglob("*.py")}
+    for folder in sorted(p for p in (PACKAGE / "studies").iterdir() if p.is_dir()):
+        own = f"twodof.studies.{folder.name}"
+        others = {f"twodof.studies.{p.name}" for p in (PACKAGE / "studies").iterdir()
+                  if p.is_dir() and p != folder}
+        for path in folder.rglob("*.py"):
+            for name in _runtime_imports(path, modules):
+                assert _allowed(name, STUDY_ALLOWED | {own}), f"{path} imports {name}"
+                assert not _allowed(name, others), f"{path} imports {name}"
+
+
+def test_the_root_modules_import_only_each_other() -> None:
+    # locations finds a study's scenarios by name: twodof.studies.discovery, which imports
+    # only the study record and the errors (its studies load through entry points)
+    modules = {_module_name(p) for p in PACKAGE.rglob("*.py")}
+    exceptions = {"twodof.locations": {"twodof.studies.discovery"},
+                  "twodof.__main__": {"twodof.app.cli"},
+                  "twodof.build_backend": {"twodof.fmu", "twodof.cosim"}}
+    for path in sorted(PACKAGE.glob("*.py")):
+        name = _module_name(path)
+        for imported in _runtime_imports(path, modules):
+            assert _allowed(imported, ROOT | exceptions.get(name, set())), \
+                f"{path.name} imports {imported}"
 
 
 def test_models_import_only_numpy_and_the_standard_library() -> None:

@@ -11,9 +11,9 @@ import fmpy
 import pytest
 
 from twodof import __version__
+from twodof.app.info import FMUReport, describe_fmu, format_report
 from twodof.errors import FMULoadError
 from twodof.fmu.builder import BUILTIN_FMUS
-from twodof.info import FMUReport, describe_fmu, format_report
 
 CAUSALITY_ORDER = ["parameter", "calculatedParameter", "input", "output", "local",
                    "independent"]

@@ -12,7 +12,7 @@ import pytest
 from twodof.cosim.master import Component, Connection, Loop, Master
 from twodof.cosim.signals import Source, Step
 from twodof.errors import ConfigError, FMUCallError
-from twodof.models.loop import simulate_loop
+from twodof.models.monolithic_loop import simulate_loop
 from twodof.models.pd import PDController, PDGains
 from twodof.models.qube import QubeParameters, QubeServo2
 
@@ -179,9 +179,9 @@ def test_a_record_larger_than_memory_is_refused_before_anything_runs(fmu_dir: Pa
                                                                     tmp_path: Path) -> None:
     # 1e9 s at 2 ms: 5e11 rows; the check reads the model descriptions only
     from twodof.cosim.master import available_memory
-    from twodof.resolve import resolve_scenario
-    from twodof.runner import check_scenario
-    from twodof.scenario import load_scenario
+    from twodof.scenario.loading import load_scenario
+    from twodof.scenario.resolve import resolve_scenario
+    from twodof.scenario.runner import check_scenario
 
     text = (Path(__file__).resolve().parent.parent / "scenarios" / "qube_pd_step.toml"
             ).read_text()

@@ -1,4 +1,4 @@
-"""Tests for twodof.metrics against closed forms and python-control."""
+"""Tests for twodof.results.metrics against closed forms and python-control."""
 
 import math
 
@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 from scipy.optimize import brentq
 
-from twodof.metrics import StepMetrics, integral_absolute_error, rms, step_metrics
+from twodof.results.metrics import StepMetrics, integral_absolute_error, rms, step_metrics
 
 TAU = 0.5  # [s] first-order time constant
 DT = 1e-4  # [s] fine grid for the first-order closed forms
@@ -379,7 +379,7 @@ def test_helper_validation() -> None:
 @pytest.mark.parametrize("kind", ["underdamped", "overdamped", "late_step", "zero_step",
                                   "never_settles"])
 def test_step_metrics_in_blocks_equal_the_whole_array_version(block: int, kind: str) -> None:
-    from twodof.metrics import step_metrics_in_blocks
+    from twodof.results.metrics import step_metrics_in_blocks
 
     t = np.linspace(0.0, 2.0, 4001)
     r = np.where(t >= (0.5 if kind == "late_step" else 0.0), 1.0, 0.0)
@@ -404,7 +404,7 @@ def test_step_metrics_in_blocks_equal_the_whole_array_version(block: int, kind: 
 
 
 def test_step_metrics_in_blocks_refuse_what_step_metrics_refuses() -> None:
-    from twodof.metrics import step_metrics_in_blocks
+    from twodof.results.metrics import step_metrics_in_blocks
 
     t = np.linspace(0.0, 1.0, 11)
     ones = np.ones_like(t)

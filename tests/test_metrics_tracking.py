@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from twodof.metrics import sine_gains, tracking_metrics
+from twodof.results.metrics import sine_gains, tracking_metrics
 
 
 def test_tracking_metrics_use_only_the_window_after_start() -> None:
@@ -62,7 +62,7 @@ def test_sine_gains_reject_bad_frequencies() -> None:
 @pytest.mark.parametrize("start", [0.0, 0.3337, 1.999])
 def test_tracking_metrics_in_blocks_equal_the_whole_array_version(block: int,
                                                                   start: float) -> None:
-    from twodof.metrics import tracking_metrics_in_blocks
+    from twodof.results.metrics import tracking_metrics_in_blocks
 
     t = np.linspace(0.0, 2.0, 2001)
     r = np.sin(3.0 * t)
@@ -79,7 +79,7 @@ def test_tracking_metrics_in_blocks_equal_the_whole_array_version(block: int,
 
 
 def test_tracking_metrics_in_blocks_refuse_a_window_after_the_end() -> None:
-    from twodof.metrics import tracking_metrics_in_blocks
+    from twodof.results.metrics import tracking_metrics_in_blocks
 
     t = np.linspace(0.0, 1.0, 11)
     with pytest.raises(ValueError, match="not after the last sample"):

@@ -47,8 +47,8 @@ from twodof.fmu.native_builder import (
     NativeBuildError,
     build_native_fmu,
 )
-from twodof.resolve import resolve_scenario
-from twodof.scenario import load_scenario
+from twodof.scenario.loading import load_scenario
+from twodof.scenario.resolve import resolve_scenario
 
 pytestmark = pytest.mark.fmu
 

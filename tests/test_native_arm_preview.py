@@ -30,8 +30,8 @@ from native_harness import Slave, fmi_status
 from slave_helpers import start_slave
 from twodof.cosim.master import Loop, Master
 from twodof.models.arm import encoder_resolution
-from twodof.resolve import resolve_scenario
-from twodof.scenario import load_scenario
+from twodof.scenario.loading import load_scenario
+from twodof.scenario.resolve import resolve_scenario
 
 pytestmark = pytest.mark.fmu
 

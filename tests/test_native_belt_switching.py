@@ -28,8 +28,8 @@ from fmpy.validation import validate_fmu
 from native_harness import Slave, fmi_status
 from slave_helpers import make_slave, start_slave
 from twodof.cosim.master import Loop, Master
-from twodof.resolve import resolve_scenario
-from twodof.scenario import load_scenario
+from twodof.scenario.loading import load_scenario
+from twodof.scenario.resolve import resolve_scenario
 
 pytestmark = pytest.mark.fmu
 

@@ -38,8 +38,8 @@ from twodof.cosim.master import Loop, Master
 from twodof.cosim.pool import InstancePool
 from twodof.errors import FMUCallError, RunTimeoutError
 from twodof.fmu.native_builder import native_interface
-from twodof.resolve import resolve_scenario
-from twodof.scenario import Scenario, load_scenario
+from twodof.scenario.loading import Scenario, load_scenario
+from twodof.scenario.resolve import resolve_scenario
 
 pytestmark = pytest.mark.fmu
 

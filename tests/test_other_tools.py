@@ -58,13 +58,13 @@ import pandas as pd
 import pytest
 
 from libcosim_host import run_observed
-from twodof.cli import main
+from twodof.app.cli import main
 from twodof.cosim.master import Component, Connection, Loop, Master
 from twodof.cosim.signals import Constant
 from twodof.fmu.builder import BACKENDS, BUILTIN_FMUS, fmu_file
-from twodof.resolve import resolve_scenario
-from twodof.scenario import load_scenario
-from twodof.ssp import NAMESPACES, SSD_NAME, export_ssp
+from twodof.scenario.loading import load_scenario
+from twodof.scenario.resolve import resolve_scenario
+from twodof.ssp.export import NAMESPACES, SSD_NAME, export_ssp
 
 pytestmark = pytest.mark.fmu
 

@@ -1,6 +1,6 @@
 """Plot conventions: every shipped scenario's figure reads at a glance (issue 19, item 2).
 
-Tier 1 checks the pure rules of ``twodof.plot_style``; tier 4 draws the figure of every
+Tier 1 checks the pure rules of ``twodof.plotting.style``; tier 4 draws the figure of every
 file in ``scenarios/`` (runs shared with ``test_scenarios`` through ``scenario_run``) and
 checks what a reader needs: a unit on every axis, legends outside the data, a title that
 fits, diverged runs clipped and marked.
@@ -16,7 +16,7 @@ import numpy as np
 import pytest
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 
-from twodof.plot_style import coinciding, convert, families
+from twodof.plotting.style import coinciding, convert, families
 
 ROOT = Path(__file__).resolve().parent.parent
 SCENARIO_FILES = sorted((ROOT / "scenarios").glob("*.toml"))
@@ -130,7 +130,7 @@ def test_the_printed_settling_times_are_marked_beside_ours(scenario_run) -> None
 
 
 def test_the_design_figures_have_units_and_the_papers_values_drawn() -> None:
-    from twodof.studies.belt.figures import OMEGA_R_PRINTED, belt_design_figures
+    from twodof.studies.belt.design_figures import OMEGA_R_PRINTED, belt_design_figures
 
     figures = dict(belt_design_figures())
     assert len(figures) == 5
@@ -163,9 +163,9 @@ def test_omega_psi_sweep_rises_from_reference_feedforward_to_double_loop() -> No
 def test_plot_units_that_do_not_convert_are_refused_before_the_run(fmu_dir: Path,
                                                                    tmp_path: Path) -> None:
     from twodof.errors import ConfigError
-    from twodof.resolve import resolve_scenario
-    from twodof.runner import check_scenario
-    from twodof.scenario import load_scenario
+    from twodof.scenario.loading import load_scenario
+    from twodof.scenario.resolve import resolve_scenario
+    from twodof.scenario.runner import check_scenario
 
     text = (ROOT / "scenarios" / "qube_pd_step.toml").read_text()
     for units, message in (('{ "plant.theta" = "rpm" }',
@@ -191,7 +191,7 @@ def test_plot_units_that_do_not_convert_are_refused_before_the_run(fmu_dir: Path
 def test_a_printed_error_band_needs_the_error_panel_and_a_fraction(
         tmp_path: Path, plot: str, message: str) -> None:
     from twodof.errors import ConfigError
-    from twodof.scenario import load_scenario
+    from twodof.scenario.loading import load_scenario
 
     text = (ROOT / "scenarios" / "qube_pd_step.toml").read_text()
     path = tmp_path / "band.toml"

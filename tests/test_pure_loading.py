@@ -1,7 +1,7 @@
 """Loading a scenario is pure; one explicit step resolves it (issue 28, item 2).
 
 Loading reads and checks only: no FMU is built or fetched, no design computed, and the
-FMU directory is not even read. :func:`twodof.resolve.resolve_scenario` then gives the
+FMU directory is not even read. :func:`twodof.scenario.resolve.resolve_scenario` then gives the
 cases a run takes, and ``twodof check`` checks a scenario offline unless ``--resolve``.
 """
 
@@ -18,20 +18,20 @@ import pytest
 
 import twodof
 from log_capture import twodof_warnings
-from twodof import thirdparty
-from twodof.cli import main
+from twodof.app.cli import main
 from twodof.cosim import kernel
 from twodof.cosim.fmu import FMUDescription
-from twodof.cosim.loop import Component, DesignSpec, FMUReference
+from twodof.cosim.loop_model import Component, DesignSpec, FMUReference
 from twodof.cosim.master import Master
 from twodof.design import cache as design_cache
-from twodof.design import registry
+from twodof.design import named_designs as registry
 from twodof.errors import ConfigError
 from twodof.fmu import builder, native_builder
 from twodof.fmu.builder import BACKENDS, BUILTIN_FMUS, builtin_description, fmu_file
-from twodof.resolve import resolve_case, resolve_scenario
-from twodof.runner import check_scenario
-from twodof.scenario import load_case, load_scenario
+from twodof.scenario import thirdparty
+from twodof.scenario.loading import load_case, load_scenario
+from twodof.scenario.resolve import resolve_case, resolve_scenario
+from twodof.scenario.runner import check_scenario
 from twodof.studies import catalog
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -134,7 +134,7 @@ def test_a_master_is_never_built_from_an_unresolved_case(offline: Path) -> None:
         Master(scenario.cases[0].loop)
     assert str(caught.value) == ("fmus.controller: not resolved (FMU 'PDController' not "
                                  "located): resolve the scenario before running it "
-                                 "(twodof.resolve.resolve_scenario)")
+                                 "(twodof.scenario.resolve.resolve_scenario)")
     with pytest.raises(ConfigError, match=r"qube_pd_step.toml: fmus.controller: not resolved"):
         check_scenario(scenario)
     with pytest.raises(ConfigError, match="is not located yet: resolve the scenario first"):

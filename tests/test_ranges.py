@@ -1,4 +1,4 @@
-"""Ranges as a person writes them (:mod:`twodof.ranges`), in the FMU reference and ``info``.
+"""Ranges as a person writes them (:mod:`twodof.results.ranges`), in the FMU reference and ``info``.
 
 The interface tables write "strictly positive" as a tiny inclusive minimum (``1e-300``,
 ``1e-12``); the documentation's FMU pages and ``twodof info`` print ``> 0`` for it, and
@@ -15,7 +15,7 @@ import pytest
 
 from twodof.fmu.builder import BUILTIN_FMUS
 from twodof.models.components import interface
-from twodof.ranges import number_text, range_text
+from twodof.results.ranges import number_text, range_text
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "components" / "docs" / "_ext"))
 

@@ -87,7 +87,7 @@ def test_other_commands_give_the_same_line_for_bad_input(
         path: Path, command: str, fmu_dir: Path, bad_dir: Path, tmp_path: Path,
         capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch) -> None:
     """``check``, ``export-ssp`` and ``sweep`` read a scenario as ``run`` does: one line."""
-    from twodof.cli import main
+    from twodof.app.cli import main
 
     _, message = _expectation(path)
     scenario = tmp_path / path.name
@@ -167,7 +167,7 @@ def test_a_run_that_hangs_is_stopped_at_its_timeout(fmu_dir: Path, tmp_path: Pat
 
 
 def test_a_sweep_records_a_timeout_and_goes_on(fmu_dir: Path, tmp_path: Path) -> None:
-    from twodof.sweep import parse_vary, run_sweep
+    from twodof.app.sweep import parse_vary, run_sweep
 
     # 2 s: ample for a whole run on a loaded machine, well below the 4 s hang of the second
     path = _scenario_file(tmp_path, fmu_dir, "sleep_seconds = 4.0")

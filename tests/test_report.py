@@ -16,9 +16,8 @@ from pathlib import Path
 import pytest
 
 from conftest import once
-from twodof.claims import ClaimResult, all_claims
-from twodof.cli import main
-from twodof.report import (
+from twodof.app.cli import main
+from twodof.app.report import (
     CLAIM_COLUMNS,
     _anchor,
     _claims_table,
@@ -26,7 +25,8 @@ from twodof.report import (
     _verdict,
     write_report,
 )
-from twodof.scenario import load_scenario
+from twodof.claims import ClaimResult, all_claims
+from twodof.scenario.loading import load_scenario
 
 pytestmark = pytest.mark.fmu
 

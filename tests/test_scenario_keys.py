@@ -1,4 +1,4 @@
-"""The scenario key table (twodof.scenario_keys) is what the loader accepts, and says.
+"""The scenario key table (twodof.scenario.keys) is what the loader accepts, and says.
 
 The loader takes its accepted keys and defaults from the table; these tests pin the
 one-line messages for unknown keys to what they were before the table existed (a few
@@ -14,10 +14,10 @@ from pathlib import Path
 
 import pytest
 
-from twodof import scenario_keys as keys
 from twodof.cosim.signals import SOURCE_KINDS, source_from_spec
 from twodof.errors import ConfigError
-from twodof.scenario import load_scenario
+from twodof.scenario import keys
+from twodof.scenario.loading import load_scenario
 
 # A complete scenario whose FMUs are paths that need not exist: loading checks every key
 # before anything opens an FMU. {SECTION} marks where a test adds one bad key.

@@ -16,8 +16,8 @@ import pandas as pd
 import pytest
 
 from log_capture import twodof_warnings
-from twodof.runner import run_scenario
-from twodof.scenario import load_scenario
+from twodof.scenario.loading import load_scenario
+from twodof.scenario.runner import run_scenario
 
 pytestmark = pytest.mark.fmu
 
@@ -34,7 +34,7 @@ METRICS = {
 
 def _cli(*args: str, cwd: Path, fmu_dir: Path) -> subprocess.CompletedProcess:
     env = {**os.environ, "TWODOF_FMU_DIR": str(fmu_dir)}
-    return subprocess.run([sys.executable, "-m", "twodof.cli", *args], capture_output=True,
+    return subprocess.run([sys.executable, "-m", "twodof.app.cli", *args], capture_output=True,
                           text=True, cwd=cwd, env=env, check=False)
 
 
@@ -276,8 +276,8 @@ zeta = 0.8
 omega_f = 300.0
 ''')
 
-    from twodof.resolve import resolve_scenario
-    from twodof.scenario import load_scenario
+    from twodof.scenario.loading import load_scenario
+    from twodof.scenario.resolve import resolve_scenario
     from twodof.studies.catalog import apply_design
 
     with twodof_warnings() as messages:

@@ -8,7 +8,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from twodof.runner import ScenarioResult
+from twodof.scenario.runner import ScenarioResult
 
 pytestmark = pytest.mark.fmu
 

@@ -3,7 +3,7 @@
 Each case is exported (its sources become ``SignalSource`` FMUs, an input nothing drives a
 constant one) and run in libcosim and in ecos, and compared with our master running the
 same case in ``order = "jacobi"``, the order both tools step in; imported back
-(:mod:`twodof.ssp_import`) and run by our master again; and run by fmpy's
+(:mod:`twodof.ssp.importer`) and run by our master again; and run by fmpy's
 ``simulate_ssp``. The runs are cut to 0.2 s of simulated time (every switch of the papers'
 references before it is inside: steps at 0, s-curves starting at 0, sines from the start)
 to keep the test short.
@@ -27,9 +27,9 @@ import pytest
 from libcosim_host import run_observed
 from twodof.cosim.master import Master
 from twodof.locations import shipped_scenarios
-from twodof.resolve import resolve_scenario
-from twodof.scenario import Scenario, load_scenario
-from twodof.ssp import export_ssp
+from twodof.scenario.loading import Scenario, load_scenario
+from twodof.scenario.resolve import resolve_scenario
+from twodof.ssp.export import export_ssp
 
 pytestmark = pytest.mark.fmu
 
@@ -146,12 +146,12 @@ def test_ecos_runs_the_case_as_our_jacobi_run(exported: dict, scenario: str, cas
 
 @pytest.mark.parametrize(("scenario", "case"), CASES, ids=[f"{s}.{c}" for s, c in CASES])
 def test_the_round_trip_runs_the_case_again(exported: dict, scenario: str, case: str) -> None:
-    """Export, import (twodof.ssp_import) and run: the case in Jacobi order, to 1e-12.
+    """Export, import (twodof.ssp.importer) and run: the case in Jacobi order, to 1e-12.
 
     The imported loop has the sources as SignalSource FMUs, evaluated at the host's times
     t_k + h rather than the master's t0 + (k + 1) h (equal but for the last bits).
     """
-    from twodof.ssp_import import load_ssp
+    from twodof.ssp.importer import load_ssp
 
     archive, ours, _, _ = exported[(scenario, case)]
     imported = load_ssp(archive)
@@ -179,7 +179,7 @@ def test_the_round_trip_keeps_what_the_case_says_beyond_its_loop(
     description, ``[metrics]``, ``[analysis]``, ``paper``, ``record``, ``limits``, roles,
     ports and sources, and the values of the inputs nothing drives.
     """
-    from twodof.ssp_import import load_ssp
+    from twodof.ssp.importer import load_ssp
 
     path = next(p for p in shipped_scenarios() if p.stem == scenario)
     written = _exported_scenario(path, fmu_dir)
@@ -210,7 +210,7 @@ def test_a_source_and_its_signalsource_parameters_say_the_same() -> None:
     """
     from twodof.cosim.signals import source_from_spec
     from twodof.models.signal_source import INTERFACE
-    from twodof.ssp import source_parameters, source_spec
+    from twodof.ssp.export import source_parameters, source_spec
 
     starts = {p.name: p.start for p in INTERFACE.parameters}
     specs = [{"kind": "step", "amplitude": 2.0, "time": 0.1, "initial": -1.0, "lead": 0.01},
@@ -262,8 +262,8 @@ def test_a_conversion_between_units_is_the_whole_transformation(
     from lxml import etree
 
     from plant_fmus import build_dc_motor_deg_fmu
-    from twodof.ssp import NAMESPACES, SSD_NAME
-    from twodof.ssp_import import load_ssp
+    from twodof.ssp.export import NAMESPACES, SSD_NAME
+    from twodof.ssp.importer import load_ssp
 
     directory = tmp_path_factory.mktemp("deg")
     motor = build_dc_motor_deg_fmu(directory)

@@ -1,6 +1,6 @@
 """SSP archives into twodof: ours back again, and archives of other tools' making.
 
-* Round trip: a case of a shipped scenario exported by :func:`twodof.ssp.export_ssp` and
+* Round trip: a case of a shipped scenario exported by :func:`twodof.ssp.export.export_ssp` and
   imported again is the same case (twodof's annotation: its name, metrics, figure, sources)
   and runs as the original case does in ``order = "jacobi"`` (SSP tools step in parallel).
   Same FMU binaries, same inputs (the reference is the master's source again), same master:
@@ -36,17 +36,17 @@ import pytest
 
 from libcosim_host import run_observed
 from log_capture import twodof_warnings
-from twodof.cli import main
+from twodof.app.cli import main
 from twodof.cosim.master import Master
 from twodof.errors import ConfigError
 from twodof.fmu.builder import fmu_file
 from twodof.locations import shipped_scenarios_dir
-from twodof.resolve import resolve_scenario
-from twodof.runner import run_scenario
-from twodof.scenario import load_scenario
-from twodof.ssp import NAMESPACES, SSD_NAME, export_ssp
-from twodof.ssp_annotation import CASE_ANNOTATION
-from twodof.ssp_import import import_ssp, load_ssp, read_ssp
+from twodof.scenario.loading import load_scenario
+from twodof.scenario.resolve import resolve_scenario
+from twodof.scenario.runner import run_scenario
+from twodof.ssp.annotation import CASE_ANNOTATION
+from twodof.ssp.export import NAMESPACES, SSD_NAME, export_ssp
+from twodof.ssp.importer import import_ssp, load_ssp, read_ssp
 
 pytestmark = pytest.mark.fmu
 

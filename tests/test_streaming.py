@@ -1,7 +1,8 @@
 """Streamed cases: rows to disk block by block, metrics from disk, the same files as kept runs.
 
 ``run_scenario(..., stream_bytes=0)`` streams every case (the default streams only cases
-whose record exceeds ``twodof.streaming.STREAM_BYTES``). The files must be the same as a kept
+whose record exceeds ``twodof.results.streaming.STREAM_BYTES``). The files must be the same as a
+kept
 run's: ``timeseries.csv`` byte for byte, ``metrics.json`` value for value (the step metrics
 are computed in blocks of 2^20 samples, one block here, so equal exactly; tracking and
 frequency metrics read their columns back), ``timeseries.parquet`` table for table.
@@ -17,11 +18,11 @@ import pandas as pd
 import pytest
 
 from faulty_loop import faulty_scenario_file
-from twodof import streaming
 from twodof.errors import FMUCallError
-from twodof.runner import run_scenario
-from twodof.scenario import load_scenario
-from twodof.streaming import FileColumn
+from twodof.results import streaming
+from twodof.results.streaming import FileColumn
+from twodof.scenario.loading import load_scenario
+from twodof.scenario.runner import run_scenario
 
 ROOT = Path(__file__).resolve().parent.parent
 

@@ -13,8 +13,8 @@ import numpy as np
 import pandas as pd
 import pytest
 
+from twodof.app.sweep import parse_vary, plan_runs, run_sweep
 from twodof.errors import ConfigError
-from twodof.sweep import parse_vary, plan_runs, run_sweep
 
 ROOT = Path(__file__).resolve().parent.parent
 PD_STEP = ROOT / "scenarios" / "qube_pd_step.toml"
@@ -65,7 +65,7 @@ def test_mixing_grids_and_distributions_or_missing_samples_is_refused() -> None:
 # -- execution ---------------------------------------------------------------------------
 
 def test_batches_keep_order_and_size_for_the_workers() -> None:
-    from twodof.sweep import MAX_BATCH, batches
+    from twodof.app.sweep import MAX_BATCH, batches
 
     tasks = [{"run": i} for i in range(10_000)]
     split = batches(tasks, workers=2)
@@ -226,7 +226,7 @@ def test_cli_sweep_writes_table_and_plot_and_fails_in_one_line(fmu_dir: Path,
 
 
 def test_sweep_plots_for_one_parameter_two_parameters_and_monte_carlo(tmp_path: Path) -> None:
-    from twodof.sweep_plots import plot_sweep
+    from twodof.plotting.sweep_figures import plot_sweep
 
     grid = pd.DataFrame({"run": range(6), "a.x": [1.0, 1.0, 1.0, 2.0, 2.0, 2.0],
                          "a.y": [1.0, 2.0, 3.0] * 2,

@@ -16,11 +16,11 @@ import numpy as np
 import pytest
 
 from slave_helpers import write_model_exchange_only
+from twodof.app.identify import identify_plant
 from twodof.cosim.master import Component, Connection, Loop, Master
 from twodof.cosim.signals import Constant
 from twodof.design.second_order import SecondOrderModel, fit_second_order, pd_pole_placement
 from twodof.errors import ConfigError
-from twodof.identify import identify_plant
 
 ROOT = Path(__file__).resolve().parent.parent
 SCENARIO = ROOT / "scenarios" / "thirdparty_mass_damper.toml"
@@ -179,7 +179,7 @@ def test_scenario_design_numbers_are_consistent() -> None:
 
 
 def test_fetch_is_pinned(tmp_path: Path) -> None:
-    from twodof.thirdparty import THIRDPARTY, fetch_thirdparty
+    from twodof.scenario.thirdparty import THIRDPARTY, fetch_thirdparty
 
     paths = fetch_thirdparty(tmp_path)
     assert [p.name for p in paths] == [f.name for f in THIRDPARTY]

@@ -1,6 +1,6 @@
 """Unit conversions from the FMUs' unitDefinitions: derived, checked, and warned about.
 
-Tier 1 checks :func:`twodof.cosim.units.convert_units` against the closed-form factors;
+Tier 1 checks :func:`twodof.cosim.unit_conversion.convert_units` against the closed-form factors;
 tier 3 builds loops over our QUBE and PD FMUs whose model descriptions are rewritten to
 declare degrees and rpm (units are metadata: the binaries are unchanged), so the master's
 resolved conversion can be compared with the one the units imply, exactly.
@@ -18,10 +18,10 @@ import pytest
 from log_capture import twodof_warnings
 from twodof.cosim.master import Component, Connection, Loop, Master
 from twodof.cosim.signals import Constant
-from twodof.cosim.units import UnitDefinition, UnitDimensionError, convert_units
+from twodof.cosim.unit_conversion import UnitDefinition, UnitDimensionError, convert_units
 from twodof.errors import ConfigError
-from twodof.fmu import units
-from twodof.fmu.units import UNITS, unit_definition
+from twodof.fmu import unit_definitions as units
+from twodof.fmu.unit_definitions import UNITS, unit_definition
 
 DEG = UnitDefinition("deg", (0, 0, 0, 0, 0, 0, 0, 1), math.pi / 180)
 RAD = UnitDefinition("rad", (0, 0, 0, 0, 0, 0, 0, 1))

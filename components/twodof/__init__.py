@@ -1,7 +1,7 @@
 """twodof: FMI co-simulation components for two-degree-of-freedom servo control.
 
 ``twodof.load(scenario)``, ``twodof.run(scenario, ...)`` and
-``twodof.design_controller(plant_fmu, ...)`` are the Python API (see :mod:`twodof.api`);
+``twodof.design_controller(plant_fmu, ...)`` are the Python API (see :mod:`twodof.app.api`);
 they are imported on first use.
 
 This module is embedded in every FMU that twodof builds, so it must stay free of
@@ -16,13 +16,13 @@ _API = ("design_controller", "load", "run")
 
 TYPE_CHECKING = False  # typing is not imported here; type checkers take it as true
 if TYPE_CHECKING:
-    from .api import design_controller, load, run
+    from .app.api import design_controller, load, run
 
 
 def __getattr__(name: str) -> object:
     """Import the API on first use (PEP 562), so FMUs and the CLI do not pay for it."""
     if name in _API:
-        from . import api
+        from .app import api
 
         return getattr(api, name)
     raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

@@ -2,7 +2,7 @@
 
 import sys
 
-from twodof.cli import main
+from twodof.app.cli import main
 
 if __name__ == "__main__":  # sweep workers are spawned: they import this module too
     sys.exit(main())

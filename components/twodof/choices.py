@@ -3,8 +3,8 @@
 Every registry of choices lives here, one source per fact: the FMU backends
 (:mod:`twodof.fmu.builder`), the tick-loop engines (:mod:`twodof.cosim.kernel`), the model
 structures of identification (:mod:`twodof.design.identification`), the controller kinds
-of tuning (:mod:`twodof.design.tuning`), the test signals (:mod:`twodof.identify`) and the
-figure formats (:mod:`twodof.plotting`). (The studies and what they add are found at run
+of tuning (:mod:`twodof.design.tuning`), the test signals (:mod:`twodof.app.identify`) and the
+figure formats (:mod:`twodof.plotting.figures`). (The studies and what they add are found at run
 time: :mod:`twodof.studies.discovery`.) Those modules import numpy, scipy, pandas or matplotlib; the
 command line offers these names as the choices of its options and must not (``twodof list``
 and ``twodof --help`` start in the time Python itself takes). Every layer may import this
@@ -34,7 +34,7 @@ CONTROLLERS: dict[str, str] = {"pd": "PDController", "linear": "CNFController",
                                "cnf": "CNFController"}
 
 
-#: Test signals :func:`twodof.identify.run_test` applies.
+#: Test signals :func:`twodof.app.identify.run_test` applies.
 TESTS: tuple[str, ...] = ("step", "pulse", "chirp")
 
 #: File formats a figure can be written in (``twodof run --format``).

@@ -9,7 +9,7 @@ r"""Where twodof finds and keeps things: shipped scenarios, built FMUs, third-pa
   Linux, ``~/Library/Caches/...`` on macOS, ``%LOCALAPPDATA%\twodof\...`` on Windows)
   if it holds a current one, else the one the wheel carries (:func:`prebuilt_dir`), else
   one built into the FMU directory for this machine (:func:`twodof.fmu.builder.ensure_fmu`).
-* **Third-party FMUs** (pinned, see :mod:`twodof.thirdparty`) are fetched into
+* **Third-party FMUs** (pinned, see :mod:`twodof.scenario.thirdparty`) are fetched into
   ``<FMU directory>/thirdparty``; a scenario names them ``thirdparty:Mass_Damper``.
 """
 
@@ -29,7 +29,7 @@ __all__ = ["PREBUILT_NAME", "SCENARIO_SUFFIX", "SSP_INPUTS", "default_fmu_dir", 
            "study_scenarios", "user_cache_dir"]
 
 SCENARIO_SUFFIX = ".toml"
-#: What ``twodof run`` and ``check`` also read in place of a scenario (twodof.ssp_import).
+#: What ``twodof run`` and ``check`` also read in place of a scenario (twodof.ssp.importer).
 SSP_INPUTS = (".ssp", ".ssd")
 _PACKAGE_DIR = Path(__file__).resolve().parent
 
@@ -137,7 +137,7 @@ def find_scenario(name: str | Path, *, ssp: bool = False) -> Path:
         of a study's own (:func:`study_scenarios`).
     ssp : bool
         Also accept an existing SSP archive (``.ssp``) or system structure file (``.ssd``),
-        which :mod:`twodof.ssp_import` reads (``twodof run`` and ``check`` do).
+        which :mod:`twodof.ssp.importer` reads (``twodof run`` and ``check`` do).
 
     Returns
     -------

@@ -119,7 +119,7 @@ def _source_quantity(master: Any, name: str,
 #: ``gain_margin``, ``gain[3]`` a ``gain``). ``{output}``, ``{reference}``, ``{effort}``
 #: stand for the units of the case's metric signals.
 METRIC_UNITS: dict[str, str] = {
-    # step and tracking metrics (twodof.metrics)
+    # step and tracking metrics (twodof.results.metrics)
     "settling_time": "s", "rise_time": "s", "overshoot": "1",
     "peak_error": "{output}", "rms_error": "{output}", "final_error": "{output}",
     "max_abs_error": "{output}", "overall_max_abs_error": "{output}",

@@ -14,7 +14,7 @@ from docgen_rst import heading, list_table, literal, text
 from twodof.fmu.builder import BUILTIN_FMUS
 from twodof.models.components import COMPONENTS, interface, native_source, slave_script
 from twodof.models.interface import InterfaceVariable, Parameter, xml_number
-from twodof.ranges import range_text
+from twodof.results.ranges import range_text
 
 __all__ = ["fmu_pages", "table_id", "variable_rows"]
 
@@ -29,7 +29,7 @@ def table_id(fmu: str) -> str:
 def _range(var: InterfaceVariable, limits: dict[str, tuple[str, str]]) -> str:
     """Return a parameter's declared range or an input's clipping limits, as reST.
 
-    ``> 0``, ``[0, 3]``, ``any`` (:func:`twodof.ranges.range_text`); empty for a Boolean
+    ``> 0``, ``[0, 3]``, ``any`` (:func:`twodof.results.ranges.range_text`); empty for a Boolean
     and for the variables that are neither.
     """
     spec = var.spec

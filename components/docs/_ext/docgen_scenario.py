@@ -1,4 +1,4 @@
-"""Scenario-file reference, generated from :mod:`twodof.scenario_keys`.
+"""Scenario-file reference, generated from :mod:`twodof.scenario.keys`.
 
 The loader accepts exactly the keys of those sections and takes its defaults from them, so
 this page says what the loader does. The designs a component's ``design`` may name and the
@@ -12,7 +12,7 @@ import inspect
 
 from docgen_rst import heading, list_table, literal, text
 
-from twodof.scenario_keys import SECTIONS, SOURCE_KIND, Key, Section, source_sections
+from twodof.scenario.keys import SECTIONS, SOURCE_KIND, Key, Section, source_sections
 from twodof.studies.catalog import analysis_kinds, design_functions
 from twodof.studies.discovery import studies
 
@@ -83,8 +83,8 @@ def scenario_page() -> str:
     """Return the scenario-file reference page (reST)."""
     page = heading("Scenario file reference", 0)
     page += ("Every key of every table of a scenario file, with its TOML type, its default "
-             "and its meaning. Generated from :mod:`twodof.scenario_keys`, the table the "
-             "loader (:mod:`twodof.scenario`) takes its accepted keys and defaults from: a "
+             "and its meaning. Generated from :mod:`twodof.scenario.keys`, the table the "
+             "loader (:mod:`twodof.scenario.loading`) takes its accepted keys and defaults from: a "
              "key not listed here is refused in one line naming the closest one. Units are "
              "in brackets; see the :doc:`scenario guide </scenarios>` for how the pieces fit.\n\n")
     for section in SECTIONS:

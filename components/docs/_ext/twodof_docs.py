@@ -5,7 +5,7 @@ At ``builder-inited`` (before Sphinx looks for its source files) it writes into
 
 * ``api/``: a page per module of the package (:mod:`docgen_api`);
 * ``fmus/``: a page per built-in FMU from its interface table (:mod:`docgen_fmus`);
-* ``scenario_keys.rst``: the scenario-file reference from :mod:`twodof.scenario_keys`
+* ``scenario_keys.rst``: the scenario-file reference from :mod:`twodof.scenario.keys`
   (:mod:`docgen_scenario`).
 
 The ``claims`` directive (:mod:`docgen_claims`) renders each paper's claims, computed in

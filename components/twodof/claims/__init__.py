@@ -6,7 +6,7 @@
 []
 
 Each study brings its claims (:attr:`twodof.studies.plugin.Study.claims`, keys
-``<study>.<name>``); :mod:`twodof.claims.registry` defines the record and its evaluation.
+``<study>.<name>``); :mod:`twodof.claims.record` defines the record and its evaluation.
 ``tests/test_claims.py`` asserts each; the documentation's study pages (the ``claims``
 directive) and ``twodof report`` show the same evaluation.
 """
@@ -18,10 +18,10 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-from twodof.claims.registry import VERDICTS, Claim, ClaimResult, Runs, evaluate
+from twodof.claims.record import VERDICTS, Claim, ClaimResult, Runs, evaluate
 
 if TYPE_CHECKING:
-    from twodof.result import Result
+    from twodof.results.run_result import Result
 
 __all__ = ["VERDICTS", "Claim", "ClaimResult", "Runs", "all_claims", "claims_of", "evaluate",
            "shipped_runs"]
@@ -82,8 +82,8 @@ def shipped_runs(fmu_dir: Path | None = None,
         Called with a line as each scenario starts (``running NAME``).
     """
     from twodof.locations import find_scenario
-    from twodof.runner import run_scenario
-    from twodof.scenario import load_scenario
+    from twodof.scenario.loading import load_scenario
+    from twodof.scenario.runner import run_scenario
 
     @functools.cache
     def run(name: str) -> Result:

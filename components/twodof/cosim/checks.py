@@ -1,4 +1,4 @@
-"""Every check of a :class:`~twodof.cosim.loop.Loop` before anything runs.
+"""Every check of a :class:`~twodof.cosim.loop_model.Loop` before anything runs.
 
 :class:`CheckedLoop` reads the FMUs' model descriptions and checks files, variable names
 (with "did you mean"), causalities, types, units and conversions, periods, parameter values,
@@ -20,9 +20,9 @@ from typing import Any
 
 from twodof.cosim.extraction import resolve_fmu_path
 from twodof.cosim.fmu import FMUDescription
-from twodof.cosim.loop import ORDERS, ROLES, Component, Connection, FMUReference, Loop
+from twodof.cosim.loop_model import ORDERS, ROLES, Component, Connection, FMUReference, Loop
 from twodof.cosim.pool import InstancePool
-from twodof.cosim.units import UnitDimensionError, convert_units
+from twodof.cosim.unit_conversion import UnitDimensionError, convert_units
 from twodof.errors import ConfigError, FMULoadError, did_you_mean
 
 __all__ = ["CheckedLoop", "available_memory"]
@@ -138,7 +138,7 @@ class CheckedLoop:
         Who will step the ticks (default: :attr:`Loop.engine`), checked here.
     described : mapping of str to FMUDescription, optional
         For a check without the FMUs (``twodof check`` offline): the descriptions of the
-        components whose FMU is still a :class:`~twodof.cosim.loop.FMUReference`, by
+        components whose FMU is still a :class:`~twodof.cosim.loop_model.FMUReference`, by
         component name; designs not yet applied are let through (their values are not
         checked), and ``engine = "compiled"`` is not built to see that it loads. Without
         it every component must be resolved, as a run needs.
@@ -282,7 +282,7 @@ class CheckedLoop:
             return described[comp.name]
         if isinstance(fmu, FMUReference) or (comp.design is not None and described is None):
             raise ConfigError(f"not resolved ({_pending(comp)}): resolve the scenario before "
-                              f"running it (twodof.resolve.resolve_scenario)", key=key)
+                              f"running it (twodof.scenario.resolve.resolve_scenario)", key=key)
         try:
             path = resolve_fmu_path(fmu)  # a symlink loop is refused here
         except FMULoadError as exc:

@@ -56,7 +56,7 @@ from twodof.cosim.pythonfmu_modules import (
     python_slave_imports,
     source_digest,
 )
-from twodof.cosim.units import UnitDefinition, unit_definitions
+from twodof.cosim.unit_conversion import UnitDefinition, unit_definitions
 from twodof.errors import FMUCallError, FMULoadError
 
 __all__ = ["STATUS_NAMES", "FMUDescription", "FMUInstance", "VariableInfo"]

@@ -35,7 +35,7 @@ import pandas as pd
 from twodof.cosim import interrupts
 from twodof.cosim.checks import CheckedLoop, available_memory
 from twodof.cosim.fmu import FMUDescription, FMUInstance
-from twodof.cosim.loop import (
+from twodof.cosim.loop_model import (
     LIMIT_CHECK_TICKS,
     ORDERS,
     ROLES,
@@ -174,7 +174,7 @@ class Master:
         Parameters
         ----------
         role : str
-            ``"plant"``, ``"controller"`` … (:data:`twodof.cosim.loop.ROLES`).
+            ``"plant"``, ``"controller"`` … (:data:`twodof.cosim.loop_model.ROLES`).
         model_identifiers : tuple of str
             Accepted FMU model identifiers (``("QubeServo2",)``).
         key, value : str, object

@@ -1,6 +1,7 @@
 """A disk cache of designs and analyses: each is computed once per machine for its inputs.
 
-A named design (:mod:`twodof.design.registry`, or a study's) is a pure function of its options, but
+A named design (:mod:`twodof.design.named_designs`, or a study's) is a pure function of its
+options, but
 some take seconds (the arm's synthesized K2: about 8 s of CPU), and every process that
 loads a scenario used to compute them again. Here each result is kept as one JSON file in
 ``<user cache>/<version>/designs/`` (:func:`twodof.locations.user_cache_dir`), keyed by

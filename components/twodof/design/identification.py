@@ -48,7 +48,7 @@ _SIMPLER_FLOOR = 1e-6
 
 
 class Unit(Protocol):
-    """A unit as an FMU defines it (:class:`twodof.cosim.units.UnitDefinition`)."""
+    """A unit as an FMU defines it (:class:`twodof.cosim.unit_conversion.UnitDefinition`)."""
 
     @property
     def name(self) -> str:

@@ -2,18 +2,18 @@
 
 The specs are a 2 % settling time, an overshoot and an input limit for a reference step of
 a given size. The designs are the pole placements of :mod:`twodof.design.second_order`
-(PD with set-point weight) and :mod:`twodof.design.cnf` (state feedback with reduced-order
+(PD with set-point weight) and :mod:`twodof.design.cnf_design` (state feedback with reduced-order
 observer and, for the CNF, the nonlinear damping ρ(e) = −β exp(−α α₀ |e|)). Their free
 parameters — the placed pair ``(ω_n, ζ)`` and, for the CNF, ``β`` and ``α`` — are searched
 on a grid, and each candidate is judged by simulating the *sampled* loop with the models
 the FMUs run (:class:`twodof.models.pd.PDController`,
 :class:`twodof.models.cnf.CNFController`) against the identified plant, discretized exactly
 for the held input, with its dead time rounded to whole controller periods
-(:func:`twodof.models.loop.simulate_loop`). Of the candidates that meet the specs with a
+(:func:`twodof.models.monolithic_loop.simulate_loop`). Of the candidates that meet the specs with a
 margin (settling within :data:`SETTLING_MARGIN` of the request, overshoot
 :data:`OVERSHOOT_MARGIN` below it, ``|u|`` within the limit so the actuator never
 saturates), the gentlest — smallest peak input — is kept: the margin absorbs the model's
-error on the real plant, which :mod:`twodof.autodesign` then measures.
+error on the real plant, which :mod:`twodof.app.autodesign` then measures.
 """
 
 from __future__ import annotations
@@ -26,9 +26,9 @@ import numpy as np
 from twodof.choices import CONTROLLERS
 from twodof.design.identification import PlantModel
 from twodof.design.second_order import SecondOrderModel, pd_pole_placement
-from twodof.metrics import step_metrics
 from twodof.models.linear import ZOHStepper
-from twodof.models.loop import Controller, simulate_loop
+from twodof.models.monolithic_loop import Controller, simulate_loop
+from twodof.results.metrics import step_metrics
 
 __all__ = [
     "CONTROLLERS",
@@ -167,8 +167,8 @@ def _controller(kind: str, model: PlantModel, options: dict[str, float],
 
         values = _pd_gains(model, options["omega_n"], options["zeta"], options["omega_f"])
         return PDController(PDGains(**values)), values
-    from twodof.design.cnf import cnf_gains, design_cnf_model
-    from twodof.design.registry import _pair
+    from twodof.design.cnf_design import cnf_gains, design_cnf_model
+    from twodof.design.named_designs import _pair
     from twodof.models.cnf import STRUCTURED_NAMES, CNFController
 
     A, B, C = SecondOrderModel(model.a0, model.a1, model.b).state_space()

@@ -74,13 +74,13 @@ def runtime_files() -> list[Path]:
         ``twodof/__init__.py``, ``twodof/models/*.py`` (the interface tables among them)
         and of ``twodof/fmu/`` the package ``__init__``, ``model_description.py``,
         ``slave.py``, ``model_slave.py`` (the generic slave of a registered component),
-        ``slave_state.py`` and ``units.py``.
+        ``slave_state.py`` and ``unit_definitions.py``.
     """
     root = PACKAGE_DIR.parent
     files = [PACKAGE_DIR / "__init__.py", *sorted((PACKAGE_DIR / "models").glob("*.py"))]
     files += [PACKAGE_DIR / "fmu" / name
               for name in ("__init__.py", "model_description.py", "slave.py", "model_slave.py",
-                           "slave_state.py", "units.py")]
+                           "slave_state.py", "unit_definitions.py")]
     return [f.relative_to(root) for f in files]
 
 

@@ -39,7 +39,7 @@ from twodof.models.components import snake_name
 from twodof.models.interface import Interface
 
 from .registry import REGISTRATION_FILE, Component, ComponentError, component
-from .units import unit_definition
+from .unit_definitions import unit_definition
 
 __all__ = ["MODEL_METHODS", "bundled_source", "component_interface", "interface",
            "model_class", "model_module"]

@@ -15,7 +15,7 @@ from xml.etree.ElementTree import Element, SubElement, tostring
 
 from .. import __version__ as twodof_version
 from ..models.interface import Interface, InterfaceVariable, Parameter, xml_number
-from .units import unit_definition
+from .unit_definitions import unit_definition
 
 __all__ = ["LOG_CATEGORIES", "model_description"]
 

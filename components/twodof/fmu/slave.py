@@ -79,7 +79,7 @@ from ..models.saturation import check_limits, counts_resolution, quantize, satur
 from . import slave_state
 from .model_description import model_description
 from .slave_state import same, shown
-from .units import unit_definition
+from .unit_definitions import unit_definition
 
 __all__ = [
     "Derived",

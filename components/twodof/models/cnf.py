@@ -196,7 +196,7 @@ class CNFController:
 
 # -- interface table of the FMU ----------------------------------------------------------
 
-# Start values are the design that twodof.design.cnf.cnf_gains() computes from Table I;
+# Start values are the design that twodof.design.cnf_design.cnf_gains() computes from Table I;
 # a test keeps them equal.
 
 

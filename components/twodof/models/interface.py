@@ -30,8 +30,9 @@ class VariableSpec:
     name : str
         FMI variable name (structured names such as ``K.num[1]`` are allowed).
     unit : str
-        Unit name: one of :data:`twodof.fmu.units.UNITS` or a product of SI units such as
-        ``rad/V`` (:func:`twodof.fmu.units.unit_definition`); ``"1"`` for dimensionless, ``""``
+        Unit name: one of :data:`twodof.fmu.unit_definitions.UNITS` or a product of SI units such as
+        ``rad/V`` (:func:`twodof.fmu.unit_definitions.unit_definition`); ``"1"`` for dimensionless,
+        ``""``
         for a signal of any unit (no unit declared: a pass-through block).
     description : str
         One line shown by FMI tools.

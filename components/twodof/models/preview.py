@@ -169,7 +169,7 @@ L = 4
 N_TAPS = 24
 N_DEN = 4
 
-# Start values: twodof.design.registry.arm_preview() - K1 from Theorem 2 (p = q = 4, rho = 1)
+# Start values: twodof.design.named_designs.arm_preview() - K1 from Theorem 2 (p = q = 4, rho = 1)
 # for the nominal plant of eq. (36), injected as D_G K1, the printed K2 and phi_R at full
 # precision; a test keeps them equal.
 _PHI = (-3.9966020888675486, 5.993206025251462, -3.9966020888675486, 1.0)

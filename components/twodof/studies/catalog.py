@@ -31,9 +31,9 @@ def _merged(kind: str, pick: Callable[[Study], Mapping[str, Any]],
 def design_functions() -> dict[str, Callable[..., Mapping[str, float]]]:
     """Return the designs a scenario may name, by name.
 
-    twodof's own (:mod:`twodof.design.registry`) and every study's.
+    twodof's own (:mod:`twodof.design.named_designs`) and every study's.
     """
-    from twodof.design.registry import DESIGNS
+    from twodof.design.named_designs import DESIGNS
 
     return _merged("design", lambda s: s.designs, DESIGNS)
 
@@ -44,7 +44,7 @@ def design_names() -> tuple[str, ...]:
 
 
 def apply_design(name: str, options: Mapping[str, Any]) -> dict[str, float]:
-    """Compute the named design (:func:`twodof.design.registry.compute_design`, cached).
+    """Compute the named design (:func:`twodof.design.named_designs.compute_design`, cached).
 
     Raises
     ------
@@ -53,7 +53,7 @@ def apply_design(name: str, options: Mapping[str, Any]) -> dict[str, float]:
     TypeError, ValueError
         Options the design refuses.
     """
-    from twodof.design.registry import compute_design
+    from twodof.design.named_designs import compute_design
 
     functions = design_functions()
     if name not in functions:

@@ -8,12 +8,12 @@ of its scenarios (``mystudy_step.toml``), its report section, the prefix of its 
 what it adds are plain functions:
 
 * **designs**: ``design = { name = "...", ... }`` of a scenario's FMU table, keyword options
-  → FMU parameter values (:mod:`twodof.design.registry` computes and caches them);
+  → FMU parameter values (:mod:`twodof.design.named_designs` computes and caches them);
 * **analyses**: ``[analysis] kind = "..."`` of a scenario case, an :class:`AnalysisKind` that
   turns the run's master into metrics and data, and that data into tables and figures;
 * **figures**: its design figures, drawn without co-simulation (the report's first part);
 * **claims**: what its documentation claims, each with the function that computes it
-  (:class:`twodof.claims.registry.Claim`);
+  (:class:`twodof.claims.record.Claim`);
 * **scenarios**: the directory of its scenario files (built-in studies: twodof's own).
 
 Components (plants and controllers) are not a study's: they stay in the component registry
@@ -36,10 +36,10 @@ from twodof.errors import ConfigError
 if TYPE_CHECKING:
     from matplotlib.figure import Figure
 
-    from twodof.claims.registry import Claim
+    from twodof.claims.record import Claim
     from twodof.cosim.master import Master
-    from twodof.result import Result
-    from twodof.scenario import Case
+    from twodof.results.run_result import Result
+    from twodof.scenario.loading import Case
 
 __all__ = ["STUDY_NAME", "AnalysisKind", "CaseAnalysis", "Study", "StudyError"]
 

@@ -36,13 +36,13 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from twodof.claims.registry import Claim, Runs, Values, relative_difference
+from twodof.claims.record import Claim, Runs, Values, relative_difference
 from twodof.models.arm import encoder_resolution
 from twodof.studies.arm import preview_analysis as pa
 from twodof.studies.arm import preview_design as pv
 
 if TYPE_CHECKING:
-    from twodof.result import Result
+    from twodof.results.run_result import Result
     from twodof.studies.arm.k2_comparison import K2Figures
     from twodof.studies.arm.k2_synthesis import FullOrderLevel
     from twodof.studies.arm.sampled_data import SampledDataNorms

@@ -6,7 +6,7 @@ Its modules: :mod:`~twodof.studies.belt.hinf_design` (the design of K and C),
 :mod:`~twodof.studies.belt.loop_analysis` (the loops' frequency responses and robust
 stability), :mod:`~twodof.studies.belt.analysis` (``[analysis] kind = "belt_loop"``),
 :mod:`~twodof.studies.belt.designs` (``design = "belt_2dof"``),
-:mod:`~twodof.studies.belt.figures` (the design figures) and
+:mod:`~twodof.studies.belt.design_figures` (the design figures) and
 :mod:`~twodof.studies.belt.claims`. Its scenarios are twodof's ``belt_*``.
 """
 
@@ -20,7 +20,7 @@ __all__ = ["STUDY"]
 
 
 def _figures() -> list:
-    from twodof.studies.belt.figures import belt_design_figures
+    from twodof.studies.belt.design_figures import belt_design_figures
 
     return belt_design_figures()
 

@@ -23,8 +23,8 @@ if TYPE_CHECKING:
     from matplotlib.figure import Figure
 
     from twodof.cosim.master import Master
-    from twodof.result import Result
-    from twodof.scenario import Case
+    from twodof.results.run_result import Result
+    from twodof.scenario.loading import Case
     from twodof.studies.belt.loop_analysis import BeltAnalysis
     from twodof.studies.plugin import AnalysisFigure
 
@@ -81,7 +81,7 @@ def frequency_figure(result: Result, analyses: Mapping[str, BeltAnalysis]) -> Fi
     matplotlib.figure.Figure
         |T|, |S| and |Ω| per structure, with the co-simulated gains as markers.
     """
-    from twodof.plotting import frequency_response_figure
+    from twodof.plotting.figures import frequency_response_figure
 
     metrics = result.metric_values
     first = next(iter(analyses.values()))

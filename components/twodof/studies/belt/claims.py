@@ -31,11 +31,11 @@ import math
 from collections.abc import Mapping
 from typing import TYPE_CHECKING, Any
 
-from twodof.claims.registry import Claim, Runs, Values, relative_difference
+from twodof.claims.record import Claim, Runs, Values, relative_difference
 from twodof.models.belt import B_NOMINAL, J_NOMINAL, KT_NOMINAL
 
 if TYPE_CHECKING:
-    from twodof.result import Result
+    from twodof.results.run_result import Result
     from twodof.studies.belt.hinf_design import BeltDesign
 
 __all__ = ["CLAIMS"]

@@ -7,7 +7,7 @@ Its modules: :mod:`~twodof.studies.qube.loop_margins` (Table II's margins and ba
 Fig. 4's loops), :mod:`~twodof.studies.qube.analysis` (``[analysis] kind = "qube_loop"``),
 :mod:`~twodof.studies.qube.designs` (``design = "qube_cnf"``) and
 :mod:`~twodof.studies.qube.claims`; the CNF design itself is twodof's own
-(:mod:`twodof.design.cnf`). Its scenarios are twodof's ``qube_*``.
+(:mod:`twodof.design.cnf_design`). Its scenarios are twodof's ``qube_*``.
 """
 
 from __future__ import annotations

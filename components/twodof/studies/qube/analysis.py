@@ -21,8 +21,8 @@ if TYPE_CHECKING:
 
     from twodof.cosim.master import Master
     from twodof.design.frequency import NyquistData
-    from twodof.result import Result
-    from twodof.scenario import Case
+    from twodof.results.run_result import Result
+    from twodof.scenario.loading import Case
     from twodof.studies.plugin import AnalysisFigure
 
 __all__ = ["QUBE_LOOP", "nyquist_result_figure", "qube_loop_analysis"]
@@ -86,7 +86,7 @@ def nyquist_result_figure(result: Result,
     matplotlib.figure.Figure
         One curve per loop of every case (``case`` or ``case, ρ = 0`` …).
     """
-    from twodof.plotting import nyquist_figure
+    from twodof.plotting.figures import nyquist_figure
 
     curves = {}
     for case, case_loops in loops.items():

@@ -1,10 +1,11 @@
 """Claims about seed 002: the QUBE-Servo 2, 2DOF CNF against PD (Pyrhönen et al.).
 
-The design figures come from :mod:`twodof.design.cnf` and :mod:`twodof.studies.qube.loop_margins`;
+The design figures come from :mod:`twodof.design.cnf_design` and
+:mod:`twodof.studies.qube.loop_margins`;
 the time responses from the co-simulated scenarios (``qube_table2``, ``qube_fig3``,
 ``qube_fig5``, ``qube_fig6_7``), whose ``[paper]`` tables give the printed values they are
 compared with; a few numerical experiments (the sample rate, a held θ in the observer,
-eq. (31) as printed) run the monolithic loop of :mod:`twodof.models.loop` on the same
+eq. (31) as printed) run the monolithic loop of :mod:`twodof.models.monolithic_loop` on the same
 model code as the FMUs.
 """
 
@@ -17,10 +18,10 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from twodof.claims.registry import Claim, Runs, Values, relative_difference
+from twodof.claims.record import Claim, Runs, Values, relative_difference
 
 if TYPE_CHECKING:
-    from twodof.design.cnf import CNFDesign
+    from twodof.design.cnf_design import CNFDesign
     from twodof.models.cnf import CNFController
 
 __all__ = ["CLAIMS"]
@@ -39,7 +40,7 @@ PD_GAINS = {"pd": (6.10, 0.25, 100.0), "pd_retuned": (7.5, 0.23, 150.0)}
 
 @functools.cache
 def _design() -> CNFDesign:
-    from twodof.design.cnf import design_cnf
+    from twodof.design.cnf_design import design_cnf
 
     return design_cnf()
 
@@ -54,9 +55,9 @@ def _table2() -> dict[str, dict[str, float]]:
 def _step(law: CNFController, period: float, stop: float = 1.0, amplitude: float = 2.0,
           resolution: float = QUANTUM) -> tuple[Any, Any]:
     """Monolithic loop, 2 rad step, ±15 V: (trace, step metrics)."""
-    from twodof.metrics import step_metrics
-    from twodof.models.loop import simulate_loop
+    from twodof.models.monolithic_loop import simulate_loop
     from twodof.models.qube import QubeServo2
+    from twodof.results.metrics import step_metrics
 
     n = round(stop / period)
     trace = simulate_loop(QubeServo2(), law, amplitude * np.ones(n + 1), period,
@@ -94,7 +95,7 @@ def _eq25(_: Runs) -> Values:
 
 
 def _eq31_printed(_: Runs) -> Values:
-    from twodof.design.cnf import cnf_gains
+    from twodof.design.cnf_design import cnf_gains
     from twodof.models.cnf import CNFController
 
     g = cnf_gains()
@@ -105,7 +106,7 @@ def _eq31_printed(_: Runs) -> Values:
 
 
 def _recalibrated_rs(_: Runs) -> Values:
-    from twodof.design.cnf import cnf_gains
+    from twodof.design.cnf_design import cnf_gains
     from twodof.models.cnf import CNFController
 
     d, beta = _design(), 0.16
@@ -119,7 +120,7 @@ def _recalibrated_rs(_: Runs) -> Values:
 
 
 def _held_theta(_: Runs) -> Values:
-    from twodof.design.cnf import cnf_gains
+    from twodof.design.cnf_design import cnf_gains
     from twodof.models.cnf import CNFController
 
     class HeldThetaObserver(CNFController):
@@ -135,7 +136,7 @@ def _held_theta(_: Runs) -> Values:
 
 
 def _cnf_settling(runs: Runs) -> Values:
-    from twodof.design.cnf import cnf_gains
+    from twodof.design.cnf_design import cnf_gains
     from twodof.models.cnf import CNFController
 
     _, fast = _step(CNFController(cnf_gains()), 0.0002)

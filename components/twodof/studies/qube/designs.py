@@ -32,7 +32,7 @@ def qube_cnf(beta: float = 0.16, alpha: float = 8.0, L_R: float = 150.0,
     dict
         FMU parameter name → value.
     """
-    from twodof.design.cnf import cnf_gains, design_cnf
+    from twodof.design.cnf_design import cnf_gains, design_cnf
 
     unknown = sorted(set(plant) - set(_PLANT_FIELDS))
     if unknown:

@@ -1,6 +1,6 @@
 """Seed 002 (QUBE-Servo 2): the continuous-time loop analysis of Table II and Fig. 4.
 
-Module layout for seed 002: the CNF design is :mod:`twodof.design.cnf`; this module forms the
+Module layout for seed 002: the CNF design is :mod:`twodof.design.cnf_design`; this module forms the
 loops, computes their figures with :mod:`twodof.design.frequency` (margins, bandwidths,
 Nyquist data) and analyses a co-simulated case from the parameters its FMUs run with
 (:func:`case_metrics`; :func:`twodof.analysis.qube_loop_metrics` reads them off a master and
@@ -53,7 +53,7 @@ from typing import Literal
 import control
 import numpy as np
 
-from twodof.design.cnf import CNFDesign, design_cnf
+from twodof.design.cnf_design import CNFDesign, design_cnf
 from twodof.design.frequency import (
     NyquistData,
     control_response,
@@ -157,7 +157,7 @@ def cnf_loop(design: CNFDesign, rho: float, *,
     Parameters
     ----------
     design : CNFDesign
-        The CNF design (:func:`twodof.design.cnf.design_cnf`).
+        The CNF design (:func:`twodof.design.cnf_design.design_cnf`).
     rho : float
         Frozen value of the nonlinear gain ``ρ(e)`` [-].
     observer_input : {"plant", "controller"}
@@ -388,7 +388,7 @@ def table2(design: CNFDesign | None = None, beta: float = 0.16,
     Parameters
     ----------
     design : CNFDesign, optional
-        The CNF design (default :func:`twodof.design.cnf.design_cnf`).
+        The CNF design (default :func:`twodof.design.cnf_design.design_cnf`).
     beta : float
         CNF parameter ``β``; the final system has ``ρ = −β`` (0.16 in simulation).
     pd_gains : pair of (Kp, Kd, omega_f)

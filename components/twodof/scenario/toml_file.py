@@ -1,6 +1,6 @@
 """Reading a scenario file's text: UTF-8 and TOML 1.0, every failure one line.
 
-Kept apart from :mod:`twodof.scenario` (which imports the master and the numerical stack)
+Kept apart from :mod:`twodof.scenario.loading` (which imports the master and the numerical stack)
 so that ``twodof list`` reads the shipped scenarios' titles at the cost of the standard
 library alone.
 """

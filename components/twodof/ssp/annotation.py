@@ -1,8 +1,8 @@
 """twodof's SSP annotation: what an exported case keeps beyond its loop, written and read back.
 
 SSP 1.0 has no place for a scenario's case, metrics or figure, so the export
-(:mod:`twodof.ssp`) writes them into twodof's own annotation of the SSD, and the import
-(:mod:`twodof.ssp_import`) makes the same case of it again. The annotation is the
+(:mod:`twodof.ssp.export`) writes them into twodof's own annotation of the SSD, and the import
+(:mod:`twodof.ssp.importer`) makes the same case of it again. The annotation is the
 ``ssd:Annotations/ssc:Annotation`` of type :data:`CASE_ANNOTATION` at the end of the
 document, as SSP 1.0 places a tool's own data (other tools ignore it), and holds one
 ``twodof:Scenario`` element (namespace :data:`NAMESPACE`, ``version``
@@ -33,9 +33,17 @@ from dataclasses import dataclass, field
 from typing import Any
 from xml.etree import ElementTree as ET
 
-from twodof import scenario_keys
-from twodof.scenario_keys import Section
-from twodof.ssp_xml import SSP_VOCABULARY, At, attributes, boolean, double, real_text, required
+from twodof.scenario import keys as scenario_keys
+from twodof.scenario.keys import Section
+from twodof.ssp.xml_names import (
+    SSP_VOCABULARY,
+    At,
+    attributes,
+    boolean,
+    double,
+    real_text,
+    required,
+)
 
 __all__ = ["CASE_ANNOTATION", "CASE_ANNOTATION_VERSION", "NAMESPACE", "PREFIX", "VOCABULARY",
            "Note", "read_annotations", "write_annotation"]
@@ -51,7 +59,7 @@ PREFIX = "twodof"
 
 # -- the schema: every name of the annotation, written and read by these -------------------
 
-#: the TOML types of scenario keys (twodof.scenario_keys) that an attribute can hold
+#: the TOML types of scenario keys (twodof.scenario.keys) that an attribute can hold
 _ATTRIBUTE_TYPES = ("string", "float", "boolean", "array of floats")
 
 
@@ -187,9 +195,9 @@ def write_annotation(annotation: ET.Element, scenario: Any, case: Any,
     annotation : xml.etree.ElementTree.Element
         The SSD's ``ssc:Annotation`` of type :data:`CASE_ANNOTATION`; it gets the
         ``twodof:Scenario`` element (see the module's description).
-    scenario : twodof.scenario.Scenario
+    scenario : twodof.scenario.loading.Scenario
         The scenario: its title, description and ``[plot]``.
-    case : twodof.scenario.Case
+    case : twodof.scenario.loading.Case
         The exported case: its name, description, components' roles and ports, sources,
         record, limits, metrics, analysis and paper values.
     held : sequence of str
@@ -237,7 +245,7 @@ class Note:
 
     Attributes
     ----------
-    at : twodof.ssp_xml.At
+    at : twodof.ssp.xml_names.At
         The ``twodof:Scenario`` element.
     case : str
         The case's name.
@@ -292,7 +300,7 @@ def read_annotations(element: ET.Element, at: At) -> Note | None:
     ----------
     element : xml.etree.ElementTree.Element
         The SSD's ``ssd:Annotations``.
-    at : twodof.ssp_xml.At
+    at : twodof.ssp.xml_names.At
         Its place.
 
     Returns

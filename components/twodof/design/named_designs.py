@@ -70,7 +70,7 @@ def cnf_model(a0: float, a1: float, b: float, omega_n: float, zeta: float, L_R: 
     dict
         FMU parameter name → value.
     """
-    from twodof.design.cnf import cnf_gains, design_cnf_model
+    from twodof.design.cnf_design import cnf_gains, design_cnf_model
 
     A, B, C = SecondOrderModel(a0, a1, b).state_space()
     design = design_cnf_model(A, B, C, poles=_pair(omega_n, zeta),

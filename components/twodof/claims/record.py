@@ -19,7 +19,7 @@ from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Literal
 
 if TYPE_CHECKING:
-    from twodof.result import Result
+    from twodof.results.run_result import Result
 
 __all__ = ["TEST_FILE", "VERDICTS", "Claim", "ClaimResult", "Runs", "Values", "evaluate",
            "relative_difference"]

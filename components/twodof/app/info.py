@@ -30,7 +30,7 @@ import fmpy
 from twodof.cosim.extraction import check_file, escapes_extraction
 from twodof.errors import FMULoadError
 from twodof.fmu.builder import BUILD_INFO_ENTRY
-from twodof.ranges import range_text
+from twodof.results.ranges import range_text
 
 __all__ = ["Experiment", "FMUReport", "VariableRow", "describe_fmu",
            "format_report"]
@@ -572,7 +572,7 @@ def _experiment_text(exp: Experiment | None) -> str:
 
 
 def _range_text(row: VariableRow) -> str:
-    """Return the declared range as a person writes it (:func:`twodof.ranges.range_text`).
+    """Return the declared range as a person writes it (:func:`twodof.results.ranges.range_text`).
 
     ``—`` for a Boolean or a String; bounds that are not numbers are shown as written.
     """

@@ -25,7 +25,7 @@ from twodof.quantities import Quantity
 if TYPE_CHECKING:
     from matplotlib.figure import Figure
 
-    from twodof.scenario import Case, Scenario
+    from twodof.scenario.loading import Case, Scenario
 
 __all__ = ["Result", "ScenarioResult"]
 
@@ -56,6 +56,9 @@ class Result:
     analyses : dict
         Per case with an ``[analysis]``: what its kind computed besides metrics
         (:attr:`twodof.studies.plugin.CaseAnalysis.data`).
+    analysis_kinds : dict
+        ``[analysis] kind`` → the :class:`~twodof.studies.plugin.AnalysisKind` that computed
+        them (it draws their figures and writes their tables).
     files : list of Path
         Files written (empty until saved).
     """
@@ -67,6 +70,7 @@ class Result:
     quantities: dict[str, dict[str, Quantity]] = dataclasses.field(default_factory=dict)
     metric_units: dict[str, str | None] = dataclasses.field(default_factory=dict)
     analyses: dict[str, Any] = dataclasses.field(default_factory=dict)
+    analysis_kinds: dict[str, Any] = dataclasses.field(default_factory=dict)
     files: list[Path] = dataclasses.field(default_factory=list)
 
     @property
@@ -151,7 +155,7 @@ class Result:
             Axes labelled with each signal's quantity and unit. pyplot does not keep it: in
             a notebook it shows as the cell's value; ``fig.savefig(path)`` writes it.
         """
-        from twodof.plotting import step_response_figure
+        from twodof.plotting.figures import step_response_figure
 
         frames = {name: f for name, f in self.frames.items() if cases is None or name in cases}
         if not frames:
@@ -194,7 +198,7 @@ class Result:
         list of Path
             The files written (also stored in :attr:`files`).
         """
-        from twodof.output import OutputDirectory, write_results
+        from twodof.results.output_files import OutputDirectory, write_results
 
         target = OutputDirectory(Path(directory))
         with target as staging:

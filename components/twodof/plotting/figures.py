@@ -153,7 +153,7 @@ def step_response_figure(
 ) -> Figure:
     """Draw every case's output and reference, and optionally error, effort and parts.
 
-    Conventions (:mod:`twodof.plot_style`): every axis names its quantity and unit; a
+    Conventions (:mod:`twodof.plotting.style`): every axis names its quantity and unit; a
     case's colour is its family's and its line style its variant's; legends stand outside
     the data; a caption line names the curves that coincide; a case that diverged is drawn
     up to where it stopped but the axes are scaled to the others, with an ``×`` where it
@@ -181,7 +181,7 @@ def step_response_figure(
     diverged : mapping of str to float, optional
         Cases that diverged → time [s] at which they stopped.
     display_units : mapping of str to str, optional
-        Signal → unit to draw it in (:data:`twodof.plot_style.CONVERSIONS`, e.g. ``rpm``);
+        Signal → unit to draw it in (:data:`twodof.plotting.style.CONVERSIONS`, e.g. ``rpm``);
         the reference and the error follow the output.
     band : float, optional
         Relative settling band (0.02: ±2 %) drawn around the final reference value.
@@ -235,7 +235,7 @@ def _signals(frames: Mapping[str, pd.DataFrame], output: str, reference: str,
     Only the further signals some case recorded are drawn, one panel per unit among them
     (Fig. 13: u_ref, u_fb in A, y_ref in rad/s).
     """
-    from twodof.plot_style import convert
+    from twodof.plotting.style import convert
 
     y_unit, y_factor = convert(_unit(quantities, output), units.get(output))
     u_unit, u_factor = (convert(_unit(quantities, effort), units.get(effort)) if effort
@@ -278,7 +278,7 @@ def _case_styles(cases: Sequence[str]) -> tuple[dict[str, str], dict[str, str]]:
     styles : dict of str to str
         Case → line style: solid for a case without a variant, else one per variant.
     """
-    from twodof.plot_style import LINE_STYLES, families
+    from twodof.plotting.style import LINE_STYLES, families
 
     kinds = families(list(cases))
     palette: dict[str, str] = {}
@@ -307,7 +307,7 @@ def _draw_case(panel: Mapping[str, _Panel], signals: _Signals, case: str,
     ndarray, shape (n,)
         The case's times [s].
     """
-    from twodof.plot_style import LINE_STYLES
+    from twodof.plotting.style import LINE_STYLES
 
     gone = case in diverged
     label = f"{case} (diverged at {diverged[case]:.3g} s)" if gone else case
@@ -385,7 +385,7 @@ def _label_parts(ax: Axes, names: Sequence[str],
                  parts: Mapping[str, tuple[str | None, float]],
                  quantities: Mapping[str, Quantity] | None) -> None:
     """Label a parts panel and give it a legend: line style names the part, colour the case."""
-    from twodof.plot_style import LINE_STYLES
+    from twodof.plotting.style import LINE_STYLES
 
     if len(names) == 1:
         only = names[0]
@@ -426,7 +426,7 @@ def _caption_coinciding(fig: Figure, panel: Mapping[str, _Panel], signals: _Sign
     Curves coincide or not where they are seen: each is compared between the window's
     ends [s] only. No caption when none coincide.
     """
-    from twodof.plot_style import COINCIDE_FRACTION, coinciding
+    from twodof.plotting.style import COINCIDE_FRACTION, coinciding
 
     lo, hi = window
     notes = []

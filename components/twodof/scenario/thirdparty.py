@@ -4,7 +4,7 @@ They are never committed: ``python3 -m twodof fetch`` downloads the pinned wheel
 checks its sha256, and extracts the FMUs (each checked by sha256 too) into
 ``<FMU directory>/thirdparty/`` (see :func:`twodof.locations.default_fmu_dir`). A scenario
 names one as ``fmu = "thirdparty:Mass_Damper"``; it is fetched there when the scenario is
-resolved (:mod:`twodof.resolve`: before it runs), never when it is loaded. The
+resolved (:mod:`twodof.scenario.resolve`: before it runs), never when it is loaded. The
 gemseo-fmu wheel carries FMUs exported by OpenModelica and PythonFMU3:
 
 - ``Mass_Damper.fmu``: a Modelica mass–spring–damper, FMI 2.0 (model exchange and

@@ -1,7 +1,7 @@
 """The ``twodof`` command line: one function per command, one parser that lists them all.
 
 ``run`` and ``check`` also take an SSP archive (``.ssp``) in place of a scenario
-(:mod:`twodof.ssp_import`).
+(:mod:`twodof.ssp.importer`).
 
 Errors print one line, ``twodof: error: ...``, and exit with status 2 for bad input
 (scenario, FMU files) or 1 for a failed run; ``--debug`` (anywhere on the line) shows the
@@ -28,7 +28,7 @@ from twodof.locations import SSP_INPUTS, default_fmu_dir, find_scenario, shipped
 if TYPE_CHECKING:
     from typing import TypeAlias
 
-    from twodof.scenario import Scenario
+    from twodof.scenario.loading import Scenario
 
     #: The commands of the twodof parser (what ``add_subparsers`` returns).
     _Commands: TypeAlias = argparse._SubParsersAction[argparse.ArgumentParser]
@@ -72,7 +72,7 @@ _BACKEND_HELP = ("implementation of the built-in FMUs: native (C99, the default)
 
 
 def _scenario(args: argparse.Namespace) -> Scenario:
-    from twodof.scenario import load_scenario
+    from twodof.scenario.loading import load_scenario
 
     overrides = {**parse_settings(getattr(args, "set", None) or [])}
     if getattr(args, "engine", None):
@@ -80,7 +80,7 @@ def _scenario(args: argparse.Namespace) -> Scenario:
     step = getattr(args, "step", None)  # run and check read SSP archives too
     path = find_scenario(args.scenario, ssp=hasattr(args, "step"))
     if path.suffix.lower() in SSP_INPUTS:
-        from twodof.ssp_import import load_ssp
+        from twodof.ssp.importer import load_ssp
 
         return load_ssp(path, args.fmus, overrides, backend=args.backend, step=step)
     if step is not None:
@@ -100,7 +100,9 @@ def _setting_value(text: str) -> Any:
 
 
 def parse_settings(items: Sequence[str]) -> dict[str, Any]:
-    """Turn ``--set NAME=VALUE`` options into overrides (:func:`twodof.scenario.override_path`).
+    """Turn ``--set NAME=VALUE`` options into overrides.
+
+    The names are those of :func:`twodof.scenario.loading.override_path`.
 
     Parameters
     ----------
@@ -137,7 +139,7 @@ def _build(args: argparse.Namespace) -> int:
 
     from twodof.fmu.builder import build_all, fmu_names
     from twodof.fmu.native_builder import NativeBuildError, targets_of
-    from twodof.safe_files import make_directory
+    from twodof.results.safe_files import make_directory
 
     try:
         targets = targets_of(args.platforms)
@@ -173,7 +175,7 @@ def _build(args: argparse.Namespace) -> int:
 
 
 def _run(args: argparse.Namespace) -> int:
-    from twodof.runner import run_scenario
+    from twodof.scenario.runner import run_scenario
 
     scenario = _scenario(args)
     out = Path(args.out) if args.out else Path("runs") / scenario.name
@@ -200,7 +202,7 @@ def _run(args: argparse.Namespace) -> int:
 
 
 def _report(args: argparse.Namespace) -> int:
-    from twodof.report import write_report
+    from twodof.app.report import write_report
 
     out = Path(args.out) if args.out else Path("runs") / "report"
     fmus = Path(args.fmus) if args.fmus else None
@@ -234,7 +236,7 @@ def _progress_line(text: str) -> None:
 
 def _claims(args: argparse.Namespace) -> int:
     from twodof.claims import all_claims, claims_of, evaluate, shipped_runs
-    from twodof.safe_files import make_directory
+    from twodof.results.safe_files import make_directory
     from twodof.studies.discovery import find_study
 
     fmus = make_directory(args.fmus, "--fmus", what="the FMU directory") if args.fmus else None
@@ -262,14 +264,14 @@ def _claims(args: argparse.Namespace) -> int:
 def _check(args: argparse.Namespace) -> int:
     scenario = _scenario(args)
     if args.resolve:  # build, fetch and design, then check against the real FMUs
-        from twodof.resolve import resolve_scenario
-        from twodof.runner import check_scenario
+        from twodof.scenario.resolve import resolve_scenario
+        from twodof.scenario.runner import check_scenario
 
         scenario = resolve_scenario(scenario)
         for case, master in zip(scenario.cases, check_scenario(scenario), strict=True):
             _checked_line(scenario, case, master)
         return 0
-    from twodof.offline_check import check_offline
+    from twodof.scenario.offline_check import check_offline
 
     for found in check_offline(scenario):
         if found.checked is None:
@@ -288,7 +290,7 @@ def _checked_line(scenario: Scenario, case: Any, checked: Any) -> None:
 
 
 def _export_ssp(args: argparse.Namespace) -> int:
-    from twodof.ssp import export_ssp
+    from twodof.ssp.export import export_ssp
 
     scenario = _scenario(args)
     done = export_ssp(scenario, args.case, args.out)
@@ -310,7 +312,7 @@ def _export_ssp(args: argparse.Namespace) -> int:
 
 
 def _import_ssp(args: argparse.Namespace) -> int:
-    from twodof.ssp_import import convert_ssp
+    from twodof.ssp.importer import convert_ssp
 
     done = convert_ssp(find_scenario(args.ssp, ssp=True), args.out, args.resources,
                        args.step)
@@ -333,8 +335,8 @@ def _nominal(scenario: Path, case: str | None, names: list[str], fmu_dir: str | 
              ) -> dict[str, float]:
     """Value of each varied parameter in the case as written (or the FMU's start value)."""
     from twodof.cosim.master import Master
-    from twodof.resolve import resolve_case
-    from twodof.scenario import load_case
+    from twodof.scenario.loading import load_case
+    from twodof.scenario.resolve import resolve_case
 
     loaded = resolve_case(load_case(scenario, case, {}, fmu_dir), scenario)
     master = Master(loaded.loop)  # checks only, runs nothing
@@ -349,8 +351,8 @@ def _nominal(scenario: Path, case: str | None, names: list[str], fmu_dir: str | 
 
 
 def _sweep(args: argparse.Namespace) -> int:
-    from twodof.sweep import parse_vary, run_sweep
-    from twodof.sweep_plots import plot_sweep
+    from twodof.app.sweep import parse_vary, run_sweep
+    from twodof.plotting.sweep_figures import plot_sweep
 
     variations = [parse_vary(v) for v in args.vary]
     scenario = find_scenario(args.scenario)
@@ -388,8 +390,8 @@ def _sweep(args: argparse.Namespace) -> int:
 
 
 def _identify(args: argparse.Namespace) -> int:
+    from twodof.app.identify import identify_model
     from twodof.design.identification import IdentificationError
-    from twodof.identify import identify_model
 
     structures = args.structure or None
     try:
@@ -401,7 +403,7 @@ def _identify(args: argparse.Namespace) -> int:
                                **({"structures": structures} if structures else {}))
     except IdentificationError as exc:
         raise TwodofError(f"cannot identify {args.fmu}: {exc}") from None
-    from twodof.autodesign import describe_model
+    from twodof.app.autodesign import describe_model
 
     for line in describe_model(found, f"{args.fmu} ({args.output} from {args.input})"):
         print(line)
@@ -409,7 +411,7 @@ def _identify(args: argparse.Namespace) -> int:
 
 
 def _design(args: argparse.Namespace) -> int:
-    from twodof.autodesign import (
+    from twodof.app.autodesign import (
         DESIGN_ERRORS,
         DesignOutput,
         DesignSpec,
@@ -452,7 +454,7 @@ def _cache(args: argparse.Namespace) -> int:
 
 
 def _fetch(args: argparse.Namespace) -> int:
-    from twodof.thirdparty import fetch_thirdparty
+    from twodof.scenario.thirdparty import fetch_thirdparty
 
     try:
         paths = fetch_thirdparty(args.dest)
@@ -483,7 +485,7 @@ def _scenario_directory(text: str) -> Path:
 
 
 def _list_directory(directory: Path, heading: str) -> None:
-    from twodof.scenario_file import read_toml
+    from twodof.scenario.toml_file import read_toml
 
     files = sorted(directory.glob("*.toml"))
     if not files:
@@ -517,7 +519,7 @@ def _list(args: argparse.Namespace) -> int:
 
 
 def _info(args: argparse.Namespace) -> int:
-    from twodof.info import describe_fmu, format_report
+    from twodof.app.info import describe_fmu, format_report
 
     print(format_report(describe_fmu(_fmu_argument(args.fmu, args.fmus, args.backend))))
     return 0
@@ -527,7 +529,7 @@ def _fmu_argument(value: str, fmu_dir: str | None, backend: str | None = None) -
     """Resolve an FMU path, a component's name (built on demand) or ``thirdparty:NAME``."""
     from twodof.fmu.builder import BUILTIN_FMUS, DEFAULT_BACKEND, ensure_fmu, fmu_names
     from twodof.fmu.native_builder import NativeBuildError
-    from twodof.thirdparty import fmu_path
+    from twodof.scenario.thirdparty import fmu_path
 
     directory = Path(fmu_dir) if fmu_dir else default_fmu_dir()
     if value in BUILTIN_FMUS or value in fmu_names():  # a registered one (how to add one)

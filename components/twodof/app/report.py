@@ -34,7 +34,7 @@ if TYPE_CHECKING:
     from matplotlib.figure import Figure
 
     from twodof.claims import ClaimResult
-    from twodof.result import Result
+    from twodof.results.run_result import Result
     from twodof.studies.plugin import Study
 
 __all__ = ["REPORT_FILE", "ReportSection", "scenario_overrides", "write_report"]
@@ -192,9 +192,9 @@ def scenario_overrides(overrides: Mapping[str, Any], scenario: str) -> dict[str,
 
 def _section(path: Path, fmu_dir: Path | None, overrides: Mapping[str, Any]
              ) -> tuple[ReportSection, Result]:
-    from twodof.output import analysis_figures
-    from twodof.runner import run_scenario
-    from twodof.scenario import load_scenario
+    from twodof.results.output_files import analysis_figures
+    from twodof.scenario.loading import load_scenario
+    from twodof.scenario.runner import run_scenario
 
     start = time.perf_counter()
     result = run_scenario(load_scenario(path, fmu_dir, scenario_overrides(overrides,
@@ -292,7 +292,7 @@ def _scenario_section(s: ReportSection) -> list[str]:
 
 def _claims_section(part: str, own: Sequence[ClaimResult]) -> list[str]:
     """Lay out a study's claims: how many hold, and their table."""
-    from twodof.claims.registry import TEST_FILE
+    from twodof.claims.record import TEST_FILE
 
     held = sum(r.holds for r in own)
     return [f'<h3 id="claims-{part}">Claims and errata</h3>',
@@ -372,7 +372,7 @@ def write_report(out_dir: Path, scenarios: Sequence[Path] | None = None,
         The report file.
     """
     from twodof.locations import known_scenarios
-    from twodof.safe_files import make_directory
+    from twodof.results.safe_files import make_directory
 
     paths = known_scenarios() if scenarios is None else [Path(p) for p in scenarios]
     overrides = dict(overrides or {})

@@ -1,8 +1,8 @@
 """Check a scenario without its FMUs: what ``twodof check`` does unless ``--resolve``.
 
-A loaded scenario (:func:`twodof.scenario.load_scenario`, nothing built, fetched or
+A loaded scenario (:func:`twodof.scenario.loading.load_scenario`, nothing built, fetched or
 computed) is checked as a run checks it (:class:`~twodof.cosim.checks.CheckedLoop` and
-:func:`twodof.runner.check_case`), with each FMU described without building or fetching it:
+:func:`twodof.scenario.runner.check_case`), with each FMU described without building or fetching it:
 
 - a built-in FMU by the model description both backends write from its interface table
   (:func:`twodof.fmu.builder.builtin_description`): its variable names, causalities,
@@ -25,14 +25,14 @@ from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
 
-from twodof import thirdparty
 from twodof.cosim.checks import CheckedLoop
 from twodof.cosim.fmu import FMUDescription
-from twodof.cosim.loop import FMUReference
+from twodof.cosim.loop_model import FMUReference
 from twodof.errors import ConfigError, FMULoadError
 from twodof.fmu.builder import builtin_description, fmu_file
-from twodof.runner import check_case
-from twodof.scenario import Case, Scenario
+from twodof.scenario import thirdparty
+from twodof.scenario.loading import Case, Scenario
+from twodof.scenario.runner import check_case
 
 __all__ = ["OfflineCheck", "check_offline"]
 
@@ -68,7 +68,7 @@ def check_offline(scenario: Scenario) -> list[OfflineCheck]:
     ------
     ConfigError
         The first problem, in one line naming the file, the case and the key (as
-        :func:`twodof.runner.check_scenario` says it).
+        :func:`twodof.scenario.runner.check_scenario` says it).
     """
     if scenario.base not in scenario.cases:
         _check(scenario, scenario.base)

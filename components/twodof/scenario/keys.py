@@ -1,7 +1,7 @@
 """Every key of a scenario file, once: section, name, TOML type, default and meaning.
 
 This is the one definition of what a scenario file may say. The loader
-(:mod:`twodof.scenario`) takes its accepted keys and its defaults from these sections, and
+(:mod:`twodof.scenario.loading`) takes its accepted keys and its defaults from these sections, and
 the documentation's scenario reference is generated from them, so the two cannot disagree.
 
 The keys of a ``[sources.NAME]`` table are the fields of the source classes of
@@ -21,10 +21,10 @@ from dataclasses import dataclass
 from typing import Any, Final
 
 from twodof.cosim.kernel import ENGINES
-from twodof.cosim.loop import LIMIT_CHECK_TICKS, ORDERS, ROLES
+from twodof.cosim.loop_model import LIMIT_CHECK_TICKS, ORDERS, ROLES
 from twodof.cosim.signals import SOURCE_KINDS, Table
 from twodof.fmu.builder import BACKENDS, DEFAULT_BACKEND
-from twodof.toml_text import toml_value
+from twodof.scenario.toml_text import toml_value
 
 __all__ = ["ANALYSIS", "CASES", "CONNECTIONS", "FMUS", "METRICS", "METRIC_KINDS",
            "PLOT", "REQUIRED", "SECTIONS", "SIMULATION", "SOURCE_KIND", "TOP", "Key", "Section",
@@ -353,7 +353,7 @@ def source_sections() -> tuple[Section, ...]:
             seen.add(where)
             if where not in _SOURCE_MEANINGS:
                 raise LookupError(f"source kind {kind!r}: field {field.name!r} has no meaning "
-                                  f"in twodof.scenario_keys")
+                                  f"in twodof.scenario.keys")
             default = REQUIRED if field.default is dataclasses.MISSING else field.default
             keys.append(Key(field.name, _toml_type(str(field.type)), _SOURCE_MEANINGS[where],
                             default, _SOURCE_SHOWN.get(where, "")))
@@ -361,6 +361,6 @@ def source_sections() -> tuple[Section, ...]:
                                 tuple(keys)))
     stale = sorted(set(_SOURCE_MEANINGS) - seen)
     if stale:
-        raise LookupError(f"twodof.scenario_keys gives meanings of source fields that do not "
+        raise LookupError(f"twodof.scenario.keys gives meanings of source fields that do not "
                           f"exist: {stale}")
     return tuple(sections)

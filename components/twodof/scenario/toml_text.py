@@ -1,7 +1,7 @@
 """Write TOML values, strings and keys: the one writer of the scenario files twodof makes.
 
-``twodof design`` (:mod:`twodof.autodesign`) and ``twodof import-ssp``
-(:mod:`twodof.ssp_import`) write scenario files; both quote through these functions, so a
+``twodof design`` (:mod:`twodof.app.autodesign`) and ``twodof import-ssp``
+(:mod:`twodof.ssp.importer`) write scenario files; both quote through these functions, so a
 name with a quote, a backslash or a control character reads back as written.
 """
 

@@ -26,8 +26,8 @@ ORDERS = ("gauss-seidel", "jacobi")
 class FMUReference:
     """An FMU a scenario names but that is not located yet: a resolve step makes it a file.
 
-    Loading a scenario only reads it (:func:`twodof.scenario.load_scenario`);
-    :func:`twodof.resolve.resolve_scenario` then finds, builds or fetches the file. A
+    Loading a scenario only reads it (:func:`twodof.scenario.loading.load_scenario`);
+    :func:`twodof.scenario.resolve.resolve_scenario` then finds, builds or fetches the file. A
     master refuses a component whose ``fmu`` is still a reference.
 
     Parameters
@@ -56,7 +56,7 @@ class DesignSpec:
     Parameters
     ----------
     name : str
-        The design (:func:`twodof.design.registry.design_names`).
+        The design (:func:`twodof.design.named_designs.design_names`).
     options : mapping
         Its keyword options, as the scenario gives them.
     key : str
@@ -115,7 +115,7 @@ class Component:
         """The FMU file of a resolved component (ConfigError naming the key if unresolved)."""
         if isinstance(self.fmu, FMUReference):
             raise ConfigError(f"FMU {self.fmu.name!r} is not located yet: resolve the "
-                              f"scenario first (twodof.resolve.resolve_scenario)",
+                              f"scenario first (twodof.scenario.resolve.resolve_scenario)",
                               key=f"{self.key or self.name}.fmu", value=self.fmu.name)
         return Path(self.fmu)
 

@@ -27,7 +27,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from twodof.errors import ConfigError, ResultWriteError
-from twodof.safe_files import (
+from twodof.results.safe_files import (
     DirectoryLock,
     append_block,
     directory_problem,
@@ -39,7 +39,7 @@ if TYPE_CHECKING:
     from matplotlib.figure import Figure
 
     from twodof.cosim.master import Master
-    from twodof.result import Result
+    from twodof.results.run_result import Result
 
 __all__ = ["MARKER", "OutputDirectory", "TimeseriesWriter", "analysis_figures", "json_value",
            "write_results"]
@@ -219,9 +219,7 @@ def analysis_figures(result: Result) -> list[tuple[str, str, Figure]]:
     list of (str, str, Figure)
         File-name suffix, caption and figure (:data:`twodof.studies.plugin.AnalysisFigure`).
     """
-    from twodof.studies.catalog import analysis_kinds
-
-    kinds = analysis_kinds()
+    kinds = result.analysis_kinds
     figures: list[tuple[str, str, Figure]] = []
     for kind, data in _analyses_by_kind(result).items():
         if kinds[kind].figures is not None:
@@ -231,10 +229,9 @@ def analysis_figures(result: Result) -> list[tuple[str, str, Figure]]:
 
 def _write_analyses(result: Result, out_dir: Path, formats: Sequence[str]) -> list[Path]:
     """Write the tables (CSV) and figures of the result's analyses (:func:`analysis_figures`)."""
-    from twodof.plotting import save_figure
-    from twodof.studies.catalog import analysis_kinds
+    from twodof.plotting.figures import save_figure
 
-    kinds = analysis_kinds()
+    kinds = result.analysis_kinds
     files = []
     for kind, data in _analyses_by_kind(result).items():
         tables = kinds[kind].tables
@@ -321,7 +318,7 @@ def write_results(result: Result, out_dir: Path, formats: Sequence[str] = ("png"
         Build ``timeseries.parquet`` from that CSV block by block (a streamed case's rows
         are in the file, not in memory) instead of from the frames.
     """
-    from twodof.plotting import save_figure
+    from twodof.plotting.figures import save_figure
 
     files = [out_dir / "timeseries.csv", out_dir / "metrics.json"]
     if not timeseries_written:

@@ -1,8 +1,8 @@
 """Import an SSP 1.0 archive (or a bare SSD) made by any tool as a twodof scenario.
 
-The reverse of :mod:`twodof.ssp`: an ``.ssp`` zip with ``SystemStructure.ssd`` at its root
+The reverse of :mod:`twodof.ssp.export`: an ``.ssp`` zip with ``SystemStructure.ssd`` at its root
 (or a ``.ssd`` file next to its resources) becomes the TOML text that
-:func:`twodof.scenario.load_scenario` reads, with the FMUs extracted beside it.
+:func:`twodof.scenario.loading.load_scenario` reads, with the FMUs extracted beside it.
 
 What is read
 ------------
@@ -16,7 +16,8 @@ What is read
   connector; signal paths through system connectors are followed to the component ends,
   composing their ``ssc:LinearTransformation`` (``target = factor · source + offset``, the
   master's ``scale`` and ``offset``). Unit conversions between the FMUs' units are the
-  master's (:mod:`twodof.cosim.units`); SSP applies a transformation *in addition* to them,
+  master's (:mod:`twodof.cosim.unit_conversion`); SSP applies a transformation *in addition* to
+  them,
   which the master can say only with ``factor = 1`` (an offset), so a factor between two
   convertible units is refused.
 * Parameter values: ``ssd:ParameterBindings/ssd:ParameterBinding`` with an inline
@@ -49,13 +50,13 @@ step every FMU from the outputs of the previous exchange), ``role = "other"`` fo
 component, no metrics and the base case only (a comment at the top of the TOML says so).
 
 twodof's own annotation (``ssd:Annotations/ssc:Annotation type="org.twodof.scenario"`` of
-the SSD, which :mod:`twodof.ssp_annotation` writes for :mod:`twodof.ssp` and reads back)
+the SSD, which :mod:`twodof.ssp.annotation` writes for :mod:`twodof.ssp.export` and reads back)
 gives back what the exported case said beyond its loop: the case (``[cases.NAME]`` with its
 description), the scenario's title, description and ``[plot]``, the ``[metrics]``,
 ``[analysis]``, ``paper``, ``record`` and ``simulation.limits``, each component's ``role``
 and ``ports``, and the scenario's sources: the SignalSource components it names become
 ``[sources.NAME]`` again, their shape read from the SSD's parameter values
-(:func:`twodof.ssp.source_spec`), so the reference is a source in the unit of the input it
+(:func:`twodof.ssp.export.source_spec`), so the reference is a source in the unit of the input it
 drives, as in the original run; an input the export held with a constant SignalSource gets
 its value as a parameter again. Its elements and attributes are checked for their form as
 they are read (``twodof:Metrics/@band`` must be a number); what they mean is checked by the
@@ -104,13 +105,13 @@ from twodof.cosim.extraction import (
     remove_path,
 )
 from twodof.cosim.fmu import FMUDescription, VariableInfo
-from twodof.cosim.units import UnitDimensionError, convert_units
+from twodof.cosim.unit_conversion import UnitDimensionError, convert_units
 from twodof.errors import ConfigError, FMULoadError, TwodofError
-from twodof.safe_files import make_directory, write_text
-from twodof.ssp import SOURCE_FMU, source_spec
-from twodof.ssp_annotation import CASE_ANNOTATION, VOCABULARY, Note, read_annotations
-from twodof.ssp_xml import At, attributes, boolean, double, required
-from twodof.toml_text import toml_key, toml_string, toml_value
+from twodof.results.safe_files import make_directory, write_text
+from twodof.scenario.toml_text import toml_key, toml_string, toml_value
+from twodof.ssp.annotation import CASE_ANNOTATION, VOCABULARY, Note, read_annotations
+from twodof.ssp.export import SOURCE_FMU, source_spec
+from twodof.ssp.xml_names import At, attributes, boolean, double, required
 
 __all__ = ["SSD_NAME", "SSP_SUFFIXES", "SspImport", "convert_ssp", "import_ssp", "load_ssp",
            "read_ssp"]
@@ -1502,9 +1503,9 @@ def _located(exc: ConfigError, imported: SspImport) -> ConfigError:
 def _check(toml: Path, imported: SspImport, fmu_dir: Path | str | None,
            overrides: Mapping[str, Any] | None, backend: str | None) -> Any:
     """Load and resolve the generated scenario and run every check of a run on it."""
-    from twodof.resolve import resolve_scenario
-    from twodof.runner import check_scenario
-    from twodof.scenario import load_scenario
+    from twodof.scenario.loading import load_scenario
+    from twodof.scenario.resolve import resolve_scenario
+    from twodof.scenario.runner import check_scenario
 
     try:
         scenario = resolve_scenario(load_scenario(toml, fmu_dir, overrides, backend=backend))
@@ -1644,7 +1645,9 @@ def _checked_text(path: Path, resources: Path | None, step: float | None) -> str
 def load_ssp(path: Path | str, fmu_dir: Path | str | None = None,
              overrides: Mapping[str, Any] | None = None, backend: str | None = None,
              step: float | None = None) -> Any:
-    """Load an SSP straight into a :class:`~twodof.scenario.Scenario` (``twodof run x.ssp``).
+    """Load an SSP straight into a scenario (``twodof run x.ssp``).
+
+    The result is a :class:`~twodof.scenario.loading.Scenario`.
 
     The FMUs and the generated scenario file go to a temporary directory of this process
     (:func:`twodof.cosim.extraction.new_extraction_dir`), removed when it exits; a bare
@@ -1657,9 +1660,9 @@ def load_ssp(path: Path | str, fmu_dir: Path | str | None = None,
     fmu_dir : Path or str, optional
         Directory of built-in FMUs (only for overrides naming them).
     overrides : mapping, optional
-        ``name → value`` as for :func:`twodof.scenario.load_scenario`.
+        ``name → value`` as for :func:`twodof.scenario.loading.load_scenario`.
     backend : {"native", "python"}, optional
-        As for :func:`twodof.scenario.load_scenario`.
+        As for :func:`twodof.scenario.loading.load_scenario`.
     step : float, optional
         Base step [s]; overrides the SSD's, required when it has none.
 

@@ -37,12 +37,12 @@ A scenario describes one base loop and optional named cases that override parts 
     Kp = 6.10
 
 Loading only reads and checks: it builds, fetches and computes nothing. A built-in FMU
-name and ``thirdparty:NAME`` stay references (:class:`~twodof.cosim.loop.FMUReference`),
-a ``design`` stays a :class:`~twodof.cosim.loop.DesignSpec` beside the explicit
-``parameters``; :func:`twodof.resolve.resolve_scenario` then locates or builds the built-in
+name and ``thirdparty:NAME`` stay references (:class:`~twodof.cosim.loop_model.FMUReference`),
+a ``design`` stays a :class:`~twodof.cosim.loop_model.DesignSpec` beside the explicit
+``parameters``; :func:`twodof.scenario.resolve.resolve_scenario` then locates or builds the built-in
 FMUs (``<fmu_dir>/<name>.fmu``, ``fmu_dir``: see :func:`twodof.locations.default_fmu_dir`),
 fetches the pinned third-party ones into ``<fmu_dir>/thirdparty`` (see
-:mod:`twodof.thirdparty`) and computes the designs. Any other path resolves relative to
+:mod:`twodof.scenario.thirdparty`) and computes the designs. Any other path resolves relative to
 the scenario file as it is read.
 """
 
@@ -57,22 +57,22 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from twodof import scenario_keys as keys
-from twodof.cosim.loop import Component, Connection, DesignSpec, FMUReference, Loop
+from twodof.cosim.loop_model import Component, Connection, DesignSpec, FMUReference, Loop
 from twodof.cosim.signals import Source, source_from_spec
 from twodof.errors import ConfigError, did_you_mean
 from twodof.fmu.builder import BACKENDS, BUILTIN_FMUS, DEFAULT_BACKEND, fmu_names
 from twodof.fmu.registry import ComponentError
 from twodof.locations import default_fmu_dir
-from twodof.scenario_file import read_toml
-from twodof.scenario_keys import METRIC_KINDS
+from twodof.scenario import keys
+from twodof.scenario.keys import METRIC_KINDS
+from twodof.scenario.thirdparty import THIRDPARTY_PREFIX, pinned_thirdparty
+from twodof.scenario.toml_file import read_toml
 from twodof.studies.catalog import analysis_kinds, design_names
-from twodof.thirdparty import THIRDPARTY_PREFIX, pinned_thirdparty
 
 __all__ = ["Case", "MetricsSpec", "PlotSpec", "Scenario", "default_fmu_dir", "load_case",
            "load_scenario", "override_path"]
 
-# The accepted keys of each table, and their defaults, are those of twodof.scenario_keys
+# The accepted keys of each table, and their defaults, are those of twodof.scenario.keys
 # (from which the documentation's scenario reference is generated, too).
 _TOP_KEYS = keys.TOP.names
 _SIMULATION_KEYS = keys.SIMULATION.names
@@ -140,7 +140,7 @@ class Scenario:
     """A loaded scenario file: its cases, checked; ready to run once resolved.
 
     :func:`load_scenario` gives it with its FMUs and designs unresolved;
-    :func:`twodof.resolve.resolve_scenario` returns it ready to run (:attr:`resolved`).
+    :func:`twodof.scenario.resolve.resolve_scenario` returns it ready to run (:attr:`resolved`).
     """
 
     name: str
@@ -187,7 +187,7 @@ class Scenario:
         -------
         Scenario
             A new scenario, checked like the file and, like any loaded one, not resolved
-            (:func:`twodof.resolve.resolve_scenario`; running it resolves it).
+            (:func:`twodof.scenario.resolve.resolve_scenario`; running it resolves it).
         """
         return load_scenario(self.path, self.fmu_dir, {**self.overrides, **overrides},
                              backend=self.backend)
@@ -307,7 +307,7 @@ def _design_spec(spec: Any, key: str) -> DesignSpec | None:
     """Check a ``design``: ``"name"`` or ``{ name = "...", option = ... }`` (not computed).
 
     The name must be a registered design; its options are checked by the design itself,
-    when the scenario is resolved (:func:`twodof.resolve.resolve_scenario`).
+    when the scenario is resolved (:func:`twodof.scenario.resolve.resolve_scenario`).
     """
     if spec is None:
         return None
@@ -521,8 +521,8 @@ def load_scenario(path: Path | str, fmu_dir: Path | str | None = None,
 
     Everything that needs no FMU file is checked here: keys, values, built-in FMU names,
     pinned third-party names and design names. The FMU references and designs are
-    resolved by :func:`twodof.resolve.resolve_scenario` (which running does), and the
-    loops checked against the FMUs then (:func:`twodof.runner.check_scenario`).
+    resolved by :func:`twodof.scenario.resolve.resolve_scenario` (which running does), and the
+    loops checked against the FMUs then (:func:`twodof.scenario.runner.check_scenario`).
 
     Parameters
     ----------
@@ -543,8 +543,8 @@ def load_scenario(path: Path | str, fmu_dir: Path | str | None = None,
     Scenario
         The scenario with one :class:`Case` per ``[cases.*]`` table (or one case ``base``),
         not resolved: built-in and third-party FMUs are
-        :class:`~twodof.cosim.loop.FMUReference`, designs
-        :class:`~twodof.cosim.loop.DesignSpec` beside the explicit parameters.
+        :class:`~twodof.cosim.loop_model.FMUReference`, designs
+        :class:`~twodof.cosim.loop_model.DesignSpec` beside the explicit parameters.
 
     Raises
     ------
@@ -686,7 +686,7 @@ def load_case(path: Path | str, case: str | None = None,
     -------
     Case
         The case, its loop checked like any scenario's; not resolved
-        (:func:`twodof.resolve.resolve_case`).
+        (:func:`twodof.scenario.resolve.resolve_case`).
 
     Notes
     -----

@@ -15,19 +15,19 @@ import pandas as pd
 from twodof.cosim import interrupts
 from twodof.cosim.master import Master
 from twodof.errors import ConfigError, FMUCallError, ResultWriteError, RunTimeoutError
-from twodof.metrics import (
+from twodof.results.metrics import (
     sine_gains,
     step_metrics,
     step_metrics_in_blocks,
     tracking_metrics,
     tracking_metrics_in_blocks,
 )
-from twodof.output import OutputDirectory, TimeseriesWriter, json_value, write_results
+from twodof.results.output_files import OutputDirectory, TimeseriesWriter, json_value, write_results
 from twodof.quantities import Quantity, metric_unit, signal_quantities
-from twodof.resolve import resolve_scenario
-from twodof.result import Result, ScenarioResult
-from twodof.scenario import Case, Scenario
-from twodof.streaming import STREAM_BYTES, StreamedCase
+from twodof.results.run_result import Result, ScenarioResult
+from twodof.results.streaming import STREAM_BYTES, StreamedCase
+from twodof.scenario.loading import Case, Scenario
+from twodof.scenario.resolve import resolve_scenario
 
 __all__ = ["Result", "ScenarioResult", "case_metrics", "check_case", "check_scenario",
            "run_scenario"]
@@ -37,7 +37,7 @@ def check_scenario(scenario: Scenario, cases: Sequence[Case] | None = None,
                    streaming: bool = False) -> list[Master]:
     """Check the base loop, then each case, against the FMUs; return one master per case.
 
-    The scenario must be resolved (:func:`twodof.resolve.resolve_scenario`): a master
+    The scenario must be resolved (:func:`twodof.scenario.resolve.resolve_scenario`): a master
     refuses a component whose FMU is not located or whose design is not applied. Errors
     of the base loop are reported without a case name, so a mistake shared by all cases is
     reported once, where it was written. Unless ``streaming`` (results go to a directory,
@@ -101,7 +101,7 @@ def check_case(scenario: Scenario, case: Case, check: Callable[[], Any],
 
 def _check_plot_units(scenario: Scenario, master: Any) -> None:
     """Refuse ``[plot] units`` that name no recorded signal or do not convert (before a run)."""
-    from twodof.plot_style import convert
+    from twodof.plotting.style import convert
 
     if not scenario.plot.units:
         return
@@ -121,7 +121,7 @@ def case_metrics(case: Case, frame: Any, diverged: bool = False) -> dict[str, fl
     """Metrics of one case's results as its ``[metrics]`` table asks (empty without one).
 
     ``frame`` is the case's DataFrame, or for a streamed case the mapping of its time and
-    metric signals to :class:`~twodof.streaming.FileColumn` (step and tracking metrics are
+    metric signals to :class:`~twodof.results.streaming.FileColumn` (step and tracking metrics are
     then computed block by block; a frequency response reads its columns into memory).
 
     ``frequency_response`` gives ``frequency[i]`` [rad/s], ``gain[i]`` [-] and
@@ -211,13 +211,17 @@ class _Progress:
 
 
 def _case_metrics_with_analysis(case: Case, frame: Any, master: Master,
-                                analyses: dict[str, Any]) -> dict[str, float]:
-    """Compute the case's metrics and its ``[analysis]`` (whose data goes to ``analyses``)."""
+                                result: Result) -> dict[str, float]:
+    """Compute the case's metrics and its ``[analysis]`` (its data and kind into ``result``)."""
     computed = case_metrics(case, frame, diverged=master.divergence is not None)
     if case.analysis is not None:  # the study's analysis kind (twodof.studies.plugin)
-        outcome = _analysis(case.analysis, master, case)
+        from twodof.studies.catalog import analysis_kinds
+
+        kind = analysis_kinds()[case.analysis]
+        outcome = _analysis(case.analysis, kind, master, case)
         computed.update(outcome.metrics)
-        analyses[case.name] = outcome.data
+        result.analyses[case.name] = outcome.data
+        result.analysis_kinds[case.analysis] = kind
     return computed
 
 
@@ -232,14 +236,12 @@ def _analysis_inputs(master: Master, case: Case) -> str:
                       sort_keys=True, allow_nan=True, default=repr)
 
 
-def _analysis(kind_name: str, master: Master, case: Case) -> Any:
+def _analysis(kind_name: str, kind: Any, master: Master, case: Case) -> Any:
     """Run the case's analysis, or read its result back from the disk cache."""
     import inspect
 
     from twodof.design import cache
-    from twodof.studies.catalog import analysis_kinds
 
-    kind = analysis_kinds()[kind_name]
     if not kind.cache:
         return kind.analyse(master, case)
     name, key = f"analysis.{kind_name}", _analysis_inputs(master, case)
@@ -276,11 +278,12 @@ def run_scenario(scenario: Scenario, out_dir: Path | str | None = None,
     Parameters
     ----------
     scenario : Scenario
-        A loaded scenario (:func:`twodof.scenario.load_scenario`), resolved here first
-        (:func:`twodof.resolve.resolve_scenario`: FMUs located or built, designs
+        A loaded scenario (:func:`twodof.scenario.loading.load_scenario`), resolved here first
+        (:func:`twodof.scenario.resolve.resolve_scenario`: FMUs located or built, designs
         computed) unless it is already.
     out_dir : Path or str, optional
-        Output directory (see :mod:`twodof.output` for the files); a previous run there is
+        Output directory (see :mod:`twodof.results.output_files` for the files); a previous run
+        there is
         replaced whole, a non-empty directory of other files is refused.
     cases : sequence of str, optional
         Case names (default all).
@@ -292,9 +295,9 @@ def run_scenario(scenario: Scenario, out_dir: Path | str | None = None,
         Figure formats.
     stream_bytes : int
         With ``out_dir``, a case whose rows would take more memory than this is streamed
-        (:mod:`twodof.streaming`): its rows go to the files block by block, its metrics
+        (:mod:`twodof.results.streaming`): its rows go to the files block by block, its metrics
         are computed from disk, and its frame in the result keeps every k-th row (at most
-        :data:`~twodof.streaming.PLOT_ROWS`; ``frame.attrs["thinned"] = k``).
+        :data:`~twodof.results.streaming.PLOT_ROWS`; ``frame.attrs["thinned"] = k``).
     isolate : bool
         Run each case in a child process (:mod:`twodof.cosim.isolated`): a ``timeout``
         then also stops an FMU call that never returns, and an FMU that crashes takes
@@ -431,7 +434,7 @@ def _run_case(result: Result, case: Case, master: Master, timeout: float | None,
     else:
         metrics[f"{case.name}.status"] = "completed"
     source: Any = result.frames[case.name] if stream is None else stream.columns()
-    computed = _case_metrics_with_analysis(case, source, master, result.analyses)
+    computed = _case_metrics_with_analysis(case, source, master, result)
     for key, value in computed.items():
         metrics[f"{case.name}.{key}"] = json_value(value)
     result.metric_units.update(_metric_units(case, computed, result.quantities[case.name],

@@ -10,7 +10,7 @@
 >>> fig = result.plot()                             # axes with quantities and units
 
 ``load`` only reads and checks; ``run`` resolves the scenario first
-(:func:`twodof.resolve.resolve_scenario`): built-in FMUs located, or built on first use
+(:func:`twodof.scenario.resolve.resolve_scenario`): built-in FMUs located, or built on first use
 into the FMU directory (see :mod:`twodof.locations`), third-party ones fetched, designs
 computed.
 """
@@ -23,11 +23,11 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from twodof.locations import find_scenario
-from twodof.result import Result
-from twodof.scenario import Scenario, load_scenario
+from twodof.results.run_result import Result
+from twodof.scenario.loading import Scenario, load_scenario
 
 if TYPE_CHECKING:
-    from twodof.autodesign import DesignOutput, DesignResult, DesignSpec, IdentificationTest
+    from twodof.app.autodesign import DesignOutput, DesignResult, DesignSpec, IdentificationTest
 
 __all__ = ["design_controller", "load", "run"]
 
@@ -37,7 +37,7 @@ def load(scenario: str | Path, fmus: str | Path | None = None,
     """Load and check a scenario, to inspect or modify its cases before running.
 
     Nothing is built, fetched or computed: the FMUs stay references and the designs
-    specifications until the scenario is resolved (:func:`twodof.resolve.resolve_scenario`,
+    specifications until the scenario is resolved (:func:`twodof.scenario.resolve.resolve_scenario`,
     which :func:`run` calls).
 
     Parameters
@@ -112,7 +112,7 @@ def run(scenario: str | Path | Scenario, cases: Sequence[str] | None = None,
         A case failed; ``exc.results`` holds the rows up to the failure (and ``out``
         holds everything computed so far).
     """
-    from twodof.runner import run_scenario
+    from twodof.scenario.runner import run_scenario
 
     if not isinstance(scenario, Scenario):
         scenario = load(scenario, fmus, overrides, backend)
@@ -145,15 +145,15 @@ def design_controller(plant: str | Path, input_name: str, output_name: str,
         The controller to tune (default pd).
     **options
         Keyword arguments, each a field of one of the groups that
-        :func:`twodof.autodesign.design_controller` takes:
+        :func:`twodof.app.autodesign.design_controller` takes:
 
-        * the specification (:class:`~twodof.autodesign.DesignSpec`): ``settling`` [s]
+        * the specification (:class:`~twodof.app.autodesign.DesignSpec`): ``settling`` [s]
           (required), ``overshoot`` [%], ``limit`` (plant input unit), ``reference``
           (plant output unit), ``rate`` [Hz];
-        * the identification test (:class:`~twodof.autodesign.IdentificationTest`):
+        * the identification test (:class:`~twodof.app.autodesign.IdentificationTest`):
           ``test``, ``amplitude``, ``duration`` [s], ``period`` [s], ``structures``,
           ``max_delay`` [s], ``min_fit`` [%];
-        * the output (:class:`~twodof.autodesign.DesignOutput`): ``name``, ``out``,
+        * the output (:class:`~twodof.app.autodesign.DesignOutput`): ``name``, ``out``,
           ``backend``, ``targets``, ``fmu_dir``, ``run``;
         * ``parameters``: parameters of the plant FMU.
 
@@ -162,16 +162,16 @@ def design_controller(plant: str | Path, input_name: str, output_name: str,
     DesignResult
         The identified model in plant and SI units, the design, the written FMU and
         scenario, and the figures requested and measured on the plant FMU
-        (:class:`twodof.autodesign.DesignResult`).
+        (:class:`twodof.app.autodesign.DesignResult`).
 
     Raises
     ------
     TypeError
         An unknown keyword argument, or no ``settling``.
     ConfigError, TwodofError
-        As :func:`twodof.autodesign.design_controller`.
+        As :func:`twodof.app.autodesign.design_controller`.
     """
-    from twodof.autodesign import design_controller as design
+    from twodof.app.autodesign import design_controller as design
 
     spec, test, output, parameters = _design_arguments(options)
     return design(plant, input_name, output_name, controller, spec, test=test,
@@ -197,7 +197,7 @@ def _design_arguments(options: Mapping[str, Any]
         A keyword that no group has, or no ``settling`` (as Python says it for a function's
         own arguments).
     """
-    from twodof.autodesign import DesignOutput, DesignSpec, IdentificationTest
+    from twodof.app.autodesign import DesignOutput, DesignSpec, IdentificationTest
 
     groups = (DesignSpec, IdentificationTest, DesignOutput)
     names: dict[type, set[str]] = {g: {f.name for f in dataclasses.fields(g)} for g in groups}

@@ -1,7 +1,8 @@
 """Parameter sweeps and Monte Carlo runs of a scenario case, on local cores or a Dask cluster.
 
 A sweep is a list of *runs*; each run is one scenario case with overrides applied
-(:func:`twodof.scenario.load_case`, then :func:`twodof.resolve.resolve_case`) and gives one
+(:func:`twodof.scenario.loading.load_case`, then :func:`twodof.scenario.resolve.resolve_case`) and
+gives one
 row: the run index, the overrides, the status (``completed``, ``diverged`` or ``failed``),
 the error text and every metric of the case. Runs are planned in the client from the
 ``--vary`` specifications and the seed, so the same seed gives the same runs whatever
@@ -43,7 +44,7 @@ import pandas as pd
 
 from twodof.cosim.isolated import die_with_parent
 from twodof.errors import ConfigError, ResultWriteError, RunTimeoutError, TwodofError
-from twodof.safe_files import DirectoryLock, append_block, make_directory, read_jsonl
+from twodof.results.safe_files import DirectoryLock, append_block, make_directory, read_jsonl
 
 _log = logging.getLogger("twodof")
 
@@ -217,9 +218,9 @@ def run_one(task: Mapping[str, Any]) -> dict[str, Any]:
     and the metrics.
     """
     from twodof.cosim.master import Master
-    from twodof.resolve import resolve_case
-    from twodof.runner import case_metrics
-    from twodof.scenario import load_case
+    from twodof.scenario.loading import load_case
+    from twodof.scenario.resolve import resolve_case
+    from twodof.scenario.runner import case_metrics
 
     row: dict[str, Any] = {"run": int(task["run"]), **task["overrides"],
                            "status": "completed", "error": ""}
@@ -483,8 +484,8 @@ def run_sweep(scenario: Path | str, variations: Sequence[Variation], *,
         The table (sorted by run), the files written, how many runs were skipped on resume
         and how many failed or diverged.
     """
-    from twodof.resolve import resolve_case
-    from twodof.scenario import default_fmu_dir, load_case
+    from twodof.scenario.loading import default_fmu_dir, load_case
+    from twodof.scenario.resolve import resolve_case
 
     scenario = Path(scenario).resolve()
     fmu = str(Path(fmu_dir if fmu_dir is not None else default_fmu_dir()).resolve())

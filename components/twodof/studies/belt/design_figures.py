@@ -11,7 +11,8 @@ the belt models:
   (ω_ψ → 0) to double loop (ω_ψ → ∞), with the breakpoints ``belt_fig15`` runs.
 
 Seed 002's Fig. 4 is drawn from each co-simulated case's own loop (``qube_table2``,
-:func:`twodof.output.nyquist_result_figure`); seed 001 has no design figure in the paper.
+:func:`twodof.results.output_files.nyquist_result_figure`); seed 001 has no design figure in the
+paper.
 """
 
 from __future__ import annotations
@@ -43,7 +44,7 @@ def belt_design_figures() -> list[tuple[str, Figure]]:
         Caption and figure, in the paper's order.
     """
     from twodof.models.belt import belt_variant
-    from twodof.plotting import frequency_response_figure, new_figure
+    from twodof.plotting.figures import frequency_response_figure, new_figure
     from twodof.studies.belt.hinf_design import design_belt, plant_tf
     from twodof.studies.belt.loop_analysis import (
         belt_metrics,

@@ -36,11 +36,11 @@ sines and :data:`~twodof.models.signal_source.MAX_POINTS` breakpoints fit.
 
 What SSP 1.0 has no place for, twodof says in its own annotation of the SSD
 (``ssd:Annotations`` at the end of the document, which other tools ignore as the standard
-says; :mod:`twodof.ssp_annotation` writes it and lists its elements): the case's name
+says; :mod:`twodof.ssp.annotation` writes it and lists its elements): the case's name
 and description, the scenario's title, description and ``[plot]``, the case's ``[metrics]``,
 ``[analysis]``, ``paper``, ``record`` and ``simulation.limits``, each component's ``role``
 and ``ports``, and which SignalSource components are the scenario's sources and which hold
-an input nothing drives. The importer (:mod:`twodof.ssp_import`) makes the same case of it
+an input nothing drives. The importer (:mod:`twodof.ssp.importer`) makes the same case of it
 again.
 
 What an SSP cannot say: the master's ``order``. SSP tools step every FMU from the outputs
@@ -76,10 +76,10 @@ from xml.etree import ElementTree as ET
 from twodof import __version__
 from twodof.cosim.master import Component, Master
 from twodof.errors import ConfigError
-from twodof.resolve import resolve_scenario
-from twodof.safe_files import make_directory
-from twodof.ssp_annotation import CASE_ANNOTATION, NAMESPACE, PREFIX, write_annotation
-from twodof.ssp_xml import real_text
+from twodof.results.safe_files import make_directory
+from twodof.scenario.resolve import resolve_scenario
+from twodof.ssp.annotation import CASE_ANNOTATION, NAMESPACE, PREFIX, write_annotation
+from twodof.ssp.xml_names import real_text
 
 if TYPE_CHECKING:
     from twodof.cosim.fmu import FMUDescription
@@ -280,7 +280,7 @@ def _count(values: Mapping[str, Any], name: str, most: int) -> int:
 def _units_differ(master: Master, source: str, output: str, target: str,
                   input_: str) -> str | None:
     """How a connection's two units differ: ``"dimension"``, ``"unit"`` or None (same/none)."""
-    from twodof.cosim.units import UnitDimensionError, convert_units
+    from twodof.cosim.unit_conversion import UnitDimensionError, convert_units
 
     out_desc, in_desc = master.descriptions[source], master.descriptions[target]
     out_unit, in_unit = out_desc.variables[output].unit, in_desc.variables[input_].unit
@@ -404,8 +404,8 @@ def build_ssd(scenario: Any, case_name: str | None = None
 
     Parameters
     ----------
-    scenario : twodof.scenario.Scenario
-        A loaded scenario, resolved here first (:func:`twodof.resolve.resolve_scenario`:
+    scenario : twodof.scenario.loading.Scenario
+        A loaded scenario, resolved here first (:func:`twodof.scenario.resolve.resolve_scenario`:
         the SSD's FMU files are the ones a run uses).
     case_name : str, optional
         The case; may be omitted when the scenario has one case only.
@@ -760,7 +760,7 @@ def export_ssp(scenario: Any, case_name: str | None, path: Path | str) -> SspExp
 
     Parameters
     ----------
-    scenario : twodof.scenario.Scenario
+    scenario : twodof.scenario.loading.Scenario
         A loaded scenario (resolved by :func:`build_ssd`).
     case_name : str or None
         The case to export; ``None`` when the scenario has a single case.

@@ -1,6 +1,6 @@
 """``twodof design``: tune a controller FMU for any plant FMU in one call.
 
-1. **Identify** (:func:`twodof.identify.identify_model`): a step, pulse or chirp test of the
+1. **Identify** (:func:`twodof.app.identify.identify_model`): a step, pulse or chirp test of the
    plant alone through the master; the simplest of the structures of
    :mod:`twodof.design.identification` that explains the response (a poor fit is refused),
    converted to SI with the plant's own unit definitions (deg → rad, rpm → rad/s).
@@ -28,19 +28,19 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from twodof.app.identify import Identified, identify_model
 from twodof.cosim.fmu import FMUDescription
-from twodof.cosim.units import UnitDimensionError, convert_units
+from twodof.cosim.unit_conversion import UnitDimensionError, convert_units
 from twodof.design.identification import STRUCTURES, IdentificationError
 from twodof.design.tuning import CONTROLLERS, Spec, TunedController, TuningError, tune_controller
 from twodof.errors import ConfigError, TwodofError
 from twodof.fmu.builder import BACKENDS, BUILTIN_FMUS, ensure_fmu, fmu_names
-from twodof.identify import Identified, identify_model
 from twodof.locations import default_fmu_dir
-from twodof.thirdparty import fmu_path
-from twodof.toml_text import toml_value
+from twodof.scenario.thirdparty import fmu_path
+from twodof.scenario.toml_text import toml_value
 
 _log = logging.getLogger("twodof")
-#: The phases of a design, shown on a terminal (twodof.cli.PROGRESS_LOGGER).
+#: The phases of a design, shown on a terminal (twodof.app.cli.PROGRESS_LOGGER).
 _progress = logging.getLogger("twodof.progress")
 
 __all__ = ["DesignOutput", "DesignResult", "DesignSpec", "IdentificationTest",
@@ -122,7 +122,7 @@ class DesignSpec:
 class IdentificationTest:
     """The test of the plant alone that identifies its model.
 
-    Its fields go to :func:`twodof.identify.identify_model`; a None is given the default
+    Its fields go to :func:`twodof.app.identify.identify_model`; a None is given the default
     said here, chosen from the plant and the specification.
 
     Attributes
@@ -576,8 +576,8 @@ def _version() -> str:
 
 def _measure(scenario: Path, out: Path, fmu_dir: Path | None, fu: float) -> dict[str, float]:
     """Run the scenario on the plant FMU; its settling time, overshoot [%], peak input."""
-    from twodof.runner import run_scenario
-    from twodof.scenario import load_scenario
+    from twodof.scenario.loading import load_scenario
+    from twodof.scenario.runner import run_scenario
 
     result = run_scenario(load_scenario(scenario, fmu_dir), out, progress=False)
     values = {row.metric: float(row.value) for row in result.metrics.itertuples()}

@@ -22,7 +22,7 @@ import numpy as np
 from twodof.choices import TESTS
 from twodof.cosim.master import Component, Connection, Loop, Master
 from twodof.cosim.signals import Source, Step, Table
-from twodof.cosim.units import UnitDefinition
+from twodof.cosim.unit_conversion import UnitDefinition
 from twodof.design.identification import STRUCTURES, PlantModel, identify_structure
 from twodof.design.second_order import SecondOrderModel, fit_second_order
 from twodof.errors import ConfigError, did_you_mean

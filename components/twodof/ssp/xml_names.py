@@ -1,7 +1,7 @@
 """The XML of an SSP's documents, as twodof writes and reads it.
 
-What the export (:mod:`twodof.ssp`), the import (:mod:`twodof.ssp_import`) and twodof's own
-annotation (:mod:`twodof.ssp_annotation`) share, so that none of them imports another to
+What the export (:mod:`twodof.ssp.export`), the import (:mod:`twodof.ssp.importer`) and twodof's own
+annotation (:mod:`twodof.ssp.annotation`) share, so that none of them imports another to
 have it:
 
 * numbers: :func:`real_text` writes an ``xs:double`` that reads back as the same double,

@@ -9,7 +9,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from twodof.plotting import new_figure, save_figure
+from twodof.plotting.figures import new_figure, save_figure
 
 __all__ = ["plot_sweep"]
 
@@ -38,7 +38,7 @@ def plot_sweep(table: pd.DataFrame, names: Sequence[str], metric: str, path: Pat
     Parameters
     ----------
     table : DataFrame
-        The sweep table (:func:`twodof.sweep.run_sweep`).
+        The sweep table (:func:`twodof.app.sweep.run_sweep`).
     names : sequence of str
         The varied names, in ``--vary`` order.
     metric : str

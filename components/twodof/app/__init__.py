@@ -1,0 +1,1 @@
+"""The application layer: the command line, the Python API, the report, sweeps and design."""

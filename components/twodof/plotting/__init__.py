@@ -1,0 +1,1 @@
+"""Plotting: the figures of a run, a sweep and a design, in one style."""

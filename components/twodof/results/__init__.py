@@ -1,0 +1,1 @@
+"""Results and units: the run's result, its files, metrics, quantities and ranges."""

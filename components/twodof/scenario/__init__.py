@@ -1,0 +1,1 @@
+"""The scenario model: the file, its keys, loading, resolving and running it."""

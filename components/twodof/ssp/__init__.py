@@ -1,0 +1,1 @@
+"""SSP 1.0: a scenario case exported as an SSP archive, and SSP archives imported."""
