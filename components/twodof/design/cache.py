@@ -8,7 +8,7 @@ loads a scenario used to compute them again. Here each result is kept as one JSO
 
 * the design's name and its options (as canonical JSON), and
 * a digest of the code that computes it: every module of ``twodof/design`` and
-  ``twodof/models``, ``twodof/metrics.py``, every module of the folder that defines the
+  ``twodof/models``, ``twodof/results/metrics.py``, every module of the folder that defines the
   design (a study's folder), and the versions of numpy, scipy, python-control and slycot,
 
 so an edited design, a changed model or another library version never reads an old
@@ -87,12 +87,12 @@ def code_digest(source: Path | None = None) -> str:
     -------
     str
         SHA-256 (hex) over the cache format, the twodof version, the source of every
-        module of ``twodof/design`` and ``twodof/models``, of ``twodof/metrics.py`` and of
+        module of ``twodof/design`` and ``twodof/models``, of ``twodof/results/metrics.py`` and of
         ``source``, and the installed versions of numpy, scipy, python-control and slycot.
     """
     digest = hashlib.sha256(f"{_FORMAT}\0{__version__}".encode())
     files = [*(_PACKAGE / "design").glob("*.py"), *(_PACKAGE / "models").glob("*.py"),
-             _PACKAGE / "metrics.py"]
+             _PACKAGE / "results" / "metrics.py"]
     if source is not None:
         files += source.rglob("*.py")
     for path in sorted(set(files)):
