@@ -208,7 +208,7 @@ def test_cli_info_describes_a_built_in_fmu_by_name(fmu_dir: Path, tmp_path: Path
 
 def test_cli_help_shows_examples(fmu_dir: Path, tmp_path: Path) -> None:
     proc = _cli("--help", cwd=tmp_path, fmu_dir=fmu_dir)
-    assert "examples:" in proc.stdout and "twodof run qube_pd_step" in proc.stdout
+    assert "examples:" in proc.stdout and "twodof run NAME --case CASE" in proc.stdout
     proc = _cli("run", "--help", cwd=tmp_path, fmu_dir=fmu_dir)
     assert "example:" in proc.stdout and "--format" in proc.stdout
 

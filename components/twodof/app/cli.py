@@ -42,8 +42,9 @@ _DESCRIPTION = ("FMI co-simulation of two-degree-of-freedom servo loops: run the
                 "studies' scenarios or your own, check, sweep, design and export them.")
 
 _EXAMPLES = """\
-examples (NAME: a scenario file, or a shipped scenario's name from `twodof list`;
-CASE: one of its cases; COMPONENT.PARAMETER: a parameter of one of its FMUs):
+examples:
+  (NAME: a scenario file, or a shipped scenario's name from `twodof list`; CASE: one of
+  its cases; COMPONENT.PARAMETER: a parameter of one of its FMUs)
   twodof list                                   the studies and the shipped scenarios
   twodof run NAME                               run one into runs/NAME
   twodof run NAME --case CASE --out runs/CASE --format svg

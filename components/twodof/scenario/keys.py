@@ -237,10 +237,10 @@ METRICS = Section("[metrics]", "Which figures each case reports, from which reco
 
 ANALYSIS = Section("[analysis]", "A study's loop analysis, computed with the run and "
                    "written with its results.", (
-    Key("kind", "string", "An analysis kind a study adds "
-        "(:attr:`twodof.studies.plugin.Study.analyses`; the scenario reference lists "
-        "them): it reads the case's FMUs and the parameters they ran with, adds its "
-        "figures to the case's metrics, and writes its tables and plots."),
+    Key("kind", "string", "An analysis kind a study adds (the ``analyses`` of its "
+        "``Study``; the list below names them): it reads the case's FMUs and the "
+        "parameters they ran with, adds its figures to the case's metrics, and writes its "
+        "tables and plots."),
 ))
 
 PLOT = Section("[plot]", "Figure options of the scenario (top level only).", (

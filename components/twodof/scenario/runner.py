@@ -15,6 +15,7 @@ import pandas as pd
 from twodof.cosim import interrupts
 from twodof.cosim.master import Master
 from twodof.errors import ConfigError, FMUCallError, ResultWriteError, RunTimeoutError
+from twodof.quantities import Quantity, metric_unit, signal_quantities
 from twodof.results.metrics import (
     sine_gains,
     step_metrics,
@@ -23,7 +24,6 @@ from twodof.results.metrics import (
     tracking_metrics_in_blocks,
 )
 from twodof.results.output_files import OutputDirectory, TimeseriesWriter, json_value, write_results
-from twodof.quantities import Quantity, metric_unit, signal_quantities
 from twodof.results.run_result import Result, ScenarioResult
 from twodof.results.streaming import STREAM_BYTES, StreamedCase
 from twodof.scenario.loading import Case, Scenario
