@@ -148,7 +148,8 @@ def test_cli_list_prints_one_line_per_scenario(fmu_dir: Path) -> None:
     # the shipped scenarios are this directory's: listed once, under a heading
     proc = _cli("list", str(ROOT / "scenarios"), cwd=ROOT, fmu_dir=fmu_dir)
     assert proc.returncode == 0, proc.stderr
-    heading, *lines = proc.stdout.strip().splitlines()
+    studies, heading, *lines = proc.stdout.strip().splitlines()
+    assert studies.startswith("studies: arm, belt, qube ")  # named, not loaded
     assert heading.startswith("shipped (")
     assert len(lines) == len(SCENARIO_FILES)
     assert lines[0].split()[0] == SCENARIO_FILES[0].stem
