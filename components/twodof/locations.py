@@ -113,9 +113,9 @@ def study_scenarios() -> list[Path]:
     (:attr:`twodof.studies.plugin.Study.scenario_dir`); only a study's own (``<name>_*``)
     count. Loads the studies only when one is registered from outside twodof.
     """
-    from twodof.studies.discovery import external_study_names, studies
+    from twodof.studies.discovery import studies, study_names
 
-    if not external_study_names():
+    if not study_names(built_in=False):
         return []
     return sorted((path for study in studies().values() if study.scenario_dir is not None
                    for path in study.scenario_dir.glob(f"*{SCENARIO_SUFFIX}")

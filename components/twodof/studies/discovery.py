@@ -31,8 +31,8 @@ from pathlib import Path
 
 from twodof.studies.plugin import Study, StudyError
 
-__all__ = ["ENTRY_POINT_GROUP", "STUDY_PATH_VARIABLE", "external_study_names", "find_study",
-           "studies", "study_names", "study_of"]
+__all__ = ["ENTRY_POINT_GROUP", "STUDY_PATH_VARIABLE", "find_study", "studies", "study_names",
+           "study_of"]
 
 #: The entry-point group a study registers in.
 ENTRY_POINT_GROUP = "twodof.studies"
@@ -83,6 +83,11 @@ def _from_folder(folder: Path) -> Study:
     return study
 
 
+def _folders(study_path: str) -> list[Path]:
+    """Return the study folders a ``$TWODOF_STUDY_PATH`` value names, in its order."""
+    return [Path(folder) for folder in study_path.split(os.pathsep) if folder]
+
+
 @functools.lru_cache(maxsize=8)
 def _discover(study_path: str) -> dict[str, Study]:
     found: dict[str, tuple[Study, str]] = {}
@@ -90,8 +95,8 @@ def _discover(study_path: str) -> dict[str, Study]:
         (functools.partial(_from_entry_point, entry), f"entry point {entry.value}")
         for entry in sorted(metadata.entry_points(group=ENTRY_POINT_GROUP),
                             key=lambda e: e.name)]
-    candidates += [(functools.partial(_from_folder, Path(folder)), f"folder {folder}")
-                   for folder in study_path.split(os.pathsep) if folder]
+    candidates += [(functools.partial(_from_folder, folder), f"folder {folder}")
+                   for folder in _folders(study_path)]
     for load, where in candidates:
         study = load()
         if study.name in found:
@@ -110,22 +115,16 @@ def studies() -> dict[str, Study]:
     return dict(_discover(os.environ.get(STUDY_PATH_VARIABLE, "")))
 
 
-def study_names() -> list[str]:
+def study_names(*, built_in: bool = True) -> list[str]:
     """Return the names of the registered studies, without loading them (``twodof list``).
 
     An entry point's name, a study folder's name: what :func:`studies` checks they are.
+    ``built_in=False`` leaves out the studies twodof ships.
     """
-    names = sorted(e.name for e in metadata.entry_points(group=ENTRY_POINT_GROUP))
-    return names + [Path(f).name for f in os.environ.get(STUDY_PATH_VARIABLE, "").split(
-        os.pathsep) if f]
-
-
-def external_study_names() -> list[str]:
-    """Return the names of the registered studies twodof does not ship, without loading them."""
-    names = sorted(e.name for e in metadata.entry_points(group=ENTRY_POINT_GROUP)
-                   if not e.value.startswith(f"{_BUILT_IN}."))
-    return names + [Path(f).name for f in os.environ.get(STUDY_PATH_VARIABLE, "").split(
-        os.pathsep) if f]
+    entries = metadata.entry_points(group=ENTRY_POINT_GROUP)
+    names = sorted(e.name for e in entries
+                   if built_in or not e.value.startswith(f"{_BUILT_IN}."))
+    return names + [folder.name for folder in _folders(os.environ.get(STUDY_PATH_VARIABLE, ""))]
 
 
 def find_study(name: str) -> Study:
