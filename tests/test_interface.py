@@ -14,7 +14,7 @@ import pytest
 
 from twodof.fmu.builder import BUILTIN_FMUS
 from twodof.models import belt, components, preview, qube, switching
-from twodof.models.interface import Interface, Local, Output, Parameter
+from twodof.models.interface import Input, Interface, Local, Output, Parameter
 from twodof.studies.belt.hinf_design import design_belt
 from twodof.studies.catalog import apply_design
 
@@ -162,3 +162,31 @@ def test_with_starts_renames_and_checks_the_values() -> None:
     ]:
         with pytest.raises(ValueError, match=message):
             pd.INTERFACE.with_starts(name, values)
+
+
+def test_fmi3_arrays_gather_complete_uniform_parameter_groups() -> None:
+    """A complete, uniform matrix of parameters is one FMI 3.0 array; anything else stays scalar.
+
+    The CNF gains ``K[1]`` (V/rad) and ``K[2]`` (V.s/rad) differ in unit, so one array could not
+    declare both: they stay scalars, with their FMI 2.0 names and value references.
+    """
+    from twodof.models.interface import fmi3_variables
+
+    table = Interface(
+        name="Matrices",
+        parameters=(*(Parameter(f"A[{i},{j}]", "1/s", "", 0.0) for i in (1, 2) for j in (1, 2, 3)),
+                    Parameter("b[1]", "1"), Parameter("b[3]", "1"),  # b[2] missing: scalars
+                    Parameter("g[1]", "V"), Parameter("g[2]", "A")),  # two units: scalars
+        inputs=(Input("u", "V"),),
+        local_variables=(Local("x[1]"), Local("x[2]")),  # signals stay scalars
+    )
+    found = {v.name: (v.vr, v.dimensions, v.size) for v in fmi3_variables(table)}
+    assert found == {"A": (0, (2, 3), 6), "b[1]": (6, (), 1), "b[3]": (7, (), 1),
+                     "g[1]": (8, (), 1), "g[2]": (9, (), 1), "u": (10, (), 1),
+                     "x[1]": (11, (), 1), "x[2]": (12, (), 1)}
+    array = next(v for v in fmi3_variables(table) if v.name == "A")
+    assert [e.name for e in array.elements] == [f"A[{i},{j}]" for i in (1, 2) for j in (1, 2, 3)]
+    assert (array.type, array.causality) == ("Float64", "parameter")
+    from twodof.models import cnf
+    assert ([v.name for v in fmi3_variables(cnf.INTERFACE)]
+            == [v.name for v in cnf.INTERFACE.variables()])

@@ -15,8 +15,9 @@ import math
 from collections.abc import Mapping
 from dataclasses import dataclass, replace
 
-__all__ = ["Derived", "Input", "Interface", "InterfaceVariable", "Local", "Output",
-           "Parameter", "VariableSpec", "fmi_type", "xml_number"]
+__all__ = ["FMI3_TYPES", "Derived", "Fmi3Variable", "Input", "Interface", "InterfaceVariable",
+           "Local", "Output",
+           "Parameter", "VariableSpec", "fmi3_variables", "fmi_type", "xml_number"]
 
 Value = float | int | bool
 
@@ -291,3 +292,127 @@ def xml_number(value: Value) -> str:
     if isinstance(value, int):
         return str(value)
     return repr(float(value)) if math.isfinite(value) else ("INF" if value > 0 else "-INF")
+
+
+#: FMI 3.0 type of each FMI 2.0 base type of an interface variable.
+FMI3_TYPES = {"Real": "Float64", "Integer": "Int32", "Boolean": "Boolean"}
+
+_ARRAY_CAUSALITIES = ("parameter", "calculatedParameter")
+
+
+@dataclass(frozen=True)
+class Fmi3Variable:
+    """One variable of an FMU's FMI 3.0 interface: a scalar or an array of interface variables.
+
+    The FMI 3.0 interface of a component is its :meth:`Interface.variables` with one change:
+    the elements ``P[1]`` … ``P[n]`` (or ``P[1,1]`` … ``P[m,n]``, row-major) of a complete
+    vector or matrix of parameters (or calculated parameters) of one type are one array
+    variable ``P``. Signals (inputs, outputs, locals) stay scalars, so a host reads and writes
+    each per step by its own value reference.
+
+    Attributes
+    ----------
+    name : str
+        FMI 3.0 name (``P`` for an array).
+    vr : int
+        Value reference: the FMI 2.0 one of a scalar, that of the first element of an array.
+    elements : tuple of InterfaceVariable
+        The interface variables it holds, in row-major order (one for a scalar).
+    dimensions : tuple of int
+        Array extents (``()`` for a scalar, ``(n,)`` for a vector, ``(m, n)`` for a matrix).
+    """
+
+    name: str
+    vr: int
+    elements: tuple[InterfaceVariable, ...]
+    dimensions: tuple[int, ...] = ()
+
+    @property
+    def first(self) -> InterfaceVariable:
+        """The first (or only) element: its causality, unit and description hold for all."""
+        return self.elements[0]
+
+    @property
+    def type(self) -> str:
+        """``Float64``, ``Int32`` or ``Boolean``."""
+        return FMI3_TYPES[self.first.type]
+
+    @property
+    def causality(self) -> str:
+        """The FMI causality (as in FMI 2.0)."""
+        return self.first.causality
+
+    @property
+    def size(self) -> int:
+        """Number of scalar values (1 for a scalar)."""
+        return len(self.elements)
+
+
+def _array_index(name: str) -> tuple[str, tuple[int, ...]] | None:
+    """Split ``P[2]`` → ``("P", (2,))`` and ``P[1,3]`` → ``("P", (1, 3))``; None if not indexed."""
+    head, bracket, rest = name.partition("[")
+    if not bracket or not head or not rest.endswith("]") or "[" in rest:
+        return None
+    parts = rest[:-1].split(",")
+    if not all(p.strip().isdigit() for p in parts):
+        return None
+    return head, tuple(int(p) for p in parts)
+
+
+def _array_kind(var: InterfaceVariable) -> tuple[object, ...]:
+    """Return what the elements of one FMI 3.0 array must share (one declaration holds all)."""
+    spec = var.spec
+    return (var.type, var.causality, spec.unit, getattr(spec, "minimum", None),
+            getattr(spec, "maximum", None), getattr(spec, "allow_infinite", False))
+
+
+def fmi3_variables(interface: Interface) -> tuple[Fmi3Variable, ...]:
+    """Return the FMI 3.0 variables of ``interface`` in value-reference order.
+
+    A group of parameters (or calculated parameters) ``P[...]`` becomes one array only if it
+    is complete (every index 1..extent in each dimension), its elements have one type,
+    causality, unit and declared range, and consecutive value references in row-major
+    order; otherwise each element stays a scalar of its FMI 2.0 name.
+
+    Parameters
+    ----------
+    interface : Interface
+        The component's table.
+
+    Returns
+    -------
+    tuple of Fmi3Variable
+        Scalars and arrays, ordered by value reference.
+    """
+    variables = interface.variables()
+    groups: dict[str, list[tuple[tuple[int, ...], InterfaceVariable]]] = {}
+    for var in variables:
+        split = _array_index(var.name) if var.causality in _ARRAY_CAUSALITIES else None
+        if split is not None:
+            groups.setdefault(split[0], []).append((split[1], var))
+    arrays: dict[int, Fmi3Variable] = {}
+    taken: set[int] = set()
+    names = {v.name for v in variables}
+    for head, members in groups.items():
+        ranks = {len(index) for index, _ in members}
+        if len(ranks) != 1 or head in names:
+            continue
+        extents = tuple(max(index[d] for index, _ in members) for d in range(ranks.pop()))
+        expected = [()]  # every index tuple of the extents, row-major
+        for extent in extents:
+            expected = [(*prefix, i) for prefix in expected for i in range(1, extent + 1)]
+        ordered = sorted(members, key=lambda m: m[1].vr)
+        vrs = [var.vr for _, var in ordered]
+        if ([index for index, _ in ordered] != expected
+                or vrs != list(range(vrs[0], vrs[0] + len(vrs)))
+                or len({_array_kind(var) for _, var in ordered}) != 1):
+            continue
+        arrays[vrs[0]] = Fmi3Variable(head, vrs[0], tuple(var for _, var in ordered), extents)
+        taken.update(vrs)
+    result = []
+    for var in variables:
+        if var.vr in arrays:
+            result.append(arrays[var.vr])
+        elif var.vr not in taken:
+            result.append(Fmi3Variable(var.name, var.vr, (var,)))
+    return tuple(result)
