@@ -17,7 +17,7 @@ from .. import __version__ as twodof_version
 from ..models.interface import Interface, InterfaceVariable, Parameter, xml_number
 from .unit_definitions import unit_definition
 
-__all__ = ["LOG_CATEGORIES", "model_description"]
+__all__ = ["LOG_CATEGORIES", "model_description", "write_units"]
 
 #: Log categories of every twodof FMU (the names pythonfmu uses, so both backends agree).
 LOG_CATEGORIES: dict[str, str] = {
@@ -80,7 +80,7 @@ def model_description(interface: Interface, *, generation_tool: str,
         for name in source_files:
             SubElement(files, "File", {"name": name})
     variables = interface.variables()
-    _write_units(root, variables)
+    write_units(root, variables)
     categories = SubElement(root, "LogCategories")
     for name, text in (LOG_CATEGORIES if log_categories is None else log_categories).items():
         SubElement(categories, "Category", {"name": name, "description": text})
@@ -95,7 +95,8 @@ def model_description(interface: Interface, *, generation_tool: str,
     return root
 
 
-def _write_units(root: Element, variables: Sequence[InterfaceVariable]) -> None:
+def write_units(root: Element, variables: Sequence[InterfaceVariable]) -> None:
+    """Write ``<UnitDefinitions>``: every unit a Real (Float64) variable of ``variables`` uses."""
     used = sorted({v.spec.unit for v in variables if v.type == "Real" and v.spec.unit})
     node = SubElement(root, "UnitDefinitions")
     for name in used:

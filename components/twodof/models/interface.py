@@ -17,7 +17,8 @@ from dataclasses import dataclass, replace
 
 __all__ = ["FMI3_TYPES", "Derived", "Fmi3Variable", "Input", "Interface", "InterfaceVariable",
            "Local", "Output",
-           "Parameter", "VariableSpec", "fmi3_variables", "fmi_type", "xml_number"]
+           "Parameter", "VariableSpec", "fmi3_time_variable", "fmi3_variables", "fmi_type",
+           "xml_number"]
 
 Value = float | int | bool
 
@@ -416,3 +417,17 @@ def fmi3_variables(interface: Interface) -> tuple[Fmi3Variable, ...]:
         elif var.vr not in taken:
             result.append(Fmi3Variable(var.name, var.vr, (var,)))
     return tuple(result)
+
+
+def fmi3_time_variable(interface: Interface) -> tuple[str, int]:
+    """Return the name and value reference of FMI 3.0's independent variable.
+
+    FMI 3.0 requires one independent variable. It is named ``time`` (``independent_time`` if
+    the component has a variable ``time`` of its own, as the signal source does) and takes
+    the first value reference after the interface's variables (``len(interface.variables())``),
+    so every other value reference is the FMI 2.0 one. Reading it gives the instance's
+    current time [s]; it cannot be set.
+    """
+    variables = interface.variables()
+    taken = {v.name for v in variables}
+    return ("time" if "time" not in taken else "independent_time"), len(variables)
