@@ -137,7 +137,7 @@ def fmi3_build_description(interface: Interface, source_files: Sequence[str]) ->
     files = SubElement(config, "SourceFileSet", {"language": "C99"})
     for name in source_files:
         SubElement(files, "SourceFile", {"name": name})
-    SubElement(config, "IncludeDirectory", {"name": "."})
+    SubElement(files, "IncludeDirectory", {"name": "."})  # in the set: fmi3BuildDescription.xsd
     return root
 
 
