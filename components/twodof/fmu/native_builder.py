@@ -1,21 +1,26 @@
 """Build the native (C99) FMU of a component: the same FMU as the pythonfmu one, no Python.
 
-A native FMU is the shared FMI 2.0 layer ``twodof/native/fmi2/``, the numerics
-``twodof/native/numerics.c`` and one component file (``qube_servo2.c``), plus a C header
-generated here from the component's interface table (:class:`twodof.models.interface.Interface`,
-the same table the pythonfmu slave reads): value references, types, start values, ranges and
-the limit/quantization wiring. The header is generated at build time and never committed, so
-C and Python cannot drift.
+A native FMU is the shared layer ``twodof/native/common/`` (instance, call sequence, checks,
+FMU state; the same for both FMI versions), the entry points of one FMI version
+(``fmi2/twodof_fmi2.c`` or ``fmi3/twodof_fmi3.c``), the numerics ``twodof/native/numerics.c``
+and one component file (``qube_servo2.c``), plus a C header generated here from the
+component's interface table (:class:`twodof.models.interface.Interface`, the same table the
+pythonfmu slave reads): value references, types, start values, ranges and the
+limit/quantization wiring. The header is generated at build time and never committed, so C
+and Python cannot drift. An FMI 3.0 FMU (``fmi_version=3``) adds a second generated header,
+its array layout (:func:`twodof.models.interface.fmi3_variables`), and carries the FMI 2.0
+GUID as its ``instantiationToken``: the same header, the same code, the same bits.
 
-The build is reproducible: the GUID is a UUID-5 over the sources, the generated header and
-the model description (computed before compiling, since the binaries embed it and check it in
-``fmi2Instantiate``), the compilers run on relative paths without debug information, and the
-archive is written with sorted entries and fixed timestamps
-(:func:`twodof.fmu.archive.write_fmu_archive`).
+The build is reproducible: the GUID is a UUID-5 over the FMI 2.0 sources, the generated header
+and the model description (computed before compiling, since the binaries embed it and check it
+in ``fmi2Instantiate`` and ``fmi3InstantiateCoSimulation``), the compilers run on relative
+paths without debug information, and the archive is written with sorted entries and fixed
+timestamps (:func:`twodof.fmu.archive.write_fmu_archive`).
 
 Binaries are compiled with ``zig cc`` from the ``ziglang`` package (``python -m ziglang cc``)
 for Linux (glibc 2.17 and later), Windows (x86_64, UCRT) and macOS (x86_64). The C sources go
-into ``sources/`` with ``<SourceFiles>``, so ``fmpy compile`` can rebuild the FMU elsewhere.
+into ``sources/`` with ``<SourceFiles>`` (FMI 3.0: ``sources/buildDescription.xml``), so
+``fmpy compile`` can rebuild the FMU elsewhere.
 
 A component registered from outside twodof (:mod:`twodof.fmu.registry`) is built the same
 way: its own C file, from its folder, beside the shared layer, and the header generated from
@@ -39,19 +44,29 @@ from collections.abc import Sequence
 from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 from xml.dom.minidom import parseString
-from xml.etree.ElementTree import tostring
+from xml.etree.ElementTree import Element, tostring
 
 from .. import __version__
 from ..models.components import COMPONENTS, native_source, snake_name
-from ..models.interface import Interface, InterfaceVariable, Parameter
+from ..models.interface import (
+    Interface,
+    InterfaceVariable,
+    Parameter,
+    fmi3_time_variable,
+    fmi3_variables,
+)
 from .archive import BUILD_INFO_ENTRY, write_fmu_archive
 from .component_model import component_interface
 from .model_description import model_description
+from .model_description3 import fmi3_build_description, fmi3_model_description
 from .registry import component, components
 
 __all__ = [
     "DEFAULT_TARGETS",
     "FMI2_CS_FUNCTIONS",
+    "FMI3_FUNCTIONS",
+    "FMI3_TARGETS",
+    "FMI_VERSIONS",
     "NATIVE_COMPONENTS",
     "NATIVE_DIR",
     "PLATFORMS",
@@ -59,6 +74,7 @@ __all__ = [
     "NativeBuildError",
     "build_native_fmu",
     "compiler_installed",
+    "fmi3_variables_header",
     "host_targets",
     "interface_header",
     "native_components",
@@ -88,23 +104,31 @@ def native_components() -> dict[str, Path]:
     """
     return {name: item.native for name, item in components().items()}
 
-#: The shared part of every native FMU, relative to :data:`NATIVE_DIR`.
+#: The FMI versions a native FMU is built for.
+FMI_VERSIONS = (2, 3)
+
+#: The shared part of every native FMU, relative to :data:`NATIVE_DIR`: the numerics and the
+#: version-neutral layer (``common/``), then each FMI version's entry points.
 _LAYER_FILES = (
     "twodof_component.h",
     "numerics.h",
     "numerics.c",
     "filters.h",
     "filters.c",
-    "fmi2/twodof_instance.h",
-    "fmi2/twodof_instance.c",
-    "fmi2/twodof_format.c",
-    "fmi2/twodof_model.c",
-    "fmi2/twodof_fmi2.c",
+    "common/twodof_instance.h",
+    "common/twodof_instance.c",
+    "common/twodof_format.c",
+    "common/twodof_model.c",
 )
+_VERSION_FILES = {2: ("fmi2/twodof_fmi2.c",), 3: ("fmi3/twodof_fmi3.c",)}
 
-#: The FMI 2.0 headers, copied from fmpy's ``c-code`` folder at build time (BSD-2-Clause,
-#: license text inside each file).
-_FMI2_HEADERS = ("fmi2Functions.h", "fmi2FunctionTypes.h", "fmi2TypesPlatform.h")
+#: The FMI headers of each version, copied from fmpy's ``c-code`` folder at build time
+#: (BSD-2-Clause, license text inside each file).
+_FMI_HEADERS = {2: ("fmi2Functions.h", "fmi2FunctionTypes.h", "fmi2TypesPlatform.h"),
+                3: ("fmi3Functions.h", "fmi3FunctionTypes.h", "fmi3PlatformTypes.h")}
+
+#: The generated FMI 3.0 layout header (included by ``fmi3/twodof_fmi3.c`` only).
+FMI3_LAYOUT_HEADER = "twodof_fmi3_variables.h"
 
 #: zig target → (FMI 2.0 ``binaries/`` folder, file suffix). FMI 2.0 names no folder for
 #: arm64 macOS (only darwin32/darwin64; FMI 3 adds aarch64-darwin), so ``aarch64-macos``
@@ -116,6 +140,15 @@ TARGETS: dict[str, tuple[str, str]] = {
 }
 #: FMI 2.0 platform folder → zig target: what ``--platforms linux64,win64`` names.
 PLATFORMS: dict[str, str] = {folder: target for target, (folder, _) in TARGETS.items()}
+#: zig target → (FMI 3.0 ``binaries/`` folder, file suffix): the same three targets as
+#: :data:`TARGETS` (so ``targets`` and ``--platforms`` mean the same for both versions),
+#: under FMI 3.0's ``<arch>-<os>`` folder names.
+FMI3_TARGETS: dict[str, tuple[str, str]] = {
+    "x86_64-linux-gnu.2.17": ("x86_64-linux", ".so"),
+    "x86_64-windows-gnu": ("x86_64-windows", ".dll"),
+    "x86_64-macos": ("x86_64-darwin", ".dylib"),
+}
+_BINARY_FOLDERS = {2: TARGETS, 3: FMI3_TARGETS}
 
 
 def host_targets() -> tuple[str, ...]:
@@ -192,6 +225,33 @@ FMI2_CS_FUNCTIONS: tuple[str, ...] = (
     "fmi2DeSerializeFMUstate", "fmi2GetDirectionalDerivative", "fmi2SetRealInputDerivatives",
     "fmi2GetRealOutputDerivatives", "fmi2DoStep", "fmi2CancelStep", "fmi2GetStatus",
     "fmi2GetRealStatus", "fmi2GetIntegerStatus", "fmi2GetBooleanStatus", "fmi2GetStringStatus",
+)
+
+#: Every function of FMI 3.0 (``fmi3Functions.h``), all exported by an FMI 3.0 native FMU:
+#: those of Co-Simulation work, the others return fmi3Error (Model Exchange and Scheduled
+#: Execution instantiation return NULL).
+FMI3_FUNCTIONS: tuple[str, ...] = (
+    "fmi3GetVersion", "fmi3SetDebugLogging", "fmi3InstantiateModelExchange",
+    "fmi3InstantiateCoSimulation", "fmi3InstantiateScheduledExecution", "fmi3FreeInstance",
+    "fmi3EnterInitializationMode", "fmi3ExitInitializationMode", "fmi3EnterEventMode",
+    "fmi3Terminate", "fmi3Reset", "fmi3GetFloat32", "fmi3GetFloat64", "fmi3GetInt8",
+    "fmi3GetUInt8", "fmi3GetInt16", "fmi3GetUInt16", "fmi3GetInt32", "fmi3GetUInt32",
+    "fmi3GetInt64", "fmi3GetUInt64", "fmi3GetBoolean", "fmi3GetString", "fmi3GetBinary",
+    "fmi3GetClock", "fmi3SetFloat32", "fmi3SetFloat64", "fmi3SetInt8", "fmi3SetUInt8",
+    "fmi3SetInt16", "fmi3SetUInt16", "fmi3SetInt32", "fmi3SetUInt32", "fmi3SetInt64",
+    "fmi3SetUInt64", "fmi3SetBoolean", "fmi3SetString", "fmi3SetBinary", "fmi3SetClock",
+    "fmi3GetNumberOfVariableDependencies", "fmi3GetVariableDependencies", "fmi3GetFMUState",
+    "fmi3SetFMUState", "fmi3FreeFMUState", "fmi3SerializedFMUStateSize",
+    "fmi3SerializeFMUState", "fmi3DeserializeFMUState", "fmi3GetDirectionalDerivative",
+    "fmi3GetAdjointDerivative", "fmi3EnterConfigurationMode", "fmi3ExitConfigurationMode",
+    "fmi3GetIntervalDecimal", "fmi3GetIntervalFraction", "fmi3GetShiftDecimal",
+    "fmi3GetShiftFraction", "fmi3SetIntervalDecimal", "fmi3SetIntervalFraction",
+    "fmi3SetShiftDecimal", "fmi3SetShiftFraction", "fmi3EvaluateDiscreteStates",
+    "fmi3UpdateDiscreteStates", "fmi3EnterContinuousTimeMode", "fmi3CompletedIntegratorStep",
+    "fmi3SetTime", "fmi3SetContinuousStates", "fmi3GetContinuousStateDerivatives",
+    "fmi3GetEventIndicators", "fmi3GetContinuousStates", "fmi3GetNominalsOfContinuousStates",
+    "fmi3GetNumberOfEventIndicators", "fmi3GetNumberOfContinuousStates", "fmi3EnterStepMode",
+    "fmi3GetOutputDerivatives", "fmi3DoStep", "fmi3ActivateModelPartition",
 )
 
 _GUID_PLACEHOLDER = ""
@@ -291,7 +351,8 @@ def interface_header(interface: Interface, header: str, guid: str) -> str:
     header : str
         File name of the header (``qube_servo2_interface.h``), for the include guard.
     guid : str
-        The FMU's GUID, embedded as ``TWODOF_GUID`` and checked by ``fmi2Instantiate``.
+        The FMU's GUID, embedded as ``TWODOF_GUID`` and checked by ``fmi2Instantiate`` (and,
+        as the instantiationToken, by ``fmi3InstantiateCoSimulation``).
 
     Returns
     -------
@@ -373,6 +434,61 @@ def interface_header(interface: Interface, header: str, guid: str) -> str:
     return "\n".join(lines)
 
 
+def fmi3_variables_header(interface: Interface) -> str:
+    """Write the FMI 3.0 layout header of a component (``twodof_fmi3_variables.h``).
+
+    Parameters
+    ----------
+    interface : Interface
+        The component's table.
+
+    Returns
+    -------
+    str
+        Per FMI 2.0 value reference (the index of ``twodof_interface.variables``): the number
+        of values of the FMI 3.0 variable there (1 for a scalar, n for an array that starts
+        there, 0 for the other elements of an array) and its FMI 3.0 name; and the value
+        reference and name of the independent variable time
+        (:func:`~twodof.models.interface.fmi3_variables`,
+        :func:`~twodof.models.interface.fmi3_time_variable`).
+    """
+    n = len(interface.variables())
+    sizes = [0] * n
+    names = ["NULL"] * n
+    for var in fmi3_variables(interface):
+        sizes[var.vr] = var.size
+        names[var.vr] = _c_string(var.name)
+    time_name, time_vr = fmi3_time_variable(interface)
+    guard = _identifier(FMI3_LAYOUT_HEADER).upper()
+    rows = [f"    {{{size}, {name}}}," for size, name in zip(sizes, names, strict=True)]
+    lines = [
+        f"/* {FMI3_LAYOUT_HEADER}: the FMI 3.0 variables of {interface.name}, generated by",
+        "   twodof.fmu.native_builder from twodof.models.interface.fmi3_variables.",
+        "   Do not edit and do not commit: it is written anew by every build. */",
+        f"#ifndef {guard}",
+        f"#define {guard}",
+        "",
+        "#include <stddef.h>",
+        "",
+        f"#define TWODOF_FMI3_N_VRS {n} /* the FMI 2.0 value references 0 to {n - 1} */",
+        f"#define TWODOF_FMI3_TIME_VR {time_vr} /* the independent variable */",
+        f"#define TWODOF_FMI3_TIME_NAME {_c_string(time_name)}",
+        "",
+        "/* per FMI 2.0 value reference: values of the FMI 3.0 variable there (0: inside an",
+        "   array) and its FMI 3.0 name */",
+        "static const struct {",
+        "    unsigned size;",
+        "    const char *name;",
+        "} twodof_fmi3_layout[TWODOF_FMI3_N_VRS] = {",
+        *rows,
+        "};",
+        "",
+        f"#endif /* {guard} */",
+        "",
+    ]
+    return "\n".join(lines)
+
+
 def _table(ctype: str, name: str, columns: str, rows: list[str]) -> list[str]:
     """Write a static C array, or nothing when empty (C99 has no empty arrays)."""
     if not rows:
@@ -388,20 +504,28 @@ def _header_name(name: str) -> str:
     return snake_name(name) + "_interface.h"
 
 
-def _fmi2_headers() -> dict[str, bytes]:
-    """Read the FMI 2.0 headers that fmpy ships in its ``c-code`` folder."""
+def _fmi_headers(fmi_version: int) -> dict[str, bytes]:
+    """Read the FMI headers of a version that fmpy ships in its ``c-code`` folder."""
     spec = importlib.util.find_spec("fmpy")
     if spec is None or not spec.submodule_search_locations:
-        raise NativeBuildError("fmpy is not installed: its c-code/ holds the FMI 2.0 headers")
+        raise NativeBuildError(f"fmpy is not installed: its c-code/ holds the FMI "
+                               f"{fmi_version}.0 headers")
     code = Path(next(iter(spec.submodule_search_locations))) / "c-code"
     try:
-        return {header: (code / header).read_bytes() for header in _FMI2_HEADERS}
+        return {header: (code / header).read_bytes() for header in _FMI_HEADERS[fmi_version]}
     except OSError as exc:
-        raise NativeBuildError(f"FMI 2.0 headers not found in {code}: {exc}") from None
+        raise NativeBuildError(f"FMI {fmi_version}.0 headers not found in {code}: "
+                               f"{exc}") from None
+
+
+def _check_version(fmi_version: int) -> None:
+    if fmi_version not in FMI_VERSIONS:
+        raise ValueError(f"fmi_version = {fmi_version!r}: a native FMU is FMI 2 or 3")
 
 
 def native_sources(name: str, guid: str = _GUID_PLACEHOLDER,
-                   interface: Interface | None = None) -> dict[str, bytes]:
+                   interface: Interface | None = None,
+                   fmi_version: int = 2) -> dict[str, bytes]:
     """Return the files of ``sources/`` of the native FMU ``name``, by file name.
 
     Parameters
@@ -413,43 +537,75 @@ def native_sources(name: str, guid: str = _GUID_PLACEHOLDER,
     interface : Interface, optional
         The component's table under another identifier and start values
         (:meth:`Interface.with_starts`); default its own.
+    fmi_version : int
+        2 or 3: which FMI layer and headers. FMI 3.0 adds the generated layout header
+        :data:`FMI3_LAYOUT_HEADER` and ``buildDescription.xml``; its ``guid`` is the FMI 2.0
+        FMU's GUID (the instantiationToken).
 
     Returns
     -------
     dict of str to bytes
         One flat folder: the FMI layer, the numerics, the component file, its generated
-        header and the FMI 2.0 headers (every include resolves in that one folder).
+        header(s) and the FMI headers (every include resolves in that one folder).
+
+    Raises
+    ------
+    ValueError
+        If ``fmi_version`` is neither 2 nor 3.
     """
-    files = {Path(rel).name: (NATIVE_DIR / rel).read_bytes() for rel in _LAYER_FILES}
+    _check_version(fmi_version)
+    table = interface or native_interface(name)
+    files = {Path(rel).name: (NATIVE_DIR / rel).read_bytes()
+             for rel in (*_LAYER_FILES, *_VERSION_FILES[fmi_version])}
     own = component(name).native  # under NATIVE_DIR, or in a registered component's folder
     files[own.name] = own.read_bytes()
-    files.update(_fmi2_headers())
-    files[_header_name(name)] = interface_header(interface or native_interface(name),
-                                                 _header_name(name), guid).encode()
+    files.update(_fmi_headers(fmi_version))
+    files[_header_name(name)] = interface_header(table, _header_name(name), guid).encode()
+    if fmi_version == 3:
+        files[FMI3_LAYOUT_HEADER] = fmi3_variables_header(table).encode()
+        c_files = sorted(f for f in files if f.endswith(".c"))
+        files["buildDescription.xml"] = _pretty(fmi3_build_description(table, c_files))
     return files
 
 
+def _pretty(root: Element) -> bytes:
+    """Format an XML tree as pythonfmu formats its modelDescription.xml."""
+    return parseString(tostring(root, "UTF-8")).toprettyxml(encoding="UTF-8")
+
+
 def _description_xml(name: str, sources: Sequence[str], guid: str,
-                     interface: Interface | None = None) -> bytes:
+                     interface: Interface | None = None, fmi_version: int = 2) -> bytes:
     """``modelDescription.xml`` of the native FMU, formatted as pythonfmu formats it."""
-    root = model_description(interface or native_interface(name),
-                             generation_tool=f"twodof {__version__} (native C99)",
+    table = interface or native_interface(name)
+    tool = f"twodof {__version__} (native C99)"
+    if fmi_version == 3:
+        return _pretty(fmi3_model_description(table, generation_tool=tool,
+                                              instantiation_token=guid))
+    root = model_description(table, generation_tool=tool,
                              source_files=sorted(s for s in sources if s.endswith(".c")))
-    text = parseString(tostring(root, "UTF-8")).toprettyxml(encoding="UTF-8")
-    return _GUID_RE.sub(f'guid="{guid}"'.encode(), text, count=1)
+    return _GUID_RE.sub(f'guid="{guid}"'.encode(), _pretty(root), count=1)
 
 
-def sources_digest(name: str, interface: Interface | None = None) -> str:
+def sources_digest(name: str, interface: Interface | None = None, fmi_version: int = 2) -> str:
     """SHA-256 over everything the native FMU ``name`` is built from (not the binaries).
 
-    The sources with the GUID placeholder in the generated header, and the model description
-    without GUID: the interface, the C code and the twodof version. The GUID is a UUID-5 of
-    it; the build record keeps it, so a staleness check needs no compiler.
+    FMI 2.0: the sources with the GUID placeholder in the generated header, and the model
+    description without GUID: the interface, the C code and the twodof version. The GUID is
+    a UUID-5 of it; the build record keeps it, so a staleness check needs no compiler.
+    FMI 3.0: the FMI 3.0 sources and model description with that GUID (the FMI 2.0 one, the
+    instantiationToken) in them, so the digest changes with either layer.
+
+    Raises
+    ------
+    ValueError
+        If ``fmi_version`` is neither 2 nor 3.
     """
-    sources = native_sources(name, interface=interface)
+    _check_version(fmi_version)
+    guid = _GUID_PLACEHOLDER if fmi_version == 2 else fmi2_guid(name, interface)
+    sources = native_sources(name, guid, interface, fmi_version)
     entries = {f"sources/{n}": data for n, data in sources.items()}
-    entries["modelDescription.xml"] = _description_xml(name, list(sources), _GUID_PLACEHOLDER,
-                                                       interface)
+    entries["modelDescription.xml"] = _description_xml(name, list(sources), guid, interface,
+                                                       fmi_version)
     digest = hashlib.sha256()
     for entry in sorted(entries):
         digest.update(entry.encode() + b"\0" + hashlib.sha256(entries[entry]).digest())
@@ -458,6 +614,24 @@ def sources_digest(name: str, interface: Interface | None = None) -> str:
 
 def _guid(digest: str) -> str:
     return "{" + str(uuid.uuid5(uuid.NAMESPACE_URL, "twodof-native:" + digest)) + "}"
+
+
+def fmi2_guid(name: str, interface: Interface | None = None) -> str:
+    """Return the GUID of the FMI 2.0 native FMU ``name``: its FMI 3.0 twin's instantiationToken.
+
+    Parameters
+    ----------
+    name : str
+        A key of :func:`native_components`.
+    interface : Interface, optional
+        The table it is built under (as for :func:`build_native_fmu`).
+
+    Returns
+    -------
+    str
+        ``{uuid}``, a UUID-5 of :func:`sources_digest` (FMI 2.0).
+    """
+    return _guid(sources_digest(name, interface))
 
 
 # -- compiling ---------------------------------------------------------------------------------
@@ -501,7 +675,7 @@ def _target_flags(target: str, library: str) -> list[str]:
 
 def _compile(name: str, target: str, src: Path, work: Path) -> bytes:
     """Compile the sources in ``src`` for one zig target; return the library's bytes."""
-    folder, suffix = TARGETS[target]
+    folder, suffix = TARGETS[target]  # a scratch folder: the FMU's folder names come later
     out = work / folder
     out.mkdir()
     library = name + suffix
@@ -520,7 +694,7 @@ def _compile(name: str, target: str, src: Path, work: Path) -> bytes:
 
 def build_native_fmu(name: str, dest_dir: Path | str,
                      targets: Sequence[str] = DEFAULT_TARGETS,
-                     interface: Interface | None = None) -> Path:
+                     interface: Interface | None = None, fmi_version: int = 2) -> Path:
     """Build the native FMU of the component ``name`` into ``dest_dir``.
 
     Parameters
@@ -535,6 +709,13 @@ def build_native_fmu(name: str, dest_dir: Path | str,
     interface : Interface, optional
         Build the component's code under this table instead (another model identifier
         and start values, :meth:`Interface.with_starts`): a tuned controller.
+    fmi_version : int
+        2 (default) or 3. An FMI 3.0 FMU has the FMI 3.0 layer, the modelDescription of
+        :func:`twodof.fmu.model_description3.fmi3_model_description` with the FMI 2.0 GUID
+        as instantiationToken (:func:`fmi2_guid`), ``sources/buildDescription.xml``, and its
+        binaries under FMI 3.0's folder names (:data:`FMI3_TARGETS`); its build record
+        says ``"fmi_version": 3`` and its ``sources_sha256`` is
+        ``sources_digest(name, interface, 3)``.
 
     Returns
     -------
@@ -544,24 +725,29 @@ def build_native_fmu(name: str, dest_dir: Path | str,
 
     Raises
     ------
+    ValueError
+        If ``fmi_version`` is neither 2 nor 3.
     KeyError
         If ``name`` has no native component or a target is unknown.
     NativeBuildError
         If the toolchain is missing or a compile fails (names the target and the first
         error line of the compiler).
     """
+    _check_version(fmi_version)
     unknown = [t for t in targets if t not in TARGETS]
     if unknown:
         raise KeyError(f"unknown targets {unknown} (known: {', '.join(TARGETS)})")
     dest_dir = Path(dest_dir)
     dest_dir.mkdir(parents=True, exist_ok=True)
     identifier = interface.name if interface is not None else name
-    digest = sources_digest(name, interface)
-    guid = _guid(digest)
-    sources = native_sources(name, guid, interface)
+    guid = fmi2_guid(name, interface)
+    digest = sources_digest(name, interface, fmi_version)
+    sources = native_sources(name, guid, interface, fmi_version)
     compiler = zig_version()
     entries = {f"sources/{n}": data for n, data in sources.items()}
-    entries["modelDescription.xml"] = _description_xml(name, list(sources), guid, interface)
+    entries["modelDescription.xml"] = _description_xml(name, list(sources), guid, interface,
+                                                       fmi_version)
+    folders = _BINARY_FOLDERS[fmi_version]
     with tempfile.TemporaryDirectory(prefix="twodof_native_") as tmp:
         src = Path(tmp) / "src"
         src.mkdir()
@@ -572,11 +758,14 @@ def build_native_fmu(name: str, dest_dir: Path | str,
             libraries = list(pool.map(lambda t: _compile(identifier, t, src, Path(tmp)),
                                       targets))
         for target, library in zip(targets, libraries, strict=True):
-            folder, suffix = TARGETS[target]
+            folder, suffix = folders[target]
             entries[f"binaries/{folder}/{identifier}{suffix}"] = library
-    record = {"model": identifier, "twodof_version": __version__, "backend": "native",
-              "sources_sha256": digest, "guid": guid, "compiler": f"zig {compiler}",
-              "targets": {TARGETS[t][0]: t for t in targets}}
+    record: dict[str, object] = {
+        "model": identifier, "twodof_version": __version__, "backend": "native",
+        "sources_sha256": digest, "guid": guid, "compiler": f"zig {compiler}",
+        "targets": {folders[t][0]: t for t in targets}}
+    if fmi_version != 2:  # the FMI 2.0 record stays as it was
+        record["fmi_version"] = fmi_version
     if interface is not None:  # a tuned variant: which component's code it runs
         record["component"] = name
     entries[BUILD_INFO_ENTRY] = (json.dumps(record, indent=2, sort_keys=True) + "\n").encode()

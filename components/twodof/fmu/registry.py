@@ -52,7 +52,7 @@ ENTRY_POINT_GROUP = "twodof.components"
 REGISTRATION_FILE = "component.toml"
 #: File names of the shared C layer of every native FMU: a component's C file must differ.
 SHARED_C_FILES = frozenset({"numerics.c", "filters.c", "twodof_instance.c", "twodof_format.c",
-                            "twodof_model.c", "twodof_fmi2.c"})
+                            "twodof_model.c", "twodof_fmi2.c", "twodof_fmi3.c"})
 
 _PACKAGE_DIR = Path(__file__).resolve().parent.parent
 _KEYS = ("name", "model", "native")

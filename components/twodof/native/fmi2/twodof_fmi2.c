@@ -2,8 +2,10 @@
  * twodof_fmi2.c -- every FMI 2.0 Co-Simulation function, for any twodof component.
  *
  * Each function checks its arguments and the call sequence, then does one thing with the
- * instance (twodof_instance.c) or the model around it (twodof_model.c). The component itself
- * is the one descriptor `twodof_component` of the FMU (see twodof_component.h).
+ * instance (common/twodof_instance.c) or the model around it (common/twodof_model.c), which
+ * the FMI 3.0 layer (fmi3/twodof_fmi3.c) shares unchanged. The component itself is the one
+ * descriptor `twodof_component` of the FMU (see twodof_component.h). The common code returns
+ * TwodofStatus, whose values are those of fmi2Status: the casts below change no value.
  */
 #include <stdio.h>
 #include <string.h>
@@ -46,10 +48,10 @@ fmi2Status fmi2SetDebugLogging(fmi2Component c, fmi2Boolean loggingOn, size_t nC
         return fmi2OK;
     }
     if (categories == NULL)
-        return twodof_error(INST, "%s: fmi2SetDebugLogging: categories is NULL", INST->name);
+        return (fmi2Status)twodof_error(INST, "%s: fmi2SetDebugLogging: categories is NULL", INST->name);
     for (i = 0; i < nCategories; i++) {
         if (categories[i] == NULL || !twodof_set_category(INST, categories[i], loggingOn))
-            return twodof_error(INST, "%s: fmi2SetDebugLogging: unknown log category %s",
+            return (fmi2Status)twodof_error(INST, "%s: fmi2SetDebugLogging: unknown log category %s",
                                 INST->name, categories[i] ? categories[i] : "(null)");
     }
     return fmi2OK;
@@ -64,6 +66,14 @@ static void log_without_instance(const fmi2CallbackFunctions *functions, fmi2Str
                           message);
 }
 
+/* The common code's messages, through the host's FMI 2.0 logger. */
+static void log_fmi2(const TwodofInstance *inst, TwodofStatus status, const char *category,
+                     const char *message)
+{
+    fmi2CallbackLogger logger = (fmi2CallbackLogger)inst->host.logger;
+    logger(inst->host.environment, inst->name, (fmi2Status)status, category, message);
+}
+
 fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2String fmuGUID,
                               fmi2String fmuResourceLocation,
                               const fmi2CallbackFunctions *functions, fmi2Boolean visible,
@@ -71,6 +81,7 @@ fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2Str
 {
     const TwodofInterface *itf = twodof_component.interface;
     char message[512];
+    TwodofHost host;
     TwodofInstance *inst;
     (void)fmuResourceLocation;
     (void)visible;
@@ -92,7 +103,13 @@ fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2Str
         log_without_instance(functions, instanceName, message);
         return NULL;
     }
-    inst = twodof_instance_new(&twodof_component, instanceName, functions, loggingOn);
+    host.fmi_version = 2;
+    host.log = log_fmi2;
+    host.logger = (TwodofHostFunction)functions->logger;
+    host.environment = functions->componentEnvironment;
+    host.allocate = functions->allocateMemory;
+    host.release = functions->freeMemory;
+    inst = twodof_instance_new(&twodof_component, instanceName, &host, loggingOn);
     if (inst == NULL) {
         snprintf(message, sizeof message, "%s: fmi2Instantiate: out of memory", instanceName);
         log_without_instance(functions, instanceName, message);
@@ -134,7 +151,7 @@ fmi2Status fmi2ExitInitializationMode(fmi2Component c)
     if (c == NULL
         || !twodof_allowed(INST, "fmi2ExitInitializationMode", TWODOF_INITIALIZATION_MODE))
         return fmi2Error;
-    return twodof_exit_initialization(INST);
+    return (fmi2Status)twodof_exit_initialization(INST);
 }
 
 fmi2Status fmi2Terminate(fmi2Component c)
@@ -257,7 +274,7 @@ fmi2Status fmi2GetString(fmi2Component c, const fmi2ValueReference vr[], size_t 
     (void)value;
     if (c == NULL || !twodof_allowed(INST, "fmi2GetString", READABLE)) return fmi2Error;
     if (nvr == 0) return fmi2OK;
-    return twodof_error(INST, "%s: fmi2GetString: no String variable with value reference %u",
+    return (fmi2Status)twodof_error(INST, "%s: fmi2GetString: no String variable with value reference %u",
                         INST->name, vr ? (unsigned)vr[0] : 0u);
 }
 
@@ -297,7 +314,7 @@ fmi2Status fmi2SetString(fmi2Component c, const fmi2ValueReference vr[], size_t 
     (void)value;
     if (c == NULL || !twodof_allowed(INST, "fmi2SetString", SETTABLE)) return fmi2Error;
     if (nvr == 0) return fmi2OK;
-    return twodof_error(INST, "%s: fmi2SetString: no String variable with value reference %u",
+    return (fmi2Status)twodof_error(INST, "%s: fmi2SetString: no String variable with value reference %u",
                         INST->name, vr ? (unsigned)vr[0] : 0u);
 }
 
@@ -319,14 +336,14 @@ fmi2Status fmi2GetFMUstate(fmi2Component c, fmi2FMUstate *FMUstate)
     size_t size;
     if (c == NULL || !twodof_allowed(INST, "fmi2GetFMUstate", STATE_CALLS)) return fmi2Error;
     if (FMUstate == NULL)
-        return twodof_refuse(INST, "%s: fmi2GetFMUstate: FMUstate is NULL", INST->name);
+        return (fmi2Status)twodof_refuse(INST, "%s: fmi2GetFMUstate: FMUstate is NULL", INST->name);
     size = (size_t)INST->live->size;
     if (*FMUstate == NULL) {
-        *FMUstate = INST->allocate(1, size);
+        *FMUstate = INST->host.allocate(1, size);
         if (*FMUstate == NULL)
-            return twodof_error(INST, "%s: fmi2GetFMUstate: out of memory", INST->name);
+            return (fmi2Status)twodof_error(INST, "%s: fmi2GetFMUstate: out of memory", INST->name);
     } else if (!own_state(INST, *FMUstate)) {
-        return twodof_refuse(INST, "%s: fmi2GetFMUstate: *FMUstate is not a state of this FMU",
+        return (fmi2Status)twodof_refuse(INST, "%s: fmi2GetFMUstate: *FMUstate is not a state of this FMU",
                              INST->name);
     }
     memcpy(*FMUstate, INST->live, size);
@@ -342,9 +359,9 @@ fmi2Status fmi2SetFMUstate(fmi2Component c, fmi2FMUstate FMUstate)
     TwodofMessage why;
     if (c == NULL || !twodof_allowed(INST, "fmi2SetFMUstate", STATE_CALLS)) return fmi2Error;
     if (snap == NULL)
-        return twodof_refuse(INST, "%s: fmi2SetFMUstate: FMUstate is NULL", INST->name);
+        return (fmi2Status)twodof_refuse(INST, "%s: fmi2SetFMUstate: FMUstate is NULL", INST->name);
     if (twodof_check_state(INST, snap, (size_t)snap->size, &why) != TWODOF_OK)
-        return twodof_refuse(INST, "%s: fmi2SetFMUstate: state refused: %s", INST->name,
+        return (fmi2Status)twodof_refuse(INST, "%s: fmi2SetFMUstate: state refused: %s", INST->name,
                              why.text);
     memcpy(INST->live, INST->candidate, (size_t)INST->live->size);
     return fmi2OK;
@@ -354,7 +371,7 @@ fmi2Status fmi2FreeFMUstate(fmi2Component c, fmi2FMUstate *FMUstate)
 {
     if (c == NULL || !twodof_allowed(INST, "fmi2FreeFMUstate", STATE_CALLS)) return fmi2Error;
     if (FMUstate == NULL || *FMUstate == NULL) return fmi2OK;
-    INST->release(*FMUstate);
+    INST->host.release(*FMUstate);
     *FMUstate = NULL;
     return fmi2OK;
 }
@@ -364,9 +381,9 @@ fmi2Status fmi2SerializedFMUstateSize(fmi2Component c, fmi2FMUstate FMUstate, si
     if (c == NULL || !twodof_allowed(INST, "fmi2SerializedFMUstateSize", STATE_CALLS))
         return fmi2Error;
     if (FMUstate == NULL || size == NULL)
-        return twodof_refuse(INST, "%s: fmi2SerializedFMUstateSize: NULL argument", INST->name);
+        return (fmi2Status)twodof_refuse(INST, "%s: fmi2SerializedFMUstateSize: NULL argument", INST->name);
     if (!own_state(INST, FMUstate))
-        return twodof_refuse(INST, "%s: fmi2SerializedFMUstateSize: FMUstate is not a state of "
+        return (fmi2Status)twodof_refuse(INST, "%s: fmi2SerializedFMUstateSize: FMUstate is not a state of "
                              "this FMU", INST->name);
     *size = (size_t)((const TwodofSnapshot *)FMUstate)->size;
     return fmi2OK;
@@ -379,12 +396,12 @@ fmi2Status fmi2SerializeFMUstate(fmi2Component c, fmi2FMUstate FMUstate,
     if (c == NULL || !twodof_allowed(INST, "fmi2SerializeFMUstate", STATE_CALLS))
         return fmi2Error;
     if (snap == NULL || serializedState == NULL)
-        return twodof_refuse(INST, "%s: fmi2SerializeFMUstate: NULL argument", INST->name);
+        return (fmi2Status)twodof_refuse(INST, "%s: fmi2SerializeFMUstate: NULL argument", INST->name);
     if (!own_state(INST, FMUstate))
-        return twodof_refuse(INST, "%s: fmi2SerializeFMUstate: FMUstate is not a state of this "
+        return (fmi2Status)twodof_refuse(INST, "%s: fmi2SerializeFMUstate: FMUstate is not a state of this "
                              "FMU", INST->name);
     if (size < (size_t)snap->size)
-        return twodof_refuse(INST, "%s: fmi2SerializeFMUstate: buffer of %lu bytes, the state "
+        return (fmi2Status)twodof_refuse(INST, "%s: fmi2SerializeFMUstate: buffer of %lu bytes, the state "
                              "needs %lu", INST->name, (unsigned long)size,
                              (unsigned long)snap->size);
     memcpy(serializedState, snap, (size_t)snap->size);
@@ -401,20 +418,20 @@ fmi2Status fmi2DeSerializeFMUstate(fmi2Component c, const fmi2Byte serializedSta
     if (c == NULL || !twodof_allowed(INST, "fmi2DeSerializeFMUstate", STATE_CALLS))
         return fmi2Error;
     if (serializedState == NULL || FMUstate == NULL)
-        return twodof_refuse(INST, "%s: fmi2DeSerializeFMUstate: NULL argument", INST->name);
+        return (fmi2Status)twodof_refuse(INST, "%s: fmi2DeSerializeFMUstate: NULL argument", INST->name);
     if (twodof_check_state(INST, serializedState, size, &why) != TWODOF_OK)
-        return twodof_refuse(INST, "%s: fmi2DeSerializeFMUstate: not a serialized state of this "
+        return (fmi2Status)twodof_refuse(INST, "%s: fmi2DeSerializeFMUstate: not a serialized state of this "
                              "FMU: %s", INST->name, why.text);
     /* as fmi2GetFMUstate: a state given on entry is overwritten, else a new one is made */
     if (*FMUstate != NULL) {
         if (!own_state(INST, *FMUstate))
-            return twodof_refuse(INST, "%s: fmi2DeSerializeFMUstate: *FMUstate is not a state "
+            return (fmi2Status)twodof_refuse(INST, "%s: fmi2DeSerializeFMUstate: *FMUstate is not a state "
                                  "of this FMU", INST->name);
         copy = *FMUstate;
     } else {
-        copy = INST->allocate(1, size);
+        copy = INST->host.allocate(1, size);
         if (copy == NULL)
-            return twodof_error(INST, "%s: fmi2DeSerializeFMUstate: out of memory", INST->name);
+            return (fmi2Status)twodof_error(INST, "%s: fmi2DeSerializeFMUstate: out of memory", INST->name);
     }
     memcpy(copy, INST->candidate, size);
     *FMUstate = copy;
@@ -426,7 +443,7 @@ fmi2Status fmi2DeSerializeFMUstate(fmi2Component c, const fmi2Byte serializedSta
 static fmi2Status not_supported(fmi2Component c, const char *function, const char *why)
 {
     if (c == NULL) return fmi2Error;
-    return twodof_error(INST, "%s: %s is not supported (%s)", INST->name, function, why);
+    return (fmi2Status)twodof_error(INST, "%s: %s is not supported (%s)", INST->name, function, why);
 }
 
 fmi2Status fmi2GetDirectionalDerivative(fmi2Component c, const fmi2ValueReference vUnknown_ref[],
@@ -463,7 +480,7 @@ fmi2Status fmi2DoStep(fmi2Component c, fmi2Real currentCommunicationPoint,
 {
     (void)noSetFMUStatePriorToCurrentPoint;
     if (c == NULL || !twodof_allowed(INST, "fmi2DoStep", TWODOF_STEP_COMPLETE)) return fmi2Error;
-    return twodof_do_step(INST, currentCommunicationPoint, communicationStepSize);
+    return (fmi2Status)twodof_do_step(INST, currentCommunicationPoint, communicationStepSize);
 }
 
 fmi2Status fmi2CancelStep(fmi2Component c)
@@ -475,7 +492,7 @@ fmi2Status fmi2CancelStep(fmi2Component c)
 static fmi2Status no_status(fmi2Component c, const char *function)
 {
     if (c == NULL) return fmi2Error;
-    twodof_log(INST, fmi2Discard, "%s: %s: this status is not available (fmi2DoStep completes "
+    twodof_log(INST, TWODOF_STATUS_DISCARD, "%s: %s: this status is not available (fmi2DoStep completes "
                "synchronously)", INST->name, function);
     return fmi2Discard;
 }

@@ -65,11 +65,11 @@ static void snapshot_header(const TwodofComponent *component, TwodofSnapshot *sn
 }
 
 TwodofInstance *twodof_instance_new(const TwodofComponent *component, const char *name,
-                                    const fmi2CallbackFunctions *functions, int logging_on)
+                                    const TwodofHost *host, int logging_on)
 {
     const TwodofInterface *itf = component->interface;
-    fmi2CallbackAllocateMemory allocate = system_allocate;
-    fmi2CallbackFreeMemory release = system_release;
+    void *(*allocate)(size_t, size_t) = system_allocate;
+    void (*release)(void *) = system_release;
     size_t head = round16(sizeof(TwodofInstance));
     size_t snap = twodof_snapshot_size(component);
     size_t inputs = round16(sizeof(double) * (itf->n_inputs + 1));
@@ -78,19 +78,18 @@ TwodofInstance *twodof_instance_new(const TwodofComponent *component, const char
     size_t total = head + states + inputs + strlen(name) + 1;
     unsigned char *block;
     TwodofInstance *inst;
-    if (functions->allocateMemory != NULL && functions->freeMemory != NULL) {
-        allocate = functions->allocateMemory;
-        release = functions->freeMemory;
+    if (host->allocate != NULL && host->release != NULL) {
+        allocate = host->allocate;
+        release = host->release;
     }
     block = (unsigned char *)allocate(1, total);
     if (block == NULL) return NULL;
     memset(block, 0, total);
     inst = (TwodofInstance *)block;
     inst->component = component;
-    inst->logger = functions->logger;
-    inst->environment = functions->componentEnvironment;
-    inst->allocate = allocate;
-    inst->release = release;
+    inst->host = *host;
+    inst->host.allocate = allocate;
+    inst->host.release = release;
     /* errors are always reported; the debug categories follow loggingOn */
     inst->log_enabled = logging_on ? TWODOF_LOG_EVERYTHING : (TWODOF_LOG_ERROR | TWODOF_LOG_FATAL);
     inst->live = (TwodofSnapshot *)(block + head);
@@ -106,7 +105,7 @@ TwodofInstance *twodof_instance_new(const TwodofComponent *component, const char
 
 void twodof_instance_free(TwodofInstance *inst)
 {
-    inst->release(inst);
+    inst->host.release(inst);
 }
 
 void twodof_instance_reset(TwodofInstance *inst)
@@ -139,13 +138,13 @@ static const char *const CATEGORY_NAMES[] = {
 };
 
 /* The category bit of a message with this status (pythonfmu's naming: logStatus<Status>). */
-static unsigned category_of(fmi2Status status)
+static unsigned category_of(TwodofStatus status)
 {
     switch (status) {
-    case fmi2Warning: return TWODOF_LOG_WARNING;
-    case fmi2Discard: return TWODOF_LOG_DISCARD;
-    case fmi2Error: return TWODOF_LOG_ERROR;
-    case fmi2Fatal: return TWODOF_LOG_FATAL;
+    case TWODOF_STATUS_WARNING: return TWODOF_LOG_WARNING;
+    case TWODOF_STATUS_DISCARD: return TWODOF_LOG_DISCARD;
+    case TWODOF_STATUS_ERROR: return TWODOF_LOG_ERROR;
+    case TWODOF_STATUS_FATAL: return TWODOF_LOG_FATAL;
     default: return TWODOF_LOG_ALL;
     }
 }
@@ -158,18 +157,20 @@ static const char *category_name(unsigned bit)
     return "logAll";
 }
 
-static void vlog(const TwodofInstance *inst, fmi2Status status, const char *format,
+static void vlog(const TwodofInstance *inst, TwodofStatus status, const char *format,
                  va_list args)
 {
     char message[LOG_MESSAGE_SIZE];
     unsigned category = category_of(status);
-    if (inst->logger == NULL || !(inst->log_enabled & (category | TWODOF_LOG_ALL))) return;
+    if (inst->host.log == NULL || inst->host.logger == NULL
+        || !(inst->log_enabled & (category | TWODOF_LOG_ALL)))
+        return;
     vsnprintf(message, sizeof message, format, args);
     /* the message goes as it is: hosts such as fmpy do not expand a format string */
-    inst->logger(inst->environment, inst->name, status, category_name(category), message);
+    inst->host.log(inst, status, category_name(category), message);
 }
 
-void twodof_log(const TwodofInstance *inst, fmi2Status status, const char *format, ...)
+void twodof_log(const TwodofInstance *inst, TwodofStatus status, const char *format, ...)
 {
     va_list args;
     va_start(args, format);
@@ -177,23 +178,23 @@ void twodof_log(const TwodofInstance *inst, fmi2Status status, const char *forma
     va_end(args);
 }
 
-fmi2Status twodof_error(TwodofInstance *inst, const char *format, ...)
+TwodofStatus twodof_error(TwodofInstance *inst, const char *format, ...)
 {
     va_list args;
     va_start(args, format);
-    vlog(inst, fmi2Error, format, args);
+    vlog(inst, TWODOF_STATUS_ERROR, format, args);
     va_end(args);
     inst->live->phase = TWODOF_ERROR;
-    return fmi2Error;
+    return TWODOF_STATUS_ERROR;
 }
 
-fmi2Status twodof_refuse(TwodofInstance *inst, const char *format, ...)
+TwodofStatus twodof_refuse(TwodofInstance *inst, const char *format, ...)
 {
     va_list args;
     va_start(args, format);
-    vlog(inst, fmi2Error, format, args);
+    vlog(inst, TWODOF_STATUS_ERROR, format, args);
     va_end(args);
-    return fmi2Error;
+    return TWODOF_STATUS_ERROR;
 }
 
 int twodof_set_category(TwodofInstance *inst, const char *name, int on)
@@ -211,12 +212,13 @@ int twodof_set_category(TwodofInstance *inst, const char *name, int on)
 
 /* -- call sequence ------------------------------------------------------------------------- */
 
-static const char *phase_name(unsigned phase)
+/* The state's name in the standard of the instance's layer (FMI 3.0 calls it Step Mode). */
+static const char *phase_name(const TwodofInstance *inst, unsigned phase)
 {
     switch (phase) {
     case TWODOF_INSTANTIATED: return "Instantiated";
     case TWODOF_INITIALIZATION_MODE: return "InitializationMode";
-    case TWODOF_STEP_COMPLETE: return "StepComplete";
+    case TWODOF_STEP_COMPLETE: return inst->host.fmi_version == 3 ? "StepMode" : "StepComplete";
     case TWODOF_TERMINATED: return "Terminated";
     case TWODOF_ERROR: return "Error";
     default: return "unknown";
@@ -226,7 +228,8 @@ static const char *phase_name(unsigned phase)
 int twodof_allowed(TwodofInstance *inst, const char *function, unsigned mask)
 {
     if (inst->live->phase & mask) return 1;
-    twodof_error(inst, "%s: %s must not be called in state %s (FMI 2.0 call sequence)",
-                 inst->name, function, phase_name(inst->live->phase));
+    twodof_error(inst, "%s: %s must not be called in state %s (FMI %d.0 call sequence)",
+                 inst->name, function, phase_name(inst, inst->live->phase),
+                 inst->host.fmi_version);
     return 0;
 }

@@ -28,7 +28,7 @@ char *twodof_format_value(const TwodofInstance *inst, size_t vr, char *buf, size
                         size);
 }
 
-/* -- fmi2ExitInitializationMode ------------------------------------------------------------- */
+/* -- ExitInitializationMode ----------------------------------------------------------------- */
 
 /* Every parameter finite (unless allowed infinite) and inside its declared range. */
 static int check_parameters(const TwodofInstance *inst, const double *values,
@@ -137,7 +137,7 @@ static double clipped(const TwodofInstance *inst, const TwodofInput *in)
     return twodof_saturate(u, inst->values[in->lower_vr], inst->values[in->upper_vr]);
 }
 
-fmi2Status twodof_exit_initialization(TwodofInstance *inst)
+TwodofStatus twodof_exit_initialization(TwodofInstance *inst)
 {
     const TwodofComponent *c = inst->component;
     const TwodofInterface *itf = c->interface;
@@ -157,12 +157,12 @@ fmi2Status twodof_exit_initialization(TwodofInstance *inst)
         if (in->applied_vr >= 0) inst->values[in->applied_vr] = clipped(inst, in);
     }
     inst->live->phase = TWODOF_STEP_COMPLETE;
-    return fmi2OK;
+    return TWODOF_STATUS_OK;
 }
 
-/* -- fmi2DoStep ---------------------------------------------------------------------------- */
+/* -- DoStep -------------------------------------------------------------------------------- */
 
-fmi2Status twodof_do_step(TwodofInstance *inst, double t, double h)
+TwodofStatus twodof_do_step(TwodofInstance *inst, double t, double h)
 {
     const TwodofComponent *c = inst->component;
     const TwodofInterface *itf = c->interface;
@@ -193,10 +193,10 @@ fmi2Status twodof_do_step(TwodofInstance *inst, double t, double h)
         return twodof_error(inst, "%s: doStep at t = %s s failed: %s", inst->name,
                             twodof_format_real(time, sizeof time, t), error.text);
     inst->live->time = t + h;
-    return fmi2OK;
+    return TWODOF_STATUS_OK;
 }
 
-/* -- fmi2SetFMUstate, fmi2DeSerializeFMUstate ------------------------------------------------ */
+/* -- SetFMUstate, DeSerializeFMUstate -------------------------------------------------------- */
 
 /* A GUID read from a state, printable whatever the bytes are. */
 static void printable_guid(const char *guid, size_t size, char *out, size_t out_size)
@@ -262,7 +262,7 @@ static int check_header(const TwodofInstance *inst, const TwodofSnapshot *head, 
     return TWODOF_OK;
 }
 
-/* Every value of its variable's type, as fmi2SetInteger/fmi2SetBoolean can write it. */
+/* Every value of its variable's type, as SetInteger/SetBoolean (FMI 3.0: SetInt32) can write it. */
 static int check_types(const TwodofInterface *itf, const double *values, TwodofMessage *why)
 {
     char text[TEXT];
@@ -321,7 +321,7 @@ static int check_uninitialized(const TwodofInstance *inst, const double *values,
     return TWODOF_OK;
 }
 
-/* Initialized: the parameters pass fmi2ExitInitializationMode's checks, and resolutions,
+/* Initialized: the parameters pass ExitInitializationMode's checks, and resolutions,
  * calculated parameters and the model state are what they give. */
 static int check_initialized(TwodofInstance *inst, const double *values,
                              const double *resolutions, const void *model, TwodofMessage *why)
@@ -346,7 +346,7 @@ static int check_initialized(TwodofInstance *inst, const double *values,
             return TWODOF_FAILED;
         }
     }
-    /* the model these parameters give, as fmi2ExitInitializationMode builds it */
+    /* the model these parameters give, as ExitInitializationMode builds it */
     memcpy(fresh_values, values, sizeof(double) * itf->n_variables);
     memset(fresh_model, 0, c->state_size);
     if (c->setup(fresh_model, fresh_values, why) != TWODOF_OK) return TWODOF_FAILED;
@@ -390,7 +390,7 @@ int twodof_check_state(TwodofInstance *inst, const void *bytes, size_t size,
     case TWODOF_TERMINATED:
         return check_initialized(inst, values, resolutions, model, why);
     default:
-        /* the error state: nothing but getters, fmi2SetFMUstate and fmi2Reset follow, and
+        /* the error state: nothing but getters, SetFMUstate and Reset follow, and
          * they take the values as they are */
         return TWODOF_OK;
     }

@@ -1,6 +1,12 @@
 /*
- * twodof_instance.h -- the FMI layer's own data: one instance, its snapshot layout, logging and
- * the call-sequence state machine. Internal to fmi2/; components never include it.
+ * twodof_instance.h -- the FMI layers' own data, the same for FMI 2.0 and FMI 3.0: one
+ * instance, its snapshot layout, logging and the call-sequence state machine. Internal to the
+ * layers (fmi2/twodof_fmi2.c, fmi3/twodof_fmi3.c); components never include it.
+ *
+ * Nothing here names a type of either standard: statuses are TwodofStatus (whose values are
+ * those of fmi2Status and fmi3Status, OK = 0 ... Fatal = 4), and the host's callbacks come in
+ * a TwodofHost that each layer fills from its own instantiate arguments (FMI 2.0: the
+ * fmi2CallbackFunctions; FMI 3.0: logMessage and instanceEnvironment, no allocator).
  */
 #ifndef TWODOF_INSTANCE_H
 #define TWODOF_INSTANCE_H
@@ -8,17 +14,26 @@
 #include <stddef.h>
 #include <stdint.h>
 
-#include "fmi2Functions.h"
 #include "twodof_component.h"
 
-/* -- the FMI 2.0 Co-Simulation states this FMU can be in (bit masks) ----------------------- */
-/* instantiated -> initialization mode -> step complete -> terminated; any call that returns
- * fmi2Error leaves the instance in the error state (FMI 2.0, 2.1.3), from which only getters,
- * fmi2SetFMUstate, fmi2Reset and fmi2FreeInstance lead on -- except a refused FMU state
- * (fmi2SetFMUstate, fmi2DeSerializeFMUstate, and the other state functions given a state
- * that is not one of this FMU): that is fmi2Error too, but changes nothing, not even the
+/* -- statuses: the values of fmi2Status and fmi3Status ------------------------------------- */
+typedef enum {
+    TWODOF_STATUS_OK = 0,
+    TWODOF_STATUS_WARNING = 1,
+    TWODOF_STATUS_DISCARD = 2,
+    TWODOF_STATUS_ERROR = 3,
+    TWODOF_STATUS_FATAL = 4
+} TwodofStatus;
+
+/* -- the Co-Simulation states this FMU can be in (bit masks) -------------------------------- */
+/* instantiated -> initialization mode -> step complete (FMI 3.0: step mode) -> terminated; any
+ * call that returns an error leaves the instance in the error state (FMI 2.0, 2.1.3; FMI 3.0,
+ * 2.2.4), from which only getters, SetFMUstate, Reset and FreeInstance lead on -- except a
+ * refused FMU state (SetFMUstate, DeSerializeFMUstate, and the other state functions given a
+ * state that is not one of this FMU): that is an error too, but changes nothing, not even the
  * state of the call sequence, so the instance goes on as before. The FMU never steps
- * asynchronously (no pending/failed/canceled states) and never returns fmi2Fatal. */
+ * asynchronously (no pending/failed/canceled states), has no event, configuration or clock
+ * modes (FMI 3.0), and never returns Fatal. */
 #define TWODOF_INSTANTIATED 0x01u
 #define TWODOF_INITIALIZATION_MODE 0x02u
 #define TWODOF_STEP_COMPLETE 0x04u
@@ -35,16 +50,18 @@
 #define TWODOF_LOG_EVERYTHING 0x1Fu
 
 /* -- a snapshot: everything an instance computes with, as one flat block of bytes ---------- */
-/* The live state of an instance has exactly this layout, so fmi2GetFMUstate, fmi2SetFMUstate
- * and (de)serialization are plain copies: header, values[n_values] (every variable as a
+/* The live state of an instance has exactly this layout, so GetFMUstate, SetFMUstate and
+ * (de)serialization are plain copies: header, values[n_values] (every variable as a
  * double, value reference = index), resolutions[n_quantizers], then the component's model
  * state (model_size bytes, at a 16-byte boundary). Byte order and sizes are those of the
  * platform: a serialized state is read back on the same platform only (magic and size say).
- * A state coming back (fmi2SetFMUstate, fmi2DeSerializeFMUstate) is checked whole before it
+ * A state coming back (SetFMUstate, DeSerializeFMUstate) is checked whole before it
  * is taken (twodof_check_state): the header (magic, version, GUID -- which hashes the
  * interface, the C code and the twodof version --, sizes), the type of every value, and for
- * an initialized instance its parameters as fmi2ExitInitializationMode checks them and the
- * model state against the one setup builds from them (the component's check). */
+ * an initialized instance its parameters as ExitInitializationMode checks them and the
+ * model state against the one setup builds from them (the component's check). An FMU's FMI 3.0
+ * twin has the FMI 2.0 GUID as its instantiationToken and the same layout and code, so a state
+ * serialized by one is a state of the other. */
 #define TWODOF_STATE_MAGIC 0x46444F54u /* "TODF" in little-endian byte order */
 #define TWODOF_STATE_VERSION 1u
 
@@ -61,13 +78,29 @@ typedef struct {
     double time;            /* start time, then the end of the last step [s] */
 } TwodofSnapshot;
 
-/** One FMU instance (allocated in one block by fmi2Instantiate). */
+struct TwodofInstance;
+
+/** Hand one formatted message to the host's logger (written by each FMI layer). */
+typedef void (*TwodofLogFunction)(const struct TwodofInstance *inst, TwodofStatus status,
+                                  const char *category, const char *message);
+
+/** Any function pointer: the host's logger, kept as it came, cast back by the layer's log. */
+typedef void (*TwodofHostFunction)(void);
+
+/** What an FMI layer passes on of its host (twodof_instance_new copies it). */
 typedef struct {
+    int fmi_version;              /* 2 or 3: names the standard and states in messages */
+    TwodofLogFunction log;        /* the layer's forwarder; NULL: nothing is logged */
+    TwodofHostFunction logger;    /* the host's logger; NULL: nothing is logged */
+    void *environment;            /* the host's pointer, given back to its logger */
+    void *(*allocate)(size_t count, size_t size);  /* NULL (with release): calloc */
+    void (*release)(void *block);                  /* NULL (with allocate): free */
+} TwodofHost;
+
+/** One FMU instance (allocated in one block by the layer's instantiate function). */
+typedef struct TwodofInstance {
     const TwodofComponent *component;
-    fmi2CallbackLogger logger;
-    fmi2ComponentEnvironment environment;
-    fmi2CallbackAllocateMemory allocate;  /* the host's, or calloc */
-    fmi2CallbackFreeMemory release;       /* the host's, or free */
+    TwodofHost host;                      /* allocate/release: the host's, or calloc/free */
     unsigned log_enabled;                 /* TWODOF_LOG_* bits */
     const char *name;
     TwodofSnapshot *live;                 /* the instance's state */
@@ -84,12 +117,12 @@ size_t twodof_snapshot_size(const TwodofComponent *component);
 
 /** Create an instance (NULL on failure, logged); values at their start values. */
 TwodofInstance *twodof_instance_new(const TwodofComponent *component, const char *name,
-                                    const fmi2CallbackFunctions *functions, int logging_on);
+                                    const TwodofHost *host, int logging_on);
 
 /** Free an instance with the allocator it was created with. */
 void twodof_instance_free(TwodofInstance *inst);
 
-/** Back to the state right after fmi2Instantiate (start values, model state zero). */
+/** Back to the state right after instantiation (start values, model state zero). */
 void twodof_instance_reset(TwodofInstance *inst);
 
 /** Whether snap is a complete snapshot of this FMU (same GUID, sizes and version). */
@@ -109,21 +142,21 @@ void twodof_snapshot_parts(TwodofSnapshot *snap, double **values, double **resol
 /* -- logging ------------------------------------------------------------------------------ */
 
 /** Log a message (printf format) with the category of its status, if that is enabled. */
-void twodof_log(const TwodofInstance *inst, fmi2Status status, const char *format, ...)
+void twodof_log(const TwodofInstance *inst, TwodofStatus status, const char *format, ...)
 #if defined(__GNUC__)
     __attribute__((format(printf, 3, 4)))
 #endif
     ;
 
-/** Log an error, put the instance into the error state and return fmi2Error. */
-fmi2Status twodof_error(TwodofInstance *inst, const char *format, ...)
+/** Log an error, put the instance into the error state and return TWODOF_STATUS_ERROR. */
+TwodofStatus twodof_error(TwodofInstance *inst, const char *format, ...)
 #if defined(__GNUC__)
     __attribute__((format(printf, 2, 3)))
 #endif
     ;
 
-/** Log an error and return fmi2Error, changing nothing (a refused FMU state). */
-fmi2Status twodof_refuse(TwodofInstance *inst, const char *format, ...)
+/** Log an error and return TWODOF_STATUS_ERROR, changing nothing (a refused FMU state). */
+TwodofStatus twodof_refuse(TwodofInstance *inst, const char *format, ...)
 #if defined(__GNUC__)
     __attribute__((format(printf, 2, 3)))
 #endif
@@ -137,11 +170,11 @@ int twodof_allowed(TwodofInstance *inst, const char *function, unsigned mask);
 
 /* -- the behaviour of twodof/fmu/slave.py (twodof_model.c) --------------------------------- */
 
-/** fmi2ExitInitializationMode: check parameters, limits, resolutions; set up the model. */
-fmi2Status twodof_exit_initialization(TwodofInstance *inst);
+/** ExitInitializationMode: check parameters, limits, resolutions; set up the model. */
+TwodofStatus twodof_exit_initialization(TwodofInstance *inst);
 
-/** fmi2DoStep: check and clip the inputs, step the model, quantize the outputs. */
-fmi2Status twodof_do_step(TwodofInstance *inst, double t, double h);
+/** DoStep: check and clip the inputs, step the model, quantize the outputs. */
+TwodofStatus twodof_do_step(TwodofInstance *inst, double t, double h);
 
 /** Print the value of variable vr as the Python slave does (repr, int, True/False). */
 char *twodof_format_value(const TwodofInstance *inst, size_t vr, char *buf, size_t size);
