@@ -41,6 +41,7 @@ from twodof.cosim.master import Loop, Master
 from twodof.fmu import native_builder
 from twodof.fmu.native_builder import (
     FMI2_CS_FUNCTIONS,
+    MACOS_MINIMUM,
     NATIVE_COMPONENTS,
     NATIVE_DIR,
     TARGETS,
@@ -696,10 +697,16 @@ def test_win64_dll_exports_fmi2_and_imports_only_system_dlls(native: NativeFMUs,
 
 
 @pytest.mark.parametrize("name", NAMES)
-def test_darwin64_dylib_exports_fmi2_and_links_only_libsystem(native: NativeFMUs, tmp_path: Path,
-                                                              name: str) -> None:
+def test_darwin64_dylib_exports_fmi2_links_only_libsystem_from_macos_10_13(
+        native: NativeFMUs, tmp_path: Path, name: str) -> None:
     pytest.importorskip("macholib")
-    from macholib.mach_o import CPU_TYPE_NAMES, LC_ID_DYLIB, LC_LOAD_DYLIB
+    from macholib.mach_o import (
+        CPU_TYPE_NAMES,
+        LC_BUILD_VERSION,
+        LC_ID_DYLIB,
+        LC_LOAD_DYLIB,
+        LC_VERSION_MIN_MACOSX,
+    )
     from macholib.MachO import MachO
     from macholib.SymbolTable import SymbolTable
 
@@ -714,6 +721,10 @@ def test_darwin64_dylib_exports_fmi2_and_links_only_libsystem(native: NativeFMUs
               if lc.cmd == LC_ID_DYLIB]
     assert linked == ["/usr/lib/libSystem.B.dylib"]
     assert own == f"@rpath/{name}.dylib"
+    # the oldest macOS it loads on, as the loader reads it: version X.Y.Z packed xxxx.yy.zz
+    (minimum,) = [cmd.version for lc, cmd, _ in header.commands if lc.cmd == LC_VERSION_MIN_MACOSX]
+    assert f"{minimum >> 16}.{(minimum >> 8) & 0xFF}" == MACOS_MINIMUM == "10.13"
+    assert not [lc for lc, _, _ in header.commands if lc.cmd == LC_BUILD_VERSION]
     exported = {n.decode().removeprefix("_") for _, n in SymbolTable(macho).extdefsyms}
     assert {e for e in exported if e.startswith("fmi2")} == set(FMI2_CS_FUNCTIONS)
     assert exported - set(FMI2_CS_FUNCTIONS) <= {"_mh_dylib_header", "__dso_handle"}

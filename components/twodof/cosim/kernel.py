@@ -51,7 +51,7 @@ _FLAGS = ("-std=c99", "-O2", "-ffp-contract=off", "-fvisibility=hidden", "-Wall"
 #: Platforms a wheel carries the kernel for: zig target → library suffix.
 KERNEL_TARGETS: dict[str, str] = {
     "x86_64-linux-gnu.2.17": ".so", "aarch64-linux-gnu.2.17": ".so",
-    "x86_64-windows-gnu": ".dll", "x86_64-macos": ".dylib", "aarch64-macos": ".dylib",
+    "x86_64-windows-gnu": ".dll", "x86_64-macos.10.13": ".dylib", "aarch64-macos.11.0": ".dylib",
 }
 
 
@@ -71,7 +71,8 @@ def host_target() -> tuple[str, str] | None:
     if sys.platform == "win32":
         return f"{arch}-windows-gnu", ".dll"
     if sys.platform == "darwin":
-        return f"{arch}-macos", ".dylib"
+        # the oldest macOS of each architecture (10.13 as the FMUs; arm64 began with 11.0)
+        return f"{arch}-macos.{'10.13' if arch == 'x86_64' else '11.0'}", ".dylib"
     return None
 
 

@@ -109,11 +109,18 @@ _FMI2_HEADERS = ("fmi2Functions.h", "fmi2FunctionTypes.h", "fmi2TypesPlatform.h"
 #: zig target → (FMI 2.0 ``binaries/`` folder, file suffix). FMI 2.0 names no folder for
 #: arm64 macOS (only darwin32/darwin64; FMI 3 adds aarch64-darwin), so ``aarch64-macos``
 #: is not built: an FMI 2.0 importer would not look for it.
+#:
+#: The darwin64 binaries declare macOS 10.13 (High Sierra) as their minimum, the oldest the
+#: Intel Macs still in use run and one zig's bundled macOS libc builds for (its default,
+#: ``x86_64-macos`` alone, is the newest release: 15.0 with zig 0.17). The FMUs call only the C
+#: standard library, nothing newer. Linux: glibc 2.17 (manylinux2014).
 TARGETS: dict[str, tuple[str, str]] = {
     "x86_64-linux-gnu.2.17": ("linux64", ".so"),
     "x86_64-windows-gnu": ("win64", ".dll"),
-    "x86_64-macos": ("darwin64", ".dylib"),
+    "x86_64-macos.10.13": ("darwin64", ".dylib"),
 }
+#: The oldest macOS a darwin64 binary runs on (what its LC_VERSION_MIN_MACOSX says).
+MACOS_MINIMUM = "10.13"
 #: FMI 2.0 platform folder → zig target: what ``--platforms linux64,win64`` names.
 PLATFORMS: dict[str, str] = {folder: target for target, (folder, _) in TARGETS.items()}
 
