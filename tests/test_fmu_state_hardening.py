@@ -55,7 +55,7 @@ INTEGERS = {"QubeServo2": "encoder_counts", "PreviewController": "q"}
 #: crash in fmi2FreeInstance then; they are kept alive and never freed
 _FATAL: list[Slave] = []
 
-# the native snapshot header (fmi2/twodof_instance.h, TwodofSnapshot)
+# the native snapshot header (common/twodof_instance.h, TwodofSnapshot)
 HEADER = struct.Struct("<IIQ48sQQQIId")
 VERSION_AT, GUID_AT = 4, 16
 

@@ -150,11 +150,10 @@ PLATFORMS: dict[str, str] = {folder: target for target, (folder, _) in TARGETS.i
 #: zig target → (FMI 3.0 ``binaries/`` folder, file suffix): the same three targets as
 #: :data:`TARGETS` (so ``targets`` and ``--platforms`` mean the same for both versions),
 #: under FMI 3.0's ``<arch>-<os>`` folder names.
+_FMI3_FOLDERS = {"linux64": "x86_64-linux", "win64": "x86_64-windows",
+                 "darwin64": "x86_64-darwin"}
 FMI3_TARGETS: dict[str, tuple[str, str]] = {
-    "x86_64-linux-gnu.2.17": ("x86_64-linux", ".so"),
-    "x86_64-windows-gnu": ("x86_64-windows", ".dll"),
-    "x86_64-macos": ("x86_64-darwin", ".dylib"),
-}
+    target: (_FMI3_FOLDERS[folder], suffix) for target, (folder, suffix) in TARGETS.items()}
 _BINARY_FOLDERS = {2: TARGETS, 3: FMI3_TARGETS}
 
 

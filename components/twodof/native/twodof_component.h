@@ -1,12 +1,16 @@
 /*
- * twodof_component.h -- the API between the shared FMI 2.0 layer (fmi2/) and one component.
+ * twodof_component.h -- the API between the shared FMI layer and one component.
  *
  * A native twodof FMU is three parts:
  *
- *   fmi2/                 the FMI 2.0 Co-Simulation layer, written once: instance data, the
- *                         call-sequence state machine, logging, parameter and limit checks,
- *                         clipping of actuating inputs, quantization of measured outputs,
- *                         NaN/inf input checks, FMU state get/set/serialize;
+ *   common/ + fmi2/ or fmi3/
+ *                         the Co-Simulation layer, written once: common/ holds instance data,
+ *                         the call-sequence state machine, logging, parameter and limit
+ *                         checks, clipping of actuating inputs, quantization of measured
+ *                         outputs, NaN/inf input checks, FMU state get/set/serialize, for both
+ *                         FMI versions; fmi2/ and fmi3/ the entry points of FMI 2.0 and 3.0.
+ *                         In the names below, "fmi2X" stands for the FMI 3.0 function too
+ *                         (fmi2SetupExperiment: the start time of fmi3EnterInitializationMode);
  *   <component>_interface.h
  *                         GENERATED at build time by twodof.fmu.native_builder from the
  *                         component's Python interface table (INTERFACE in its module of
@@ -179,7 +183,7 @@ typedef struct {
 /** The one component of this FMU, defined in <component>.c. */
 extern const TwodofComponent twodof_component;
 
-/* -- helpers for components (implemented in fmi2/twodof_format.c) ------------------------- */
+/* -- helpers for components (implemented in common/twodof_format.c) ----------------------- */
 
 /** Copy text into *error and return TWODOF_FAILED. */
 int twodof_fail(TwodofMessage *error, const char *text);

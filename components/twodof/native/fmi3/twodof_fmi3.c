@@ -350,9 +350,8 @@ static int can_access(TwodofInstance *inst, const char *function, unsigned state
         total += n;
     }
     if (total != nValues) {
-        twodof_error(inst, "%s: %s: nValues = %lu, but the %lu value references have %lu "
-                     "values", inst->name, function, (unsigned long)nValues, (unsigned long)nvr,
-                     (unsigned long)total);
+        twodof_error(inst, "%s: %s: nValues = %lu, but the value references give %lu",
+                     inst->name, function, (unsigned long)nValues, (unsigned long)total);
         return 0;
     }
     return 1;
