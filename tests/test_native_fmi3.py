@@ -201,6 +201,12 @@ def test_fmi3_library_exports_every_fmi3_function(fmi3_dir: Path, tmp_path: Path
     assert exports == set(FMI3_FUNCTIONS)
 
 
+def test_fmi3_build_is_byte_identical(fmi3_dir: Path, tmp_path: Path) -> None:
+    first = _fmi3(fmi3_dir, "PDController").read_bytes()
+    again = build_native_fmu("PDController", tmp_path, tuple(TARGETS), fmi_version=3)
+    assert again.read_bytes() == first
+
+
 def test_fmi_version_other_than_2_or_3_is_refused(tmp_path: Path) -> None:
     with pytest.raises(ValueError, match="fmi_version = 4: a native FMU is FMI 2 or 3"):
         build_native_fmu("PDController", tmp_path, fmi_version=4)

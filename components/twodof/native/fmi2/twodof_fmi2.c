@@ -15,6 +15,10 @@
 
 #define INST ((TwodofInstance *)c)
 
+/* The common code's errors as fmi2Status (TwodofStatus has the values of fmi2Status). */
+#define FMI2_ERROR(...) ((fmi2Status)twodof_error(__VA_ARGS__))
+#define FMI2_REFUSE(...) ((fmi2Status)twodof_refuse(__VA_ARGS__))
+
 /* States in which variables may be read: not before initialization mode (FMI 2.0, 4.2.4). */
 #define READABLE (TWODOF_INITIALIZATION_MODE | TWODOF_STEP_COMPLETE | TWODOF_TERMINATED \
                   | TWODOF_ERROR)
@@ -48,10 +52,10 @@ fmi2Status fmi2SetDebugLogging(fmi2Component c, fmi2Boolean loggingOn, size_t nC
         return fmi2OK;
     }
     if (categories == NULL)
-        return (fmi2Status)twodof_error(INST, "%s: fmi2SetDebugLogging: categories is NULL", INST->name);
+        return FMI2_ERROR(INST, "%s: fmi2SetDebugLogging: categories is NULL", INST->name);
     for (i = 0; i < nCategories; i++) {
         if (categories[i] == NULL || !twodof_set_category(INST, categories[i], loggingOn))
-            return (fmi2Status)twodof_error(INST, "%s: fmi2SetDebugLogging: unknown log category %s",
+            return FMI2_ERROR(INST, "%s: fmi2SetDebugLogging: unknown log category %s",
                                 INST->name, categories[i] ? categories[i] : "(null)");
     }
     return fmi2OK;
@@ -274,7 +278,7 @@ fmi2Status fmi2GetString(fmi2Component c, const fmi2ValueReference vr[], size_t 
     (void)value;
     if (c == NULL || !twodof_allowed(INST, "fmi2GetString", READABLE)) return fmi2Error;
     if (nvr == 0) return fmi2OK;
-    return (fmi2Status)twodof_error(INST, "%s: fmi2GetString: no String variable with value reference %u",
+    return FMI2_ERROR(INST, "%s: fmi2GetString: no String variable with value reference %u",
                         INST->name, vr ? (unsigned)vr[0] : 0u);
 }
 
@@ -314,7 +318,7 @@ fmi2Status fmi2SetString(fmi2Component c, const fmi2ValueReference vr[], size_t 
     (void)value;
     if (c == NULL || !twodof_allowed(INST, "fmi2SetString", SETTABLE)) return fmi2Error;
     if (nvr == 0) return fmi2OK;
-    return (fmi2Status)twodof_error(INST, "%s: fmi2SetString: no String variable with value reference %u",
+    return FMI2_ERROR(INST, "%s: fmi2SetString: no String variable with value reference %u",
                         INST->name, vr ? (unsigned)vr[0] : 0u);
 }
 
@@ -336,14 +340,14 @@ fmi2Status fmi2GetFMUstate(fmi2Component c, fmi2FMUstate *FMUstate)
     size_t size;
     if (c == NULL || !twodof_allowed(INST, "fmi2GetFMUstate", STATE_CALLS)) return fmi2Error;
     if (FMUstate == NULL)
-        return (fmi2Status)twodof_refuse(INST, "%s: fmi2GetFMUstate: FMUstate is NULL", INST->name);
+        return FMI2_REFUSE(INST, "%s: fmi2GetFMUstate: FMUstate is NULL", INST->name);
     size = (size_t)INST->live->size;
     if (*FMUstate == NULL) {
         *FMUstate = INST->host.allocate(1, size);
         if (*FMUstate == NULL)
-            return (fmi2Status)twodof_error(INST, "%s: fmi2GetFMUstate: out of memory", INST->name);
+            return FMI2_ERROR(INST, "%s: fmi2GetFMUstate: out of memory", INST->name);
     } else if (!own_state(INST, *FMUstate)) {
-        return (fmi2Status)twodof_refuse(INST, "%s: fmi2GetFMUstate: *FMUstate is not a state of this FMU",
+        return FMI2_REFUSE(INST, "%s: fmi2GetFMUstate: *FMUstate is not a state of this FMU",
                              INST->name);
     }
     memcpy(*FMUstate, INST->live, size);
@@ -359,9 +363,9 @@ fmi2Status fmi2SetFMUstate(fmi2Component c, fmi2FMUstate FMUstate)
     TwodofMessage why;
     if (c == NULL || !twodof_allowed(INST, "fmi2SetFMUstate", STATE_CALLS)) return fmi2Error;
     if (snap == NULL)
-        return (fmi2Status)twodof_refuse(INST, "%s: fmi2SetFMUstate: FMUstate is NULL", INST->name);
+        return FMI2_REFUSE(INST, "%s: fmi2SetFMUstate: FMUstate is NULL", INST->name);
     if (twodof_check_state(INST, snap, (size_t)snap->size, &why) != TWODOF_OK)
-        return (fmi2Status)twodof_refuse(INST, "%s: fmi2SetFMUstate: state refused: %s", INST->name,
+        return FMI2_REFUSE(INST, "%s: fmi2SetFMUstate: state refused: %s", INST->name,
                              why.text);
     memcpy(INST->live, INST->candidate, (size_t)INST->live->size);
     return fmi2OK;
@@ -381,9 +385,9 @@ fmi2Status fmi2SerializedFMUstateSize(fmi2Component c, fmi2FMUstate FMUstate, si
     if (c == NULL || !twodof_allowed(INST, "fmi2SerializedFMUstateSize", STATE_CALLS))
         return fmi2Error;
     if (FMUstate == NULL || size == NULL)
-        return (fmi2Status)twodof_refuse(INST, "%s: fmi2SerializedFMUstateSize: NULL argument", INST->name);
+        return FMI2_REFUSE(INST, "%s: fmi2SerializedFMUstateSize: NULL argument", INST->name);
     if (!own_state(INST, FMUstate))
-        return (fmi2Status)twodof_refuse(INST, "%s: fmi2SerializedFMUstateSize: FMUstate is not a state of "
+        return FMI2_REFUSE(INST, "%s: fmi2SerializedFMUstateSize: FMUstate is not a state of "
                              "this FMU", INST->name);
     *size = (size_t)((const TwodofSnapshot *)FMUstate)->size;
     return fmi2OK;
@@ -396,12 +400,12 @@ fmi2Status fmi2SerializeFMUstate(fmi2Component c, fmi2FMUstate FMUstate,
     if (c == NULL || !twodof_allowed(INST, "fmi2SerializeFMUstate", STATE_CALLS))
         return fmi2Error;
     if (snap == NULL || serializedState == NULL)
-        return (fmi2Status)twodof_refuse(INST, "%s: fmi2SerializeFMUstate: NULL argument", INST->name);
+        return FMI2_REFUSE(INST, "%s: fmi2SerializeFMUstate: NULL argument", INST->name);
     if (!own_state(INST, FMUstate))
-        return (fmi2Status)twodof_refuse(INST, "%s: fmi2SerializeFMUstate: FMUstate is not a state of this "
+        return FMI2_REFUSE(INST, "%s: fmi2SerializeFMUstate: FMUstate is not a state of this "
                              "FMU", INST->name);
     if (size < (size_t)snap->size)
-        return (fmi2Status)twodof_refuse(INST, "%s: fmi2SerializeFMUstate: buffer of %lu bytes, the state "
+        return FMI2_REFUSE(INST, "%s: fmi2SerializeFMUstate: buffer of %lu bytes, the state "
                              "needs %lu", INST->name, (unsigned long)size,
                              (unsigned long)snap->size);
     memcpy(serializedState, snap, (size_t)snap->size);
@@ -418,20 +422,20 @@ fmi2Status fmi2DeSerializeFMUstate(fmi2Component c, const fmi2Byte serializedSta
     if (c == NULL || !twodof_allowed(INST, "fmi2DeSerializeFMUstate", STATE_CALLS))
         return fmi2Error;
     if (serializedState == NULL || FMUstate == NULL)
-        return (fmi2Status)twodof_refuse(INST, "%s: fmi2DeSerializeFMUstate: NULL argument", INST->name);
+        return FMI2_REFUSE(INST, "%s: fmi2DeSerializeFMUstate: NULL argument", INST->name);
     if (twodof_check_state(INST, serializedState, size, &why) != TWODOF_OK)
-        return (fmi2Status)twodof_refuse(INST, "%s: fmi2DeSerializeFMUstate: not a serialized state of this "
+        return FMI2_REFUSE(INST, "%s: fmi2DeSerializeFMUstate: not a serialized state of this "
                              "FMU: %s", INST->name, why.text);
     /* as fmi2GetFMUstate: a state given on entry is overwritten, else a new one is made */
     if (*FMUstate != NULL) {
         if (!own_state(INST, *FMUstate))
-            return (fmi2Status)twodof_refuse(INST, "%s: fmi2DeSerializeFMUstate: *FMUstate is not a state "
+            return FMI2_REFUSE(INST, "%s: fmi2DeSerializeFMUstate: *FMUstate is not a state "
                                  "of this FMU", INST->name);
         copy = *FMUstate;
     } else {
         copy = INST->host.allocate(1, size);
         if (copy == NULL)
-            return (fmi2Status)twodof_error(INST, "%s: fmi2DeSerializeFMUstate: out of memory", INST->name);
+            return FMI2_ERROR(INST, "%s: fmi2DeSerializeFMUstate: out of memory", INST->name);
     }
     memcpy(copy, INST->candidate, size);
     *FMUstate = copy;
@@ -443,7 +447,7 @@ fmi2Status fmi2DeSerializeFMUstate(fmi2Component c, const fmi2Byte serializedSta
 static fmi2Status not_supported(fmi2Component c, const char *function, const char *why)
 {
     if (c == NULL) return fmi2Error;
-    return (fmi2Status)twodof_error(INST, "%s: %s is not supported (%s)", INST->name, function, why);
+    return FMI2_ERROR(INST, "%s: %s is not supported (%s)", INST->name, function, why);
 }
 
 fmi2Status fmi2GetDirectionalDerivative(fmi2Component c, const fmi2ValueReference vUnknown_ref[],
@@ -492,8 +496,8 @@ fmi2Status fmi2CancelStep(fmi2Component c)
 static fmi2Status no_status(fmi2Component c, const char *function)
 {
     if (c == NULL) return fmi2Error;
-    twodof_log(INST, TWODOF_STATUS_DISCARD, "%s: %s: this status is not available (fmi2DoStep completes "
-               "synchronously)", INST->name, function);
+    twodof_log(INST, TWODOF_STATUS_DISCARD, "%s: %s: this status is not available (fmi2DoStep "
+               "completes synchronously)", INST->name, function);
     return fmi2Discard;
 }
 
