@@ -383,3 +383,65 @@ def test_a_model_file_imports_only_what_an_fmu_carries(tmp_path: Path, line: str
     with pytest.raises(ComponentError, match=rf"^{re.escape(str(item.model))}: line 8: "
                                              rf"{re.escape(reason)}"):
         model_module(item)
+
+
+def test_a_model_file_alone_builds_both_fmus_checked_equal_and_runs(tmp_path: Path,
+                                                                   fmu_dir: Path) -> None:
+    """Section 6 of the page, verbatim, in a fresh directory: no component.toml at all."""
+    text = PAGE.read_text(encoding="utf-8")
+    section = text[text.index("## 6. Or: a model file alone"):text.index("## When something")]
+    build_line, run_line = re.findall(r"^(?:\S+=\S+ )?python3 -m twodof .*$", section,
+                                      re.MULTILINE)
+    _write_page(tmp_path)
+    (tmp_path / FOLDER / "component.toml").unlink()
+    fmus = tmp_path / "fmus"
+    for path in [*fmu_dir.glob("*.fmu"), *fmu_dir.glob("native/*.fmu")]:  # the built-in ones
+        target = fmus / path.relative_to(fmu_dir)
+        target.parent.mkdir(parents=True, exist_ok=True)
+        shutil.copyfile(path, target)
+    built = _twodof(*build_line.split()[3:], cwd=tmp_path)
+    assert built.returncode == 0, built.stderr
+    said = built.stdout.splitlines()
+    assert said[-1] == re.search(r"^FirstOrderLag: .*$", section, re.MULTILINE).group(0)
+    assert sorted(tmp_path / line.split()[0] for line in said[:-1]) == [
+        fmus / f"{NAME}.fmu", fmus / "native" / f"{NAME}.fmu"]  # that one alone
+    with zipfile.ZipFile(fmus / "native" / f"{NAME}.fmu") as archive:
+        assert {n.split("/")[1] for n in archive.namelist() if n.startswith("binaries/")} == {
+            "linux64", "win64", "darwin64"}
+    variable, command = run_line.split(" ", 1)
+    proc = _twodof(*command.split()[3:], cwd=tmp_path, path=variable.split("=", 1)[1])
+    assert proc.returncode == 0, proc.stderr
+    native = pd.read_csv(tmp_path / "runs" / "lag_file" / "timeseries.csv")
+    settled = native[native["time"] >= 0.3]["plant.y"]
+    assert np.all(np.abs(settled - 20.0 / 21.0) <= 0.001)  # as in section 5
+
+
+def test_a_model_file_that_cannot_be_built_says_why(tmp_path: Path) -> None:
+    """A C file that computes otherwise is caught by the comparison; the rest is one line each."""
+    _write_page(tmp_path)
+    (tmp_path / FOLDER / "component.toml").unlink()
+    c_file = tmp_path / FOLDER / f"{FOLDER}.c"
+    right = "const double B[1] = {v[VR_K] / v[VR_T]};"
+    assert right in c_file.read_text()
+    wrong = "const double B[1] = {v[VR_K] / v[VR_T] * 1.0000001};"
+    c_file.write_text(c_file.read_text().replace(right, wrong))
+    model = tmp_path / FOLDER / f"{FOLDER}.py"
+    proc = _twodof("build", str(model), "--dest", "fmus", cwd=tmp_path)
+    assert proc.returncode == 1, proc.stderr
+    (line,) = proc.stderr.strip().splitlines()[-1:]
+    assert re.fullmatch(r"twodof: error: FirstOrderLag: the pythonfmu and the native FMU disagree: "
+                        r"y(_exact)? differs after step \d+ \(t = [0-9.e-]+ s\): .* \(the C file "
+                        r"must compute what the model file does\)", line), line
+    lonely = tmp_path / "lonely.py"
+    lonely.write_text(model.read_text().replace("INTERFACE = Interface(", "TABLE = Interface("))
+    proc = _twodof("build", str(lonely), "--dest", "fmus", cwd=tmp_path)
+    assert proc.returncode == 2
+    assert proc.stderr.strip().splitlines()[-1].endswith(
+        "defines no INTERFACE (a model file holds the model class and its interface table "
+        "INTERFACE = Interface(name=...))")
+    only_python = tmp_path / "python_only" / f"{FOLDER}.py"
+    only_python.parent.mkdir()
+    shutil.copyfile(model, only_python)
+    proc = _twodof("build", str(only_python), "--dest", "fmus", "--backend", "native",
+                   cwd=tmp_path)
+    assert proc.returncode == 2 and "has no C file beside it" in proc.stderr

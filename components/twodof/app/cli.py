@@ -147,9 +147,18 @@ def _build(args: argparse.Namespace) -> int:
     except ValueError as exc:
         raise ConfigError(str(exc), key="--platforms", value=args.platforms) from None
     dest = Path(args.dest) if args.dest else default_fmu_dir()
+    files = _model_files(args)  # twodof build path/to/model.py: those components only
     make_directory(dest, "--dest", what="the FMU directory")
-    names = fmu_names()  # the built-in components, then the registered ones
-    total = len(names) * (2 if args.backend == "all" else 1)
+    names = [c.name for c in files] if files else fmu_names()  # built-in, then registered
+    backends = BACKENDS if args.backend == "all" else (args.backend,)
+    if files and any(c.native is None for c in files) and args.backend == "native":
+        missing = next(c for c in files if c.native is None)
+        raise ConfigError(f"{missing.model} has no C file beside it ({missing.model.stem}.c): "
+                          f"the native FMU needs one (or give --native FILE.c)",
+                          key="--backend", value="native")
+    total = sum(1 for name in names for b in backends
+                if b == "python" or not files or next(c for c in files
+                                                      if c.name == name).native)
     done: dict[str, str] = {}
     start = [time.perf_counter()]
 
@@ -162,8 +171,15 @@ def _build(args: argparse.Namespace) -> int:
             start[0] = now
 
     try:
-        paths = build_all(dest, args.backend, targets, force=args.force, progress=say,
-                          names=names)
+        if files:
+            paths = []
+            for item in files:
+                chosen = "python" if item.native is None else args.backend
+                paths += build_all(dest, chosen, targets, force=args.force, progress=say,
+                                   names=[item.name])
+        else:
+            paths = build_all(dest, args.backend, targets, force=args.force, progress=say,
+                              names=names)
     except NativeBuildError as exc:
         raise TwodofError(str(exc)) from None
     except OSError as exc:
@@ -172,7 +188,44 @@ def _build(args: argparse.Namespace) -> int:
     for path in paths:
         how = done[str(path)].split(" from ")[0]
         print(f"{path}  ({path.stat().st_size / 1024:.0f} KiB, {how})")
+    for item in files:
+        _compare_backends(item, dest, args.backend)
     return 0
+
+
+def _model_files(args: argparse.Namespace) -> list[Any]:
+    """Register the model files ``twodof build`` names (none: build every component)."""
+    from twodof.fmu.registry import model_file_component
+
+    if args.native and len(args.models) != 1:
+        raise ConfigError("--native names the C file of one model file: give exactly one "
+                          "model file with it", key="--native", value=args.native)
+    found = [model_file_component(path, args.native) for path in args.models]
+    names = [c.name for c in found]
+    twice = sorted({n for n in names if names.count(n) > 1})
+    if twice:
+        raise ConfigError(f"two model files define {twice[0]!r}: give each component once")
+    return found
+
+
+def _compare_backends(item: Any, dest: Path, backend: str) -> None:
+    """Check that a model file's two FMUs agree step by step; print what was compared."""
+    from twodof.fmu.backend_check import BackendMismatchError, compare_fmus, input_ranges
+    from twodof.fmu.builder import fmu_file
+    from twodof.fmu.component_model import interface
+
+    if item.native is None:
+        print(f"{item.name}: no C file beside {item.model.name}: the pythonfmu FMU only")
+        return
+    if backend != "all":
+        return
+    python, native = fmu_file(item.name, dest, "python"), fmu_file(item.name, dest, "native")
+    try:
+        comparison = compare_fmus(python, native, ranges=input_ranges(interface(item)))
+    except BackendMismatchError as exc:
+        raise TwodofError(f"{item.name}: the pythonfmu and the native FMU disagree: {exc} "
+                          f"(the C file must compute what the model file does)") from None
+    print(f"{item.name}: the pythonfmu and the native FMU {comparison}")
 
 
 def _run(args: argparse.Namespace) -> int:
@@ -723,6 +776,12 @@ def _add_build(sub: _Commands, common: argparse.ArgumentParser) -> None:
                  "current, into an FMU directory: kept if current, copied from the wheel "
                  "where it carries them, else compiled (pip install 'twodof[build]')",
                  "twodof build --dest fmus --platforms all")
+    p.add_argument("models", nargs="*", metavar="MODEL.py",
+                   help="model files of your own (the model class and its INTERFACE; its C "
+                        "file beside it, same stem): build only these, and check that their "
+                        "two FMUs agree bit for bit (default: every component)")
+    p.add_argument("--native", default=None, metavar="FILE.c",
+                   help="the C file of the one model file given (default: MODEL.c beside it)")
     p.add_argument("--dest", default=None,
                    help="output directory (default: $TWODOF_FMU_DIR or the user cache); "
                         "native FMUs go to its native/ folder")

@@ -86,7 +86,7 @@ def native_components() -> dict[str, Path]:
     twodof.fmu.registry.ComponentError
         A registration that cannot be used (one line naming it).
     """
-    return {name: item.native for name, item in components().items()}
+    return {name: item.native for name, item in components().items() if item.native is not None}
 
 #: The shared part of every native FMU, relative to :data:`NATIVE_DIR`.
 _LAYER_FILES = (
@@ -429,6 +429,9 @@ def native_sources(name: str, guid: str = _GUID_PLACEHOLDER,
     """
     files = {Path(rel).name: (NATIVE_DIR / rel).read_bytes() for rel in _LAYER_FILES}
     own = component(name).native  # under NATIVE_DIR, or in a registered component's folder
+    if own is None:
+        raise NativeBuildError(f"{name} has no C file ({component(name).origin}): write its "
+                               f"equations in C beside the model file to build a native FMU")
     files[own.name] = own.read_bytes()
     files.update(_fmi2_headers())
     files[_header_name(name)] = interface_header(interface or native_interface(name),

@@ -12,14 +12,21 @@ in this order, from
       [project.entry-points."twodof.components"]
       FirstOrderLag = "mypackage.first_order_lag"
 
-* folders on ``$TWODOF_COMPONENT_PATH`` (:data:`COMPONENT_PATH_VARIABLE`, separated by
-  :data:`os.pathsep`), each a component folder.
+* entries of ``$TWODOF_COMPONENT_PATH`` (:data:`COMPONENT_PATH_VARIABLE`, separated by
+  :data:`os.pathsep`), each a component folder or a model file (below);
+* model files named to :func:`model_file_component` by the caller (``twodof build
+  path/to/model.py``), for this process.
 
 A component folder holds one registration, ``component.toml`` (:data:`REGISTRATION_FILE`)::
 
     name = "FirstOrderLag"          # the model identifier, the model class's name
     model = "first_order_lag.py"    # default: <snake name>.py
     native = "first_order_lag.c"    # default: <snake name>.c
+
+A **model file** alone is a component too, without a registration: ``lag.py`` holding the
+model class and ``INTERFACE = Interface(name="FirstOrderLag", ...)`` (the name written as a
+string), and optionally its C file beside it, ``lag.c`` (same stem; without one the component
+has only its pythonfmu FMU). Its name is read from the file's text, not by running it.
 
 Discovery reads the registrations and checks that their files are there; it imports no
 code of theirs (:mod:`twodof.fmu.component_model` imports a model file when its interface is
@@ -29,6 +36,7 @@ naming the folder or file and what to do.
 
 from __future__ import annotations
 
+import ast
 import functools
 import importlib.util
 import os
@@ -42,7 +50,7 @@ from twodof.models.components import COMPONENTS, native_source, slave_script, sn
 
 __all__ = ["COMPONENT_PATH_VARIABLE", "ENTRY_POINT_GROUP", "REGISTRATION_FILE", "SHARED_C_FILES",
            "Component", "ComponentError", "component", "component_names", "components",
-           "registered_components"]
+           "model_file_component", "registered_components"]
 
 #: Folders of components outside any installed package, separated by ``os.pathsep``.
 COMPONENT_PATH_VARIABLE = "TWODOF_COMPONENT_PATH"
@@ -76,8 +84,9 @@ class Component:
         Model identifier of its FMUs; the name of its model class and of ``INTERFACE``.
     model : Path
         The Python file of the model class and its interface table.
-    native : Path
-        The C file of its equations (the native FMU's ``<component>.c``).
+    native : Path or None
+        The C file of its equations (the native FMU's ``<component>.c``); None for a model
+        file without one (it has only its pythonfmu FMU).
     slave : Path or None
         Its hand-written pythonfmu slave script; None for a registered component, whose
         FMU runs the generic wrapper :class:`twodof.fmu.model_slave.ModelSlave`.
@@ -87,7 +96,7 @@ class Component:
 
     name: str
     model: Path
-    native: Path
+    native: Path | None
     slave: Path | None
     origin: str
 
@@ -105,7 +114,7 @@ class Component:
         if self.builtin:
             return ()
         stamps = []
-        for path in (self.model, self.native):
+        for path in (self.model, self.native or self.model):
             try:
                 stat = path.stat()
             except OSError:
@@ -206,15 +215,102 @@ def _folders(path_value: str) -> list[Path]:
     return [Path(folder) for folder in path_value.split(os.pathsep) if folder]
 
 
+def _interface_name(model: Path, where: str) -> str:
+    """Read the component's name from ``INTERFACE = Interface(name="...")`` in ``model``'s text."""
+    try:
+        tree = ast.parse(model.read_bytes(), filename=str(model))
+    except (OSError, SyntaxError, ValueError) as exc:
+        raise ComponentError(f"{where}: cannot be read as Python: {exc}") from None
+    for node in tree.body:
+        targets = (node.targets if isinstance(node, ast.Assign)
+                   else [node.target] if isinstance(node, ast.AnnAssign) else [])
+        if not any(isinstance(t, ast.Name) and t.id == "INTERFACE" for t in targets):
+            continue
+        call = node.value
+        if isinstance(call, ast.Call):
+            given = [k.value for k in call.keywords if k.arg == "name"] + call.args[:1]
+            if given and isinstance(given[0], ast.Constant) and isinstance(given[0].value, str):
+                return given[0].value
+        raise ComponentError(f"{where}: INTERFACE must be written Interface(name=\"MyPlant\", "
+                             f"...) with the name as a string, so it can be read without "
+                             f"running the file")
+    raise ComponentError(f"{where}: defines no INTERFACE (a model file holds the model class "
+                         f"and its interface table INTERFACE = Interface(name=...))")
+
+
+def model_file_component(model: Path | str, native: Path | str | None = None) -> Component:
+    """Register a model file for this process and return its component.
+
+    From then on :func:`component` and :func:`components` know it by name, as a component
+    registered on ``$TWODOF_COMPONENT_PATH`` (``twodof build path/to/model.py`` calls this).
+
+    Parameters
+    ----------
+    model : Path or str
+        A Python file with the model class and ``INTERFACE`` (see the module notes).
+    native : Path or str, optional
+        Its C file; default the ``.c`` file of the same stem beside it, if there is one.
+
+    Returns
+    -------
+    Component
+        Named as ``INTERFACE`` says; ``native`` None when there is no C file.
+
+    Raises
+    ------
+    ComponentError
+        No such file, no readable ``INTERFACE`` name, a built-in name, a C file of the shared
+        layer's name (one line naming the file).
+    """
+    found = _read_model_file(Path(model).absolute(), native, f"model file {Path(model).absolute()}")
+    _named_files[found.name] = found
+    return found
+
+
+def _read_model_file(model: Path, native: Path | str | None, where: str) -> Component:
+    """Check a model file (and its C file) and return its component, registering nothing."""
+    if model.suffix != ".py" or not model.is_file():
+        raise ComponentError(f"{where}: no such Python file (a model file is a .py file "
+                             f"holding the model class and INTERFACE)")
+    name = _interface_name(model, where)
+    if not name.isidentifier() or not name.isascii():
+        raise ComponentError(f"{where}: INTERFACE's name {name!r} must be an ASCII identifier "
+                             f'such as "FirstOrderLag" (the FMU\'s model identifier)')
+    if name in COMPONENTS:
+        raise ComponentError(f"{where}: {name!r} is a built-in component of twodof: give "
+                             f"yours another name")
+    if native is None:
+        beside = model.with_suffix(".c")
+        c_file = beside if beside.is_file() else None
+    else:
+        c_file = Path(native).absolute()
+        if c_file.suffix != ".c" or not c_file.is_file():
+            raise ComponentError(f"C file {c_file}: no such .c file (the model equations in C)")
+    if c_file is not None and c_file.name in SHARED_C_FILES:
+        raise ComponentError(f"C file {c_file}: {c_file.name!r} is the name of a file of "
+                             f"twodof's shared C layer: rename the C file")
+    return Component(name, model, c_file, None, where)
+
+
+#: Model files named to :func:`model_file_component` in this process, by component name.
+_named_files: dict[str, Component] = {}
+
+
+def _from_path_entry(entry: Path) -> Component:
+    """Read one ``$TWODOF_COMPONENT_PATH`` entry: a component folder, or a model file."""
+    if entry.suffix == ".py":
+        return _read_model_file(entry.absolute(), None,
+                                f"${COMPONENT_PATH_VARIABLE} model file {entry}")
+    return _from_folder(entry, f"${COMPONENT_PATH_VARIABLE} folder {entry}")
+
+
 @functools.lru_cache(maxsize=16)
 def _discover(entries: tuple[tuple[str, str], ...], path_value: str,
               stamps: tuple[int, ...]) -> dict[str, Component]:
     """Find the registered components (``stamps``: the registrations' versions, a cache key)."""
     found: dict[str, Component] = {}
     candidates = [functools.partial(_from_entry_point, name, value) for name, value in entries]
-    candidates += [functools.partial(_from_folder, folder,
-                                     f"${COMPONENT_PATH_VARIABLE} folder {folder}")
-                   for folder in _folders(path_value)]
+    candidates += [functools.partial(_from_path_entry, entry) for entry in _folders(path_value)]
     for load in candidates:
         new = load()
         if new.name in found:
@@ -225,9 +321,9 @@ def _discover(entries: tuple[tuple[str, str], ...], path_value: str,
     return found
 
 
-def _stamp(folder: Path) -> int:
+def _stamp(entry: Path) -> int:
     try:
-        return (folder / REGISTRATION_FILE).stat().st_mtime_ns
+        return (entry if entry.suffix == ".py" else entry / REGISTRATION_FILE).stat().st_mtime_ns
     except OSError:
         return -1
 
@@ -245,8 +341,14 @@ def registered_components() -> dict[str, Component]:
         A registration that cannot be used, or two components of one name (one line).
     """
     path_value = os.environ.get(COMPONENT_PATH_VARIABLE, "")
-    stamps = tuple(_stamp(folder) for folder in _folders(path_value))
-    return dict(_discover(_entry_points(), path_value, stamps))
+    stamps = tuple(_stamp(entry) for entry in _folders(path_value))
+    found = dict(_discover(_entry_points(), path_value, stamps))
+    for name, named in _named_files.items():
+        if name in found and found[name].model != named.model:
+            raise ComponentError(f"two components are named {name!r}: {found[name].origin} "
+                                 f"and {named.origin} (rename one)")
+        found[name] = named
+    return found
 
 
 def components() -> dict[str, Component]:
