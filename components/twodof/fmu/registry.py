@@ -222,11 +222,14 @@ def _interface_name(model: Path, where: str) -> str:
     except (OSError, SyntaxError, ValueError) as exc:
         raise ComponentError(f"{where}: cannot be read as Python: {exc}") from None
     for node in tree.body:
-        targets = (node.targets if isinstance(node, ast.Assign)
-                   else [node.target] if isinstance(node, ast.AnnAssign) else [])
+        if isinstance(node, ast.Assign):
+            targets, call = node.targets, node.value
+        elif isinstance(node, ast.AnnAssign):
+            targets, call = [node.target], node.value
+        else:
+            continue
         if not any(isinstance(t, ast.Name) and t.id == "INTERFACE" for t in targets):
             continue
-        call = node.value
         if isinstance(call, ast.Call):
             given = [k.value for k in call.keywords if k.arg == "name"] + call.args[:1]
             if given and isinstance(given[0], ast.Constant) and isinstance(given[0].value, str):

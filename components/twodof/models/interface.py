@@ -399,7 +399,7 @@ def fmi3_variables(interface: Interface) -> tuple[Fmi3Variable, ...]:
         if len(ranks) != 1 or head in names:
             continue
         extents = tuple(max(index[d] for index, _ in members) for d in range(ranks.pop()))
-        expected = [()]  # every index tuple of the extents, row-major
+        expected: list[tuple[int, ...]] = [()]  # every index tuple of the extents, row-major
         for extent in extents:
             expected = [(*prefix, i) for prefix in expected for i in range(1, extent + 1)]
         ordered = sorted(members, key=lambda m: m[1].vr)
