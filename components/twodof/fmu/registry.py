@@ -222,6 +222,7 @@ def _interface_name(model: Path, where: str) -> str:
     except (OSError, SyntaxError, ValueError) as exc:
         raise ComponentError(f"{where}: cannot be read as Python: {exc}") from None
     for node in tree.body:
+        call: ast.expr | None
         if isinstance(node, ast.Assign):
             targets, call = node.targets, node.value
         elif isinstance(node, ast.AnnAssign):
