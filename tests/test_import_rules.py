@@ -152,8 +152,8 @@ def test_cosim_never_imports_fmu() -> None:
 
 
 def test_the_checker_sees_relative_imports() -> None:
-    # guard against a checker that silently passes: slave.py imports models relatively
-    names = _imports(PACKAGE / "fmu" / "slave.py")
+    # guard against a checker that silently passes: slave_core.py imports models relatively
+    names = _imports(PACKAGE / "fmu" / "slave_core.py")
     assert "twodof.models.saturation" in names
     assert "twodof" in names
 

@@ -6,6 +6,16 @@ base), so an FMU runs with nothing installed but Python and numpy. The archive i
 re-packed in sorted order with fixed timestamps, and the GUID is a UUID-5 of the whole
 content, so two builds of the same sources give byte-identical FMUs.
 
+Every builder function takes the FMI version, ``fmi=2`` (pythonfmu 0.7, the FMI 2.0 binding
+:class:`twodof.fmu.slave.TwodofSlave`) or ``fmi=3`` (pythonfmu3, the FMI 3.0 binding
+:class:`twodof.fmu.slave3.TwodofSlave3`); :func:`fmu_file` says where each lives. An FMI 3.0
+FMU runs the same slave script: its one import of ``TwodofSlave`` is pointed at the FMI 3.0
+binding and the class named once more for pythonfmu3 (:func:`fmi3_script`). Its
+``modelDescription.xml`` is the shared FMI 3.0 one
+(:func:`twodof.fmu.model_description3.fmi3_model_description`), and its
+``instantiationToken`` is the GUID of its FMI 2.0 twin (the FMU of the same sources for
+FMI 2.0: the one in the FMU directory when current, else one built aside to read it).
+
 A built-in component's script is its hand-written slave (``twodof/fmu/slaves``). A component
 registered from outside twodof (:mod:`twodof.fmu.registry`) has none: its script is written
 here, a subclass of the generic :class:`twodof.fmu.model_slave.ModelSlave`, and its model
@@ -17,6 +27,7 @@ from __future__ import annotations
 
 import functools
 import hashlib
+import inspect
 import json
 import logging
 import os
@@ -34,6 +45,7 @@ from xml.etree.ElementTree import tostring
 
 from twodof import __version__
 from twodof.choices import BACKENDS
+from twodof.errors import ConfigError
 from twodof.locations import prebuilt_dir
 from twodof.models.components import COMPONENTS, slave_script, snake_name
 from twodof.models.components import interface as component_interface
@@ -44,10 +56,10 @@ from .component_model import bundled_source, model_module
 from .model_description import model_description
 from .registry import Component, component, component_names
 
-__all__ = ["BACKENDS", "BUILD_INFO_ENTRY", "BUILTIN_FMUS", "DEFAULT_BACKEND", "build_all",
-           "build_fmu", "builtin_description", "ensure_fmu", "fmu_file", "fmu_names",
-           "is_current", "runtime_files", "shipped_fmu", "write_fmu_archive",
-           "write_fmu_archive_bytes"]
+__all__ = ["BACKENDS", "BUILD_INFO_ENTRY", "BUILTIN_FMUS", "DEFAULT_BACKEND", "FMI_VERSIONS",
+           "build_all", "build_fmu", "build_tuned_fmu", "builtin_description", "ensure_fmu",
+           "fmi3_script", "fmu_file", "fmu_names", "is_current", "runtime_files",
+           "shipped_fmu", "write_fmu_archive", "write_fmu_archive_bytes"]
 
 _log = logging.getLogger("twodof")
 
@@ -63,33 +75,57 @@ REGISTERED_PACKAGE = "registered"
 _REGISTERED_INIT = '"""The model file of the registered component this FMU runs."""\n'
 
 _GUID_RE = re.compile(rb'guid="[^"]*"')
+_TOKEN_RE = re.compile(rb'instantiationToken="[^"]*"')
+
+#: The FMI versions twodof builds FMUs for.
+FMI_VERSIONS = (2, 3)
+
+#: Of ``twodof/fmu/``, the run-time files of each FMI version's FMUs (beside the package
+#: ``__init__``, ``twodof/__init__.py`` and ``twodof/models/*.py``).
+_RUNTIME_FMU_FILES = {
+    2: ("__init__.py", "model_description.py", "model_hooks.py", "model_slave.py", "slave.py",
+        "slave_core.py", "slave_state.py", "unit_definitions.py"),
+    3: ("__init__.py", "model_description.py", "model_description3.py", "model_hooks.py",
+        "slave3.py", "slave_core.py", "slave_state.py", "unit_definitions.py"),
+}
 
 
-def runtime_files() -> list[Path]:
+def _check_fmi(fmi: int) -> int:
+    if fmi not in FMI_VERSIONS:
+        raise ValueError(f"fmi must be 2 or 3 (the FMI version), got {fmi!r}")
+    return fmi
+
+
+def runtime_files(fmi: int = 2) -> list[Path]:
     """Files of twodof that an FMU needs at run time, relative to the package parent.
+
+    Parameters
+    ----------
+    fmi : {2, 3}
+        The FMI version of the FMU.
 
     Returns
     -------
     list of Path
         ``twodof/__init__.py``, ``twodof/models/*.py`` (the interface tables among them)
         and of ``twodof/fmu/`` the package ``__init__``, ``model_description.py``,
-        ``slave.py``, ``model_slave.py`` (the generic slave of a registered component),
-        ``slave_state.py`` and ``unit_definitions.py``.
+        ``slave_core.py`` (the version-neutral slave), ``model_hooks.py`` (the hooks of a
+        registered component), ``slave_state.py`` and ``unit_definitions.py``; for FMI 2.0
+        ``slave.py`` and ``model_slave.py`` (the pythonfmu binding), for FMI 3.0
+        ``slave3.py`` and ``model_description3.py`` (the pythonfmu3 binding).
     """
     root = PACKAGE_DIR.parent
     files = [PACKAGE_DIR / "__init__.py", *sorted((PACKAGE_DIR / "models").glob("*.py"))]
-    files += [PACKAGE_DIR / "fmu" / name
-              for name in ("__init__.py", "model_description.py", "slave.py", "model_slave.py",
-                           "slave_state.py", "unit_definitions.py")]
+    files += [PACKAGE_DIR / "fmu" / name for name in _RUNTIME_FMU_FILES[_check_fmi(fmi)]]
     return [f.relative_to(root) for f in files]
 
 
 @functools.cache
-def _runtime_bytes() -> bytes:
+def _runtime_bytes(fmi: int = 2) -> bytes:
     """Return the run-time files as the source hash reads them (cached: fixed in a run)."""
     root = PACKAGE_DIR.parent
     return b"".join(rel.as_posix().encode() + b"\0" + (root / rel).read_bytes()
-                    for rel in runtime_files())
+                    for rel in runtime_files(fmi))
 
 
 
@@ -101,17 +137,27 @@ def _bundled_files(item: Component | None) -> dict[str, bytes]:
             f"{REGISTERED_PACKAGE}/{snake_name(item.name)}.py": item.model.read_bytes()}
 
 
-def _source_tag(script_name: str, script: str, item: Component | None = None) -> str:
-    """Return the hash of the run-time code, the script and a registered model file."""
-    digest = hashlib.sha256(_runtime_bytes())
+def _source_tag(script_name: str, script: str, item: Component | None = None,
+                twin_tag: str | None = None) -> str:
+    """Return the hash of the run-time code, the script and a registered model file.
+
+    ``twin_tag`` (FMI 3.0 only) is the hash of the FMI 2.0 twin, whose GUID is the FMU's
+    instantiation token; the run-time code is then FMI 3.0's.
+    """
+    digest = hashlib.sha256(_runtime_bytes(2 if twin_tag is None else 3))
+    if twin_tag is not None:
+        digest.update(b"fmi3\0" + twin_tag.encode())
     digest.update(script_name.encode() + b"\0" + script.encode())
     for rel, data in _bundled_files(item).items():
         digest.update(rel.encode() + b"\0" + data)
     return digest.hexdigest()[:10]
 
 
-def _generated_script(item: Component) -> str:
+def _generated_script(item: Component, fmi: int = 2) -> str:
     """Write the pythonfmu script of a registered component: the generic slave, named for it.
+
+    For FMI 3.0 the class is the generic hooks on the FMI 3.0 binding (pythonfmu3 imports
+    the script once: nothing to keep).
 
     pythonfmu 0.7 runs the script's text again in the module's namespace for every instance
     (``findClass`` in its C wrapper) and then releases a reference to that namespace it does
@@ -119,6 +165,17 @@ def _generated_script(item: Component) -> str:
     the wrapper leaks with the class); a class without methods holds none, so the script
     keeps one per run itself, else the second instance in a process frees the namespace.
     """
+    if fmi == 3:
+        return (f'"""FMI 3.0 pythonfmu3 FMU of the registered component {item.name} (written '
+                f'by twodof.fmu.builder)."""\n\n'
+                "from __future__ import annotations\n\n"
+                "from twodof.fmu.model_hooks import ModelHooks\n"
+                "from twodof.fmu.slave3 import Fmi3Slave, TwodofSlave3\n"
+                f"from twodof.{REGISTERED_PACKAGE} import {snake_name(item.name)} as model\n\n\n"
+                f"class {item.name}(ModelHooks, TwodofSlave3, Fmi3Slave):\n"
+                f'    """{item.name} through the generic wrapper of its model class."""\n\n'
+                "    table = model.INTERFACE\n"
+                f"    model_class = model.{item.name}\n")
     return (f'"""pythonfmu FMU of the registered component {item.name} (written by '
             f'twodof.fmu.builder)."""\n\n'
             "from __future__ import annotations\n\n"
@@ -150,8 +207,46 @@ def _python_sources(name: str) -> tuple[str, str, Component | None]:
     return slave_script(name), _generated_script(item), item
 
 
+def fmi3_script(script: str, class_name: str) -> str:
+    """Return the FMI 3.0 script of a slave script: the same code on the FMI 3.0 binding.
+
+    The script's one line ``from twodof.fmu.slave import TwodofSlave`` (the FMI 2.0
+    binding) imports :class:`twodof.fmu.slave3.TwodofSlave3` under that name instead, and a
+    last class of the same name derives from the script's with ``Fmi3Slave`` among its
+    bases: pythonfmu3 instantiates the first class whose bases name ``Fmi3Slave``.
+
+    Parameters
+    ----------
+    script : str
+        A slave script (a built-in one, or one with a tuned subclass appended).
+    class_name : str
+        Its FMU class: the model identifier (the last class of the script).
+
+    Returns
+    -------
+    str
+        The FMI 3.0 script.
+
+    Raises
+    ------
+    ValueError
+        The script does not import ``TwodofSlave`` on one line of its own.
+    """
+    line = "from twodof.fmu.slave import TwodofSlave"
+    lines = script.splitlines()
+    if lines.count(line) != 1:
+        raise ValueError(f"slave script of {class_name}: no line {line!r} of its own to point "
+                         f"at the FMI 3.0 binding")
+    lines[lines.index(line)] = ("from twodof.fmu.slave3 import Fmi3Slave  # FMI 3.0 binding\n"
+                                "from twodof.fmu.slave3 import TwodofSlave3 as TwodofSlave")
+    return "\n".join(lines) + (
+        "\n\n\n# written by twodof.fmu.builder: the FMU's class, named for pythonfmu3\n"
+        f"class {class_name}({class_name}, Fmi3Slave):\n"
+        f'    """{class_name} on the FMI 3.0 binding (twodof.fmu.slave3)."""\n')
+
+
 def _stage(script_name: str, script: str, staging: Path,
-           item: Component | None = None) -> tuple[Path, Path]:
+           item: Component | None = None, twin_tag: str | None = None) -> tuple[Path, Path]:
     """Copy the runtime as package ``twodof_rt_<hash>`` and the script as ``<stem>_<hash>.py``.
 
     The runtime uses relative imports only, so it works under any package name; the
@@ -161,10 +256,10 @@ def _stage(script_name: str, script: str, staging: Path,
     one process (Python caches modules by name; pythonfmu imports every FMU into one
     interpreter).
     """
-    tag = _source_tag(script_name, script, item)
+    tag = _source_tag(script_name, script, item, twin_tag)
     package = f"twodof_rt_{tag}"
     root = PACKAGE_DIR.parent
-    for rel in runtime_files():
+    for rel in runtime_files(2 if twin_tag is None else 3):
         target = staging / package / rel.relative_to("twodof")
         target.parent.mkdir(parents=True, exist_ok=True)
         shutil.copyfile(root / rel, target)
@@ -180,8 +275,12 @@ def _stage(script_name: str, script: str, staging: Path,
     return staged_script, staging / package
 
 
-def _repack(raw_fmu: Path, dest: Path, build_info: dict[str, str]) -> str:
-    """Re-pack ``raw_fmu`` into ``dest`` deterministically; return the content GUID."""
+def _repack(raw_fmu: Path, dest: Path, build_info: dict[str, str],
+            token: str | None = None) -> str:
+    """Re-pack ``raw_fmu`` into ``dest`` deterministically; return the content GUID.
+
+    An FMI 3.0 FMU (``token``: its twin's GUID) takes ``token`` as its instantiation token.
+    """
     with zipfile.ZipFile(raw_fmu) as zf:
         entries = {
             name: zf.read(name)
@@ -189,6 +288,11 @@ def _repack(raw_fmu: Path, dest: Path, build_info: dict[str, str]) -> str:
             if not name.endswith("/") and "__pycache__" not in name
         }
     entries[BUILD_INFO_ENTRY] = (json.dumps(build_info, indent=2) + "\n").encode()
+    if token is not None:
+        entries["modelDescription.xml"] = _TOKEN_RE.sub(
+            f'instantiationToken="{token}"'.encode(), entries["modelDescription.xml"], count=1)
+        write_fmu_archive(entries, dest)
+        return token
     description = _GUID_RE.sub(b'guid=""', entries["modelDescription.xml"], count=1)
     digest = hashlib.sha256()
     for name in sorted(entries):
@@ -215,7 +319,7 @@ def fmu_names() -> list[str]:
     return component_names()
 
 
-def build_fmu(name: str, dest_dir: Path | str) -> Path:
+def build_fmu(name: str, dest_dir: Path | str, fmi: int = 2) -> Path:
     """Build the pythonfmu FMU of the component ``name`` into ``dest_dir``.
 
     Parameters
@@ -224,6 +328,9 @@ def build_fmu(name: str, dest_dir: Path | str) -> Path:
         A key of :data:`BUILTIN_FMUS` or a registered component (:func:`fmu_names`).
     dest_dir : Path or str
         Output directory, created if needed. The FMU is written as ``<name>.fmu``.
+    fmi : {2, 3}
+        The FMI version: 2 (pythonfmu) or 3 (pythonfmu3; its FMI 2.0 twin is built aside
+        to read the GUID that is its instantiation token).
 
     Returns
     -------
@@ -234,14 +341,17 @@ def build_fmu(name: str, dest_dir: Path | str) -> Path:
     ------
     KeyError
         If no component has that name.
+    ValueError
+        ``fmi`` is neither 2 nor 3.
     twodof.fmu.registry.ComponentError
         A registered component whose files cannot be used (one line naming the file).
     """
     script_name, script, item = _python_sources(name)
-    return _build_script(script_name, script, name, Path(dest_dir), item)
+    return _build_script(script_name, script, name, Path(dest_dir), item, _check_fmi(fmi))
 
 
-def build_tuned_fmu(component: str, table: Interface, dest_dir: Path | str) -> Path:
+def build_tuned_fmu(component: str, table: Interface, dest_dir: Path | str,
+                    fmi: int = 2) -> Path:
     """Build the pythonfmu FMU of ``component`` under ``table`` (a tuned controller).
 
     The FMU's script is the component's slave script with one subclass appended, named
@@ -256,6 +366,8 @@ def build_tuned_fmu(component: str, table: Interface, dest_dir: Path | str) -> P
         Its interface under the new model identifier, with the tuned start values.
     dest_dir : Path or str
         Output directory; the FMU is ``<table.name>.fmu``.
+    fmi : {2, 3}
+        The FMI version (as for :func:`build_fmu`).
 
     Returns
     -------
@@ -272,26 +384,38 @@ def build_tuned_fmu(component: str, table: Interface, dest_dir: Path | str) -> P
         f"    table = {component}.table.with_starts(\n"
         f"        {table.name!r}, {values!r},\n        {table.description!r})\n")
     return _build_script(f"twodof_{snake_name(table.name)}.py", text, table.name,
-                         Path(dest_dir))
+                         Path(dest_dir), fmi=_check_fmi(fmi))
 
 
 def _build_script(script_name: str, script: str, name: str, dest_dir: Path,
-                  item: Component | None = None) -> Path:
+                  item: Component | None = None, fmi: int = 2,
+                  twin: Path | None = None) -> Path:
     """Build the pythonfmu FMU of a slave script as ``dest_dir/<name>.fmu``.
 
     ``script_name`` names the script in the source hash (a built-in slave's path in the
     package, else a file name); ``item`` is the registered component whose model file the
-    FMU bundles.
+    FMU bundles. For ``fmi=3`` the script is still the FMI 2.0 one; ``twin`` is where its
+    FMI 2.0 twin may be current (its GUID is read there, else from one built aside).
     """
+    if fmi == 3:
+        return _build_fmi3(script_name, script, name, dest_dir, item, twin)
     from pythonfmu.builder import FmuBuilder  # only building needs pythonfmu's builder
 
+    return _pack(FmuBuilder, script_name, script, name, dest_dir, item)
+
+
+def _pack(builder: type, script_name: str, script: str, name: str, dest_dir: Path,
+          item: Component | None, twin_tag: str | None = None,
+          token: str | None = None) -> Path:
+    """Stage a script and its run time, build it with ``builder``, re-pack it into place."""
     dest_dir.mkdir(parents=True, exist_ok=True)
     with tempfile.TemporaryDirectory(prefix="twodof_build_") as tmp:
         tmp_path = Path(tmp)
-        staged_script, runtime = _stage(script_name, script, tmp_path / "stage", item)
+        staged_script, runtime = _stage(script_name, script, tmp_path / "stage", item,
+                                        twin_tag)
         try:
-            raw = FmuBuilder.build_FMU(staged_script, dest=tmp_path / "raw",
-                                       project_files=[runtime])
+            raw = builder.build_FMU(staged_script, dest=tmp_path / "raw",
+                                    project_files=[runtime])
         finally:
             # pythonfmu imports the staged script to describe it: forget it and its
             # runtime so that nothing in this process refers to the deleted staging area
@@ -301,10 +425,63 @@ def _build_script(script_name: str, script: str, name: str, dest_dir: Path,
             while str(staged_script.parent) in sys.path:
                 sys.path.remove(str(staged_script.parent))
         dest = dest_dir / f"{name}.fmu"
-        _repack(Path(raw), dest, {"model": name, "twodof_version": __version__,
-                                  "script": staged_script.name,
-                                  "runtime_package": runtime.name})
+        info = {"model": name, "twodof_version": __version__, "script": staged_script.name,
+                "runtime_package": runtime.name}
+        if token is not None:
+            info["fmi_version"] = "3"
+        _repack(Path(raw), dest, info, token)
     return dest
+
+
+def _fmi3_text(script: str, name: str, item: Component | None) -> str:
+    """Return the FMI 3.0 script of an FMI 2.0 one (a registered component's anew)."""
+    return _generated_script(item, 3) if item is not None else fmi3_script(script, name)
+
+
+def _build_fmi3(script_name: str, script: str, name: str, dest_dir: Path,
+                item: Component | None, twin: Path | None) -> Path:
+    from pythonfmu3.builder import FmuBuilder  # only building needs pythonfmu3's builder
+
+    twin_tag = _source_tag(script_name, script, item)
+    token = _twin_guid(script_name, script, name, item, twin, twin_tag)
+    return _pack(FmuBuilder, script_name, _fmi3_text(script, name, item), name, dest_dir,
+                 item, twin_tag, token)
+
+
+_twin_guids: dict[tuple[str, str], str] = {}
+
+
+def _twin_guid(script_name: str, script: str, name: str, item: Component | None,
+               twin: Path | None, twin_tag: str) -> str:
+    """Return the GUID of the FMI 2.0 FMU of these sources (the FMI 3.0 twin's token).
+
+    Read from ``twin`` if that file is the FMU of these sources, else from one built into
+    a temporary directory (a build is reproducible: same sources, same GUID; remembered
+    for the process).
+    """
+    key = (name, twin_tag)
+    if key not in _twin_guids:
+        info = None if twin is None else _build_info(twin)
+        if not (info and info.get("model") == name
+                and info.get("twodof_version") == __version__
+                and "fmi_version" not in info
+                and info.get("runtime_package") == f"twodof_rt_{twin_tag}"):
+            with tempfile.TemporaryDirectory(prefix="twodof_twin_") as tmp:
+                _twin_guids[key] = _guid_of(_build_script(script_name, script, name,
+                                                          Path(tmp), item))
+        else:
+            assert twin is not None
+            _twin_guids[key] = _guid_of(twin)
+    return _twin_guids[key]
+
+
+def _guid_of(path: Path) -> str:
+    """Read the ``guid`` of an FMI 2.0 FMU's model description."""
+    with zipfile.ZipFile(path) as zf:
+        found = _GUID_RE.search(zf.read("modelDescription.xml"))
+    if found is None:
+        raise ValueError(f"{path}: no guid in its modelDescription.xml")
+    return found.group(0)[len(b'guid="'):-1].decode()
 
 
 def builtin_description(name: str) -> bytes:
@@ -358,20 +535,27 @@ def _build_info(path: Path) -> dict[str, str] | None:
 DEFAULT_BACKEND = "native"
 
 
-def fmu_file(name: str, fmu_dir: Path | str, backend: str = DEFAULT_BACKEND) -> Path:
-    """Where the built-in FMU ``name`` of ``backend`` lives in an FMU directory.
+def fmu_file(name: str, fmu_dir: Path | str, backend: str = DEFAULT_BACKEND,
+             fmi: int = 2) -> Path:
+    """Where the FMU ``name`` of ``backend`` and FMI version ``fmi`` lives in an FMU directory.
 
-    The pythonfmu FMUs are ``<fmu_dir>/<name>.fmu``, the native ones
-    ``<fmu_dir>/native/<name>.fmu`` (same model identifier, so they cannot share a folder).
+    The FMI 2.0 pythonfmu FMUs are ``<fmu_dir>/<name>.fmu``, the native ones
+    ``<fmu_dir>/native/<name>.fmu`` (same model identifier, so they cannot share a folder);
+    the FMI 3.0 ones are ``<fmu_dir>/fmi3/<name>.fmu`` and ``<fmu_dir>/fmi3/native/<name>.fmu``.
+
+    Raises
+    ------
+    ValueError
+        An unknown backend, or ``fmi`` neither 2 nor 3.
     """
     if backend not in BACKENDS:
         raise ValueError(f"backend must be one of {', '.join(BACKENDS)}, got {backend!r}")
-    base = Path(fmu_dir)
+    base = Path(fmu_dir) / "fmi3" if _check_fmi(fmi) == 3 else Path(fmu_dir)
     return (base / "native" if backend == "native" else base) / f"{name}.fmu"
 
 
 def is_current(path: Path | str, name: str, backend: str = DEFAULT_BACKEND,
-               targets: Sequence[str] | None = None) -> bool:
+               targets: Sequence[str] | None = None, fmi: int = 2) -> bool:
     """Whether ``path`` is the FMU ``name`` built from the sources installed now.
 
     Parameters
@@ -385,15 +569,17 @@ def is_current(path: Path | str, name: str, backend: str = DEFAULT_BACKEND,
     targets : sequence of str, optional
         Native only: the zig targets whose binaries it must hold (default: this machine's,
         :data:`twodof.fmu.native_builder.DEFAULT_TARGETS`).
+    fmi : {2, 3}
+        The FMI version it must be.
 
     Returns
     -------
     bool
         True if the file's build record names this model, this twodof version, this
-        backend, and the hash of the code it would be built from today (the run-time code
-        and slave script, or the C sources with the generated header; a registered
-        component's model and C files among them), and, for a native FMU, binaries for
-        ``targets``.
+        backend, this FMI version, and the hash of the code it would be built from today
+        (the run-time code and slave script, or the C sources with the generated header;
+        a registered component's model and C files among them), and, for a native FMU,
+        binaries for ``targets``.
 
     Raises
     ------
@@ -413,39 +599,60 @@ def is_current(path: Path | str, name: str, backend: str = DEFAULT_BACKEND,
     # a sweep resolves its FMUs for every run: judge each file version once (and each
     # version of a registered component's files)
     return _is_current(str(path), name, backend, tuple(targets or ()), stat.st_ino,
-                       stat.st_size, stat.st_mtime_ns, component(name).stamp())
+                       stat.st_size, stat.st_mtime_ns, component(name).stamp(),
+                       _check_fmi(fmi))
 
 
 @functools.lru_cache(maxsize=256)
 def _is_current(path: str, name: str, backend: str, targets: tuple[str, ...], inode: int,
-                size: int, mtime_ns: int, sources: tuple[tuple[str, int, int], ...]) -> bool:
+                size: int, mtime_ns: int, sources: tuple[tuple[str, int, int], ...],
+                fmi: int = 2) -> bool:
     info = _build_info(Path(path))
     if info is None or info.get("model") != name or info.get("twodof_version") != __version__:
         return False
+    if str(info.get("fmi_version", "2")) != str(fmi):  # FMI 2.0 records name no version
+        return False
     if backend == "native":
         built = info.get("targets")
-        return (info.get("backend") == "native"
-                and info.get("sources_sha256") == _native_digest(name, sources)
+        digest = _native_digest(name, sources, fmi)
+        return (info.get("backend") == "native" and digest is not None
+                and info.get("sources_sha256") == digest
                 and isinstance(built, dict) and set(targets) <= set(built.values()))
-    tag = _python_tag(name, sources)
+    tag = _python_tag(name, sources, fmi)
     return info.get("backend", "python") == "python" and \
         info.get("runtime_package") == f"twodof_rt_{tag}"
 
 
 @functools.lru_cache(maxsize=64)
-def _python_tag(name: str, sources: tuple[tuple[str, int, int], ...]) -> str:
+def _python_tag(name: str, sources: tuple[tuple[str, int, int], ...], fmi: int = 2) -> str:
     """Source hash of the pythonfmu FMU ``name`` (``sources``: its files' version, a key)."""
-    return _source_tag(*_python_sources(name))
+    script_name, script, item = _python_sources(name)
+    twin_tag = _source_tag(script_name, script, item)
+    if fmi == 2:
+        return twin_tag
+    return _source_tag(script_name, _fmi3_text(script, name, item), item, twin_tag)
+
+
+def _native_fmi3_ready() -> bool:
+    """Whether :mod:`twodof.fmu.native_builder` builds FMI 3.0 FMUs (``fmi_version``)."""
+    from twodof.fmu.native_builder import build_native_fmu, sources_digest
+
+    return all("fmi_version" in inspect.signature(f).parameters
+               for f in (build_native_fmu, sources_digest))
 
 
 @functools.lru_cache(maxsize=64)
-def _native_digest(name: str, sources: tuple[tuple[str, int, int], ...]) -> str:
+def _native_digest(name: str, sources: tuple[tuple[str, int, int], ...],
+                   fmi: int = 2) -> str | None:
+    """Source hash of the native FMU (None: FMI 3.0, which the native builder lacks yet)."""
     from twodof.fmu.native_builder import sources_digest
 
-    return sources_digest(name)
+    if fmi == 2:
+        return sources_digest(name)
+    return sources_digest(name, fmi_version=fmi) if _native_fmi3_ready() else None  # type: ignore[call-arg]
 
 
-def shipped_fmu(name: str, backend: str = DEFAULT_BACKEND) -> Path | None:
+def shipped_fmu(name: str, backend: str = DEFAULT_BACKEND, fmi: int = 2) -> Path | None:
     """Return the wheel's FMU ``name`` of ``backend`` if it is current, else None.
 
     Parameters
@@ -454,6 +661,8 @@ def shipped_fmu(name: str, backend: str = DEFAULT_BACKEND) -> Path | None:
         A key of :data:`BUILTIN_FMUS`.
     backend : {"native", "python"}
         Which implementation.
+    fmi : {2, 3}
+        The FMI version (:func:`fmu_file`).
 
     Returns
     -------
@@ -466,11 +675,12 @@ def shipped_fmu(name: str, backend: str = DEFAULT_BACKEND) -> Path | None:
     directory = prebuilt_dir()
     if directory is None or name not in BUILTIN_FMUS:
         return None
-    path = fmu_file(name, directory, backend)
-    return path if is_current(path, name, backend) else None
+    path = fmu_file(name, directory, backend, fmi)
+    return path if is_current(path, name, backend, fmi=fmi) else None
 
 
-def ensure_fmu(name: str, dest_dir: Path | str, backend: str = DEFAULT_BACKEND) -> Path:
+def ensure_fmu(name: str, dest_dir: Path | str, backend: str = DEFAULT_BACKEND,
+               fmi: int = 2) -> Path:
     """Return the FMU ``name``: the FMU directory's, else the wheel's, else built.
 
     The one resolution order of every command: a current FMU in ``dest_dir`` (``--fmus``,
@@ -486,6 +696,8 @@ def ensure_fmu(name: str, dest_dir: Path | str, backend: str = DEFAULT_BACKEND) 
         The FMU directory (see :func:`twodof.locations.default_fmu_dir`).
     backend : {"python", "native"}
         Which implementation (see :func:`fmu_file` for where each lives).
+    fmi : {2, 3}
+        The FMI version.
 
     Returns
     -------
@@ -494,6 +706,8 @@ def ensure_fmu(name: str, dest_dir: Path | str, backend: str = DEFAULT_BACKEND) 
 
     Raises
     ------
+    twodof.errors.ConfigError
+        A native FMI 3.0 FMU, while the native builder cannot build one yet.
     OSError
         It must be built and the directory cannot be created or written.
     twodof.fmu.native_builder.NativeBuildError
@@ -501,30 +715,42 @@ def ensure_fmu(name: str, dest_dir: Path | str, backend: str = DEFAULT_BACKEND) 
     twodof.fmu.registry.ComponentError
         A registered component whose files cannot be used (one line naming the file).
     """
-    dest = fmu_file(name, dest_dir, backend)
-    if is_current(dest, name, backend):
+    dest = fmu_file(name, dest_dir, backend, fmi)
+    if is_current(dest, name, backend, fmi=fmi):
         return dest
-    shipped = shipped_fmu(name, backend)
+    shipped = shipped_fmu(name, backend, fmi)
     if shipped is not None:
         return shipped
     _log.info("building %s (%s)", dest, "stale" if dest.exists() else "missing")
-    return _build(name, dest_dir, backend)
+    return _build(name, dest_dir, backend, fmi=fmi)
 
 
 def _build(name: str, fmu_dir: Path | str, backend: str,
-           targets: Sequence[str] | None = None) -> Path:
+           targets: Sequence[str] | None = None, fmi: int = 2) -> Path:
+    dest_dir = fmu_file(name, fmu_dir, backend, fmi).parent
     if backend == "native":
         from twodof.fmu.native_builder import DEFAULT_TARGETS, build_native_fmu
 
-        return build_native_fmu(name, fmu_file(name, fmu_dir, backend).parent,
-                                targets=tuple(targets or DEFAULT_TARGETS))
-    return build_fmu(name, fmu_dir)
+        chosen = tuple(targets or DEFAULT_TARGETS)
+        if fmi == 2:
+            return build_native_fmu(name, dest_dir, targets=chosen)
+        if not _native_fmi3_ready():
+            raise ConfigError(f"native FMI 3.0 FMUs are not built yet ({name}): the native "
+                              f"builder has no fmi_version; use the python backend for FMI 3.0",
+                              key="fmi", value="3")
+        return build_native_fmu(name, dest_dir, targets=chosen,
+                                fmi_version=3)  # type: ignore[call-arg]
+    if fmi == 2:
+        return build_fmu(name, dest_dir)
+    script_name, script, item = _python_sources(name)
+    return _build_script(script_name, script, name, dest_dir, item, 3,
+                         twin=fmu_file(name, fmu_dir, "python", 2))
 
 
 def build_all(dest_dir: Path | str, backend: str = "all", targets: Sequence[str] | None = None,
               *, reuse: Sequence[Path | str] = (), force: bool = False,
               progress: Callable[[str, str], None] | None = None,
-              names: Sequence[str] | None = None) -> list[Path]:
+              names: Sequence[str] | None = None, fmi: Sequence[int] = (2,)) -> list[Path]:
     """Make ``dest_dir`` hold every FMU, current; return their paths in catalog order.
 
     An FMU already current there is kept; one current in a ``reuse`` directory or in the
@@ -534,7 +760,8 @@ def build_all(dest_dir: Path | str, backend: str = "all", targets: Sequence[str]
     Parameters
     ----------
     dest_dir : Path or str
-        The FMU directory; native FMUs go to its ``native/`` folder (:func:`fmu_file`).
+        The FMU directory; native FMUs go to its ``native/`` folder, FMI 3.0 ones to its
+        ``fmi3/`` folder (:func:`fmu_file`).
     backend : {"all", "native", "python"}
         Which implementations to build.
     targets : sequence of str, optional
@@ -549,9 +776,14 @@ def build_all(dest_dir: Path | str, backend: str = "all", targets: Sequence[str]
         or ``"built"``.
     names : sequence of str, optional
         The components (default: :func:`fmu_names`, the built-in and the registered ones).
+    fmi : sequence of {2, 3}
+        The FMI versions to build (default: FMI 2.0 only). The paths are returned by
+        version, then backend, then name.
 
     Raises
     ------
+    twodof.errors.ConfigError
+        Native FMI 3.0 FMUs asked for while the native builder cannot build them yet.
     KeyError
         A name no component has.
     twodof.fmu.registry.ComponentError
@@ -560,6 +792,13 @@ def build_all(dest_dir: Path | str, backend: str = "all", targets: Sequence[str]
     chosen = BACKENDS if backend == "all" else (backend,)
     if any(b not in BACKENDS for b in chosen):
         raise ValueError(f"backend must be all, native or python, got {backend!r}")
+    versions = tuple(dict.fromkeys(_check_fmi(v) for v in fmi))
+    if not versions:
+        raise ValueError("fmi must name at least one FMI version (2, 3)")
+    if 3 in versions and "native" in chosen and not _native_fmi3_ready():
+        raise ConfigError("native FMI 3.0 FMUs are not built yet: the native builder has no "
+                          "fmi_version; build FMI 3.0 with the python backend",
+                          key="fmi", value="3")
     if targets is None:
         from twodof.fmu.native_builder import DEFAULT_TARGETS
 
@@ -576,26 +815,28 @@ def build_all(dest_dir: Path | str, backend: str = "all", targets: Sequence[str]
 
     lock = threading.Lock()
 
-    def make(name: str, b: str) -> tuple[Path, str]:
-        path, how = _make(name, b)
+    def make(name: str, b: str, v: int) -> tuple[Path, str]:
+        path, how = _make(name, b, v)
         if progress is not None:
             with lock:  # one line at a time, in the order they finish
                 progress(str(path), how)
         return path, how
 
-    def _make(name: str, b: str) -> tuple[Path, str]:
-        dest = fmu_file(name, dest_dir, b)
-        if not force and is_current(dest, name, b, targets):
+    def _make(name: str, b: str, v: int) -> tuple[Path, str]:
+        dest = fmu_file(name, dest_dir, b, v)
+        if not force and is_current(dest, name, b, targets, v):
             return dest, "kept"
         for source in [] if force else sources:
-            candidate = fmu_file(name, source, b)
-            if candidate.resolve() != dest.resolve() and is_current(candidate, name, b, targets):
+            candidate = fmu_file(name, source, b, v)
+            if candidate.resolve() != dest.resolve() and is_current(candidate, name, b,
+                                                                    targets, v):
                 dest.parent.mkdir(parents=True, exist_ok=True)
                 write_fmu_archive_bytes(candidate.read_bytes(), dest)
                 return dest, f"copied from {source}"
-        return _build(name, dest_dir, b, targets), "built"
+        return _build(name, dest_dir, b, targets, v), "built"
 
-    jobs = [(name, b) for b in chosen for name in names]
+    # FMI 2.0 before 3.0: an FMI 3.0 pythonfmu FMU reads its token from its twin
+    jobs = [(name, b, v) for v in sorted(versions) for b in chosen for name in names]
     # native builds are zig processes: run them side by side; pythonfmu builds import the
     # slave scripts into this interpreter, so they stay one at a time
     native = [job for job in jobs if job[1] == "native"]
