@@ -149,7 +149,8 @@ def _build(args: argparse.Namespace) -> int:
     dest = Path(args.dest) if args.dest else default_fmu_dir()
     make_directory(dest, "--dest", what="the FMU directory")
     names = fmu_names()  # the built-in components, then the registered ones
-    total = len(names) * (2 if args.backend == "all" else 1)
+    versions = (2, 3) if args.fmi == "all" else (int(args.fmi),)
+    total = len(names) * (2 if args.backend == "all" else 1) * len(versions)
     done: dict[str, str] = {}
     start = [time.perf_counter()]
 
@@ -163,7 +164,7 @@ def _build(args: argparse.Namespace) -> int:
 
     try:
         paths = build_all(dest, args.backend, targets, force=args.force, progress=say,
-                          names=names)
+                          names=names, fmi=versions)
     except NativeBuildError as exc:
         raise TwodofError(str(exc)) from None
     except OSError as exc:
@@ -725,12 +726,16 @@ def _add_build(sub: _Commands, common: argparse.ArgumentParser) -> None:
                  "twodof build --dest fmus --platforms all")
     p.add_argument("--dest", default=None,
                    help="output directory (default: $TWODOF_FMU_DIR or the user cache); "
-                        "native FMUs go to its native/ folder")
+                        "native FMUs go to its native/ folder, FMI 3.0 ones to its fmi3/ "
+                        "folder")
     p.add_argument("--backend", choices=("all", *BACKENDS), default="all",
                    help="which implementations to build (default: all)")
     p.add_argument("--platforms", default="host",
                    help="binaries of the native FMUs: host (this machine's, the default), "
                         "all, or FMI platforms linux64,win64,darwin64")
+    p.add_argument("--fmi", choices=("2", "3", "all"), default="2",
+                   help="FMI version of the FMUs: 2 (the default), 3 (FMI 3.0, in the fmi3/ "
+                        "folder) or all (both)")
     p.add_argument("--force", action="store_true",
                    help="compile every FMU, even where a current one exists")
     p.add_argument("--quiet", action="store_true", help="no progress lines")

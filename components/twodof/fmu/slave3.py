@@ -43,6 +43,7 @@ Created in-process (tests, tools) it raises ``ValueError`` instead, as a Python 
 
 from __future__ import annotations
 
+import json
 import math
 from collections.abc import Callable, Mapping, Sequence
 from typing import Any, ClassVar
@@ -56,6 +57,7 @@ from pythonfmu3.fmi3slave import Fmi3StepResult
 # Relative imports only: the builder embeds this package in each FMU under a unique name.
 from .. import __version__ as twodof_version
 from ..models.interface import FMI3_TYPES, Fmi3Variable, fmi3_time_variable, fmi3_variables
+from . import slave_state
 from .model_description3 import fmi3_model_description
 from .slave_core import SlaveCore, Value
 
@@ -241,6 +243,21 @@ class TwodofSlave3(SlaveCore, Fmi3Slave):
             return False
         self.time, self._stepped = float(time), True
         return True
+
+    @classmethod
+    def _fmu_state_from_bytes(cls, state: bytes) -> dict[str, Any]:
+        """Read a serialized state (its ``"time"`` beside the FMI 2.0 slave's entries)."""
+        where = (f"fmi3DeserializeFMUState: {len(state)} bytes are not a serialized state "
+                 f"of {cls.interface().name}")
+        try:
+            parsed = json.loads(bytes(state).decode("utf-8"))
+        except Exception:  # not UTF-8, not JSON, ...: the core says why
+            return super()._fmu_state_from_bytes(state)
+        time = parsed.pop("time", None) if isinstance(parsed, dict) else None
+        checked = cls._checked_state(parsed, where)
+        if time is not None and slave_state.REFUSED not in checked:
+            checked["time"] = time
+        return checked
 
     # -- model description ---------------------------------------------------------------
 

@@ -526,6 +526,11 @@ class SlaveCore:
             parsed = json.loads(bytes(state).decode("utf-8"))
         except Exception as exc:  # not UTF-8, not JSON, nested too deep, ...
             return {slave_state.REFUSED: f"{where}: not UTF-8 JSON ({shown(exc)})"}
+        return cls._checked_state(parsed, where)
+
+    @classmethod
+    def _checked_state(cls, parsed: Any, where: str) -> dict[str, Any]:
+        """Return ``parsed`` if its form is a state of this FMU, else a refused state."""
         try:
             problem = cls._form_problem(parsed)
         except Exception as exc:  # never out of here under pythonfmu: it would be Fatal
