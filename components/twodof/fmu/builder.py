@@ -41,6 +41,7 @@ import zipfile
 from collections.abc import Callable, Sequence
 from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
+from typing import Any
 from xml.etree.ElementTree import tostring
 
 from twodof import __version__
@@ -404,7 +405,7 @@ def _build_script(script_name: str, script: str, name: str, dest_dir: Path,
     return _pack(FmuBuilder, script_name, script, name, dest_dir, item)
 
 
-def _pack(builder: type, script_name: str, script: str, name: str, dest_dir: Path,
+def _pack(builder: Any, script_name: str, script: str, name: str, dest_dir: Path,
           item: Component | None, twin_tag: str | None = None,
           token: str | None = None) -> Path:
     """Stage a script and its run time, build it with ``builder``, re-pack it into place."""

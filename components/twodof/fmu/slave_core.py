@@ -97,6 +97,8 @@ class SlaveCore:
     _fmi_names: ClassVar[Mapping[str, str]] = {}
     _type_names: ClassVar[Mapping[str, str]] = {}
     _statuses: ClassVar[Mapping[str, Any]] = {}
+    #: the digest of the class's own table, set on the class by _state_header
+    _digest: ClassVar[str]
 
     # the binding's pythonfmu base class sets this in its __init__ and defines log()
     instance_name: str
