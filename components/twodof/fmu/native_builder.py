@@ -86,7 +86,7 @@ def native_components() -> dict[str, Path]:
     twodof.fmu.registry.ComponentError
         A registration that cannot be used (one line naming it).
     """
-    return {name: item.native for name, item in components().items()}
+    return {name: item.native for name, item in components().items() if item.native is not None}
 
 #: The shared part of every native FMU, relative to :data:`NATIVE_DIR`.
 _LAYER_FILES = (
@@ -109,11 +109,18 @@ _FMI2_HEADERS = ("fmi2Functions.h", "fmi2FunctionTypes.h", "fmi2TypesPlatform.h"
 #: zig target → (FMI 2.0 ``binaries/`` folder, file suffix). FMI 2.0 names no folder for
 #: arm64 macOS (only darwin32/darwin64; FMI 3 adds aarch64-darwin), so ``aarch64-macos``
 #: is not built: an FMI 2.0 importer would not look for it.
+#:
+#: The darwin64 binaries declare macOS 10.13 (High Sierra) as their minimum, the oldest the
+#: Intel Macs still in use run and one zig's bundled macOS libc builds for (its default,
+#: ``x86_64-macos`` alone, is the newest release: 15.0 with zig 0.17). The FMUs call only the C
+#: standard library, nothing newer. Linux: glibc 2.17 (manylinux2014).
 TARGETS: dict[str, tuple[str, str]] = {
     "x86_64-linux-gnu.2.17": ("linux64", ".so"),
     "x86_64-windows-gnu": ("win64", ".dll"),
-    "x86_64-macos": ("darwin64", ".dylib"),
+    "x86_64-macos.10.13": ("darwin64", ".dylib"),
 }
+#: The oldest macOS a darwin64 binary runs on (what its LC_VERSION_MIN_MACOSX says).
+MACOS_MINIMUM = "10.13"
 #: FMI 2.0 platform folder → zig target: what ``--platforms linux64,win64`` names.
 PLATFORMS: dict[str, str] = {folder: target for target, (folder, _) in TARGETS.items()}
 
@@ -422,6 +429,9 @@ def native_sources(name: str, guid: str = _GUID_PLACEHOLDER,
     """
     files = {Path(rel).name: (NATIVE_DIR / rel).read_bytes() for rel in _LAYER_FILES}
     own = component(name).native  # under NATIVE_DIR, or in a registered component's folder
+    if own is None:
+        raise NativeBuildError(f"{name} has no C file ({component(name).origin}): write its "
+                               f"equations in C beside the model file to build a native FMU")
     files[own.name] = own.read_bytes()
     files.update(_fmi2_headers())
     files[_header_name(name)] = interface_header(interface or native_interface(name),
