@@ -151,14 +151,15 @@ def _build(args: argparse.Namespace) -> int:
     make_directory(dest, "--dest", what="the FMU directory")
     names = [c.name for c in files] if files else fmu_names()  # built-in, then registered
     backends = BACKENDS if args.backend == "all" else (args.backend,)
+    versions = (2, 3) if args.fmi == "all" else (int(args.fmi),)
     if files and any(c.native is None for c in files) and args.backend == "native":
         missing = next(c for c in files if c.native is None)
         raise ConfigError(f"{missing.model} has no C file beside it ({missing.model.stem}.c): "
                           f"the native FMU needs one (or give --native FILE.c)",
                           key="--backend", value="native")
-    total = sum(1 for name in names for b in backends
-                if b == "python" or not files or next(c for c in files
-                                                      if c.name == name).native)
+    total = len(versions) * sum(1 for name in names for b in backends
+                                if b == "python" or not files or next(c for c in files
+                                                                      if c.name == name).native)
     done: dict[str, str] = {}
     start = [time.perf_counter()]
 
@@ -176,10 +177,10 @@ def _build(args: argparse.Namespace) -> int:
             for item in files:
                 chosen = "python" if item.native is None else args.backend
                 paths += build_all(dest, chosen, targets, force=args.force, progress=say,
-                                   names=[item.name])
+                                   names=[item.name], fmi=versions)
         else:
             paths = build_all(dest, args.backend, targets, force=args.force, progress=say,
-                              names=names)
+                              names=names, fmi=versions)
     except NativeBuildError as exc:
         raise TwodofError(str(exc)) from None
     except OSError as exc:
@@ -188,7 +189,7 @@ def _build(args: argparse.Namespace) -> int:
     for path in paths:
         how = done[str(path)].split(" from ")[0]
         print(f"{path}  ({path.stat().st_size / 1024:.0f} KiB, {how})")
-    for item in files:
+    for item in files if 2 in versions else ():  # the check steps the FMI 2.0 FMUs
         _compare_backends(item, dest, args.backend)
     return 0
 
@@ -784,12 +785,16 @@ def _add_build(sub: _Commands, common: argparse.ArgumentParser) -> None:
                    help="the C file of the one model file given (default: MODEL.c beside it)")
     p.add_argument("--dest", default=None,
                    help="output directory (default: $TWODOF_FMU_DIR or the user cache); "
-                        "native FMUs go to its native/ folder")
+                        "native FMUs go to its native/ folder, FMI 3.0 ones to its fmi3/ "
+                        "folder")
     p.add_argument("--backend", choices=("all", *BACKENDS), default="all",
                    help="which implementations to build (default: all)")
     p.add_argument("--platforms", default="host",
                    help="binaries of the native FMUs: host (this machine's, the default), "
                         "all, or FMI platforms linux64,win64,darwin64")
+    p.add_argument("--fmi", choices=("2", "3", "all"), default="2",
+                   help="FMI version of the FMUs: 2 (the default), 3 (FMI 3.0, in the fmi3/ "
+                        "folder) or all (both)")
     p.add_argument("--force", action="store_true",
                    help="compile every FMU, even where a current one exists")
     p.add_argument("--quiet", action="store_true", help="no progress lines")
