@@ -19,7 +19,7 @@ from pathlib import Path
 from typing import Any
 
 from twodof.cosim.extraction import resolve_fmu_path
-from twodof.cosim.fmu import FMUDescription
+from twodof.cosim.fmu import FMUDescription, flat_values
 from twodof.cosim.loop_model import ORDERS, ROLES, Component, Connection, FMUReference, Loop
 from twodof.cosim.pool import InstancePool
 from twodof.cosim.unit_conversion import UnitDimensionError, convert_units
@@ -319,12 +319,20 @@ class CheckedLoop:
         them (port names resolved).
         """
         values: dict[str, Any] = {}
-        for var in self.descriptions[name].variables.values():
-            if var.causality == "parameter" and var.start is not None:
+        variables = self.descriptions[name].variables
+        for var in variables.values():
+            if var.causality == "parameter" and var.start is not None and not var.shape:
                 values[var.name] = (float(var.start) if var.type == "Real" else
                                     int(var.start) if var.type == "Integer" else var.start)
         component = next(c for c in self.loop.components if c.name == name)
-        values.update({self.real_name(name, k): v for k, v in component.parameters.items()})
+        for key, value in component.parameters.items():
+            real = self.real_name(name, key)
+            var = variables.get(real)
+            if var is not None and var.shape:  # an FMI 3.0 array's value: by its elements
+                elements = [v.name for v in variables.values() if v.array == real]
+                values.update(zip(elements, flat_values(value), strict=True))
+            else:
+                values[real] = value
         return values
 
     def check_parameter(self, component: str, name: str, value: Any, key: str) -> None:
@@ -358,13 +366,45 @@ class CheckedLoop:
         if var.causality not in ("parameter", "input"):
             raise ConfigError(f"{name!r} of FMU {comp.name!r} is {var.causality}, not a "
                               f"parameter or input", key=key, value=value)
+        if var.shape or var.array is not None:
+            self._check_array_value(comp, desc, name, var, value, key)
+            if var.shape:
+                return
+        self._check_scalar(comp, desc, name, var, value, key)
+
+    def _check_array_value(self, comp: Component, desc: FMUDescription, name: str, var: Any,
+                           value: Any, key: str) -> None:
+        """Check an FMI 3.0 array's value: all of it in a list, never the array and elements."""
+        head = var.name if var.shape else var.array
+        given = [self.real_name(comp.name, n) for n in comp.parameters]
+        if head in given and any(desc.variables[g].array == head for g in given
+                                 if g in desc.variables):
+            raise ConfigError(f"{head!r} of FMU {comp.name!r} is an FMI 3.0 array: set it "
+                              f"whole or by its elements ({head}[1] ...), not both", key=key,
+                              value=_short(value))
+        if not var.shape:
+            return
+        values = flat_values(value)
+        if not isinstance(value, list | tuple) or len(values) != var.size:
+            raise ConfigError(f"{name!r} of FMU {comp.name!r} is an FMI 3.0 array of shape "
+                              f"{var.shape}: give {var.size} values (row-major), or set "
+                              f"elements {head}[1] ... by name", key=key, value=_short(value))
+        for i, item in enumerate(values):
+            self._check_scalar(comp, desc, name, var, item, f"{key}[{i}]")
+
+    def _check_scalar(self, comp: Component, desc: FMUDescription, name: str, var: Any,
+                      value: Any, key: str) -> None:
         ok = {
             "Real": isinstance(value, int | float) and not isinstance(value, bool),
             "Integer": isinstance(value, int) and not isinstance(value, bool),
             "Enumeration": isinstance(value, int) and not isinstance(value, bool),
             "Boolean": isinstance(value, bool),
             "String": isinstance(value, str),
-        }[var.type]
+        }.get(var.type)
+        if ok is None:
+            raise ConfigError(f"{name!r} of FMU {comp.name!r} is an FMI 3.0 {var.type}; "
+                              f"twodof sets Float64, Int32, Boolean, String and Enumeration "
+                              f"values", key=key, value=_short(value))
         if not ok:
             raise ConfigError(f"{name!r} of FMU {comp.name!r} is {var.type}; got "
                               f"{type(value).__name__}", key=key, value=_short(value))
@@ -417,6 +457,14 @@ class CheckedLoop:
             raise ConfigError(f"{conn.target!r} is {info.causality}; a connection must end at "
                               f"an input (inputs of {comp!r}: {', '.join(inputs) or 'none'})",
                               key=f"{key}.to", value=conn.target)
+        for ref, described in ((conn.target, info), (conn.source, None if conn.source in
+                                                     self.loop.sources else
+                                                     self._variable(*self._split(
+                                                         conn.source, key), key, conn.source))):
+            if described is not None and (described.shape or described.array is not None):
+                raise ConfigError(f"{ref!r} is (an element of) an FMI 3.0 array; connections "
+                                  f"carry scalar Float64 signals", key=key,
+                                  value=f"{conn.source} -> {conn.target}")
         if info.type != "Real" or source_type != "Real":
             raise ConfigError(f"type mismatch: {conn.source!r} is {source_type} and "
                               f"{conn.target!r} is {info.type}; connections carry Real "
@@ -596,9 +644,9 @@ class CheckedLoop:
         for i, ref in enumerate(self.loop.record):
             comp, var = self._split(ref, f"record[{i}]")
             info = self._variable(comp, var, f"record[{i}]", ref)
-            if info.type != "Real":
-                raise ConfigError("only Real variables can be recorded", key=f"record[{i}]",
-                                  value=ref)
+            if info.type != "Real" or info.shape or info.array is not None:
+                raise ConfigError("only scalar Real (Float64) variables can be recorded",
+                                  key=f"record[{i}]", value=ref)
             if info.causality != "output" and ref not in extras[comp]:
                 extras[comp].append(ref)
         columns = list(self.loop.sources)
@@ -607,7 +655,8 @@ class CheckedLoop:
             port_of = self._port_of.get(component.name, {})
             columns += [f"{component.name}.{port_of.get(v.name, v.name)}"
                         for v in desc.variables.values()
-                        if v.causality == "output" and v.type == "Real"]
+                        if v.causality == "output" and v.type == "Real" and not v.shape
+                        and v.array is None]
             columns += extras[component.name]
         return columns
 

@@ -3,9 +3,10 @@
 :class:`~twodof.cosim.master.Master` keeps the checks, the instances and everything that
 happens between blocks of ticks (divergence limits, timeouts, sinks, Ctrl-C); a block of
 ticks runs in ``twodof/native/kernel/tick_loop.c``, which calls each FMU's own
-``fmi2SetReal``/``fmi2DoStep``/``fmi2GetReal`` through function pointers, so it works for
-any FMU. It repeats the Python loop operation for operation, so results are the same to the
-bit (tests run every shipped scenario both ways).
+``fmi2SetReal``/``fmi2DoStep``/``fmi2GetReal`` (an FMI 3.0 slot: ``fmi3SetFloat64``/
+``fmi3DoStep``/``fmi3GetFloat64``) through function pointers, so it works for any FMU and
+for FMI 2.0 and 3.0 FMUs in one loop. It repeats the Python loop operation for operation,
+so results are the same to the bit (tests run every shipped scenario both ways).
 
 A wheel carries the kernel compiled for every platform of :data:`KERNEL_TARGETS`
 (``twodof/prebuilt/kernel/<zig target>/``, :func:`twodof.locations.prebuilt_dir`), under a
@@ -43,7 +44,7 @@ _log = logging.getLogger("twodof")
 #: The kernel's C sources (package data).
 KERNEL_SOURCES = Path(__file__).resolve().parent.parent / "native" / "kernel"
 
-_ABI = 3
+_ABI = 4
 _FLAGS = ("-std=c99", "-O2", "-ffp-contract=off", "-fvisibility=hidden", "-Wall", "-Wextra",
           "-shared", "-s")
 
@@ -76,8 +77,10 @@ def host_target() -> tuple[str, str] | None:
 
 
 class _Slot(ctypes.Structure):
-    _fields_ = [("component", c_void_p), ("set_real", c_void_p), ("do_step", c_void_p),
-                ("get_real", c_void_p), ("stride", c_longlong), ("period", c_double),
+    _fields_ = [("component", c_void_p), ("fmi3", c_int), ("set_real", c_void_p),
+                ("do_step", c_void_p), ("get_real", c_void_p), ("set_float64", c_void_p),
+                ("do_step3", c_void_p), ("get_float64", c_void_p), ("stride", c_longlong),
+                ("period", c_double),
                 ("n_in", c_longlong), ("in_vr", POINTER(c_uint)), ("in_buf", POINTER(c_double)),
                 ("n_links", c_longlong), ("link_dst", POINTER(c_longlong)),
                 ("link_src", POINTER(c_longlong)), ("n_scaled", c_longlong),
@@ -226,8 +229,12 @@ class CompiledTicks:
         for i, s in enumerate(slots):
             c = structs[i]
             c.component = s.c
-            c.set_real, c.do_step, c.get_real = (_address(s.set_real), _address(s.do_step),
-                                                 _address(s.get_real))
+            calls = (_address(s.set_real), _address(s.do_step), _address(s.get_real))
+            c.fmi3 = int(bool(s.fmi3))
+            if s.fmi3:
+                c.set_float64, c.do_step3, c.get_float64 = calls
+            else:
+                c.set_real, c.do_step, c.get_real = calls
             c.stride, c.period = s.stride, s.period
             c.n_in, c.in_vr, c.in_buf = s.n_in, s.in_vr, s.in_buf
             arrays = [_array(c_longlong, [d for d, _ in s.links]),
@@ -272,8 +279,11 @@ class CompiledTicks:
         -------
         tuple, str or None
             None if every tick ran; ``"budget"`` if the budget ran out after tick
-            :attr:`tick`; else ``(slot index, FMI function, status)`` of the call that
-            failed at tick :attr:`tick`.
+            :attr:`tick`; else ``(slot index, call, status)`` of the call that failed at
+            tick :attr:`tick`, the call by its FMI 2.0 name without the prefix
+            (``"SetReal"``, ``"DoStep"``, ``"GetReal"``: the slot's instance names its
+            version's function), or ``"terminateSimulation"`` / ``"earlyReturn"`` when an
+            FMI 3.0 step stopped the run.
         """
         loop = self._loop
         loop.budget = -1.0 if budget is None else max(0.0, float(budget))
@@ -282,5 +292,6 @@ class CompiledTicks:
             return None
         if code == 2:
             return "budget"
-        function = ("fmi2SetReal", "fmi2DoStep", "fmi2GetReal")[loop.failed_call]
+        function = ("SetReal", "DoStep", "GetReal", "terminateSimulation",
+                    "earlyReturn")[loop.failed_call]
         return int(loop.failed_slot), function, int(loop.failed_status)

@@ -15,6 +15,12 @@ reading outputs after setting inputs without a step in between), so:
   all step, then all outputs are read (what parallel masters such as libcosim do). This
   adds one period of delay on every FMU-to-FMU connection.
 
+FMI 2.0 and 3.0 FMUs run in one loop, each with its own calls (``fmi2DoStep`` or
+``fmi3DoStep`` …) and the same order and floating-point operations. An FMI 3.0 step that
+sets ``terminateSimulation`` (or returns early, which twodof never allows) stops the run
+cleanly: :attr:`Master.terminated` says where, and the rows up to that communication point
+are the result.
+
 Recording: row ``k`` of the result holds every signal as it stands at communication point
 ``t_k``: sources evaluated at ``t_k`` and FMU outputs as returned by the step that ended at
 ``t_k``. A sampled controller's output in row ``k`` is therefore the value it held over
@@ -26,7 +32,8 @@ from __future__ import annotations
 import logging
 import time
 from collections.abc import Callable
-from ctypes import POINTER, Array, _Pointer, addressof, c_double, c_uint, cast
+from ctypes import POINTER, Array, _Pointer, addressof, byref, c_bool, c_double, c_uint, cast
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
@@ -51,19 +58,56 @@ _log = logging.getLogger("twodof")
 
 # the loop's data model is re-exported here, where most callers import it from
 __all__ = ["LIMIT_CHECK_TICKS", "ORDERS", "ROLES", "Component", "Connection", "Divergence",
-           "Loop", "Master", "available_memory", "simulate"]
+           "Loop", "Master", "Termination", "available_memory", "simulate"]
+
+
+@dataclass(frozen=True)
+class Termination:
+    """Where an FMI 3.0 FMU stopped the run from its ``fmi3DoStep``.
+
+    Attributes
+    ----------
+    component : str
+        The component whose step asked to stop.
+    time : float
+        The communication point the step started from [s]: the last row of the result.
+    reason : str
+        ``terminateSimulation`` (the FMU asked to end the simulation) or ``earlyReturn``
+        (it returned before the end of the step, which twodof does not allow).
+    """
+
+    component: str
+    time: float
+    reason: str
+
+    def __str__(self) -> str:
+        what = ("asked to terminate the simulation (terminateSimulation)"
+                if self.reason == "terminateSimulation" else
+                "returned early (earlyReturn, not allowed by twodof)")
+        return (f"FMU {self.component!r}: fmi3DoStep from t = {self.time:g} s {what}; the "
+                f"run stopped there, with the rows up to t = {self.time:g} s")
+
+
+class _TerminatedError(Exception):
+    """Raised inside the loop when an FMI 3.0 step stops the run (see :class:`Termination`)."""
+
+    def __init__(self, termination: Termination):
+        super().__init__(str(termination))
+        self.termination = termination
 
 
 class _Slot:
     """Per-component run-time data of the hot loop (value references, buffers, calls)."""
 
-    __slots__ = ("c", "deferred", "do_step", "first", "get_real", "in_buf", "in_vr",
-                 "instance", "links", "n_in", "n_out", "name", "out_ptr", "out_vr", "pending",
-                 "period", "read_ptr", "scaled", "set_real", "stride")
+    __slots__ = ("c", "deferred", "do_step", "early", "early_ref", "event_ref", "first",
+                 "fmi3", "get_real", "in_buf", "in_vr", "instance", "last_ref", "links", "n_in",
+                 "n_out", "name", "out_ptr", "out_vr", "pending", "period", "read_ptr",
+                 "scaled", "set_real", "stride", "terminate", "terminate_ref")
 
     # set by Master._start (declared here for the type checker; __slots__ holds the storage)
     instance: FMUInstance
-    c: int | None  # the fmi2Component handle
+    c: int | None  # the fmi2Component (fmi3Instance) handle
+    fmi3: bool  # FMI 3.0: the calls below are fmi3DoStep, fmi3SetFloat64, fmi3GetFloat64
     do_step: Any  # the library's raw fmi2DoStep, fmi2SetReal and fmi2GetReal (ctypes)
     set_real: Any
     get_real: Any
@@ -84,7 +128,11 @@ class _Slot:
         self.scaled: list[tuple[int, int, float, float]] = []
         self.deferred = False  # outputs published when the step ends, not when it starts
         self.pending: Any = None
-
+        self.fmi3 = False
+        # fmi3DoStep's out arguments, allocated once (byref: passed as they are each tick)
+        self.terminate, self.early = c_bool(), c_bool()
+        self.terminate_ref, self.early_ref = byref(self.terminate), byref(self.early)
+        self.event_ref, self.last_ref = byref(c_bool()), byref(c_double())
 
 
 class Master:
@@ -115,6 +163,8 @@ class Master:
         self.engine_used: str | None = None
         self.partial_results: pd.DataFrame | None = None
         self.divergence: Divergence | None = None
+        #: set when an FMI 3.0 FMU stopped the last run (terminateSimulation, earlyReturn)
+        self.terminated: Termination | None = None
 
     # -- what the checks found ------------------------------------------------------------
 
@@ -275,6 +325,7 @@ class Master:
         h, t0, n = self.step, float(loop.start_time), self.n_ticks
         names = self.record_columns
         self.divergence = None
+        self.terminated = None
         self._deadline = None if timeout is None else time.monotonic() + float(timeout)
         self._timeout = timeout
         self._sink, self._sink_every, self._sunk = sink, max(1, int(sink_every)), 0
@@ -299,6 +350,15 @@ class Master:
                 slots.append(self._start(comp, t0, values, column))
             values_np[:rec.n_sources] = rec.sources[0]
             k = self._run_ticks(slots, values, values_np, rec, jacobi=loop.order == "jacobi")
+        except _TerminatedError as stop:
+            k = self._progress
+            bad = (self._first_divergent(rec, rec.base, k + 1) if self.checks.limit_columns
+                   else None)
+            if bad is None:
+                self.terminated = stop.termination
+                _log.warning("%s", stop.termination)
+            self._flush(rec, k + 1 if bad is None else bad + 1)
+            return rec.frame(k + 1 if bad is None else bad + 1, names)
         except (FMUCallError, KeyboardInterrupt, RunTimeoutError) as exc:
             k = self._progress
             # a second Ctrl-C inside a pythonfmu FMU's code comes back as its fmi2Fatal: it
@@ -370,6 +430,7 @@ class Master:
             slot.instance = FMUInstance(desc, comp.name)
             slot.instance.initialize(t0, start_values)
         slot.c = slot.instance.component
+        slot.fmi3 = slot.instance.fmi_version == 3
         slot.do_step = slot.instance.do_step
         slot.set_real = slot.instance.set_real
         slot.get_real = slot.instance.get_real
@@ -405,9 +466,11 @@ class Master:
             else:
                 slot.scaled.append((i, column[conn.source], conn.factor, float(conn.offset)))
         if slot.n_out:
-            status = slot.get_real(slot.c, slot.out_vr, slot.n_out, slot.out_ptr)
+            status = (slot.get_real(slot.c, slot.out_vr, slot.n_out, slot.out_ptr, slot.n_out)
+                      if slot.fmi3 else
+                      slot.get_real(slot.c, slot.out_vr, slot.n_out, slot.out_ptr))
             if status > 1:
-                raise slot.instance.fail("fmi2GetReal", status, t0)
+                raise slot.instance.fail(slot.instance.function("GetReal"), status, t0)
         return slot
 
     def _run_ticks(self, slots: list[_Slot], values: Any, values_np: np.ndarray,
@@ -475,8 +538,10 @@ class Master:
                 index, function, status = failure
                 slot = slots[index]
                 t = t0 + ticks.tick * h
-                raise slot.instance.fail(function, status,
-                                         t + slot.period if function == "fmi2GetReal" else t)
+                if function in ("terminateSimulation", "earlyReturn"):
+                    raise _TerminatedError(Termination(slot.name, t, function))
+                raise slot.instance.fail(slot.instance.function(function), status,
+                                         t + slot.period if function == "GetReal" else t)
             k = end
         if n == rec.end:
             self._advance(rec, n, ticks)
@@ -619,23 +684,38 @@ def _push_inputs(s: _Slot, values: Any, t: float) -> None:
             buf[dst] = values[src]
         for dst, src, scale, offset in s.scaled:
             buf[dst] = scale * values[src] + offset
-        status = s.set_real(s.c, s.in_vr, s.n_in, buf)
+        if s.fmi3:
+            status = s.set_real(s.c, s.in_vr, s.n_in, buf, s.n_in)
+        else:
+            status = s.set_real(s.c, s.in_vr, s.n_in, buf)
         if status > 1:
-            raise s.instance.fail("fmi2SetReal", status, t)
+            raise s.instance.fail(s.instance.function("SetReal"), status, t)
 
 
 def _do_step(s: _Slot, t: float) -> None:
-    status = s.do_step(s.c, t, s.period, 1)
+    if not s.fmi3:
+        status = s.do_step(s.c, t, s.period, 1)
+        if status > 1:
+            raise s.instance.fail("fmi2DoStep", status, t)
+        return
+    status = s.do_step(s.c, t, s.period, True, s.event_ref, s.terminate_ref, s.early_ref,
+                       s.last_ref)
+    if status <= 2 and (s.terminate.value or s.early.value):
+        raise _TerminatedError(Termination(s.name, t, "terminateSimulation" if s.terminate.value
+                                      else "earlyReturn"))
     if status > 1:
-        raise s.instance.fail("fmi2DoStep", status, t)
+        raise s.instance.fail("fmi3DoStep", status, t)
 
 
 def _pull_outputs(s: _Slot, t: float) -> None:
     """Read the slot's outputs straight into its block of the shared value array."""
     if s.n_out:
-        status = s.get_real(s.c, s.out_vr, s.n_out, s.read_ptr)
+        if s.fmi3:
+            status = s.get_real(s.c, s.out_vr, s.n_out, s.read_ptr, s.n_out)
+        else:
+            status = s.get_real(s.c, s.out_vr, s.n_out, s.read_ptr)
         if status > 1:
-            raise s.instance.fail("fmi2GetReal", status, t + s.period)
+            raise s.instance.fail(s.instance.function("GetReal"), status, t + s.period)
 
 
 def simulate(loop: Loop) -> pd.DataFrame:

@@ -18,7 +18,7 @@
 #define TWODOF_EXPORT __attribute__((visibility("default")))
 #endif
 
-#define TWODOF_TICK_ABI 3
+#define TWODOF_TICK_ABI 4
 
 /* Seconds on a monotonic clock (only differences are used). */
 static double seconds_now(void)
@@ -59,14 +59,29 @@ static int push_inputs(TwodofTickLoop *loop, long long index)
     for (i = 0; i < s->n_links; i++) s->in_buf[s->link_dst[i]] = values[s->link_src[i]];
     for (i = 0; i < s->n_scaled; i++)
         s->in_buf[s->scaled_dst[i]] = s->scale[i] * values[s->scaled_src[i]] + s->offset[i];
-    status = s->set_real(s->component, s->in_vr, (size_t)s->n_in, s->in_buf);
+    status = s->fmi3
+        ? s->set_float64(s->component, s->in_vr, (size_t)s->n_in, s->in_buf, (size_t)s->n_in)
+        : s->set_real(s->component, s->in_vr, (size_t)s->n_in, s->in_buf);
     return status > 1 ? fail(loop, index, TWODOF_CALL_SET_REAL, status) : 0;
 }
 
+/* 0: stepped; 1: failed; 3: an FMI 3.0 step stopped the run. */
 static int do_step(TwodofTickLoop *loop, long long index, double t)
 {
     const TwodofTickSlot *s = &loop->slots[index];
-    int status = s->do_step(s->component, t, s->period, 1);
+    bool event = false, terminate = false, early = false;
+    double last = t;
+    int status;
+    if (!s->fmi3) {
+        status = s->do_step(s->component, t, s->period, 1);
+        return status > 1 ? fail(loop, index, TWODOF_CALL_DO_STEP, status) : 0;
+    }
+    status = s->do_step3(s->component, t, s->period, true, &event, &terminate, &early, &last);
+    if (status <= 2 && (terminate || early)) {
+        fail(loop, index, terminate ? TWODOF_CALL_TERMINATE : TWODOF_CALL_EARLY_RETURN,
+             status);
+        return 3;
+    }
     return status > 1 ? fail(loop, index, TWODOF_CALL_DO_STEP, status) : 0;
 }
 
@@ -76,13 +91,16 @@ static int pull_outputs(TwodofTickLoop *loop, long long index)
     const TwodofTickSlot *s = &loop->slots[index];
     int status;
     if (!s->n_out) return 0;
-    status = s->get_real(s->component, s->out_vr, (size_t)s->n_out, s->read);
+    status = s->fmi3
+        ? s->get_float64(s->component, s->out_vr, (size_t)s->n_out, s->read, (size_t)s->n_out)
+        : s->get_real(s->component, s->out_vr, (size_t)s->n_out, s->read);
     return status > 1 ? fail(loop, index, TWODOF_CALL_GET_REAL, status) : 0;
 }
 
 TWODOF_EXPORT int twodof_tick_run(TwodofTickLoop *loop, long long begin, long long end)
 {
     long long k, i, j;
+    int code;
     double *values = loop->values;
     double start = loop->budget >= 0.0 ? seconds_now() : 0.0;
     loop->failed_slot = -1;
@@ -102,14 +120,15 @@ TWODOF_EXPORT int twodof_tick_run(TwodofTickLoop *loop, long long begin, long lo
             for (i = 0; i < loop->n_slots; i++)
                 if (!(k % loop->slots[i].stride) && push_inputs(loop, i)) return 1;
             for (i = 0; i < loop->n_slots; i++)
-                if (!(k % loop->slots[i].stride) && do_step(loop, i, t)) return 1;
+                if (!(k % loop->slots[i].stride) && (code = do_step(loop, i, t))) return code;
             for (i = 0; i < loop->n_slots; i++)
                 if (!(k % loop->slots[i].stride) && pull_outputs(loop, i)) return 1;
         } else {
             for (i = 0; i < loop->n_slots; i++) {
                 if (k % loop->slots[i].stride) continue;
-                if (push_inputs(loop, i) || do_step(loop, i, t) || pull_outputs(loop, i))
-                    return 1;
+                if (push_inputs(loop, i)) return 1;
+                if ((code = do_step(loop, i, t))) return code;
+                if (pull_outputs(loop, i)) return 1;
             }
         }
         if (loop->budget >= 0.0 && seconds_now() - start > loop->budget) return 2;
