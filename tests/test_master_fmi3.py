@@ -14,8 +14,8 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 import pytest
-from fmi3_fmus import build_test_fmu
 
+from fmi3_fmus import build_test_fmu
 from twodof.cosim.fmu import FMUDescription
 from twodof.cosim.master import Component, Connection, Loop, Master
 from twodof.cosim.pool import InstancePool
