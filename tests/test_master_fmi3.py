@@ -157,3 +157,66 @@ def test_pool_resets_fmi3_instances_for_the_next_run(fmus) -> None:
         _same_bits(first, second)
     finally:
         pool.close()
+
+
+# -- the scenario key `fmi` ------------------------------------------------------------------
+
+_SCENARIO = Path(__file__).resolve().parent.parent / "scenarios" / "qube_fig3.toml"
+
+
+def _with_plant_key(tmp_path: Path, line: str) -> Path:
+    text = _SCENARIO.read_text().replace('[fmus.plant]\n', f'[fmus.plant]\n{line}\n', 1)
+    path = tmp_path / "fmi_key.toml"
+    path.write_text(text)
+    return path
+
+
+def test_fmi_key_is_carried_by_loading_with_a_run_level_default(tmp_path: Path) -> None:
+    from twodof.cosim.loop_model import FMUReference
+    from twodof.scenario.loading import load_case, load_scenario
+
+    def versions(scenario) -> dict[str, int]:
+        return {c.name: c.fmu.fmi for c in scenario.base.loop.components
+                if isinstance(c.fmu, FMUReference)}
+
+    path = _with_plant_key(tmp_path, "fmi = 3")
+    assert versions(load_scenario(path)) == {"controller": 2, "plant": 3}
+    assert versions(load_scenario(path, fmi=3)) == {"controller": 3, "plant": 3}
+    assert versions(load_scenario(_SCENARIO, fmi=3)) == {"controller": 3, "plant": 3}
+    case = load_case(path, "cnf", fmi=3)
+    assert {c.fmu.fmi for c in case.loop.components} == {3}
+    with pytest.raises(ConfigError, match=r"fmus\.plant\.fmi = 4: must be 2 or 3"):
+        load_scenario(_with_plant_key(tmp_path, "fmi = 4"))
+    with pytest.raises(ConfigError, match=r"--fmi = 1: must be 2 or 3"):
+        load_scenario(_SCENARIO, fmi=1)
+
+
+def test_resolve_asks_the_builder_for_the_fmi_version(tmp_path: Path, monkeypatch) -> None:
+    from twodof.fmu import builder
+    from twodof.scenario.loading import load_scenario
+    from twodof.scenario.resolve import resolve_scenario
+
+    asked: list[tuple[str, int]] = []
+
+    def ensure_fmu(name, dest_dir, backend, fmi=2):
+        asked.append((name, fmi))
+        return tmp_path / f"{name}.fmu"
+
+    monkeypatch.setattr(builder, "ensure_fmu", ensure_fmu)
+    resolve_scenario(load_scenario(_with_plant_key(tmp_path, "fmi = 3")))
+    assert ("QubeServo2", 3) in asked and ("CNFController", 2) in asked
+
+
+def test_offline_check_describes_a_builtin_fmu_as_fmi3(tmp_path: Path) -> None:
+    from twodof.scenario.loading import load_scenario
+    from twodof.scenario.offline_check import check_offline
+
+    checks = check_offline(load_scenario(_with_plant_key(tmp_path, "fmi = 3")))
+    checked = checks[0].checked
+    assert checked is not None
+    assert checked.descriptions["plant"].fmi_version == 3
+    assert checked.descriptions["controller"].fmi_version == 2
+    bad = _with_plant_key(tmp_path, "fmi = 3")
+    bad.write_text(bad.read_text().replace("v_min = -15.0", 'v_min = "low"', 1))
+    with pytest.raises(ConfigError, match=r"fmus\.plant\.parameters\.v_min.*is Real"):
+        check_offline(load_scenario(bad))

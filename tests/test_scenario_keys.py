@@ -68,7 +68,7 @@ MESSAGES = [
      "stop_time, start_time, order, limits, backend, engine)"),
     ("simulation", "stpe = 1", "s.toml: simulation.stpe: unknown key; did you mean 'step'?"),
     ("fmus", "zzz = 1", "s.toml: fmus.controller.zzz: unknown key (allowed: fmu, role, "
-     "period, design, parameters, ports)"),
+     "period, design, parameters, ports, fmi)"),
     ("fmus", "perod = 1", "s.toml: fmus.controller.perod: unknown key; did you mean "
      "'period'?"),
     ("sources", "zzz = 1", "s.toml: sources.r: unknown key 'zzz' for a step source "

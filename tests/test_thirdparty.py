@@ -147,7 +147,8 @@ def test_mapping_errors_are_one_line_config_errors(thirdparty: Path, fmu_dir: Pa
     with pytest.raises(ConfigError, match=r"does not support co-simulation \(Model Exchange "
                                           r"only\)"):
         Master(_loop(me_only, fmu_dir))
-    with pytest.raises(ConfigError, match=r"is an FMI 3.0 FMU; twodof runs FMI 2.0"):
+    # an FMI 3.0 FMU is read (twodof runs FMI 3.0), and its names are checked as any FMU's
+    with pytest.raises(ConfigError, match=r"\(FMU3Model.fmu\) has no variable"):
         Master(_loop(thirdparty / "FMU3Model.fmu", fmu_dir))
 
 
@@ -164,7 +165,7 @@ def test_cli_reports_mapping_errors_in_one_line(thirdparty: Path, fmu_dir: Path,
     assert proc.returncode == 2
     lines = proc.stderr.strip().splitlines()
     assert len(lines) == 1 and "Traceback" not in proc.stderr
-    assert "fmus.plant.fmu" in lines[0] and "FMI 3.0" in lines[0]
+    assert "fmus.plant" in lines[0] and "FMU3Model.fmu) has no variable" in lines[0]
 
 
 def test_scenario_design_numbers_are_consistent() -> None:

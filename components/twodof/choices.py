@@ -13,7 +13,8 @@ module (``tests/test_import_rules.py``): it imports nothing.
 
 from __future__ import annotations
 
-__all__ = ["BACKENDS", "CONTROLLERS", "ENGINES", "FIGURE_FORMATS", "STRUCTURES", "TESTS"]
+__all__ = ["BACKENDS", "CONTROLLERS", "ENGINES", "FIGURE_FORMATS", "FMI_VERSIONS", "STRUCTURES",
+           "TESTS"]
 
 #: The two implementations of every built-in FMU: native C99 (what non-Python hosts use)
 #: and pythonfmu (the readable reference). They share one interface table.
@@ -23,6 +24,10 @@ BACKENDS: tuple[str, ...] = ("native", "python")
 #: How the master steps its ticks: ``auto`` (compiled where available, else Python),
 #: ``compiled`` (fail in one line if unavailable) or ``python`` (the reference loop).
 ENGINES: tuple[str, ...] = ("auto", "compiled", "python")
+
+
+#: The FMI versions the master runs and a scenario's ``fmi`` key (``run --fmi``) chooses.
+FMI_VERSIONS: tuple[int, ...] = (2, 3)
 
 
 #: Model structures of the identification, from the simplest (fewest parameters) to the

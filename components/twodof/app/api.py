@@ -33,7 +33,8 @@ __all__ = ["design_controller", "load", "run"]
 
 
 def load(scenario: str | Path, fmus: str | Path | None = None,
-         overrides: Mapping[str, Any] | None = None, backend: str | None = None) -> Scenario:
+         overrides: Mapping[str, Any] | None = None, backend: str | None = None,
+         fmi: int | None = None) -> Scenario:
     """Load and check a scenario, to inspect or modify its cases before running.
 
     Nothing is built, fetched or computed: the FMUs stay references and the designs
@@ -53,6 +54,9 @@ def load(scenario: str | Path, fmus: str | Path | None = None,
     backend : {"native", "python"}, optional
         Implementation of the built-in FMUs: the C99 FMUs (the default) or the pythonfmu
         reference; default: each case's ``simulation.backend``.
+    fmi : {2, 3}, optional
+        FMI version of the built-in FMUs whose ``[fmus.NAME]`` table has no ``fmi`` key
+        (default 2).
 
     Returns
     -------
@@ -65,14 +69,14 @@ def load(scenario: str | Path, fmus: str | Path | None = None,
     ConfigError
         One line naming the file, the key and the value.
     """
-    return load_scenario(find_scenario(scenario), fmus, overrides, backend)
+    return load_scenario(find_scenario(scenario), fmus, overrides, backend, fmi)
 
 
 def run(scenario: str | Path | Scenario, cases: Sequence[str] | None = None,
         overrides: Mapping[str, Any] | None = None, out: str | Path | None = None,
         progress: bool | None = None, *, fmus: str | Path | None = None,
         timeout: float | None = None, formats: Sequence[str] = ("png",),
-        backend: str | None = None, isolate: bool = False) -> Result:
+        backend: str | None = None, isolate: bool = False, fmi: int | None = None) -> Result:
     """Run a scenario's cases and return their results.
 
     Parameters
@@ -98,6 +102,8 @@ def run(scenario: str | Path | Scenario, cases: Sequence[str] | None = None,
     isolate : bool
         Run each case in a child process, so that ``timeout`` also stops an FMU call
         that never returns (:mod:`twodof.cosim.isolated`).
+    fmi : {2, 3}, optional
+        FMI version of the built-in FMUs without an ``fmi`` key (see :func:`load`).
 
     Returns
     -------
@@ -115,10 +121,13 @@ def run(scenario: str | Path | Scenario, cases: Sequence[str] | None = None,
     from twodof.scenario.runner import run_scenario
 
     if not isinstance(scenario, Scenario):
-        scenario = load(scenario, fmus, overrides, backend)
-    elif backend is not None and backend != scenario.backend:
+        scenario = load(scenario, fmus, overrides, backend, fmi)
+    elif ((backend is not None and backend != scenario.backend)
+          or (fmi is not None and fmi != scenario.fmi)):
         scenario = load_scenario(scenario.path, scenario.fmu_dir,
-                                 {**scenario.overrides, **(overrides or {})}, backend)
+                                 {**scenario.overrides, **(overrides or {})},
+                                 backend if backend is not None else scenario.backend,
+                                 fmi if fmi is not None else scenario.fmi)
     elif overrides:
         scenario = scenario.with_overrides(overrides)
     return run_scenario(scenario, Path(out) if out is not None else None, cases,

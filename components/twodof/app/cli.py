@@ -21,7 +21,15 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from twodof import __version__
-from twodof.choices import BACKENDS, CONTROLLERS, ENGINES, FIGURE_FORMATS, STRUCTURES, TESTS
+from twodof.choices import (
+    BACKENDS,
+    CONTROLLERS,
+    ENGINES,
+    FIGURE_FORMATS,
+    FMI_VERSIONS,
+    STRUCTURES,
+    TESTS,
+)
 from twodof.errors import ConfigError, FMUCallError, FMULoadError, RunTimeoutError, TwodofError
 from twodof.locations import SSP_INPUTS, default_fmu_dir, find_scenario, shipped_scenarios_dir
 
@@ -87,7 +95,8 @@ def _scenario(args: argparse.Namespace) -> Scenario:
     if step is not None:
         raise ConfigError("only for an SSP archive (a scenario states simulation.step)",
                           key="--step", value=step)
-    return load_scenario(path, args.fmus, overrides, backend=args.backend)
+    return load_scenario(path, args.fmus, overrides, backend=args.backend,
+                         fmi=getattr(args, "fmi", None))
 
 
 def _setting_value(text: str) -> Any:
@@ -742,6 +751,9 @@ def _add_run(sub: _Commands, common: argparse.ArgumentParser) -> None:
                  "twodof run NAME --case CASE --out runs/CASE")
     _scenario_arguments(p, ssp=True)
     _engine_argument(p)
+    p.add_argument("--fmi", type=int, choices=FMI_VERSIONS, default=None,
+                   help="FMI version of the built-in FMUs whose [fmus.NAME] table has no "
+                        "fmi key (default 2)")
     _set_argument(p)
     p.add_argument("--out", default=None, help="output directory (default: runs/NAME); a "
                    "previous run there is replaced whole")

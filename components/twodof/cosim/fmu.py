@@ -44,6 +44,7 @@ from fmpy.fmi2 import (
 )
 from fmpy.fmi3 import FMU3Slave
 
+from twodof.choices import FMI_VERSIONS
 from twodof.cosim.extraction import (
     OWN_DIRS,
     check_declared,
@@ -73,8 +74,6 @@ __all__ = ["FMI_VERSIONS", "STATUS_NAMES", "FMUDescription", "FMUInstance", "Var
 STATUS_NAMES = ("OK", "Warning", "Discard", "Error", "Fatal", "Pending")
 _LOG_LINES = 50
 _SETTABLE = ("input", "parameter")
-#: the FMI versions twodof runs (a scenario's ``fmi`` key)
-FMI_VERSIONS = (2, 3)
 #: FMI 3.0 types by the FMI 2.0 type name the checks use; other FMI 3.0 types keep theirs
 _FMI3_TYPES = {"Float64": "Real", "Int32": "Integer", "Boolean": "Boolean",
                "String": "String", "Enumeration": "Enumeration"}

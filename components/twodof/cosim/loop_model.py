@@ -39,11 +39,15 @@ class FMUReference:
         Implementation of a built-in FMU (``native`` or ``python``).
     fmu_dir : Path
         The FMU directory it is looked up in, built into or fetched into.
+    fmi : {2, 3}
+        The FMI version of a built-in FMU (a third-party FMU runs as its model
+        description says).
     """
 
     name: str
     backend: str
     fmu_dir: Path
+    fmi: int = 2
 
     def __str__(self) -> str:
         return self.name

@@ -307,7 +307,7 @@ def _build_script(script_name: str, script: str, name: str, dest_dir: Path,
     return dest
 
 
-def builtin_description(name: str) -> bytes:
+def builtin_description(name: str, fmi: int = 2) -> bytes:
     """Return the ``modelDescription.xml`` of the built-in FMU ``name``, without building it.
 
     Both backends write it from the component's interface table
@@ -339,8 +339,14 @@ def builtin_description(name: str) -> bytes:
         table = interface(component(name))
     else:
         raise KeyError(f"unknown FMU {name!r} (known: {', '.join(fmu_names())})")
-    root = model_description(table,
-                             generation_tool=f"twodof {__version__} (described, not built)")
+    tool = f"twodof {__version__} (described, not built)"
+    if fmi == 3:  # fmi3-master: minimal pass-through; fmi3-python owns builder.py
+        from .model_description3 import fmi3_model_description
+
+        root = fmi3_model_description(table, generation_tool=tool,
+                                      instantiation_token="described, not built")
+    else:
+        root = model_description(table, generation_tool=tool)
     return tostring(root, "UTF-8")
 
 
@@ -358,15 +364,18 @@ def _build_info(path: Path) -> dict[str, str] | None:
 DEFAULT_BACKEND = "native"
 
 
-def fmu_file(name: str, fmu_dir: Path | str, backend: str = DEFAULT_BACKEND) -> Path:
+def fmu_file(name: str, fmu_dir: Path | str, backend: str = DEFAULT_BACKEND,
+             fmi: int = 2) -> Path:
     """Where the built-in FMU ``name`` of ``backend`` lives in an FMU directory.
 
     The pythonfmu FMUs are ``<fmu_dir>/<name>.fmu``, the native ones
-    ``<fmu_dir>/native/<name>.fmu`` (same model identifier, so they cannot share a folder).
+    ``<fmu_dir>/native/<name>.fmu`` (same model identifier, so they cannot share a folder);
+    the FMI 3.0 ones (``fmi=3``) the same under ``<fmu_dir>/fmi3/``.
     """
+    # fmi3-master: minimal pass-through of the shared contract; fmi3-python owns builder.py
     if backend not in BACKENDS:
         raise ValueError(f"backend must be one of {', '.join(BACKENDS)}, got {backend!r}")
-    base = Path(fmu_dir)
+    base = Path(fmu_dir) / "fmi3" if fmi == 3 else Path(fmu_dir)
     return (base / "native" if backend == "native" else base) / f"{name}.fmu"
 
 
@@ -470,7 +479,8 @@ def shipped_fmu(name: str, backend: str = DEFAULT_BACKEND) -> Path | None:
     return path if is_current(path, name, backend) else None
 
 
-def ensure_fmu(name: str, dest_dir: Path | str, backend: str = DEFAULT_BACKEND) -> Path:
+def ensure_fmu(name: str, dest_dir: Path | str, backend: str = DEFAULT_BACKEND,
+               fmi: int = 2) -> Path:
     """Return the FMU ``name``: the FMU directory's, else the wheel's, else built.
 
     The one resolution order of every command: a current FMU in ``dest_dir`` (``--fmus``,
@@ -486,6 +496,8 @@ def ensure_fmu(name: str, dest_dir: Path | str, backend: str = DEFAULT_BACKEND) 
         The FMU directory (see :func:`twodof.locations.default_fmu_dir`).
     backend : {"python", "native"}
         Which implementation (see :func:`fmu_file` for where each lives).
+    fmi : {2, 3}
+        The FMI version.
 
     Returns
     -------
@@ -500,7 +512,12 @@ def ensure_fmu(name: str, dest_dir: Path | str, backend: str = DEFAULT_BACKEND) 
         It must be built and the compiler is missing (the message names the extra).
     twodof.fmu.registry.ComponentError
         A registered component whose files cannot be used (one line naming the file).
+    NotImplementedError
+        ``fmi=3`` in this branch (building FMI 3.0 FMUs is the fmi3-python agent's part).
     """
+    if fmi != 2:  # fmi3-master: minimal pass-through; fmi3-python's builder.py replaces it
+        raise NotImplementedError(f"building the FMI {fmi}.0 FMU {name} is not available in "
+                                  f"this build of twodof")
     dest = fmu_file(name, dest_dir, backend)
     if is_current(dest, name, backend):
         return dest

@@ -20,6 +20,7 @@ import typing
 from dataclasses import dataclass
 from typing import Any, Final
 
+from twodof.choices import FMI_VERSIONS
 from twodof.cosim.kernel import ENGINES
 from twodof.cosim.loop_model import LIMIT_CHECK_TICKS, ORDERS, ROLES
 from twodof.cosim.signals import SOURCE_KINDS, Table
@@ -202,6 +203,12 @@ FMUS = Section("[fmus.NAME]", "One FMU instance; ``NAME`` prefixes its signals "
         "port) name, set in initialization mode; they win over the design's values.", {}),
     Key("ports", "table of strings", "Port name → the FMU's variable, so that connections "
         "use the loop's names on an FMU whose names differ (``{ theta = \"y\" }``).", {}),
+    Key("fmi", "integer", f"FMI version of a built-in FMU: {_choices(map(str, FMI_VERSIONS))} "
+        "(``3``: the FMI 3.0 build, whose parameter groups ``P[i]`` are one array; "
+        "``parameters`` still name the elements, or give the whole array as a list). FMI "
+        "2.0 and 3.0 FMUs run in one loop. A path or a ``thirdparty:`` FMU runs as its "
+        "model description says, whatever this key.", None,
+        "``run --fmi``, else ``2``"),
 ))
 
 CONNECTIONS = Section("[[connections]]", "One signal from a source or an output to an input: "

@@ -57,6 +57,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from twodof.choices import FMI_VERSIONS
 from twodof.cosim.loop_model import Component, Connection, DesignSpec, FMUReference, Loop
 from twodof.cosim.signals import Source, source_from_spec
 from twodof.errors import ConfigError, did_you_mean
@@ -153,6 +154,7 @@ class Scenario:
     fmu_dir: Path | None = None
     overrides: Mapping[str, Any] = field(default_factory=dict)
     backend: str | None = None
+    fmi: int | None = None
 
     @property
     def resolved(self) -> bool:
@@ -190,7 +192,7 @@ class Scenario:
             (:func:`twodof.scenario.resolve.resolve_scenario`; running it resolves it).
         """
         return load_scenario(self.path, self.fmu_dir, {**self.overrides, **overrides},
-                             backend=self.backend)
+                             backend=self.backend, fmi=self.fmi)
 
 
 def _unknown_keys(table: Mapping[str, Any], allowed: tuple[str, ...], where: str) -> None:
@@ -241,7 +243,7 @@ def _number(table: Mapping[str, Any], name: str, key: str, default: Any = None) 
 
 
 def _fmu_reference(value: Any, key: str, base_dir: Path, fmu_dir: Path,
-                   backend: str = DEFAULT_BACKEND) -> Path | FMUReference:
+                   backend: str = DEFAULT_BACKEND, fmi: int = 2) -> Path | FMUReference:
     """Check an ``fmu`` value: a path (relative to the scenario), else a reference to resolve."""
     if not isinstance(value, str) or not value:
         raise ConfigError("must be a built-in FMU name, thirdparty:NAME or a path to a .fmu "
@@ -251,7 +253,7 @@ def _fmu_reference(value: Any, key: str, base_dir: Path, fmu_dir: Path,
             pinned_thirdparty(value.removeprefix(THIRDPARTY_PREFIX))
         except KeyError as exc:
             raise ConfigError(exc.args[0], key=key, value=value) from None
-        return FMUReference(value, backend, fmu_dir)
+        return FMUReference(value, backend, fmu_dir)  # runs as its model description says
     if value.endswith(".fmu") or "/" in value or "\\" in value:
         path = Path(value)
         return path if path.is_absolute() else base_dir / path
@@ -265,11 +267,19 @@ def _fmu_reference(value: Any, key: str, base_dir: Path, fmu_dir: Path,
             raise ConfigError(f"unknown built-in FMU ({listed}){hint}", key=key, value=value)
     except ComponentError as exc:  # a registered component's files: the reason names them
         raise ConfigError(exc.reason, key=key, value=value) from None
-    return FMUReference(value, backend, fmu_dir)
+    return FMUReference(value, backend, fmu_dir, fmi)
+
+
+def _fmi(value: Any, key: str) -> int:
+    """Check an FMI version (the ``fmi`` key, ``--fmi``): 2 or 3."""
+    if isinstance(value, bool) or value not in FMI_VERSIONS:
+        raise ConfigError(f"must be {' or '.join(map(str, FMI_VERSIONS))} (the FMI version of "
+                          f"a built-in FMU)", key=key, value=value)
+    return int(value)
 
 
 def _components(data: Mapping[str, Any], base_dir: Path, fmu_dir: Path,
-                backend: str = DEFAULT_BACKEND) -> list[Component]:
+                backend: str = DEFAULT_BACKEND, fmi: int = 2) -> list[Component]:
     fmus = _table(data.get("fmus", {}), "fmus")
     if not fmus:
         raise ConfigError("at least one FMU is required", key="fmus")
@@ -290,9 +300,11 @@ def _components(data: Mapping[str, Any], base_dir: Path, fmu_dir: Path,
             if not isinstance(real, str):
                 raise ConfigError("must name a variable of the FMU", key=f"{where}ports.{port}",
                                   value=real)
+        version = _fmi(spec["fmi"], f"{where}fmi") if "fmi" in spec else fmi
         components.append(Component(
             name=name,
-            fmu=_fmu_reference(spec["fmu"], f"{where}fmu", base_dir, fmu_dir, backend),
+            fmu=_fmu_reference(spec["fmu"], f"{where}fmu", base_dir, fmu_dir, backend,
+                               version),
             role=spec.get("role", keys.FMUS.default("role")),
             period=period,
             parameters=dict(parameters),
@@ -489,7 +501,7 @@ def _engine(simulation: Mapping[str, Any]) -> str:
 
 
 def _case(name: str, data: Mapping[str, Any], base_dir: Path, fmu_dir: Path,
-          backend: str | None = None) -> Case:
+          backend: str | None = None, fmi: int | None = None) -> Case:
     simulation = _table(data.get("simulation", {}), "simulation")
     _unknown_keys(simulation, _SIMULATION_KEYS, "simulation.")
     chosen = _backend(simulation, backend)
@@ -497,7 +509,8 @@ def _case(name: str, data: Mapping[str, Any], base_dir: Path, fmu_dir: Path,
     if not isinstance(record, list) or not all(isinstance(r, str) for r in record):
         raise ConfigError("must be a list of signal names", key="record", value=record)
     loop = Loop(
-        components=_components(data, base_dir, fmu_dir, chosen),
+        components=_components(data, base_dir, fmu_dir, chosen,
+                               2 if fmi is None else _fmi(fmi, "--fmi")),
         connections=_connections(data),
         step=_number(simulation, "step", "simulation."),
         stop_time=_number(simulation, "stop_time", "simulation."),
@@ -516,7 +529,7 @@ def _case(name: str, data: Mapping[str, Any], base_dir: Path, fmu_dir: Path,
 
 def load_scenario(path: Path | str, fmu_dir: Path | str | None = None,
                   overrides: Mapping[str, Any] | None = None,
-                  backend: str | None = None) -> Scenario:
+                  backend: str | None = None, fmi: int | None = None) -> Scenario:
     """Read and check a scenario file; build, fetch and compute nothing.
 
     Everything that needs no FMU file is checked here: keys, values, built-in FMU names,
@@ -537,6 +550,9 @@ def load_scenario(path: Path | str, fmu_dir: Path | str | None = None,
     backend : {"native", "python"}, optional
         Implementation of the built-in FMUs for every case (default: each case's
         ``simulation.backend``, else :data:`twodof.fmu.builder.DEFAULT_BACKEND`).
+    fmi : {2, 3}, optional
+        FMI version of the built-in FMUs whose ``[fmus.NAME]`` table has no ``fmi`` key
+        (default 2; ``run --fmi``).
 
     Returns
     -------
@@ -569,7 +585,7 @@ def load_scenario(path: Path | str, fmu_dir: Path | str | None = None,
     base = {k: v for k, v in data.items() if k not in ("cases", "plot")}
     try:  # the base is a complete loop of its own; its errors belong to no case
         base_case = _case("base", _overridden(base, overrides), path.parent, fmu_dir,
-                          backend)
+                          backend, fmi)
     except ConfigError as exc:
         raise exc.in_file(shown) from None
     cases = []
@@ -579,7 +595,7 @@ def load_scenario(path: Path | str, fmu_dir: Path | str | None = None,
             _unknown_keys(override, _CASE_KEYS, f"cases.{name}.")
             _check_case_components(name, override, base)
             case = _case(name, _overridden(_merge(base, override), overrides), path.parent,
-                         fmu_dir, backend)
+                         fmu_dir, backend, fmi)
         except ConfigError as exc:
             raise exc.in_file(shown, f"(case {name}) ") from None
         cases.append(case)
@@ -594,6 +610,7 @@ def load_scenario(path: Path | str, fmu_dir: Path | str | None = None,
         fmu_dir=given_fmu_dir,
         overrides=overrides,
         backend=backend,
+        fmi=fmi,
     )
 
 
@@ -666,7 +683,8 @@ def _set_path(data: dict[str, Any], path: list[str], value: Any, name: str) -> N
 
 def load_case(path: Path | str, case: str | None = None,
               overrides: Mapping[str, Any] | None = None,
-              fmu_dir: Path | str | None = None, backend: str | None = None) -> Case:
+              fmu_dir: Path | str | None = None, backend: str | None = None,
+              fmi: int | None = None) -> Case:
     """One case of a scenario with ``overrides`` applied (the unit of work of a sweep).
 
     Parameters
@@ -681,6 +699,8 @@ def load_case(path: Path | str, case: str | None = None,
         Directory of built-in FMUs.
     backend : {"native", "python"}, optional
         Implementation of the built-in FMUs (see :func:`load_scenario`).
+    fmi : {2, 3}, optional
+        FMI version of the built-in FMUs without an ``fmi`` key (see :func:`load_scenario`).
 
     Returns
     -------
@@ -697,26 +717,28 @@ def load_case(path: Path | str, case: str | None = None,
     path = Path(path)
     stat = path.stat() if path.is_file() else None
     key = (str(path), str(path.resolve()), stat.st_mtime_ns if stat else 0,
-           stat.st_size if stat else 0, case, None if fmu_dir is None else str(fmu_dir), backend)
+           stat.st_size if stat else 0, case, None if fmu_dir is None else str(fmu_dir), backend,
+           fmi)
     case, merged = _case_table(*key)
     try:
         table = _overridden(merged, overrides) if overrides else copy.deepcopy(merged)
         return _case(case, table, path.parent,
-                     Path(fmu_dir) if fmu_dir is not None else default_fmu_dir(), backend)
+                     Path(fmu_dir) if fmu_dir is not None else default_fmu_dir(), backend, fmi)
     except ConfigError as exc:
         raise exc.in_file(str(path), f"(case {case}) ") from None
 
 
 @functools.lru_cache(maxsize=64)
 def _case_table(given: str, resolved: str, mtime_ns: int, size: int, case: str | None,
-                fmu_dir: str | None, backend: str | None) -> tuple[str, dict[str, Any]]:
+                fmu_dir: str | None, backend: str | None,
+                fmi: int | None = None) -> tuple[str, dict[str, Any]]:
     """Check the whole scenario file once; return the case's name and merged table.
 
     Keyed by the path as given (for messages) and as resolved, with the file's mtime and
     size, so an edited file is checked again.
     """
     path = Path(given)
-    scenario = load_scenario(path, fmu_dir, backend=backend)  # checks the whole file once
+    scenario = load_scenario(path, fmu_dir, backend=backend, fmi=fmi)  # the whole file, once
     data = read_toml(path)
     cases = dict(data.get("cases", {}))
     base = {k: v for k, v in data.items() if k not in ("cases", "plot")}

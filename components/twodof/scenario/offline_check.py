@@ -5,7 +5,8 @@ computed) is checked as a run checks it (:class:`~twodof.cosim.checks.CheckedLoo
 :func:`twodof.scenario.runner.check_case`), with each FMU described without building or fetching it:
 
 - a built-in FMU by the model description both backends write from its interface table
-  (:func:`twodof.fmu.builder.builtin_description`): its variable names, causalities,
+  (:func:`twodof.fmu.builder.builtin_description`, FMI 2.0 or 3.0 as its ``fmi`` key
+  says): its variable names, causalities,
   types, units, ranges and model structure, so that parameters, ports, connections, unit
   conversions, records, limits, metrics and plot units are all checked;
 - an FMU given by its path as the file is (reading it builds nothing);
@@ -106,7 +107,8 @@ def _descriptions(case: Case) -> tuple[Mapping[str, FMUDescription], tuple[str, 
 def _described(ref: FMUReference, key: str) -> FMUDescription | None:
     """Describe a reference without building or fetching (None: a third-party one not here)."""
     if not ref.name.startswith(thirdparty.THIRDPARTY_PREFIX):
-        return _builtin(ref.name, fmu_file(ref.name, ref.fmu_dir, ref.backend))
+        return _builtin(ref.name, fmu_file(ref.name, ref.fmu_dir, ref.backend, fmi=ref.fmi),
+                        ref.fmi)
     path = thirdparty.fetched_thirdparty(ref.name.removeprefix(thirdparty.THIRDPARTY_PREFIX),
                                          ref.fmu_dir)
     if path is None:
@@ -118,6 +120,6 @@ def _described(ref: FMUReference, key: str) -> FMUDescription | None:
 
 
 @functools.lru_cache(maxsize=64)
-def _builtin(name: str, path: Path) -> FMUDescription:
-    """Describe built-in FMU ``name`` as it will be at ``path`` (once per process)."""
-    return FMUDescription.unbuilt(path, builtin_description(name))
+def _builtin(name: str, path: Path, fmi: int = 2) -> FMUDescription:
+    """Describe built-in FMU ``name`` (FMI ``fmi``) as it will be at ``path`` (once)."""
+    return FMUDescription.unbuilt(path, builtin_description(name, fmi=fmi))

@@ -155,7 +155,9 @@ def _locate(ref: FMUReference, key: str, say: Progress) -> Path:
     from twodof.fmu.registry import ComponentError
 
     try:
-        return builder.ensure_fmu(ref.name, ref.fmu_dir, ref.backend)
+        return builder.ensure_fmu(ref.name, ref.fmu_dir, ref.backend, fmi=ref.fmi)
+    except NotImplementedError as exc:  # an FMI version this build cannot make
+        raise ConfigError(str(exc), key=key, value=ref.name) from None
     except ComponentError as exc:  # a registered component's files: the reason names them
         raise ConfigError(exc.reason, key=key, value=ref.name) from None
     except NativeBuildError as exc:
