@@ -485,7 +485,7 @@ def _guid_of(path: Path) -> str:
     return found.group(0)[len(b'guid="'):-1].decode()
 
 
-def builtin_description(name: str) -> bytes:
+def builtin_description(name: str, fmi: int = 2) -> bytes:
     """Return the ``modelDescription.xml`` of the built-in FMU ``name``, without building it.
 
     Both backends write it from the component's interface table
@@ -498,6 +498,8 @@ def builtin_description(name: str) -> bytes:
     ----------
     name : str
         A built-in FMU, or a registered component (:func:`fmu_names`).
+    fmi : {2, 3}
+        The FMI version of the description.
 
     Returns
     -------
@@ -517,8 +519,14 @@ def builtin_description(name: str) -> bytes:
         table = interface(component(name))
     else:
         raise KeyError(f"unknown FMU {name!r} (known: {', '.join(fmu_names())})")
-    root = model_description(table,
-                             generation_tool=f"twodof {__version__} (described, not built)")
+    tool = f"twodof {__version__} (described, not built)"
+    if _check_fmi(fmi) == 3:
+        from .model_description3 import fmi3_model_description
+
+        root = fmi3_model_description(table, generation_tool=tool,
+                                      instantiation_token="described, not built")
+    else:
+        root = model_description(table, generation_tool=tool)
     return tostring(root, "UTF-8")
 
 
@@ -715,6 +723,8 @@ def ensure_fmu(name: str, dest_dir: Path | str, backend: str = DEFAULT_BACKEND,
         It must be built and the compiler is missing (the message names the extra).
     twodof.fmu.registry.ComponentError
         A registered component whose files cannot be used (one line naming the file).
+    NotImplementedError
+        ``fmi=3`` in this branch (building FMI 3.0 FMUs is the fmi3-python agent's part).
     """
     dest = fmu_file(name, dest_dir, backend, fmi)
     if is_current(dest, name, backend, fmi=fmi):
