@@ -67,7 +67,7 @@ def model_description(interface: Interface, *, generation_tool: str,
     options = {
         "modelIdentifier": interface.name,
         "needsExecutionTool": "false",
-        "canHandleVariableCommunicationStepSize": "true",
+        "canHandleVariableCommunicationStepSize": xml_number(interface.variable_step),
         "canInterpolateInputs": "false",
         "canBeInstantiatedOnlyOncePerProcess": "false",
         "canNotUseMemoryManagementFunctions": "true",

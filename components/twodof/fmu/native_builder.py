@@ -35,7 +35,7 @@ import subprocess
 import sys
 import tempfile
 import uuid
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 from xml.dom.minidom import parseString
@@ -281,7 +281,8 @@ def _variable_row(var: InterfaceVariable) -> str:
             f"{text}}},")
 
 
-def interface_header(interface: Interface, header: str, guid: str) -> str:
+def interface_header(interface: Interface, header: str, guid: str,
+                     defines: Mapping[str, str] | None = None) -> str:
     """Write the C header of a component from its interface table.
 
     Parameters
@@ -292,6 +293,9 @@ def interface_header(interface: Interface, header: str, guid: str) -> str:
         File name of the header (``qube_servo2_interface.h``), for the include guard.
     guid : str
         The FMU's GUID, embedded as ``TWODOF_GUID`` and checked by ``fmi2Instantiate``.
+    defines : mapping of str to str, optional
+        Further ``#define NAME VALUE`` lines the component's C file needs (the dimensions
+        of an exported system, ``LTI_NX``), written after the value references.
 
     Returns
     -------
@@ -332,7 +336,11 @@ def interface_header(interface: Interface, header: str, guid: str) -> str:
         unit = f" [{var.spec.unit}]" if var.spec.unit else ""
         lines.append(f"#define VR_{macro} {var.vr} /* {var.causality} {var.type}{unit}: "
                      f"{_comment(var.spec.description)} */")
-    lines += [f"#define TWODOF_N_VARIABLES {len(variables)}", "",
+    lines.append(f"#define TWODOF_N_VARIABLES {len(variables)}")
+    if defines:
+        lines += ["", "/* what this component's C file needs besides the table */"]
+        lines += [f"#define {key} {value}" for key, value in defines.items()]
+    lines += ["",
               "/* inputs: index into the applied-input array u of step() */"]
     for i, spec in enumerate(interface.inputs):
         lines.append(f"#define IN_{_identifier(spec.name)} {i}")
@@ -401,7 +409,8 @@ def _fmi2_headers() -> dict[str, bytes]:
 
 
 def native_sources(name: str, guid: str = _GUID_PLACEHOLDER,
-                   interface: Interface | None = None) -> dict[str, bytes]:
+                   interface: Interface | None = None, *, source: Path | None = None,
+                   defines: Mapping[str, str] | None = None) -> dict[str, bytes]:
     """Return the files of ``sources/`` of the native FMU ``name``, by file name.
 
     Parameters
@@ -413,6 +422,11 @@ def native_sources(name: str, guid: str = _GUID_PLACEHOLDER,
     interface : Interface, optional
         The component's table under another identifier and start values
         (:meth:`Interface.with_starts`); default its own.
+    source : Path, optional
+        The C file of the equations, in place of the component's (an exported system's
+        ``lti_system.c``, for any ``interface``); its header is ``<stem>_interface.h``.
+    defines : mapping of str to str, optional
+        Extra ``#define`` lines of the generated header (:func:`interface_header`).
 
     Returns
     -------
@@ -421,11 +435,13 @@ def native_sources(name: str, guid: str = _GUID_PLACEHOLDER,
         header and the FMI 2.0 headers (every include resolves in that one folder).
     """
     files = {Path(rel).name: (NATIVE_DIR / rel).read_bytes() for rel in _LAYER_FILES}
-    own = component(name).native  # under NATIVE_DIR, or in a registered component's folder
+    # under NATIVE_DIR, or in a registered component's folder
+    own = component(name).native if source is None else source
     files[own.name] = own.read_bytes()
     files.update(_fmi2_headers())
-    files[_header_name(name)] = interface_header(interface or native_interface(name),
-                                                 _header_name(name), guid).encode()
+    header = _header_name(name) if source is None else f"{source.stem}_interface.h"
+    files[header] = interface_header(interface or native_interface(name), header, guid,
+                                     defines).encode()
     return files
 
 
@@ -439,14 +455,16 @@ def _description_xml(name: str, sources: Sequence[str], guid: str,
     return _GUID_RE.sub(f'guid="{guid}"'.encode(), text, count=1)
 
 
-def sources_digest(name: str, interface: Interface | None = None) -> str:
+def sources_digest(name: str, interface: Interface | None = None, *,
+                   source: Path | None = None, defines: Mapping[str, str] | None = None) -> str:
     """SHA-256 over everything the native FMU ``name`` is built from (not the binaries).
 
     The sources with the GUID placeholder in the generated header, and the model description
     without GUID: the interface, the C code and the twodof version. The GUID is a UUID-5 of
-    it; the build record keeps it, so a staleness check needs no compiler.
+    it; the build record keeps it, so a staleness check needs no compiler. ``source`` and
+    ``defines`` as for :func:`native_sources`.
     """
-    sources = native_sources(name, interface=interface)
+    sources = native_sources(name, interface=interface, source=source, defines=defines)
     entries = {f"sources/{n}": data for n, data in sources.items()}
     entries["modelDescription.xml"] = _description_xml(name, list(sources), _GUID_PLACEHOLDER,
                                                        interface)
@@ -520,7 +538,8 @@ def _compile(name: str, target: str, src: Path, work: Path) -> bytes:
 
 def build_native_fmu(name: str, dest_dir: Path | str,
                      targets: Sequence[str] = DEFAULT_TARGETS,
-                     interface: Interface | None = None) -> Path:
+                     interface: Interface | None = None, *, source: Path | None = None,
+                     defines: Mapping[str, str] | None = None) -> Path:
     """Build the native FMU of the component ``name`` into ``dest_dir``.
 
     Parameters
@@ -535,6 +554,10 @@ def build_native_fmu(name: str, dest_dir: Path | str,
     interface : Interface, optional
         Build the component's code under this table instead (another model identifier
         and start values, :meth:`Interface.with_starts`): a tuned controller.
+    source, defines : optional
+        Another C file for the equations and extra ``#define`` lines of its header
+        (:func:`native_sources`): an exported system (:mod:`twodof.fmu.lti_fmu`), whose
+        ``interface`` is its own and ``name`` only names it.
 
     Returns
     -------
@@ -556,9 +579,9 @@ def build_native_fmu(name: str, dest_dir: Path | str,
     dest_dir = Path(dest_dir)
     dest_dir.mkdir(parents=True, exist_ok=True)
     identifier = interface.name if interface is not None else name
-    digest = sources_digest(name, interface)
+    digest = sources_digest(name, interface, source=source, defines=defines)
     guid = _guid(digest)
-    sources = native_sources(name, guid, interface)
+    sources = native_sources(name, guid, interface, source=source, defines=defines)
     compiler = zig_version()
     entries = {f"sources/{n}": data for n, data in sources.items()}
     entries["modelDescription.xml"] = _description_xml(name, list(sources), guid, interface)
@@ -578,7 +601,7 @@ def build_native_fmu(name: str, dest_dir: Path | str,
               "sources_sha256": digest, "guid": guid, "compiler": f"zig {compiler}",
               "targets": {TARGETS[t][0]: t for t in targets}}
     if interface is not None:  # a tuned variant: which component's code it runs
-        record["component"] = name
+        record["component"] = name if source is None else source.stem
     entries[BUILD_INFO_ENTRY] = (json.dumps(record, indent=2, sort_keys=True) + "\n").encode()
     dest = dest_dir / f"{identifier}.fmu"
     write_fmu_archive(entries, dest)

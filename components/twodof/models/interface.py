@@ -180,6 +180,9 @@ class Interface:
         The declarations, in the order their value references take.
     default_step : float or None
         Default communication step [s] (the paper's sample rate), if any.
+    variable_step : bool
+        Whether the FMU takes any communication step size (``False``: only its period,
+        as an exported sampled system; ``canHandleVariableCommunicationStepSize``).
     """
 
     name: str
@@ -190,6 +193,7 @@ class Interface:
     outputs: tuple[Output, ...] = ()
     local_variables: tuple[Local, ...] = ()
     default_step: float | None = None
+    variable_step: bool = True
 
     def with_starts(self, name: str, values: Mapping[str, float],
                     description: str | None = None) -> Interface:
