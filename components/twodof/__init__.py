@@ -1,7 +1,8 @@
 """twodof: FMI co-simulation components for two-degree-of-freedom servo control.
 
-``twodof.load(scenario)``, ``twodof.run(scenario, ...)`` and
-``twodof.design_controller(plant_fmu, ...)`` are the Python API (see :mod:`twodof.app.api`);
+``twodof.load(scenario)``, ``twodof.run(scenario, ...)``,
+``twodof.design_controller(plant_fmu, ...)`` and ``twodof.export_fmu(system, ...)`` are the
+Python API (see :mod:`twodof.app.api`);
 they are imported on first use.
 
 This module is embedded in every FMU that twodof builds, so it must stay free of
@@ -10,13 +11,13 @@ imports: an FMU at run time needs only numpy and the Python standard library.
 
 __version__ = "0.1.0"
 
-__all__ = ["__version__", "design_controller", "load", "run"]
+__all__ = ["__version__", "design_controller", "export_fmu", "load", "run"]
 
-_API = ("design_controller", "load", "run")
+_API = ("design_controller", "export_fmu", "load", "run")
 
 TYPE_CHECKING = False  # typing is not imported here; type checkers take it as true
 if TYPE_CHECKING:
-    from .app.api import design_controller, load, run
+    from .app.api import design_controller, export_fmu, load, run
 
 
 def __getattr__(name: str) -> object:

@@ -22,6 +22,7 @@ from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
+from twodof.app.export import export_fmu
 from twodof.locations import find_scenario
 from twodof.results.run_result import Result
 from twodof.scenario.loading import Scenario, load_scenario
@@ -29,7 +30,7 @@ from twodof.scenario.loading import Scenario, load_scenario
 if TYPE_CHECKING:
     from twodof.app.autodesign import DesignOutput, DesignResult, DesignSpec, IdentificationTest
 
-__all__ = ["design_controller", "load", "run"]
+__all__ = ["design_controller", "export_fmu", "load", "run"]
 
 
 def load(scenario: str | Path, fmus: str | Path | None = None,
@@ -216,3 +217,4 @@ def _design_arguments(options: Mapping[str, Any]
     return (DesignSpec(**fields_of(DesignSpec)),
             IdentificationTest(**fields_of(IdentificationTest)),
             DesignOutput(**fields_of(DesignOutput)), options.get("parameters"))
+

@@ -53,6 +53,8 @@ examples:
   twodof check NAME --resolve                   ... against its built FMUs and designs
   twodof info QubeServo2                        a built-in FMU's variables and checks
   twodof sweep NAME --case CASE --vary "COMPONENT.PARAMETER=0.02:0.08:11"
+  twodof export --tf 1,2 1,10 --rate 100 --name LeadLag
+                                                an FMU of a python-control system
   twodof export-ssp NAME --case CASE -o loop.ssp
   twodof run loop.ssp                           run an SSP archive made by any tool
   twodof import-ssp loop.ssp -o loop.toml       turn it into a scenario (FMUs beside it)
@@ -172,6 +174,57 @@ def _build(args: argparse.Namespace) -> int:
     for path in paths:
         how = done[str(path)].split(" from ")[0]
         print(f"{path}  ({path.stat().st_size / 1024:.0f} KiB, {how})")
+    return 0
+
+
+def _export(args: argparse.Namespace) -> int:
+    from dataclasses import replace
+
+    from twodof.app.export import (
+        coefficients,
+        export_fmu,
+        load_system,
+        parse_describe,
+        signal_from_text,
+        tf_system,
+    )
+    from twodof.fmu.native_builder import targets_of
+
+    try:
+        targets = targets_of(args.platforms)
+    except ValueError as exc:
+        raise ConfigError(str(exc), key="--platforms", value=args.platforms) from None
+    system = None
+    if args.tf is not None:
+        system = tf_system(coefficients(args.tf[0]), coefficients(args.tf[1]))
+    elif args.ss is not None:
+        system = load_system(args.ss)
+    elif args.system is not None:
+        system = load_system(args.system)
+    texts = parse_describe(args.describe or [])
+    signals = {}
+    for kind in ("input", "output"):
+        given = getattr(args, kind)
+        if given is not None:
+            signals[kind] = [signal_from_text(text, kind) for text in given]
+            signals[kind] = [replace(s, description=texts.pop(s.name, ""))
+                             for s in signals[kind]]
+    if texts:
+        raise ConfigError("names no --input or --output", key="--describe",
+                          value=next(iter(texts)))
+    if args.pid is None and (args.filter is not None or args.tracking_time is not None):
+        raise ConfigError("--filter and --tracking-time go with --pid", key="--pid")
+    b, c = args.setpoint_weights
+    out = export_fmu(system, pid=args.pid, pid_filter=args.filter, form=args.form, b=b, c=c,
+                     rate=args.rate, method=args.method, prewarp=args.prewarp,
+                     inputs=signals.get("input"), outputs=signals.get("output"),
+                     anti_windup=args.anti_windup, tracking_time=args.tracking_time,
+                     tracking_gain=args.tracking_gain, x0=args.x0,
+                     steady_state=args.steady_state, name=args.name,
+                     description=args.description, dest=args.dest, backend=args.backend,
+                     fmi=args.fmi, targets=targets)
+    for path in out.fmus.values():
+        print(path)
     return 0
 
 
@@ -549,8 +602,8 @@ def _parser() -> argparse.ArgumentParser:
         formatter_class=argparse.RawDescriptionHelpFormatter, parents=[common])
     parser.add_argument("--version", action="version", version=f"twodof {__version__}")
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
-    for add in (_add_build, _add_run, _add_report, _add_claims, _add_check, _add_sweep,
-                _add_export_ssp, _add_import_ssp, _add_info, _add_identify, _add_design,
+    for add in (_add_build, _add_export, _add_run, _add_report, _add_claims, _add_check,
+                _add_sweep, _add_export_ssp, _add_import_ssp, _add_info, _add_identify, _add_design,
                 _add_cache, _add_fetch, _add_list):
         add(sub, common)
     return parser
@@ -734,6 +787,78 @@ def _add_build(sub: _Commands, common: argparse.ArgumentParser) -> None:
     p.add_argument("--force", action="store_true",
                    help="compile every FMU, even where a current one exists")
     p.add_argument("--quiet", action="store_true", help="no progress lines")
+
+
+def _add_export(sub: _Commands, common: argparse.ArgumentParser) -> None:
+    """Add ``twodof export``: an FMU of a python-control LTI system or a PID law."""
+    p = _command(sub, common, "export", _export, "export a python-control LTI system (tf, "
+                 "ss, zpk; continuous or discrete; SISO or MIMO) or a PID law as FMUs: "
+                 "sampled at a stated rate, with saturation, dead zone, output limits, "
+                 "quantization and anti-windup (docs: export)",
+                 "twodof export --tf 1,2 1,10 --rate 100 --name LeadLag "
+                 "--input e:rad --output u:V:-5:5")
+    form = p.add_mutually_exclusive_group(required=True)
+    form.add_argument("system", nargs="?", default=None,
+                      help="MODULE.py:NAME, a Python file defining a python-control system "
+                           "object, or FILE.npz with arrays A, B, C, D[, dt]")
+    form.add_argument("--tf", nargs=2, metavar=("NUM", "DEN"),
+                      help="transfer function: numerator and denominator coefficients, "
+                           "highest power first, each a list: 1,2 1,10 (a leading minus: "
+                           "\"[-1, 2]\")")
+    form.add_argument("--ss", metavar="FILE.npz",
+                      help="state space from arrays A, B, C, D and optionally dt (0 or "
+                           "absent: continuous)")
+    form.add_argument("--pid", nargs=3, type=float, metavar=("KP", "KI", "KD"),
+                      help="a PID law with inputs r, y and output u (see --form, --filter, "
+                           "--setpoint-weights)")
+    p.add_argument("--filter", type=float, default=None, metavar="N",
+                   help="PID derivative filter N [rad/s]: Kd N s/(s + N)")
+    p.add_argument("--form", default="parallel", help="PID form: parallel (Kp + Ki/s + "
+                   "Kd N s/(s+N)) or ideal (Kp (1 + Ki/s + Kd N s/(s+N)))")
+    p.add_argument("--setpoint-weights", nargs=2, type=float, default=(1.0, 1.0),
+                   metavar=("B", "C"), help="PID set-point weights of the proportional and "
+                   "derivative terms (default 1 1)")
+    p.add_argument("--rate", type=float, default=None,
+                   help="sample rate [Hz]: the FMU's period is 1/RATE (default: a discrete "
+                        "system's own dt)")
+    p.add_argument("--method", default=None,
+                   help="discretization of a continuous system: zoh (default), tustin, matched")
+    p.add_argument("--prewarp", type=float, default=None,
+                   help="Tustin prewarp frequency [rad/s]")
+    p.add_argument("--input", action="append", default=None,
+                   metavar="NAME[:UNIT[:MIN:MAX[:DEAD_ZONE]]]",
+                   help="one per input, in order: name, unit, saturation limits, dead-zone "
+                        "half-width (empty fields: none)")
+    p.add_argument("--output", action="append", default=None,
+                   metavar="NAME[:UNIT[:MIN:MAX[:RESOLUTION]]]",
+                   help="one per output, in order: name, unit, output limits, quantization "
+                        "step (empty fields: none)")
+    p.add_argument("--describe", action="append", default=None, metavar="NAME=TEXT",
+                   help="description of an input or output (repeatable)")
+    p.add_argument("--anti-windup", default="none",
+                   help="none (default), back-calculation or conditional (needs output "
+                        "limits and an integrating mode)")
+    p.add_argument("--tracking-time", type=float, default=None,
+                   help="PID back-calculation tracking time Tt [s]")
+    p.add_argument("--tracking-gain", type=float, default=None,
+                   help="back-calculation gain kt of another system: L = kt B D^+ "
+                        "(default 1)")
+    start = p.add_mutually_exclusive_group()
+    start.add_argument("--x0", nargs="+", type=float, default=None,
+                       help="initial state (default zeros)")
+    start.add_argument("--steady-state", nargs="+", type=float, default=None,
+                       metavar="U", help="start at the steady state of these inputs")
+    p.add_argument("--name", default="LTISystem", help="model identifier (default LTISystem)")
+    p.add_argument("--description", default="", help="one line for the FMU's description")
+    p.add_argument("--dest", default="fmus", help="FMU directory (default fmus): "
+                   "DEST/NAME.fmu and DEST/native/NAME.fmu")
+    p.add_argument("--backend", choices=("all", *BACKENDS), default="all",
+                   help="which FMUs (default: all)")
+    p.add_argument("--fmi", default="2", help="FMI version: 2 (default); 3 and both once "
+                   "FMI 3.0 building lands")
+    p.add_argument("--platforms", default="host",
+                   help="binaries of the native FMU: host (default), all, or "
+                        "linux64,win64,darwin64")
 
 
 def _add_run(sub: _Commands, common: argparse.ArgumentParser) -> None:
