@@ -201,7 +201,7 @@ def _export(args: argparse.Namespace) -> int:
         system = load_system(args.ss)
     elif args.system is not None:
         system = load_system(args.system)
-    texts = parse_describe(args.describe or [])
+    texts = dict(parse_describe(args.describe or []))
     signals = {}
     for kind in ("input", "output"):
         given = getattr(args, kind)

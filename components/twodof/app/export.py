@@ -449,6 +449,8 @@ def export_fmu(system: Any = None, *, pid: Sequence[float] | None = None,
         raise _fail("give one system: a python-control LTI object or a PID (--pid Kp Ki Kd)")
     integrator: int | None = None
     pid_gain: float | None = None
+    default_in: tuple[str, ...]
+    default_out: tuple[str, ...]
     if pid is not None:
         if len(pid) != 3:
             raise _fail("give three gains Kp Ki Kd", "--pid", list(pid))
@@ -503,8 +505,8 @@ def export_fmu(system: Any = None, *, pid: Sequence[float] | None = None,
         if len(start) != n or not all(math.isfinite(v) for v in start):
             raise _fail(f"the initial state must be {n} finite numbers", "--x0", list(x0))
     if steady_state is not None:
-        levels = [float(steady_state)] * m if np.isscalar(steady_state) else \
-            [float(v) for v in steady_state]  # type: ignore[union-attr]
+        levels = ([float(steady_state)] * m if isinstance(steady_state, int | float)
+                  else [float(v) for v in steady_state])
         if len(levels) != m or not all(math.isfinite(v) for v in levels):
             raise _fail(f"the steady-state input must be {m} finite numbers",
                         "--steady-state", levels)
