@@ -25,8 +25,8 @@ ROOT = Path(__file__).resolve().parent.parent
 CORPUS = Path(__file__).parent / "corpus" / "commands.toml"
 CASES: list[dict[str, Any]] = tomllib.loads(CORPUS.read_text())["case"]
 #: every command of the command line, each of which must have cases here
-COMMANDS = ("build", "run", "check", "sweep", "export-ssp", "import-ssp", "info", "identify",
-            "design", "list", "report", "claims")
+COMMANDS = ("build", "export", "run", "check", "sweep", "export-ssp", "import-ssp", "info",
+            "identify", "design", "list", "report", "claims")
 
 pytestmark = pytest.mark.fmu
 

@@ -58,7 +58,11 @@ _UNSTABLE = 1.0 - 1e-9  # |z| from which a discrete mode counts as integrating o
 
 
 def _fail(message: str, key: str | None = None, value: Any = None) -> ConfigError:
-    return ConfigError(message, key=key, value=value) if key else ConfigError(message)
+    """Return the one-line error of ``key`` (``value`` shown unless None: not given)."""
+    if key is None:
+        return ConfigError(message)
+    return ConfigError(message, key=key) if value is None else \
+        ConfigError(message, key=key, value=value)
 
 
 @dataclass(frozen=True)
