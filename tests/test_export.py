@@ -275,3 +275,24 @@ def test_the_docs_example_runs(tmp_path, monkeypatch):
     exec(compile(blocks[0], str(PAGE), "exec"), namespace)  # its own asserts check it
     assert (tmp_path / "fmus" / "native" / "LeadLag.fmu").is_file()
     assert (tmp_path / "fmus" / "LeadLag.fmu").is_file()
+
+
+def test_fmu_state_restores_the_state_on_both_backends(fmus, tmp_path):
+    out = export_fmu(pid=(1.0, 5.0, 0.0), rate=100.0, anti_windup="conditional",
+                     outputs=[Signal("u", "V", minimum=-0.5, maximum=0.5)], name="Stateful",
+                     dest=fmus)
+    for backend in BACKENDS:
+        slave = Slave(out.fmus[backend], tmp_path, name=f"state_{backend}")
+        slave.set(r=1.0, y=0.0)
+        for k in range(3):
+            slave.fmu.doStep(k * 0.01, 0.01)
+        saved = slave.fmu.getFMUstate()
+        later = []
+        for _ in range(2):
+            for k in range(3, 6):
+                slave.fmu.doStep(k * 0.01, 0.01)
+            later.append(slave.get("u", "x[1]"))
+            slave.fmu.setFMUstate(saved)
+        assert later[0] == later[1]
+        slave.fmu.freeFMUstate(saved)
+        slave.close()
