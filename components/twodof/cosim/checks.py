@@ -327,8 +327,8 @@ class CheckedLoop:
         component = next(c for c in self.loop.components if c.name == name)
         for key, value in component.parameters.items():
             real = self.real_name(name, key)
-            var = variables.get(real)
-            if var is not None and var.shape:  # an FMI 3.0 array's value: by its elements
+            given = variables.get(real)
+            if given is not None and given.shape:  # an FMI 3.0 array's value: by its elements
                 elements = [v.name for v in variables.values() if v.array == real]
                 values.update(zip(elements, flat_values(value), strict=True))
             else:
