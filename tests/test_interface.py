@@ -186,7 +186,7 @@ def test_fmi3_arrays_gather_complete_uniform_parameter_groups() -> None:
                      "x[1]": (11, (), 1), "x[2]": (12, (), 1)}
     array = next(v for v in fmi3_variables(table) if v.name == "A")
     assert [e.name for e in array.elements] == [f"A[{i},{j}]" for i in (1, 2) for j in (1, 2, 3)]
-    assert (array.type, array.causality) == ("Float64", "parameter")
+    assert (array.fmi3_type, array.causality) == ("Float64", "parameter")
     from twodof.models import cnf
     assert ([v.name for v in fmi3_variables(cnf.INTERFACE)]
             == [v.name for v in cnf.INTERFACE.variables()])

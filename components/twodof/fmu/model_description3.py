@@ -157,7 +157,7 @@ def _variable_xml(var: Fmi3Variable) -> Element:
     }
     if first.initial is not None:
         attrs["initial"] = first.initial
-    if var.type == "Float64" and spec.unit:
+    if var.fmi3_type == "Float64" and spec.unit:
         attrs["unit"] = spec.unit
     if isinstance(spec, Parameter):
         if spec.minimum is not None:
@@ -166,7 +166,7 @@ def _variable_xml(var: Fmi3Variable) -> Element:
             attrs["max"] = xml_number(spec.maximum)
     if first.initial != "calculated":
         attrs["start"] = _start_text(var)
-    node = Element(var.type, attrs)
+    node = Element(var.fmi3_type, attrs)
     for extent in var.dimensions:
         SubElement(node, "Dimension", {"start": str(extent)})
     return node

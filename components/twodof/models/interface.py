@@ -338,8 +338,8 @@ class Fmi3Variable:
         return self.elements[0]
 
     @property
-    def type(self) -> str:
-        """``Float64``, ``Int32`` or ``Boolean``."""
+    def fmi3_type(self) -> str:
+        """``Float64``, ``Int32`` or ``Boolean`` (the FMI 3.0 element name of its type)."""
         return FMI3_TYPES[self.first.type]
 
     @property
