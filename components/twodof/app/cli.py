@@ -21,7 +21,15 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from twodof import __version__
-from twodof.choices import BACKENDS, CONTROLLERS, ENGINES, FIGURE_FORMATS, STRUCTURES, TESTS
+from twodof.choices import (
+    BACKENDS,
+    CONTROLLERS,
+    ENGINES,
+    FIGURE_FORMATS,
+    FMI_VERSIONS,
+    STRUCTURES,
+    TESTS,
+)
 from twodof.errors import ConfigError, FMUCallError, FMULoadError, RunTimeoutError, TwodofError
 from twodof.locations import SSP_INPUTS, default_fmu_dir, find_scenario, shipped_scenarios_dir
 
@@ -53,6 +61,8 @@ examples:
   twodof check NAME --resolve                   ... against its built FMUs and designs
   twodof info QubeServo2                        a built-in FMU's variables and checks
   twodof sweep NAME --case CASE --vary "COMPONENT.PARAMETER=0.02:0.08:11"
+  twodof export --tf 1,2 1,10 --rate 100 --name LeadLag
+                                                an FMU of a python-control system
   twodof export-ssp NAME --case CASE -o loop.ssp
   twodof run loop.ssp                           run an SSP archive made by any tool
   twodof import-ssp loop.ssp -o loop.toml       turn it into a scenario (FMUs beside it)
@@ -87,7 +97,8 @@ def _scenario(args: argparse.Namespace) -> Scenario:
     if step is not None:
         raise ConfigError("only for an SSP archive (a scenario states simulation.step)",
                           key="--step", value=step)
-    return load_scenario(path, args.fmus, overrides, backend=args.backend)
+    return load_scenario(path, args.fmus, overrides, backend=args.backend,
+                         fmi=getattr(args, "fmi", None))
 
 
 def _setting_value(text: str) -> Any:
@@ -147,9 +158,19 @@ def _build(args: argparse.Namespace) -> int:
     except ValueError as exc:
         raise ConfigError(str(exc), key="--platforms", value=args.platforms) from None
     dest = Path(args.dest) if args.dest else default_fmu_dir()
+    files = _model_files(args)  # twodof build path/to/model.py: those components only
     make_directory(dest, "--dest", what="the FMU directory")
-    names = fmu_names()  # the built-in components, then the registered ones
-    total = len(names) * (2 if args.backend == "all" else 1)
+    names = [c.name for c in files] if files else fmu_names()  # built-in, then registered
+    backends = BACKENDS if args.backend == "all" else (args.backend,)
+    versions = (2, 3) if args.fmi == "all" else (int(args.fmi),)
+    if files and any(c.native is None for c in files) and args.backend == "native":
+        missing = next(c for c in files if c.native is None)
+        raise ConfigError(f"{missing.model} has no C file beside it ({missing.model.stem}.c): "
+                          f"the native FMU needs one (or give --native FILE.c)",
+                          key="--backend", value="native")
+    total = len(versions) * sum(1 for name in names for b in backends
+                                if b == "python" or not files or next(c for c in files
+                                                                      if c.name == name).native)
     done: dict[str, str] = {}
     start = [time.perf_counter()]
 
@@ -162,8 +183,15 @@ def _build(args: argparse.Namespace) -> int:
             start[0] = now
 
     try:
-        paths = build_all(dest, args.backend, targets, force=args.force, progress=say,
-                          names=names)
+        if files:
+            paths = []
+            for item in files:
+                chosen = "python" if item.native is None else args.backend
+                paths += build_all(dest, chosen, targets, force=args.force, progress=say,
+                                   names=[item.name], fmi=versions)
+        else:
+            paths = build_all(dest, args.backend, targets, force=args.force, progress=say,
+                              names=names, fmi=versions)
     except NativeBuildError as exc:
         raise TwodofError(str(exc)) from None
     except OSError as exc:
@@ -172,6 +200,94 @@ def _build(args: argparse.Namespace) -> int:
     for path in paths:
         how = done[str(path)].split(" from ")[0]
         print(f"{path}  ({path.stat().st_size / 1024:.0f} KiB, {how})")
+    for item in files if 2 in versions else ():  # the check steps the FMI 2.0 FMUs
+        _compare_backends(item, dest, args.backend)
+    return 0
+
+
+def _model_files(args: argparse.Namespace) -> list[Any]:
+    """Register the model files ``twodof build`` names (none: build every component)."""
+    from twodof.fmu.registry import model_file_component
+
+    if args.native and len(args.models) != 1:
+        raise ConfigError("--native names the C file of one model file: give exactly one "
+                          "model file with it", key="--native", value=args.native)
+    found = [model_file_component(path, args.native) for path in args.models]
+    names = [c.name for c in found]
+    twice = sorted({n for n in names if names.count(n) > 1})
+    if twice:
+        raise ConfigError(f"two model files define {twice[0]!r}: give each component once")
+    return found
+
+
+def _compare_backends(item: Any, dest: Path, backend: str) -> None:
+    """Check that a model file's two FMUs agree step by step; print what was compared."""
+    from twodof.fmu.backend_check import BackendMismatchError, compare_fmus, input_ranges
+    from twodof.fmu.builder import fmu_file
+    from twodof.fmu.component_model import interface
+
+    if item.native is None:
+        print(f"{item.name}: no C file beside {item.model.name}: the pythonfmu FMU only")
+        return
+    if backend != "all":
+        return
+    python, native = fmu_file(item.name, dest, "python"), fmu_file(item.name, dest, "native")
+    try:
+        comparison = compare_fmus(python, native, ranges=input_ranges(interface(item)))
+    except BackendMismatchError as exc:
+        raise TwodofError(f"{item.name}: the pythonfmu and the native FMU disagree: {exc} "
+                          f"(the C file must compute what the model file does)") from None
+    print(f"{item.name}: the pythonfmu and the native FMU {comparison}")
+
+
+def _export(args: argparse.Namespace) -> int:
+    from dataclasses import replace
+
+    from twodof.app.export import (
+        coefficients,
+        export_fmu,
+        load_system,
+        parse_describe,
+        signal_from_text,
+        tf_system,
+    )
+    from twodof.fmu.native_builder import targets_of
+
+    try:
+        targets = targets_of(args.platforms)
+    except ValueError as exc:
+        raise ConfigError(str(exc), key="--platforms", value=args.platforms) from None
+    system = None
+    if args.tf is not None:
+        system = tf_system(coefficients(args.tf[0]), coefficients(args.tf[1]))
+    elif args.ss is not None:
+        system = load_system(args.ss)
+    elif args.system is not None:
+        system = load_system(args.system)
+    texts = dict(parse_describe(args.describe or []))
+    signals = {}
+    for kind in ("input", "output"):
+        given = getattr(args, kind)
+        if given is not None:
+            signals[kind] = [signal_from_text(text, kind) for text in given]
+            signals[kind] = [replace(s, description=texts.pop(s.name, ""))
+                             for s in signals[kind]]
+    if texts:
+        raise ConfigError("names no --input or --output", key="--describe",
+                          value=next(iter(texts)))
+    if args.pid is None and (args.filter is not None or args.tracking_time is not None):
+        raise ConfigError("--filter and --tracking-time go with --pid", key="--pid")
+    b, c = args.setpoint_weights
+    out = export_fmu(system, pid=args.pid, pid_filter=args.filter, form=args.form, b=b, c=c,
+                     rate=args.rate, method=args.method, prewarp=args.prewarp,
+                     inputs=signals.get("input"), outputs=signals.get("output"),
+                     anti_windup=args.anti_windup, tracking_time=args.tracking_time,
+                     tracking_gain=args.tracking_gain, x0=args.x0,
+                     steady_state=args.steady_state, name=args.name,
+                     description=args.description, dest=args.dest, backend=args.backend,
+                     fmi=args.fmi, targets=targets)
+    for path in out.fmus.values():
+        print(path)
     return 0
 
 
@@ -549,8 +665,8 @@ def _parser() -> argparse.ArgumentParser:
         formatter_class=argparse.RawDescriptionHelpFormatter, parents=[common])
     parser.add_argument("--version", action="version", version=f"twodof {__version__}")
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
-    for add in (_add_build, _add_run, _add_report, _add_claims, _add_check, _add_sweep,
-                _add_export_ssp, _add_import_ssp, _add_info, _add_identify, _add_design,
+    for add in (_add_build, _add_export, _add_run, _add_report, _add_claims, _add_check,
+                _add_sweep, _add_export_ssp, _add_import_ssp, _add_info, _add_identify, _add_design,
                 _add_cache, _add_fetch, _add_list):
         add(sub, common)
     return parser
@@ -723,17 +839,99 @@ def _add_build(sub: _Commands, common: argparse.ArgumentParser) -> None:
                  "current, into an FMU directory: kept if current, copied from the wheel "
                  "where it carries them, else compiled (pip install 'twodof[build]')",
                  "twodof build --dest fmus --platforms all")
+    p.add_argument("models", nargs="*", metavar="MODEL.py",
+                   help="model files of your own (the model class and its INTERFACE; its C "
+                        "file beside it, same stem): build only these, and check that their "
+                        "two FMUs agree bit for bit (default: every component)")
+    p.add_argument("--native", default=None, metavar="FILE.c",
+                   help="the C file of the one model file given (default: MODEL.c beside it)")
     p.add_argument("--dest", default=None,
                    help="output directory (default: $TWODOF_FMU_DIR or the user cache); "
-                        "native FMUs go to its native/ folder")
+                        "native FMUs go to its native/ folder, FMI 3.0 ones to its fmi3/ "
+                        "folder")
     p.add_argument("--backend", choices=("all", *BACKENDS), default="all",
                    help="which implementations to build (default: all)")
     p.add_argument("--platforms", default="host",
                    help="binaries of the native FMUs: host (this machine's, the default), "
                         "all, or FMI platforms linux64,win64,darwin64")
+    p.add_argument("--fmi", choices=("2", "3", "all"), default="2",
+                   help="FMI version of the FMUs: 2 (the default), 3 (FMI 3.0, in the fmi3/ "
+                        "folder) or all (both)")
     p.add_argument("--force", action="store_true",
                    help="compile every FMU, even where a current one exists")
     p.add_argument("--quiet", action="store_true", help="no progress lines")
+
+
+def _add_export(sub: _Commands, common: argparse.ArgumentParser) -> None:
+    """Add ``twodof export``: an FMU of a python-control LTI system or a PID law."""
+    p = _command(sub, common, "export", _export, "export a python-control LTI system (tf, "
+                 "ss, zpk; continuous or discrete; SISO or MIMO) or a PID law as FMUs: "
+                 "sampled at a stated rate, with saturation, dead zone, output limits, "
+                 "quantization and anti-windup (docs: export)",
+                 "twodof export --tf 1,2 1,10 --rate 100 --name LeadLag "
+                 "--input e:rad --output u:V:-5:5")
+    form = p.add_mutually_exclusive_group(required=True)
+    form.add_argument("system", nargs="?", default=None,
+                      help="MODULE.py:NAME, a Python file defining a python-control system "
+                           "object, or FILE.npz with arrays A, B, C, D[, dt]")
+    form.add_argument("--tf", nargs=2, metavar=("NUM", "DEN"),
+                      help="transfer function: numerator and denominator coefficients, "
+                           "highest power first, each a list: 1,2 1,10 (a leading minus: "
+                           "\"[-1, 2]\")")
+    form.add_argument("--ss", metavar="FILE.npz",
+                      help="state space from arrays A, B, C, D and optionally dt (0 or "
+                           "absent: continuous)")
+    form.add_argument("--pid", nargs=3, type=float, metavar=("KP", "KI", "KD"),
+                      help="a PID law with inputs r, y and output u (see --form, --filter, "
+                           "--setpoint-weights)")
+    p.add_argument("--filter", type=float, default=None, metavar="N",
+                   help="PID derivative filter N [rad/s]: Kd N s/(s + N)")
+    p.add_argument("--form", default="parallel", help="PID form: parallel (Kp + Ki/s + "
+                   "Kd N s/(s+N)) or ideal (Kp (1 + Ki/s + Kd N s/(s+N)))")
+    p.add_argument("--setpoint-weights", nargs=2, type=float, default=(1.0, 1.0),
+                   metavar=("B", "C"), help="PID set-point weights of the proportional and "
+                   "derivative terms (default 1 1)")
+    p.add_argument("--rate", type=float, default=None,
+                   help="sample rate [Hz]: the FMU's period is 1/RATE (default: a discrete "
+                        "system's own dt)")
+    p.add_argument("--method", default=None,
+                   help="discretization of a continuous system: zoh (default), tustin, matched")
+    p.add_argument("--prewarp", type=float, default=None,
+                   help="Tustin prewarp frequency [rad/s]")
+    p.add_argument("--input", action="append", default=None,
+                   metavar="NAME[:UNIT[:MIN:MAX[:DEAD_ZONE]]]",
+                   help="one per input, in order: name, unit, saturation limits, dead-zone "
+                        "half-width (empty fields: none)")
+    p.add_argument("--output", action="append", default=None,
+                   metavar="NAME[:UNIT[:MIN:MAX[:RESOLUTION]]]",
+                   help="one per output, in order: name, unit, output limits, quantization "
+                        "step (empty fields: none)")
+    p.add_argument("--describe", action="append", default=None, metavar="NAME=TEXT",
+                   help="description of an input or output (repeatable)")
+    p.add_argument("--anti-windup", default="none",
+                   help="none (default), back-calculation or conditional (needs output "
+                        "limits and an integrating mode)")
+    p.add_argument("--tracking-time", type=float, default=None,
+                   help="PID back-calculation tracking time Tt [s]")
+    p.add_argument("--tracking-gain", type=float, default=None,
+                   help="back-calculation gain kt of another system: L = kt B D^+ "
+                        "(default 1)")
+    start = p.add_mutually_exclusive_group()
+    start.add_argument("--x0", nargs="+", type=float, default=None,
+                       help="initial state (default zeros)")
+    start.add_argument("--steady-state", nargs="+", type=float, default=None,
+                       metavar="U", help="start at the steady state of these inputs")
+    p.add_argument("--name", default="LTISystem", help="model identifier (default LTISystem)")
+    p.add_argument("--description", default="", help="one line for the FMU's description")
+    p.add_argument("--dest", default="fmus", help="FMU directory (default fmus): "
+                   "DEST/NAME.fmu and DEST/native/NAME.fmu")
+    p.add_argument("--backend", choices=("all", *BACKENDS), default="all",
+                   help="which FMUs (default: all)")
+    p.add_argument("--fmi", default="2", help="FMI version: 2 (default); 3 and both once "
+                   "FMI 3.0 building lands")
+    p.add_argument("--platforms", default="host",
+                   help="binaries of the native FMU: host (default), all, or "
+                        "linux64,win64,darwin64")
 
 
 def _add_run(sub: _Commands, common: argparse.ArgumentParser) -> None:
@@ -742,6 +940,9 @@ def _add_run(sub: _Commands, common: argparse.ArgumentParser) -> None:
                  "twodof run NAME --case CASE --out runs/CASE")
     _scenario_arguments(p, ssp=True)
     _engine_argument(p)
+    p.add_argument("--fmi", type=int, choices=FMI_VERSIONS, default=None,
+                   help="FMI version of the built-in FMUs whose [fmus.NAME] table has no "
+                        "fmi key (default 2)")
     _set_argument(p)
     p.add_argument("--out", default=None, help="output directory (default: runs/NAME); a "
                    "previous run there is replaced whole")

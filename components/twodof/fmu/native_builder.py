@@ -40,7 +40,7 @@ import subprocess
 import sys
 import tempfile
 import uuid
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 from xml.dom.minidom import parseString
@@ -102,7 +102,7 @@ def native_components() -> dict[str, Path]:
     twodof.fmu.registry.ComponentError
         A registration that cannot be used (one line naming it).
     """
-    return {name: item.native for name, item in components().items()}
+    return {name: item.native for name, item in components().items() if item.native is not None}
 
 #: The FMI versions a native FMU is built for.
 FMI_VERSIONS = (2, 3)
@@ -347,7 +347,8 @@ def _variable_row(var: InterfaceVariable) -> str:
             f"{text}}},")
 
 
-def interface_header(interface: Interface, header: str, guid: str) -> str:
+def interface_header(interface: Interface, header: str, guid: str,
+                     defines: Mapping[str, str] | None = None) -> str:
     """Write the C header of a component from its interface table.
 
     Parameters
@@ -359,6 +360,9 @@ def interface_header(interface: Interface, header: str, guid: str) -> str:
     guid : str
         The FMU's GUID, embedded as ``TWODOF_GUID`` and checked by ``fmi2Instantiate`` (and,
         as the instantiationToken, by ``fmi3InstantiateCoSimulation``).
+    defines : mapping of str to str, optional
+        Further ``#define NAME VALUE`` lines the component's C file needs (the dimensions
+        of an exported system, ``LTI_NX``), written after the value references.
 
     Returns
     -------
@@ -399,7 +403,11 @@ def interface_header(interface: Interface, header: str, guid: str) -> str:
         unit = f" [{var.spec.unit}]" if var.spec.unit else ""
         lines.append(f"#define VR_{macro} {var.vr} /* {var.causality} {var.type}{unit}: "
                      f"{_comment(var.spec.description)} */")
-    lines += [f"#define TWODOF_N_VARIABLES {len(variables)}", "",
+    lines.append(f"#define TWODOF_N_VARIABLES {len(variables)}")
+    if defines:
+        lines += ["", "/* what this component's C file needs besides the table */"]
+        lines += [f"#define {key} {value}" for key, value in defines.items()]
+    lines += ["",
               "/* inputs: index into the applied-input array u of step() */"]
     for i, spec in enumerate(interface.inputs):
         lines.append(f"#define IN_{_identifier(spec.name)} {i}")
@@ -530,8 +538,9 @@ def _check_version(fmi_version: int) -> None:
 
 
 def native_sources(name: str, guid: str = _GUID_PLACEHOLDER,
-                   interface: Interface | None = None,
-                   fmi_version: int = 2) -> dict[str, bytes]:
+                   interface: Interface | None = None, fmi_version: int = 2, *,
+                   source: Path | None = None,
+                   defines: Mapping[str, str] | None = None) -> dict[str, bytes]:
     """Return the files of ``sources/`` of the native FMU ``name``, by file name.
 
     Parameters
@@ -547,6 +556,11 @@ def native_sources(name: str, guid: str = _GUID_PLACEHOLDER,
         2 or 3: which FMI layer and headers. FMI 3.0 adds the generated layout header
         :data:`FMI3_LAYOUT_HEADER` and ``buildDescription.xml``; its ``guid`` is the FMI 2.0
         FMU's GUID (the instantiationToken).
+    source : Path, optional
+        The C file of the equations, in place of the component's (an exported system's
+        ``lti_system.c``, for any ``interface``); its header is ``<stem>_interface.h``.
+    defines : mapping of str to str, optional
+        Extra ``#define`` lines of the generated header (:func:`interface_header`).
 
     Returns
     -------
@@ -563,10 +577,15 @@ def native_sources(name: str, guid: str = _GUID_PLACEHOLDER,
     table = interface or native_interface(name)
     files = {Path(rel).name: (NATIVE_DIR / rel).read_bytes()
              for rel in (*_LAYER_FILES, *_VERSION_FILES[fmi_version])}
-    own = component(name).native  # under NATIVE_DIR, or in a registered component's folder
+    # under NATIVE_DIR, or in a registered component's folder
+    own = component(name).native if source is None else source
+    if own is None:
+        raise NativeBuildError(f"{name} has no C file ({component(name).origin}): write its "
+                               f"equations in C beside the model file to build a native FMU")
     files[own.name] = own.read_bytes()
     files.update(_fmi_headers(fmi_version))
-    files[_header_name(name)] = interface_header(table, _header_name(name), guid).encode()
+    header = _header_name(name) if source is None else f"{source.stem}_interface.h"
+    files[header] = interface_header(table, header, guid, defines).encode()
     if fmi_version == 3:
         files[FMI3_LAYOUT_HEADER] = fmi3_variables_header(table).encode()
         c_files = sorted(f for f in files if f.endswith(".c"))
@@ -592,14 +611,16 @@ def _description_xml(name: str, sources: Sequence[str], guid: str,
     return _GUID_RE.sub(f'guid="{guid}"'.encode(), _pretty(root), count=1)
 
 
-def sources_digest(name: str, interface: Interface | None = None, fmi_version: int = 2) -> str:
+def sources_digest(name: str, interface: Interface | None = None, fmi_version: int = 2, *,
+                   source: Path | None = None, defines: Mapping[str, str] | None = None) -> str:
     """SHA-256 over everything the native FMU ``name`` is built from (not the binaries).
 
     FMI 2.0: the sources with the GUID placeholder in the generated header, and the model
     description without GUID: the interface, the C code and the twodof version. The GUID is
     a UUID-5 of it; the build record keeps it, so a staleness check needs no compiler.
     FMI 3.0: the FMI 3.0 sources and model description with that GUID (the FMI 2.0 one, the
-    instantiationToken) in them, so the digest changes with either layer.
+    instantiationToken) in them, so the digest changes with either layer. ``source`` and
+    ``defines`` as for :func:`native_sources`.
 
     Raises
     ------
@@ -607,8 +628,9 @@ def sources_digest(name: str, interface: Interface | None = None, fmi_version: i
         If ``fmi_version`` is neither 2 nor 3.
     """
     _check_version(fmi_version)
-    guid = _GUID_PLACEHOLDER if fmi_version == 2 else fmi2_guid(name, interface)
-    sources = native_sources(name, guid, interface, fmi_version)
+    guid = (_GUID_PLACEHOLDER if fmi_version == 2
+            else fmi2_guid(name, interface, source=source, defines=defines))
+    sources = native_sources(name, guid, interface, fmi_version, source=source, defines=defines)
     entries = {f"sources/{n}": data for n, data in sources.items()}
     entries["modelDescription.xml"] = _description_xml(name, list(sources), guid, interface,
                                                        fmi_version)
@@ -622,7 +644,8 @@ def _guid(digest: str) -> str:
     return "{" + str(uuid.uuid5(uuid.NAMESPACE_URL, "twodof-native:" + digest)) + "}"
 
 
-def fmi2_guid(name: str, interface: Interface | None = None) -> str:
+def fmi2_guid(name: str, interface: Interface | None = None, *, source: Path | None = None,
+              defines: Mapping[str, str] | None = None) -> str:
     """Return the GUID of the FMI 2.0 native FMU ``name``: its FMI 3.0 twin's instantiationToken.
 
     Parameters
@@ -631,13 +654,15 @@ def fmi2_guid(name: str, interface: Interface | None = None) -> str:
         A key of :func:`native_components`.
     interface : Interface, optional
         The table it is built under (as for :func:`build_native_fmu`).
+    source, defines : optional
+        As for :func:`native_sources`.
 
     Returns
     -------
     str
         ``{uuid}``, a UUID-5 of :func:`sources_digest` (FMI 2.0).
     """
-    return _guid(sources_digest(name, interface))
+    return _guid(sources_digest(name, interface, source=source, defines=defines))
 
 
 # -- compiling ---------------------------------------------------------------------------------
@@ -700,7 +725,9 @@ def _compile(name: str, target: str, src: Path, work: Path) -> bytes:
 
 def build_native_fmu(name: str, dest_dir: Path | str,
                      targets: Sequence[str] = DEFAULT_TARGETS,
-                     interface: Interface | None = None, fmi_version: int = 2) -> Path:
+                     interface: Interface | None = None, fmi_version: int = 2, *,
+                     source: Path | None = None,
+                     defines: Mapping[str, str] | None = None) -> Path:
     """Build the native FMU of the component ``name`` into ``dest_dir``.
 
     Parameters
@@ -722,6 +749,10 @@ def build_native_fmu(name: str, dest_dir: Path | str,
         binaries under FMI 3.0's folder names (:data:`FMI3_TARGETS`); its build record
         says ``"fmi_version": 3`` and its ``sources_sha256`` is
         ``sources_digest(name, interface, 3)``.
+    source, defines : optional
+        Another C file for the equations and extra ``#define`` lines of its header
+        (:func:`native_sources`): an exported system (:mod:`twodof.fmu.lti_fmu`), whose
+        ``interface`` is its own and ``name`` only names it.
 
     Returns
     -------
@@ -746,9 +777,9 @@ def build_native_fmu(name: str, dest_dir: Path | str,
     dest_dir = Path(dest_dir)
     dest_dir.mkdir(parents=True, exist_ok=True)
     identifier = interface.name if interface is not None else name
-    guid = fmi2_guid(name, interface)
-    digest = sources_digest(name, interface, fmi_version)
-    sources = native_sources(name, guid, interface, fmi_version)
+    guid = fmi2_guid(name, interface, source=source, defines=defines)
+    digest = sources_digest(name, interface, fmi_version, source=source, defines=defines)
+    sources = native_sources(name, guid, interface, fmi_version, source=source, defines=defines)
     compiler = zig_version()
     entries = {f"sources/{n}": data for n, data in sources.items()}
     entries["modelDescription.xml"] = _description_xml(name, list(sources), guid, interface,
@@ -773,7 +804,7 @@ def build_native_fmu(name: str, dest_dir: Path | str,
     if fmi_version != 2:  # the FMI 2.0 record stays as it was
         record["fmi_version"] = fmi_version
     if interface is not None:  # a tuned variant: which component's code it runs
-        record["component"] = name
+        record["component"] = name if source is None else source.stem
     entries[BUILD_INFO_ENTRY] = (json.dumps(record, indent=2, sort_keys=True) + "\n").encode()
     dest = dest_dir / f"{identifier}.fmu"
     write_fmu_archive(entries, dest)

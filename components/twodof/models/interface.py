@@ -181,6 +181,9 @@ class Interface:
         The declarations, in the order their value references take.
     default_step : float or None
         Default communication step [s] (the paper's sample rate), if any.
+    variable_step : bool
+        Whether the FMU takes any communication step size (``False``: only its period,
+        as an exported sampled system; ``canHandleVariableCommunicationStepSize``).
     """
 
     name: str
@@ -191,6 +194,7 @@ class Interface:
     outputs: tuple[Output, ...] = ()
     local_variables: tuple[Local, ...] = ()
     default_step: float | None = None
+    variable_step: bool = True
 
     def with_starts(self, name: str, values: Mapping[str, float],
                     description: str | None = None) -> Interface:
@@ -334,8 +338,8 @@ class Fmi3Variable:
         return self.elements[0]
 
     @property
-    def type(self) -> str:
-        """``Float64``, ``Int32`` or ``Boolean``."""
+    def fmi3_type(self) -> str:
+        """``Float64``, ``Int32`` or ``Boolean`` (the FMI 3.0 element name of its type)."""
         return FMI3_TYPES[self.first.type]
 
     @property
@@ -399,7 +403,7 @@ def fmi3_variables(interface: Interface) -> tuple[Fmi3Variable, ...]:
         if len(ranks) != 1 or head in names:
             continue
         extents = tuple(max(index[d] for index, _ in members) for d in range(ranks.pop()))
-        expected = [()]  # every index tuple of the extents, row-major
+        expected: list[tuple[int, ...]] = [()]  # every index tuple of the extents, row-major
         for extent in extents:
             expected = [(*prefix, i) for prefix in expected for i in range(1, extent + 1)]
         ordered = sorted(members, key=lambda m: m[1].vr)
