@@ -489,9 +489,9 @@ def test_build_errors_are_one_line_naming_the_target(tmp_path: Path,
                                                      monkeypatch: pytest.MonkeyPatch) -> None:
     original = native_builder.native_sources
 
-    def broken(name: str, guid: str = "", interface: object = None,
-               fmi_version: int = 2) -> dict[str, bytes]:
-        files = original(name, guid, interface, fmi_version)
+    def broken(name: str, guid: str = "", interface: Any = None, fmi_version: int = 2,
+               **kind: Any) -> dict[str, bytes]:
+        files = original(name, guid, interface, fmi_version, **kind)
         files["qube_servo2.c"] += b"\nthis is not C;\n"
         return files
 

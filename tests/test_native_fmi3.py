@@ -110,11 +110,11 @@ class Slave3:
 
     def floats(self) -> list[float]:
         """Every Float64 value (arrays flattened), in value-reference order: FMI 2.0's Reals."""
-        variables = [v for v in self.layout if v.type == "Float64"]
+        variables = [v for v in self.layout if v.fmi3_type == "Float64"]
         return self.fmu.getFloat64([v.vr for v in variables], sum(v.size for v in variables))
 
     def ints(self) -> list[int]:
-        variables = [v for v in self.layout if v.type == "Int32"]
+        variables = [v for v in self.layout if v.fmi3_type == "Int32"]
         return self.fmu.getInt32([v.vr for v in variables], sum(v.size for v in variables))
 
     def step(self, k: int, h: float, inputs: list[int]) -> tuple[bool, bool, bool, float]:
@@ -174,7 +174,7 @@ def test_fmi3_fmu_validates_and_declares_the_shared_layout(fmi3_dir: Path, name:
     assert md.guid == fmi2_guid(name)  # the instantiationToken is the FMI 2.0 GUID
     declared = {v.name: (v.valueReference, v.type, [int(d.start) for d in v.dimensions])
                 for v in md.modelVariables}
-    expected = {v.name: (v.vr, v.type, list(v.dimensions)) for v in _layout(name)}
+    expected = {v.name: (v.vr, v.fmi3_type, list(v.dimensions)) for v in _layout(name)}
     time_name, time_vr = fmi3_time_variable(native_interface(name))
     expected[time_name] = (time_vr, "Float64", [])
     assert declared == expected
@@ -488,7 +488,7 @@ def test_address_sanitizer_finds_no_error_and_no_leak_in_fmi3(fmi3_dir: Path, as
                    check=True, capture_output=True, text=True)
     layout = _layout(name)
     reads = [f"{v.vr}*{v.size}" if v.dimensions else str(v.vr) for v in layout
-             if v.type == "Float64"]
+             if v.fmi3_type == "Float64"]
     env = {**os.environ, "ASAN_OPTIONS": "detect_leaks=1:halt_on_error=1"}
     proc = subprocess.run([str(asan_host3), str(library), fmi2_guid(name), "200", "200",
                            repr(_step_size(name)), ",".join(map(str, _inputs(name))),
