@@ -27,7 +27,6 @@ from __future__ import annotations
 
 import functools
 import hashlib
-import inspect
 import json
 import logging
 import os
@@ -46,7 +45,6 @@ from xml.etree.ElementTree import tostring
 
 from twodof import __version__
 from twodof.choices import BACKENDS
-from twodof.errors import ConfigError
 from twodof.locations import prebuilt_dir
 from twodof.models.components import COMPONENTS, slave_script, snake_name
 from twodof.models.components import interface as component_interface
@@ -642,23 +640,13 @@ def _python_tag(name: str, sources: tuple[tuple[str, int, int], ...], fmi: int =
     return _source_tag(script_name, _fmi3_text(script, name, item), item, twin_tag)
 
 
-def _native_fmi3_ready() -> bool:
-    """Whether :mod:`twodof.fmu.native_builder` builds FMI 3.0 FMUs (``fmi_version``)."""
-    from twodof.fmu.native_builder import build_native_fmu, sources_digest
-
-    return all("fmi_version" in inspect.signature(f).parameters
-               for f in (build_native_fmu, sources_digest))
-
-
 @functools.lru_cache(maxsize=64)
 def _native_digest(name: str, sources: tuple[tuple[str, int, int], ...],
                    fmi: int = 2) -> str | None:
-    """Source hash of the native FMU (None: FMI 3.0, which the native builder lacks yet)."""
+    """Source hash of the native FMU of FMI version ``fmi``."""
     from twodof.fmu.native_builder import sources_digest
 
-    if fmi == 2:
-        return sources_digest(name)
-    return sources_digest(name, fmi_version=fmi) if _native_fmi3_ready() else None  # type: ignore[call-arg]
+    return sources_digest(name, fmi_version=fmi)
 
 
 def shipped_fmu(name: str, backend: str = DEFAULT_BACKEND, fmi: int = 2) -> Path | None:
@@ -743,14 +731,7 @@ def _build(name: str, fmu_dir: Path | str, backend: str,
         from twodof.fmu.native_builder import DEFAULT_TARGETS, build_native_fmu
 
         chosen = tuple(targets or DEFAULT_TARGETS)
-        if fmi == 2:
-            return build_native_fmu(name, dest_dir, targets=chosen)
-        if not _native_fmi3_ready():
-            raise ConfigError(f"native FMI 3.0 FMUs are not built yet ({name}): the native "
-                              f"builder has no fmi_version; use the python backend for FMI 3.0",
-                              key="fmi", value="3")
-        return build_native_fmu(name, dest_dir, targets=chosen,
-                                fmi_version=3)  # type: ignore[call-arg]
+        return build_native_fmu(name, dest_dir, targets=chosen, fmi_version=fmi)
     if fmi == 2:
         return build_fmu(name, dest_dir)
     script_name, script, item = _python_sources(name)
@@ -806,10 +787,6 @@ def build_all(dest_dir: Path | str, backend: str = "all", targets: Sequence[str]
     versions = tuple(dict.fromkeys(_check_fmi(v) for v in fmi))
     if not versions:
         raise ValueError("fmi must name at least one FMI version (2, 3)")
-    if 3 in versions and "native" in chosen and not _native_fmi3_ready():
-        raise ConfigError("native FMI 3.0 FMUs are not built yet: the native builder has no "
-                          "fmi_version; build FMI 3.0 with the python backend",
-                          key="fmi", value="3")
     if targets is None:
         from twodof.fmu.native_builder import DEFAULT_TARGETS
 
