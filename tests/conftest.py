@@ -81,16 +81,17 @@ def design_cache(tmp_path_factory: pytest.TempPathFactory) -> Iterator[Path]:
 
 @pytest.fixture(scope="session")
 def fmu_dir(tmp_path_factory: pytest.TempPathFactory) -> Path:
-    """Directory holding every FMU that `twodof build --platforms all` writes (both backends).
+    """Directory holding every FMU that `twodof build --platforms all --fmi all` writes.
 
-    The pythonfmu FMUs are ``<dir>/<name>.fmu``, the native ones ``<dir>/native/<name>.fmu``
-    (:func:`twodof.fmu.builder.fmu_file`), with linux64, win64 and darwin64 binaries, as a
-    wheel carries them; scenarios load the native ones by default. Built once per test run:
-    the first xdist worker builds under a lock, the others find them current.
+    The FMI 2.0 pythonfmu FMUs are ``<dir>/<name>.fmu``, the native ones
+    ``<dir>/native/<name>.fmu``, the FMI 3.0 ones the same under ``<dir>/fmi3/``
+    (:func:`twodof.fmu.builder.fmu_file`), with the binaries of linux, windows and macOS, as
+    a wheel carries them; scenarios load the FMI 2.0 native ones by default. Built once per
+    test run: the first xdist worker builds under a lock, the others find them current.
     """
     directory = shared_dir(tmp_path_factory, "fmus")
     with exclusive(directory):
-        build_all(directory, "all", tuple(TARGETS))
+        build_all(directory, "all", tuple(TARGETS), fmi=(2, 3))
     return directory
 
 

@@ -26,7 +26,6 @@ from fmpy.fmi1 import FMICallException
 from fmpy.fmi3 import FMU3Slave
 from fmpy.validation import validate_fmu
 
-from conftest import once
 from native_harness import Slave
 from twodof.fmu.builder import fmu_file
 from twodof.fmu.native_builder import (
@@ -50,13 +49,9 @@ ERROR = 3  # fmi3Error (= fmi2Error)
 
 
 @pytest.fixture(scope="session")
-def fmi3_dir(tmp_path_factory: pytest.TempPathFactory) -> Path:
-    """Every built-in component's FMI 3.0 native FMU, built once per test run (3 platforms)."""
-    def make(directory: Path) -> None:
-        for name in NAMES:
-            build_native_fmu(name, directory, tuple(TARGETS), fmi_version=3)
-
-    return once(tmp_path_factory, "fmus_fmi3_native", make)
+def fmi3_dir(fmu_dir: Path) -> Path:
+    """Every built-in component's FMI 3.0 native FMU (3 platforms): the session's."""
+    return fmu_file(NAMES[0], fmu_dir, "native", 3).parent
 
 
 def _fmi3(fmi3_dir: Path, name: str) -> Path:

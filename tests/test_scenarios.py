@@ -16,7 +16,8 @@ import pandas as pd
 import pytest
 
 from log_capture import twodof_warnings
-from twodof.scenario.loading import load_scenario
+from twodof.cosim.loop_model import FMUReference
+from twodof.scenario.loading import Case, load_scenario
 from twodof.scenario.runner import run_scenario
 
 pytestmark = pytest.mark.fmu
@@ -57,6 +58,32 @@ def test_every_scenario_runs(path: Path, fmu_dir: Path, scenario_run) -> None:
         elif case.metrics is not None:
             for metric in METRICS[case.metrics.kind]:
                 assert f"{case.name}.{metric}" in result.metric_values
+
+
+@pytest.mark.parametrize("path", SCENARIO_FILES, ids=lambda p: p.stem)
+def test_every_scenario_gives_the_same_bits_on_fmi3_fmus(path: Path, fmu_dir: Path,
+                                                         scenario_run, tmp_path: Path) -> None:
+    """Every built-in FMU as FMI 3.0 (``--fmi 3``): every sample and every metric as FMI 2.0.
+
+    Both versions are one C layer (native FMUs) or one slave core (pythonfmu) over the same
+    equations, and the master steps them alike, so the comparison is exact: no tolerance.
+    """
+    two, _ = scenario_run(path.stem)
+    scenario = load_scenario(path, fmu_dir, fmi=3)
+    three = run_scenario(scenario, tmp_path)
+    refs = [ref for case in scenario.cases for ref in _builtin_refs(case)]
+    assert refs and all(ref.fmi == 3 for ref in refs)
+    assert sorted(three.frames) == sorted(two.frames)
+    for case, frame in two.frames.items():
+        pd.testing.assert_frame_equal(three.frames[case], frame, check_exact=True)
+    assert json.dumps(three.metric_values, sort_keys=True, default=str) == json.dumps(
+        two.metric_values, sort_keys=True, default=str)
+
+
+def _builtin_refs(case: Case) -> list[FMUReference]:
+    """Return a case's built-in FMU references (third-party ones keep their own FMI version)."""
+    return [c.fmu for c in case.loop.components if isinstance(c.fmu, FMUReference)
+            and not c.fmu.name.startswith("thirdparty:")]
 
 
 #: Where a paper prints a value: a table, a figure, a section or an equation.

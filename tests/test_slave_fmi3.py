@@ -22,8 +22,7 @@ from fmpy.fmi2 import FMU2Slave
 from fmpy.fmi3 import FMU3Slave
 from fmpy.validation import validate_fmu
 
-from conftest import once
-from twodof.fmu.builder import BUILTIN_FMUS, build_all, fmi3_script, fmu_file, is_current
+from twodof.fmu.builder import BUILTIN_FMUS, fmi3_script, fmu_file, is_current
 from twodof.models.components import interface
 from twodof.models.interface import fmi3_time_variable, fmi3_variables
 
@@ -35,10 +34,9 @@ STEPS = 12
 
 
 @pytest.fixture(scope="session")
-def fmi_dir(tmp_path_factory: pytest.TempPathFactory) -> Path:
-    """Both pythonfmu FMUs of every built-in component (FMI 2.0 and 3.0), built once a run."""
-    return once(tmp_path_factory, "fmus_fmi3",
-                lambda d: build_all(d, "python", fmi=(2, 3), names=NAMES))
+def fmi_dir(fmu_dir: Path) -> Path:
+    """Both pythonfmu FMUs of every built-in component (FMI 2.0 and 3.0): the session's."""
+    return fmu_dir
 
 
 def _instance(path: Path, tmp: Path, tag: str, log: list[str] | None = None) -> Any:
