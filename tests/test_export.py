@@ -21,12 +21,15 @@ import zipfile
 from pathlib import Path
 
 import control as ct
+import fmpy
 import numpy as np
 import pytest
+from fmpy.fmi3 import FMU3Slave
 
 from native_harness import Slave, fmi_status
 from twodof.app.cli import main
-from twodof.app.export import Signal, export_fmu
+from twodof.app.export import Signal
+from twodof.app.export import export_fmu as export_one_version
 from twodof.errors import ConfigError
 
 pytestmark = pytest.mark.fmu
@@ -38,9 +41,16 @@ BACKENDS = ("python", "native")
 TOL = 1e-12
 
 
+def export_fmu(*args, **kwargs):
+    """Export as a user asking for every FMU would: both backends, FMI 2.0 and 3.0."""
+    return export_one_version(*args, **{"fmi": "all", **kwargs})
+
+
 def drive(path: Path, tmp: Path, inputs: dict[str, np.ndarray], outputs: list[str],
           period: float, **parameters: float) -> np.ndarray:
     """Step the FMU one period per sample; return the outputs after each step, (N, len)."""
+    if fmpy.read_model_description(str(path)).fmiVersion.startswith("3"):
+        return drive3(path, tmp, inputs, outputs, period, **parameters)
     slave = Slave(path, tmp, **parameters)
     count = len(next(iter(inputs.values())))
     rows = []
@@ -52,12 +62,40 @@ def drive(path: Path, tmp: Path, inputs: dict[str, np.ndarray], outputs: list[st
     return np.array(rows)
 
 
+def drive3(path: Path, tmp: Path, inputs: dict[str, np.ndarray], outputs: list[str],
+           period: float, **parameters: float) -> np.ndarray:
+    """:func:`drive` through fmpy's FMU3Slave (scalar parameters set by their value reference)."""
+    md = fmpy.read_model_description(str(path))
+    vr = {v.name: v.valueReference for v in md.modelVariables}
+    unzip = fmpy.extract(str(path), str(tmp / f"fmi3_{path.parent.name}_{path.stem}"))
+    fmu = FMU3Slave(guid=md.guid, unzipDirectory=unzip,
+                    modelIdentifier=md.coSimulation.modelIdentifier, instanceName="driven")
+    fmu.instantiate()
+    fmu.enterInitializationMode(startTime=0.0)
+    for key, value in parameters.items():
+        fmu.setFloat64([vr[key]], [float(value)])
+    fmu.exitInitializationMode()
+    rows = []
+    for k in range(len(next(iter(inputs.values())))):
+        fmu.setFloat64([vr[n] for n in inputs], [float(v[k]) for v in inputs.values()])
+        fmu.doStep(k * period, period)
+        rows.append(fmu.getFloat64([vr[n] for n in outputs]))
+    fmu.terminate()
+    fmu.freeInstance()
+    return np.array(rows)
+
+
 def both(out, tmp: Path, inputs: dict[str, np.ndarray], outputs: list[str]) -> np.ndarray:
-    """Drive both backends; assert they agree bit for bit; return the outputs."""
+    """Drive every FMU of the export; assert they agree bit for bit; return the outputs.
+
+    Every FMU: two backends, FMI 2.0 and 3.0.
+    """
     period = out.config["period"]
-    results = [drive(out.fmus[b], tmp, inputs, outputs, period) for b in BACKENDS]
-    assert np.array_equal(results[0], results[1]), "python and native FMUs differ"
-    return results[0]
+    assert sorted(out.fmus) == sorted((b, v) for b in BACKENDS for v in (2, 3))
+    results = {key: drive(path, tmp, inputs, outputs, period) for key, path in out.fmus.items()}
+    for key, result in results.items():
+        assert np.array_equal(result, results["python", 2]), f"{key} differs from python FMI 2.0"
+    return results["python", 2]
 
 
 @pytest.fixture(scope="module")
@@ -178,7 +216,7 @@ def test_steady_state_start(fmus, tmp_path):
     got = both(out, tmp_path, {"v": np.full(10, 2.0)}, ["w"])[:, 0]
     # at rest from the first sample on: w = 3 * 2 (the discrete DC gain is the continuous one)
     assert np.abs(got - 6.0).max() <= 1e-12 * 6.0 * 10
-    slave = Slave(out.fmus["native"], tmp_path)
+    slave = Slave(out.fmus["native", 2], tmp_path)
     assert slave.get("w") == pytest.approx([6.0], abs=1e-12)  # the output at initialization
     slave.close()
 
@@ -186,10 +224,10 @@ def test_steady_state_start(fmus, tmp_path):
 def test_steps_only_at_its_period(fmus, tmp_path):
     out = export_fmu(ct.tf([1.0], [1.0, 1.0]), rate=10.0, name="Periodic", dest=fmus)
     for backend in BACKENDS:
-        with zipfile.ZipFile(out.fmus[backend]) as zf:
+        with zipfile.ZipFile(out.fmus[backend, 2]) as zf:
             xml = zf.read("modelDescription.xml").decode()
         assert re.search(r'canHandleVariableCommunicationStepSize="false"', xml)
-        slave = Slave(out.fmus[backend], tmp_path, name=f"period_{backend}")
+        slave = Slave(out.fmus[backend, 2], tmp_path, name=f"period_{backend}")
         status = fmi_status(lambda s=slave: s.fmu.doStep(0.0, 0.2))
         # native: fmi2Error; pythonfmu: the slave's refusal, fmi2Discard (twodof.fmu.slave)
         assert status == (3 if backend == "native" else 2)
@@ -197,6 +235,20 @@ def test_steps_only_at_its_period(fmus, tmp_path):
         if backend == "python":  # a discarded step leaves the instance usable
             assert fmi_status(lambda s=slave: s.fmu.doStep(0.0, 0.1)) == 0
         slave.close()
+        # FMI 3.0: both backends say fmi3Error (pythonfmu3's slave can), nothing changed
+        path = out.fmus[backend, 3]
+        with zipfile.ZipFile(path) as zf:
+            xml = zf.read("modelDescription.xml").decode()
+        assert re.search(r'canHandleVariableCommunicationStepSize="false"', xml)
+        md = fmpy.read_model_description(str(path))
+        fmu = FMU3Slave(guid=md.guid, unzipDirectory=fmpy.extract(
+                        str(path), str(tmp_path / f"period3_{backend}")),
+                        modelIdentifier=md.coSimulation.modelIdentifier, instanceName="p3")
+        fmu.instantiate()
+        fmu.enterInitializationMode(startTime=0.0)
+        fmu.exitInitializationMode()
+        assert fmi_status(lambda f=fmu: f.doStep(0.0, 0.2)) == 3
+        fmu.freeInstance()
 
 
 @pytest.mark.parametrize(("call", "message"), [
@@ -214,8 +266,8 @@ def test_steps_only_at_its_period(fmus, tmp_path):
      "a steady-state start needs a stable system"),
     (lambda: export_fmu(ct.tf([1.0], [1.0, 1.0]), rate=10.0, prewarp=3.0),
      "goes with --method tustin only"),
-    (lambda: export_fmu(ct.tf([1.0], [1.0, 1.0]), rate=10.0, fmi=3),
-     "FMI 3.0 export is not available yet"),
+    (lambda: export_fmu(ct.tf([1.0], [1.0, 1.0]), rate=10.0, fmi="both"),
+     "the FMI version is 2, 3 or all"),
     (lambda: export_fmu(ct.tf([1.0], [1.0, 1.0]), rate=10.0, anti_windup="conditional",
                         outputs=[Signal("y", minimum=-1.0, maximum=1.0)]),
      "no integrating or unstable mode"),
@@ -282,7 +334,7 @@ def test_fmu_state_restores_the_state_on_both_backends(fmus, tmp_path):
                      outputs=[Signal("u", "V", minimum=-0.5, maximum=0.5)], name="Stateful",
                      dest=fmus)
     for backend in BACKENDS:
-        slave = Slave(out.fmus[backend], tmp_path, name=f"state_{backend}")
+        slave = Slave(out.fmus[backend, 2], tmp_path, name=f"state_{backend}")
         slave.set(r=1.0, y=0.0)
         for k in range(3):
             slave.fmu.doStep(k * 0.01, 0.01)

@@ -924,11 +924,11 @@ def _add_export(sub: _Commands, common: argparse.ArgumentParser) -> None:
     p.add_argument("--name", default="LTISystem", help="model identifier (default LTISystem)")
     p.add_argument("--description", default="", help="one line for the FMU's description")
     p.add_argument("--dest", default="fmus", help="FMU directory (default fmus): "
-                   "DEST/NAME.fmu and DEST/native/NAME.fmu")
+                   "DEST/NAME.fmu and DEST/native/NAME.fmu; FMI 3.0 under DEST/fmi3/")
     p.add_argument("--backend", choices=("all", *BACKENDS), default="all",
                    help="which FMUs (default: all)")
-    p.add_argument("--fmi", default="2", help="FMI version: 2 (default); 3 and both once "
-                   "FMI 3.0 building lands")
+    p.add_argument("--fmi", choices=("2", "3", "all"), default="2",
+                   help="FMI version: 2 (default), 3, or all (both)")
     p.add_argument("--platforms", default="host",
                    help="binaries of the native FMU: host (default), all, or "
                         "linux64,win64,darwin64")

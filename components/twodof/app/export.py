@@ -53,7 +53,7 @@ DISCRETIZATIONS = ("zoh", "tustin", "matched")
 #: The forms of the PID law (Simulink's names).
 PID_FORMS = ("parallel", "ideal")
 #: FMI versions ``fmi`` takes.
-_FMI = {"2": (2,), "3": (3,), "both": (2, 3), "all": (2, 3)}
+_FMI = {"2": (2,), "3": (3,), "all": (2, 3)}
 _UNSTABLE = 1.0 - 1e-9  # |z| from which a discrete mode counts as integrating or unstable
 
 
@@ -105,8 +105,8 @@ class ExportedFMU:
     ----------
     name : str
         Model identifier.
-    fmus : dict of str to Path
-        Backend (``python``, ``native``) → FMU file.
+    fmus : dict of (str, int) to Path
+        (backend, FMI version) → FMU file: ``("python", 2)``, ``("native", 3)``, …
     system : control.StateSpace
         The discrete system the FMU runs (its ``A``, ``B``, ``C``, ``D``, ``dt``).
     interface : Interface
@@ -116,7 +116,7 @@ class ExportedFMU:
     """
 
     name: str
-    fmus: dict[str, Path]
+    fmus: dict[tuple[str, int], Path]
     system: Any
     interface: Interface
     config: dict[str, Any] = field(repr=False)
@@ -418,11 +418,12 @@ def export_fmu(system: Any = None, *, pid: Sequence[float] | None = None,
         Model identifier (an ASCII identifier, not a built-in component's) and its one line
         (the method, rate and anti-windup are appended).
     dest : str or Path
-        FMU directory: ``<dest>/<name>.fmu`` (python), ``<dest>/native/<name>.fmu``.
+        FMU directory: ``<dest>/<name>.fmu`` (python), ``<dest>/native/<name>.fmu``; the
+        FMI 3.0 ones the same under ``<dest>/fmi3/``.
     backend : {"all", "python", "native"}
         Which FMUs to build.
-    fmi : 2, 3 or "both"
-        FMI version (only 2 in this release: FMI 3.0 export lands with the FMI 3.0 builders).
+    fmi : 2, 3 or "all"
+        FMI version (``"all"``: both, FMI 2.0 first).
     targets : sequence of str, optional
         zig targets of the native FMU (default this machine's).
 
@@ -438,10 +439,7 @@ def export_fmu(system: Any = None, *, pid: Sequence[float] | None = None,
     """
     versions = _FMI.get(str(fmi))
     if versions is None:
-        raise _fail("the FMI version is 2, 3 or both", "--fmi", fmi)
-    if 3 in versions:
-        raise _fail("FMI 3.0 export is not available yet (it lands with the FMI 3.0 builders "
-                    "of issue 29): use --fmi 2", "--fmi", fmi)
+        raise _fail("the FMI version is 2, 3 or all", "--fmi", fmi)
     if backend not in ("all", "python", "native"):
         raise _fail("the backend is all, python or native", "--backend", backend)
     if not (isinstance(name, str) and name.isidentifier() and name.isascii()):
@@ -560,14 +558,15 @@ def export_fmu(system: Any = None, *, pid: Sequence[float] | None = None,
     from twodof.fmu.native_builder import NativeBuildError
 
     chosen = ("python", "native") if backend == "all" else (backend,)
-    fmus: dict[str, Path] = {}
-    for b_ in chosen:
-        try:
-            fmus[b_] = build_lti_fmu(config, dest, b_, targets)
-        except NativeBuildError as exc:
-            from twodof.errors import TwodofError
+    fmus: dict[tuple[str, int], Path] = {}
+    for version in versions:  # FMI 2.0 first: an FMI 3.0 FMU's token is its twin's GUID
+        for b_ in chosen:
+            try:
+                fmus[b_, version] = build_lti_fmu(config, dest, b_, targets, version)
+            except NativeBuildError as exc:
+                from twodof.errors import TwodofError
 
-            raise TwodofError(str(exc)) from None
+                raise TwodofError(str(exc)) from None
     return ExportedFMU(name, fmus, sysd, table, config)
 
 

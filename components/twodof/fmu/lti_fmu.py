@@ -7,7 +7,8 @@ table is :func:`~twodof.models.lti_controller.lti_interface` of it, and
 
 * its pythonfmu FMU runs a script written here: a :class:`~twodof.fmu.slave.TwodofSlave`
   named as the system whose table and model come from the configuration, embedded in the
-  script as JSON (built as every pythonfmu FMU, :func:`twodof.fmu.builder._build_script`);
+  script as JSON (built as every pythonfmu FMU, :func:`twodof.fmu.builder._build_script`;
+  for FMI 3.0 the same script on :class:`~twodof.fmu.slave3.TwodofSlave3`);
 * its native FMU is the shared FMI layer with ``twodof/native/lti_system.c``, whose
   dimensions and value references are ``#define`` lines of the generated header
   (:func:`lti_defines`).
@@ -105,20 +106,23 @@ def lti_script(config: Mapping[str, Any]) -> str:
 
 
 def build_lti_fmu(config: Mapping[str, Any], dest_dir: Path | str, backend: str = "python",
-                  targets: Sequence[str] | None = None) -> Path:
-    """Build one FMU of the exported system ``config`` (FMI 2.0).
+                  targets: Sequence[str] | None = None, fmi: int = 2) -> Path:
+    """Build one FMU of the exported system ``config``.
 
     Parameters
     ----------
     config : mapping
         The configuration (:func:`twodof.models.lti_controller.check_config`; JSON-able).
     dest_dir : Path or str
-        FMU directory: the pythonfmu FMU is ``<dest_dir>/<name>.fmu``, the native one
-        ``<dest_dir>/native/<name>.fmu`` (:func:`twodof.fmu.builder.fmu_file`).
+        FMU directory: the FMU is :func:`twodof.fmu.builder.fmu_file` of it
+        (``<dest_dir>/<name>.fmu``, ``<dest_dir>/native/<name>.fmu``, the FMI 3.0 ones under
+        ``<dest_dir>/fmi3/``).
     backend : {"python", "native"}
         Which implementation.
     targets : sequence of str, optional
         zig targets of the native FMU (default: this machine's platform).
+    fmi : {2, 3}
+        FMI version. An FMI 3.0 FMU's instantiationToken is the GUID of its FMI 2.0 twin.
 
     Returns
     -------
@@ -133,12 +137,13 @@ def build_lti_fmu(config: Mapping[str, Any], dest_dir: Path | str, backend: str 
         The compiler is missing or fails.
     """
     table = lti_interface(config)
-    dest = fmu_file(table.name, dest_dir, backend)
+    dest = fmu_file(table.name, dest_dir, backend, fmi)
     if backend == "python":
         return _build_script(f"twodof_{snake_name(table.name)}.py", lti_script(config),
-                             table.name, dest.parent)
+                             table.name, dest.parent, None, fmi,
+                             twin=fmu_file(table.name, dest_dir, "python", 2))
     from .native_builder import DEFAULT_TARGETS, build_native_fmu
 
     return build_native_fmu(table.name, dest.parent, tuple(targets or DEFAULT_TARGETS),
                             interface=table, source=LTI_SOURCE,
-                            defines=lti_defines(table, config))
+                            defines=lti_defines(table, config), fmi_version=fmi)

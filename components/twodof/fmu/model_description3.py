@@ -47,7 +47,6 @@ LOG_CATEGORIES: dict[str, str] = {name: text.replace("fmi2", "fmi3")
 def fmi3_model_description(interface: Interface, *, generation_tool: str,
                            instantiation_token: str,
                            source_files: Sequence[str] = (),
-                           can_handle_variable_step: bool = True,
                            log_categories: Mapping[str, str] | None = None) -> Element:
     """Write the complete FMI 3.0 ``modelDescription.xml`` tree of a component.
 
@@ -62,9 +61,6 @@ def fmi3_model_description(interface: Interface, *, generation_tool: str,
     source_files : sequence of str
         Ignored here (FMI 3.0 lists them in ``buildDescription.xml``:
         :func:`fmi3_build_description`); accepted so both versions' writers take one call.
-    can_handle_variable_step : bool
-        ``canHandleVariableCommunicationStepSize``: False for a component that steps only at
-        its period.
     log_categories : mapping, optional
         Category name → description (default :data:`LOG_CATEGORIES`: the names of FMI 2.0's,
         so one C layer and one slave log both).
@@ -92,7 +88,7 @@ def fmi3_model_description(interface: Interface, *, generation_tool: str,
         "canBeInstantiatedOnlyOncePerProcess": "false",
         "canGetAndSetFMUState": "true",
         "canSerializeFMUState": "true",
-        "canHandleVariableCommunicationStepSize": "true" if can_handle_variable_step else "false",
+        "canHandleVariableCommunicationStepSize": xml_number(interface.variable_step),
         "canReturnEarlyAfterIntermediateUpdate": "false",
         "hasEventMode": "false",
         "providesIntermediateUpdate": "false",
