@@ -108,6 +108,15 @@ def test_single_process_pool_and_dask_give_identical_tables(fmu_dir: Path,
 
 
 @pytest.mark.fmu
+def test_a_sweep_on_fmi3_fmus_gives_the_fmi2_table(fmu_dir: Path, tmp_path: Path) -> None:
+    """``fmi=3`` (``sweep --fmi 3``) runs every task on the FMI 3.0 FMUs: the same numbers."""
+    two = _sweep(tmp_path / "two", fmu_dir, workers=2)
+    three = _sweep(tmp_path / "three", fmu_dir, workers=2, fmi=3)
+    pd.testing.assert_frame_equal(three.table, two.table, check_exact=True)
+    assert (two.table["status"] == "completed").all()
+
+
+@pytest.mark.fmu
 def test_sweep_tables_carry_units_and_need_no_pyarrow(fmu_dir: Path, tmp_path: Path,
                                                       monkeypatch: pytest.MonkeyPatch) -> None:
     pq = pytest.importorskip("pyarrow.parquet")

@@ -477,7 +477,7 @@ def _sweep(args: argparse.Namespace) -> int:
     result = run_sweep(scenario, variations, case=args.case, samples=args.samples,
                        seed=args.seed, workers=args.workers, scheduler=args.scheduler,
                        out_dir=out, resume=args.resume, fmu_dir=args.fmus,
-                       backend=args.backend, engine=args.engine,
+                       backend=args.backend, fmi=args.fmi, engine=args.engine,
                        progress=not args.quiet, timeout=args.timeout,
                        isolate=args.isolate)
     names = [v.name for v in variations]
@@ -723,6 +723,13 @@ def _command(sub: _Commands, common: argparse.ArgumentParser, name: str, func: _
     return p
 
 
+def _fmi_argument(p: argparse.ArgumentParser) -> None:
+    """Add ``--fmi 2|3``, the FMI version of the built-in FMUs a scenario does not fix."""
+    p.add_argument("--fmi", type=int, choices=FMI_VERSIONS, default=None,
+                   help="FMI version of the built-in FMUs whose [fmus.NAME] table has no "
+                        "fmi key (default 2)")
+
+
 def _fmus_argument(p: argparse.ArgumentParser) -> None:
     """Add ``--fmus DIR``, the directory of the built-in FMUs."""
     p.add_argument("--fmus", default=None, help=_FMUS_HELP)
@@ -940,9 +947,7 @@ def _add_run(sub: _Commands, common: argparse.ArgumentParser) -> None:
                  "twodof run NAME --case CASE --out runs/CASE")
     _scenario_arguments(p, ssp=True)
     _engine_argument(p)
-    p.add_argument("--fmi", type=int, choices=FMI_VERSIONS, default=None,
-                   help="FMI version of the built-in FMUs whose [fmus.NAME] table has no "
-                        "fmi key (default 2)")
+    _fmi_argument(p)
     _set_argument(p)
     p.add_argument("--out", default=None, help="output directory (default: runs/NAME); a "
                    "previous run there is replaced whole")
@@ -1028,6 +1033,7 @@ def _add_sweep(sub: _Commands, common: argparse.ArgumentParser) -> None:
                         "call that never returns, and an FMU crash fails only its run")
     _fmus_argument(p)
     _backend_argument(p)
+    _fmi_argument(p)
     _engine_argument(p)
 
 

@@ -212,7 +212,7 @@ def run_one(task: Mapping[str, Any]) -> dict[str, Any]:
     """Run one sweep task and return its row; never raises for a failing run.
 
     ``task`` holds ``run`` (index), ``scenario`` (path), ``case``, ``overrides`` and
-    ``fmu_dir`` (and optionally ``timeout`` [s], ``backend``, ``engine`` and ``isolate``:
+    ``fmu_dir`` (and optionally ``timeout`` [s], ``backend``, ``fmi``, ``engine`` and ``isolate``:
     run in a child process, :func:`twodof.cosim.isolated.run_isolated`). The row has
     ``run``, the overrides, ``status`` (completed, diverged, failed or timeout), ``error``
     and the metrics.
@@ -226,7 +226,8 @@ def run_one(task: Mapping[str, Any]) -> dict[str, Any]:
                            "status": "completed", "error": ""}
     try:
         case = resolve_case(load_case(task["scenario"], task["case"], task["overrides"],
-                                      task["fmu_dir"], task.get("backend")), task["scenario"])
+                                      task["fmu_dir"], task.get("backend"), task.get("fmi")),
+                            task["scenario"])
         if task.get("isolate"):
             from twodof.cosim.isolated import run_isolated
 
@@ -429,8 +430,9 @@ def run_sweep(scenario: Path | str, variations: Sequence[Variation], *,
               workers: int | None = None, scheduler: str | None = None,
               out_dir: Path | str | None = None, resume: bool = False,
               fmu_dir: Path | str | None = None, progress: bool = True,
-              backend: str | None = None, engine: str | None = None,
-              executor: str | None = None, timeout: float | None = None,
+              backend: str | None = None, fmi: int | None = None,
+              engine: str | None = None, executor: str | None = None,
+              timeout: float | None = None,
               isolate: bool = False,
               on_row: Callable[[dict[str, Any]], None] | None = None) -> SweepResult:
     """Run a sweep and write its table.
@@ -463,6 +465,8 @@ def run_sweep(scenario: Path | str, variations: Sequence[Variation], *,
         Show a progress bar (runs done, failures, ETA) on stderr.
     backend : {"native", "python"}, optional
         Implementation of the built-in FMUs (default: the scenario's).
+    fmi : {2, 3}, optional
+        FMI version of the built-in FMUs whose table has no ``fmi`` key (default 2).
     engine : {"auto", "compiled", "python"}, optional
         Who steps the ticks (default: the scenario's ``simulation.engine``); same results.
     executor : {"single", "processes", "dask"}, optional
@@ -491,20 +495,20 @@ def run_sweep(scenario: Path | str, variations: Sequence[Variation], *,
     fmu = str(Path(fmu_dir if fmu_dir is not None else default_fmu_dir()).resolve())
     # the base case must be valid first, and resolved once here: its FMUs built or fetched
     # and its designs computed before any worker needs them
-    base = resolve_case(load_case(scenario, case, {}, fmu, backend), scenario)
+    base = resolve_case(load_case(scenario, case, {}, fmu, backend, fmi), scenario)
     if engine is not None:
         _check_engine(base, engine)
     planned = plan_runs(variations, samples, seed)
-    _check_planned(planned, resolve_case(load_case(scenario, case, planned[0], fmu, backend),
-                                         scenario))
+    _check_planned(planned, resolve_case(load_case(scenario, case, planned[0], fmu, backend,
+                                                   fmi), scenario))
     names = [v.name for v in variations]
     out = _out_directory(out_dir, resume)
     # one sweep at a time into one directory (the lock goes with the process)
     with DirectoryLock(out, "--out") if out is not None else contextlib.nullcontext():
         done = _start_log(out, resume, planned, names)
         tasks = [{"run": i, "scenario": str(scenario), "case": case, "overrides": o,
-                  "fmu_dir": fmu, "timeout": timeout, "backend": backend, "engine": engine,
-                  "isolate": isolate}
+                  "fmu_dir": fmu, "timeout": timeout, "backend": backend, "fmi": fmi,
+                  "engine": engine, "isolate": isolate}
                  for i, o in enumerate(planned)
                  if i not in done]
         workers = workers or os.cpu_count() or 1
