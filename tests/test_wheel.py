@@ -67,8 +67,8 @@ def _source_files() -> set[str]:
 
 
 def _prebuilt_files() -> set[str]:
-    names = {f"twodof/prebuilt/{fmu_file(n, Path(), b).as_posix()}"
-             for n in BUILTIN_FMUS for b in BACKENDS}
+    names = {f"twodof/prebuilt/{fmu_file(n, Path(), b, fmi).as_posix()}"
+             for n in BUILTIN_FMUS for b in BACKENDS for fmi in (2, 3)}
     names |= {f"twodof/prebuilt/kernel/{t}/{kernel_name(suffix)}"
               for t, suffix in KERNEL_TARGETS.items()}
     return names
@@ -97,6 +97,13 @@ def test_the_prebuilt_native_fmus_carry_three_platforms(wheel: Path, tmp_path: P
     assert binaries == {"binaries/linux64/QubeServo2.so", "binaries/win64/QubeServo2.dll",
                         "binaries/darwin64/QubeServo2.dylib"}
     assert set(record["targets"]) == {"linux64", "win64", "darwin64"}
+    with zipfile.ZipFile(wheel) as zf:  # the FMI 3.0 twin: FMI 3.0's platform folders
+        (tmp_path / "q3.fmu").write_bytes(zf.read("twodof/prebuilt/fmi3/native/QubeServo2.fmu"))
+    with zipfile.ZipFile(tmp_path / "q3.fmu") as fmu:
+        binaries = {n for n in fmu.namelist() if n.startswith("binaries/")}
+    assert binaries == {"binaries/x86_64-linux/QubeServo2.so",
+                        "binaries/x86_64-windows/QubeServo2.dll",
+                        "binaries/x86_64-darwin/QubeServo2.dylib"}
 
 
 @pytest.fixture(scope="module")
@@ -155,6 +162,12 @@ def test_the_installed_wheel_has_no_compiler_and_runs_at_once(
     _run(installed / "twodof", "run", "qube_pd_step", "--engine", "compiled", "--out",
          work / "compiled", "--quiet", cwd=work, env=env)
     assert (work / "compiled" / "timeseries.csv").read_bytes() == \
+        (out / "timeseries.csv").read_bytes()
+    # the wheel's FMI 3.0 FMUs: the same bytes again, nothing built either
+    fmi3 = _run(installed / "twodof", "run", "qube_pd_step", "--fmi", "3", "--out",
+                work / "fmi3", "--quiet", cwd=work, env=env)
+    assert "building" not in fmi3.stderr
+    assert (work / "fmi3" / "timeseries.csv").read_bytes() == \
         (out / "timeseries.csv").read_bytes()
     assert not list((home / ".cache").glob("twodof/*/fmus/**/*.fmu"))
     assert not list((home / ".cache").glob("twodof/*/kernel/*"))

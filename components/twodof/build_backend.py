@@ -123,7 +123,7 @@ def bake(dest: Path, *, reuse: Path | None = None,
 
     # twodof's own FMUs only: a component registered where the wheel is built is not ours
     files = build_all(dest, "all", tuple(TARGETS), reuse=[reuse] if reuse else [],
-                      progress=say, names=list(BUILTIN_FMUS))
+                      progress=say, names=list(BUILTIN_FMUS), fmi=(2, 3))
     for target in KERNEL_TARGETS:
         files.append(build_kernel(target, dest / "kernel" / target))
         say(str(files[-1]), "built")

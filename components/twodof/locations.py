@@ -76,10 +76,11 @@ def prebuilt_dir() -> Path | None:
     """Return the FMU directory a wheel carries, or None (a source checkout has none).
 
     ``twodof/prebuilt/`` is laid out as an FMU directory
-    (:func:`twodof.fmu.builder.fmu_file`): the pythonfmu FMUs at its top, the native ones
-    (linux64, win64 and darwin64 binaries) in ``native/``, and the master's compiled tick
-    loop in ``kernel/<zig target>/``. The build backend (:mod:`twodof.build_backend`) makes
-    them from the same sources as an on-demand build; every use checks them against the
+    (:func:`twodof.fmu.builder.fmu_file`): the FMI 2.0 pythonfmu FMUs at its top, the native
+    ones (linux64, win64 and darwin64 binaries) in ``native/``, the FMI 3.0 ones the same in
+    ``fmi3/``, and the master's compiled tick loop in ``kernel/<zig target>/``. The build
+    backend (:mod:`twodof.build_backend`) makes them from the same sources as an on-demand
+    build; every use checks them against the
     hash of the sources installed now, so a stale one is never taken.
     """
     directory = _PACKAGE_DIR / PREBUILT_NAME
