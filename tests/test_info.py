@@ -344,8 +344,9 @@ def test_mass_damper_findings(thirdparty: Path) -> None:
 def test_fmi3_fmu_is_described_with_findings(thirdparty: Path) -> None:
     report = describe_fmu(thirdparty / "FMU3Model.fmu")
     assert report.fmi_version == "3.0"
-    assert report.findings[:2] == ("FMI version is 3.0, not 2.0",
-                                   'needsExecutionTool="true" (PyFMI refuses such FMUs)')
+    # FMI 3.0 is no finding of itself (twodof runs and builds it): what the FMU declares is
+    assert report.findings[0] == 'needsExecutionTool="true" (PyFMI refuses such FMUs)'
+    assert report.capabilities["hasEventMode"] in (True, False)  # FMI 3.0's own flag names
     assert "output (output): dependencies not declared in ModelStructure/Outputs" in (
         report.findings)
     assert "input (input): Float64 variable without a unit" in report.findings
@@ -353,6 +354,18 @@ def test_fmi3_fmu_is_described_with_findings(thirdparty: Path) -> None:
     assert not any(f.startswith("int32") and "unit" in f for f in report.findings)
     assert report.platforms == ("x86_64-linux", "x86_64-windows")
     assert report.variable("input").type == "Float64"
+
+
+@pytest.mark.fmu
+def test_our_fmi3_fmus_keep_the_contract(fmu_dir: Path) -> None:
+    """The FMI 3.0 FMUs twodof builds keep the contract: no finding at all (QubeServo2)."""
+    from twodof.fmu.builder import fmu_file
+
+    for backend in ("native", "python"):
+        three = describe_fmu(fmu_file("QubeServo2", fmu_dir, backend, 3))
+        assert three.fmi_version == "3.0" and three.findings == ()
+        assert three.capabilities["canGetAndSetFMUState"] is True
+        assert "canInterpolateInputs" not in three.capabilities  # an FMI 2.0 flag only
 
 
 def test_build_info_is_read_from_the_archive(tmp_path: Path) -> None:

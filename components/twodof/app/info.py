@@ -48,6 +48,30 @@ _CAPABILITIES = (
     "canBeInstantiatedOnlyOncePerProcess",
     "needsExecutionTool",
 )
+#: The same for an FMI 3.0 FMU: its own names → the attribute fmpy reads each into.
+_CAPABILITIES_3 = {
+    "canHandleVariableCommunicationStepSize": "canHandleVariableCommunicationStepSize",
+    "maxOutputDerivativeOrder": "maxOutputDerivativeOrder",
+    "canGetAndSetFMUState": "canGetAndSetFMUstate",
+    "canSerializeFMUState": "canSerializeFMUstate",
+    "providesDirectionalDerivatives": "providesDirectionalDerivative",
+    "providesAdjointDerivatives": "providesAdjointDerivatives",
+    "hasEventMode": "hasEventMode",
+    "providesIntermediateUpdate": "providesIntermediateUpdate",
+    "mightReturnEarlyFromDoStep": "mightReturnEarlyFromDoStep",
+    "canReturnEarlyAfterIntermediateUpdate": "canReturnEarlyAfterIntermediateUpdate",
+    "canBeInstantiatedOnlyOncePerProcess": "canBeInstantiatedOnlyOncePerProcess",
+    "needsExecutionTool": "needsExecutionTool",
+}
+
+def _capabilities(md: Any, cs: Any) -> dict[str, bool | int]:
+    """Read the co-simulation flags under the names of the FMU's own FMI version."""
+    if cs is None:
+        return {}
+    if str(md.fmiVersion).startswith("3"):
+        return {name: getattr(cs, attribute) for name, attribute in _CAPABILITIES_3.items()}
+    return {name: getattr(cs, name) for name in _CAPABILITIES}
+
 
 #: Order of the causality groups in the variable table; other causalities come last.
 _CAUSALITY_ORDER = ("parameter", "calculatedParameter", "input", "output", "local",
@@ -267,8 +291,7 @@ def describe_fmu(path: Path | str) -> FMUReport:
         platforms=_platforms(names),
         has_sources=any(name.startswith("sources/") for name in names),
         co_simulation=cs is not None,
-        capabilities=MappingProxyType(
-            {} if cs is None else {name: getattr(cs, name) for name in _CAPABILITIES}),
+        capabilities=MappingProxyType(_capabilities(md, cs)),
         default_experiment=_experiment(md.defaultExperiment),
         variables=variables,
         findings=tuple(findings),
@@ -426,8 +449,8 @@ def _archive_findings(names: Iterable[str]) -> list[str]:
 def _contract_findings(md: Any, variables: tuple[VariableRow, ...]) -> list[str]:
     """Run the FMU contract's checks (docs/fmus.md) the model description allows; a line each."""
     findings = []
-    if md.fmiVersion != "2.0":
-        findings.append(f"FMI version is {md.fmiVersion}, not 2.0")
+    if md.fmiVersion not in ("2.0", "3.0"):
+        findings.append(f"FMI version is {md.fmiVersion}, neither 2.0 nor 3.0")
     if md.coSimulation is None:
         findings.append("no co-simulation interface (Model Exchange only)")
     elif md.coSimulation.needsExecutionTool:
