@@ -8,7 +8,6 @@ loop.
 
 from __future__ import annotations
 
-import logging
 from pathlib import Path
 
 import numpy as np
@@ -16,6 +15,7 @@ import pandas as pd
 import pytest
 
 from fmi3_fmus import build_test_fmu
+from log_capture import twodof_warnings
 from twodof.cosim.fmu import FMUDescription
 from twodof.cosim.master import Component, Connection, Loop, Master
 from twodof.cosim.pool import InstancePool
@@ -132,11 +132,10 @@ def test_failing_fmi3_step_is_one_line_and_keeps_the_rows(fmus, engine: str) -> 
 
 
 @pytest.mark.parametrize("engine", ENGINES)
-def test_terminate_simulation_stops_cleanly(fmus, engine: str,
-                                            caplog: pytest.LogCaptureFixture) -> None:
+def test_terminate_simulation_stops_cleanly(fmus, engine: str) -> None:
     loop = _loop(fmus, 2, 3, controller_parameters={"terminate_at": 0.5})
     master = Master(loop, engine=engine)
-    with caplog.at_level(logging.WARNING, logger="twodof"):
+    with twodof_warnings() as warned:  # caplog misses it once a CLI test stopped propagation
         frame = master.run()
     assert master.terminated is not None
     assert (master.terminated.component, master.terminated.reason) == (
@@ -144,7 +143,7 @@ def test_terminate_simulation_stops_cleanly(fmus, engine: str,
     assert master.terminated.time == pytest.approx(0.5, abs=1e-12)
     assert len(frame) == 51  # t = 0 ... 0.5
     _same_bits(frame, _run(_loop(fmus, 2, 2), engine).iloc[:51])
-    lines = [r.getMessage() for r in caplog.records if "terminateSimulation" in r.getMessage()]
+    lines = [text for text in warned if "terminateSimulation" in text]
     assert len(lines) == 1 and "\n" not in lines[0]
 
 

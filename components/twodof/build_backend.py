@@ -22,6 +22,7 @@ from __future__ import annotations
 import base64
 import hashlib
 import os
+import shutil
 import sys
 import tempfile
 import tomllib
@@ -83,7 +84,13 @@ def get_requires_for_build_wheel(config_settings: Mapping[str, Any] | None = Non
 
 def build_wheel(wheel_directory: str, config_settings: Mapping[str, Any] | None = None,
                 metadata_directory: str | None = None) -> str:
-    """Build setuptools' wheel, then add ``twodof/prebuilt/`` (:func:`bake`) to it."""
+    """Build setuptools' wheel, then add ``twodof/prebuilt/`` (:func:`bake`) to it.
+
+    setuptools stages the package in ``build/lib/`` of the source tree and never empties it,
+    so a file moved or deleted since an earlier build would still be packed: that staging of
+    twodof is removed first (only it; ``build/`` is setuptools' scratch space, ignored by git).
+    """
+    shutil.rmtree(Path("build") / "lib" / "twodof", ignore_errors=True)
     name = _setuptools.build_wheel(wheel_directory, config_settings, metadata_directory)
     reuse = os.environ.get(REUSE_VARIABLE) or None
     with tempfile.TemporaryDirectory(prefix="twodof_prebuilt_") as tmp:
