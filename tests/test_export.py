@@ -348,3 +348,174 @@ def test_fmu_state_restores_the_state_on_both_backends(fmus, tmp_path):
         assert later[0] == later[1]
         slave.fmu.freeFMUstate(saved)
         slave.close()
+
+
+# -- tunable matrices ------------------------------------------------------------------------
+
+
+class Tuned:
+    """One instance of an exported FMU of either FMI version, for sets between steps.
+
+    FMI 2.0 sets a matrix by its elements' value references, FMI 3.0 as one array by its
+    first element's; both log into ``messages``.
+    """
+
+    def __init__(self, path: Path, tmp: Path, name: str):
+        self.md = fmpy.read_model_description(str(path))
+        self.fmi3 = self.md.fmiVersion.startswith("3")
+        self.vr = {v.name: v.valueReference for v in self.md.modelVariables}
+        self.messages: list[tuple[int, str]] = []
+        if not self.fmi3:
+            self.slave = Slave(path, tmp, name=name)
+            self.fmu = self.slave.fmu
+            self.messages = self.slave.messages
+            return
+        unzip = fmpy.extract(str(path), str(tmp / f"tuned3_{path.parent.name}_{name}"))
+        self.fmu = FMU3Slave(guid=self.md.guid, unzipDirectory=unzip,
+                             modelIdentifier=self.md.coSimulation.modelIdentifier,
+                             instanceName=name)
+        self.fmu.instantiate(loggingOn=True, logMessage=self._log)
+        self.fmu.enterInitializationMode(startTime=0.0)
+        self.fmu.exitInitializationMode()
+
+    def _log(self, env, status, category, message) -> None:
+        self.messages.append((status, message.decode()))
+
+    def set(self, prefix: str, names: list[str], values: list[float]) -> int:
+        """Set the parameter block ``prefix`` (elements ``names``); return the FMI status."""
+        if self.fmi3:  # an array by its name; a 1 x 1 block or T is a scalar
+            vr = self.vr[prefix] if prefix in self.vr else self.vr[names[0]]
+            return fmi_status(lambda: self.fmu.setFloat64([vr], values))
+        return fmi_status(lambda: self.fmu.setReal([self.vr[n] for n in names], values))
+
+    def get(self, prefix: str, names: list[str]) -> list[float]:
+        if self.fmi3:
+            vr = self.vr[prefix] if prefix in self.vr else self.vr[names[0]]
+            return list(self.fmu.getFloat64([vr], len(names)))
+        return list(self.fmu.getReal([self.vr[n] for n in names]))
+
+    def step(self, k: int, period: float, e: float) -> float:
+        """Set the input, take step k, return the output y_k."""
+        (self.fmu.setFloat64 if self.fmi3 else self.fmu.setReal)([self.vr["e"]], [e])
+        self.fmu.doStep(k * period, period)
+        return (self.fmu.getFloat64 if self.fmi3 else self.fmu.getReal)([self.vr["u"]])[0]
+
+    def errors(self) -> list[str]:
+        return [text for status, text in self.messages if status == 3]
+
+    def close(self) -> None:
+        self.fmu.freeInstance()
+
+
+def test_matrices_are_tunable_between_steps(fmus, tmp_path):
+    """A new A and D set after 20 steps hold from the next step on: the switched system."""
+    from twodof.models.lti_controller import matrix_names
+
+    plant = ct.tf([1.0, 2.0], [1.0, 3.0, 2.0])
+    out = export_fmu(plant, rate=20.0, name="Retuned", inputs=["e"], outputs=["u"],
+                     dest=fmus)
+    period = out.config["period"]
+    sys1 = out.system
+    n = sys1.nstates
+    a_names, d_names = matrix_names("A", n, n), matrix_names("D", 1, 1)
+    A2 = 0.9 * np.asarray(sys1.A)
+    D2 = np.asarray(sys1.D) + 0.25
+    sys2 = ct.ss(A2, sys1.B, sys1.C, D2, period)
+    switch, count = 20, 40
+    t = np.arange(count) * period
+    e = np.sin(2.0 * t) + 0.5
+    # the switched system: sys1 up to the switch, then sys2 from the state sys1 reached
+    first = ct.forced_response(sys1, T=t[:switch + 1], U=e[:switch + 1], return_x=True)
+    second = ct.forced_response(sys2, T=t[switch:] - t[switch], U=e[switch:],
+                                X0=first.states[:, switch])
+    expected = np.concatenate([first.outputs[:switch], second.outputs])
+    results = {}
+    for key, path in out.fmus.items():
+        fmu = Tuned(path, tmp_path, name=f"tuned_{key[0]}_{key[1]}")
+        got = [fmu.step(k, period, e[k]) for k in range(switch)]
+        assert fmu.set("A", a_names, [float(v) for v in A2.ravel()]) == 0, fmu.messages
+        assert fmu.set("D", d_names, [float(D2[0, 0])]) == 0, fmu.messages
+        assert fmu.get("A", a_names) == [float(v) for v in A2.ravel()]
+        # the FMU state after a retune replays bit for bit (the new matrices are in it)
+        saved = fmu.fmu.getFMUState() if fmu.fmi3 else fmu.fmu.getFMUstate()
+        rest = [fmu.step(k, period, e[k]) for k in range(switch, count)]
+        if fmu.fmi3:
+            fmu.fmu.setFMUState(saved)
+        else:
+            fmu.fmu.setFMUstate(saved)
+        again = [fmu.step(k, period, e[k]) for k in range(switch, count)]
+        assert np.asarray(rest).tobytes() == np.asarray(again).tobytes(), key
+        assert fmu.errors() == [], (key, fmu.messages)
+        results[key] = np.asarray(got + rest)
+        fmu.close()
+    for key, result in results.items():
+        assert result.tobytes() == results["python", 2].tobytes(), f"{key} differs"
+    assert np.abs(results["python", 2] - expected).max() <= TOL
+    # the retune changed the output: it is not the unswitched system
+    unswitched = ct.forced_response(sys1, T=t, U=e).outputs
+    assert np.abs(results["python", 2][switch:] - unswitched[switch:]).max() > 1e-3
+
+
+@pytest.mark.parametrize("bad", [math.nan, math.inf])
+def test_a_bad_tunable_value_or_a_fixed_parameter_is_refused(fmus, tmp_path, bad):
+    """NaN or inf in A, or a new T, in step mode: refused, nothing changed (every FMU)."""
+    from twodof.models.lti_controller import matrix_names
+
+    out = export_fmu(ct.tf([1.0, 2.0], [1.0, 3.0, 2.0]), rate=20.0, name="Refusing",
+                     inputs=["e"], outputs=["u"], dest=fmus)
+    period = out.config["period"]
+    n = out.system.nstates
+    a_names = matrix_names("A", n, n)
+    reference = None
+    for key, path in out.fmus.items():
+        native = key[0] == "native"
+        for what in ("A", "T"):
+            fmu = Tuned(path, tmp_path, name=f"refused_{key[0]}_{key[1]}_{what}_{bad}")
+            got = [fmu.step(k, period, 1.0) for k in range(5)]
+            saved = fmu.fmu.getFMUState() if fmu.fmi3 else fmu.fmu.getFMUstate()
+            before = fmu.get("A", a_names) + fmu.get("T", ["T"])
+            if what == "A":
+                status = fmu.set("A", a_names, [bad, *before[1:n * n]])
+                message = (f"Set{'Float64' if fmu.fmi3 else 'Real'}: nothing is set: "
+                           f"parameter A[1,1] = {bad} is not finite")
+            else:
+                status = fmu.set("T", ["T"], [2.0 * period])
+                message = "parameter T is fixed after initialization"
+            # native: Error (the error state); pythonfmu: OK with the error logged (it
+            # cannot return Error: twodof.fmu.slave); nothing is set either way
+            assert status == (3 if native else 0)
+            assert len(fmu.errors()) == 1 and message in fmu.errors()[0], fmu.messages
+            assert fmu.get("A", a_names) + fmu.get("T", ["T"]) == before
+            # back to the state before the refused set (native: out of the error state)
+            if fmu.fmi3:
+                fmu.fmu.setFMUState(saved)
+            else:
+                fmu.fmu.setFMUstate(saved)
+            got += [fmu.step(k, period, 1.0) for k in range(5, 10)]
+            reference = got if reference is None else reference
+            assert got == reference, key
+            fmu.close()
+
+
+def test_descriptions_say_the_matrices_are_tunable(fmus):
+    from fmpy.validation import validate_fmu
+
+    out = export_fmu(pid=(1.0, 5.0, 0.0), rate=100.0, anti_windup="back-calculation",
+                     tracking_time=0.1, outputs=[Signal("u", "V", minimum=-1.0, maximum=1.0)],
+                     name="TunedPid",
+                     dest=fmus)
+    for key, path in out.fmus.items():
+        with zipfile.ZipFile(path) as zf:
+            xml = zf.read("modelDescription.xml").decode()
+        assert validate_fmu(str(path)) == [], key
+        md = fmpy.read_model_description(str(path))
+        variability = {v.name: v.variability for v in md.modelVariables}
+        if key[1] == 2:
+            assert {variability[f"{m}[1,1]"] for m in "ABCDL"} == {"tunable"}
+            assert variability["x0[1]"] == "fixed"
+        else:  # FMI 3.0: one array each
+            assert re.search(r'<Float64 name="A"[^>]*variability="tunable"', xml), key
+            assert {variability[m] for m in "ABCDL"} == {"tunable"}
+            assert variability["x0"] == "fixed"
+        assert variability["T"] == "fixed"
+        assert variability["u_min"] == "fixed"

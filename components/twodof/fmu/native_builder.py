@@ -342,9 +342,10 @@ def _variable_row(var: InterfaceVariable) -> str:
         infinite, text = int(spec.allow_infinite), _c_string(_range_text(spec))
     else:
         lo, hi, infinite, text = "-INFINITY", "INFINITY", 0, '""'
+    tunable = int(var.variability == "tunable")
     return (f"    {{{_c_string(spec.name)}, {_C_TYPES[var.type]}, "
             f"{_C_CAUSALITIES[var.causality]}, {_c_double(spec.start)}, {lo}, {hi}, {infinite}, "
-            f"{text}}},")
+            f"{tunable}, {text}}},")
 
 
 def interface_header(interface: Interface, header: str, guid: str,
@@ -413,7 +414,8 @@ def interface_header(interface: Interface, header: str, guid: str,
         lines.append(f"#define IN_{_identifier(spec.name)} {i}")
     lines += [f"#define TWODOF_N_INPUTS {len(interface.inputs)}", "",
               "static const TwodofVariable twodof_variables[TWODOF_N_VARIABLES] = {",
-              "    /* name, type, causality, start, minimum, maximum, allow_infinite, range */"]
+              "    /* name, type, causality, start, minimum, maximum, allow_infinite, tunable, "
+              "range */"]
     lines += [_variable_row(v) for v in variables]
     lines.append("};")
     def ref(name: str | None) -> str:
@@ -435,11 +437,17 @@ def interface_header(interface: Interface, header: str, guid: str,
                     "name, output vr, exact vr, resolution vr, per revolution", quantizers)
     lines += [
         "",
+        "/* the component's retune hook, if its file names one before including this header */",
+        "#ifndef TWODOF_RETUNE",
+        "#define TWODOF_RETUNE NULL",
+        "#endif",
+        "",
         "static const TwodofInterface twodof_interface = {",
         "    TWODOF_MODEL_IDENTIFIER, TWODOF_GUID,",
         "    TWODOF_N_VARIABLES, twodof_variables,",
         f"    TWODOF_N_INPUTS, {'twodof_inputs' if inputs else 'NULL'},",
-        f"    {len(quantizers)}, {'twodof_quantizers' if quantizers else 'NULL'}",
+        f"    {len(quantizers)}, {'twodof_quantizers' if quantizers else 'NULL'},",
+        "    TWODOF_RETUNE",
         "};",
         "",
         f"#endif /* {guard} */",

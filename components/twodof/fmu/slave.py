@@ -87,7 +87,8 @@ _CAUSALITY = {"parameter": Fmi2Causality.parameter,
               "input": Fmi2Causality.input, "output": Fmi2Causality.output,
               "local": Fmi2Causality.local}
 _INITIAL = {"exact": Fmi2Initial.exact, "calculated": Fmi2Initial.calculated, None: None}
-_VARIABILITY = {"fixed": Fmi2Variability.fixed, "discrete": Fmi2Variability.discrete,
+_VARIABILITY = {"fixed": Fmi2Variability.fixed, "tunable": Fmi2Variability.tunable,
+                "discrete": Fmi2Variability.discrete,
                 "continuous": Fmi2Variability.continuous}
 
 

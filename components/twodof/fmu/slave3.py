@@ -141,11 +141,12 @@ class TwodofSlave3(SlaveCore, Fmi3Slave):
                          f"{', '.join(map(str, vrs))}, which hold {size}")
             return
         assert kind is not None  # None never passes the checks above
-        convert, stored, k = _CONVERT[kind], self._values, 0
+        convert, pairs, k = _CONVERT[kind], [], 0
         for vr in vrs:
             for i in range(vr, vr + table[vr].size):
-                stored[i] = convert(values[k])
+                pairs.append((i, convert(values[k])))
                 k += 1
+        self._commit(function, pairs)
 
     def _refused_all(self, function: str, vrs: Sequence[int], what: str) -> None:
         if vrs:

@@ -195,9 +195,9 @@ class SlaveCore:
 
     def _set(self, index: int, value: Value) -> None:
         var = self._vars[index]
-        if var.causality == "parameter" and self._initialized:
+        if not self._settable(var):
             raise ValueError(f"parameter {var.spec.name} is fixed after initialization")
-        self._values[index] = _CONVERT[var.type](value)
+        self._commit("set", [(index, _CONVERT[var.type](value))])
 
     # -- getting and setting values --------------------------------------------------------
 
@@ -211,9 +211,38 @@ class SlaveCore:
             raise ValueError(message)
 
     def _settable(self, var: _Var) -> bool:
-        """Whether ``var`` may be set now (an input, or a parameter before initialization)."""
-        return var.causality == "input" or (var.causality == "parameter"
-                                            and not self._initialized)
+        """Whether ``var`` may be set now (input; parameter before initialization; tunable)."""
+        return var.causality == "input" or (var.causality == "parameter" and (
+            not self._initialized or var.variable.variability == "tunable"))
+
+    def _commit(self, function: str, pairs: Sequence[tuple[int, Value]]) -> None:
+        """Store checked ``(value reference, value)`` pairs of a set.
+
+        Once initialized, a set with a (tunable) parameter among them is checked first as
+        ExitInitializationMode checks parameters (finite, in range), then the model is told
+        (:meth:`retune`); if either fails, nothing is set and the reason is refused
+        (:meth:`_refuse`, naming ``function``).
+        """
+        stored = self._values
+        if not (self._initialized and any(self._vars[vr].causality == "parameter"
+                                          for vr, _ in pairs)):
+            for vr, value in pairs:
+                stored[vr] = value
+            return
+        before = list(stored)
+        for vr, value in pairs:
+            stored[vr] = value
+        try:
+            params, _ = self._checked_parameters(stored)
+        except ValueError as exc:
+            stored[:] = before  # in place: the pythonfmu getters hold this list
+            self._refuse(f"{function}: nothing is set: {exc}")
+            return
+        try:
+            self.retune(params)
+        except Exception as exc:  # never out of here under pythonfmu: it would be Fatal
+            stored[:] = before
+            self._refuse(f"{function}: retune failed, nothing is set: {exc}")
 
     def _reference_problem(self, function: str, vr: int, kind: str | None,
                            setting: bool) -> str | None:
@@ -237,7 +266,7 @@ class SlaveCore:
                     f"{names[var.type]}, not {names[kind]}")
         if setting:
             if var.causality == "parameter":
-                if self._initialized:
+                if not self._settable(var):
                     return f"{function}: parameter {var.spec.name} is fixed after initialization"
             elif var.causality != "input":
                 return (f"{function}: variable {var.spec.name} is {var.variable.causality} and "
@@ -269,9 +298,9 @@ class SlaveCore:
                 return  # nothing is set
         assert kind is not None  # None never passes the checks above
         convert = _CONVERT[kind]
-        stored = self._values
-        for vr, value in zip(vrs, values, strict=False):  # pythonfmu zips the two lists too
-            stored[vr] = convert(value)
+        # pythonfmu zips the two lists too
+        self._commit(function, [(vr, convert(value))
+                                for vr, value in zip(vrs, values, strict=False)])
 
     # -- hooks for subclasses ------------------------------------------------------------
 
@@ -290,6 +319,19 @@ class SlaveCore:
     def initial_values(self) -> Mapping[str, float]:
         """Exact outputs and locals right after initialization (default: start values)."""
         return {}
+
+    def retune(self, p: Mapping[str, Value]) -> None:
+        """Take new values of tunable parameters, set between steps (all values ``p``, checked).
+
+        Default: the model's ``retune(p)``; a model without one cannot be retuned
+        (``ValueError``: the set is refused). It must raise before it changes anything, and
+        leave a model whose :meth:`create_model` from ``p`` would take its state (the FMU
+        state check).
+        """
+        hook = getattr(self.model, "retune", None)
+        if hook is None:
+            raise ValueError(f"the model of {type(self).__name__} cannot be retuned")
+        hook(p)
 
     # -- FMI life cycle ------------------------------------------------------------------
 

@@ -54,15 +54,21 @@ class VariableSpec:
 
 @dataclass(frozen=True)
 class Parameter(VariableSpec):
-    """A fixed parameter, settable until ``fmi2ExitInitializationMode``.
+    """A parameter, settable until ``fmi2ExitInitializationMode`` (and after it if tunable).
 
     ``minimum`` / ``maximum`` are the declared range, written as ``min``/``max`` and
     enforced at initialization. Real parameters must be finite unless ``allow_infinite``.
+    ``tunable`` makes it ``variability="tunable"``: a host may also set it between steps
+    (FMI 2.0 stepComplete, FMI 3.0 Step Mode); the value is checked as at initialization
+    (finite, in range; else refused, nothing changed) and the model told (its ``retune``).
+    A limit of an actuating input or a resolution cannot be tunable (they are read once,
+    at initialization).
     """
 
     minimum: float | None = None
     maximum: float | None = None
     allow_infinite: bool = False
+    tunable: bool = False
 
 
 @dataclass(frozen=True)
@@ -159,7 +165,9 @@ class InterfaceVariable:
 
     @property
     def variability(self) -> str:
-        """``fixed`` (parameters), ``discrete`` or ``continuous``."""
+        """``fixed`` or ``tunable`` (parameters), ``discrete`` or ``continuous``."""
+        if self.causality == "parameter" and getattr(self.spec, "tunable", False):
+            return "tunable"
         if self.causality in ("parameter", "calculatedParameter"):
             return "fixed"
         if self.discrete or self.type != "Real":
@@ -243,8 +251,16 @@ class Interface:
 
         Parameters, calculated parameters, inputs, outputs, the applied value of each
         actuating input (an output), the exact value of each quantized output (a local),
-        then the locals. Names are unique (ValueError otherwise).
+        then the locals. Names are unique, and no limit or resolution parameter is tunable
+        (ValueError otherwise).
         """
+        read_once = {name for i in self.inputs if i.limits for name in i.limits}
+        read_once |= {o.resolution for o in self.outputs if o.resolution}
+        for p in self.parameters:
+            if p.tunable and p.name in read_once:
+                raise ValueError(f"{self.name}: parameter {p.name!r} is a limit or a "
+                                 f"resolution, read once at initialization: it cannot be "
+                                 f"tunable")
         specs: list[tuple[VariableSpec, str, str | None, bool, tuple[str, ...]]] = []
         specs += [(p, "parameter", "exact", False, ()) for p in self.parameters]
         specs += [(d, "calculatedParameter", "calculated", False, d.depends_on)
@@ -368,7 +384,8 @@ def _array_kind(var: InterfaceVariable) -> tuple[object, ...]:
     """Return what the elements of one FMI 3.0 array must share (one declaration holds all)."""
     spec = var.spec
     return (var.type, var.causality, spec.unit, getattr(spec, "minimum", None),
-            getattr(spec, "maximum", None), getattr(spec, "allow_infinite", False))
+            getattr(spec, "maximum", None), getattr(spec, "allow_infinite", False),
+            getattr(spec, "tunable", False))
 
 
 def fmi3_variables(interface: Interface) -> tuple[Fmi3Variable, ...]:

@@ -30,7 +30,9 @@ discretization at ``T``.
 
 What is fixed at export (dimensions, names, units, the anti-windup and which states
 integrate) is the *configuration*, a JSON-able mapping (:func:`check_config`); the numbers a
-host may change before initialization are the parameters of :func:`lti_interface`. This
+host may change before initialization are the parameters of :func:`lti_interface`, and the
+matrices ``A``, ``B``, ``C``, ``D``, ``L`` also between steps (tunable:
+:meth:`LTIController.retune`). This
 module imports only the standard library: it is embedded in every exported FMU.
 """
 
@@ -141,8 +143,9 @@ def _parameters(config: Config) -> tuple[Parameter, ...]:
                         "its discretization at T)", T, minimum=T, maximum=T)]
 
     def block(prefix: str, rows: int, columns: int, text: str) -> None:
+        # tunable: a host may set the system's matrices between steps (the model's retune)
         values = [v for row in config[prefix] for v in row]
-        params.extend(Parameter(name, "", f"{text}, row-major", float(value))
+        params.extend(Parameter(name, "", f"{text}, row-major", float(value), tunable=True)
                       for name, value in zip(matrix_names(prefix, rows, columns), values,
                                              strict=True))
 
@@ -269,6 +272,25 @@ class LTIController:
         for s in config["outputs"]:
             p.update({f"{s['name']}_min": s["min"], f"{s['name']}_max": s["max"]})
         return cls(config, p)
+
+    def _matrices(self, p: Mapping[str, float]) -> dict[str, list[list[float]]]:
+        """Return the tunable matrices ``A``, ``B``, ``C``, ``D`` (and ``L``) of ``p``."""
+        n, m, q = self.n, self.m, self.p
+        shapes = {"A": (n, n), "B": (n, m), "C": (q, n), "D": (q, m)}
+        if self.anti_windup == "back-calculation":
+            shapes["L"] = (n, q)
+        return {key: _rows([p[k] for k in matrix_names(key, rows, columns)], rows, columns)
+                for key, (rows, columns) in shapes.items()}
+
+    def retune(self, p: Mapping[str, float]) -> None:
+        """Take new matrices ``A``, ``B``, ``C``, ``D`` (and ``L``) from the parameters ``p``.
+
+        Called between samples (the FMU's tunable parameters, checked by it): the next
+        :meth:`step` uses them; the state ``x`` and the held output stay. ``T`` and ``x0`` are
+        fixed (the period the FMU steps at, the start), so they are not read.
+        """
+        for key, matrix in self._matrices(p).items():  # built whole first: nothing half-set
+            setattr(self, key, matrix)
 
     def _inputs(self, u: Sequence[float]) -> list[float]:
         """Return the inputs after the dead zones (``u`` already clipped to its limits)."""

@@ -61,6 +61,21 @@
  *    start(state, values, t0, error)   (optional, NULL if not needed)
  *        Called by fmi2ExitInitializationMode right after setup with the start time of
  *        fmi2SetupExperiment: write outputs whose initial value depends on it.
+ *    retune(state, values, error)   (optional: only for tunable parameters)
+ *        Called after a host has set tunable parameters (variability="tunable") between
+ *        steps (FMI 2.0 stepComplete, FMI 3.0 Step Mode) and the layer has accepted them:
+ *        every parameter finite (unless allowed infinite) and in its range, the new values
+ *        already in values[]. Bring the model state up to date (whatever setup derived from
+ *        them), so that check() accepts the state afterwards. On failure the layer undoes
+ *        the whole set (values and model state as before) and reports fmi2Error. A component
+ *        that reads its tunable parameters from values[] at each step needs none. Since the
+ *        component's descriptor below stays as it is, the hook goes into the generated table:
+ *        declare the function and name it before including the generated header,
+ *            #include "twodof_component.h"
+ *            static int my_retune(void *state, double *values, TwodofMessage *error);
+ *            #define TWODOF_RETUNE my_retune
+ *            #include "my_component_interface.h"
+ *        (without TWODOF_RETUNE the table's retune is NULL: a tunable set is only checked).
  *
  * 4. Define the one descriptor the layer links against:
  *        const TwodofComponent twodof_component = {
@@ -110,6 +125,7 @@ typedef struct {
     double minimum;          /* declared range of a parameter; -INFINITY / INFINITY if none */
     double maximum;
     int allow_infinite;      /* a Real parameter may be +-inf (NaN never) */
+    int tunable;             /* a parameter a host may set between steps (retune) */
     const char *range_text;  /* "[lo, hi]" exactly as the Python slave prints the range */
 } TwodofVariable;
 
@@ -131,6 +147,12 @@ typedef struct {
     int per_revolution;      /* the parameter holds counts per revolution, not a step */
 } TwodofQuantizer;
 
+struct TwodofMessageTag;
+
+/** Optional: tunable parameters were set between steps (see retune above). */
+typedef int (*TwodofRetuneFunction)(void *state, double *values,
+                                    struct TwodofMessageTag *error);
+
 /** Everything the generated header says about a component. */
 typedef struct {
     const char *model_identifier;
@@ -141,6 +163,7 @@ typedef struct {
     const TwodofInput *inputs;
     size_t n_quantizers;
     const TwodofQuantizer *quantizers;
+    TwodofRetuneFunction retune;  /* TWODOF_RETUNE of the component's file, or NULL */
 } TwodofInterface;
 
 /* -- the component ------------------------------------------------------------------------- */
@@ -150,7 +173,7 @@ typedef struct {
 #define TWODOF_MESSAGE_SIZE 512
 
 /** Error text of a failed setup or step (logged by the layer after its own prefix). */
-typedef struct {
+typedef struct TwodofMessageTag {
     char text[TWODOF_MESSAGE_SIZE];
 } TwodofMessage;
 

@@ -176,6 +176,16 @@ TwodofStatus twodof_exit_initialization(TwodofInstance *inst);
 /** DoStep: check and clip the inputs, step the model, quantize the outputs. */
 TwodofStatus twodof_do_step(TwodofInstance *inst, double t, double h);
 
+/** A set of tunable parameters in step mode, before the values are written: keep the live
+ *  state (in inst->candidate, free between state calls) so that twodof_retune can undo it. */
+void twodof_retune_save(TwodofInstance *inst);
+
+/** After the values of a set saved by twodof_retune_save are written: check every parameter
+ *  as ExitInitializationMode does, then call the component's retune (if any). On failure the
+ *  live state saved is restored (nothing changed) and the error logged, naming function:
+ *  TWODOF_STATUS_ERROR (the error state, as every refused set). */
+TwodofStatus twodof_retune(TwodofInstance *inst, const char *function);
+
 /** Print the value of variable vr as the Python slave does (repr, int, True/False). */
 char *twodof_format_value(const TwodofInstance *inst, size_t vr, char *buf, size_t size);
 

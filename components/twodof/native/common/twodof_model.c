@@ -196,6 +196,30 @@ TwodofStatus twodof_do_step(TwodofInstance *inst, double t, double h)
     return TWODOF_STATUS_OK;
 }
 
+/* -- tunable parameters set between steps --------------------------------------------------- */
+
+void twodof_retune_save(TwodofInstance *inst)
+{
+    memcpy(inst->candidate, inst->live, (size_t)inst->live->size);
+}
+
+TwodofStatus twodof_retune(TwodofInstance *inst, const char *function)
+{
+    TwodofRetuneFunction retune = inst->component->interface->retune;
+    TwodofMessage error;
+    const char *what = "";
+    error.text[0] = '\0';
+    if (check_parameters(inst, inst->values, &error) != TWODOF_OK) {
+        what = "nothing is set: ";
+    } else if (retune != NULL && retune(inst->model, inst->values, &error) != TWODOF_OK) {
+        what = "retune failed, nothing is set: ";
+    } else {
+        return TWODOF_STATUS_OK;
+    }
+    memcpy(inst->live, inst->candidate, (size_t)inst->live->size);
+    return twodof_error(inst, "%s: %s: %s%s", inst->name, function, what, error.text);
+}
+
 /* -- SetFMUstate, DeSerializeFMUstate -------------------------------------------------------- */
 
 /* A GUID read from a state, printable whatever the bytes are. */

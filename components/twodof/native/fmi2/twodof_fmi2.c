@@ -216,7 +216,7 @@ static int settable(TwodofInstance *inst, const char *function, fmi2ValueReferen
     const TwodofVariable *var = &inst->component->interface->variables[vr];
     if (var->causality == TWODOF_INPUT) return 1;
     if (var->causality == TWODOF_PARAMETER) {
-        if (inst->live->phase != TWODOF_STEP_COMPLETE) return 1;
+        if (inst->live->phase != TWODOF_STEP_COMPLETE || var->tunable) return 1;
         twodof_error(inst, "%s: %s: parameter %s is fixed after initialization", inst->name,
                      function, var->name);
         return 0;
@@ -240,6 +240,21 @@ static int can_set(TwodofInstance *inst, const char *function, const fmi2ValueRe
         if (!valid_reference(inst, function, vr[i], type) || !settable(inst, function, vr[i]))
             return 0;
     return 1;
+}
+
+/* Whether a (checked) set in step mode sets a parameter, a tunable one: then the live state is
+ * kept first, for twodof_retune to check the new values and tell the component, or undo. */
+static int retuning(TwodofInstance *inst, const fmi2ValueReference vr[], size_t nvr)
+{
+    size_t i;
+    if (inst->live->phase != TWODOF_STEP_COMPLETE) return 0;
+    for (i = 0; i < nvr; i++) {
+        if (inst->component->interface->variables[vr[i]].causality == TWODOF_PARAMETER) {
+            twodof_retune_save(inst);
+            return 1;
+        }
+    }
+    return 0;
 }
 
 fmi2Status fmi2GetReal(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
@@ -286,30 +301,36 @@ fmi2Status fmi2SetReal(fmi2Component c, const fmi2ValueReference vr[], size_t nv
                        const fmi2Real value[])
 {
     size_t i;
+    int retune;
     if (c == NULL || !can_set(INST, "fmi2SetReal", vr, nvr, value, TWODOF_REAL))
         return fmi2Error;
+    retune = retuning(INST, vr, nvr);
     for (i = 0; i < nvr; i++) INST->values[vr[i]] = value[i];
-    return fmi2OK;
+    return retune ? (fmi2Status)twodof_retune(INST, "fmi2SetReal") : fmi2OK;
 }
 
 fmi2Status fmi2SetInteger(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
                           const fmi2Integer value[])
 {
     size_t i;
+    int retune;
     if (c == NULL || !can_set(INST, "fmi2SetInteger", vr, nvr, value, TWODOF_INTEGER))
         return fmi2Error;
+    retune = retuning(INST, vr, nvr);
     for (i = 0; i < nvr; i++) INST->values[vr[i]] = (double)value[i];
-    return fmi2OK;
+    return retune ? (fmi2Status)twodof_retune(INST, "fmi2SetInteger") : fmi2OK;
 }
 
 fmi2Status fmi2SetBoolean(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
                           const fmi2Boolean value[])
 {
     size_t i;
+    int retune;
     if (c == NULL || !can_set(INST, "fmi2SetBoolean", vr, nvr, value, TWODOF_BOOLEAN))
         return fmi2Error;
+    retune = retuning(INST, vr, nvr);
     for (i = 0; i < nvr; i++) INST->values[vr[i]] = value[i] ? 1.0 : 0.0;
-    return fmi2OK;
+    return retune ? (fmi2Status)twodof_retune(INST, "fmi2SetBoolean") : fmi2OK;
 }
 
 fmi2Status fmi2SetString(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,

@@ -321,7 +321,7 @@ static int settable(TwodofInstance *inst, const char *function, fmi3ValueReferen
     var = &inst->component->interface->variables[vr];
     if (var->causality == TWODOF_INPUT) return 1;
     if (var->causality == TWODOF_PARAMETER) {
-        if (inst->live->phase != TWODOF_STEP_COMPLETE) return 1;
+        if (inst->live->phase != TWODOF_STEP_COMPLETE || var->tunable) return 1;
         twodof_error(inst, "%s: %s: parameter %s is fixed after initialization", inst->name,
                      function, twodof_fmi3_layout[vr].name);
         return 0;
@@ -367,6 +367,21 @@ static double value_at(const TwodofInstance *inst, size_t k)
 static size_t values_of(fmi3ValueReference vr)
 {
     return vr == TWODOF_FMI3_TIME_VR ? 1u : twodof_fmi3_layout[vr].size;
+}
+
+/* Whether a (checked) set in step mode sets a parameter, a tunable one: then the live state is
+ * kept first, for twodof_retune to check the new values and tell the component, or undo. */
+static int retuning(TwodofInstance *inst, const fmi3ValueReference vr[], size_t nvr)
+{
+    size_t i;
+    if (inst->live->phase != TWODOF_STEP_COMPLETE) return 0;
+    for (i = 0; i < nvr; i++) {
+        if (inst->component->interface->variables[vr[i]].causality == TWODOF_PARAMETER) {
+            twodof_retune_save(inst);
+            return 1;
+        }
+    }
+    return 0;
 }
 
 fmi3Status fmi3GetFloat64(fmi3Instance instance, const fmi3ValueReference valueReferences[],
@@ -415,42 +430,48 @@ fmi3Status fmi3SetFloat64(fmi3Instance instance, const fmi3ValueReference valueR
                           size_t nValueReferences, const fmi3Float64 values[], size_t nValues)
 {
     size_t i, j, k = 0;
+    int retune;
     if (instance == NULL
         || !can_access(INST, "fmi3SetFloat64", SETTABLE, valueReferences, nValueReferences,
                        values, nValues, TWODOF_REAL, 1))
         return fmi3Error;
+    retune = retuning(INST, valueReferences, nValueReferences);
     for (i = 0; i < nValueReferences; i++)
         for (j = 0; j < values_of(valueReferences[i]); j++)
             INST->values[valueReferences[i] + j] = values[k++];
-    return fmi3OK;
+    return retune ? (fmi3Status)twodof_retune(INST, "fmi3SetFloat64") : fmi3OK;
 }
 
 fmi3Status fmi3SetInt32(fmi3Instance instance, const fmi3ValueReference valueReferences[],
                         size_t nValueReferences, const fmi3Int32 values[], size_t nValues)
 {
     size_t i, j, k = 0;
+    int retune;
     if (instance == NULL
         || !can_access(INST, "fmi3SetInt32", SETTABLE, valueReferences, nValueReferences,
                        values, nValues, TWODOF_INTEGER, 1))
         return fmi3Error;
+    retune = retuning(INST, valueReferences, nValueReferences);
     for (i = 0; i < nValueReferences; i++)
         for (j = 0; j < values_of(valueReferences[i]); j++)
             INST->values[valueReferences[i] + j] = (double)values[k++];
-    return fmi3OK;
+    return retune ? (fmi3Status)twodof_retune(INST, "fmi3SetInt32") : fmi3OK;
 }
 
 fmi3Status fmi3SetBoolean(fmi3Instance instance, const fmi3ValueReference valueReferences[],
                           size_t nValueReferences, const fmi3Boolean values[], size_t nValues)
 {
     size_t i, j, k = 0;
+    int retune;
     if (instance == NULL
         || !can_access(INST, "fmi3SetBoolean", SETTABLE, valueReferences, nValueReferences,
                        values, nValues, TWODOF_BOOLEAN, 1))
         return fmi3Error;
+    retune = retuning(INST, valueReferences, nValueReferences);
     for (i = 0; i < nValueReferences; i++)
         for (j = 0; j < values_of(valueReferences[i]); j++)
             INST->values[valueReferences[i] + j] = values[k++] ? 1.0 : 0.0;
-    return fmi3OK;
+    return retune ? (fmi3Status)twodof_retune(INST, "fmi3SetBoolean") : fmi3OK;
 }
 
 /* A type this FMU has no variable of: zero value references are no access, others an error. */
