@@ -764,15 +764,21 @@ def fresh_zig_cache(tmp_path_factory: pytest.TempPathFactory) -> Path:
     return tmp_path_factory.mktemp("zig-cache")
 
 
-@pytest.mark.parametrize("name", NAMES)
 def test_builds_are_byte_identical_even_without_the_compiler_cache(
         native: NativeFMUs, fresh_zig_cache: Path, tmp_path: Path,
-        monkeypatch: pytest.MonkeyPatch, name: str) -> None:
-    # the first rebuild also compiles zig's libc parts for the three targets (about a minute)
+        monkeypatch: pytest.MonkeyPatch) -> None:
+    """Every component rebuilt from an empty zig cache gives the same bytes.
+
+    The first rebuild compiles zig's libc parts for the three targets (one to two minutes of
+    one core); the others reuse them from that cache, as every machine's second build does.
+    One test for all, so the libc parts are compiled once per run, not once per worker.
+    """
     monkeypatch.setenv("ZIG_GLOBAL_CACHE_DIR", str(fresh_zig_cache))
     monkeypatch.setenv("ZIG_LOCAL_CACHE_DIR", str(fresh_zig_cache))
-    first = native(name).read_bytes()
-    assert build_native_fmu(name, tmp_path, targets=tuple(TARGETS)).read_bytes() == first
+    for name in NAMES:
+        first = native(name).read_bytes()
+        again = build_native_fmu(name, tmp_path / name, targets=tuple(TARGETS))
+        assert again.read_bytes() == first, name
 
 
 # -- 8. fmpy compile ----------------------------------------------------------------------------
