@@ -200,8 +200,8 @@ def _build(args: argparse.Namespace) -> int:
     for path in paths:
         how = done[str(path)].split(" from ")[0]
         print(f"{path}  ({path.stat().st_size / 1024:.0f} KiB, {how})")
-    for item in files if 2 in versions else ():  # the check steps the FMI 2.0 FMUs
-        _compare_backends(item, dest, args.backend)
+    for item in files:
+        _compare_backends(item, dest, args.backend, versions)
     return 0
 
 
@@ -220,8 +220,8 @@ def _model_files(args: argparse.Namespace) -> list[Any]:
     return found
 
 
-def _compare_backends(item: Any, dest: Path, backend: str) -> None:
-    """Check that a model file's two FMUs agree step by step; print what was compared."""
+def _compare_backends(item: Any, dest: Path, backend: str, versions: Sequence[int]) -> None:
+    """Check that a model file's two FMUs agree step by step, per FMI version built."""
     from twodof.fmu.backend_check import BackendMismatchError, compare_fmus, input_ranges
     from twodof.fmu.builder import fmu_file
     from twodof.fmu.component_model import interface
@@ -231,13 +231,17 @@ def _compare_backends(item: Any, dest: Path, backend: str) -> None:
         return
     if backend != "all":
         return
-    python, native = fmu_file(item.name, dest, "python"), fmu_file(item.name, dest, "native")
-    try:
-        comparison = compare_fmus(python, native, ranges=input_ranges(interface(item)))
-    except BackendMismatchError as exc:
-        raise TwodofError(f"{item.name}: the pythonfmu and the native FMU disagree: {exc} "
-                          f"(the C file must compute what the model file does)") from None
-    print(f"{item.name}: the pythonfmu and the native FMU {comparison}")
+    for version in versions:
+        python = fmu_file(item.name, dest, "python", version)
+        native = fmu_file(item.name, dest, "native", version)
+        which = "" if versions == (2,) else f" (FMI {version}.0)"
+        try:
+            comparison = compare_fmus(python, native, ranges=input_ranges(interface(item)))
+        except BackendMismatchError as exc:
+            raise TwodofError(f"{item.name}: the pythonfmu and the native FMU{which} disagree: "
+                              f"{exc} (the C file must compute what the model file does)"
+                              ) from None
+        print(f"{item.name}: the pythonfmu and the native FMU{which} {comparison}")
 
 
 def _export(args: argparse.Namespace) -> int:
