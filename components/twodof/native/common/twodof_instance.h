@@ -176,14 +176,16 @@ TwodofStatus twodof_exit_initialization(TwodofInstance *inst);
 /** DoStep: check and clip the inputs, step the model, quantize the outputs. */
 TwodofStatus twodof_do_step(TwodofInstance *inst, double t, double h);
 
-/** A set of tunable parameters in step mode, before the values are written: keep the live
- *  state (in inst->candidate, free between state calls) so that twodof_retune can undo it. */
-void twodof_retune_save(TwodofInstance *inst);
+/** Before the values of a checked set are written: if the instance is initialized and the set
+ *  writes a parameter (a tunable one, settable then), keep the live state (in inst->candidate,
+ *  free between state calls) so that twodof_retune can undo it, and return 1; else 0. The
+ *  value references are those of either FMI version (32-bit unsigned on every platform). */
+int twodof_retune_begin(TwodofInstance *inst, const unsigned int *vr, size_t nvr);
 
-/** After the values of a set saved by twodof_retune_save are written: check every parameter
- *  as ExitInitializationMode does, then call the component's retune (if any). On failure the
- *  live state saved is restored (nothing changed) and the error logged, naming function:
- *  TWODOF_STATUS_ERROR (the error state, as every refused set). */
+/** After the values of a set whose state twodof_retune_begin kept are written: check every
+ *  parameter as ExitInitializationMode does, then call the component's retune (if any). On
+ *  failure the live state saved is restored (nothing changed) and the error logged, naming
+ *  function: TWODOF_STATUS_ERROR (the error state, as every refused set). */
 TwodofStatus twodof_retune(TwodofInstance *inst, const char *function);
 
 /** Print the value of variable vr as the Python slave does (repr, int, True/False). */

@@ -198,9 +198,17 @@ TwodofStatus twodof_do_step(TwodofInstance *inst, double t, double h)
 
 /* -- tunable parameters set between steps --------------------------------------------------- */
 
-void twodof_retune_save(TwodofInstance *inst)
+int twodof_retune_begin(TwodofInstance *inst, const unsigned int *vr, size_t nvr)
 {
-    memcpy(inst->candidate, inst->live, (size_t)inst->live->size);
+    size_t i;
+    if (inst->live->phase != TWODOF_STEP_COMPLETE) return 0;
+    for (i = 0; i < nvr; i++) {
+        if (inst->component->interface->variables[vr[i]].causality == TWODOF_PARAMETER) {
+            memcpy(inst->candidate, inst->live, (size_t)inst->live->size);
+            return 1;
+        }
+    }
+    return 0;
 }
 
 TwodofStatus twodof_retune(TwodofInstance *inst, const char *function)

@@ -242,21 +242,6 @@ static int can_set(TwodofInstance *inst, const char *function, const fmi2ValueRe
     return 1;
 }
 
-/* Whether a (checked) set in step mode sets a parameter, a tunable one: then the live state is
- * kept first, for twodof_retune to check the new values and tell the component, or undo. */
-static int retuning(TwodofInstance *inst, const fmi2ValueReference vr[], size_t nvr)
-{
-    size_t i;
-    if (inst->live->phase != TWODOF_STEP_COMPLETE) return 0;
-    for (i = 0; i < nvr; i++) {
-        if (inst->component->interface->variables[vr[i]].causality == TWODOF_PARAMETER) {
-            twodof_retune_save(inst);
-            return 1;
-        }
-    }
-    return 0;
-}
-
 fmi2Status fmi2GetReal(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
                        fmi2Real value[])
 {
@@ -304,7 +289,7 @@ fmi2Status fmi2SetReal(fmi2Component c, const fmi2ValueReference vr[], size_t nv
     int retune;
     if (c == NULL || !can_set(INST, "fmi2SetReal", vr, nvr, value, TWODOF_REAL))
         return fmi2Error;
-    retune = retuning(INST, vr, nvr);
+    retune = twodof_retune_begin(INST, vr, nvr);
     for (i = 0; i < nvr; i++) INST->values[vr[i]] = value[i];
     return retune ? (fmi2Status)twodof_retune(INST, "fmi2SetReal") : fmi2OK;
 }
@@ -316,7 +301,7 @@ fmi2Status fmi2SetInteger(fmi2Component c, const fmi2ValueReference vr[], size_t
     int retune;
     if (c == NULL || !can_set(INST, "fmi2SetInteger", vr, nvr, value, TWODOF_INTEGER))
         return fmi2Error;
-    retune = retuning(INST, vr, nvr);
+    retune = twodof_retune_begin(INST, vr, nvr);
     for (i = 0; i < nvr; i++) INST->values[vr[i]] = (double)value[i];
     return retune ? (fmi2Status)twodof_retune(INST, "fmi2SetInteger") : fmi2OK;
 }
@@ -328,7 +313,7 @@ fmi2Status fmi2SetBoolean(fmi2Component c, const fmi2ValueReference vr[], size_t
     int retune;
     if (c == NULL || !can_set(INST, "fmi2SetBoolean", vr, nvr, value, TWODOF_BOOLEAN))
         return fmi2Error;
-    retune = retuning(INST, vr, nvr);
+    retune = twodof_retune_begin(INST, vr, nvr);
     for (i = 0; i < nvr; i++) INST->values[vr[i]] = value[i] ? 1.0 : 0.0;
     return retune ? (fmi2Status)twodof_retune(INST, "fmi2SetBoolean") : fmi2OK;
 }

@@ -369,21 +369,6 @@ static size_t values_of(fmi3ValueReference vr)
     return vr == TWODOF_FMI3_TIME_VR ? 1u : twodof_fmi3_layout[vr].size;
 }
 
-/* Whether a (checked) set in step mode sets a parameter, a tunable one: then the live state is
- * kept first, for twodof_retune to check the new values and tell the component, or undo. */
-static int retuning(TwodofInstance *inst, const fmi3ValueReference vr[], size_t nvr)
-{
-    size_t i;
-    if (inst->live->phase != TWODOF_STEP_COMPLETE) return 0;
-    for (i = 0; i < nvr; i++) {
-        if (inst->component->interface->variables[vr[i]].causality == TWODOF_PARAMETER) {
-            twodof_retune_save(inst);
-            return 1;
-        }
-    }
-    return 0;
-}
-
 fmi3Status fmi3GetFloat64(fmi3Instance instance, const fmi3ValueReference valueReferences[],
                           size_t nValueReferences, fmi3Float64 values[], size_t nValues)
 {
@@ -435,7 +420,7 @@ fmi3Status fmi3SetFloat64(fmi3Instance instance, const fmi3ValueReference valueR
         || !can_access(INST, "fmi3SetFloat64", SETTABLE, valueReferences, nValueReferences,
                        values, nValues, TWODOF_REAL, 1))
         return fmi3Error;
-    retune = retuning(INST, valueReferences, nValueReferences);
+    retune = twodof_retune_begin(INST, valueReferences, nValueReferences);
     for (i = 0; i < nValueReferences; i++)
         for (j = 0; j < values_of(valueReferences[i]); j++)
             INST->values[valueReferences[i] + j] = values[k++];
@@ -451,7 +436,7 @@ fmi3Status fmi3SetInt32(fmi3Instance instance, const fmi3ValueReference valueRef
         || !can_access(INST, "fmi3SetInt32", SETTABLE, valueReferences, nValueReferences,
                        values, nValues, TWODOF_INTEGER, 1))
         return fmi3Error;
-    retune = retuning(INST, valueReferences, nValueReferences);
+    retune = twodof_retune_begin(INST, valueReferences, nValueReferences);
     for (i = 0; i < nValueReferences; i++)
         for (j = 0; j < values_of(valueReferences[i]); j++)
             INST->values[valueReferences[i] + j] = (double)values[k++];
@@ -467,7 +452,7 @@ fmi3Status fmi3SetBoolean(fmi3Instance instance, const fmi3ValueReference valueR
         || !can_access(INST, "fmi3SetBoolean", SETTABLE, valueReferences, nValueReferences,
                        values, nValues, TWODOF_BOOLEAN, 1))
         return fmi3Error;
-    retune = retuning(INST, valueReferences, nValueReferences);
+    retune = twodof_retune_begin(INST, valueReferences, nValueReferences);
     for (i = 0; i < nValueReferences; i++)
         for (j = 0; j < values_of(valueReferences[i]); j++)
             INST->values[valueReferences[i] + j] = values[k++] ? 1.0 : 0.0;
