@@ -17,7 +17,7 @@ from .. import __version__ as twodof_version
 from ..models.interface import Interface, InterfaceVariable, Parameter, xml_number
 from .unit_definitions import unit_definition
 
-__all__ = ["LOG_CATEGORIES", "model_description", "write_units"]
+__all__ = ["LOG_CATEGORIES", "model_description", "variable_attributes", "write_units"]
 
 #: Log categories of every twodof FMU (the names pythonfmu uses, so both backends agree).
 LOG_CATEGORIES: dict[str, str] = {
@@ -107,10 +107,17 @@ def write_units(root: Element, variables: Sequence[InterfaceVariable]) -> None:
             SubElement(unit, "DisplayUnit", {"name": display, "factor": repr(factor)})
 
 
-def _variable_xml(var: InterfaceVariable) -> Element:
+def variable_attributes(var: InterfaceVariable, name: str,
+                        start: str) -> tuple[dict[str, str], dict[str, str]]:
+    """Return the XML attributes of a variable: those of the variable, those of its type.
+
+    One rule for both FMI versions (FMI 3.0 writes the two sets on one element): name, value
+    reference, description, causality, variability and ``initial``; a Real's unit, a
+    parameter's declared range, and ``start`` (text given by the caller) unless calculated.
+    """
     spec = var.spec
     attrs = {
-        "name": spec.name,
+        "name": name,
         "valueReference": str(var.vr),
         "description": spec.description,
         "causality": var.causality,
@@ -118,7 +125,6 @@ def _variable_xml(var: InterfaceVariable) -> Element:
     }
     if var.initial is not None:
         attrs["initial"] = var.initial
-    node = Element("ScalarVariable", attrs)
     type_attrs: dict[str, str] = {}
     if var.type == "Real" and spec.unit:
         type_attrs["unit"] = spec.unit
@@ -128,7 +134,13 @@ def _variable_xml(var: InterfaceVariable) -> Element:
         if spec.maximum is not None:
             type_attrs["max"] = xml_number(spec.maximum)
     if var.initial != "calculated":
-        type_attrs["start"] = xml_number(spec.start)
+        type_attrs["start"] = start
+    return attrs, type_attrs
+
+
+def _variable_xml(var: InterfaceVariable) -> Element:
+    attrs, type_attrs = variable_attributes(var, var.spec.name, xml_number(var.spec.start))
+    node = Element("ScalarVariable", attrs)
     SubElement(node, var.type, type_attrs)
     return node
 

@@ -29,13 +29,12 @@ from ..models.interface import (
     Interface,
     InterfaceVariable,
     Local,
-    Parameter,
     fmi3_time_variable,
     fmi3_variables,
     xml_number,
 )
 from .model_description import LOG_CATEGORIES as FMI2_LOG_CATEGORIES
-from .model_description import write_units
+from .model_description import variable_attributes, write_units
 
 __all__ = ["LOG_CATEGORIES", "fmi3_build_description", "fmi3_model_description"]
 
@@ -142,26 +141,8 @@ def _start_text(var: Fmi3Variable) -> str:
 
 
 def _variable_xml(var: Fmi3Variable) -> Element:
-    first = var.first
-    spec = first.spec
-    attrs = {
-        "name": var.name,
-        "valueReference": str(var.vr),
-        "description": spec.description,
-        "causality": first.causality,
-        "variability": first.variability,
-    }
-    if first.initial is not None:
-        attrs["initial"] = first.initial
-    if var.fmi3_type == "Float64" and spec.unit:
-        attrs["unit"] = spec.unit
-    if isinstance(spec, Parameter):
-        if spec.minimum is not None:
-            attrs["min"] = xml_number(spec.minimum)
-        if spec.maximum is not None:
-            attrs["max"] = xml_number(spec.maximum)
-    if first.initial != "calculated":
-        attrs["start"] = _start_text(var)
+    attrs, type_attrs = variable_attributes(var.first, var.name, _start_text(var))
+    attrs.update(type_attrs)
     node = Element(var.fmi3_type, attrs)
     for extent in var.dimensions:
         SubElement(node, "Dimension", {"start": str(extent)})
