@@ -52,7 +52,7 @@ def _twodof(*args: str, fmu_dir: Path | None = None) -> subprocess.CompletedProc
 def _starts(fmu: Path) -> dict[str, float]:
     md = fmpy.read_model_description(str(fmu))
     return {v.name: float(v.start) for v in md.modelVariables
-            if v.causality == "parameter" and v.type == "Real"}
+            if v.causality == "parameter" and v.type in ("Real", "Float64")}
 
 
 def _check_design(proc: subprocess.CompletedProcess, out: Path, name: str, settling: float,
@@ -141,22 +141,26 @@ def test_design_a_linear_2dof_for_an_undamped_spring_driven_by_a_displacement(
     assert damping and abs(float(damping[1])) < 0.02
 
 
-def test_a_tuned_controller_fmu_is_the_same_in_both_backends(motor: Path, tmp_path: Path,
-                                                             fmu_dir: Path) -> None:
+def test_a_tuned_controller_fmu_is_the_same_in_both_backends_and_fmi_versions(
+        motor: Path, tmp_path: Path, fmu_dir: Path) -> None:
     from twodof import design_controller, run
 
     runs = {}
-    for backend in ("native", "python"):
+    for backend, fmi in (("native", 2), ("python", 2), ("native", 3), ("python", 3)):
         result = design_controller(
             motor, "V", "angle", "pd", settling=0.3, overshoot=2.0, limit=10.0,
-            reference=30.0, out=tmp_path / backend, backend=backend, fmu_dir=fmu_dir,
+            reference=30.0, out=tmp_path / f"{backend}{fmi}", backend=backend, fmi=fmi,
+            fmu_dir=fmu_dir,
             targets=["x86_64-linux-gnu.2.17"] if backend == "native" else None)
         assert result.met, result.measured
+        assert fmpy.read_model_description(str(result.controller_fmu)).fmiVersion == f"{fmi}.0"
         starts = _starts(result.controller_fmu)
         assert {k: starts[k] for k in result.tuned.parameters} == result.tuned.parameters
-        runs[backend] = run(result.scenario, progress=False).timeseries
-    # the two FMUs run the same code with the same start values: identical results
-    pd.testing.assert_frame_equal(runs["native"], runs["python"], check_exact=True)
+        runs[backend, fmi] = run(result.scenario, progress=False).timeseries
+    # the FMUs run the same code with the same start values, in either FMI version (the FMI
+    # 3.0 ones in a mixed loop with the FMI 2.0 plant): identical results
+    for key, frame in runs.items():
+        pd.testing.assert_frame_equal(frame, runs["native", 2], check_exact=True, obj=str(key))
 
 
 def test_the_api_sorts_its_keyword_arguments_into_the_groups_of_a_design() -> None:

@@ -29,6 +29,7 @@ from pathlib import Path
 from typing import Any
 
 from twodof.app.identify import Identified, identify_model
+from twodof.choices import FMI_VERSIONS
 from twodof.cosim.fmu import FMUDescription
 from twodof.cosim.unit_conversion import UnitDimensionError, convert_units
 from twodof.design.identification import STRUCTURES, IdentificationError
@@ -172,6 +173,8 @@ class DesignOutput:
         compiler is installed, else python, said in a log line).
     targets : sequence of str, optional
         zig targets of a native FMU (default all: linux64, win64, darwin64).
+    fmi : {2, 3}
+        FMI version of the controller FMU (default 2); the closed-loop check runs it.
     fmu_dir : str or Path, optional
         FMU directory (for ``thirdparty:`` and built-in plants).
     run : bool
@@ -182,6 +185,7 @@ class DesignOutput:
     out: str | Path = "."
     backend: str | None = None
     targets: Sequence[str] | None = None
+    fmi: int = 2
     fmu_dir: str | Path | None = None
     run: bool = True
 
@@ -278,7 +282,7 @@ def design_controller(plant: str | Path, input_name: str, output_name: str, cont
     out_dir = Path(output.out)
     out_dir.mkdir(parents=True, exist_ok=True)
     controller_fmu = _bake(tuned, fmu_name, out_dir, backend, description, identified,
-                           output.targets)
+                           output.targets, output.fmi)
     scenario = _write_scenario(out_dir / f"{fmu_name}.toml", plant, path, input_name,
                                output_name, controller_fmu, description, identified, tuned,
                                tuning, y0 + step, h, T, parameters)
@@ -426,8 +430,11 @@ def _limit_parameters(description: FMUDescription, input_name: str) -> list[floa
 
 def _bake(tuned: TunedController, name: str, out_dir: Path, backend: str,
           plant: FMUDescription, identified: Identified,
-          targets: Sequence[str] | None) -> Path:
-    """Write the controller FMU with the tuned values as its start values."""
+          targets: Sequence[str] | None, fmi: int = 2) -> Path:
+    """Write the controller FMU (FMI version ``fmi``) with the tuned values as start values."""
+    if fmi not in FMI_VERSIONS:
+        raise ConfigError(f"the FMI version is {' or '.join(map(str, FMI_VERSIONS))}",
+                          key="--fmi", value=fmi)
     from twodof.models.components import interface as component_interface
 
     model = identified.model
@@ -442,12 +449,12 @@ def _bake(tuned: TunedController, name: str, out_dir: Path, backend: str,
 
         try:
             return build_native_fmu(tuned.fmu, out_dir, tuple(targets or DEFAULT_TARGETS),
-                                    interface=table)
+                                    interface=table, fmi_version=fmi)
         except NativeBuildError as exc:
             raise TwodofError(str(exc)) from None
     from twodof.fmu.builder import build_tuned_fmu
 
-    return build_tuned_fmu(tuned.fmu, table, out_dir)
+    return build_tuned_fmu(tuned.fmu, table, out_dir, fmi=fmi)
 
 
 def _conversion_lines(source_unit: Any, target_unit: Any, scale: float, offset: float,

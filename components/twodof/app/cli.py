@@ -548,7 +548,7 @@ def _design(args: argparse.Namespace) -> int:
                               max_delay=args.max_delay, min_fit=args.min_fit,
                               **({"structures": args.structure} if args.structure else {}))
     output = DesignOutput(name=args.name, out=args.out, backend=args.backend,
-                          fmu_dir=args.fmus)
+                          fmi=args.fmi, fmu_dir=args.fmus)
     try:
         result = design_controller(args.fmu, args.input, args.output, args.controller, spec,
                                    test=test, output=output)
@@ -1111,6 +1111,8 @@ def _add_design(sub: _Commands, common: argparse.ArgumentParser) -> None:
                                               "the closed-loop run (default .)")
     _backend_argument(p, "controller FMU implementation: native C99 (the default where "
                          "twodof[build] is installed) or python (pythonfmu, else)")
+    p.add_argument("--fmi", type=int, choices=FMI_VERSIONS, default=2,
+                   help="FMI version of the controller FMU (default 2)")
 
 
 def _add_cache(sub: _Commands, common: argparse.ArgumentParser) -> None:
