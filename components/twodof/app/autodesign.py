@@ -173,21 +173,21 @@ class DesignOutput:
         compiler is installed, else python, said in a log line).
     targets : sequence of str, optional
         zig targets of a native FMU (default all: linux64, win64, darwin64).
-    fmi : {2, 3}
-        FMI version of the controller FMU (default 2); the closed-loop check runs it.
     fmu_dir : str or Path, optional
         FMU directory (for ``thirdparty:`` and built-in plants).
     run : bool
         Run the scenario on the plant FMU and measure (default True).
+    fmi : {2, 3}
+        FMI version of the controller FMU (default 2); the closed-loop check runs it.
     """
 
     name: str | None = None
     out: str | Path = "."
     backend: str | None = None
     targets: Sequence[str] | None = None
-    fmi: int = 2
     fmu_dir: str | Path | None = None
     run: bool = True
+    fmi: int = 2
 
 
 def _positive(value: float | None, key: str, allow_zero: bool = False) -> float | None:
