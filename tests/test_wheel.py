@@ -74,6 +74,30 @@ def _prebuilt_files() -> set[str]:
     return names
 
 
+def test_an_isolated_build_installs_everything_building_the_fmus_imports() -> None:
+    """An isolated build env holds only what the backend asks for: every import it needs.
+
+    (The tests build the wheel without isolation, so a missing requirement would show only on
+    a user's ``pip install .``: pythonfmu3 once was.)
+    """
+    import ast
+
+    from twodof.build_backend import _requirement_name, toolchain_requirements
+
+    sources = [*(PACKAGE / "fmu").rglob("*.py"), *(PACKAGE / "models").glob("*.py"),
+               PACKAGE / "build_backend.py", PACKAGE / "cosim" / "kernel.py"]
+    imported = set()
+    for path in sources:
+        for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
+            if isinstance(node, ast.Import):
+                imported |= {a.name.split(".")[0] for a in node.names}
+            elif isinstance(node, ast.ImportFrom) and not node.level and node.module:
+                imported.add(node.module.split(".")[0])
+    third_party = imported - set(sys.stdlib_module_names) - {"twodof", "setuptools"}
+    asked = {_requirement_name(r) for r in toolchain_requirements(ROOT / "pyproject.toml")}
+    assert third_party <= asked, f"the build backend does not ask for {third_party - asked}"
+
+
 def test_the_wheel_holds_the_source_tree_and_every_prebuilt_fmu(wheel: Path) -> None:
     with zipfile.ZipFile(wheel) as zf:
         names = {n for n in zf.namelist() if not n.endswith("/")}

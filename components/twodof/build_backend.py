@@ -39,7 +39,7 @@ __all__ = ["bake", "build_editable", "build_sdist", "build_wheel",
            "prepare_metadata_for_build_wheel"]
 
 #: Core dependencies that building the FMUs imports (the rest is not needed for it).
-_TOOLCHAIN = ("numpy", "pythonfmu", "fmpy")
+_TOOLCHAIN = ("numpy", "pythonfmu", "pythonfmu3", "fmpy")
 #: An FMU directory to copy current FMUs from instead of compiling them.
 REUSE_VARIABLE = "TWODOF_WHEEL_REUSE"
 
@@ -68,7 +68,8 @@ def toolchain_requirements(pyproject: Path = Path("pyproject.toml")) -> list[str
     Returns
     -------
     list of str
-        The core requirements on numpy, pythonfmu and fmpy, then the ``build`` extra.
+        The core requirements on numpy, pythonfmu (FMI 2.0), pythonfmu3 (FMI 3.0) and fmpy
+        (its FMI headers), then the ``build`` extra.
     """
     project = tomllib.loads(pyproject.read_text(encoding="utf-8"))["project"]
     core = [r for r in project["dependencies"] if _requirement_name(r) in _TOOLCHAIN]
