@@ -16,6 +16,8 @@ hint, so it runs the single-rate cases only; libcosim runs all.
 
 from __future__ import annotations
 
+import os
+import stat
 import tomllib
 import zipfile
 from pathlib import Path
@@ -82,6 +84,11 @@ def _outputs(frame: pd.DataFrame, components: set[str]) -> list[str]:
 def test_every_shipped_case_exports(exported: dict) -> None:
     assert set(exported) == set(CASES)
     assert len(CASES) >= 40
+    # an archive gets the mode any new file of the user's gets (umask), not mkstemp's 0600
+    mask = os.umask(0o022)
+    os.umask(mask)
+    modes = {stat.S_IMODE(path.stat().st_mode) for path, *_ in exported.values()}
+    assert modes == {0o666 & ~mask}
 
 
 @pytest.mark.parametrize(("scenario", "case"), CASES, ids=[f"{s}.{c}" for s, c in CASES])

@@ -13,7 +13,7 @@ import tempfile
 import zipfile
 from pathlib import Path
 
-__all__ = ["BUILD_INFO_ENTRY", "write_fmu_archive", "write_fmu_archive_bytes"]
+__all__ = ["BUILD_INFO_ENTRY", "NEW_FILE_MODE", "write_fmu_archive", "write_fmu_archive_bytes"]
 
 #: Where every built FMU records what it was built from (model, version, runtime hash).
 BUILD_INFO_ENTRY = "resources/twodof_fmu.json"
@@ -56,6 +56,8 @@ def _file_mode() -> int:
 #: Read once, at import: reading the umask sets it for an instant, which must not happen
 #: while a build's threads start compilers.
 _FILE_MODE = _file_mode()
+#: The mode a new output file gets: what ``open`` would give under the user's umask.
+NEW_FILE_MODE = _FILE_MODE
 
 
 def write_fmu_archive_bytes(data: bytes, dest: Path) -> None:

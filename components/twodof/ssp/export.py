@@ -76,6 +76,7 @@ from xml.etree import ElementTree as ET
 from twodof import __version__
 from twodof.cosim.master import Component, Master
 from twodof.errors import ConfigError
+from twodof.fmu.archive import NEW_FILE_MODE
 from twodof.results.safe_files import make_directory
 from twodof.scenario.resolve import resolve_scenario
 from twodof.ssp.annotation import CASE_ANNOTATION, NAMESPACE, PREFIX, write_annotation
@@ -801,6 +802,7 @@ def export_ssp(scenario: Any, case_name: str | None, path: Path | str) -> SspExp
                     info.compress_type = zipfile.ZIP_DEFLATED
                     info.external_attr = 0o644 << 16
                     archive.writestr(info, data)
+            Path(tmp).chmod(NEW_FILE_MODE)  # mkstemp's 0600 is not what the user's umask gives
             Path(tmp).replace(path)
         finally:
             Path(tmp).unlink(missing_ok=True)
