@@ -17,7 +17,8 @@ from .. import __version__ as twodof_version
 from ..models.interface import Interface, InterfaceVariable, Parameter, xml_number
 from .unit_definitions import unit_definition
 
-__all__ = ["LOG_CATEGORIES", "model_description", "variable_attributes", "write_units"]
+__all__ = ["LOG_CATEGORIES", "model_description", "variable_attributes",
+           "write_categories_and_experiment", "write_units"]
 
 #: Log categories of every twodof FMU (the names pythonfmu uses, so both backends agree).
 LOG_CATEGORIES: dict[str, str] = {
@@ -81,18 +82,28 @@ def model_description(interface: Interface, *, generation_tool: str,
             SubElement(files, "File", {"name": name})
     variables = interface.variables()
     write_units(root, variables)
-    categories = SubElement(root, "LogCategories")
-    for name, text in (LOG_CATEGORIES if log_categories is None else log_categories).items():
-        SubElement(categories, "Category", {"name": name, "description": text})
-    if interface.default_step is not None:
-        SubElement(root, "DefaultExperiment",
-                   {"startTime": "0.0", "stepSize": repr(interface.default_step)})
+    write_categories_and_experiment(root, interface,
+                                    LOG_CATEGORIES if log_categories is None else log_categories)
     node = SubElement(root, "ModelVariables")
     for var in variables:
         node.append(_variable_xml(var))
     _write_structure(root, variables)
     root.set("guid", "{" + str(uuid.uuid5(uuid.NAMESPACE_URL, tostring(root, "unicode"))) + "}")
     return root
+
+
+def write_categories_and_experiment(root: Element, interface: Interface,
+                                    categories: Mapping[str, str]) -> None:
+    """Write ``<LogCategories>`` and, if the table has a default step, ``<DefaultExperiment>``.
+
+    Both FMI versions write the two the same way, in this order after the units.
+    """
+    node = SubElement(root, "LogCategories")
+    for name, text in categories.items():
+        SubElement(node, "Category", {"name": name, "description": text})
+    if interface.default_step is not None:
+        SubElement(root, "DefaultExperiment",
+                   {"startTime": "0.0", "stepSize": repr(interface.default_step)})
 
 
 def write_units(root: Element, variables: Sequence[InterfaceVariable]) -> None:

@@ -34,7 +34,7 @@ from ..models.interface import (
     xml_number,
 )
 from .model_description import LOG_CATEGORIES as FMI2_LOG_CATEGORIES
-from .model_description import variable_attributes, write_units
+from .model_description import variable_attributes, write_categories_and_experiment, write_units
 
 __all__ = ["LOG_CATEGORIES", "fmi3_build_description", "fmi3_model_description"]
 
@@ -96,12 +96,8 @@ def fmi3_model_description(interface: Interface, *, generation_tool: str,
     time_name, time_vr = fmi3_time_variable(interface)
     time = InterfaceVariable(time_vr, Local(time_name, "s"), "local", None)
     write_units(root, [time, *(e for v in variables for e in v.elements)])
-    categories = SubElement(root, "LogCategories")
-    for name, text in (LOG_CATEGORIES if log_categories is None else log_categories).items():
-        SubElement(categories, "Category", {"name": name, "description": text})
-    if interface.default_step is not None:
-        SubElement(root, "DefaultExperiment",
-                   {"startTime": "0.0", "stepSize": repr(interface.default_step)})
+    write_categories_and_experiment(root, interface,
+                                    LOG_CATEGORIES if log_categories is None else log_categories)
     node = SubElement(root, "ModelVariables")
     SubElement(node, "Float64", {"name": time.name, "valueReference": str(time.vr),
                                  "description": "simulation time", "causality": "independent",
